@@ -1,0 +1,219 @@
+"""The effect catalogue: physical effects the nominal model leaves out.
+
+Each effect is switched on by an ``[effects.NAME]`` table in a parameter file
+and changes one part of the model (MODEL.md §7).  This module holds the
+catalogue itself (names, parameters, units, rules); :mod:`ifmdh_tf.model`
+writes each term into the equation it changes, so an effect is a real change of
+the equations on every path (simulation, linearisation, steady state,
+sensitivities).
+
+=========================  =======================  =============================================
+name                       parameters               what it changes
+=========================  =======================  =============================================
+coulomb_friction_pump      T_c [N·m], omega_s       pump torque: − T_c·tanh(ω_p/ω_s)
+coulomb_friction_motor     T_c [N·m], omega_s       hydraulic-motor torque: − T_c·tanh(ω_m/ω_s)
+turbulent_leakage          k [m³/(s·√Pa)]           line flow: − k·sign(P)·√|P|
+leakage_drift              rate [1/s]               C_pp, C_pm multiplied by (1 + rate·t)
+displacement_loss          k [1/Pa]                 D_p in Q_p replaced by D_p·(1 − k·P)
+air_compliance             ratio [-], P_air [Pa]    G2 → G2·(1 + ratio·exp(−max(P, 0)/P_air))
+rotor_heating              gain [-], tau [s]        R_r → R_r·(1 + gain·(1 − exp(−t/tau)))
+line_pressure_drop         k [Pa·s²/m⁶]             pump (and pressure sensor) sees P + k·Q_p·|Q_p|
+sensor_delay               delay [s]                every output reads y(t − delay)
+=========================  =======================  =============================================
+
+``t`` counts from the first sample of a record; steady states are taken at t = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+__all__ = ["CATALOGUE", "EffectSpec", "EffectParam", "Effect", "effect_names"]
+
+
+@dataclass(frozen=True)
+class EffectParam:
+    """One parameter of a catalogue effect."""
+
+    name: str
+    unit: str
+    doc: str
+    rule: str  # "nonnegative", "positive", "finite", "gt_minus_one"
+    default: float | None = None  # None: required
+    neutral: float = 0.0  # value at which the effect vanishes (only for the main parameter)
+    typical: float = 1.0  # a typical magnitude, used to scale fits and sensitivities
+
+
+def check_rule(rule: str, value: float) -> str | None:
+    """Return the reason ``value`` breaks ``rule``, or None when it satisfies it."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return "must be a number"
+    if not math.isfinite(value):
+        return "must be finite"
+    if rule == "positive" and not value > 0:
+        return "must be > 0"
+    if rule == "nonnegative" and not value >= 0:
+        return "must be >= 0"
+    if rule == "gt_minus_one" and not value > -1:
+        return "must be > -1"
+    if rule == "ratio" and not value >= 1:
+        return "must be >= 1"
+    if rule == "efficiency" and not (0 < value <= 1):
+        return "must be in (0, 1]"
+    return None
+
+
+@dataclass(frozen=True)
+class EffectSpec:
+    """A catalogue entry: the effect's parameters and which one sets its size."""
+
+    name: str
+    params: tuple[EffectParam, ...]
+    main: str  # the parameter whose neutral value switches the effect off
+    changes: str
+    time_varying: bool = False  # depends on t explicitly
+
+    def param(self, name: str) -> EffectParam:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+
+def _spec(name, main, changes, *params, time_varying=False):
+    return EffectSpec(name, tuple(params), main, changes, time_varying)
+
+
+CATALOGUE: dict[str, EffectSpec] = {
+    s.name: s
+    for s in (
+        _spec(
+            "coulomb_friction_pump",
+            "T_c",
+            "pump torque balance: - T_c*tanh(omega_p/omega_s)",
+            EffectParam("T_c", "N·m", "Coulomb friction torque of the pump", "nonnegative", typical=5.0),
+            EffectParam("omega_s", "rad/s", "smoothing speed of sign(omega)", "positive", 1.0, 1.0),
+        ),
+        _spec(
+            "coulomb_friction_motor",
+            "T_c",
+            "hydraulic-motor torque balance: - T_c*tanh(omega_m/omega_s)",
+            EffectParam("T_c", "N·m", "Coulomb friction torque of the motor", "nonnegative", typical=5.0),
+            EffectParam("omega_s", "rad/s", "smoothing speed of sign(omega)", "positive", 1.0, 1.0),
+        ),
+        _spec(
+            "turbulent_leakage",
+            "k",
+            "line flow: - k*sign(P)*sqrt(|P|) added to Q_p - Q_m",
+            EffectParam("k", "m³/(s·√Pa)", "orifice-type leakage coefficient", "nonnegative", typical=1e-8),
+        ),
+        _spec(
+            "leakage_drift",
+            "rate",
+            "C_pp and C_pm multiplied by (1 + rate*t)",
+            EffectParam("rate", "1/s", "relative growth rate of the laminar leakage", "finite", typical=0.02),
+            time_varying=True,
+        ),
+        _spec(
+            "displacement_loss",
+            "k",
+            "D_p in Q_p replaced by D_p*(1 - k*P)",
+            EffectParam("k", "1/Pa", "pressure-proportional loss of effective displacement", "nonnegative", typical=1e-9),
+        ),
+        _spec(
+            "air_compliance",
+            "ratio",
+            "G2 replaced by G2*(1 + ratio*exp(-max(P,0)/P_air))",
+            EffectParam("ratio", "-", "extra compliance of entrained air at P = 0, relative to G2", "nonnegative", typical=1.0),
+            EffectParam("P_air", "Pa", "pressure scale over which the air dissolves/compresses", "positive", typical=2e6),
+        ),
+        _spec(
+            "rotor_heating",
+            "gain",
+            "R_r replaced by R_r*(1 + gain*(1 - exp(-t/tau)))",
+            EffectParam("gain", "-", "final relative rise of the rotor resistance", "gt_minus_one", typical=0.2),
+            EffectParam("tau", "s", "thermal time constant", "positive", typical=10.0),
+            time_varying=True,
+        ),
+        _spec(
+            "line_pressure_drop",
+            "k",
+            "pump works against P + k*Q_p*|Q_p|; the pressure channel reads that",
+            EffectParam("k", "Pa·s²/m⁶", "quadratic (turbulent) line resistance", "nonnegative", typical=1e12),
+        ),
+        _spec(
+            "sensor_delay",
+            "delay",
+            "every output channel reads y(t - delay)",
+            EffectParam("delay", "s", "common delay of all measured channels", "nonnegative", typical=0.01),
+        ),
+    )
+}
+
+
+def effect_names() -> tuple[str, ...]:
+    """Names of the catalogue effects, in catalogue order."""
+    return tuple(CATALOGUE)
+
+
+@dataclass(frozen=True)
+class Effect:
+    """An active effect with its (validated) parameter values.
+
+    Examples
+    --------
+    >>> e = Effect.create("coulomb_friction_pump", {"T_c": 3.0})
+    >>> e.values
+    {'T_c': 3.0, 'omega_s': 1.0}
+    """
+
+    name: str
+    items: tuple[tuple[str, float], ...] = field(default=())
+
+    @property
+    def spec(self) -> EffectSpec:
+        return CATALOGUE[self.name]
+
+    @property
+    def values(self) -> dict[str, float]:
+        return dict(self.items)
+
+    def __getitem__(self, key: str) -> float:
+        return dict(self.items)[key]
+
+    @classmethod
+    def create(cls, name: str, values: dict) -> Effect:
+        """Validate ``values`` against the catalogue entry ``name`` and build the effect."""
+        from .errors import ParameterError
+
+        if name not in CATALOGUE:
+            raise ParameterError(
+                f"unknown effect 'effects.{name}'; the catalogue has: {', '.join(CATALOGUE)}"
+            )
+        spec = CATALOGUE[name]
+        if not isinstance(values, dict):
+            raise ParameterError(f"'effects.{name}' must be a table of parameters")
+        unknown = sorted(set(values) - set(spec.param_names))
+        if unknown:
+            raise ParameterError(
+                f"unknown key 'effects.{name}.{unknown[0]}'; "
+                f"effect '{name}' takes: {', '.join(spec.param_names)}"
+            )
+        out = []
+        for p in spec.params:
+            if p.name in values:
+                v = values[p.name]
+            elif p.default is not None:
+                v = p.default
+            else:
+                raise ParameterError(f"missing key 'effects.{name}.{p.name}' ({p.doc}, {p.unit})")
+            why = check_rule(p.rule, v)
+            if why:
+                raise ParameterError(f"parameter 'effects.{name}.{p.name}' = {v!r} {why}")
+            out.append((p.name, float(v)))
+        return cls(name, tuple(out))

@@ -1,0 +1,20 @@
+"""The pressure line with compressible oil, Eqs. (8)–(9) (MODEL.md §2).
+
+    G2·Ṗ = Q_p − Q_m [− Q_turbulent],      G2 = V/E_eff                     (8)
+
+Eliminating the flows with Eqs. (6)–(7) gives the paper's Eq. (9).
+"""
+
+from __future__ import annotations
+
+__all__ = ["capacitance", "pressure_rate"]
+
+
+def capacitance(*, V, E_eff):
+    """G2 = V/E_eff [m³/Pa]."""
+    return V / E_eff
+
+
+def pressure_rate(Q_p, Q_m, *, G2, Q_extra=0):
+    """Ṗ of Eq. (8) [Pa/s]; ``Q_extra`` is any further flow lost from the line."""
+    return (Q_p - Q_m - Q_extra) / G2

@@ -1,0 +1,115 @@
+"""Linearisation of the 7-state plant at a steady operating point.
+
+The matrices come from the analytic Jacobians of the symbolic model (no finite
+differences).  The result is a named ``control.StateSpace``: inputs ``f_s``,
+``T_l``; states as in :data:`~ifmdh_tf.model.STATE_NAMES`; SI outputs
+:data:`~ifmdh_tf.model.OUTPUT_NAMES`, so ``sys[output, input]`` picks any path
+for Bode plots, step responses or pole-zero maps.
+
+Examples
+--------
+>>> import ifmdh_tf, control as ct
+>>> sys = ifmdh_tf.linearize(ifmdh_tf.presets.paper(), 27.74, 100.0)
+>>> sys.nstates, sys.input_labels
+(7, ['f_s', 'T_l'])
+>>> bool(all(p.real < 0 for p in sys.poles()))
+True
+>>> g = sys["omega_T", "T_l"]                  # load speed per load torque
+>>> bool(ct.dcgain(g) < 0)
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import codegen, model
+
+__all__ = ["linearize", "linear_matrices", "poles_at", "modes"]
+
+
+def linear_matrices(params, x, u, t: float = 0.0):
+    """(A, B, C, D) of the plant at state ``x`` and input ``u`` (need not be steady)."""
+    return codegen.bind(params).linear_matrices(t, x, u)
+
+
+def poles_at(bound, x, u, t: float = 0.0):
+    """Eigenvalues of ∂f/∂x at (x, u)."""
+    A = np.array(bound.jac_x(t, [float(v) for v in x], [float(v) for v in u], bound.p), float)
+    return np.linalg.eigvals(A)
+
+
+def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
+    """Linearised plant at the steady state of (f_s, T_l).
+
+    Parameters
+    ----------
+    params : Params
+    f_s : float
+        Supply frequency [Hz].
+    T_l : float
+        Load torque [N·m].
+    name : str, optional
+        Name of the returned system.
+
+    Returns
+    -------
+    control.StateSpace
+        Deviation model around the operating point (SI); the operating point is
+        attached as ``sys.operating_point``.
+
+    Raises
+    ------
+    OperatingPointError
+        When (f_s, T_l) has no stable steady state.
+    """
+    import control as ct
+
+    from .steady import steady_state
+
+    op = steady_state(params, f_s, T_l)
+    A, B, C, D = codegen.bind(params).linear_matrices(0.0, op.x, op.u)
+    sys = ct.ss(
+        A, B, C, D,
+        states=list(model.STATE_NAMES), inputs=list(model.INPUT_NAMES),
+        outputs=list(model.OUTPUT_NAMES),
+        name=name or f"{params.name}_linearized",
+    )  # fmt: skip
+    sys.operating_point = op
+    return sys
+
+
+def modes(params, f_s: float, T_l: float):
+    """Poles of the linearisation with natural frequency, damping and the states they live in.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per pole (complex pairs once): ``pole``, ``wn_rad_s``, ``f_Hz``,
+        ``zeta``, and ``dominant`` (the state with the largest share of the
+        eigenvector, after scaling states to their operating magnitudes).
+    """
+    import pandas as pd
+
+    sys = linearize(params, f_s, T_l)
+    A = sys.A
+    w, V = np.linalg.eig(A)
+    x0 = np.abs(np.asarray(sys.operating_point.x, float))
+    scale = np.where(x0 > 0, x0, 1.0)
+    rows = []
+    for k in np.argsort(np.abs(w)):
+        lam = w[k]
+        if lam.imag < -1e-9:
+            continue
+        v = np.abs(V[:, k]) / scale
+        wn = abs(lam)
+        rows.append(
+            {
+                "pole": lam,
+                "wn_rad_s": wn,
+                "f_Hz": wn / (2 * np.pi),
+                "zeta": -lam.real / wn if wn > 0 else 1.0,
+                "dominant": model.STATE_NAMES[int(np.argmax(v))],
+            }
+        )
+    return pd.DataFrame(rows)

@@ -1,0 +1,13 @@
+"""The driven load, Eq. (5) (MODEL.md §2).
+
+    J_T·ω̇_T = K_m·θ_2 − B_T·ω_T − T_l                                        (5)
+"""
+
+from __future__ import annotations
+
+__all__ = ["acceleration"]
+
+
+def acceleration(theta_2, omega_T, T_l, *, K_m, J_T, B_T):
+    """ω̇_T of Eq. (5) [rad/s²]."""
+    return (K_m * theta_2 - B_T * omega_T - T_l) / J_T

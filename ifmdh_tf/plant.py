@@ -1,0 +1,76 @@
+"""The 7-state physical plant as a python-control ``NonlinearIOSystem``.
+
+This is the canonical form of the model (MODEL.md §2), with every effect of the
+parameter set's ``[effects.*]`` tables switched on (``sensor_delay`` acts on
+measured outputs only and is applied by :func:`ifmdh_tf.simulate`).  Its right
+hand side is the generated, fused function of :mod:`.codegen`; ``linearize``
+is analytic, so ``control.linearize(plant, x, u)`` is exact.
+
+Examples
+--------
+>>> import numpy as np, control as ct, ifmdh_tf
+>>> p = ifmdh_tf.presets.paper()
+>>> sys = ifmdh_tf.plant(p)
+>>> op = ifmdh_tf.steady_state(p, 30.0, 80.0)
+>>> bool(np.allclose(sys._rhs(0.0, op.x, op.u), 0.0, atol=1e-6))
+True
+>>> lin = ct.linearize(sys, op.x, op.u)
+>>> lin.nstates
+7
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from . import codegen, model
+
+__all__ = ["plant", "PlantSystem"]
+
+
+class PlantSystem(ct.NonlinearIOSystem):
+    """NonlinearIOSystem of the 7-state plant with an analytic ``linearize``."""
+
+    def __init__(self, params, *, name: str = "plant"):
+        bound = codegen.bind(params)
+        rhs, p = bound.rhs, bound.p
+
+        def updfcn(t, x, u, _params):
+            return np.array(rhs(float(t), x.tolist(), u.tolist(), p))
+
+        def outfcn(t, x, u, _params):
+            return bound.outputs(float(t), x, u)
+
+        super().__init__(
+            updfcn, outfcn, name=name, states=list(model.STATE_NAMES),
+            inputs=list(model.INPUT_NAMES), outputs=list(model.OUTPUT_NAMES),
+        )  # fmt: skip
+        self.ifmdh_params = params
+        self._bound = bound
+
+    def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
+        """Analytic linearisation at (x0, u0) (the ``eps`` of finite differences is unused)."""
+        from control.nlsys import OperatingPoint
+
+        if isinstance(x0, OperatingPoint):
+            u0 = x0.inputs if u0 is None else u0
+            x0 = x0.states
+        A, B, C, D = self._bound.linear_matrices(float(t), np.ravel(x0), np.ravel(u0))
+        lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
+        if copy_names:
+            lin._copy_names(self, prefix_suffix_name="linearized")
+        else:
+            kwargs.setdefault("states", list(model.STATE_NAMES))
+            kwargs.setdefault("inputs", list(model.INPUT_NAMES))
+            kwargs.setdefault("outputs", list(model.OUTPUT_NAMES))
+        return ct.StateSpace(lin, **kwargs)
+
+
+def plant(params, *, name: str = "plant") -> PlantSystem:
+    """The 7-state plant of ``params`` as a python-control system.
+
+    Inputs ``f_s`` [Hz], ``T_l`` [N·m]; states :data:`~ifmdh_tf.model.STATE_NAMES`;
+    outputs :data:`~ifmdh_tf.model.OUTPUT_NAMES` (SI).
+    """
+    return PlantSystem(params, name=name)

@@ -1,0 +1,143 @@
+"""Parameter presets with the provenance of every value.
+
+``paper``
+    The bench of the paper (Tables 1-3): Siemens 1LG0206-4AA70 (30 kW, 4 poles,
+    1470 rpm at 50 Hz), HPV55 pump (55 mL), HMV105 motor set to 49 mL.
+``e_motor1``, ``e_motor2``
+    The two e-motors of Section 6.3.2: the same breakdown torque, different slip.
+    ``e_motor1`` is the bench motor; ``e_motor2`` is stiffer (lower rotor resistance).
+
+Every value is tagged with where it comes from (:func:`provenance`):
+
+* ``table2`` / ``table3`` - printed in the paper's Table 2 / Table 3 (converted to SI);
+* ``table1`` - the paper's Table 1 identification, re-signed into this toolbox's
+  loss form (MODEL.md §4);
+* ``assumed`` - left open by the paper; a plausible value for this size of machine,
+  with the reason;
+* ``calibrated`` - left open by the paper and fitted, with :mod:`ifmdh_tf.calibrate`,
+  to numbers the paper reports (Section 6.3.2).
+
+Examples
+--------
+>>> from ifmdh_tf import presets
+>>> p = presets.paper()
+>>> round(p.pump.D_p * 2 * 3.141592653589793 * 1e6, 6)   # mL/rev
+55.0
+>>> presets.provenance("paper")["pump.C_pp"]["source"]
+'table1'
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..params import Params
+
+__all__ = ["NAMES", "get", "paper", "e_motor1", "e_motor2", "provenance", "table"]
+
+NAMES = ("paper", "e_motor1", "e_motor2")
+_TWO_PI = 2 * math.pi
+
+# key -> (value, source, note)
+_BASE: dict[str, tuple[float, str, str]] = {
+    "motor.phases": (3, "table3", "three-phase induction motor"),
+    "motor.pole_pairs": (2, "table3", "4 poles: 1470 rpm rated at 50 Hz"),
+    "motor.R_s": (0.10, "assumed", "typical stator resistance of a 30 kW, 400 V machine"),
+    "motor.R_r": (0.08, "assumed", "rotor resistance; replaced by calibration below"),
+    "motor.X_ls": (0.35, "assumed", "stator leakage reactance at 50 Hz, typical for 30 kW"),
+    "motor.X_lr": (0.35, "assumed", "rotor leakage reactance at 50 Hz, typical for 30 kW"),
+    "motor.U_rated": (400 / math.sqrt(3), "table3",
+                      "400 V line voltage in star: 230.9 V per phase (rated data of the 1LG0)"),
+    "motor.f_rated": (50.0, "table3", "rated frequency of the 1470 rpm rating"),
+    "motor.U_boost": (0.0, "assumed", "linear V/f (Section 5: 'constant voltage-to-frequency ratio')"),
+    "motor.J_e": (0.524, "table2", ""),
+    "motor.B_e": (0.041, "table2", "printed as Nm/rad; read as N·m·s/rad (viscous)"),
+    "drive.i_d": (1.0, "assumed",
+                  "combiner-box ratio not given; 1 is consistent with the 48 rpm no-load drop"),
+    "coupling_pump.K_p": (1400.0, "table2", ""),
+    "pump.D_p": (55e-6 / _TWO_PI, "table2", "55 mL/rev"),
+    "pump.J_p": (0.0554, "table2", ""),
+    "pump.B_p": (0.039, "table2", "printed as Nm/rad; read as N·m·s/rad"),
+    "pump.C_wp": (-4.236e-7 / _TWO_PI, "table1",
+                  "Table 1 C_wp = 4.236e-7 m³/r adds flow: loss form -4.236e-7/(2π) m³/rad"),
+    "pump.C_pp": (3.392e-12, "table1",
+                  "Table 1 C_pp = -3.392e-12 (signed form): loss form +3.392e-12 m³/(s·Pa)"),
+    "pump.z_p": (9, "assumed", "9 pistons, usual for an axial piston pump of this size"),
+    "pump.V_dead": (2.5e-6, "assumed", "dead volume per piston, ~40 % of the 6.1 mL swept per piston"),
+    "pump.E_oil": (1.6e9, "assumed", "tangent bulk modulus of mineral hydraulic oil"),
+    "pump.P_0": (0.0, "assumed", "suction at atmospheric pressure (gauge pressures throughout)"),
+    "line.V": (1.0e-3, "assumed", "1 L: about 2 m of 25 mm hose plus pump and motor ports"),
+    "line.E_eff": (1.0e9, "assumed", "effective modulus of oil in a reinforced hose"),
+    "hydraulic_motor.D_m": (49e-6 / _TWO_PI, "table2", "49 mL/rev (HMV105 set to 49 mL)"),
+    "hydraulic_motor.J_m": (0.0644, "table2", ""),
+    "hydraulic_motor.B_m": (0.043, "table2", "printed as Nm/rad; read as N·m·s/rad"),
+    "hydraulic_motor.C_wm": (3.121e-6 / _TWO_PI, "table1", "Table 1: 3.121e-6 m³/r lost"),
+    "hydraulic_motor.C_pm": (8.214e-13, "table1", "Table 1: 8.214e-13 m³/(s·Pa) lost"),
+    "reducer.ratio": (1.0, "assumed", "bench: no reducer (Section 6.3.3 adds one)"),
+    "reducer.efficiency": (1.0, "assumed", "no reducer"),
+    "coupling_load.K_m": (1400.0, "table2", ""),
+    "load.J_T": (0.05, "assumed", "gear pump CBY4150 used as load plus torque sensor"),
+    "load.B_T": (0.04, "assumed", "same order as the other shafts of Table 2"),
+}  # fmt: skip
+
+# per-preset overrides (calibrated values are filled in by ifmdh_tf.calibrate; see docs)
+_OVERRIDES: dict[str, dict[str, tuple[float, str, str]]] = {
+    "paper": {},
+    "e_motor1": {},
+    "e_motor2": {},
+}
+
+
+def _entries(name: str) -> dict[str, tuple[float, str, str]]:
+    if name not in NAMES:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"unknown preset '{name}'; presets: {', '.join(NAMES)}")
+    out = dict(_BASE)
+    out.update(_OVERRIDES[name])
+    return out
+
+
+def _nested(entries) -> dict:
+    nested: dict = {}
+    for key, (value, _s, _n) in entries.items():
+        sec, k = key.split(".")
+        nested.setdefault(sec, {})[k] = value
+    return nested
+
+
+def get(name: str) -> Params:
+    """The preset ``name`` as a validated :class:`~ifmdh_tf.params.Params`."""
+    return Params.from_dict(_nested(_entries(name)), name=name)
+
+
+def paper() -> Params:
+    """The paper's bench (E-motor1)."""
+    return get("paper")
+
+
+def e_motor1() -> Params:
+    """Section 6.3.2, E-motor1 (the softer motor)."""
+    return get("e_motor1")
+
+
+def e_motor2() -> Params:
+    """Section 6.3.2, E-motor2 (same breakdown torque, smaller slip)."""
+    return get("e_motor2")
+
+
+def provenance(name: str = "paper") -> dict[str, dict]:
+    """Where every value of a preset comes from: key -> {value, unit, source, note}."""
+    from ..params import field_info
+
+    return {
+        k: {"value": v, "unit": field_info(k)["unit"], "source": s, "note": n}
+        for k, (v, s, n) in _entries(name).items()
+    }
+
+
+def table(name: str = "paper"):
+    """:func:`provenance` as a pandas DataFrame indexed by key."""
+    import pandas as pd
+
+    return pd.DataFrame.from_dict(provenance(name), orient="index")

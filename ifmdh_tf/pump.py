@@ -1,0 +1,31 @@
+"""Axial piston pump: shaft balance Eq. (3) and outlet flow Eq. (6) (MODEL.md §2).
+
+    J_p·ω̇_p = K_p·θ_1 − B_p·ω_p − D_p·P_pump [− T_c·tanh(ω_p/ω_s)]        (3)
+    G1(P)   = z_p·V_dead·(1 − exp((P_0 − P)/E_oil))/(2π)                   compression loss
+    Q_p     = (D_p − G1(P) − C_wp)·ω_p − C_pp·P − C_p(ω_p, P)              (6)
+
+``C_*`` are loss coefficients: positive means flow lost.  The paper's Table 1
+gives the pump's speed coefficient with the opposite sign (its "speed loss"
+adds flow): in this form C_wp = −4.236e-7/(2π) m³/rad.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+__all__ = ["compression_loss", "outlet_flow", "acceleration"]
+
+
+def compression_loss(P, *, z_p, V_dead, E_oil, P_0):
+    """G1(P): flow lost to compressing the dead volume, per radian [m³/rad]."""
+    return z_p * V_dead * (1 - sp.exp((P_0 - P) / E_oil)) / (2 * sp.pi)
+
+
+def outlet_flow(omega_p, P, *, D_p_flow, G1, C_wp, C_pp, C_p):
+    """Q_p of Eq. (6) [m³/s]; ``D_p_flow`` is the displacement seen by the flow."""
+    return (D_p_flow - G1 - C_wp) * omega_p - C_pp * P - C_p
+
+
+def acceleration(theta_1, omega_p, P_pump, *, K_p, J_p, B_p, D_p, T_friction=0):
+    """ω̇_p of Eq. (3) [rad/s²]; ``P_pump`` is the pressure the pump works against."""
+    return (K_p * theta_1 - B_p * omega_p - D_p * P_pump - T_friction) / J_p

@@ -1,0 +1,303 @@
+"""Time simulation of the 7-state plant (the fast, canonical path).
+
+The right-hand side and its Jacobian are the generated functions of
+:mod:`.codegen`; the integrator is LSODA driven from Fortran
+(:func:`scipy.integrate.odeint`, stiff/non-stiff switching, analytic Jacobian),
+or any :func:`scipy.integrate.solve_ivp` method on request.  Inputs are linear
+in time between the samples of the input table (MODEL.md §1); their kinks are
+passed to the solver as critical times.  A run starts at the steady state of
+its first input sample unless a state is given, and the time-varying effects
+count time from the first sample.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> t = np.linspace(0.0, 1.0, 101)
+>>> inputs = pd.DataFrame({"time_s": t, "f_s_Hz": 25.0 + 5.0 * t, "T_l_Nm": 80.0})
+>>> out = ifmdh_tf.simulate(ifmdh_tf.presets.paper(), inputs)
+>>> list(out.columns[:4])
+['time_s', 'f_s_Hz', 'T_l_Nm', 'n_e_rpm']
+>>> bool(out["n_T_rpm"].iloc[-1] > out["n_T_rpm"].iloc[0])
+True
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from bisect import bisect_right
+
+import numpy as np
+import pandas as pd
+
+from . import codegen, data, model
+from .errors import SimulationError
+
+__all__ = ["simulate", "run", "SimulationResult", "InputSignal"]
+
+
+class InputSignal:
+    """Piecewise-linear inputs (f_s, T_l) of a record, fast to evaluate at a scalar time.
+
+    Collinear samples are dropped (exactly, to rounding), so a ramp sampled at
+    2560 Hz is four breakpoints; ``kinks`` are the remaining breakpoints.
+    """
+
+    def __init__(self, t, f_s, T_l):
+        t = np.asarray(t, float)
+        f = np.asarray(f_s, float)
+        T = np.asarray(T_l, float)
+        keep = _breakpoints(t, [f, T])
+        self.t = t[keep].tolist()
+        self.f = f[keep].tolist()
+        self.T = T[keep].tolist()
+        n = len(self.t)
+        if n == 1:
+            self.sf = [0.0]
+            self.sT = [0.0]
+        else:
+            self.sf = [(self.f[k + 1] - self.f[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)]
+            self.sT = [(self.T[k + 1] - self.T[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)]
+        self.n = n
+
+    @property
+    def kinks(self) -> np.ndarray:
+        return np.asarray(self.t[1:-1])
+
+    def __call__(self, t: float) -> list:
+        k = bisect_right(self.t, t) - 1
+        if k < 0:
+            return [self.f[0], self.T[0]]
+        if k >= self.n - 1:
+            return [self.f[-1], self.T[-1]]
+        dt = t - self.t[k]
+        return [self.f[k] + self.sf[k] * dt, self.T[k] + self.sT[k] * dt]
+
+    def vector(self, t) -> np.ndarray:
+        t = np.asarray(t, float)
+        return np.array([np.interp(t, self.t, self.f), np.interp(t, self.t, self.T)])
+
+
+def _breakpoints(t, ys) -> np.ndarray:
+    """Indices of the samples where some input's slope changes (ends always kept)."""
+    n = t.size
+    if n <= 2:
+        return np.arange(n)
+    keep = np.zeros(n, bool)
+    keep[0] = keep[-1] = True
+    dt = np.diff(t)
+    for y in ys:
+        s = np.diff(y) / dt
+        scale = np.max(np.abs(s)) + 1e-300
+        keep[1:-1] |= np.abs(np.diff(s)) > 1e-9 * scale
+    return np.flatnonzero(keep)
+
+
+class SimulationResult:
+    """A simulated record.
+
+    Attributes
+    ----------
+    t : ndarray
+        Times [s] as given in the input table.
+    x : ndarray, shape (7, n)
+        States (SI).
+    u : ndarray, shape (2, n)
+        Inputs (f_s [Hz], T_l [N·m]).
+    y : dict
+        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`) as seen by the sensors
+        (``sensor_delay`` applied).
+    stats : dict
+        Solver statistics (right-hand-side and Jacobian calls, steps).
+    """
+
+    def __init__(self, params, t, x, u, y, stats):
+        self.params = params
+        self.t = t
+        self.x = x
+        self.u = u
+        self.y = y
+        self.stats = stats
+
+    def channels(self) -> dict:
+        """Data-file channels (rpm, MPa, L/min, N·m)."""
+        return {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The record in the data-file format (MODEL.md §5)."""
+        cols = {"time_s": self.t, "f_s_Hz": self.u[0], "T_l_Nm": self.u[1]}
+        cols.update(self.channels())
+        df = pd.DataFrame(cols)
+        df.attrs["params"] = self.params.name
+        df.attrs["solver"] = dict(self.stats)
+        return df
+
+    def plot(self, channels=("n_e_rpm", "n_T_rpm", "p_MPa", "T_sh_Nm"), *, measured=None):
+        """Figure with one axis per channel (optionally over a measured record)."""
+        from .plotting import plot_records
+
+        recs = {"simulation": self.to_dataframe()}
+        if measured is not None:
+            recs = {"measured": measured, **recs}
+        return plot_records(recs, channels)
+
+    def __repr__(self):
+        return (
+            f"<SimulationResult '{self.params.name}': {self.t.size} samples, "
+            f"{self.t[0]:g}..{self.t[-1]:g} s, {self.stats.get('nfev', '?')} RHS calls>"
+        )
+
+
+def _state_scale(x0, f_max, params):
+    w = 2 * math.pi * f_max / params.motor.pole_pairs
+    w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
+    sc = np.abs(np.asarray(x0, float))
+    floor = np.array([w, w * params.drive.i_d, 1e-2, w_out, w_out / params.reducer.ratio, 1e-2, 1e6])
+    return np.maximum(sc, floor)
+
+
+def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
+        method: str = "LSODA", jit: bool | None = None) -> SimulationResult:  # fmt: skip
+    """Simulate a record and return the full :class:`SimulationResult`.
+
+    Parameters
+    ----------
+    params : Params
+    inputs : DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (MODEL.md §5).
+    x0 : array_like, optional
+        Initial state (SI); default: the steady state of the first input sample.
+    rtol : float
+        Relative tolerance.
+    atol : float or array_like, optional
+        Absolute tolerance per state; default ``rtol`` times the state's scale.
+    method : str
+        ``"LSODA"`` (odeint, default) or a :func:`scipy.integrate.solve_ivp` method
+        (``"BDF"``, ``"Radau"``, ``"LSODA-ivp"`` for solve_ivp's LSODA, ``"RK45"``, …).
+    jit : bool, optional
+        Use the numba-compiled RHS when numba is installed (default: when available).
+
+    Raises
+    ------
+    DataError
+        For a malformed input table.
+    OperatingPointError
+        When the first sample has no steady state and no ``x0`` is given.
+    SimulationError
+        When the solver fails; the message names the time and the state.
+    """
+    from .steady import steady_state
+
+    t, f, T = data.input_arrays(inputs)
+    sig = InputSignal(t - t[0], f, T)
+    tr = t - t[0]
+    if x0 is None:
+        op = steady_state(params, float(f[0]), float(T[0]))
+        x0 = np.asarray(op.x, float)
+    else:
+        x0 = np.asarray(x0, float).ravel()
+        if x0.shape != (7,) or not np.all(np.isfinite(x0)):
+            from .errors import ParameterError
+
+            raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
+    bound = codegen.bind(params)
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = tr
+    if delay > 0:
+        t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None))
+    scale = _state_scale(x0, float(np.max(f)), params)
+    if atol is None:
+        atol = rtol * scale
+    rhs, jac = _functions(bound, jit)
+    if method == "LSODA":
+        X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
+    else:
+        X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
+    U_eval = sig.vector(t_eval)
+    Y = bound.outputs(t_eval, X, U_eval)
+    if delay > 0:
+        idx_now = np.searchsorted(t_eval, tr)
+        idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))
+        X = X[:, idx_now]
+        Y = Y[:, idx_del]
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    return SimulationResult(params, t, X, np.array([f, T]), y, stats)
+
+
+def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
+    """Simulate a record: data-file format in, data-file format out (MODEL.md §5).
+
+    Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.
+    """
+    return run(params, inputs, **kwargs).to_dataframe()
+
+
+def _functions(bound, jit):
+    """Scalar RHS ``f(t, x_list, u_list)`` and Jacobian of the bound model."""
+    f, J, p = bound.rhs, bound.jac_x, bound.p
+    return (lambda t, x, u: f(t, x, u, p)), (lambda t, x, u: J(t, x, u, p))
+
+
+def _fail(message, t_last, x_last):
+    state = {n: float(v) for n, v in zip(model.STATE_NAMES, x_last, strict=True)}
+    st = ", ".join(f"{k}={v:.6g}" for k, v in state.items())
+    raise SimulationError(f"solver failed at t = {t_last:.6g} s ({message}); state: {st}",
+                          t=float(t_last), state=state)  # fmt: skip
+
+
+def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
+    from scipy.integrate import odeint
+
+    def func(y, t):
+        return rhs(t, y.tolist(), sig(t))
+
+    def dfun(y, t):
+        return jac(t, y.tolist(), sig(t))
+
+    kinks = sig.kinks
+    kw = {}
+    if kinks.size and kinks.size < 20000:
+        kw["tcrit"] = kinks
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            X, info = odeint(func, x0, t_eval, Dfun=dfun, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    if info["message"] != "Integration successful." or not np.all(np.isfinite(X)):
+        reached = np.asarray(info["tcur"], float)
+        t_last = float(np.max(reached)) if reached.size else float(t_eval[0])
+        last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
+        while last > 0 and not np.all(np.isfinite(X[last])):
+            last -= 1
+        _fail(info["message"].strip(), t_last, X[last])
+    stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1])}  # fmt: skip
+    return X.T.copy(), stats
+
+
+def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
+    from scipy.integrate import solve_ivp
+
+    m = "LSODA" if method == "LSODA-ivp" else method
+
+    def fun(t, y):
+        return rhs(t, y.tolist(), sig(t))
+
+    def jfun(t, y):
+        return jac(t, y.tolist(), sig(t))
+
+    kw = {} if m in ("RK45", "RK23", "DOP853") else {"jac": jfun}
+    with np.errstate(all="ignore"):
+        try:
+            sol = solve_ivp(fun, (t_eval[0], t_eval[-1]), x0, method=m, t_eval=t_eval,
+                            rtol=rtol, atol=atol, **kw)  # fmt: skip
+        except ValueError as exc:
+            from .errors import ParameterError
+
+            raise ParameterError(f"solver method {method!r}: {exc}") from None
+    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        _fail(sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0)
+    stats = {"method": f"{m} (solve_ivp)", "nfev": int(sol.nfev), "njev": int(sol.njev),
+             "nsteps": int(sol.t.size)}  # fmt: skip
+    return sol.y, stats

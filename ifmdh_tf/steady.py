@@ -1,0 +1,388 @@
+"""Steady operating points, vectorised over f_s and T_l.
+
+At a steady state the kinematics give ω_p = i_d·ω_e and ω_T = ω_m/r and the
+pump and load balances fix the coupling twists, which leaves three equations in
+(ω_e, ω_m, P) (:func:`ifmdh_tf.model.steady_equations`).  They are solved by a
+vectorised Newton iteration with the analytic Jacobian, every point at once,
+with the e-motor slip held on the stable branch of Eq. (1) (|S| below the
+breakdown slip).  Points where Newton does not settle are re-solved one by one
+by bracketing on the e-motor speed; a load the motor cannot carry is reported
+with the breakdown torque.  Effects that depend on time are taken at t = 0.
+
+Examples
+--------
+>>> import ifmdh_tf
+>>> op = ifmdh_tf.steady_state(ifmdh_tf.presets.paper(), 27.74, 100.0)
+>>> round(op["p_MPa"], 1) > 0
+True
+>>> sorted(op)[:3]
+['T_e_Nm', 'T_sh_Nm', 'n_T_rpm']
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from . import codegen, model, motor
+from .errors import OperatingPointError
+
+__all__ = ["steady_state", "OperatingPoint"]
+
+
+class OperatingPoint(Mapping):
+    """Steady operating point(s): a mapping from data-file channel names to values.
+
+    Scalar requests give floats, array requests arrays of the broadcast shape
+    (NaN where no steady state exists, with the reason in :attr:`reason`).
+
+    Attributes
+    ----------
+    f_s, T_l : float or ndarray
+        Inputs [Hz], [N·m].
+    x : ndarray, shape (7, ...)
+        States (SI, :data:`~ifmdh_tf.model.STATE_NAMES` order).
+    u : ndarray, shape (2, ...)
+        Inputs (f_s, T_l).
+    si : dict
+        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`).
+    reason : str or ndarray of str
+        Empty where the point is valid, else why there is no steady state.
+    breakdown_torque : float or ndarray
+        E-motor breakdown torque at f_s [N·m].
+    """
+
+    def __init__(self, params, f_s, T_l, x, si, reason, breakdown_torque, shape):
+        self.params = params
+        self._shape = shape
+
+        def sq(a):
+            return a.reshape(shape) if shape else a.reshape(()).item()
+
+        self.f_s = sq(np.asarray(f_s, float))
+        self.T_l = sq(np.asarray(T_l, float))
+        self.x = x.reshape((7,) + shape)
+        self.u = np.stack([np.ravel(f_s), np.ravel(T_l)]).astype(float).reshape((2,) + shape)
+        self.si = {k: sq(v) for k, v in si.items()}
+        self.reason = reason.reshape(shape) if shape else str(reason.reshape(()).item())
+        self.breakdown_torque = sq(np.asarray(breakdown_torque, float))
+        self._channels = {ch: sq(si[name] * factor) for ch, (name, factor) in model.CHANNELS.items()}
+
+    # Mapping protocol -------------------------------------------------------------------
+    def __getitem__(self, key):
+        return self._channels[key]
+
+    def __iter__(self):
+        return iter(self._channels)
+
+    def __len__(self):
+        return len(self._channels)
+
+    @property
+    def ok(self):
+        """True where a steady state exists."""
+        return self.reason == ""
+
+    @property
+    def states(self) -> dict:
+        """SI states keyed by name."""
+        return {n: (self.x[i] if self._shape else float(self.x[i])) for i, n in enumerate(model.STATE_NAMES)}
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict keyed by the data-file output names (scalar points only)."""
+        if self._shape:
+            return {k: np.asarray(v).tolist() for k, v in self._channels.items()}
+        return {k: float(v) for k, v in self._channels.items()}
+
+    def to_dataframe(self):
+        """A pandas DataFrame: one row per point, inputs, channels and reason."""
+        import pandas as pd
+
+        cols = {"f_s_Hz": np.ravel(self.f_s), "T_l_Nm": np.ravel(self.T_l)}
+        cols.update({k: np.ravel(v) for k, v in self._channels.items()})
+        cols["reason"] = np.ravel(self.reason)
+        return pd.DataFrame(cols)
+
+    def __repr__(self):
+        if self._shape:
+            bad = int(np.sum(self.reason != ""))
+            return f"<OperatingPoint {self._shape} points, {bad} without steady state>"
+        vals = ", ".join(f"{k}={v:.6g}" for k, v in self._channels.items())
+        return f"<OperatingPoint f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m: {vals}>"
+
+
+def _solve3(J, R):
+    """Solve J·d = R for stacks of 3×3 systems (Cramer's rule, vectorised)."""
+    a, b, c = J[0]
+    d, e, f = J[1]
+    g, h, i = J[2]
+    r0, r1, r2 = R
+    A = e * i - f * h
+    B = f * g - d * i
+    C = d * h - e * g
+    det = a * A + b * B + c * C
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x0 = (r0 * A + b * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
+        x1 = (a * (r1 * i - f * r2) + r0 * B + c * (d * r2 - r1 * g)) / det
+        x2 = (a * (e * r2 - r1 * h) + b * (r1 * g - d * r2) + r0 * C) / det
+    return np.array([x0, x1, x2])
+
+
+def _as_jac(J, n):
+    return [[np.broadcast_to(np.asarray(v, float), (n,)) for v in row] for row in J]
+
+
+def _as_vec(R, n):
+    return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in R])
+
+
+def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> OperatingPoint:
+    """Stable steady operating point(s) of the plant.
+
+    Parameters
+    ----------
+    params : Params
+    f_s : float or array_like
+        Supply frequency [Hz], > 0.
+    T_l : float or array_like
+        Load torque [N·m]; broadcast against ``f_s``.
+    check_stability : bool, optional
+        Check that the linearisation's poles are in the left half-plane
+        (default: True for a scalar request, False for arrays).
+
+    Returns
+    -------
+    OperatingPoint
+
+    Raises
+    ------
+    OperatingPointError
+        For a scalar request without a stable steady state (e.g. a load beyond the
+        breakdown torque; the message gives the breakdown torque).  Array requests
+        never raise for individual points: they are NaN with a reason.
+    """
+    f_arr, T_arr = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T_l, float))
+    shape = f_arr.shape
+    f = f_arr.ravel().copy()
+    T = T_arr.ravel().copy()
+    n = f.size
+    bound = codegen.bind(params)
+    res_fn, jac_fn, states_fn = bound.steady
+    p = bound.p
+    reason = np.full(n, "", dtype=object)
+    bad_f = ~(np.isfinite(f) & (f > 0))
+    reason[bad_f] = "f_s must be a positive, finite frequency"
+    bad_T = ~np.isfinite(T)
+    reason[bad_T & ~bad_f] = "T_l must be finite"
+    f_safe = np.where(bad_f, 1.0, f)
+    T_safe = np.where(bad_T, 0.0, T)
+
+    mp, pp, hp = params.motor, params.pump, params.hydraulic_motor
+    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    w_sync = 2 * math.pi * f_safe / mp.pole_pairs
+    s_max, t_max = motor.breakdown(params, f_safe)
+    s_lim = 0.999999 * s_max
+
+    # initial guess from the lossless chain and the small-slip motor slope
+    U = mp.U_boost + (mp.U_rated - mp.U_boost) * f_safe / mp.f_rated
+    k_slip = mp.phases * mp.pole_pairs * U**2 / (2 * math.pi * f_safe * mp.R_r)
+    w_m0 = i_d * w_sync * pp.D_p / hp.D_m
+    P0 = (T_safe / (r * eta) + (hp.B_m + params.load.B_T / (r * r * eta)) * w_m0) / hp.D_m
+    T_dem = i_d * (pp.D_p * P0 + pp.B_p * i_d * w_sync) + mp.B_e * w_sync
+    s0 = np.clip(T_dem / k_slip, -0.5 * s_max, 0.5 * s_max)
+    w_e = w_sync * (1 - s0)
+    leak = (pp.C_pp + hp.C_pm) * P0
+    w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - leak) / (hp.D_m + hp.C_wm)
+    P = P0
+    u = [f_safe, T_safe]
+
+    active = reason == ""
+    converged = np.zeros(n, bool)
+    scale = np.array([w_sync, w_sync * i_d * pp.D_p / hp.D_m + 1.0, np.abs(P0) + 1e5])
+    for _ in range(60):
+        z = [w_e, w_m, P]
+        R = _as_vec(res_fn(z, u, p), n)
+        J = _as_jac(jac_fn(z, u, p), n)
+        d = _solve3(J, R)
+        step = np.where(np.isfinite(d), d, 0.0)
+        # keep the slip on the stable branch: a step that would leave it goes half-way
+        # to the limit instead
+        w_e_new = w_e - step[0]
+        lo, hi = w_sync * (1 - s_lim), w_sync * (1 + s_lim)
+        limit = np.where(w_e_new < lo, lo, np.where(w_e_new > hi, hi, np.nan))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where(np.isnan(limit), 1.0, 0.5 * (w_e - limit) / step[0])
+        frac = np.clip(np.nan_to_num(frac, nan=0.0), 0.0, 1.0)
+        w_e = w_e - frac * step[0]
+        w_m = w_m - frac * step[1]
+        P = P - frac * step[2]
+        rel = np.abs(step * frac) / scale
+        converged = (frac == 1.0) & np.all(rel < 1e-13, axis=0) & np.all(np.isfinite(d), axis=0)
+        if np.all(converged | ~active):
+            break
+    # final residual check (relative to the torque/flow scales)
+    R = _as_vec(res_fn([w_e, w_m, P], u, p), n)
+    ok = converged & active & np.all(np.isfinite(R), axis=0)
+    todo = np.flatnonzero(active & ~ok)
+    if todo.size:
+        # bracket test on the stable branch, vectorised: the e-motor balance at the breakdown
+        # speed (and at the generating limit) with the hydraulic part in balance
+        lo = w_sync[todo] * (1 - s_lim[todo])
+        hi = w_sync[todo] * (1 + s_lim[todo])
+        ut = [f_safe[todo], T_safe[todo]]
+        g_lo, _ = _inner_vec(bound, lo, ut)
+        g_hi, _ = _inner_vec(bound, hi, ut)
+        over = g_lo < 0
+        gen = ~over & (g_hi > 0)
+        for k, d in zip(todo[over], t_max[todo][over] - mp.J_e * g_lo[over], strict=True):
+            reason[k] = (
+                f"the load needs {d:.4g} N·m at the e-motor, more than its breakdown torque "
+                f"{t_max[k]:.4g} N·m at {f_safe[k]:g} Hz"
+            )
+        for k in todo[gen]:
+            reason[k] = (
+                "the overhauling load drives the e-motor beyond its generating breakdown "
+                f"torque at {f_safe[k]:g} Hz"
+            )
+        for k in todo[~over & ~gen]:
+            sol, why = _solve_point(bound, float(f_safe[k]), float(T_safe[k]), float(s_max[k]),
+                                    float(t_max[k]))  # fmt: skip
+            if sol is None:
+                reason[k] = why
+            else:
+                w_e[k], w_m[k], P[k] = sol
+    valid = reason == ""
+    x = np.array(
+        [np.broadcast_to(np.asarray(v, float), (n,)) for v in states_fn([w_e, w_m, P], u, p)]
+    )
+    x[:, ~valid] = np.nan
+    si_arr = bound.outputs(0.0, x, [f_safe, T_safe])
+    si_arr[:, ~valid] = np.nan
+    si = {name: si_arr[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    t_max = np.where(bad_f, np.nan, t_max)
+    op = OperatingPoint(params, f_arr, T_arr, x, si, reason.astype(str), t_max, shape)
+
+    scalar = shape == ()
+    if scalar and op.reason:
+        raise OperatingPointError(
+            f"no steady state at f_s = {f.item():g} Hz, T_l = {T.item():g} N·m: {op.reason}",
+            f_s=f.item(), T_l=T.item(), breakdown_torque=float(t_max[0]),
+        )  # fmt: skip
+    if check_stability is None:
+        check_stability = scalar
+    if check_stability:
+        from .linearization import poles_at
+
+        for k in np.flatnonzero(valid):
+            eig = poles_at(bound, x[:, k], [f_safe[k], T_safe[k]])
+            if np.max(eig.real) > 1e-9 * max(1.0, np.max(np.abs(eig))):
+                why = f"the steady state is dynamically unstable (pole {eig[np.argmax(eig.real)]:.4g})"
+                if scalar:
+                    raise OperatingPointError(
+                        f"f_s = {f.item():g} Hz, T_l = {T.item():g} N·m: {why}",
+                        f_s=f.item(), T_l=T.item(), breakdown_torque=float(t_max[0]),
+                    )  # fmt: skip
+                op.reason.reshape(-1)[k] = why
+    return op
+
+
+def _inner_vec(bound, w_e, u):
+    """Solve the motor and line balances for (ω_m, P) at fixed ω_e (vectorised Newton).
+
+    Returns the e-motor balance residual there (rad/s², NaN where the inner solve
+    fails) and the e-motor torque the hydraulic side demands.
+    """
+    res_fn, jac_fn, _ = bound.steady
+    p = bound.p
+    params = bound.params
+    pp, hp = params.pump, params.hydraulic_motor
+    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    n = w_e.size
+    P = (u[1] / (r * eta)) / hp.D_m
+    w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - (pp.C_pp + hp.C_pm) * P) / (hp.D_m + hp.C_wm)
+    ok = np.zeros(n, bool)
+    for _ in range(60):
+        z = [w_e, w_m, P]
+        R = _as_vec(res_fn(z, u, p), n)
+        J = _as_jac(jac_fn(z, u, p), n)
+        a, b, c, d = J[1][1], J[1][2], J[2][1], J[2][2]
+        det = a * d - b * c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dw = (d * R[1] - b * R[2]) / det
+            dP = (a * R[2] - c * R[1]) / det
+        w_m, P = w_m - dw, P - dP
+        ok = (np.abs(dw) < 1e-12 * (np.abs(w_m) + 1)) & (np.abs(dP) < 1e-12 * (np.abs(P) + 1e5))
+        if np.all(ok):
+            break
+    R = _as_vec(res_fn([w_e, w_m, P], u, p), n)
+    g = np.where(ok, R[0], np.nan)
+    return g, None
+
+
+def _solve_point(bound, f, T, s_max, t_max):
+    """Robust scalar solve: bracket the e-motor speed on the stable branch.
+
+    For a given ω_e the hydraulic-motor balance and the line's flow balance are
+    solved for (ω_m, P) by Newton; the e-motor balance is then a scalar function
+    of ω_e, monotone on the stable branch, bracketed by brentq.
+    """
+    from scipy.optimize import brentq
+
+    res_fn, jac_fn, _ = bound.steady
+    p = bound.p
+    params = bound.params
+    mp = params.motor
+    w_sync = 2 * math.pi * f / mp.pole_pairs
+    u = [np.array([f]), np.array([T])]
+    state = {"w_m": None, "P": None}
+
+    def inner(w_e):
+        pp, hp = params.pump, params.hydraulic_motor
+        i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+        if state["w_m"] is None:
+            P = (T / (r * eta)) / hp.D_m
+            w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - (pp.C_pp + hp.C_pm) * P) / (hp.D_m + hp.C_wm)
+        else:
+            w_m, P = state["w_m"], state["P"]
+        for _ in range(100):
+            z = [np.array([w_e]), np.array([w_m]), np.array([P])]
+            R = _as_vec(res_fn(z, u, p), 1)[:, 0]
+            J = np.array(_as_jac(jac_fn(z, u, p), 1))[:, :, 0]
+            sub = J[1:, 1:]
+            try:
+                d = np.linalg.solve(sub, R[1:])
+            except np.linalg.LinAlgError:
+                return None
+            w_m, P = w_m - d[0], P - d[1]
+            if abs(d[0]) < 1e-13 * (abs(w_m) + 1) and abs(d[1]) < 1e-13 * (abs(P) + 1e5):
+                break
+        else:
+            return None
+        state["w_m"], state["P"] = w_m, P
+        z = [np.array([w_e]), np.array([w_m]), np.array([P])]
+        return float(_as_vec(res_fn(z, u, p), 1)[0, 0])
+
+    lo = w_sync * (1 - 0.999999 * s_max)
+    hi = w_sync * (1 + 0.999999 * s_max)
+    g_lo, g_hi = inner(lo), inner(hi)
+    if g_lo is None or g_hi is None:
+        return None, "the hydraulic part has no steady state for this load"
+    if g_lo < 0:
+        demand = t_max - mp.J_e * g_lo
+        return None, (
+            f"the load needs {demand:.4g} N·m at the e-motor, more than its breakdown torque "
+            f"{t_max:.4g} N·m at {f:g} Hz"
+        )
+    if g_hi > 0:
+        return None, (
+            f"the overhauling load drives the e-motor beyond its generating breakdown torque "
+            f"at {f:g} Hz"
+        )
+    try:
+        w_e = brentq(lambda w: inner(w), lo, hi, xtol=1e-14 * w_sync, rtol=4e-16, maxiter=400)
+    except (ValueError, RuntimeError) as exc:  # pragma: no cover - brentq on a valid bracket
+        return None, f"steady-state search failed ({exc})"
+    inner(w_e)
+    return (w_e, state["w_m"], state["P"]), ""
