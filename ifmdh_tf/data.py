@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+import csv
 import re
 from pathlib import Path
 
@@ -118,6 +119,12 @@ def read_csv(path: str | Path, *, need_time: bool = True, need_inputs: bool = Fa
     if not p.is_file():
         raise DataError(f"data file '{p}' not found")
     try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            header = next(csv.reader(fh), [])
+        names = [h.strip() for h in header]
+        dup = sorted({h for h in names if names.count(h) > 1})
+        if dup:
+            raise DataError(f"{p}: column '{dup[0]}' appears twice")
         df = pd.read_csv(p, comment=None, skipinitialspace=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

@@ -67,7 +67,7 @@ def _validate_fields(obj, section: str) -> None:
         if rule is None:
             continue
         value = getattr(obj, f.name)
-        key = f"{section}.{f.name}"
+        key = f"{section}.{getattr(obj, '_keys', {}).get(f.name, f.name)}"
         if rule == "positive_int":
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f"parameter '{key}' = {value!r} must be a positive integer")
@@ -293,10 +293,12 @@ class LoadParams(_Section):
 
 class _PumpCoupling(CouplingParams):
     _section = "coupling_pump"
+    _keys = {"K": "K_p"}
 
 
 class _LoadCoupling(CouplingParams):
     _section = "coupling_load"
+    _keys = {"K": "K_m"}
 
 
 # TOML section -> (dataclass, {toml key: field name})

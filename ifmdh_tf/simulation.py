@@ -210,10 +210,13 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     if atol is None:
         atol = rtol * scale
     rhs, jac = _functions(bound, jit)
-    if method == "LSODA":
-        X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
-    else:
-        X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
+    try:
+        if method == "LSODA":
+            X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
+        else:
+            X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
+    except _NotFinite as exc:
+        _fail(exc.why, exc.t, exc.x)
     U_eval = sig.vector(t_eval)
     Y = bound.outputs(t_eval, X, U_eval)
     if delay > 0:
@@ -233,10 +236,30 @@ def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
     return run(params, inputs, **kwargs).to_dataframe()
 
 
+class _NotFinite(Exception):
+    """Raised from inside the solver callback when the model cannot be evaluated."""
+
+    def __init__(self, t, x, why):
+        super().__init__(why)
+        self.t, self.x, self.why = t, x, why
+
+
+def _guard(fn):
+    """Wrap a generated scalar function: math errors become a clean solver failure."""
+
+    def guarded(t, x, u):
+        try:
+            return fn(t, x, u)
+        except (OverflowError, ZeroDivisionError, ValueError) as exc:
+            raise _NotFinite(t, x, f"the model is not finite here: {exc}") from None
+
+    return guarded
+
+
 def _functions(bound, jit):
     """Scalar RHS ``f(t, x_list, u_list)`` and Jacobian of the bound model."""
     f, J, p = bound.rhs, bound.jac_x, bound.p
-    return (lambda t, x, u: f(t, x, u, p)), (lambda t, x, u: J(t, x, u, p))
+    return _guard(lambda t, x, u: f(t, x, u, p)), _guard(lambda t, x, u: J(t, x, u, p))
 
 
 def _fail(message, t_last, x_last):

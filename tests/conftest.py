@@ -27,3 +27,17 @@ def e_motor1():
 @pytest.fixture(scope="session")
 def e_motor2():
     return ifmdh_tf.presets.e_motor2()
+
+
+#: a clearly visible size of every catalogue effect (used by the core tests)
+EFFECT_EXAMPLES = {
+    "coulomb_friction_pump": {"T_c": 4.0, "omega_s": 2.0},
+    "coulomb_friction_motor": {"T_c": 4.0},
+    "turbulent_leakage": {"k": 5e-9},
+    "leakage_drift": {"rate": 0.05},
+    "displacement_loss": {"k": 2e-9},
+    "air_compliance": {"ratio": 2.0, "P_air": 2e6},
+    "rotor_heating": {"gain": 0.3, "tau": 5.0},
+    "line_pressure_drop": {"k": 2e12},
+    "sensor_delay": {"delay": 0.02},
+}

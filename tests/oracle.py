@@ -1,0 +1,95 @@
+"""An independent, hand-written implementation of MODEL.md §2 and §7.
+
+Typed straight from the contract, on purpose: it is the test oracle the generated
+code is checked against (the package itself never retypes an equation).
+"""
+
+import math
+
+import numpy as np
+
+
+def _eff(params, name, key, default=0.0):
+    e = params.effect(name)
+    return default if e is None else e[key]
+
+
+def motor_torque(params, f_s, w_e, t=0.0):
+    m = params.motor
+    U = m.U_boost + (m.U_rated - m.U_boost) * f_s / m.f_rated
+    X = (m.X_ls + m.X_lr) * f_s / m.f_rated
+    w_sync = 2 * math.pi * f_s / m.pole_pairs
+    S = (w_sync - w_e) / w_sync
+    gain = _eff(params, "rotor_heating", "gain")
+    tau = _eff(params, "rotor_heating", "tau", 1.0)
+    R_r = m.R_r * (1 + gain * (1 - math.exp(-t / tau)))
+    if S == 0:
+        return 0.0
+    return m.phases * m.pole_pairs * U**2 * (R_r / S) / (
+        2 * math.pi * f_s * ((m.R_s + R_r / S) ** 2 + X**2)
+    )
+
+
+def correction(cmap, w, P):
+    if cmap is None:
+        return 0.0
+    s = np.clip(w, cmap.speeds[0], cmap.speeds[-1])
+    p = np.clip(P, cmap.pressures[0], cmap.pressures[-1])
+    from scipy.interpolate import RegularGridInterpolator
+
+    if cmap.speeds.size == 1 or cmap.pressures.size == 1:
+        raise NotImplementedError
+    return float(RegularGridInterpolator((cmap.speeds, cmap.pressures), cmap.values)((s, p)))
+
+
+def flows(params, x, t=0.0):
+    w_e, w_p, th1, w_m, w_T, th2, P = x
+    pp, hp = params.pump, params.hydraulic_motor
+    drift = 1 + _eff(params, "leakage_drift", "rate") * t
+    G1 = pp.z_p * pp.V_dead * (1 - math.exp((pp.P_0 - P) / pp.E_oil)) / (2 * math.pi)
+    D_flow = pp.D_p * (1 - _eff(params, "displacement_loss", "k") * P)
+    Q_p = (D_flow - G1 - pp.C_wp) * w_p - pp.C_pp * drift * P - correction(pp.correction, w_p, P)
+    Q_m = (hp.D_m + hp.C_wm) * w_m + hp.C_pm * drift * P + correction(hp.correction, w_m, P)
+    return Q_p, Q_m
+
+
+def rhs(params, t, x, u):
+    w_e, w_p, th1, w_m, w_T, th2, P = x
+    f_s, T_l = u
+    mp, pp, hp, ld = params.motor, params.pump, params.hydraulic_motor, params.load
+    K_p, K_m = params.coupling_pump.K, params.coupling_load.K
+    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    Q_p, Q_m = flows(params, x, t)
+    k_line = _eff(params, "line_pressure_drop", "k")
+    P_pump = P + k_line * Q_p * abs(Q_p)
+    Tcp = _eff(params, "coulomb_friction_pump", "T_c")
+    wsp = _eff(params, "coulomb_friction_pump", "omega_s", 1.0)
+    Tcm = _eff(params, "coulomb_friction_motor", "T_c")
+    wsm = _eff(params, "coulomb_friction_motor", "omega_s", 1.0)
+    k_turb = _eff(params, "turbulent_leakage", "k")
+    ratio = _eff(params, "air_compliance", "ratio")
+    P_air = _eff(params, "air_compliance", "P_air", 1.0)
+    G2 = params.line.V / params.line.E_eff * (1 + ratio * math.exp(-max(P, 0.0) / P_air))
+    T_e = motor_torque(params, f_s, w_e, t)
+    return np.array(
+        [
+            (T_e - mp.B_e * w_e - i_d * K_p * th1) / mp.J_e,
+            (K_p * th1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)) / pp.J_p,
+            i_d * w_e - w_p,
+            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm)) / hp.J_m,
+            (K_m * th2 - ld.B_T * w_T - T_l) / ld.J_T,
+            w_m / r - w_T,
+            (Q_p - Q_m - k_turb * math.copysign(math.sqrt(abs(P)), P)) / G2,
+        ]
+    )
+
+
+def outputs(params, t, x, u):
+    """SI outputs in ifmdh_tf.model.OUTPUT_NAMES order."""
+    w_e, w_p, th1, w_m, w_T, th2, P = x
+    Q_p, Q_m = flows(params, x, t)
+    P_read = P + _eff(params, "line_pressure_drop", "k") * Q_p * abs(Q_p)
+    return np.array(
+        [w_e, w_p, w_m, w_T, P_read, motor_torque(params, u[0], w_e, t), Q_p, Q_m,
+         params.coupling_pump.K * th1]
+    )  # fmt: skip

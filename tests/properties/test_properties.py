@@ -1,0 +1,57 @@
+"""Hypothesis properties across realisations (xarray-style properties/ folder)."""
+
+import control as ct
+import numpy as np
+import pandas as pd
+from hypothesis import given
+from hypothesis import strategies as st
+
+import ifmdh_tf
+
+PAPER = ifmdh_tf.presets.paper()
+freqs = st.floats(min_value=12.0, max_value=55.0)
+loads = st.floats(min_value=0.0, max_value=200.0)
+
+
+@given(freqs, loads, st.floats(-0.3, 0.3), st.floats(-40.0, 40.0))
+def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
+    """Steady state of the simulation equals steady_state (after a step of both inputs)."""
+    f2, T2 = f * (1 + df_rel), max(T + dT, 0.0)
+    t = np.linspace(0, 25, 251)
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": np.where(t < 1, f, f2), "T_l_Nm": np.where(t < 1, T, T2)})
+    rec.loc[1:, ["f_s_Hz", "T_l_Nm"]] = [f2, T2]
+    res = ifmdh_tf.simulation.run(PAPER, rec, rtol=1e-9)
+    op = ifmdh_tf.steady_state(PAPER, f2, T2)
+    np.testing.assert_allclose(res.x[:, -1], op.x, rtol=1e-5, atol=1e-7)
+
+
+@given(freqs, loads)
+def test_dc_gain_is_static_slope(f, T):
+    lin = ifmdh_tf.linearize(PAPER, f, T)
+    h = 1e-3
+    slope = (ifmdh_tf.steady_state(PAPER, f, T + h).si["omega_T"]
+             - ifmdh_tf.steady_state(PAPER, f, T - h).si["omega_T"]) / (2 * h)  # fmt: skip
+    assert abs(float(ct.dcgain(lin["omega_T", "T_l"])) / slope - 1) < 1e-6
+
+
+DIAG = ifmdh_tf.block_diagram(PAPER)
+
+
+@given(freqs, loads)
+def test_h_form_equals_plant_transfer_function(f, T):
+    x, u = ifmdh_tf.diagram_state(PAPER, f, T, DIAG)
+    a = ct.linearize(DIAG, x, u)["omega_T", "T_l"]
+    b = ifmdh_tf.linearize(PAPER, f, T)["omega_T", "T_l"]
+    w = np.logspace(-1, 3, 60)
+    ga, gb = a(1j * w), b(1j * w)
+    assert np.max(np.abs(ga - gb) / np.abs(gb)) < 1e-8
+
+
+@given(st.lists(freqs, min_size=1, max_size=6), st.lists(loads, min_size=1, max_size=6))
+def test_vectorised_steady_state_matches_scalar(fs, Ts):
+    f = np.array(fs)[:, None]
+    T = np.array(Ts)[None, :]
+    ops = ifmdh_tf.steady_state(PAPER, f, T)
+    i, j = len(fs) - 1, len(Ts) - 1
+    one = ifmdh_tf.steady_state(PAPER, fs[i], Ts[j])
+    assert abs(ops["n_T_rpm"][i, j] - one["n_T_rpm"]) < 1e-9 * one["n_T_rpm"]

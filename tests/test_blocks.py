@@ -1,0 +1,74 @@
+"""H11 … H53: derived by sympy from the model equal the paper's printed Eqs. (15)–(19)."""
+
+import control as ct
+import numpy as np
+import pytest
+import sympy as sp
+
+from ifmdh_tf import blocks
+
+s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T, G_1, G_2, C_wp, C_pp, C_wm, C_pm = (
+    sp.symbols("s J_e B_e K_p J_p B_p D_p J_m B_m K_m D_m J_T B_T G_1 G_2 C_wp C_pp C_wm C_pm")
+)
+#: the paper's Eqs. (15)-(19) as printed (typed here as the reference)
+PRINTED = {
+    "H11": K_p / (J_e * s**2 + B_e * s + K_p),
+    "H12": s / (J_e * s**2 + B_e * s + K_p),
+    "H21": K_p / (J_p * s**2 + B_p * s + K_p),
+    "H22": D_p * s / (J_p * s**2 + B_p * s + K_p),
+    "H31": K_m / (J_m * s**2 + B_m * s + K_m),
+    "H32": D_m * s / (J_m * s**2 + B_m * s + K_m),
+    "H41": K_m / (J_T * s**2 + B_T * s + K_m),
+    "H42": s / (J_T * s**2 + B_T * s + K_m),
+    "H51": (D_p - G_1 - C_wp) / (G_2 * s + C_pm + C_pp),
+    "H52": (D_m + C_wm) / (G_2 * s + C_pm + C_pp),
+    "H53": 1 / (G_2 * s**2 + (C_pm + C_pp) * s),
+}
+
+
+@pytest.mark.parametrize("name", blocks.BLOCK_NAMES)
+def test_derived_equals_printed(name):
+    H = blocks.transfer_functions()
+    assert sp.simplify(H[name] - PRINTED[name]) == 0
+
+
+def test_public_symbols_are_plain():
+    H = blocks.transfer_functions()
+    allowed = set(blocks.PUBLIC_SYMBOLS)
+    for expr in H.values():
+        for sym in expr.free_symbols:
+            assert sym.name in allowed
+            assert sym == sp.Symbol(sym.name)  # no assumptions: users can substitute by name
+
+
+def test_general_blocks_reduce_and_have_the_gear_dc_gains():
+    G = blocks.transfer_functions(general=True)
+    i_d, r, eta = sp.symbols("i_d r eta")
+    assert sp.simplify(G["H11"].subs(s, 0) - 1 / i_d) == 0
+    assert sp.simplify(G["H21"].subs(s, 0) - i_d) == 0
+    assert sp.simplify(G["H31"].subs(s, 0) - r) == 0
+    assert sp.simplify(G["H41"].subs(s, 0) - 1 / r) == 0
+    for k in blocks.BLOCK_NAMES:
+        assert sp.simplify(G[k].subs({i_d: 1, r: 1, eta: 1}) - PRINTED[k]) == 0
+
+
+def test_laplace_equations_are_eqs_10_to_14():
+    eq = blocks.laplace_equations()
+    assert set(eq) == {"10", "11", "12", "13", "14"}
+    w_e, w_p = sp.Symbol("omega_e"), sp.Symbol("omega_p")
+    e10 = eq["10"].rhs.xreplace({x: sp.Symbol(x.name) for x in eq["10"].rhs.free_symbols})
+    i_d = sp.Symbol("i_d")
+    printed10 = J_e * w_e * s + B_e * w_e + K_p * (i_d * w_e - w_p) * i_d / s
+    assert sp.simplify(e10 - printed10) == 0
+
+
+def test_numeric_transfer_function(paper):
+    for name in ("H11", "H21", "H31", "H41"):
+        assert float(ct.dcgain(blocks.transfer_function(name, paper))) == pytest.approx(1.0)
+    H51 = blocks.transfer_function("H51", paper, P=2e7)
+    C = paper.pump.C_pp + paper.hydraulic_motor.C_pm
+    pp = paper.pump
+    G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - 2e7) / pp.E_oil)) / (2 * np.pi)
+    assert float(ct.dcgain(H51)) == pytest.approx((pp.D_p - G1 - pp.C_wp) / C, rel=1e-12)
+    with pytest.raises(Exception, match="unknown block"):
+        blocks.transfer_function("H99", paper)

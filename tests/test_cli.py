@@ -1,0 +1,79 @@
+"""The ifmdh command line: MODEL.md §8 formats, one-line errors with exit code 2."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ifmdh_tf import cli, data
+
+
+def _run(args, capsys):
+    code = cli.main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_steady_json(capsys, paper):
+    code, out, err = _run(["steady", "--params", "paper", "--f-s", "27.74", "--T-l", "200", "--json"], capsys)
+    assert code == 0
+    d = json.loads(out)
+    assert list(d) == list(data.OUTPUT_COLUMNS)
+    import ifmdh_tf
+
+    assert d["n_T_rpm"] == pytest.approx(ifmdh_tf.steady_state(paper, 27.74, 200.0)["n_T_rpm"])
+
+
+def test_steady_text(capsys):
+    code, out, _ = _run(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"], capsys)
+    assert code == 0 and "n_T_rpm" in out
+
+
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (["steady", "--params", "paper", "--f-s", "27.74", "--T-l", "5000"], "breakdown torque"),
+        (["steady", "--params", "missing.toml", "--f-s", "27.74", "--T-l", "5"], "not found"),
+        (["steady", "--params", "paper", "--f-s", "-3", "--T-l", "5"], "positive"),
+        (["simulate", "--params", "paper", "--inputs", "nope.csv", "--out", "x.csv"], "not found"),
+    ],
+)
+def test_user_errors_are_one_line_exit_2(capsys, args, match):
+    code, out, err = _run(args, capsys)
+    assert code == 2
+    assert err.count("\n") == 1 and match in err
+    assert "Traceback" not in err
+
+
+def test_usage_errors_are_one_line_exit_2():
+    r = subprocess.run([sys.executable, "-m", "ifmdh_tf.cli", "steady", "--params", "paper",
+                        "--f-s", "abc", "--T-l", "3"], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "expected a number" in r.stderr
+
+
+def test_simulate_roundtrip(tmp_path, capsys):
+    t = np.linspace(0, 1, 51)
+    inp = tmp_path / "in.csv"
+    pd.DataFrame({"time_s": t, "f_s_Hz": 25 + 5 * t, "T_l_Nm": 70.0}).to_csv(inp, index=False)
+    out = tmp_path / "out.csv"
+    code, _, _ = _run(["simulate", "--params", "paper", "--inputs", str(inp), "--out", str(out)], capsys)
+    assert code == 0
+    df = data.read_csv(out, need_inputs=True)
+    assert len(df) == 51 and set(data.OUTPUT_COLUMNS) <= set(df.columns)
+    # a simulation is a valid input file for the next simulation
+    code, _, _ = _run(["simulate", "--params", "paper", "--inputs", str(out), "--out", str(out)], capsys)
+    assert code == 0
+
+
+def test_params_file_accepted(tmp_path, capsys, paper):
+    import ifmdh_tf
+
+    f = ifmdh_tf.save_params(paper.replace({"reducer.ratio": 2.0}), tmp_path / "r2.toml")
+    code, out, _ = _run(["steady", "--params", str(f), "--f-s", "30", "--T-l", "50", "--json"], capsys)
+    assert code == 0
+    assert json.loads(out)["n_T_rpm"] == pytest.approx(
+        ifmdh_tf.steady_state(paper.replace({"reducer.ratio": 2.0}), 30.0, 50.0)["n_T_rpm"])

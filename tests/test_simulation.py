@@ -1,0 +1,146 @@
+"""Simulation: against an independent RHS, against other solvers, invariants and errors."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import EFFECT_EXAMPLES
+from scipy.integrate import solve_ivp
+
+import ifmdh_tf
+import oracle
+from ifmdh_tf.errors import DataError, ParameterError, SimulationError
+from ifmdh_tf.simulation import InputSignal, run
+
+
+def _record(T_end=4.0, n=801, f=(20.0, 30.0), T=(60.0, 140.0)):
+    t = np.linspace(0.0, T_end, n)
+    return pd.DataFrame({
+        "time_s": t,
+        "f_s_Hz": np.interp(t, [0, 0.5, 2.5, T_end], [f[0], f[0], f[1], f[1]]),
+        "T_l_Nm": np.interp(t, [0, 1.5, 3.0, T_end], [T[0], T[0], T[1], T[1]]),
+    })  # fmt: skip
+
+
+def _oracle_run(p, rec, rtol=1e-10):
+    t = rec["time_s"].to_numpy()
+    sig = InputSignal(t - t[0], rec["f_s_Hz"].to_numpy(), rec["T_l_Nm"].to_numpy())
+    op = ifmdh_tf.steady_state(p, float(rec["f_s_Hz"][0]), float(rec["T_l_Nm"][0]))
+    sol = solve_ivp(lambda tt, x: oracle.rhs(p, tt, x, sig(tt)), (0, t[-1] - t[0]), op.x,
+                    method="Radau", t_eval=t - t[0], rtol=rtol, atol=rtol * np.maximum(np.abs(op.x), 1e-2))  # fmt: skip
+    assert sol.success
+    return sol.y
+
+
+@pytest.mark.parametrize("effect", [None, "coulomb_friction_motor", "rotor_heating", "line_pressure_drop"])
+def test_against_the_independent_rhs(paper, effect):
+    p = paper if effect is None else paper.with_effect(effect, **EFFECT_EXAMPLES[effect])
+    rec = _record()
+    ref = _oracle_run(p, rec)
+    res = run(p, rec, rtol=1e-9)
+    scale = np.abs(ref).max(axis=1)
+    assert np.max(np.abs(res.x - ref).max(axis=1) / scale) < 1e-5  # two solvers at rtol 1e-9..1e-10
+
+
+def test_default_tolerance_is_accurate_to_a_fraction_of_an_rpm(paper):
+    rec = _record()
+    tight = run(paper, rec, rtol=1e-11).channels()
+    default = run(paper, rec).channels()
+    assert np.max(np.abs(default["n_T_rpm"] - tight["n_T_rpm"])) < 0.1
+    assert np.max(np.abs(default["p_MPa"] - tight["p_MPa"])) < 1e-3
+
+
+@pytest.mark.parametrize("method", ["BDF", "Radau", "LSODA-ivp"])
+def test_solve_ivp_methods_agree(paper, method):
+    rec = _record(T_end=2.0, n=401)
+    a = run(paper, rec, rtol=1e-9).channels()
+    b = run(paper, rec, rtol=1e-9, method=method).channels()
+    assert np.max(np.abs(a["n_T_rpm"] - b["n_T_rpm"])) < 0.01
+
+
+def test_constant_inputs_stay_at_the_steady_state(paper):
+    t = np.linspace(0, 5, 501)
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": 27.74, "T_l_Nm": 200.0})
+    out = ifmdh_tf.simulate(paper, rec)
+    op = ifmdh_tf.steady_state(paper, 27.74, 200.0)
+    for ch in ("n_T_rpm", "p_MPa", "T_sh_Nm"):
+        assert np.max(np.abs(out[ch] - op[ch])) < 1e-6 * (abs(op[ch]) + 1)
+
+
+def test_settles_at_the_steady_state_of_the_final_inputs(paper):
+    rec = _record(T_end=12.0, n=1201, f=(15.0, 40.0), T=(30.0, 180.0))
+    out = ifmdh_tf.simulate(paper, rec)
+    op = ifmdh_tf.steady_state(paper, 40.0, 180.0)
+    for ch in ("n_e_rpm", "n_T_rpm", "p_MPa", "q_m_Lmin"):
+        assert out[ch].iloc[-1] == pytest.approx(op[ch], rel=2e-4)
+
+
+def test_sensor_delay_shifts_every_channel(paper):
+    rec = _record(n=4001)
+    d = 0.05
+    plain = ifmdh_tf.simulate(paper, rec, rtol=1e-9)
+    late = ifmdh_tf.simulate(paper.with_effect("sensor_delay", delay=d), rec, rtol=1e-9)
+    t = rec["time_s"].to_numpy()
+    for ch in ("n_T_rpm", "p_MPa", "T_e_Nm"):
+        want = np.interp(t - d, t, plain[ch].to_numpy(), left=plain[ch].iloc[0])
+        assert np.max(np.abs(late[ch] - want)) < 1e-3 * (np.ptp(plain[ch]) + 1e-9)
+
+
+def test_time_counts_from_the_first_sample(paper):
+    p = paper.with_effect("rotor_heating", gain=0.4, tau=2.0)
+    rec = _record()
+    shifted = rec.assign(time_s=rec["time_s"] + 1000.0)
+    a = ifmdh_tf.simulate(p, rec)
+    b = ifmdh_tf.simulate(p, shifted)
+    np.testing.assert_allclose(a["n_T_rpm"], b["n_T_rpm"], rtol=1e-7)
+    assert list(b["time_s"]) == list(shifted["time_s"])
+
+
+def test_output_format_and_csv_roundtrip(paper, tmp_path):
+    out = ifmdh_tf.simulate(paper, _record(n=101))
+    assert list(out.columns) == ["time_s", "f_s_Hz", "T_l_Nm", *ifmdh_tf.data.OUTPUT_COLUMNS]
+    path = ifmdh_tf.data.write_csv(out, tmp_path / "sim.csv")
+    back = ifmdh_tf.data.read_csv(path, need_inputs=True)
+    np.testing.assert_allclose(back.to_numpy(), out.to_numpy(), rtol=1e-9)
+
+
+def test_bad_inputs(paper):
+    rec = _record(n=11)
+    with pytest.raises(DataError, match="strictly increasing"):
+        ifmdh_tf.simulate(paper, rec.iloc[[0, 2, 1, 3]])
+    with pytest.raises(DataError, match="f_s_Hz.*must be > 0"):
+        ifmdh_tf.simulate(paper, rec.assign(f_s_Hz=0.0))
+    with pytest.raises(DataError, match="missing input column 'T_l_Nm'"):
+        ifmdh_tf.simulate(paper, rec.drop(columns="T_l_Nm"))
+    with pytest.raises(ParameterError, match="x0"):
+        ifmdh_tf.simulate(paper, rec, x0=[1.0, 2.0])
+
+
+def test_first_sample_without_steady_state(paper):
+    rec = _record(n=11, T=(3000.0, 3000.0))
+    with pytest.raises(ifmdh_tf.OperatingPointError, match="breakdown"):
+        ifmdh_tf.simulate(paper, rec)
+
+
+def test_solver_failure_names_time_and_state(paper):
+    rec = _record(n=11)
+    x0 = ifmdh_tf.steady_state(paper, 20.0, 60.0).x.copy()
+    x0[6] = -1e13  # exp overflow in the compression loss: the RHS is not finite
+    with pytest.raises(SimulationError, match=r"t = .* s .*state: omega_e=") as ei:
+        ifmdh_tf.simulate(paper, rec, x0=x0)
+    assert ei.value.state is not None and "P" in ei.value.state
+
+
+def test_input_signal_drops_collinear_samples():
+    t = np.linspace(0, 10, 25601)
+    sig = InputSignal(t, np.interp(t, [0, 2, 8, 10], [5, 5, 30, 30]), np.full_like(t, 50.0))
+    assert sig.n <= 6
+    for tt in (0.0, 1.0, 2.0, 5.0, 8.0, 9.99, 10.0, 11.0):
+        assert sig(tt)[0] == pytest.approx(np.interp(tt, [0, 2, 8, 10], [5, 5, 30, 30]))
+
+
+def test_result_object(paper):
+    res = run(paper, _record(n=101))
+    assert "SimulationResult" in repr(res)
+    fig = res.plot()
+    assert len(fig.axes) == 4
+    assert res.stats["nfev"] > 0
