@@ -1,0 +1,711 @@
+"""Generate the tutorial notebooks (stored without outputs).
+
+The notebooks are written from the cell lists below with :mod:`nbformat`, so
+they are reviewable as plain Python and never carry outputs or execution
+counts into git.  Run ``python notebooks/_build.py`` after editing a cell;
+``tests/test_notebooks.py`` checks that the stored notebooks match this file,
+have no outputs, and run top to bottom.
+
+Every notebook uses only the public API of :mod:`ifmdh_tf` and checks what it
+shows (``assert`` on the physics), so executing it is a test.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from textwrap import dedent
+
+import nbformat
+
+HERE = Path(__file__).resolve().parent
+KERNELSPEC = {"display_name": "Python 3", "language": "python", "name": "python3"}
+
+
+def md(text: str):
+    return nbformat.v4.new_markdown_cell(dedent(text).strip("\n"))
+
+
+def code(text: str):
+    return nbformat.v4.new_code_cell(dedent(text).strip("\n"))
+
+
+# ---------------------------------------------------------------------------------------------
+# 01 - block diagram
+# ---------------------------------------------------------------------------------------------
+NB01 = [
+    md("""
+    # 01 · The H-blocks and the block diagram of Figure 2
+
+    The paper writes the IFMDH drive as eleven transfer-function blocks H11 … H53
+    (Eqs. (15)–(19)) connected as in its Figure 2.  In `ifmdh_tf` these blocks are
+    not typed in: `ifmdh_tf.blocks` derives them with sympy from the Laplace
+    transform of the time-domain model, and `ifmdh_tf.block_diagram` assembles
+    Figure 2 as a python-control interconnection.  This notebook
+
+    1. shows the derived blocks and checks them against the printed ones,
+    2. builds Figure 2 and starts it from a state consistent with a physical
+       operating point,
+    3. compares it with the 7-state plant (the same physics, fewer states),
+    4. draws Bode plots and step responses of the main input → output paths.
+    """),
+    code("""
+    %matplotlib inline
+    import numpy as np
+    import pandas as pd
+    import sympy as sp
+    import control as ct
+    from IPython.display import display
+
+    import ifmdh_tf
+    from ifmdh_tf import blocks, plotting
+
+    p = ifmdh_tf.presets.paper()
+    p
+    """),
+    md("""
+    ## 1. The blocks, derived by sympy
+
+    `blocks.transfer_functions()` returns the printed form (combiner-box ratio
+    i_d = 1, no reducer).  Each entry is a plain sympy expression in the paper's
+    symbols.
+    """),
+    code("""
+    H = blocks.transfer_functions()
+    for name, expr in H.items():
+        display(sp.Eq(sp.Symbol(name), expr, evaluate=False))
+    """),
+    md("""
+    The same eleven blocks as printed in the paper, typed in here as an
+    independent check (the loss coefficients in the toolbox's loss form,
+    MODEL.md §4):
+    """),
+    code("""
+    (s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T,
+     G_1, G_2, C_wp, C_pp, C_wm, C_pm) = sp.symbols(blocks.PUBLIC_SYMBOLS)
+    printed = {
+        "H11": K_p / (J_e * s**2 + B_e * s + K_p),
+        "H12": s / (J_e * s**2 + B_e * s + K_p),
+        "H21": K_p / (J_p * s**2 + B_p * s + K_p),
+        "H22": D_p * s / (J_p * s**2 + B_p * s + K_p),
+        "H31": K_m / (J_m * s**2 + B_m * s + K_m),
+        "H32": D_m * s / (J_m * s**2 + B_m * s + K_m),
+        "H41": K_m / (J_T * s**2 + B_T * s + K_m),
+        "H42": s / (J_T * s**2 + B_T * s + K_m),
+        "H51": (D_p - G_1 - C_wp) / (G_2 * s + C_pm + C_pp),
+        "H52": (D_m + C_wm) / (G_2 * s + C_pm + C_pp),
+        "H53": 1 / (G_2 * s**2 + (C_pm + C_pp) * s),
+    }
+    agree = {k: sp.simplify(H[k] - printed[k]) == 0 for k in printed}
+    assert all(agree.values()), agree
+    agree
+    """),
+    md("""
+    With a reducer (ratio r, efficiency η) and a combiner-box ratio i_d the
+    blocks change where the physics says they should: the reducer reflects the
+    load-coupling stiffness to the motor shaft as K_m/(r²·η) and scales the
+    speed it passes on by 1/r.
+    """),
+    code("""
+    Hg = blocks.transfer_functions(general=True)
+    for name in ("H11", "H21", "H31", "H41"):
+        display(sp.Eq(sp.Symbol(name), Hg[name], evaluate=False))
+    """),
+    md("""
+    ### Numbers: every shaft block is a lightly damped second-order system
+
+    With the `paper` values, each shaft block H_i1 has its poles at the
+    natural frequency √(K/J) of one inertia on one coupling.  The
+    python-control blocks (`blocks.transfer_function`) agree with that closed
+    form:
+    """),
+    code("""
+    shafts = {"H11": ("motor.J_e", "coupling_pump.K_p"),
+              "H21": ("pump.J_p", "coupling_pump.K_p"),
+              "H31": ("hydraulic_motor.J_m", "coupling_load.K_m"),
+              "H41": ("load.J_T", "coupling_load.K_m")}
+    flat = p.to_dict()
+    rows = []
+    for name, (J, K) in shafts.items():
+        tf = blocks.transfer_function(name, p)
+        wn = np.abs(tf.poles()).max()
+        rows.append({"block": name, "wn from poles [rad/s]": wn,
+                     "sqrt(K/J) [rad/s]": np.sqrt(flat[K] / flat[J]),
+                     "DC gain": float(ct.dcgain(tf))})
+    shaft_table = pd.DataFrame(rows).set_index("block")
+    assert np.allclose(shaft_table.iloc[:, 0], shaft_table.iloc[:, 1], rtol=1e-3)
+    shaft_table
+    """),
+    md("""
+    ## 2. Figure 2 as a python-control interconnection
+
+    `block_diagram` realises H11 … H42 as state-space blocks, the motor
+    characteristic Eq. (1) as a static nonlinear block, and the pressure link
+    H5 (H51, H52, H53 with the time-varying G_1(P), C_p, C_m) as one nonlinear
+    block with the pressure as its state — the S-function of the paper's
+    Figure 5.
+    """),
+    code("""
+    diag = ifmdh_tf.block_diagram(p)
+    pd.DataFrame(
+        [(sub.name, type(sub).__name__, ", ".join(sub.input_labels), ", ".join(sub.output_labels),
+          sub.nstates) for sub in diag.syslist],
+        columns=["block", "kind", "inputs", "outputs", "states"],
+    ).set_index("block")
+    """),
+    code("""
+    print(diag.nstates, "states; inputs", diag.input_labels, "; outputs", diag.output_labels)
+    """),
+    md("""
+    The H-form multiplies every shaft balance by s (it works with speeds, not
+    twists), so it has 17 states where the physics has 7.  Started from zero it
+    would not describe the drive; `diagram_state` puts every block at the state
+    consistent with a physical operating point.  At that state the diagram is
+    at rest and its outputs are the operating point of the 7-state model.
+    """),
+    code("""
+    f0, T0 = 27.74, 100.0                    # Hz, N·m
+    x0, u0 = ifmdh_tf.diagram_state(p, f0, T0)
+    op = ifmdh_tf.steady_state(p, f0, T0)
+    fast = diag.compiled()
+    y0 = fast.outputs(0.0, x0[:, None], u0[:, None])[:, 0]
+    check = pd.DataFrame({"diagram": y0,
+                          "7-state steady state": [op.si[k] for k in diag.output_labels]},
+                         index=diag.output_labels)
+    assert np.allclose(check.iloc[:, 0], check.iloc[:, 1], rtol=1e-9)
+    assert np.abs(fast.rhs(0.0, x0, u0)).max() < 1e-6       # at rest
+    check
+    """),
+    md("""
+    ## 3. The same physics: linearisations compared
+
+    The diagram's exact linearisation has 17 poles.  Seven of them are the
+    poles of the 7-state plant; the other ten are the isolated block modes
+    (each shaft block's own √(K/J)) and two integration constants at s = 0.
+    A modal-residue test shows that those ten are neither excited by the
+    inputs nor seen at the outputs: they cancel, as the physics requires.
+    """),
+    code("""
+    import scipy.linalg as sl
+
+    lin7 = ifmdh_tf.linearize(p, f0, T0)
+    lin17 = diag.linearize(x0, u0)
+
+    lam, wl, vr = sl.eig(lin17.A, left=True, right=True)
+    scale = (np.abs(lin17.C) @ np.abs(lin17.B)).max()
+    residue = np.array([
+        (np.abs(lin17.C @ vr[:, k]).max() * np.abs(wl[:, k].conj() @ lin17.B).max()
+         / abs(wl[:, k].conj() @ vr[:, k])) / scale for k in range(lam.size)])
+    modes17 = pd.DataFrame({"pole": lam, "relative residue": residue})
+    modes17 = modes17.sort_values("relative residue")
+    in_plant = [np.min(np.abs(lin7.poles() - q)) < 1e-6 * max(1.0, abs(q)) for q in modes17["pole"]]
+    modes17["pole of the 7-state plant"] = in_plant
+    assert modes17.loc[modes17["relative residue"] > 1e-6, "pole of the 7-state plant"].all()
+    assert (modes17["relative residue"] < 1e-9).sum() == 10
+    modes17
+    """),
+    code("""
+    w = np.logspace(-1, 3, 400)
+    worst = 0.0
+    for out in ("omega_T", "P", "omega_e"):
+        for inp in ("f_s", "T_l"):
+            g17 = np.squeeze(ct.frequency_response(lin17[out, inp], w).complex)
+            g7 = np.squeeze(ct.frequency_response(lin7[out, inp], w).complex)
+            worst = max(worst, np.max(np.abs(g17 - g7) / np.abs(g7)))
+    assert worst < 1e-6
+    print(f"largest relative difference of the 6 frequency responses: {worst:.2e}")
+    """),
+    md("""
+    ## 4. Bode plots of the main paths
+
+    The linearised plant around (27.74 Hz, 100 N·m).  Supply frequency to load
+    speed is the command path (≈ (60/n_p)·i_d·D_p/D_m rpm per Hz, less the slip
+    and the leakage);
+    load torque to load speed is the disturbance path whose inverse is the
+    dynamic speed stiffness (notebook 02).  Both show the hydraulic resonance
+    near 23 rad/s (≈ 3.7 Hz), where the load inertia swings on the oil
+    column's compliance.
+    """),
+    code("""
+    rpm = 30 / np.pi
+    speed_paths = {"f_s → n_T [rpm/Hz]": rpm * lin7["omega_T", "f_s"],
+                   "T_l → n_T [rpm/(N·m)]": rpm * lin7["omega_T", "T_l"],
+                   "f_s → n_e [rpm/Hz]": rpm * lin7["omega_e", "f_s"]}
+    fig = plotting.bode(speed_paths, omega=w)
+    fig.suptitle("speed paths")
+    fig
+    """),
+    code("""
+    pressure_paths = {"f_s → p [MPa/Hz]": 1e-6 * lin7["P", "f_s"],
+                      "T_l → p [MPa/(N·m)]": 1e-6 * lin7["P", "T_l"]}
+    fig = plotting.bode(pressure_paths, omega=w)
+    fig.suptitle("pressure paths")
+    fig
+    """),
+    md("""
+    The static gains of these paths are the slopes of the steady state: a
+    finite-difference check on `steady_state` reproduces the DC gain of
+    T_l → p, which is close to 1/D_m (the pressure that carries the load on the
+    motor's displacement):
+    """),
+    code("""
+    dT = 1.0
+    dp_dT = (ifmdh_tf.steady_state(p, f0, T0 + dT)["p_MPa"]
+             - ifmdh_tf.steady_state(p, f0, T0 - dT)["p_MPa"]) / (2 * dT)
+    dc = 1e-6 * float(ct.dcgain(lin7["P", "T_l"]))
+    print(f"DC gain {dc:.6f} MPa/(N·m), steady slope {dp_dT:.6f}, "
+          f"1/D_m = {1e-6 / p.hydraulic_motor.D_m:.6f}")
+    assert abs(dc - dp_dT) < 1e-4 * abs(dp_dT)
+    """),
+    md("""
+    ## 5. Step responses: linear, 7-state nonlinear and Figure 2
+
+    A 10 N·m load step (applied over 50 ms) at the operating point, three ways:
+    the linear model's step response, the nonlinear 7-state simulation
+    (`ifmdh_tf.simulation.run`) and the nonlinear Figure-2 diagram
+    (`diag.compiled().simulate`) started from `diagram_state`.  The two
+    nonlinear forms agree to the solver tolerance; the linear model is close
+    for a step this small.
+    """),
+    code("""
+    t = np.linspace(0.0, 3.0, 3001)
+    T_l = np.interp(t, [0.0, 0.5, 0.55, 3.0], [T0, T0, T0 + 10.0, T0 + 10.0])
+    inputs = pd.DataFrame({"time_s": t, "f_s_Hz": f0, "T_l_Nm": T_l})
+
+    res = ifmdh_tf.simulation.run(p, inputs, rtol=1e-9)
+    X17, Y17 = fast.simulate(t, np.vstack([np.full_like(t, f0), T_l]), x0, rtol=1e-9)
+    lin_resp = ct.forced_response(lin7[["omega_T", "P"], "T_l"], t, T_l - T0)
+
+    n_T = {"7-state (nonlinear)": res.y["omega_T"] * rpm,
+           "Figure 2 (nonlinear)": Y17[diag.output_labels.index("omega_T")] * rpm,
+           "linear": (op.si["omega_T"] + lin_resp.outputs[0]) * rpm}
+    gap = np.max(np.abs(n_T["7-state (nonlinear)"] - n_T["Figure 2 (nonlinear)"]))
+    print(f"Figure 2 vs 7-state: max |Δn_T| = {gap:.2e} rpm")
+    assert gap < 0.01
+
+    fig, ax = plotting.new_figure(2, 1, sharex=True)
+    for k, v in n_T.items():
+        ax[0, 0].plot(t, v, label=k, ls="--" if k.startswith("Figure") else "-")
+    ax[0, 0].set_ylabel("load speed [rpm]")
+    ax[0, 0].legend(fontsize="small")
+    ax[1, 0].plot(t, res.y["P"] * 1e-6, label="7-state (nonlinear)")
+    ax[1, 0].plot(t, (op.si["P"] + lin_resp.outputs[1]) * 1e-6, ls=":", label="linear")
+    ax[1, 0].set_ylabel("pressure [MPa]")
+    ax[1, 0].set_xlabel("time [s]")
+    ax[1, 0].legend(fontsize="small")
+    fig
+    """),
+    md("""
+    And a 1 Hz step of the supply frequency (linear model): the load speed
+    follows with the hydraulic mode's ring-down and settles a little below the
+    ideal (60/n_p)·i_d·D_p/D_m rpm higher — the slip and the leakage take the
+    rest.
+    """),
+    code("""
+    resp = ct.step_response(rpm * lin7["omega_T", "f_s"], T=np.linspace(0, 3, 1500))
+    final = float(resp.outputs[-1])
+    ideal = 60 / p.motor.pole_pairs * p.drive.i_d * p.pump.D_p / p.hydraulic_motor.D_m
+    print(f"steady gain {final:.3f} rpm/Hz (ideal, without slip and leakage: {ideal:.3f} rpm/Hz)")
+    assert 0.85 * ideal < final < ideal
+    fig, ax = plotting.new_figure()
+    ax[0, 0].plot(resp.time, resp.outputs)
+    ax[0, 0].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("Δn_T per Hz [rpm]")
+    ax[0, 0].grid(True, alpha=0.3)
+    fig
+    """),
+]
+
+# ---------------------------------------------------------------------------------------------
+# 02 - linearisation
+# ---------------------------------------------------------------------------------------------
+NB02 = [
+    md("""
+    # 02 · Linearisation: modes across the operating range and the dynamic speed stiffness
+
+    `ifmdh_tf.linearize(params, f_s, T_l)` returns the 7-state plant linearised
+    (analytically) at the steady state of (f_s, T_l) as a named
+    `control.StateSpace`; `ifmdh_tf.linearization.modes` lists its poles with
+    natural frequency and damping.  This notebook
+
+    1. names the four modes of the drive with closed-form estimates,
+    2. follows them across supply frequency and load,
+    3. computes the dynamic speed stiffness K_s(jω) = −1/G(jω), G the transfer
+       function T_l → ω_T, and checks that it tends to the local (static)
+       stiffness as ω → 0.
+    """),
+    code("""
+    %matplotlib inline
+    import numpy as np
+    import pandas as pd
+    import control as ct
+
+    import ifmdh_tf
+    from ifmdh_tf import linearization, motor, plotting
+
+    p = ifmdh_tf.presets.paper()
+    f0, T0 = 27.74, 100.0
+    sys = ifmdh_tf.linearize(p, f0, T0)
+    sys.operating_point
+    """),
+    code("""
+    linearization.modes(p, f0, T0)
+    """),
+    md("""
+    ## 1. What the modes are
+
+    Seven states give one real pole and three complex pairs.  Each has a
+    simple physical reading, with a closed-form estimate from the parameters:
+
+    * **hydraulic mode** — the hydraulic-motor and load inertias swinging on the
+      oil column's compliance G2 = V/E_eff:  ω ≈ D_m / √(G2·(J_m + J_T));
+    * **slip pole** (real) — the e-motor and pump inertias against the slope of
+      the motor characteristic k = −∂T_e/∂ω_e:  s ≈ −k/(J_e + J_p) (i_d = 1);
+    * **pump-coupling mode** — J_e against J_p on K_p:  ω ≈ √(K_p·(1/J_e + 1/J_p));
+    * **load-coupling mode** — J_m against J_T on K_m:  ω ≈ √(K_m·(1/J_m + 1/J_T)).
+    """),
+    code("""
+    def estimates(params, f_s, T_l):
+        op = ifmdh_tf.steady_state(params, f_s, T_l)
+        w_e = op.si["omega_e"]
+        dw = 1e-4 * w_e
+        dT_e = motor.torque_curve(params, f_s, w_e + dw) - motor.torque_curve(params, f_s, w_e - dw)
+        k = -float(dT_e) / (2 * dw)
+        P, hm, ld, mo = params.pump, params.hydraulic_motor, params.load, params.motor
+        return {
+            "hydraulic": hm.D_m / np.sqrt(params.line.G2 * (hm.J_m + ld.J_T)),
+            "slip": k / (mo.J_e + P.J_p),
+            "pump coupling": np.sqrt(params.coupling_pump.K * (1 / mo.J_e + 1 / P.J_p)),
+            "load coupling": np.sqrt(params.coupling_load.K * (1 / hm.J_m + 1 / ld.J_T)),
+        }
+
+
+    def named_modes(params, f_s, T_l):
+        \"\"\"modes() with each pole matched to the nearest closed-form estimate.\"\"\"
+        m = linearization.modes(params, f_s, T_l)
+        est = estimates(params, f_s, T_l)
+        real = np.abs(m["pole"].to_numpy().imag) < 1e-9
+        names = [None] * len(m)
+        (i_real,) = np.flatnonzero(real)
+        names[i_real] = "slip"
+        osc = [k for k in est if k != "slip"]
+        for i in np.flatnonzero(~real):
+            names[i] = min(osc, key=lambda k: abs(np.log(m["wn_rad_s"].iloc[i] / est[k])))
+        m["mode"] = names
+        m["estimate_rad_s"] = [est[n] for n in names]
+        assert len(set(names)) == 4, names
+        return m.set_index("mode")
+
+
+    table = named_modes(p, f0, T0)
+    assert np.allclose(table["wn_rad_s"], table["estimate_rad_s"], rtol=0.1)
+    table[["pole", "wn_rad_s", "estimate_rad_s", "f_Hz", "zeta"]]
+    """),
+    md("""
+    ## 2. How the modes move with supply frequency and load
+    """),
+    code("""
+    f_grid = np.arange(6.0, 51.0, 4.0)
+    T_grid = np.arange(0.0, 351.0, 25.0)
+    by_f = pd.concat({f: named_modes(p, f, T0) for f in f_grid}, names=["f_s_Hz"]).reset_index()
+    by_T = pd.concat({T: named_modes(p, f0, T) for T in T_grid}, names=["T_l_Nm"]).reset_index()
+
+    fig, ax = plotting.new_figure(2, 2, sharey="row")
+    for name, grp in by_f.groupby("mode"):
+        ax[0, 0].semilogy(grp["f_s_Hz"], grp["wn_rad_s"], "o-", ms=3, label=name)
+        ax[1, 0].semilogy(grp["f_s_Hz"], grp["zeta"], "o-", ms=3)
+    for name, grp in by_T.groupby("mode"):
+        ax[0, 1].semilogy(grp["T_l_Nm"], grp["wn_rad_s"], "o-", ms=3)
+        ax[1, 1].semilogy(grp["T_l_Nm"], grp["zeta"], "o-", ms=3)
+    ax[0, 0].set_ylabel("|pole| [rad/s]")
+    ax[1, 0].set_ylabel("damping ratio ζ")
+    ax[1, 0].set_xlabel(f"f_s [Hz] (T_l = {T0:g} N·m)")
+    ax[1, 1].set_xlabel(f"T_l [N·m] (f_s = {f0:g} Hz)")
+    ax[0, 0].legend(fontsize="small")
+    for a in ax.ravel():
+        a.grid(True, which="both", alpha=0.3)
+    fig
+    """),
+    md("""
+    What the sweep shows (and the cell below checks):
+
+    * the **coupling modes** are pure mechanics: their frequencies do not
+      depend on the operating point (to a fraction of a percent — only the
+      slip damping of the e-motor reaches the pump-coupling mode);
+    * the **hydraulic mode** stays near D_m/√(G2·J): its frequency is set by the
+      line and the output inertia, not by the operating point;
+    * the **slip pole** carries the motor's characteristic: it slows down as
+      the load approaches the breakdown torque (the characteristic flattens)
+      and also at low supply frequency, where the V/f motor is weak.
+    """),
+    code("""
+    def spread(frame, mode):
+        wn = frame.loc[frame["mode"] == mode, "wn_rad_s"]
+        return (wn.max() - wn.min()) / wn.mean()
+
+    for frame in (by_f, by_T):
+        assert spread(frame, "load coupling") < 1e-3
+        assert spread(frame, "pump coupling") < 0.03
+        assert spread(frame, "hydraulic") < 0.05
+    slip_T = by_T[by_T["mode"] == "slip"].set_index("T_l_Nm")["wn_rad_s"]
+    slip_f = by_f[by_f["mode"] == "slip"].set_index("f_s_Hz")["wn_rad_s"]
+    assert slip_T.is_monotonic_decreasing            # slower towards breakdown
+    assert slip_f.iloc[0] < slip_f.iloc[-1]          # slower at low frequency
+    pd.DataFrame({"slip pole vs load [rad/s]": slip_T.round(1)}).T
+    """),
+    md("""
+    The poles in the complex plane, coloured by the load: the slip pole walks
+    towards the origin along the real axis, the oscillatory modes hardly move.
+    """),
+    code("""
+    fig, ax = plotting.new_figure(1, 1, figsize=(7.5, 3.6))
+    for T in T_grid:
+        poles = ifmdh_tf.linearize(p, f0, T).poles()
+        sc = ax[0, 0].scatter(poles.real, poles.imag, c=np.full(poles.size, T), cmap="viridis",
+                              vmin=T_grid[0], vmax=T_grid[-1], s=14)
+    fig.colorbar(sc, ax=ax[0, 0], label="T_l [N·m]")
+    ax[0, 0].set_xscale("symlog", linthresh=1.0)
+    ax[0, 0].set_xlabel("Re s [1/s]")
+    ax[0, 0].set_ylabel("Im s [rad/s]")
+    ax[0, 0].grid(True, alpha=0.3)
+    fig
+    """),
+    md("""
+    ## 3. The dynamic speed stiffness
+
+    MODEL.md §6 defines K_s(jω) = −1/G(jω) with G the linearised transfer
+    function from load torque to load speed.  Reported in N·m/rpm it is the
+    torque amplitude needed per rpm of speed swing at frequency ω.  At ω → 0 it
+    is the local stiffness −dT_l/dω_l of the steady state, which a
+    finite difference on `steady_state` checks independently.
+    """),
+    code("""
+    rpm = 30 / np.pi
+    w = np.logspace(-1, 4, 800)
+
+
+    def dynamic_stiffness(params, f_s, T_l, omega):
+        G = ifmdh_tf.linearize(params, f_s, T_l)["omega_T", "T_l"]
+        g = np.squeeze(ct.frequency_response(G, omega).complex)
+        return -1.0 / (g * rpm)                  # N·m per rpm
+
+
+    K = dynamic_stiffness(p, f0, T0, w)
+    dT = 0.5
+    n_hi = ifmdh_tf.steady_state(p, f0, T0 + dT)["n_T_rpm"]
+    n_lo = ifmdh_tf.steady_state(p, f0, T0 - dT)["n_T_rpm"]
+    K_local = -(2 * dT) / (n_hi - n_lo)
+    K_dc = float(np.real(dynamic_stiffness(p, f0, T0, np.array([1e-6]))))
+    print(f"K_s(j0) = {K_dc:.4f} N·m/rpm, local (finite difference) = {K_local:.4f} N·m/rpm")
+    assert abs(K_dc - K_local) < 1e-3 * K_local
+    """),
+    code("""
+    fig, ax = plotting.new_figure(2, 1, sharex=True)
+    K_static = {}
+    for f in (10.0, 27.74, 45.0):
+        Kf = dynamic_stiffness(p, f, T0, w)
+        K_static[f] = float(np.real(dynamic_stiffness(p, f, T0, np.array([1e-6]))))
+        ax[0, 0].loglog(w, np.abs(Kf), label=f"f_s = {f:g} Hz", lw=2.5 if f == f0 else 1.0)
+        ax[1, 0].semilogx(w, np.degrees(np.angle(Kf)))
+    print("K_s(j0) [N·m/rpm] by supply frequency:", {f: round(v, 4) for f, v in K_static.items()})
+    ax[0, 0].axhline(K_local, color="k", lw=0.8, ls=":", label="local stiffness (27.74 Hz)")
+    ax[0, 0].set_ylabel("|K_s(jω)| [N·m/rpm]")
+    ax[1, 0].set_ylabel("phase [deg]")
+    ax[1, 0].set_xlabel("ω [rad/s]")
+    ax[0, 0].legend(fontsize="small")
+    for a in ax.ravel():
+        a.grid(True, which="both", alpha=0.3)
+    fig
+    """),
+    md("""
+    At a fixed load the curves for the three supply frequencies nearly
+    coincide: the *local* stiffness −dT_l/dω_l hardly depends on f_s (the
+    paper's definition, Eq. (20), does, because it measures the whole drop
+    from the ideal speed — see notebook 04).
+
+    The drive resists slow load changes with its static stiffness.  It is
+    soft at two frequencies: at the hydraulic mode, where a torque ripple
+    swings the output through the compliance of the oil column, and — much
+    deeper — at the load-coupling mode, which only the small viscous losses
+    B_m, B_T damp (ζ ≈ 0.002): a load torque at that frequency finds almost no
+    resistance.  Between the two, the peak at √(K_m/J_m) is the zero of G: the
+    hydraulic-motor shaft alone resonating on the load coupling pins the load.
+    Above the load-coupling mode the load's own inertia takes over,
+    |K_s| ≈ J_T·ω (a slope of +1).
+    """),
+    code("""
+    table = named_modes(p, f0, T0)
+    soft = {}
+    for mode, band in (("hydraulic", (0.7, 1.4)), ("load coupling", (0.9, 1.1))):
+        wn = table.loc[mode, "wn_rad_s"]
+        sel = (w > band[0] * wn) & (w < band[1] * wn)
+        k = np.flatnonzero(sel)[np.argmin(np.abs(K[sel]))]
+        soft[mode] = {"ω of the dip [rad/s]": w[k], "mode ωn [rad/s]": wn,
+                      "|K_s| [N·m/rpm]": abs(K[k]), "|K_s| / K_s(0)": abs(K[k]) / K_dc}
+    soft = pd.DataFrame(soft).T
+    assert (soft["|K_s| / K_s(0)"] < 0.5).all()
+    assert soft.loc["load coupling", "|K_s| / K_s(0)"] < 0.05
+
+    hi = w > 3000
+    slope = np.polyfit(np.log(w[hi]), np.log(np.abs(K[hi])), 1)[0]
+    J_T_est = np.abs(K[-1]) * rpm / w[-1]
+    print(f"high-frequency slope {slope:.3f}; |K_s|·(30/π)/ω at 10⁴ rad/s = {J_T_est:.4f} kg·m² "
+          f"(J_T = {p.load.J_T:g})")
+    assert 0.95 < slope < 1.05
+    assert abs(J_T_est - p.load.J_T) < 0.05 * p.load.J_T
+    soft
+    """),
+]
+
+# ---------------------------------------------------------------------------------------------
+# 03 - experiments
+# ---------------------------------------------------------------------------------------------
+NB03 = [
+    md("""
+    # 03 · The paper's experiments (Table 4) simulated
+
+    Section 5 validates the model on two bench experiments, described in
+    Table 4 and shown in Figures 7 and 8.  The paper gives their end points
+    but not their timing; `ifmdh_tf.experiments` fixes a schedule (documented
+    in the module) and computes the inverter frequencies that give the
+    printed speeds.  The measured records are not public, so this notebook
+    shows what the model predicts and checks the trends the paper describes.
+    """),
+    code("""
+    %matplotlib inline
+    import numpy as np
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf import experiments, plotting
+
+    p = ifmdh_tf.presets.paper()
+    pd.DataFrame([{"case": c.number, "operation": c.operation, "description": c.description}
+                  for c in experiments.CASES.values()]).set_index("case")
+    """),
+    md("""
+    ## Case 1 — varying speed at constant load
+
+    Load valve at 0.8 V (170 N·m); the e-motor goes from 280 rpm to 1000 rpm
+    and back.  `frequency_for_speed` finds the supply frequency at which the
+    *steady* e-motor speed is 280 rpm (1000 rpm) under that load — above the
+    synchronous 60·f_s/n_p by the slip.
+    """),
+    code("""
+    inputs1 = experiments.case_inputs(1, p)
+    f_low, f_high = inputs1["f_s_Hz"].min(), inputs1["f_s_Hz"].max()
+    n_sync = [60 * f / p.motor.pole_pairs for f in (f_low, f_high)]
+    print(f"plateaus: {f_low:.3f} Hz and {f_high:.3f} Hz "
+          f"(synchronous speeds {n_sync[0]:.1f} and {n_sync[1]:.1f} rpm)")
+    out1 = ifmdh_tf.simulate(p, inputs1)         # data-file format in, data-file format out
+    out1.iloc[::300, :8]
+    """),
+    code("""
+    case1 = experiments.run_case(1, p)
+    case1
+    """),
+    code("""
+    case1.plot()
+    """),
+    md("""
+    The paper: *"When the system accelerates from 280 rpm to 1000 rpm, the
+    torque or pressure of each sub-system exhibits step characteristics at the
+    beginning and the end … When the system speed accelerates, the powertrain
+    needs to output additional torque to increase the system kinetic energy.
+    On the contrary, the torque of the dynamical system is small."*  The
+    simulation shows exactly this against the quasi-static reference (the
+    steady state at the instantaneous inputs): a torque and pressure excess
+    while accelerating, a deficit while decelerating, with steps at the ramp
+    ends.  The e-motor's share of the excess is its own inertia times the
+    acceleration, J_e·dω_e/dt, plus what it passes on to the rest of the drive:
+    """),
+    code("""
+    tr = case1.trends
+    assert abs(tr["n_e_low_rpm"] - 280.0) < 0.5 and abs(tr["n_e_high_rpm"] - 1000.0) < 0.5
+    assert tr["T_e_excess_up_Nm"] > 0 > tr["T_e_excess_down_Nm"]
+    assert tr["p_excess_up_MPa"] > 0 > tr["p_excess_down_MPa"]
+    assert abs(tr["T_e_excess_up_Nm"] + tr["T_e_excess_down_Nm"]) < 0.05 * tr["T_e_excess_up_Nm"]
+
+    ramp = experiments.SCHEDULE[1]
+    alpha = (1000.0 - 280.0) * np.pi / 30 / ramp      # e-motor acceleration [rad/s²]
+    i_h = p.pump.D_p / p.hydraulic_motor.D_m                # hydraulic speed ratio
+    J_total = p.motor.J_e + p.pump.J_p + (p.hydraulic_motor.J_m + p.load.J_T) * i_h**2
+    print(f"torque excess while accelerating {tr['T_e_excess_up_Nm']:.2f} N·m; "
+          f"J_e·α = {p.motor.J_e * alpha:.2f} N·m, "
+          f"all inertias reflected to the e-motor: {J_total * alpha:.2f} N·m")
+    assert p.motor.J_e * alpha < tr["T_e_excess_up_Nm"] < 1.2 * J_total * alpha
+    pd.Series(tr).round(3)
+    """),
+    md("""
+    ## Case 2 — varying load at constant frequency
+
+    Inverter frequency held (27.74 Hz), load ramped 50 → 170 → 50 N·m.
+    """),
+    code("""
+    case2 = experiments.run_case(2, p)
+    case2.plot()
+    """),
+    md("""
+    The paper: *"As the system load was increased from a 50 Nm ramp to 170 Nm,
+    the speed or flow of each subsystem decreased slightly due to motor
+    stiffness and hydraulic system leakage. On the contrary, as the load
+    decreased, the system speed recovered."*  The drop splits into the e-motor
+    slip (the n_e drop) and the leakage, which grows with the pressure
+    (C_pp + C_pm)·Δp:
+    """),
+    code("""
+    tr = case2.trends
+    assert tr["n_T_drop_rpm"] > tr["n_e_drop_rpm"] > 0 and tr["q_m_drop_Lmin"] > 0
+    assert abs(tr["n_T_recovery_rpm"]) < 0.1
+
+    op = ifmdh_tf.steady_state(p, experiments.CASES[2].f_s_Hz, np.array([50.0, 170.0]))
+    dp = (op["p_MPa"][1] - op["p_MPa"][0]) * 1e6
+    leak_Lmin = (p.pump.C_pp + p.hydraulic_motor.C_pm) * dp * 6e4
+    print(f"load-speed drop {tr['n_T_drop_rpm']:.1f} rpm, "
+          f"of which e-motor slip {tr['n_e_drop_rpm']:.1f} rpm; "
+          f"extra leakage (C_pp + C_pm)·Δp = {leak_Lmin:.2f} L/min")
+    pd.Series(tr).round(3)
+    """),
+    md("""
+    Under slow ramps the drive stays close to its steady state: the largest gap
+    between the simulation and the quasi-static reference on the load speed is
+    small compared with the drop itself.  This is why the paper can discuss
+    the speed stiffness (notebook 04) as a static property.
+    """),
+    code("""
+    gap = np.max(np.abs(case2.record["n_T_rpm"] - case2.quasi_static["n_T_rpm"]))
+    print(f"max |n_T − n_T,steady| = {gap:.2f} rpm vs a drop of {tr['n_T_drop_rpm']:.1f} rpm")
+    assert gap < 0.2 * tr["n_T_drop_rpm"]
+    """),
+]
+
+NOTEBOOKS = {
+    "01_block_diagram": NB01,
+    "02_linearisation": NB02,
+    "03_experiments": NB03,
+}
+
+
+def build(name: str) -> nbformat.NotebookNode:
+    """The notebook ``name`` as an nbformat node (no outputs)."""
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = dict(KERNELSPEC)
+    nb.metadata["language_info"] = {"name": "python"}
+    nb.cells = [nbformat.from_dict(dict(c)) for c in NOTEBOOKS[name]]
+    for k, c in enumerate(nb.cells):
+        c["id"] = f"{name[:2]}-{k:02d}"
+    return nb
+
+
+def write_all(directory: Path = HERE) -> list[Path]:
+    out = []
+    for name in NOTEBOOKS:
+        path = directory / f"{name}.ipynb"
+        nbformat.write(build(name), path)
+        out.append(path)
+    return out
+
+
+if __name__ == "__main__":
+    for path in write_all():
+        print(path.relative_to(HERE.parent), file=sys.stderr)
