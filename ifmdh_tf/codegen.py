@@ -82,74 +82,149 @@ def _rebind(fn, mapping: dict):
     return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
 
 
+def _spec_table():
+    """name -> (vectorised, builder(model, compiled) -> (args, expression)) of the generated code."""
+
+    def ode(expr_of):
+        def build(m, c):
+            return [m.t, list(m.states), list(m.inputs), list(c.param_syms)], expr_of(m, c)
+
+        return build
+
+    def steady(which):
+        def build(m, c):
+            unknowns, residual, back = model.steady_equations(c.effects, c.maps)
+            args = [list(unknowns), list(m.inputs), list(c.param_syms)]
+            if which == "res":
+                return args, list(residual)
+            if which == "jac":
+                return args, residual.jacobian(list(unknowns)).tolist()
+            return args, [back[s] for s in m.states]
+
+        return build
+
+    X = lambda m: list(m.states)  # noqa: E731
+    U = lambda m: list(m.inputs)  # noqa: E731
+    return {
+        "rhs": (False, ode(lambda m, c: list(m.rhs))),
+        "jac_x": (False, ode(lambda m, c: m.rhs.jacobian(X(m)).tolist())),
+        "jac_u": (False, ode(lambda m, c: m.rhs.jacobian(U(m)).tolist())),
+        "out_jac_x": (False, ode(lambda m, c: c.output_exprs.jacobian(X(m)).tolist())),
+        "out_jac_u": (False, ode(lambda m, c: c.output_exprs.jacobian(U(m)).tolist())),
+        "rhs_vec": (True, ode(lambda m, c: list(m.rhs))),
+        "out_vec": (True, ode(lambda m, c: list(c.output_exprs))),
+        "steady_res": (True, steady("res")),
+        "steady_jac": (True, steady("jac")),
+        "steady_states": (True, steady("states")),
+    }
+
+
+_SPECS = _spec_table()
+#: specialisations whose code ships pre-generated in ifmdh_tf/_generated.py
+PREGENERATED = (((), (False, False)), ((), (True, False)), ((), (False, True)), ((), (True, True)))
+
+
+def _sig_key(effects, maps) -> str:
+    return f"{','.join(effects) or 'nominal'}|{int(maps[0])}{int(maps[1])}"
+
+
+@lru_cache(maxsize=2)
+def _base_namespace(vectorised: bool) -> dict:
+    return dict(_lambdify([], 0, vectorised).__globals__)
+
+
+def _namespace(vectorised: bool) -> dict:
+    """The globals lambdify gives generated code (math or numpy, plus the helper functions)."""
+    return dict(_base_namespace(vectorised))
+
+
+def _from_source(src: str, name: str, vectorised: bool):
+    ns = _namespace(vectorised)
+    exec(compile(src, f"<ifmdh_tf generated {name}>", "exec"), ns)  # trusted package text
+    return ns[name]
+
+
+def _pregenerated(key: str):
+    try:
+        from . import _generated
+    except ImportError:  # pragma: no cover - the module ships with the package
+        return None
+    return _generated.CODE.get(key)
+
+
 class Compiled:
     """Generated functions of one specialisation ``(effects, maps)`` (parameter-free).
 
-    Every function takes ``(t, x, u, p)``: time [s], state (7), input (2) and the
-    parameter vector ordered as :attr:`param_keys`.
+    Every ODE function takes ``(t, x, u, p)``: time [s], state (7), input (2) and the
+    parameter vector ordered as :attr:`param_keys`; the steady-state functions take
+    ``(z, u, p)`` with ``z = (ω_e, ω_m, P)``.  Functions come from the pre-generated
+    module for the common specialisations (:data:`PREGENERATED`, kept current by a test)
+    and are generated on first use otherwise.
     """
 
     def __init__(self, effects: tuple, maps: tuple):
         self.effects = effects
         self.maps = maps
-        self.model = model.specialise(effects, maps)
-        m = self.model
-        self.param_syms = m.parameters
-        self.param_keys = m.parameter_keys
-        self._args = [m.t, list(m.states), list(m.inputs), list(self.param_syms)]
-
-    # -- ODE ------------------------------------------------------------------------------
-    @cached_property
-    def rhs(self):
-        """Scalar ẋ = f(t, x, u, p) -> list of 7 floats."""
-        return _lambdify(self._args, list(self.model.rhs), vectorised=False)
+        self._pre = _pregenerated(_sig_key(effects, maps))
+        if self._pre is not None:
+            self.param_keys = tuple(self._pre["param_keys"])
+        else:
+            self.param_keys = self.model.parameter_keys
+        self._fns: dict = {}
 
     @cached_property
-    def rhs_vec(self):
-        """Vectorised f over arrays (broadcasting)."""
-        return _lambdify(self._args, list(self.model.rhs), vectorised=True)
+    def model(self):
+        return model.specialise(self.effects, self.maps)
 
     @cached_property
-    def jac_x(self):
-        """Scalar ∂f/∂x (7 × 7 nested list)."""
-        m = self.model
-        return _lambdify(self._args, m.rhs.jacobian(list(m.states)).tolist(), vectorised=False)
+    def param_syms(self):
+        return tuple(model.symbol(k) for k in self.param_keys)
 
-    @cached_property
-    def jac_u(self):
-        m = self.model
-        return _lambdify(self._args, m.rhs.jacobian(list(m.inputs)).tolist(), vectorised=False)
-
-    # -- outputs --------------------------------------------------------------------------
     @cached_property
     def output_exprs(self):
         return sp.Matrix([self.model.outputs[k] for k in model.OUTPUT_NAMES])
 
-    @cached_property
-    def out_vec(self):
-        """Vectorised SI outputs in :data:`~ifmdh_tf.model.OUTPUT_NAMES` order."""
-        return _lambdify(self._args, list(self.output_exprs), vectorised=True)
+    def function(self, name: str):
+        """The generated function ``name`` (see :func:`_spec_table`)."""
+        fn = self._fns.get(name)
+        if fn is None:
+            vec, _build = _SPECS[name]
+            if self._pre is not None and name in self._pre["sources"]:
+                fn = _from_source(self._pre["sources"][name], name, vec)
+            else:
+                args, expr = _build(self.model, self)
+                fn = _lambdify(args, expr, vec)
+            self._fns[name] = fn
+        return fn
 
-    @cached_property
-    def out_jac_x(self):
-        m = self.model
-        return _lambdify(self._args, self.output_exprs.jacobian(list(m.states)).tolist(), False)
+    def source(self, name: str) -> str:
+        """Normalised Python source of the generated function ``name`` (for the cache module)."""
+        import inspect
+        import re
 
-    @cached_property
-    def out_jac_u(self):
-        m = self.model
-        return _lambdify(self._args, self.output_exprs.jacobian(list(m.inputs)).tolist(), False)
+        vec, build = _SPECS[name]
+        args, expr = build(self.model, self)
+        src = inspect.getsource(_lambdify(args, expr, vec))
+        dummies = []
+        for d in re.findall(r"_Dummy_\d+", src):
+            if d not in dummies:
+                dummies.append(d)
+        for i, d in enumerate(dummies):
+            src = re.sub(rf"\b{d}\b", f"_arg{i}", src)
+        return src.replace("def _lambdifygenerated(", f"def {name}(", 1)
 
-    # -- steady state -----------------------------------------------------------------------
-    @cached_property
+    rhs = property(lambda self: self.function("rhs"))
+    jac_x = property(lambda self: self.function("jac_x"))
+    jac_u = property(lambda self: self.function("jac_u"))
+    out_jac_x = property(lambda self: self.function("out_jac_x"))
+    out_jac_u = property(lambda self: self.function("out_jac_u"))
+    rhs_vec = property(lambda self: self.function("rhs_vec"))
+    out_vec = property(lambda self: self.function("out_vec"))
+
+    @property
     def _steady(self):
-        unknowns, residual, back = model.steady_equations(self.effects, self.maps)
-        m = self.model
-        args = [list(unknowns), list(m.inputs), list(self.param_syms)]
-        res = _lambdify(args, list(residual), vectorised=True)
-        jac = _lambdify(args, residual.jacobian(list(unknowns)).tolist(), vectorised=True)
-        states = _lambdify(args, [back[s] for s in m.states], vectorised=True)
-        return res, jac, states
+        return (self.function("steady_res"), self.function("steady_jac"),
+                self.function("steady_states"))  # fmt: skip
 
     # -- sensitivities -----------------------------------------------------------------------
     @lru_cache(maxsize=32)  # noqa: B019 - one Compiled per specialisation, cached for the process
@@ -310,3 +385,41 @@ def bind(params) -> Bound:
 @lru_cache(maxsize=256)
 def _bind_cached(params) -> Bound:
     return Bound(params)
+
+
+def generate_module() -> str:
+    """Source of ``ifmdh_tf/_generated.py``: the code of :data:`PREGENERATED`, from the model."""
+    import sympy
+
+    lines = [
+        '"""Pre-generated numeric code of the common model specialisations.',
+        "",
+        "GENERATED by ifmdh_tf.codegen from the symbolic model (ifmdh_tf.model) - do not edit.",
+        "Regenerate with:  python -m ifmdh_tf.generate",
+        "tests/test_codegen.py fails when this file is out of date with the model.",
+        '"""',
+        "",
+        "# fmt: off",
+        f"SYMPY_VERSION = {sympy.__version__!r}",
+        "CODE = {",
+    ]
+    for effects, maps in PREGENERATED:
+        c = Compiled.__new__(Compiled)
+        c.effects, c.maps, c._pre, c._fns = effects, maps, None, {}
+        c.param_keys = c.model.parameter_keys
+        lines.append(f"    {_sig_key(effects, maps)!r}: {{")
+        lines.append(f"        'param_keys': {tuple(c.param_keys)!r},")
+        lines.append("        'sources': {")
+        for name in _SPECS:
+            lines.append(f"            {name!r}: {c.source(name)!r},")
+        lines.append("        },")
+        lines.append("    },")
+    lines.append("}")
+    from .motor import numeric_sources
+
+    lines.append("MOTOR = {")
+    for name, src in numeric_sources().items():
+        lines.append(f"    {name!r}: {src!r},")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+

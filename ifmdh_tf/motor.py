@@ -114,21 +114,49 @@ def _motor_kwargs(params):
                 U_rated=m.U_rated, f_rated=m.f_rated, U_boost=m.U_boost)  # fmt: skip
 
 
-_NUMERIC = {}
+_NUMERIC: dict = {}
+_MOTOR_ARGS = ("m", "n_p", "R_s", "R_r", "X_ls", "X_lr", "U_rated", "f_rated", "U_boost")
+
+
+def _numeric_exprs():
+    """(args, expression) of the vectorised motor functions, from the expressions above."""
+    syms = {n: sp.Symbol(n, positive=True) for n in _MOTOR_ARGS}
+    f, w = sp.symbols("f_s omega_e", positive=True)
+    ps = [syms[n] for n in _MOTOR_ARGS]
+    return {
+        "torque": ([f, w, *ps], torque(w, f, **syms)),
+        "slip": ([f, *ps], breakdown_slip(f, **syms)),
+        "tmax": ([f, *ps], breakdown_torque(f, **syms)),
+    }
+
+
+def numeric_sources() -> dict:
+    """Normalised numpy source of the motor functions (for the pre-generated module)."""
+    import inspect
+
+    out = {}
+    for name, (args, expr) in _numeric_exprs().items():
+        src = inspect.getsource(sp.lambdify(args, expr, "numpy", docstring_limit=0))
+        out[name] = src.replace("def _lambdifygenerated(", f"def {name}(", 1)
+    return out
 
 
 def _numeric():
     if not _NUMERIC:
-        names = ("m", "n_p", "R_s", "R_r", "X_ls", "X_lr", "U_rated", "f_rated", "U_boost")
-        syms = {n: sp.Symbol(n, positive=True) for n in names}
-        f, w = sp.symbols("f_s omega_e", positive=True)
-        args = [f, w] + [syms[n] for n in names]
-        _NUMERIC["torque"] = sp.lambdify(args, torque(w, f, **syms), "numpy")
-        _NUMERIC["slip"] = sp.lambdify([f] + [syms[n] for n in names],
-                                        breakdown_slip(f, **syms), "numpy")  # fmt: skip
-        _NUMERIC["tmax"] = sp.lambdify([f] + [syms[n] for n in names],
-                                        breakdown_torque(f, **syms), "numpy")  # fmt: skip
-        _NUMERIC["names"] = names
+        try:
+            from ._generated import MOTOR as sources
+        except ImportError:  # pragma: no cover - the module ships with the package
+            sources = None
+        if sources:
+            for name, src in sources.items():
+                ns = dict(vars(np))
+                ns.update({"numpy": np, "pi": np.pi})
+                exec(compile(src, f"<ifmdh_tf generated {name}>", "exec"), ns)  # package text
+                _NUMERIC[name] = ns[name]
+        else:
+            for name, (args, expr) in _numeric_exprs().items():
+                _NUMERIC[name] = sp.lambdify(args, expr, "numpy")
+        _NUMERIC["names"] = _MOTOR_ARGS
     return _NUMERIC
 
 

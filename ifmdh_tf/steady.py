@@ -199,29 +199,10 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     u = [f_safe, T_safe]
 
     active = reason == ""
-    converged = np.zeros(n, bool)
     scale = np.array([w_sync, w_sync * i_d * pp.D_p / hp.D_m + 1.0, np.abs(P0) + 1e5])
-    for _ in range(60):
-        z = [w_e, w_m, P]
-        R = _as_vec(res_fn(z, u, p), n)
-        J = _as_jac(jac_fn(z, u, p), n)
-        d = _solve3(J, R)
-        step = np.where(np.isfinite(d), d, 0.0)
-        # keep the slip on the stable branch: a step that would leave it goes half-way
-        # to the limit instead
-        w_e_new = w_e - step[0]
-        lo, hi = w_sync * (1 - s_lim), w_sync * (1 + s_lim)
-        limit = np.where(w_e_new < lo, lo, np.where(w_e_new > hi, hi, np.nan))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(np.isnan(limit), 1.0, 0.5 * (w_e - limit) / step[0])
-        frac = np.clip(np.nan_to_num(frac, nan=0.0), 0.0, 1.0)
-        w_e = w_e - frac * step[0]
-        w_m = w_m - frac * step[1]
-        P = P - frac * step[2]
-        rel = np.abs(step * frac) / scale
-        converged = (frac == 1.0) & np.all(rel < 1e-13, axis=0) & np.all(np.isfinite(d), axis=0)
-        if np.all(converged | ~active):
-            break
+    w_e, w_m, P, converged = _newton(
+        res_fn, jac_fn, p, (w_e, w_m, P), u, w_sync, s_lim, scale, np.flatnonzero(active)
+    )
     # final residual check (relative to the torque/flow scales)
     R = _as_vec(res_fn([w_e, w_m, P], u, p), n)
     ok = converged & active & np.all(np.isfinite(R), axis=0)
@@ -262,7 +243,7 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     si_arr[:, ~valid] = np.nan
     si = {name: si_arr[i] for i, name in enumerate(model.OUTPUT_NAMES)}
     t_max = np.where(bad_f, np.nan, t_max)
-    op = OperatingPoint(params, f_arr, T_arr, x, si, reason.astype(str), t_max, shape)
+    op = OperatingPoint(params, f_arr, T_arr, x, si, reason, t_max, shape)
 
     scalar = shape == ()
     if scalar and op.reason:
@@ -286,6 +267,48 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
                     )  # fmt: skip
                 op.reason.reshape(-1)[k] = why
     return op
+
+
+def _newton(res_fn, jac_fn, p, z, u, w_sync, s_lim, scale, idx, maxiter=40):
+    """Vectorised Newton on (ω_e, ω_m, P) over the points ``idx``, slip kept on the stable branch.
+
+    Converged points leave the working set, so a batch costs as many iterations as its
+    slowest point needs; points pinned at the breakdown limit for several iterations
+    (no steady state on the stable branch) leave it too, unconverged.
+    """
+    w_e, w_m, P = (np.array(a, float) for a in z)
+    n = w_e.size
+    conv = np.zeros(n, bool)
+    pinned = np.zeros(n, int)
+    for _ in range(maxiter):
+        if idx.size == 0:
+            break
+        we, wm, PP = w_e[idx], w_m[idx], P[idx]
+        uu = [u[0][idx], u[1][idx]]
+        m = idx.size
+        R = _as_vec(res_fn([we, wm, PP], uu, p), m)
+        J = _as_jac(jac_fn([we, wm, PP], uu, p), m)
+        d = _solve3(J, R)
+        good = np.all(np.isfinite(d), axis=0)
+        step = np.where(good, d, 0.0)
+        # a step that would leave the stable branch goes half-way to the limit instead
+        ws, sl = w_sync[idx], s_lim[idx]
+        lo, hi = ws * (1 - sl), ws * (1 + sl)
+        new = we - step[0]
+        limit = np.where(new < lo, lo, np.where(new > hi, hi, np.nan))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where(np.isnan(limit), 1.0, 0.5 * (we - limit) / step[0])
+        frac = np.clip(np.nan_to_num(frac, nan=0.0), 0.0, 1.0)
+        w_e[idx] = we - frac * step[0]
+        w_m[idx] = wm - frac * step[1]
+        P[idx] = PP - frac * step[2]
+        rel = np.abs(step * frac) / scale[:, idx]
+        done = (frac == 1.0) & np.all(rel < 1e-13, axis=0) & good
+        conv[idx[done]] = True
+        pinned[idx] = np.where(frac < 1.0, pinned[idx] + 1, 0)
+        stuck = (pinned[idx] >= 6) | ~good
+        idx = idx[~done & ~stuck]
+    return w_e, w_m, P, conv
 
 
 def _inner_vec(bound, w_e, u):

@@ -1,0 +1,15 @@
+"""Regenerate ``ifmdh_tf/_generated.py`` from the symbolic model: ``python -m ifmdh_tf.generate``."""
+
+from pathlib import Path
+
+from .codegen import generate_module
+
+
+def main() -> Path:
+    target = Path(__file__).with_name("_generated.py")
+    target.write_text(generate_module(), encoding="utf-8")
+    return target
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(f"wrote {main()}")

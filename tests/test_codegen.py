@@ -1,0 +1,46 @@
+"""Generated code: the shipped pre-generated module is current with the symbolic model."""
+
+import numpy as np
+import pytest
+import sympy
+
+from ifmdh_tf import _generated, codegen, model, motor
+
+
+@pytest.mark.parametrize("effects,maps", codegen.PREGENERATED)
+def test_pregenerated_module_is_current(effects, maps):
+    key = codegen._sig_key(effects, maps)
+    entry = _generated.CODE[key]
+    fresh = codegen.Compiled.__new__(codegen.Compiled)
+    fresh.effects, fresh.maps, fresh._pre, fresh._fns = effects, maps, None, {}
+    fresh.param_keys = model.specialise(effects, maps).parameter_keys
+    assert tuple(entry["param_keys"]) == fresh.param_keys
+    shipped = codegen.Compiled(effects, maps)
+    assert shipped._pre is not None
+    rng = np.random.default_rng(0)
+    p = rng.uniform(0.5, 2.0, len(fresh.param_keys)).tolist()
+    x = rng.uniform(0.5, 2.0, 7).tolist()
+    u = [30.0, 50.0]
+    for name in ("rhs", "jac_x", "jac_u", "out_jac_x", "out_jac_u"):
+        if any(maps):
+            continue  # the map helpers are bound per parameter set (checked in test_model)
+        a = np.array(shipped.function(name)(0.3, x, u, p), float)
+        b = np.array(fresh.function(name)(0.3, x, u, p), float)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-300)
+    if sympy.__version__ == _generated.SYMPY_VERSION:
+        # same printer: the text must be identical (regenerate with python -m ifmdh_tf.generate)
+        for name in entry["sources"]:
+            assert entry["sources"][name] == fresh.source(name), f"{key}:{name} is stale"
+
+
+def test_pregenerated_motor_functions_are_current():
+    if sympy.__version__ == _generated.SYMPY_VERSION:
+        assert _generated.MOTOR == motor.numeric_sources()
+    n = motor._numeric()
+    exprs = motor._numeric_exprs()
+    vals = [3, 2, 0.1, 0.3, 0.35, 0.35, 230.0, 50.0, 5.0]
+    f = np.array([12.0, 27.74, 50.0])
+    for name, (args, expr) in exprs.items():
+        ref = sympy.lambdify(args, expr, "numpy")
+        extra = [np.array([70.0, 80.0, 150.0])] if name == "torque" else []
+        np.testing.assert_allclose(n[name](f, *extra, *vals), ref(f, *extra, *vals), rtol=1e-13)
