@@ -63,8 +63,9 @@ def test_laplace_equations_are_eqs_10_to_14():
 
 
 def test_numeric_transfer_function(paper):
-    for name in ("H11", "H21", "H31", "H41"):
-        assert float(ct.dcgain(blocks.transfer_function(name, paper))) == pytest.approx(1.0)
+    i_d, r = paper.drive.i_d, paper.reducer.ratio
+    for name, gain in (("H11", 1 / i_d), ("H21", i_d), ("H31", r), ("H41", 1 / r)):
+        assert float(ct.dcgain(blocks.transfer_function(name, paper))) == pytest.approx(gain)
     H51 = blocks.transfer_function("H51", paper, P=2e7)
     C = paper.pump.C_pp + paper.hydraulic_motor.C_pm
     pp = paper.pump

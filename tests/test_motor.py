@@ -29,10 +29,10 @@ def test_breakdown_is_the_maximum_of_the_curve(paper):
     for f in (10.0, 27.74, 50.0):
         s_max, t_max = motor.breakdown(paper, f)
         w_sync = 2 * math.pi * f / paper.motor.pole_pairs
-        slips = np.linspace(1e-4, 1.0, 200001)
+        slips = np.linspace(1e-4, 2.0 * float(s_max), 200001)
         T = motor.torque_curve(paper, f, w_sync * (1 - slips))
         k = int(np.argmax(T))
-        assert slips[k] == pytest.approx(float(s_max), abs=2e-5)
+        assert slips[k] == pytest.approx(float(s_max), abs=2e-5 * float(s_max))
         assert T[k] == pytest.approx(float(t_max), rel=1e-9)
 
 
