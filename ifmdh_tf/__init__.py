@@ -28,3 +28,6 @@ __all__ += ["simulate"]
 from .diagram import block_diagram, diagram_state  # noqa: E402
 
 __all__ += ["block_diagram", "diagram_state"]
+from .stiffness import speed_stiffness  # noqa: E402
+
+__all__ += ["speed_stiffness"]

@@ -1,0 +1,346 @@
+"""Calibration of the presets' open parameters to the paper's Section 6.3.2 numbers.
+
+The paper prints most parameters (Tables 1-3) but not the e-motor's equivalent
+circuit, the combiner-box ratio ``i_d`` and a few hydraulic details.  What it
+does report is the result of its Section 6.3.2 simulation at 27.74 Hz: the
+output speed drop against the ideal speed (MODEL.md §6, ``ω_ideal =
+ω_sync·i_d·i_h·i_l``) is nearly 48 rpm at 0 N·m for both motors, and 262 rpm
+(E-motor1) / 243 rpm (E-motor2) at 200 N·m, with both motors having the same
+breakdown torque.
+
+:func:`calibrate` fits open parameters to these four numbers by nonlinear least
+squares (:func:`scipy.optimize.least_squares` on :func:`ifmdh_tf.steady_state`,
+in log coordinates).  The default fit is
+
+* ``drive.i_d``, shared by both motors (it is the bench's gearbox, not the motor):
+  it sets the no-load drop, which is mostly the Table 1 speed losses, i.e.
+  proportional to the speed;
+* ``motor.R_r`` per motor: it sets the slip, hence the extra drop under load.
+  Eq. (1)'s breakdown torque does not depend on ``R_r``, so the two motors keep the
+  same breakdown torque (``R_s`` and the reactances are shared).
+
+Only parameters the paper leaves open may be fitted (source ``assumed`` or
+``calibrated`` in :mod:`ifmdh_tf.presets`); the fitted values, the targets and
+the residuals are recorded in the presets' provenance.
+
+Examples
+--------
+>>> from ifmdh_tf import calibrate, presets
+>>> d = calibrate.speed_drop(presets.e_motor1(), 27.74, [0.0, 200.0])
+>>> [round(float(v)) for v in d]
+[49, 262]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["Target", "TARGETS", "F_S", "TOLERANCE_RPM", "DEFAULT_FIT", "speed_drop",
+           "uncalibrated", "calibrate", "CalibrationResult"]  # fmt: skip
+
+#: Section 6.3.2 supply frequency [Hz]
+F_S = 27.74
+#: acceptance band of the issue [rpm]
+TOLERANCE_RPM = 5.0
+
+
+@dataclass(frozen=True)
+class Target:
+    """One reported number: the output drop against the ideal speed [rpm] at a load [N·m]."""
+
+    preset: str
+    T_l: float
+    drop_rpm: float
+    source: str = "Section 6.3.2 / Figure 10b"
+
+
+TARGETS = (
+    Target("e_motor1", 0.0, 48.0),
+    Target("e_motor1", 200.0, 262.0),
+    Target("e_motor2", 0.0, 48.0),
+    Target("e_motor2", 200.0, 243.0),
+)
+#: parameters fitted by default: "shared" ones apply to every preset of the targets
+DEFAULT_FIT = {"shared": ("drive.i_d",), "e_motor1": ("motor.R_r",), "e_motor2": ("motor.R_r",)}
+
+
+def speed_drop(params, f_s, T_l):
+    """Output speed drop against the ideal speed, ω_ideal − ω_T [rpm] (vectorised over T_l).
+
+    ``ω_ideal = ω_sync·i_d·(D_p/D_m)/r`` (paper Eq. (21), MODEL.md §6).  NaN where there is
+    no steady state.
+    """
+    from .stiffness import RPM, _core
+
+    T = np.atleast_1d(np.asarray(T_l, float))
+    res = _core(params, np.full(T.shape, float(f_s)), T, sides=("output",))
+    q = res["output"]
+    return (q["ideal_speed"] - q["speed"]) * RPM
+
+
+def uncalibrated(name: str):
+    """The preset ``name`` built from its base values only (before calibration)."""
+    from . import presets
+    from .params import Params
+
+    if name not in presets.NAMES:
+        raise ParameterError(f"unknown preset '{name}'; presets: {', '.join(presets.NAMES)}")
+    return Params.from_dict(presets._nested(presets._BASE), name=name)
+
+
+def _check_open(key: str):
+    from . import presets
+    from .params import field_info
+
+    field_info(key)  # unknown key -> ParameterError
+    src = presets._BASE.get(key, (None, "assumed", ""))[1]
+    if src not in ("assumed", "calibrated"):
+        raise ParameterError(
+            f"'{key}' is given by the paper (source '{src}'); only parameters the paper leaves "
+            "open (source 'assumed') may be calibrated"
+        )
+
+
+def _chunks(text: str, width: int) -> list[str]:
+    """``text`` cut at spaces into pieces of at most about ``width`` characters."""
+    out, cur = [], ""
+    for word in text.split(" "):
+        if cur and len(cur) + len(word) + 1 > width:
+            out.append(cur + " ")
+            cur = word
+        else:
+            cur = f"{cur} {word}" if cur else word
+    out.append(cur)
+    return out
+
+
+class CalibrationResult:
+    """Outcome of :func:`calibrate`.
+
+    Attributes
+    ----------
+    fitted : dict
+        Preset -> {key: calibrated value}.
+    start : dict
+        Preset -> {key: starting value}.
+    targets : pandas.DataFrame
+        One row per target: ``preset``, ``T_l_Nm``, ``target_rpm``, ``computed_rpm``,
+        ``residual_rpm``, ``within_tolerance``.
+    breakdown_torque : dict
+        Preset -> breakdown torque at :data:`F_S` [N·m].
+    success : bool
+        Every residual is within :data:`TOLERANCE_RPM` and the optimiser converged.
+    message : str
+        The optimiser's message.
+    nfev : int
+        Number of model evaluations.
+    """
+
+    def __init__(self, fitted, start, targets, breakdown, success, message, nfev, params):
+        self.fitted = fitted
+        self.start = start
+        self.targets = targets
+        self.breakdown_torque = breakdown
+        self.success = success
+        self.message = message
+        self.nfev = nfev
+        self.params = params
+
+    @property
+    def max_abs_residual(self) -> float:
+        """Largest |residual| [rpm]."""
+        return float(np.max(np.abs(self.targets["residual_rpm"])))
+
+    def to_dataframe(self):
+        return self.targets.copy()
+
+    def to_dict(self) -> dict:
+        return {
+            "fitted": self.fitted,
+            "start": self.start,
+            "targets": self.targets.to_dict(orient="records"),
+            "breakdown_torque_Nm": self.breakdown_torque,
+            "success": self.success,
+            "message": self.message,
+            "nfev": self.nfev,
+            "max_abs_residual_rpm": self.max_abs_residual,
+        }
+
+    def overrides(self) -> dict:
+        """``presets._OVERRIDES`` entries: preset -> {key: (value, "calibrated", note)}."""
+        out: dict = {}
+        t = self.targets
+        for preset, values in self.fitted.items():
+            entries = {}
+            for key, val in values.items():
+                shared = all(key in v and v[key] == val for v in self.fitted.values())
+                rows = t if shared else t[t["preset"] == preset]
+                parts = [f"{r.preset} {r.T_l_Nm:g} N·m: {r.target_rpm:g} rpm target, "
+                         f"{r.computed_rpm:.2f} computed ({r.residual_rpm:+.2f})"
+                         for r in rows.itertuples()]  # fmt: skip
+                scope = "shared by both motors; " if shared else ""
+                note = (f"{scope}fitted by ifmdh_tf.calibrate to the Section 6.3.2 output drop "
+                        f"against ideal at {F_S:g} Hz - " + "; ".join(parts))  # fmt: skip
+                entries[key] = (float(val), "calibrated", note)
+            out[preset] = entries
+        return out
+
+    def overrides_source(self, mapping=None) -> str:
+        """Python source of the ``_OVERRIDES`` dict (``mapping``: preset -> fitted preset)."""
+        ov = self.overrides()
+        mapping = mapping or {}
+        lines = ["_OVERRIDES: dict[str, dict[str, tuple[float, str, str]]] = {"]
+        for name in dict.fromkeys(list(mapping) + list(ov)):
+            src = ov[mapping.get(name, name)]
+            lines.append(f"    {name!r}: {{")
+            for key, (val, s, note) in src.items():
+                lines.append(f"        {key!r}: ({val!r}, {s!r}, (")
+                lines.extend(f"            {chunk!r}" for chunk in _chunks(note, 76))
+                lines.append("        )),")
+            lines.append("    },")
+        lines.append("}  # fmt: skip")
+        return "\n".join(lines)
+
+    def plot(self):
+        """Drop against load for each calibrated preset, with the targets."""
+        from .plotting import new_figure
+
+        fig, axes = new_figure(1, 1)
+        ax = axes[0, 0]
+        T = np.linspace(0.0, 220.0, 45)
+        for k, (name, p) in enumerate(self.params.items()):
+            c = f"C{k}"
+            ax.plot(T, speed_drop(p, F_S, T), color=c, label=f"{name} (calibrated)")
+            sel = self.targets[self.targets["preset"] == name]
+            ax.errorbar(sel["T_l_Nm"], sel["target_rpm"], yerr=TOLERANCE_RPM, fmt="o", color=c,
+                        capsize=4, label=f"{name}: paper")  # fmt: skip
+        ax.set_xlabel("load torque T_l [N·m]")
+        ax.set_ylabel(f"output drop against ideal at {F_S:g} Hz [rpm]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+        return fig
+
+    def __repr__(self):
+        vals = "; ".join(f"{p}: " + ", ".join(f"{k}={v:.6g}" for k, v in d.items())
+                         for p, d in self.fitted.items())  # fmt: skip
+        return (f"<CalibrationResult {'ok' if self.success else 'FAILED'}: {vals}; "
+                f"max |residual| {self.max_abs_residual:.3g} rpm>")  # fmt: skip
+
+
+def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> CalibrationResult:
+    """Fit open parameters of the presets to the Section 6.3.2 speed drops.
+
+    Parameters
+    ----------
+    base : dict, optional
+        Preset name -> starting Params (default: :func:`uncalibrated` for every preset
+        named in ``targets``).
+    targets : sequence of Target
+        Reported drops (default :data:`TARGETS`).
+    fit : dict, optional
+        ``{"shared": keys, preset: keys, ...}``: dotted keys to fit; ``shared`` keys
+        take one value for every preset (default :data:`DEFAULT_FIT`).
+    f_s : float
+        Supply frequency of the targets [Hz].
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    ParameterError
+        When a key to fit is unknown or printed in the paper, or has a non-positive
+        start value (the fit works in log coordinates).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.calibrate import calibrate
+    >>> res = calibrate()
+    >>> res.success, res.max_abs_residual < 1.0
+    (True, True)
+    """
+    from scipy.optimize import least_squares
+
+    from . import motor
+
+    targets = tuple(targets)
+    fit = dict(DEFAULT_FIT if fit is None else fit)
+    names = sorted({t.preset for t in targets}, key=[t.preset for t in targets].index)
+    base = dict(base or {n: uncalibrated(n) for n in names})
+    missing = [n for n in names if n not in base]
+    if missing:
+        raise ParameterError(f"no starting parameters for preset(s) {', '.join(missing)}")
+    shared = tuple(fit.pop("shared", ()))
+    unknown = sorted(set(fit) - set(names))
+    if unknown:
+        raise ParameterError(f"fit names preset '{unknown[0]}' which has no target")
+    slots = [("shared", k) for k in shared] + [(n, k) for n in names for k in fit.get(n, ())]
+    if not slots:
+        raise ParameterError("nothing to fit")
+    for _, key in slots:
+        _check_open(key)
+    x0 = []
+    for owner, key in slots:
+        v = base[names[0] if owner == "shared" else owner].to_dict()[key]
+        if not v > 0:
+            raise ParameterError(f"start value of '{key}' = {v!r} must be > 0 (log fit)")
+        x0.append(math.log(v))
+    x0 = np.array(x0)
+
+    def build(x):
+        out = {}
+        for n in names:
+            changes = {key: math.exp(xi) for (owner, key), xi in zip(slots, x, strict=True)
+                       if owner in ("shared", n)}  # fmt: skip
+            out[n] = base[n].replace(changes) if changes else base[n]
+        return out
+
+    def drops(ps):
+        vals = np.empty(len(targets))
+        for n in names:
+            idx = [i for i, t in enumerate(targets) if t.preset == n]
+            vals[idx] = speed_drop(ps[n], f_s, [targets[i].T_l for i in idx])
+        return vals
+
+    goal = np.array([t.drop_rpm for t in targets])
+
+    def residual(x):
+        try:
+            ps = build(x)
+        except ParameterError:
+            return np.full(goal.shape, 1e3)
+        r = drops(ps) - goal
+        return np.where(np.isfinite(r), r, 1e3)
+
+    sol = least_squares(residual, x0, method="trf", x_scale=1.0, xtol=1e-12, ftol=1e-12,
+                        gtol=1e-12, max_nfev=200)  # fmt: skip
+    ps = build(sol.x)
+    got = drops(ps)
+    import pandas as pd
+
+    table = pd.DataFrame({
+        "preset": [t.preset for t in targets], "T_l_Nm": [t.T_l for t in targets],
+        "target_rpm": goal, "computed_rpm": got, "residual_rpm": got - goal,
+    })  # fmt: skip
+    table["within_tolerance"] = np.abs(table["residual_rpm"]) <= TOLERANCE_RPM
+    fitted = {n: {key: float(math.exp(xi)) for (owner, key), xi in zip(slots, sol.x, strict=True)
+                  if owner in ("shared", n)} for n in names}  # fmt: skip
+    start = {n: {key: float(math.exp(xi)) for (owner, key), xi in zip(slots, x0, strict=True)
+                 if owner in ("shared", n)} for n in names}  # fmt: skip
+    breakdown = {n: float(motor.breakdown(ps[n], f_s)[1]) for n in names}
+    ok = bool(sol.success and table["within_tolerance"].all())
+    return CalibrationResult(fitted, start, table, breakdown, ok, str(sol.message),
+                             int(sol.nfev), ps)  # fmt: skip
+
+
+if __name__ == "__main__":  # pragma: no cover - regenerate the presets' overrides
+    res = calibrate()
+    print(res)
+    print(res.targets.to_string())
+    print(res.overrides_source({"paper": "e_motor1"}))
