@@ -115,25 +115,30 @@ NB01 = [
     ### Numbers: every shaft block is a lightly damped second-order system
 
     With the `paper` values, each shaft block H_i1 has its poles at the
-    natural frequency √(K/J) of one inertia on one coupling.  The
-    python-control blocks (`blocks.transfer_function`) agree with that closed
-    form:
+    natural frequency of one inertia on one coupling, with the stiffness seen
+    through the gears: K_p·i_d² at the e-motor, K_m/(r²·η) at the hydraulic
+    motor.  The python-control blocks (`blocks.transfer_function`, built with
+    the parameter set's i_d, r and η) agree with that closed form, and their DC
+    gains are the speed ratios (1/i_d, i_d, r, 1/r):
     """),
     code("""
-    shafts = {"H11": ("motor.J_e", "coupling_pump.K_p"),
-              "H21": ("pump.J_p", "coupling_pump.K_p"),
-              "H31": ("hydraulic_motor.J_m", "coupling_load.K_m"),
-              "H41": ("load.J_T", "coupling_load.K_m")}
-    flat = p.to_dict()
+    i_d, r, eta = p.drive.i_d, p.reducer.ratio, p.reducer.efficiency
+    K_p, K_m = p.coupling_pump.K, p.coupling_load.K
+    closed_form = {  # block: (natural frequency [rad/s], DC gain)
+        "H11": (np.sqrt(K_p * i_d**2 / p.motor.J_e), 1 / i_d),
+        "H21": (np.sqrt(K_p / p.pump.J_p), i_d),
+        "H31": (np.sqrt(K_m / (r**2 * eta * p.hydraulic_motor.J_m)), r),
+        "H41": (np.sqrt(K_m / p.load.J_T), 1 / r),
+    }
     rows = []
-    for name, (J, K) in shafts.items():
+    for name, (wn, gain) in closed_form.items():
         tf = blocks.transfer_function(name, p)
-        wn = np.abs(tf.poles()).max()
-        rows.append({"block": name, "wn from poles [rad/s]": wn,
-                     "sqrt(K/J) [rad/s]": np.sqrt(flat[K] / flat[J]),
-                     "DC gain": float(ct.dcgain(tf))})
+        rows.append({"block": name, "ωn from poles [rad/s]": np.abs(tf.poles()).max(),
+                     "ωn closed form [rad/s]": wn, "DC gain": float(ct.dcgain(tf)),
+                     "speed ratio": gain})
     shaft_table = pd.DataFrame(rows).set_index("block")
-    assert np.allclose(shaft_table.iloc[:, 0], shaft_table.iloc[:, 1], rtol=1e-3)
+    assert np.allclose(shaft_table.iloc[:, 0], shaft_table.iloc[:, 1], rtol=1e-9)
+    assert np.allclose(shaft_table.iloc[:, 2], shaft_table.iloc[:, 3], rtol=1e-12)
     shaft_table
     """),
     md("""
@@ -181,7 +186,8 @@ NB01 = [
 
     The diagram's exact linearisation has 17 poles.  Seven of them are the
     poles of the 7-state plant; the other ten are the isolated block modes
-    (each shaft block's own √(K/J)) and two integration constants at s = 0.
+    (each shaft block's own natural frequency, the table above) and two
+    integration constants at s = 0.
     A modal-residue test shows that those ten are neither excited by the
     inputs nor seen at the outputs: they cancel, as the physics requires.
     """),
@@ -358,11 +364,13 @@ NB02 = [
     simple physical reading, with a closed-form estimate from the parameters:
 
     * **hydraulic mode** — the hydraulic-motor and load inertias swinging on the
-      oil column's compliance G2 = V/E_eff:  ω ≈ D_m / √(G2·(J_m + J_T));
+      oil column's compliance G2 = V/E_eff:  ω ≈ D_m / √(G2·(J_m + J_T/(r²·η)));
     * **slip pole** (real) — the e-motor and pump inertias against the slope of
-      the motor characteristic k = −∂T_e/∂ω_e:  s ≈ −k/(J_e + J_p) (i_d = 1);
-    * **pump-coupling mode** — J_e against J_p on K_p:  ω ≈ √(K_p·(1/J_e + 1/J_p));
-    * **load-coupling mode** — J_m against J_T on K_m:  ω ≈ √(K_m·(1/J_m + 1/J_T)).
+      the motor characteristic k = −∂T_e/∂ω_e:  s ≈ −k/(J_e + i_d²·J_p);
+    * **pump-coupling mode** — J_e against J_p on K_p through the combiner box:
+      ω ≈ √(K_p·(i_d²/J_e + 1/J_p));
+    * **load-coupling mode** — J_m against J_T on K_m through the reducer:
+      ω ≈ √(K_m·(1/(r²·η·J_m) + 1/J_T)).
     """),
     code("""
     def estimates(params, f_s, T_l):
@@ -372,11 +380,13 @@ NB02 = [
         dT_e = motor.torque_curve(params, f_s, w_e + dw) - motor.torque_curve(params, f_s, w_e - dw)
         k = -float(dT_e) / (2 * dw)
         P, hm, ld, mo = params.pump, params.hydraulic_motor, params.load, params.motor
+        i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
         return {
-            "hydraulic": hm.D_m / np.sqrt(params.line.G2 * (hm.J_m + ld.J_T)),
-            "slip": k / (mo.J_e + P.J_p),
-            "pump coupling": np.sqrt(params.coupling_pump.K * (1 / mo.J_e + 1 / P.J_p)),
-            "load coupling": np.sqrt(params.coupling_load.K * (1 / hm.J_m + 1 / ld.J_T)),
+            "hydraulic": hm.D_m / np.sqrt(params.line.G2 * (hm.J_m + ld.J_T / (r**2 * eta))),
+            "slip": k / (mo.J_e + i_d**2 * P.J_p),
+            "pump coupling": np.sqrt(params.coupling_pump.K * (i_d**2 / mo.J_e + 1 / P.J_p)),
+            "load coupling": np.sqrt(params.coupling_load.K
+                                     * (1 / (r**2 * eta * hm.J_m) + 1 / ld.J_T)),
         }
 
 
@@ -628,8 +638,9 @@ NB03 = [
 
     ramp = experiments.SCHEDULE[1]
     alpha = (1000.0 - 280.0) * np.pi / 30 / ramp      # e-motor acceleration [rad/s²]
-    i_h = p.pump.D_p / p.hydraulic_motor.D_m                # hydraulic speed ratio
-    J_total = p.motor.J_e + p.pump.J_p + (p.hydraulic_motor.J_m + p.load.J_T) * i_h**2
+    i_d, i_h, r = p.drive.i_d, p.pump.D_p / p.hydraulic_motor.D_m, p.reducer.ratio
+    J_total = (p.motor.J_e + i_d**2 * p.pump.J_p
+               + (i_d * i_h) ** 2 * (p.hydraulic_motor.J_m + p.load.J_T / r**2))
     print(f"torque excess while accelerating {tr['T_e_excess_up_Nm']:.2f} N·m; "
           f"J_e·α = {p.motor.J_e * alpha:.2f} N·m, "
           f"all inertias reflected to the e-motor: {J_total * alpha:.2f} N·m")

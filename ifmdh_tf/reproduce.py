@@ -1,0 +1,542 @@
+"""``ifmdh reproduce``: regenerate the paper's analyses from the embedded defaults.
+
+One command, no input files: every number comes from the presets of
+:mod:`ifmdh_tf.presets` (with their provenance) and the toolbox's own
+analyses.  The run writes PNG figures to ``OUT/figures/`` and one page,
+``OUT/report.html``, that links them with tables, the paper's statements
+next to what the model gives, and the claims table; ``OUT/report.json``
+holds the same numbers for scripts.
+
+Sections (each runs on its own: one that fails is reported in the page, the
+others still run, and the command exits non-zero at the end):
+
+=================  ================================================================
+``parameters``     the parameter set and where every value comes from
+``cases``          Table 4, Cases 1-2 simulated; the trends of Figures 7-8
+``diagram``        Figure 2 as a block diagram, checked against the 7-state plant
+``linear``         Bode plots of the main paths, the modes, the dynamic stiffness
+=================  ================================================================
+
+Further sections appear when the feature modules that provide them are
+installed with the package (speed-stiffness studies of Figures 9-12 and the
+claims table from :mod:`ifmdh_tf.stiffness`; Section 4 identification from
+:mod:`ifmdh_tf.identify`; the discrepancy demo from :mod:`ifmdh_tf.diagnose`);
+:data:`SECTIONS` lists the sections of this installation.
+
+Examples
+--------
+>>> import tempfile, ifmdh_tf.reproduce as rp
+>>> with tempfile.TemporaryDirectory() as d:
+...     rep = rp.reproduce(d, sections=["parameters"], progress=False)
+...     (rep.ok, rep.html_path.name, sorted(p.name for p in rep.out_dir.iterdir()))
+(True, 'report.html', ['figures', 'report.html', 'report.json'])
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import html
+import json
+import math
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import IfmdhError, ParameterError
+
+__all__ = ["reproduce", "cli_reproduce", "ReproduceReport", "Section", "SECTIONS"]
+
+FIG_DIR = "figures"
+_DPI = 110
+#: operating point of the linear analyses (f_s [Hz], T_l [N·m]): Section 6.3.2's frequency, mid load
+LINEAR_POINT = (27.74, 100.0)
+
+
+@dataclass
+class Section:
+    """One section of the report: what it shows and whether it ran.
+
+    Attributes
+    ----------
+    key, title : str
+    paper : str
+        The part of the paper the section reproduces.
+    figures : list of (str, str)
+        (file name under ``figures/``, caption).
+    tables : list of (str, DataFrame)
+        (caption, table).
+    notes : list of str
+        Paragraphs of explanation (plain text).
+    numbers : dict
+        Key results (JSON-ready floats, strings, booleans).
+    ok : bool
+    error : str or None
+        One-line error message when the section failed.
+    detail : str or None
+        Traceback when the failure was not an ``IfmdhError`` (a bug).
+    seconds : float
+    """
+
+    key: str
+    title: str
+    paper: str = ""
+    figures: list = field(default_factory=list)
+    tables: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    numbers: dict = field(default_factory=dict)
+    ok: bool = True
+    error: str | None = None
+    detail: str | None = None
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "key": self.key, "title": self.title, "paper": self.paper, "ok": self.ok,
+            "error": self.error, "seconds": round(self.seconds, 3),
+            "figures": [f"{FIG_DIR}/{name}" for name, _ in self.figures],
+            "numbers": _jsonable(self.numbers),
+        }  # fmt: skip
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+class _Context:
+    """What a section function writes into: figures, tables, notes, numbers."""
+
+    def __init__(self, section: Section, fig_dir: Path):
+        self.section = section
+        self.fig_dir = fig_dir
+
+    def figure(self, fig, name: str, caption: str) -> None:
+        fname = f"{self.section.key}_{name}.png"
+        fig.savefig(self.fig_dir / fname, dpi=_DPI)
+        self.section.figures.append((fname, caption))
+
+    def table(self, df: pd.DataFrame, caption: str) -> None:
+        self.section.tables.append((caption, df))
+
+    def note(self, text: str) -> None:
+        self.section.notes.append(" ".join(text.split()))
+
+    def number(self, key: str, value) -> None:
+        self.section.numbers[key] = value
+
+
+# ---------------------------------------------------------------------------------------------
+# sections
+# ---------------------------------------------------------------------------------------------
+def _section_parameters(ctx: _Context) -> None:
+    from . import presets
+
+    prov = presets.table("paper")
+    counts = prov["source"].value_counts().to_dict()
+    ctx.note(
+        "All analyses use the 'paper' preset: the bench of Tables 1-3.  Each value is tagged "
+        "with its source: table1/table2/table3 (printed in the paper, converted to SI; Table 1 "
+        "re-signed into the loss form, positive = flow lost), assumed (left open by the paper; a "
+        "plausible value with the reason) or calibrated (fitted to numbers the paper reports)."
+    )
+    ctx.table(prov.reset_index(names="key")[["key", "value", "unit", "source", "note"]],
+              "parameter set 'paper' and the provenance of every value")  # fmt: skip
+    ctx.number("sources", {str(k): int(v) for k, v in counts.items()})
+
+
+def _section_cases(ctx: _Context) -> None:
+    from . import experiments, presets
+
+    p = presets.paper()
+    c1 = experiments.run_case(1, p)
+    c2 = experiments.run_case(2, p)
+    ctx.figure(c1.plot(), "case1", "Case 1 (varying speed, 170 N·m): simulation and the "
+               "quasi-static steady state at the instantaneous inputs (cf. Figure 7)")  # fmt: skip
+    ctx.figure(c2.plot(), "case2", "Case 2 (varying load, 27.74 Hz): simulation and the "
+               "quasi-static reference (cf. Figure 8)")  # fmt: skip
+    inputs = pd.DataFrame([{"case": c.number, "operation": c.operation,
+                            "description": c.description} for c in experiments.CASES.values()])
+    ctx.table(inputs, "Table 4 as simulated (schedule: plateau, ramp, plateau, ramp back, "
+              f"plateau = {', '.join(f'{s:g}' for s in experiments.SCHEDULE)} s)")  # fmt: skip
+    t1, t2 = c1.trends, c2.trends
+    rows = [
+        ("Case 1", "accelerating, the powertrain outputs additional torque",
+         f"T_e excess {t1['T_e_excess_up_Nm']:+.2f} N·m", t1["T_e_excess_up_Nm"] > 0),
+        ("Case 1", "decelerating, the torque is smaller",
+         f"T_e excess {t1['T_e_excess_down_Nm']:+.2f} N·m", t1["T_e_excess_down_Nm"] < 0),
+        ("Case 1", "pressure shows steps at the start and end of the ramp",
+         f"p excess {t1['p_excess_up_MPa']:+.3f} / {t1['p_excess_down_MPa']:+.3f} MPa",
+         t1["p_excess_up_MPa"] > 0 > t1["p_excess_down_MPa"]),
+        ("Case 2", "loading 50 → 170 N·m, speeds and flows decrease slightly",
+         f"n_T −{t2['n_T_drop_rpm']:.1f} rpm (of {t2['n_T_light_rpm']:.0f}), "
+         f"q_m −{t2['q_m_drop_Lmin']:.2f} L/min",
+         t2["n_T_drop_rpm"] > 0 and t2["q_m_drop_Lmin"] > 0
+         and t2["n_T_drop_rpm"] < 0.2 * t2["n_T_light_rpm"]),
+        ("Case 2", "the drop is due to motor slip and hydraulic leakage",
+         f"e-motor slip {t2['n_e_drop_rpm']:.1f} rpm, the rest leakage",
+         0 < t2["n_e_drop_rpm"] < t2["n_T_drop_rpm"]),
+        ("Case 2", "unloading, the speed recovers",
+         f"n_T end − start {t2['n_T_recovery_rpm']:+.3f} rpm", abs(t2["n_T_recovery_rpm"]) < 0.1),
+    ]  # fmt: skip
+    ctx.table(pd.DataFrame(rows, columns=["case", "the paper (Section 5)", "the model", "holds"]),
+              "the trends of Figures 7-8")  # fmt: skip
+    ctx.note(
+        "The measured records of Figures 7-8 are not public, so the comparison is with the trends "
+        "the paper describes.  The paper gives the end points of the experiments, not their "
+        "timing; the schedule is the toolbox's choice (ifmdh_tf.experiments).  Case 1's plateau "
+        "frequencies are computed so that the steady e-motor speed is 280 and 1000 rpm under "
+        "170 N·m."
+    )
+    ctx.number("case1", t1)
+    ctx.number("case2", t2)
+    ctx.number("trends_hold", all(r[3] for r in rows))
+
+
+def _section_diagram(ctx: _Context) -> None:
+    import control as ct
+
+    from . import block_diagram, diagram_state, linearize, plotting, presets, simulation
+
+    p = presets.paper()
+    f0, T0 = LINEAR_POINT
+    diag = block_diagram(p)
+    x0, u0 = diagram_state(p, f0, T0)
+    t = np.linspace(0.0, 3.0, 1501)
+    T_l = np.interp(t, [0.0, 0.5, 0.55, 3.0], [T0, T0, T0 + 10.0, T0 + 10.0])
+    _X, Y = diag.compiled().simulate(t, np.vstack([np.full_like(t, f0), T_l]), x0, rtol=1e-9)
+    res = simulation.run(p, pd.DataFrame({"time_s": t, "f_s_Hz": f0, "T_l_Nm": T_l}), rtol=1e-9)
+    rpm = 30 / math.pi
+    k = diag.output_labels.index("omega_T")
+    gap = float(np.max(np.abs(Y[k] - res.y["omega_T"])) * rpm)
+    fig, ax = plotting.new_figure(1, 1)
+    ax[0, 0].plot(t, res.y["omega_T"] * rpm, label="7-state plant")
+    ax[0, 0].plot(t, Y[k] * rpm, "--", label=f"Figure 2 block diagram ({diag.nstates} states)")
+    ax[0, 0].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("load speed [rpm]")
+    ax[0, 0].legend(fontsize="small")
+    ax[0, 0].grid(True, alpha=0.3)
+    ctx.figure(fig, "step", f"10 N·m load step at ({f0:g} Hz, {T0:g} N·m): the Figure-2 "
+               "diagram (H-blocks derived by sympy, nonlinear pressure link) and the 7-state "
+               "plant")  # fmt: skip
+    lin7 = linearize(p, f0, T0)
+    lin17 = diag.linearize(x0, u0)
+    w = np.logspace(-1, 3, 200)
+    g7 = np.squeeze(ct.frequency_response(lin7["omega_T", "T_l"], w).complex)
+    g17 = np.squeeze(ct.frequency_response(lin17["omega_T", "T_l"], w).complex)
+    rel = float(np.max(np.abs(g17 - g7) / np.abs(g7)))
+    ctx.table(pd.DataFrame([
+        {"check": "nonlinear step, max |Δn_T| [rpm]", "value": gap, "limit": 0.01},
+        {"check": "linearised T_l → ω_T, max relative difference", "value": rel, "limit": 1e-6},
+        {"check": "states (diagram / plant)", "value": f"{diag.nstates} / {lin7.nstates}",
+         "limit": ""},
+    ]), "Figure 2 against the 7-state plant")  # fmt: skip
+    ctx.note(
+        "The H-form of Eqs. (15)-(19) differentiates every shaft balance, so the diagram has 17 "
+        "states where the physics has 7; started from the state consistent with the operating "
+        "point (ifmdh_tf.diagram_state) it follows the plant to the solver tolerance, and its "
+        "extra modes cancel in every input-output path."
+    )
+    ctx.number("step_gap_rpm", gap)
+    ctx.number("frequency_response_rel_diff", rel)
+    if not (gap < 0.01 and rel < 1e-6):
+        raise _CheckFailed(f"Figure 2 and the 7-state plant disagree (step {gap:.3g} rpm, "
+                           f"frequency response {rel:.3g})")  # fmt: skip
+
+
+def _section_linear(ctx: _Context) -> None:
+    import control as ct
+
+    from . import linearization, plotting, presets
+
+    p = presets.paper()
+    f0, T0 = LINEAR_POINT
+    sys_ = linearization.linearize(p, f0, T0)
+    rpm = 30 / math.pi
+    w = np.logspace(-1, 3, 500)
+    fig = plotting.bode({"f_s → n_T [rpm/Hz]": rpm * sys_["omega_T", "f_s"],
+                         "T_l → n_T [rpm/(N·m)]": rpm * sys_["omega_T", "T_l"],
+                         "f_s → n_e [rpm/Hz]": rpm * sys_["omega_e", "f_s"]}, omega=w)  # fmt: skip
+    fig.suptitle(f"speed paths at {f0:g} Hz, {T0:g} N·m")
+    ctx.figure(fig, "bode_speed", "Bode plots of the speed paths (linearised plant)")
+    fig = plotting.bode({"f_s → p [MPa/Hz]": 1e-6 * sys_["P", "f_s"],
+                         "T_l → p [MPa/(N·m)]": 1e-6 * sys_["P", "T_l"],
+                         "T_l → T_e [-]": sys_["T_e", "T_l"]}, omega=w)  # fmt: skip
+    fig.suptitle(f"pressure and torque paths at {f0:g} Hz, {T0:g} N·m")
+    ctx.figure(fig, "bode_pressure", "Bode plots of the pressure and torque paths")
+    modes = linearization.modes(p, f0, T0)
+    modes["pole"] = [f"{z.real:.4g} {'+' if z.imag >= 0 else '−'} {abs(z.imag):.4g}j"
+                     for z in modes["pole"]]  # fmt: skip
+    ctx.table(modes, f"poles of the linearisation at {f0:g} Hz, {T0:g} N·m")
+    G = np.squeeze(ct.frequency_response(sys_["omega_T", "T_l"], w).complex)
+    K = -1.0 / (G * rpm)
+    fig, ax = plotting.new_figure(1, 1)
+    ax[0, 0].loglog(w, np.abs(K))
+    ax[0, 0].set_xlabel("ω [rad/s]")
+    ax[0, 0].set_ylabel("|K_s(jω)| [N·m/rpm]")
+    ax[0, 0].grid(True, which="both", alpha=0.3)
+    ctx.figure(fig, "dynamic_stiffness", "dynamic speed stiffness K_s(jω) = −1/G(jω), G: T_l → "
+               "ω_T (MODEL.md §6), output side")  # fmt: skip
+    dc = float(np.real(-1.0 / (complex(np.squeeze(ct.dcgain(sys_["omega_T", "T_l"]))) * rpm)))
+    ctx.number("K_s_dynamic_dc_Nm_per_rpm", dc)
+    ctx.number("poles", [[float(z.real), float(z.imag)] for z in sys_.poles()])
+    ctx.note(
+        "The hydraulic mode (the output inertia on the oil column's compliance) near 23 rad/s and "
+        "the two coupling modes dominate the paths; the real pole is the e-motor's slip.  The "
+        "dynamic stiffness equals the local static stiffness at ω → 0 and dips at the lightly "
+        "damped modes."
+    )
+
+
+class _CheckFailed(IfmdhError):
+    """A reproduction check did not hold (reported in the section)."""
+
+
+#: key -> (title, the part of the paper, function); the order of the report
+SECTIONS: dict[str, tuple[str, str, Callable]] = {
+    "parameters": ("Parameters and provenance", "Tables 1-3", _section_parameters),
+    "cases": ("Validation experiments: Cases 1-2", "Section 5, Table 4, Figures 7-8",
+              _section_cases),
+    "diagram": ("The block diagram of Figure 2", "Section 3, Eqs. (10)-(19), Figure 2",
+                _section_diagram),
+    "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; MODEL.md §6",
+               _section_linear),
+}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------
+# the report
+# ---------------------------------------------------------------------------------------------
+class ReproduceReport:
+    """The sections of one ``reproduce`` run and where they were written.
+
+    Attributes
+    ----------
+    out_dir : Path
+    sections : list of Section
+    seconds : float
+        Wall time of the run.
+    """
+
+    def __init__(self, out_dir: Path, sections: list[Section], seconds: float):
+        self.out_dir = out_dir
+        self.sections = sections
+        self.seconds = seconds
+
+    @property
+    def ok(self) -> bool:
+        """True when every section ran."""
+        return all(s.ok for s in self.sections)
+
+    @property
+    def failed(self) -> list[Section]:
+        return [s for s in self.sections if not s.ok]
+
+    @property
+    def html_path(self) -> Path:
+        return self.out_dir / "report.html"
+
+    @property
+    def figures(self) -> list[Path]:
+        return [self.out_dir / FIG_DIR / name for s in self.sections for name, _ in s.figures]
+
+    def to_dict(self) -> dict:
+        from . import __version__
+
+        return {"version": __version__, "seconds": round(self.seconds, 3), "ok": self.ok,
+                "sections": [s.to_dict() for s in self.sections]}  # fmt: skip
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per section: key, title, ok, error, seconds, number of figures."""
+        return pd.DataFrame([{"key": s.key, "title": s.title, "ok": s.ok, "error": s.error,
+                              "seconds": s.seconds, "figures": len(s.figures)}
+                             for s in self.sections])  # fmt: skip
+
+    def plot(self):
+        """Bar chart of the time each section took (red: failed)."""
+        from .plotting import new_figure
+
+        fig, ax = new_figure(1, 1)
+        names = [s.key for s in self.sections]
+        ax[0, 0].barh(names, [s.seconds for s in self.sections],
+                      color=["tab:blue" if s.ok else "tab:red" for s in self.sections])  # fmt: skip
+        ax[0, 0].invert_yaxis()
+        ax[0, 0].set_xlabel("time [s]")
+        return fig
+
+    def __repr__(self):
+        bad = ", ".join(s.key for s in self.failed)
+        status = "all sections ok" if self.ok else f"failed: {bad}"
+        return (f"<ReproduceReport {self.out_dir}: {len(self.sections)} sections, "
+                f"{len(self.figures)} figures, {self.seconds:.1f} s, {status}>")  # fmt: skip
+
+
+def _html_table(df: pd.DataFrame) -> str:
+    def fmt(v):
+        if isinstance(v, bool | np.bool_):
+            return "✔" if v else "✘"
+        if isinstance(v, float | np.floating):
+            return f"{v:.6g}" if math.isfinite(v) else "–"
+        return str(v)
+
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = []
+    for _, row in df.iterrows():
+        cells = []
+        for v in row.to_numpy():
+            cls = ""
+            if isinstance(v, bool | np.bool_):
+                cls = ' class="yes"' if v else ' class="no"'
+            cells.append(f"<td{cls}>{html.escape(fmt(v))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:70rem;
+margin:2rem auto;padding:0 1rem;color:#222;line-height:1.45}
+h1{font-size:1.6rem}h2{border-bottom:1px solid #ccc;padding-bottom:.2rem;margin-top:2.2rem}
+.paper{color:#555;font-style:italic}.error{background:#fde8e8;border:1px solid #e0a0a0;
+padding:.6rem;border-radius:4px}pre{white-space:pre-wrap;font-size:.8rem}
+table{border-collapse:collapse;margin:.6rem 0;font-size:.85rem}th,td{border:1px solid #ccc;
+padding:.2rem .45rem;text-align:left;vertical-align:top}th{background:#f3f3f3}
+td.yes{color:#176d17;font-weight:bold}td.no{color:#b00;font-weight:bold}
+figure{margin:1rem 0}figure img{max-width:100%;border:1px solid #eee}
+figcaption{font-size:.85rem;color:#444}.caption{font-size:.85rem;color:#444;margin-bottom:0}
+.ok{color:#176d17}.bad{color:#b00}
+"""
+
+
+def _write_html(report: ReproduceReport) -> Path:
+    from . import __version__
+
+    when = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    toc = []
+    parts = []
+    for s in report.sections:
+        mark = '<span class="ok">ok</span>' if s.ok else '<span class="bad">FAILED</span>'
+        toc.append(f'<li><a href="#{s.key}">{html.escape(s.title)}</a> — {mark} '
+                   f"({s.seconds:.1f} s)</li>")  # fmt: skip
+        out = [f'<h2 id="{s.key}">{html.escape(s.title)}</h2>']
+        if s.paper:
+            out.append(f'<p class="paper">Paper: {html.escape(s.paper)}</p>')
+        if not s.ok:
+            detail = f"<pre>{html.escape(s.detail)}</pre>" if s.detail else ""
+            out.append('<div class="error"><b>This section failed:</b> '
+                       f"{html.escape(s.error or '')}{detail}</div>")  # fmt: skip
+        out += [f"<p>{html.escape(n)}</p>" for n in s.notes]
+        for caption, df in s.tables:
+            out.append(f'<p class="caption">{html.escape(caption)}</p>{_html_table(df)}')
+        for name, caption in s.figures:
+            out.append(f'<figure><a href="{FIG_DIR}/{name}"><img src="{FIG_DIR}/{name}" '
+                       f'alt="{html.escape(caption)}"></a><figcaption>{html.escape(caption)}'
+                       "</figcaption></figure>")  # fmt: skip
+        parts.append("\n".join(out))
+    status = ("All sections ran." if report.ok else
+              f"{len(report.failed)} section(s) failed: "
+              + ", ".join(s.title for s in report.failed) + ".")  # fmt: skip
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>ifmdh_tf: reproduction of Geng et al. (2024)</title><style>{_CSS}</style></head><body>
+<h1>Reproduction of Geng et al., <i>Lubricants</i> 2024, 12, 64</h1>
+<p>Generated by <code>ifmdh reproduce</code> (ifmdh_tf {html.escape(__version__)}) on {when} in
+{report.seconds:.1f} s from the embedded defaults. {html.escape(status)}</p>
+<ul>{''.join(toc)}</ul>
+{''.join(parts)}
+</body></html>
+"""
+    report.html_path.write_text(page, encoding="utf-8")
+    return report.html_path
+
+
+def _run_section(key: str, fig_dir: Path) -> Section:
+    title, paper, fn = SECTIONS[key]
+    sec = Section(key, title, paper)
+    ctx = _Context(sec, fig_dir)
+    t0 = time.perf_counter()
+    try:
+        fn(ctx)
+    except IfmdhError as exc:
+        sec.ok = False
+        sec.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    except Exception as exc:  # a bug: keep the other sections, show the traceback
+        sec.ok = False
+        sec.error = f"internal error {type(exc).__name__}: {' '.join(str(exc).split())}"
+        sec.detail = traceback.format_exc()
+    sec.seconds = time.perf_counter() - t0
+    return sec
+
+
+def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) -> ReproduceReport:
+    """Run the reproduction and write figures, ``report.html`` and ``report.json``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output directory (created; files of an earlier run are overwritten).
+    sections : list of str, optional
+        Keys of :data:`SECTIONS` to run (default: all, in report order).
+    progress : bool
+        Show a progress bar on stderr (tqdm).
+
+    Returns
+    -------
+    ReproduceReport
+        ``.ok`` is False when some section failed; the page still lists every section.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown section key or an output path that is not a directory.
+    """
+    from tqdm.auto import tqdm
+
+    keys = list(SECTIONS) if sections is None else list(sections)
+    unknown = [k for k in keys if k not in SECTIONS]
+    if unknown:
+        raise ParameterError(
+            f"unknown report section '{unknown[0]}'; sections: {', '.join(SECTIONS)}"
+        )
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"--out '{out}' exists and is not a directory")
+    fig_dir = out / FIG_DIR
+    try:
+        fig_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"cannot create output directory '{out}': {exc}") from None
+    t0 = time.perf_counter()
+    done = []
+    bar = tqdm(keys, desc="ifmdh reproduce", unit="section", file=sys.stderr, disable=not progress,
+               leave=True)  # fmt: skip
+    for key in bar:
+        bar.set_postfix_str(key)
+        done.append(_run_section(key, fig_dir))
+    bar.close()
+    report = ReproduceReport(out, done, time.perf_counter() - t0)
+    _write_html(report)
+    (out / "report.json").write_text(json.dumps(report.to_dict(), indent=2, allow_nan=False),
+                                     encoding="utf-8")  # fmt: skip
+    return report
+
+
+def cli_reproduce(args) -> int:
+    """``ifmdh reproduce [--out DIR]``: exit 0 when every section ran, 1 otherwise."""
+    report = reproduce(args.out, progress=True)
+    for s in report.failed:
+        print(f"ifmdh reproduce: section '{s.key}' failed: {s.error}", file=sys.stderr)
+    print(f"wrote {len(report.figures)} figures to {report.out_dir / FIG_DIR}")
+    print(f"report: {report.html_path}")
+    return 0 if report.ok else 1
