@@ -243,16 +243,17 @@ class Compiled:
 
 
     @lru_cache(maxsize=32)  # noqa: B019
-    def expression(self, exprs: tuple, variables: tuple):
-        """Scalar functions ``(f, grad)`` of ``exprs`` in ``variables`` (and the parameters).
+    def expression(self, exprs: tuple, variables: tuple, vectorised: bool = False):
+        """Functions ``(f, grad)`` of ``exprs`` in ``variables`` (and the parameters).
 
-        ``f(vals, p)`` returns a list, ``grad(vals, p)`` the nested Jacobian list.
+        ``f(vals, p)`` returns a list, ``grad(vals, p)`` the nested Jacobian list; with
+        ``vectorised`` they take and return arrays (numpy).
         """
         mat = sp.Matrix(list(exprs))
         args = [list(variables), list(self.param_syms)]
         return (
-            _lambdify(args, list(mat), vectorised=False),
-            _lambdify(args, mat.jacobian(list(variables)).tolist(), vectorised=False),
+            _lambdify(args, list(mat), vectorised=vectorised),
+            _lambdify(args, mat.jacobian(list(variables)).tolist(), vectorised=vectorised),
         )
 
 
@@ -332,10 +333,11 @@ class Bound:
         res, jac, states = self.code._steady
         return self._v(res), self._v(jac), self._v(states)
 
-    def expression(self, exprs, variables):
-        """Bound scalar ``(f(vals), grad(vals))`` of expressions of this model (see Compiled)."""
-        f, g = self.code.expression(tuple(exprs), tuple(variables))
-        f, g, p = self._s(f), self._s(g), self.p
+    def expression(self, exprs, variables, vectorised: bool = False):
+        """Bound ``(f(vals), grad(vals))`` of expressions of this model (see Compiled)."""
+        f, g = self.code.expression(tuple(exprs), tuple(variables), vectorised)
+        bind_ = self._v if vectorised else self._s
+        f, g, p = bind_(f), bind_(g), self.p
         return (lambda vals: f(vals, p)), (lambda vals: g(vals, p))
 
     def outputs(self, t, x, u) -> np.ndarray:

@@ -111,6 +111,7 @@ class MotorBlock(_FastBlock):
         w_e = m.states[0]
         f_s = m.inputs[0]
         self._f_out, self._g_out = bound.expression((m.parts["T_e"],), (f_s, w_e))
+        self._f_out_vec, _ = bound.expression((m.parts["T_e"],), (f_s, w_e), vectorised=True)
         f_out = self._f_out
 
         def outfcn(t, x, u, _p):
@@ -128,6 +129,7 @@ class PressureLink(_FastBlock):
         _w_e, w_p, _t1, w_m, _wT, _t2, P = m.states
         self._f_rhs, self._g_rhs = bound.expression((m.rhs[6],), (P, w_p, w_m))
         self._f_out, self._g_out = bound.expression((P,), (P, w_p, w_m))
+        self._f_out_vec, _ = bound.expression((P,), (P, w_p, w_m), vectorised=True)
         f_rhs = self._f_rhs
 
         def updfcn(t, x, u, _p):
@@ -207,6 +209,14 @@ def _blkdiag(blocks_, rows, cols):
         r += nr
         c += nc
     return out
+
+
+def _as_index(idx):
+    """A slice when the indices are a contiguous ascending range (fast views), else an array."""
+    idx = list(idx)
+    if idx and idx == list(range(idx[0], idx[-1] + 1)):
+        return slice(idx[0], idx[-1] + 1)
+    return np.array(idx, dtype=int)
 
 
 def _close(sys, mats):
@@ -360,7 +370,8 @@ class CompiledDiagram:
         self.Ax = AL + BL @ uL_x  # ẋ_L = Ax x_L + An y_N + Au u
         self.An = BL @ uL_n
         self.Au = BL @ uL_u
-        self.xs_L, self.xs_N = np.array(xs_L), np.array(xs_N)
+        self.xs_L, self.xs_N = _as_index(xs_L), _as_index(xs_N)
+        self._iL, self._iN = np.array(xs_L, dtype=int), np.array(xs_N, dtype=int)
         # outputs: y = O [y_all; u_all]
         self._O = O
         self._gx, self._gn, self._gu = Gx, Gn, Gu
@@ -380,12 +391,13 @@ class CompiledDiagram:
 
     def _nl_eval(self, xN, uN):
         yN, dN = [], []
+        xl, ul = xN.tolist(), uN.tolist()
         for b, (sx, su, _sy) in zip(self._nl, self._nl_slices, strict=True):
-            v = list(xN[sx]) + list(uN[su])
-            yN.extend(b._f_out(v))
+            v = xl[sx] + ul[su]
+            yN += b._f_out(v)
             if b.nstates:
-                dN.extend(b._f_rhs(v))
-        return np.array(yN), np.array(dN)
+                dN += b._f_rhs(v)
+        return np.array(yN), dN
 
     def rhs(self, t, x, u):
         """ẋ of the diagram (same state order as the python-control system)."""
@@ -414,7 +426,7 @@ class CompiledDiagram:
             if b.nstates:
                 An[sx, sx], Bn[sx, su] = A, B
         J = np.zeros((self.nstates, self.nstates))
-        L, Nn = self.xs_L, self.xs_N
+        L, Nn = self._iL, self._iN
         dyN_dxL = Dn @ self.Wx
         J[np.ix_(L, L)] = self.Ax + self.An @ dyN_dxL
         J[np.ix_(L, Nn)] = self.An @ Cn
@@ -423,7 +435,7 @@ class CompiledDiagram:
         return J
 
     def outputs(self, t, X, U):
-        """Diagram outputs for states X (n, k) and inputs U (2, k)."""
+        """Diagram outputs for states X (n, k) and inputs U (2, k), vectorised over samples."""
         X = np.atleast_2d(np.asarray(X, float))
         U = np.atleast_2d(np.asarray(U, float))
         if X.shape[0] != self.nstates:
@@ -431,19 +443,20 @@ class CompiledDiagram:
         if U.shape[0] != 2:
             U = U.T
         k = X.shape[1]
-        Y = np.empty((self._O.shape[0], k))
-        for j in range(k):
-            xL, xN = X[self.xs_L, j], X[self.xs_N, j]
-            uN = self.Wx @ xL + self.Wu @ U[:, j]
-            yN, _ = self._nl_eval(xN, uN)
-            yL = self._gx @ xL + self._gn @ yN + self._gu @ U[:, j]
-            uL = self._uL[0] @ xL + self._uL[1] @ yN + self._uL[2] @ U[:, j]
-            yall = np.zeros(self._ny_all)
-            uall = np.zeros(self._nu_all)
-            yall[self._ys_L], yall[self._ys_N] = yL, yN
-            uall[self._us_L], uall[self._us_N] = uL, uN
-            Y[:, j] = self._O @ np.concatenate([yall, uall])
-        return Y
+        XL, XN = X[self.xs_L], X[self.xs_N]
+        UN = self.Wx @ XL + self.Wu @ U
+        rows = []
+        for b, (sx, su, _sy) in zip(self._nl, self._nl_slices, strict=True):
+            vals = [XN[i] for i in range(sx.start, sx.stop)] + [UN[i] for i in range(su.start, su.stop)]
+            rows.extend(np.broadcast_to(np.asarray(v, float), (k,)) for v in b._f_out_vec(vals))
+        YN = np.array(rows).reshape(-1, k)
+        YL = self._gx @ XL + self._gn @ YN + self._gu @ U
+        UL = self._uL[0] @ XL + self._uL[1] @ YN + self._uL[2] @ U
+        yall = np.zeros((self._ny_all, k))
+        uall = np.zeros((self._nu_all, k))
+        yall[self._ys_L], yall[self._ys_N] = YL, YN
+        uall[self._us_L], uall[self._us_N] = UL, UN
+        return self._O @ np.vstack([yall, uall])
 
     def simulate(self, timepts, inputs, x0, *, rtol=1e-6, atol=None):
         """Integrate from ``x0`` with inputs linear between ``timepts`` (odeint/LSODA).

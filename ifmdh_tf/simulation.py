@@ -175,7 +175,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         ``"LSODA"`` (odeint, default) or a :func:`scipy.integrate.solve_ivp` method
         (``"BDF"``, ``"Radau"``, ``"LSODA-ivp"`` for solve_ivp's LSODA, ``"RK45"``, …).
     jit : bool, optional
-        Use the numba-compiled RHS when numba is installed (default: when available).
+        Use the numba-compiled path (:mod:`ifmdh_tf.jit`; LSODA only).  Default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
 
     Raises
     ------
@@ -210,8 +211,20 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     if atol is None:
         atol = rtol * scale
     rhs, jac = _functions(bound, jit)
+    compiled = None
+    if method == "LSODA":
+        from . import jit as _jit
+
+        if _jit.enabled(jit):
+            compiled = _jit.functions(bound)
+        elif jit:
+            from .errors import ParameterError
+
+            raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
     try:
-        if method == "LSODA":
+        if compiled is not None:
+            X, stats = _odeint_jit(compiled, sig, bound.p, x0, t_eval, rtol, atol)
+        elif method == "LSODA":
             X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
         else:
             X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
@@ -287,6 +300,33 @@ def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
         with np.errstate(all="ignore"):
             X, info = odeint(func, x0, t_eval, Dfun=dfun, rtol=rtol, atol=atol,
                              full_output=True, mxstep=200000, **kw)  # fmt: skip
+    _check_odeint(X, info, t_eval)
+    stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1])}  # fmt: skip
+    return X.T.copy(), stats
+
+
+def _odeint_jit(fns, sig, p, x0, t_eval, rtol, atol):
+    from scipy.integrate import odeint
+
+    from .jit import odeint_args
+
+    rhs, jac = fns
+    args = odeint_args(sig, p)
+    kinks = sig.kinks
+    kw = {"tcrit": kinks} if kinks.size and kinks.size < 20000 else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            X, info = odeint(rhs, x0, t_eval, args=args, Dfun=jac, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    _check_odeint(X, info, t_eval)
+    stats = {"method": "LSODA (odeint, numba)", "nfev": int(info["nfe"][-1]),
+             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    return X.T.copy(), stats
+
+
+def _check_odeint(X, info, t_eval):
     if info["message"] != "Integration successful." or not np.all(np.isfinite(X)):
         reached = np.asarray(info["tcur"], float)
         t_last = float(np.max(reached)) if reached.size else float(t_eval[0])
@@ -294,9 +334,6 @@ def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
         while last > 0 and not np.all(np.isfinite(X[last])):
             last -= 1
         _fail(info["message"].strip(), t_last, X[last])
-    stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
-             "nsteps": int(info["nst"][-1])}  # fmt: skip
-    return X.T.copy(), stats
 
 
 def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
