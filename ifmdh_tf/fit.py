@@ -1,0 +1,875 @@
+"""Fitting model parameters to a time-series record by simulation (output error).
+
+Any set of scalar model parameters (dotted keys such as ``"hydraulic_motor.C_pm"`` or
+``"effects.rotor_heating.gain"``) is fitted to a measured record by simulating the whole
+trajectory and minimising the noise-weighted output error with
+:func:`scipy.optimize.least_squares` (trust-region reflective, with bounds).  This is
+the *output-error* approach: the model is never fed measured states and no derivative of
+noisy data is ever taken.
+
+Jacobian
+    By default the Jacobian comes from **forward sensitivities of the symbolic model**: the
+    generated ``∂f/∂θ`` and the state Jacobian ``∂f/∂x`` (:mod:`ifmdh_tf.codegen`) are
+    integrated alongside the state,
+
+        ẋ = f(t, x, u, θ),     Ṡ = ∂f/∂x · S + ∂f/∂θ,     S(0) = −(∂f/∂x)⁻¹ ∂f/∂θ,
+
+    (a run starts at the steady state of its first sample, which moves with θ), and the
+    output sensitivities are ``∂y/∂θ = ∂h/∂x · S + ∂h/∂θ``.  A sensor delay is not in the
+    ODE: its sensitivity is ``−ẏ(t − delay)`` with ``ẏ = h_x f + h_u u̇ + h_t``.
+    ``jac="fd"`` uses forward differences instead, with the step matched to a tight solver
+    tolerance (an adaptive solver's default finite-difference step is far below the
+    solver's own error, so its Jacobian comes out as noise or zero).
+
+Uncertainty
+    Covariance ``s²·(JᵀJ)⁻¹`` of the weighted problem (``s²`` the reduced chi-square, as
+    lmfit's ``scale_covar``), standard errors, Wald confidence intervals, the correlation
+    matrix.  Parameters that the record cannot separate (``|corr| > 0.95``) or a
+    rank-deficient Jacobian raise an :class:`~ifmdh_tf.errors.IfmdhWarning`.  The
+    uncertainty assumes white measurement noise and a correct model structure; with a
+    structural misfit the residual is not white and the intervals are optimistic.
+
+Noise weights
+    Each channel is weighted by ``1/σ_c``.  Unless given, ``σ_c`` is estimated from the
+    data by :func:`noise_level` (a robust second-difference estimate applied to the
+    residual of the initial model), so channels in different units are comparable.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> from ifmdh_tf import fit, synthetic
+>>> truth = ifmdh_tf.presets.paper().replace({"hydraulic_motor.C_pm": 1.2e-12})
+>>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=4.0, rate=100.0), seed=1)
+>>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["hydraulic_motor.C_pm"])
+>>> abs(res.values["hydraulic_motor.C_pm"] / 1.2e-12 - 1) < 0.05
+True
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from . import codegen, data, model
+from .effects import CATALOGUE
+from .errors import DataError, IfmdhWarning, ParameterError
+
+__all__ = [
+    "fit",
+    "FitResult",
+    "sensitivities",
+    "Sensitivities",
+    "noise_level",
+    "parameter_scale",
+    "parameter_bounds",
+    "nrmse",
+]
+
+_MAD = 1.482602218505602  # MAD -> standard deviation for a normal distribution
+_INT_KEYS = {"motor.phases", "motor.pole_pairs", "pump.z_p"}
+DELAY_KEY = "effects.sensor_delay.delay"
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers
+# ---------------------------------------------------------------------------------------------
+def noise_level(x) -> float:
+    """Robust estimate of the white-noise standard deviation of a sampled signal.
+
+    The second difference ``Δ²x_k = x_{k+1} − 2x_k + x_{k−1}`` of white noise of standard
+    deviation σ has standard deviation ``√6·σ``, while a smooth signal contributes almost
+    nothing to it; the median absolute deviation makes the estimate insensitive to the few
+    samples where the signal itself is not smooth (steps, kinks).
+
+    Parameters
+    ----------
+    x : array_like
+        Uniformly sampled signal (a residual or a measured channel).
+
+    Returns
+    -------
+    float
+        σ estimate, in the unit of ``x`` (a positive floor when ``x`` is exactly smooth or
+        quantised).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.linspace(0, 10, 20001)
+    >>> x = 50 * np.sin(t) + rng.normal(0, 0.3, t.size)
+    >>> round(noise_level(x), 2)
+    0.3
+    """
+    x = np.asarray(x, float).ravel()
+    if x.size < 5:
+        raise DataError(f"noise estimate needs at least 5 samples, got {x.size}")
+    d2 = np.diff(x, 2)
+    s = _MAD * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    if s <= 0:  # quantised or noise-free: fall back to the RMS of the second difference
+        s = float(np.sqrt(np.mean(d2**2) / 6.0))
+    floor = 1e-12 * (float(np.sqrt(np.mean(x**2))) + 1e-300)
+    return max(s, floor)
+
+
+def nrmse(y, yhat) -> float:
+    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (MODEL.md §8)."""
+    y = np.asarray(y, float)
+    yhat = np.asarray(yhat, float)
+    den = float(np.linalg.norm(y - y.mean()))
+    num = float(np.linalg.norm(y - yhat))
+    return num / den if den > 0 else (0.0 if num == 0 else math.inf)
+
+
+def _effect_of(key: str):
+    parts = key.split(".")
+    if parts[0] == "effects" and len(parts) == 3:
+        if parts[1] not in CATALOGUE:
+            raise ParameterError(f"unknown key '{key}': no effect '{parts[1]}' in the catalogue")
+        spec = CATALOGUE[parts[1]]
+        if parts[2] not in spec.param_names:
+            raise ParameterError(
+                f"unknown key '{key}'; effect '{parts[1]}' takes: {', '.join(spec.param_names)}"
+            )
+        return spec, spec.param(parts[2])
+    return None, None
+
+
+def _check_key(key: str) -> None:
+    from .params import field_info
+
+    if not isinstance(key, str):
+        raise ParameterError(f"parameter keys must be dotted strings, got {key!r}")
+    if key in _INT_KEYS:
+        raise ParameterError(f"parameter '{key}' is an integer count and cannot be fitted")
+    spec, _ = _effect_of(key)
+    if spec is None:
+        field_info(key)  # raises ParameterError for an unknown key
+        if key not in model.PARAM_KEYS:
+            raise ParameterError(f"parameter '{key}' is not a scalar of the model")
+
+
+def parameter_scale(params, key: str) -> float:
+    """Typical magnitude of a parameter, used to scale fits and sensitivities.
+
+    Effect parameters use the catalogue's ``typical`` value; physical parameters their
+    magnitude in ``params`` (1 when it is zero).
+    """
+    spec, ep = _effect_of(key)
+    if spec is not None:
+        return float(ep.typical)
+    v = abs(float(params.to_dict()[key]))
+    return v if v > 0 else 1.0
+
+
+_RULE_BOUNDS = {
+    "nonnegative": (0.0, math.inf),
+    "positive": (0.0, math.inf),
+    "gt_minus_one": (-1.0, math.inf),
+    "finite": (-math.inf, math.inf),
+    "ratio": (1.0, math.inf),
+    "efficiency": (0.0, 1.0),
+}
+
+
+def parameter_bounds(key: str) -> tuple[float, float]:
+    """Physical bounds of a parameter from its validation rule (open ends nudged inside)."""
+    from .params import field_info
+
+    _check_key(key)
+    rule = field_info(key)["rule"]
+    lo, hi = _RULE_BOUNDS.get(rule, (-math.inf, math.inf))
+    if rule == "gt_minus_one":
+        lo = -1.0 + 1e-9
+    elif rule == "efficiency":
+        lo = 1e-9
+    return lo, hi
+
+
+def _current_value(params, key: str) -> float | None:
+    flat = params.to_dict()
+    if key in flat:
+        return float(flat[key])
+    return None
+
+
+def _with_values(params, values: dict):
+    """``params`` with dotted keys set (activating effects as needed)."""
+    changes = {}
+    for key, v in values.items():
+        changes[key] = float(v)
+        spec, _ = _effect_of(key)
+        if spec is not None and params.effect(spec.name) is None:
+            for p in spec.params:  # required parameters of a newly activated effect
+                k2 = f"effects.{spec.name}.{p.name}"
+                if k2 not in values and p.default is None:
+                    changes[k2] = float(p.typical)
+    return params.replace(changes)
+
+
+# ---------------------------------------------------------------------------------------------
+# forward sensitivities
+# ---------------------------------------------------------------------------------------------
+@lru_cache(maxsize=64)
+def _generated(effects: tuple, maps: tuple, keys: tuple):
+    """Generated ∂f/∂θ (scalar), ∂h/∂θ, ∂h/∂x, ∂h/∂u, ∂h/∂t (vectorised) for ``keys``."""
+    import sympy as sp
+
+    code = codegen.compiled(effects, maps)
+    m = code.model
+    syms = [model.symbol(k) for k in keys]
+    extra = tuple(k for k, s in zip(keys, syms, strict=True) if s not in code.param_syms)
+    args = [m.t, list(m.states), list(m.inputs),
+            list(code.param_syms) + [model.symbol(k) for k in extra]]  # fmt: skip
+    H = code.output_exprs
+    lam = codegen._lambdify
+    zero7 = sp.zeros(7, 0)
+    fth = lam(args, (m.rhs.jacobian(syms) if syms else zero7).tolist(), False)
+    hth = lam(args, (H.jacobian(syms) if syms else sp.zeros(9, 0)).tolist(), True)
+    hx = lam(args, H.jacobian(list(m.states)).tolist(), True)
+    hu = lam(args, H.jacobian(list(m.inputs)).tolist(), True)
+    ht = lam(args, list(H.diff(m.t)), True)
+    return code, extra, fth, hth, hx, hu, ht
+
+
+def _stack(nested, shape) -> np.ndarray:
+    """Nested lists of scalars/arrays from a vectorised lambdify -> one float array."""
+    rows = [np.broadcast_to(np.asarray(v, float), shape[-1:]) for row in nested for v in row]
+    return np.array(rows, dtype=float).reshape(shape)
+
+
+def _input_slopes(sig, t):
+    """du/dt of the piecewise-linear inputs at times ``t`` (right-hand slopes)."""
+    t = np.asarray(t, float)
+    if sig.n < 2:
+        return np.zeros((2, t.size))
+    k = np.searchsorted(np.asarray(sig.t), t, side="right") - 1
+    inside = (k >= 0) & (k < sig.n - 1)
+    kc = np.clip(k, 0, sig.n - 2)
+    sf = np.where(inside, np.asarray(sig.sf)[kc], 0.0)
+    sT = np.where(inside, np.asarray(sig.sT)[kc], 0.0)
+    return np.array([sf, sT])
+
+
+@dataclass
+class Sensitivities:
+    """Simulated outputs and their parameter sensitivities along one record.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times of the record [s].
+    keys : tuple of str
+        Parameters, in column order.
+    y : ndarray, shape (9, n)
+        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`) as the sensors read them.
+    dy : ndarray, shape (9, n, k)
+        ``∂y/∂θ`` per SI unit of each parameter.
+    x : ndarray, shape (7, n)
+        States.
+    dx : ndarray, shape (7, n, k)
+        State sensitivities (not delayed).
+    stats : dict
+        Solver statistics.
+    """
+
+    t: np.ndarray
+    keys: tuple
+    y: np.ndarray
+    dy: np.ndarray
+    x: np.ndarray
+    dx: np.ndarray
+    stats: dict
+
+    def channel(self, ch: str):
+        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k)."""
+        if ch not in model.CHANNELS:
+            raise DataError(f"unknown channel '{ch}'; channels: {', '.join(model.CHANNELS)}")
+        name, fac = model.CHANNELS[ch]
+        i = model.OUTPUT_NAMES.index(name)
+        return self.y[i] * fac, self.dy[i] * fac
+
+
+def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 1e-7,
+                  atol=None) -> Sensitivities:  # fmt: skip
+    """Outputs of a simulated record and their forward sensitivities to ``keys``.
+
+    Parameters
+    ----------
+    params : Params
+        The model; every effect parameter in ``keys`` must belong to an active effect
+        (activate one at its neutral value with ``params.with_effect(name, main=0.0)`` to
+        get the sensitivity *at* θ = 0).
+    inputs : DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm``.
+    keys : sequence of str
+        Dotted parameter keys.
+    x0 : array_like, optional
+        Initial state; default the steady state of the first sample (whose sensitivity
+        ``−f_x⁻¹ f_θ`` is then the initial sensitivity).
+    rtol : float
+        Relative tolerance of the augmented integration.
+    atol : array_like, optional
+        Absolute tolerance per state (also used for the sensitivity of that state).
+
+    Returns
+    -------
+    Sensitivities
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf.fit import sensitivities
+    >>> p = ifmdh_tf.presets.paper().with_effect("coulomb_friction_pump", T_c=0.0)
+    >>> t = np.linspace(0, 2, 201)
+    >>> inp = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 100.0})
+    >>> s = sensitivities(p, inp, ["effects.coulomb_friction_pump.T_c"])
+    >>> y, dy = s.channel("T_sh_Nm")      # a Coulomb torque T_c adds ~T_c to the shaft torque
+    >>> round(float(dy[-1, 0]), 2)
+    0.99
+    """
+    from scipy.integrate import odeint
+
+    from . import simulation
+    from .steady import steady_state
+
+    keys = tuple(keys)
+    for k in keys:
+        _check_key(k)
+        spec, _ = _effect_of(k)
+        if spec is not None and params.effect(spec.name) is None:
+            raise ParameterError(
+                f"effect '{spec.name}' is not active in the parameter set, so '{k}' has no "
+                f"sensitivity; activate it (e.g. params.with_effect('{spec.name}', "
+                f"{spec.main}=0.0)) to differentiate at its neutral value"
+            )
+    if len(set(keys)) != len(keys):
+        raise ParameterError(f"parameter listed twice in {list(keys)}")
+    t, f, T = data.input_arrays(inputs)
+    tr = t - t[0]
+    sig = simulation.InputSignal(tr, f, T)
+    bound = codegen.bind(params)
+    ode_keys = tuple(k for k in keys if k != DELAY_KEY)
+    code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
+        bound.code.effects, bound.code.maps, ode_keys
+    )
+    flat = params.to_dict()
+    p = list(bound.p)
+    pe = p + [float(flat[k]) if k in flat else 0.0 for k in extra]
+    fth = bound._s(fth_g)
+    hth, hx, hu, ht = (bound._v(g) for g in (hth_g, hx_g, hu_g, ht_g))
+    F, J = bound.rhs, bound.jac_x
+    k = len(ode_keys)
+
+    steady_start = x0 is None
+    if steady_start:
+        x0 = np.asarray(steady_state(params, float(f[0]), float(T[0])).x, float)
+    else:
+        x0 = np.asarray(x0, float).ravel()
+        if x0.shape != (7,) or not np.all(np.isfinite(x0)):
+            raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
+    u0 = sig(0.0)
+    if steady_start and k:
+        fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
+        f0 = np.array(fth(0.0, x0.tolist(), u0, pe), float).reshape(7, k)
+        S0 = -np.linalg.solve(fx0, f0)
+    else:
+        S0 = np.zeros((7, k))
+
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
+    scale = simulation._state_scale(x0, float(np.max(f)), params)
+    if atol is None:
+        atol = rtol * scale
+    atol = np.broadcast_to(np.asarray(atol, float), (7,))
+    n_aug = 7 * (k + 1)
+    eye_k = np.eye(k)
+
+    def func(z, tt):
+        x = z[:7].tolist()
+        u = sig(tt)
+        fx = np.array(J(tt, x, u, p))
+        ft = np.array(fth(tt, x, u, pe)).reshape(7, k)
+        dS = fx @ z[7:].reshape(7, k) + ft
+        out = np.empty(n_aug)
+        out[:7] = F(tt, x, u, p)
+        out[7:] = dS.ravel()
+        return out
+
+    def dfun(z, tt):
+        fx = np.array(J(tt, z[:7].tolist(), sig(tt), p))
+        M = np.zeros((n_aug, n_aug))
+        M[:7, :7] = fx
+        if k:
+            M[7:, 7:] = np.kron(fx, eye_k)
+        return M
+
+    z0 = np.concatenate([x0, S0.ravel()])
+    at = np.concatenate([atol, np.repeat(atol, k)])
+    kw = {}
+    if sig.kinks.size and sig.kinks.size < 20000:
+        kw["tcrit"] = sig.kinks
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            Z, info = odeint(func, z0, t_eval, Dfun=dfun, rtol=rtol, atol=at,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    if info["message"] != "Integration successful." or not np.all(np.isfinite(Z)):
+        reached = np.asarray(info["tcur"], float)
+        t_last = float(np.max(reached)) if reached.size else 0.0
+        last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
+        simulation._fail("sensitivity integration: " + info["message"].strip(), t_last,
+                         Z[last, :7])  # fmt: skip
+    m = t_eval.size
+    X = Z[:, :7].T.copy()
+    S = Z[:, 7:].reshape(m, 7, k).transpose(1, 0, 2)  # (7, m, k)
+    U = sig.vector(t_eval)
+    tl, xl, ul = t_eval, list(X), list(U)
+    Y = bound.outputs(tl, X, U)
+    Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
+    dY = np.einsum("oim,imk->omk", Hx, S)
+    if k:
+        dY += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+    stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
+
+    idx_now = np.searchsorted(t_eval, tr)
+    idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
+    cols = []
+    for key in keys:
+        if key == DELAY_KEY:
+            # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
+            Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
+            Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
+            Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
+            ydot = np.einsum("oim,im->om", Hx, Fv) + np.einsum("oim,im->om", Hu,
+                                                               _input_slopes(sig, tl)) + Ht
+            col = -ydot[:, idx_del]
+            col[:, tr - delay <= 0] = 0.0
+            cols.append(col)
+        else:
+            cols.append(dY[:, idx_del, ode_keys.index(key)])
+    dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
+    return Sensitivities(
+        t=t, keys=keys, y=Y[:, idx_del], dy=dy, x=X[:, idx_now], dx=S[:, idx_now, :],
+        stats=stats,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# the fit
+# ---------------------------------------------------------------------------------------------
+class FitResult:
+    """Result of :func:`fit`.
+
+    Attributes
+    ----------
+    keys : tuple of str
+    values, initial, stderr : dict
+        Fitted values, starting values and standard errors (SI units of each key).
+    correlation : ndarray, shape (k, k)
+    covariance : ndarray, shape (k, k)
+    chi2 : float
+        Σ (residual/σ)² at the solution.
+    redchi : float
+        chi2 / (N − k).
+    aic, bic : float
+        ``chi2 + 2k`` and ``chi2 + k·ln N`` (−2 log-likelihood with the noise levels taken as
+        known, constant dropped).
+    n : int
+        Number of residuals N (samples × channels).
+    noise : dict
+        σ per channel used as weights (file units).
+    nrmse_before, nrmse_after : dict
+        Per channel, at the initial and the fitted parameters.
+    params : Params
+        The fitted parameter set.
+    simulated : DataFrame
+        The record simulated with the fitted parameters.
+    warnings : list of str
+        Identifiability problems found (also issued as IfmdhWarning when ``warn``).
+    """
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def conf_interval(self, level: float = 0.95) -> dict:
+        """Wald confidence intervals ``key -> (low, high)`` at ``level``."""
+        from scipy import stats
+
+        if not 0 < level < 1:
+            raise ParameterError(f"confidence level must be in (0, 1), got {level!r}")
+        q = float(stats.t.ppf(0.5 + level / 2, max(self.n - len(self.keys), 1)))
+        return {k: (self.values[k] - q * self.stderr[k], self.values[k] + q * self.stderr[k])
+                for k in self.keys}  # fmt: skip
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary."""
+        return {
+            "parameters": {k: float(v) for k, v in self.values.items()},
+            "stderr": {k: float(v) for k, v in self.stderr.items()},
+            "initial": {k: float(v) for k, v in self.initial.items()},
+            "correlation": np.asarray(self.correlation).tolist(),
+            "chi2": float(self.chi2),
+            "redchi": float(self.redchi),
+            "aic": float(self.aic),
+            "bic": float(self.bic),
+            "n": int(self.n),
+            "nfev": int(self.nfev),
+            "success": bool(self.success),
+            "message": str(self.message),
+            "noise": {k: float(v) for k, v in self.noise.items()},
+            "nrmse_before": {k: float(v) for k, v in self.nrmse_before.items()},
+            "nrmse_after": {k: float(v) for k, v in self.nrmse_after.items()},
+            "warnings": list(self.warnings),
+        }
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per parameter: value, stderr, 95 % interval, initial value, at_bound."""
+        ci = self.conf_interval(0.95)
+        return pd.DataFrame(
+            {
+                "value": [self.values[k] for k in self.keys],
+                "stderr": [self.stderr[k] for k in self.keys],
+                "ci95_low": [ci[k][0] for k in self.keys],
+                "ci95_high": [ci[k][1] for k in self.keys],
+                "initial": [self.initial[k] for k in self.keys],
+                "at_bound": [self.at_bound[k] for k in self.keys],
+            },
+            index=pd.Index(self.keys, name="key"),
+        )
+
+    def plot(self, channels=None):
+        """Measured record against the initial and the fitted simulation; returns the Figure."""
+        from .plotting import plot_records
+
+        channels = list(channels or self.channels)
+        return plot_records(
+            {"measured": self.data, "initial": self.initial_simulated, "fitted": self.simulated},
+            channels,
+        )
+
+    def __repr__(self):
+        vals = ", ".join(
+            f"{k.split('.')[-2] + '.' + k.split('.')[-1] if k.startswith('effects.') else k}"
+            f"={self.values[k]:.5g}±{self.stderr[k]:.2g}"
+            for k in self.keys
+        )
+        flag = "" if self.success else " (not converged)"
+        warn = f", {len(self.warnings)} warning(s)" if self.warnings else ""
+        return (f"<FitResult{flag}: {vals}; redchi={self.redchi:.3g}, N={self.n}, "
+                f"nfev={self.nfev}{warn}>")  # fmt: skip
+
+
+def _channels_of(df, channels):
+    present = data.output_columns(df)
+    if channels is None:
+        channels = present
+    channels = list(channels)
+    if not channels:
+        raise DataError("the record has no output channel to fit (e.g. n_T_rpm, p_MPa)")
+    for c in channels:
+        if c not in model.CHANNELS:
+            raise DataError(f"unknown channel '{c}'; channels: {', '.join(model.CHANNELS)}")
+        if c not in df:
+            raise DataError(f"channel '{c}' is not in the record (it has: {', '.join(present)})")
+    return channels
+
+
+def _simulate_channels(params, df, channels, rtol, x0):
+    from . import simulation
+
+    res = simulation.run(params, df, rtol=rtol, x0=x0)
+    ch = res.channels()
+    return np.array([ch[c] for c in channels])
+
+
+def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
+        bounds: dict | None = None, channels=None, noise: dict | None = None,
+        jac: str = "sensitivity", rtol: float | None = None, diff_step: float | None = None,
+        max_nfev: int = 40, x0=None, warn: bool = True) -> FitResult:  # fmt: skip
+    """Fit model parameters to a time-series record by simulation (output error).
+
+    Parameters
+    ----------
+    data_df : DataFrame
+        Record in the data-file format (``time_s``, ``f_s_Hz``, ``T_l_Nm`` and output
+        channels).
+    params : Params
+        Starting model; parameters not in ``keys`` stay as they are.
+    keys : sequence of str
+        Dotted keys to fit, e.g. ``["hydraulic_motor.C_pm", "effects.rotor_heating.gain"]``.
+        An effect key of an inactive effect activates the effect.
+    initial : dict, optional
+        Starting values (default: the values in ``params``; an inactive effect starts at its
+        neutral value for the main parameter and the catalogue's typical value otherwise).
+    bounds : dict, optional
+        ``key -> (low, high)``; default the parameter's physical rule (e.g. ``T_c >= 0``).
+    channels : sequence of str, optional
+        Output channels to fit (default every output channel in the record).
+    noise : dict, optional
+        σ per channel (file units) for the weights; default estimated from the data.
+    jac : {"sensitivity", "fd"}
+        Forward sensitivities of the symbolic model (default) or forward differences.
+    rtol : float, optional
+        Solver tolerance (default 1e-7 for sensitivities, 1e-9 for finite differences).
+    diff_step : float, optional
+        Finite-difference step relative to each parameter's scale (default 1e-3; must be at
+        least 1e4·rtol so the step is resolved by the solver).
+    max_nfev : int
+        Maximum number of residual evaluations.
+    x0 : array_like, optional
+        Initial state; default the steady state of the first sample for every trial θ.
+    warn : bool
+        Issue :class:`~ifmdh_tf.errors.IfmdhWarning` for identifiability problems.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key, an integer key, bad bounds or initial values.
+    DataError
+        For a malformed record or a missing channel.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import fit, synthetic
+    >>> truth = ifmdh_tf.presets.paper().with_effect("coulomb_friction_pump", T_c=4.0)
+    >>> rec = synthetic.record(truth, synthetic.case1_inputs(duration=4.0, rate=100.0), seed=2)
+    >>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["effects.coulomb_friction_pump.T_c"])
+    >>> abs(res.values["effects.coulomb_friction_pump.T_c"] - 4.0) < 0.2
+    True
+    """
+    from scipy.optimize import least_squares
+
+    from .params import Params
+
+    if not isinstance(params, Params):
+        raise ParameterError(f"params must be a Params set, got {type(params).__name__}")
+    df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
+    channels = _channels_of(df, channels)
+    if isinstance(keys, str):
+        keys = [keys]
+    keys = tuple(keys)
+    if not keys:
+        raise ParameterError("no parameter to fit")
+    if len(set(keys)) != len(keys):
+        raise ParameterError(f"parameter listed twice in {list(keys)}")
+    for k in keys:
+        _check_key(k)
+    if jac not in ("sensitivity", "fd"):
+        raise ParameterError(f"jac must be 'sensitivity' or 'fd', got {jac!r}")
+    if rtol is None:
+        rtol = 1e-7 if jac == "sensitivity" else 1e-9
+    if diff_step is None:
+        diff_step = 1e-3
+    if jac == "fd" and diff_step < 1e4 * rtol:
+        raise ParameterError(
+            f"diff_step = {diff_step:g} is too small for the solver tolerance rtol = {rtol:g}: "
+            "the step would be below the integration error (use diff_step >= 1e4*rtol)"
+        )
+    if not isinstance(max_nfev, int) or max_nfev < 1:
+        raise ParameterError(f"max_nfev must be a positive integer, got {max_nfev!r}")
+
+    # starting point, scales, bounds
+    initial = dict(initial or {})
+    unknown = sorted(set(initial) - set(keys))
+    if unknown:
+        raise ParameterError(f"initial value for '{unknown[0]}', which is not being fitted")
+    start = {}
+    for k in keys:
+        if k in initial:
+            start[k] = float(initial[k])
+            continue
+        v = _current_value(params, k)
+        if v is None:
+            spec, ep = _effect_of(k)
+            v = ep.neutral if ep.name == spec.main else (
+                ep.default if ep.default is not None else ep.typical)
+        start[k] = float(v)
+    base = _with_values(params, start)
+    scales = np.array([parameter_scale(base, k) for k in keys])
+    lo = np.empty(len(keys))
+    hi = np.empty(len(keys))
+    bounds = dict(bounds or {})
+    bad = sorted(set(bounds) - set(keys))
+    if bad:
+        raise ParameterError(f"bounds given for '{bad[0]}', which is not being fitted")
+    for i, k in enumerate(keys):
+        b = bounds.get(k, parameter_bounds(k))
+        try:
+            b_lo, b_hi = float(b[0]), float(b[1])
+        except (TypeError, ValueError, IndexError):
+            raise ParameterError(f"bounds for '{k}' must be (low, high), got {b!r}") from None
+        if not b_lo < b_hi:
+            raise ParameterError(f"bounds for '{k}' have low >= high: {b!r}")
+        lo[i], hi[i] = b_lo, b_hi
+    th0 = np.array([start[k] for k in keys])
+    th0 = np.clip(th0, lo, hi)
+    # strictly positive rules: keep strictly inside
+    for i, k in enumerate(keys):
+        if lo[i] == 0.0 and parameter_bounds(k)[0] == 0.0 and _rule(k) == "positive":
+            lo[i] = 1e-9 * scales[i]
+            th0[i] = max(th0[i], lo[i])
+
+    y_meas = np.array([df[c].to_numpy(float) for c in channels])
+    n_s = y_meas.shape[1]
+    if n_s < 5:
+        raise DataError(f"record has {n_s} samples; a fit needs at least 5")
+
+    def params_at(theta):
+        return _with_values(base, dict(zip(keys, (float(v) for v in theta), strict=True)))
+
+    # noise weights
+    y_init = _simulate_channels(base, df, channels, rtol, x0)
+    if noise is None:
+        sigma = np.array([noise_level(y_meas[i] - y_init[i]) for i in range(len(channels))])
+    else:
+        missing = [c for c in channels if c not in noise]
+        if missing:
+            raise ParameterError(f"noise level for channel '{missing[0]}' not given")
+        sigma = np.array([float(noise[c]) for c in channels])
+        if not np.all(np.isfinite(sigma) & (sigma > 0)):
+            raise ParameterError("noise levels must be positive and finite")
+    w = 1.0 / sigma[:, None]
+
+    cache: dict = {}
+
+    def residual(z):
+        key = z.tobytes()
+        if key not in cache:
+            cache.clear()
+            ys = _simulate_channels(params_at(z * scales), df, channels, rtol, x0)
+            cache[key] = ((y_meas - ys) * w).ravel()
+        return cache[key]
+
+    def jacobian(z):
+        s = sensitivities(params_at(z * scales), df, keys, x0=x0, rtol=rtol)
+        cols = [s.channel(c)[1] for c in channels]  # (n, k) each
+        Jm = -np.concatenate([c * w[i, 0] for i, c in enumerate(cols)], axis=0)
+        return Jm * scales[None, :]
+
+    z0 = th0 / scales
+    zl, zh = lo / scales, hi / scales
+    # start strictly inside: the trust-region-reflective scaling makes steps from a point
+    # on a bound vanishingly small (least_squares then stops where it started)
+    margin = np.minimum(1e-2, 0.25 * (zh - zl))
+    z0 = np.clip(z0, zl + margin, zh - margin)
+    opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, max_nfev=max_nfev,
+                ftol=1e-8, xtol=1e-8, gtol=1e-8)  # fmt: skip
+    with np.errstate(all="ignore"):
+        if jac == "sensitivity":
+            sol = least_squares(residual, z0, jac=jacobian, **opts)
+        else:
+            sol = least_squares(residual, z0, jac="2-point", diff_step=diff_step, **opts)
+    z = sol.x
+    theta = z * scales
+    fitted = params_at(theta)
+    r = residual(z)
+    Jz = jacobian(z) if jac == "sensitivity" else np.asarray(sol.jac)
+    N = r.size
+    k = len(keys)
+    chi2 = float(r @ r)
+    redchi = chi2 / max(N - k, 1)
+    cov_z, notes = _covariance(Jz, keys)
+    cov = cov_z * redchi * np.outer(scales, scales)
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    se = np.where(np.isfinite(np.diag(cov)), se, np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    corr = np.where(np.isfinite(corr), corr, np.nan)
+    np.fill_diagonal(corr, 1.0)
+    for i in range(k):
+        for j in range(i + 1, k):
+            if abs(corr[i, j]) > 0.95:
+                notes.append(
+                    f"'{keys[i]}' and '{keys[j]}' are strongly correlated (corr = "
+                    f"{corr[i, j]:+.3f}): the record does not separate them"
+                )
+    if warn:
+        for msg in notes:
+            warnings.warn(msg, IfmdhWarning, stacklevel=2)
+    y_fit = y_meas - r.reshape(len(channels), n_s) / w
+    from . import simulation
+
+    sim_df = simulation.simulate(fitted, df, rtol=rtol, x0=x0)
+    init_df = simulation.simulate(base, df, rtol=rtol, x0=x0)
+    at_bound = {kk: bool(np.isclose(z[i], zl[i]) or np.isclose(z[i], zh[i]))
+                for i, kk in enumerate(keys)}  # fmt: skip
+    return FitResult(
+        keys=keys,
+        values={kk: float(theta[i]) for i, kk in enumerate(keys)},
+        initial={kk: float(th0[i]) for i, kk in enumerate(keys)},
+        stderr={kk: float(se[i]) for i, kk in enumerate(keys)},
+        correlation=corr,
+        covariance=cov,
+        chi2=chi2,
+        redchi=redchi,
+        aic=chi2 + 2 * k,
+        bic=chi2 + k * math.log(N),
+        n=N,
+        nfev=int(sol.nfev),
+        success=bool(sol.success),
+        message=str(sol.message),
+        noise={c: float(sigma[i]) for i, c in enumerate(channels)},
+        nrmse_before={c: nrmse(y_meas[i], y_init[i]) for i, c in enumerate(channels)},
+        nrmse_after={c: nrmse(y_meas[i], y_fit[i]) for i, c in enumerate(channels)},
+        params=fitted,
+        simulated=sim_df,
+        initial_simulated=init_df,
+        data=df,
+        channels=channels,
+        at_bound=at_bound,
+        warnings=notes,
+        jacobian=Jz,
+    )
+
+
+def _rule(key: str) -> str:
+    from .params import field_info
+
+    return field_info(key)["rule"]
+
+
+def _covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
+    """(JᵀJ)⁻¹ with a rank check; notes on rank deficiency."""
+    notes: list = []
+    k = Jz.shape[1]
+    norms = np.linalg.norm(Jz, axis=0)
+    zero = norms == 0
+    for i in np.flatnonzero(zero):
+        notes.append(f"the record carries no information on '{keys[i]}' (zero sensitivity)")
+    Jn = Jz / np.where(zero, 1.0, norms)
+    sv = np.linalg.svd(Jn, compute_uv=False)
+    tol = max(Jn.shape) * np.finfo(float).eps * 1e3
+    rank = int(np.sum(sv > tol * sv[0])) if sv.size and sv[0] > 0 else 0
+    if rank < k and not zero.all():
+        notes.append(
+            f"the Jacobian is rank deficient (rank {rank} of {k}): some combination of "
+            f"{list(keys)} is not identifiable from this record"
+        )
+    JtJ = Jn.T @ Jn
+    if rank < k:
+        inv = np.linalg.pinv(JtJ)
+        d = np.diag(inv).copy()
+        # directions in the null space have no finite variance
+        _, _, vt = np.linalg.svd(Jn)
+        null = vt[rank:]
+        bad = np.any(np.abs(null) > 1e-6, axis=0) if null.size else np.zeros(k, bool)
+        d[bad | zero] = np.inf
+        inv = inv.copy()
+        inv[np.diag_indices(k)] = d
+    else:
+        inv = np.linalg.inv(JtJ)
+    scale = 1.0 / np.where(zero, 1.0, norms)
+    return inv * np.outer(scale, scale), notes

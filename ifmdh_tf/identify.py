@@ -1,0 +1,492 @@
+"""Identification of the pump and motor flow losses from bench data (paper Section 4).
+
+The paper measures the flow of the pump (and of the hydraulic motor) at steady points
+over speed and pressure, fits the speed- and pressure-related loss coefficients of
+Eq. (6) (Eq. (7)) by least squares - Figures 3a/4a show the fitted plane against the
+data - and keeps what the plane does not explain as the flow correction ``C_p(ω, P)``
+(``C_m``), Figures 3b/4b.  This module does exactly that:
+
+* The flow model is the generated model output (``Q_p`` or ``Q_m`` of
+  :mod:`ifmdh_tf.model`) with the displacement and the compression loss ``G1`` of the given
+  parameter set; it is linear in the two coefficients, so the regressors are its exact
+  sensitivities ``∂Q/∂C`` (for the pump ``−ω_p`` and ``−P``; for the motor ``ω_m`` and
+  ``P``) and ordinary least squares gives the estimate, its standard errors
+  (``σ̂²(XᵀX)⁻¹`` with ``σ̂² = RSS/(n − 2)``) and Student-t confidence intervals.
+* Results come in this toolbox's loss form (SI, positive = flow lost, MODEL.md §2) and in
+  the paper's signed, per-revolution Table-1 form (MODEL.md §4):
+  ``C_wp = −C_wp(T1)/(2π)``, ``C_pp = −C_pp(T1)``, ``C_wm = C_wm(T1)/(2π)``,
+  ``C_pm = C_pm(T1)``.
+* The residual flow is put onto a (speed, pressure) grid as a
+  :class:`~ifmdh_tf.params.CorrectionMap` - node values fitted by least squares to the
+  residuals through the map's own bilinear interpolation, with a weak second-difference
+  penalty that only matters for nodes without data - and written with the coefficients
+  into a parameter file.
+
+Bench files (MODEL.md §5/§8) hold steady points, no time axis: ``n_p_rpm`` or ``n_m_rpm``,
+``p_MPa``, ``q_p_Lmin`` or ``q_m_Lmin``.
+
+Examples
+--------
+>>> import ifmdh_tf
+>>> from ifmdh_tf import identify, synthetic
+>>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "motor", seed=0)
+>>> res = identify.identify(bench, "motor")
+>>> lo, hi = res.conf_int["C_pm"]            # the preset's C_pm lies inside its 95 % interval
+>>> res.n, bool(lo < 8.214e-13 < hi), round(res.table1["C_wm"] / 3.121e-6, 1)
+(36, True, 1.0)
+>>> identify.to_table1("pump", {"C_wp": -4.236e-7 / (2 * 3.141592653589793), "C_pp": 3.392e-12})
+{'C_wp': 4.236e-07, 'C_pp': -3.392e-12}
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+import pandas as pd
+
+from . import codegen, data, model
+from .errors import DataError, ParameterError
+
+__all__ = [
+    "identify",
+    "IdentificationResult",
+    "to_table1",
+    "from_table1",
+    "TABLE1_PAPER",
+    "COMPONENTS",
+    "correction_map",
+    "cli_identify",
+]
+
+#: What the bench measures and what is identified, per component.
+COMPONENTS = {
+    "pump": {
+        "speed": "n_p_rpm",
+        "flow": "q_p_Lmin",
+        "section": "pump",
+        "names": ("C_wp", "C_pp"),
+        "output": "Q_p",
+        "state": 1,  # omega_p
+        "map_sign": -1.0,  # Q_p = ... - C_p
+        "equation": "Eq. (6)",
+    },
+    "motor": {
+        "speed": "n_m_rpm",
+        "flow": "q_m_Lmin",
+        "section": "hydraulic_motor",
+        "names": ("C_wm", "C_pm"),
+        "output": "Q_m",
+        "state": 3,  # omega_m
+        "map_sign": 1.0,  # Q_m = ... + C_m
+        "equation": "Eq. (7)",
+    },
+}
+#: The paper's Table 1 (signed, per revolution; pressure coefficients read as m³/(s·Pa)).
+TABLE1_PAPER = {
+    "pump": {"C_wp": 4.236e-7, "C_pp": -3.392e-12},
+    "motor": {"C_wm": 3.121e-6, "C_pm": 8.214e-13},
+}
+_TWO_PI = 2 * math.pi
+# table-1 value = factor * loss-form value
+_T1_FACTOR = {
+    "C_wp": -_TWO_PI,
+    "C_pp": -1.0,
+    "C_wm": _TWO_PI,
+    "C_pm": 1.0,
+}
+
+
+def _component(component: str) -> dict:
+    if component not in COMPONENTS:
+        raise ParameterError(f"component must be 'pump' or 'motor', got {component!r}")
+    return COMPONENTS[component]
+
+
+def to_table1(component: str, coefficients: dict) -> dict:
+    """Loss-form coefficients (SI) -> the paper's signed, per-revolution Table-1 form.
+
+    Examples
+    --------
+    >>> to_table1("motor", {"C_wm": 1.0, "C_pm": 2e-13})["C_pm"]
+    2e-13
+    """
+    names = _component(component)["names"]
+    return {n: float(_T1_FACTOR[n] * float(coefficients[n])) for n in names}
+
+
+def from_table1(component: str, table1: dict) -> dict:
+    """The paper's Table-1 form -> loss-form coefficients (SI); inverse of :func:`to_table1`.
+
+    Examples
+    --------
+    >>> import math
+    >>> c = from_table1("pump", TABLE1_PAPER["pump"])
+    >>> math.isclose(c["C_wp"], -4.236e-7 / (2 * math.pi)), c["C_pp"]
+    (True, 3.392e-12)
+    """
+    names = _component(component)["names"]
+    return {n: float(float(table1[n]) / _T1_FACTOR[n]) for n in names}
+
+
+def _flow_model(params, component: str):
+    """Vectorised (Q0, X): flow at zero loss coefficients and its exact sensitivities."""
+    from .fit import _generated, _stack
+
+    spec = _component(component)
+    sec = spec["section"]
+    keys = tuple(f"{sec}.{n}" for n in spec["names"])
+    base = params.without_effects().replace(
+        {keys[0]: 0.0, keys[1]: 0.0, f"{sec}.correction": None}
+    )
+    bound = codegen.bind(base)
+    i_out = model.OUTPUT_NAMES.index(spec["output"])
+    _code, extra, _fth, hth_g, *_ = _generated(bound.code.effects, bound.code.maps, keys)
+    hth = bound._v(hth_g)
+    pe = list(bound.p) + [0.0] * len(extra)
+
+    def evaluate(w, P):
+        n = w.size
+        x = np.zeros((7, n))
+        x[spec["state"]] = w
+        x[6] = P
+        u = np.vstack([np.full(n, 25.0), np.zeros(n)])
+        Q0 = bound.outputs(np.zeros(n), x, u)[i_out]
+        X = _stack(hth(np.zeros(n), list(x), list(u), pe), (9, 2, n))[i_out].T  # (n, 2)
+        return Q0, X
+
+    return base, keys, evaluate
+
+
+def _levels(v: np.ndarray, max_nodes: int) -> np.ndarray:
+    """Grid lines for one axis: the set-point levels if the data cluster, else quantiles."""
+    lo, hi = float(v.min()), float(v.max())
+    if hi <= lo:
+        return np.array([lo])
+    tol = 0.02 * (hi - lo)
+    s = np.sort(v)
+    groups = np.split(s, np.flatnonzero(np.diff(s) > tol) + 1)
+    if 2 <= len(groups) <= max_nodes + 2:
+        lv = np.array([g.mean() for g in groups])
+    else:
+        k = int(min(max_nodes, max(2, round(math.sqrt(v.size / 4)))))
+        lv = np.quantile(v, np.linspace(0, 1, k))
+    lv[0], lv[-1] = lo, hi
+    lv = np.unique(lv)
+    return lv
+
+
+def correction_map(speed, pressure, values, *, speeds=None, pressures=None,
+                   max_nodes: int = 8, smoothing: float = 1e-3):  # fmt: skip
+    """Fit a :class:`~ifmdh_tf.params.CorrectionMap` to scattered residuals.
+
+    Node values ``v`` minimise ``‖A v − r‖² + λ‖L v‖²`` where ``A`` is the map's own
+    bilinear interpolation at the data points and ``L`` the second differences along each
+    axis; ``λ = smoothing·mean(diag AᵀA)``, so nodes with data follow the data and nodes
+    without data are filled smoothly.
+
+    Parameters
+    ----------
+    speed, pressure, values : array_like
+        Scattered points: speed [rad/s], pressure [Pa], correction flow [m³/s].
+    speeds, pressures : array_like, optional
+        Grid lines (SI); default the set-point levels of the data (or quantiles).
+    max_nodes : int
+        Most grid lines per axis when they are chosen automatically.
+    smoothing : float
+        Relative weight of the second-difference penalty.
+
+    Returns
+    -------
+    CorrectionMap
+    """
+    from .params import CorrectionMap
+
+    w = np.asarray(speed, float).ravel()
+    P = np.asarray(pressure, float).ravel()
+    r = np.asarray(values, float).ravel()
+    S = _levels(w, max_nodes) if speeds is None else np.asarray(speeds, float)
+    Pg = _levels(P, max_nodes) if pressures is None else np.asarray(pressures, float)
+    ns, npr = S.size, Pg.size
+    probe = CorrectionMap(S, Pg, np.zeros((ns, npr)), where="correction grid")
+    A = np.empty((w.size, ns * npr))
+    for j in range(ns * npr):
+        e = np.zeros(ns * npr)
+        e[j] = 1.0
+        A[:, j] = CorrectionMap(probe.speeds, probe.pressures, e.reshape(ns, npr))(w, P)
+    rows = []
+    for i in range(ns):
+        for j in range(1, npr - 1):
+            d = np.zeros((ns, npr))
+            d[i, j - 1], d[i, j], d[i, j + 1] = 1, -2, 1
+            rows.append(d.ravel())
+    for j in range(npr):
+        for i in range(1, ns - 1):
+            d = np.zeros((ns, npr))
+            d[i - 1, j], d[i, j], d[i + 1, j] = 1, -2, 1
+            rows.append(d.ravel())
+    L = np.array(rows) if rows else np.zeros((0, ns * npr))
+    AtA = A.T @ A
+    lam = smoothing * float(np.mean(np.diag(AtA))) if AtA.size else 0.0
+    M = AtA + lam * (L.T @ L) + 1e-12 * max(float(np.mean(np.diag(AtA))), 1e-300) * np.eye(ns * npr)
+    v = np.linalg.solve(M, A.T @ r)
+    return CorrectionMap(S, Pg, v.reshape(ns, npr), where="correction")
+
+
+class IdentificationResult:
+    """Result of :func:`identify`.
+
+    Attributes
+    ----------
+    component : str
+    coefficients, stderr : dict
+        Loss-form coefficients and standard errors (SI).
+    table1, table1_stderr : dict
+        The same in the paper's Table-1 form.
+    conf_int : dict
+        95 % Student-t intervals (loss form), ``name -> (low, high)``.
+    correlation : float
+        Correlation of the two estimates.
+    rmse_Lmin : float
+        Root-mean-square residual of the fitted plane [L/min].
+    n : int
+        Number of bench points.
+    correction : CorrectionMap
+        Residual map C_p(ω, P) or C_m(ω, P) (positive = flow lost).
+    params : Params
+        ``params`` with the fitted coefficients and the correction map.
+    residuals : ndarray
+        Measured minus fitted flow at the points [L/min].
+    """
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def to_dict(self) -> dict:
+        """The ``identify --json`` object (MODEL.md §8)."""
+        return {
+            "component": self.component,
+            "coefficients": {k: float(v) for k, v in self.coefficients.items()},
+            "stderr": {k: float(v) for k, v in self.stderr.items()},
+            "table1": {k: float(v) for k, v in self.table1.items()},
+            "rmse_Lmin": float(self.rmse_Lmin),
+            "n": int(self.n),
+        }
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per coefficient: loss form, stderr, 95 % interval, Table-1 form."""
+        names = list(self.coefficients)
+        return pd.DataFrame(
+            {
+                "value": [self.coefficients[k] for k in names],
+                "stderr": [self.stderr[k] for k in names],
+                "ci95_low": [self.conf_int[k][0] for k in names],
+                "ci95_high": [self.conf_int[k][1] for k in names],
+                "table1": [self.table1[k] for k in names],
+                "table1_stderr": [self.table1_stderr[k] for k in names],
+            },
+            index=pd.Index(names, name="coefficient"),
+        )
+
+    def save_params(self, path) -> object:
+        """Write :attr:`params` (coefficients and correction map) as a TOML file."""
+        from .params import save_params
+
+        return save_params(self.params, path)
+
+    def plot(self):
+        """Figures 3-4 of the paper: (a) fitted plane and data, (b) flow correction.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from matplotlib.figure import Figure
+
+        spec = COMPONENTS[self.component]
+        fig = Figure(figsize=(11, 4.6), layout="constrained")
+        ax1 = fig.add_subplot(1, 2, 1, projection="3d")
+        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+        n_rpm = self.speed * 30 / math.pi
+        p_mpa = self.pressure * 1e-6
+        gn = np.linspace(n_rpm.min(), n_rpm.max(), 25)
+        gp = np.linspace(p_mpa.min(), p_mpa.max(), 25)
+        Gn, Gp = np.meshgrid(gn, gp, indexing="ij")
+        plane = self._plane(Gn.ravel() * math.pi / 30, Gp.ravel() * 1e6).reshape(Gn.shape) * 6e4
+        ax1.plot_surface(Gn, Gp, plane, alpha=0.35, color="tab:blue", linewidth=0)
+        ax1.scatter(n_rpm, p_mpa, self.flow * 6e4, color="k", s=8, label="bench data")
+        ax1.set_xlabel("speed [rpm]")
+        ax1.set_ylabel("pressure [MPa]")
+        ax1.set_zlabel("flow [L/min]")
+        ax1.set_title(f"(a) fitted plane, {self.component} {spec['equation']}")
+        ax1.legend(loc="upper left", fontsize="small")
+        corr = self.correction(Gn.ravel() * math.pi / 30, Gp.ravel() * 1e6).reshape(Gn.shape)
+        ax2.plot_surface(Gn, Gp, corr * 6e4, alpha=0.35, cmap="coolwarm", linewidth=0)
+        ax2.scatter(n_rpm, p_mpa, self.map_values * 6e4, color="k", s=8)
+        ax2.set_xlabel("speed [rpm]")
+        ax2.set_ylabel("pressure [MPa]")
+        sym = "C_p" if self.component == "pump" else "C_m"
+        ax2.set_zlabel(f"{sym} [L/min]")
+        ax2.set_title(f"(b) flow correction {sym}(ω, P) (positive = lost)")
+        return fig
+
+    def __repr__(self):
+        c = ", ".join(f"{k}={v:.4g}±{self.stderr[k]:.2g}" for k, v in self.coefficients.items())
+        t = ", ".join(f"{k}={v:.4g}" for k, v in self.table1.items())
+        return (f"<IdentificationResult {self.component}: {c} (loss form, SI); Table 1: {t}; "
+                f"rmse={self.rmse_Lmin:.3g} L/min, n={self.n}>")  # fmt: skip
+
+
+def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
+             level: float = 0.95) -> IdentificationResult:  # fmt: skip
+    """Least-squares identification of a component's flow-loss coefficients (Section 4).
+
+    Parameters
+    ----------
+    bench : DataFrame
+        Steady bench points: ``n_p_rpm``/``n_m_rpm``, ``p_MPa``, ``q_p_Lmin``/``q_m_Lmin``.
+    component : {"pump", "motor"}
+    params : Params or str
+        Supplies the nominal displacement and the compression loss G1 (a preset name or a
+        parameter file; default ``paper``).  Its effects and the component's correction
+        map are ignored (the map is what is being identified).
+    grid : (speeds_rpm, pressures_MPa), optional
+        Grid lines of the correction map; default the set-point levels of the data.
+    level : float
+        Confidence level of :attr:`IdentificationResult.conf_int`.
+
+    Returns
+    -------
+    IdentificationResult
+
+    Raises
+    ------
+    DataError
+        For a missing column, too few points, or points that do not vary speed and
+        pressure independently (the coefficients would not be identifiable).
+    """
+    from scipy import stats
+
+    from .params import Params, load_params
+
+    spec = _component(component)
+    if not isinstance(params, Params):
+        params = load_params(params)
+    if not 0 < level < 1:
+        raise ParameterError(f"confidence level must be in (0, 1), got {level!r}")
+    df = data.validate(bench, need_time=False, where="bench data")
+    for col in (spec["speed"], "p_MPa", spec["flow"]):
+        if col not in df:
+            raise DataError(
+                f"bench data: missing column '{col}' (a {component} bench file needs "
+                f"{spec['speed']}, p_MPa, {spec['flow']})"
+            )
+    w = df[spec["speed"]].to_numpy(float) * math.pi / 30
+    P = df["p_MPa"].to_numpy(float) * 1e6
+    q = df[spec["flow"]].to_numpy(float) / 6e4
+    n = w.size
+    if n < 4:
+        raise DataError(f"bench data: {n} points; at least 4 are needed to fit 2 coefficients "
+                        "with an error estimate")  # fmt: skip
+    base, keys, evaluate = _flow_model(params, component)
+    Q0, X = evaluate(w, P)
+    y = q - Q0
+    # identifiability: speed and pressure must vary independently
+    Xn = X / np.linalg.norm(X, axis=0)
+    sv = np.linalg.svd(Xn, compute_uv=False)
+    if sv[-1] < 1e-6 * sv[0] or np.ptp(w) == 0 or np.ptp(P) == 0:
+        raise DataError(
+            "bench data: speed and pressure do not vary independently, so the speed- and "
+            "pressure-related losses cannot be separated (measure several pressures at "
+            "several speeds)"
+        )
+    theta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    e = y - X @ theta
+    dof = n - 2
+    s2 = float(e @ e) / dof
+    cov = s2 * np.linalg.inv(X.T @ X)
+    se = np.sqrt(np.diag(cov))
+    tq = float(stats.t.ppf(0.5 + level / 2, dof))
+    names = spec["names"]
+    coef = {nm: float(theta[i]) for i, nm in enumerate(names)}
+    stderr = {nm: float(se[i]) for i, nm in enumerate(names)}
+    # residual map: positive = flow lost
+    map_vals = spec["map_sign"] * e
+    if grid is not None:
+        try:
+            gs, gp = grid
+            gs = np.asarray(gs, float) * math.pi / 30
+            gp = np.asarray(gp, float) * 1e6
+        except (TypeError, ValueError):
+            raise ParameterError("grid must be (speeds_rpm, pressures_MPa)") from None
+        cmap = correction_map(w, P, map_vals, speeds=gs, pressures=gp)
+    else:
+        cmap = correction_map(w, P, map_vals)
+    sec = spec["section"]
+    try:
+        fitted = params.replace({f"{sec}.{names[0]}": coef[names[0]],
+                                 f"{sec}.{names[1]}": coef[names[1]],
+                                 f"{sec}.correction": cmap})  # fmt: skip
+    except ParameterError as exc:
+        raise ParameterError(
+            f"identified coefficients are not a valid parameter set: {exc}"
+        ) from None
+
+    def plane(ww, pp):
+        q0, xx = evaluate(np.asarray(ww, float), np.asarray(pp, float))
+        return q0 + xx @ theta
+
+    t1 = to_table1(component, coef)
+    t1_se = {nm: abs(_T1_FACTOR[nm]) * stderr[nm] for nm in names}
+    return IdentificationResult(
+        component=component,
+        coefficients=coef,
+        stderr=stderr,
+        table1=t1,
+        table1_stderr=t1_se,
+        conf_int={nm: (coef[nm] - tq * stderr[nm], coef[nm] + tq * stderr[nm]) for nm in names},
+        correlation=float(cov[0, 1] / (se[0] * se[1])),
+        rmse_Lmin=float(math.sqrt(float(e @ e) / n) * 6e4),
+        n=int(n),
+        correction=cmap,
+        params=fitted,
+        residuals=e * 6e4,
+        map_values=map_vals,
+        speed=w,
+        pressure=P,
+        flow=q,
+        level=level,
+        _plane=plane,
+    )
+
+
+def cli_identify(args) -> int:
+    """``ifmdh identify BENCH.csv --component pump|motor [--params P] [--json] [--save-params F]``."""
+    from .params import load_params
+
+    params = load_params(args.params)
+    bench = data.read_csv(args.bench, need_time=False)
+    res = identify(bench, args.component, params)
+    if args.json:
+        print(json.dumps(res.to_dict()))
+    else:
+        spec = COMPONENTS[res.component]
+        print(f"# {res.component} flow-loss identification ({spec['equation']}), "
+              f"params '{params.name}', n = {res.n}, rmse = {res.rmse_Lmin:.4g} L/min")  # fmt: skip
+        print(f"{'coef':6s} {'loss form (SI)':>16s} {'stderr':>11s} {'95% CI':>27s} "
+              f"{'Table 1':>13s}")  # fmt: skip
+        for k in res.coefficients:
+            lo, hi = res.conf_int[k]
+            print(f"{k:6s} {res.coefficients[k]:16.6e} {res.stderr[k]:11.3e} "
+                  f"[{lo:12.5e}, {hi:12.5e}] {res.table1[k]:13.5e}")  # fmt: skip
+    save = getattr(args, "save_params", None)
+    if save:
+        res.save_params(save)
+        print(f"wrote {save} (coefficients and correction map)", file=sys.stderr)
+    plot = getattr(args, "plot", None)
+    if plot:
+        res.plot().savefig(plot, dpi=120)
+        print(f"wrote {plot}", file=sys.stderr)
+    return 0

@@ -1,0 +1,432 @@
+"""Synthetic bench records with known ("hidden") truth, for testing identification and diagnosis.
+
+A synthetic record is a simulation of a *truth* parameter set - typically the nominal
+model with one catalogue effect added (:func:`hidden`) - on a chosen input programme,
+sampled at a chosen rate, restricted to a chosen subset of channels, with white Gaussian
+sensor noise from a seeded generator.  Nothing about the truth is stored in the record:
+a workflow under test sees exactly what it would see from the bench.
+
+Input programmes (all return a DataFrame with ``time_s``, ``f_s_Hz``, ``T_l_Nm``):
+
+* :func:`case1_inputs` - the paper's Case 1 (Section 5, Table 4): speed ramp
+  280 → 1000 rpm and back at constant load;
+* :func:`case2_inputs` - Case 2: load ramp 50 → 170 N·m and back at constant supply
+  frequency;
+* :func:`step_inputs` - piecewise-constant supply frequency and load with steps;
+* :func:`slow_inputs` - a long record at a fixed operating point (thermal or drift
+  effects);
+* :func:`custom_inputs` - any sampled f_s(t), T_l(t);
+* :func:`protocol` - a randomised bench protocol (speed ramp, load ramp, steps, a
+  low-pressure section) drawn from a seed, used to test the workflow on inputs it was not
+  tuned on.
+
+Sensor noise (:data:`NOISE`) is modelled on the sensors of the paper's Table 3: a
+standard deviation per channel of a few tenths of a percent of the sensor's range, which
+covers the sensors' accuracy class plus the high-frequency fluctuation of a real bench
+(pump ripple, torque ripple) that the paper's Figures 7-8 show and the model does not
+describe.  The noise is white (independent samples); real sensors also have offsets and
+coloured noise, which these records do not contain.
+
+Examples
+--------
+>>> import ifmdh_tf
+>>> from ifmdh_tf import synthetic
+>>> truth = synthetic.hidden("coulomb_friction_pump", T_c=4.0)
+>>> rec = synthetic.record(truth, synthetic.case1_inputs(duration=5.0, rate=200.0), seed=0)
+>>> list(rec.columns)
+['time_s', 'f_s_Hz', 'T_l_Nm', 'n_p_rpm', 'n_m_rpm', 'p_MPa', 'q_p_Lmin', 'T_sh_Nm']
+>>> len(rec)
+1001
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from . import data, model
+from .errors import DataError, ParameterError
+
+__all__ = [
+    "NOISE",
+    "NOISE_SOURCES",
+    "DEFAULT_CHANNELS",
+    "case1_inputs",
+    "case2_inputs",
+    "step_inputs",
+    "slow_inputs",
+    "custom_inputs",
+    "protocol",
+    "hidden",
+    "record",
+    "bench_points",
+]
+
+#: Standard deviation of the white sensor noise per channel (file units).
+NOISE: dict[str, float] = {
+    "n_e_rpm": 2.0,
+    "n_p_rpm": 2.0,
+    "n_m_rpm": 2.0,
+    "n_T_rpm": 2.0,
+    "p_MPa": 0.10,
+    "q_p_Lmin": 0.50,
+    "q_m_Lmin": 0.50,
+    "T_e_Nm": 1.0,
+    "T_sh_Nm": 1.0,
+}
+#: Where each noise level comes from (Table 3 of the paper).
+NOISE_SOURCES: dict[str, str] = {
+    "n_e_rpm": "speed channel as the JCZ2 (0-4000 rpm): 0.05 % of range",
+    "n_p_rpm": "JCZ2 speed and torque sensor (0-4000 rpm): 0.05 % of range",
+    "n_m_rpm": "speed pick-up of the same class as the JCZ2: 0.05 % of 4000 rpm",
+    "n_T_rpm": "speed pick-up of the same class as the JCZ2: 0.05 % of 4000 rpm",
+    "p_MPa": "HYDAC HDA4844 (0-60 MPa, 0.25 % FS accuracy class): 0.17 % of range incl. ripple",
+    "q_p_Lmin": "Karl BEM300 flow sensor (0-150 L/min): 0.33 % of range incl. flow ripple",
+    "q_m_Lmin": "Karl BEM300 flow sensor (0-150 L/min): 0.33 % of range incl. flow ripple",
+    "T_e_Nm": "estimated e-motor torque (inverter): 1 N·m",
+    "T_sh_Nm": "JCZ2 torque channel: 0.2 % of an assumed 500 N·m range incl. torque ripple",
+}
+#: Channels a bench like the paper's measures (speed/torque sensor on the pump shaft,
+#: motor speed pick-up, pressure transducer, flow sensor).
+DEFAULT_CHANNELS = ("n_p_rpm", "n_m_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
+
+
+def _grid(duration: float, rate: float) -> np.ndarray:
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration must be a positive number of seconds, got {duration!r}")
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise ParameterError(f"rate must be a positive sample rate [Hz], got {rate!r}")
+    n = int(round(duration * rate))
+    if n < 4:
+        raise ParameterError(f"duration*rate gives {n} samples; need at least 4")
+    return np.arange(n + 1) / float(rate)
+
+
+def _frame(t, f, T) -> pd.DataFrame:
+    df = pd.DataFrame({"time_s": t, "f_s_Hz": np.asarray(f, float), "T_l_Nm": np.asarray(T, float)})
+    return data.validate(df, need_time=True, need_inputs=True, where="inputs")
+
+
+def _rpm_to_hz(n_rpm, pole_pairs):
+    return np.asarray(n_rpm, float) * pole_pairs / 60.0
+
+
+def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *, n_low: float = 280.0,
+                 n_high: float = 1000.0, T_l: float = 100.0, pole_pairs: int = 2,
+                 shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
+    """Case 1 of the paper: varying speed at constant load.
+
+    The supply frequency holds the synchronous frequency of ``n_low``, ramps to that of
+    ``n_high``, holds, ramps back and holds (fractions of ``duration`` in ``shape``:
+    first hold, ramp up, top hold, ramp down; the rest is the final hold).
+
+    Parameters
+    ----------
+    duration, rate : float
+        Record length [s] and sample rate [Hz].
+    n_low, n_high : float
+        Synchronous speeds [rpm] of the low and high frequency (f = n·pole_pairs/60).
+    T_l : float
+        Constant load torque [N·m].
+    pole_pairs : int
+        Pole pairs of the e-motor (2 for the paper's 4-pole motor).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> df = synthetic.case1_inputs(duration=10.0, rate=10.0)
+    >>> round(float(df["f_s_Hz"].min()), 3), round(float(df["f_s_Hz"].max()), 3)
+    (9.333, 33.333)
+    """
+    t = _grid(duration, rate)
+    a, b, c, d = shape
+    if min(shape) < 0 or a + b + c + d > 1:
+        raise ParameterError(f"shape fractions must be >= 0 and sum to <= 1, got {shape!r}")
+    knots = np.array([0, a, a + b, a + b + c, a + b + c + d, 1.0]) * duration
+    f_lo, f_hi = _rpm_to_hz([n_low, n_high], pole_pairs)
+    f = np.interp(t, knots, [f_lo, f_lo, f_hi, f_hi, f_lo, f_lo])
+    return _frame(t, f, np.full_like(t, float(T_l)))
+
+
+def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *, T_low: float = 50.0,
+                 T_high: float = 170.0, f_s: float = 25.0,
+                 shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
+    """Case 2 of the paper: varying load at constant supply frequency.
+
+    The load holds ``T_low``, ramps to ``T_high``, holds, ramps back and holds.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> df = synthetic.case2_inputs(duration=10.0, rate=10.0)
+    >>> float(df["T_l_Nm"].min()), float(df["T_l_Nm"].max()), df["f_s_Hz"].unique().tolist()
+    (50.0, 170.0, [25.0])
+    """
+    t = _grid(duration, rate)
+    a, b, c, d = shape
+    if min(shape) < 0 or a + b + c + d > 1:
+        raise ParameterError(f"shape fractions must be >= 0 and sum to <= 1, got {shape!r}")
+    knots = np.array([0, a, a + b, a + b + c, a + b + c + d, 1.0]) * duration
+    T = np.interp(t, knots, [T_low, T_low, T_high, T_high, T_low, T_low])
+    return _frame(t, np.full_like(t, float(f_s)), T)
+
+
+def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25.0,
+                T_l: float = 100.0, steps=()) -> pd.DataFrame:  # fmt: skip
+    """Piecewise-constant inputs with steps.
+
+    Parameters
+    ----------
+    f_s, T_l : float
+        Initial supply frequency [Hz] and load [N·m].
+    steps : sequence of (time, f_s, T_l)
+        At ``time`` [s] the inputs jump to the new values (``None`` keeps a value).  The
+        jump takes one sample period (inputs are linear between samples, MODEL.md §1).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> df = synthetic.step_inputs(2.0, 10.0, T_l=50.0, steps=[(1.0, None, 120.0)])
+    >>> df["T_l_Nm"].tolist()[8:13]
+    [50.0, 50.0, 120.0, 120.0, 120.0]
+    """
+    t = _grid(duration, rate)
+    f = np.full_like(t, float(f_s))
+    T = np.full_like(t, float(T_l))
+    for st in steps:
+        try:
+            ts, fs, Ts = st
+        except (TypeError, ValueError):
+            raise ParameterError(f"each step must be (time, f_s, T_l), got {st!r}") from None
+        later = t >= float(ts)
+        if fs is not None:
+            f[later] = float(fs)
+        if Ts is not None:
+            T[later] = float(Ts)
+    return _frame(t, f, T)
+
+
+def slow_inputs(duration: float = 600.0, rate: float = 10.0, *, f_s: float = 30.0,
+                T_l: float = 120.0) -> pd.DataFrame:  # fmt: skip
+    """A long record at one operating point (for slow effects: heating, drift)."""
+    t = _grid(duration, rate)
+    return _frame(t, np.full_like(t, float(f_s)), np.full_like(t, float(T_l)))
+
+
+def custom_inputs(time_s, f_s_Hz, T_l_Nm) -> pd.DataFrame:
+    """An input record from arrays (validated: increasing time, positive frequency)."""
+    t = np.asarray(time_s, float)
+    f = np.broadcast_to(np.asarray(f_s_Hz, float), t.shape)
+    T = np.broadcast_to(np.asarray(T_l_Nm, float), t.shape)
+    return _frame(t, f, T)
+
+
+def protocol(seed: int | None = None, duration: float = 20.0, rate: float = 1000.0,
+             *, pole_pairs: int = 2) -> pd.DataFrame:  # fmt: skip
+    """A randomised bench protocol exercising speed, load, steps and low pressure.
+
+    Segments (in random proportions and levels drawn from ``seed``): a hold at low load,
+    a load step at low pressure (≈ 0.5-3 MPa), a speed ramp within 300-1000 rpm at medium
+    load, a load ramp up to 140-180 N·m, a speed step, and a load ramp back down.  It is
+    the kind of record a careful test engineer would run to tell the catalogue effects
+    apart; the diagnosis tests use seeds it was never tuned on.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> a = synthetic.protocol(1, duration=10.0, rate=50.0)
+    >>> b = synthetic.protocol(1, duration=10.0, rate=50.0)
+    >>> bool((a == b).all().all()), float(a["T_l_Nm"].max()) > 130
+    (True, True)
+    """
+    rng = np.random.default_rng(seed)
+    t = _grid(duration, rate)
+    D = float(duration)
+    # segment boundaries (fractions), jittered
+    cuts = np.array([0.06, 0.16, 0.30, 0.44, 0.60, 0.72, 0.86]) + rng.uniform(-0.02, 0.02, 7)
+    cuts = np.sort(np.clip(cuts, 0.02, 0.98)) * D
+    n_lo = rng.uniform(300, 450)
+    n_hi = rng.uniform(850, 1000)
+    n_mid = rng.uniform(600, 750)
+    T0 = rng.uniform(3.0, 10.0)  # low pressure
+    T1 = rng.uniform(15.0, 25.0)  # low-pressure step
+    T2 = rng.uniform(60.0, 90.0)  # medium
+    T3 = rng.uniform(140.0, 180.0)  # high
+    ramp = 0.02 * D / 10  # a short ramp in place of a step (0.02 s for a 10 s record)
+    c = cuts
+    tk = [0.0, c[0], c[0] + ramp, c[1], c[1] + ramp, c[2], c[3], c[4], c[5], c[5] + ramp, c[6], D]
+    nk = [n_mid, n_mid, n_mid, n_mid, n_mid, n_lo, n_hi, n_hi, n_hi, n_mid, n_mid, n_mid]
+    Tk = [T0, T0, T1, T1, T2, T2, T2, T3, T3, T3, T2, T2]
+    tk = np.maximum.accumulate(np.asarray(tk))
+    # make knots strictly increasing for interpolation
+    tk = tk + np.arange(tk.size) * 1e-9
+    f = np.interp(t, tk, _rpm_to_hz(nk, pole_pairs))
+    T = np.interp(t, tk, Tk)
+    return _frame(t, f, T)
+
+
+def hidden(effect: str, params=None, **values):
+    """The truth of a record: ``params`` (default the ``paper`` preset) with ``effect`` added.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> synthetic.hidden("rotor_heating", gain=0.3, tau=4.0).effect_names
+    ('rotor_heating',)
+    """
+    from . import presets
+
+    base = presets.paper() if params is None else params
+    return base.with_effect(effect, **values)
+
+
+def _noise_levels(noise, channels) -> dict:
+    if noise is None:
+        return {c: 0.0 for c in channels}
+    if isinstance(noise, (int, float)) and not isinstance(noise, bool):
+        if not (math.isfinite(noise) and noise >= 0):
+            raise ParameterError(f"noise scale must be >= 0, got {noise!r}")
+        return {c: NOISE[c] * float(noise) for c in channels}
+    if isinstance(noise, Mapping):
+        out = {}
+        for c in channels:
+            v = float(noise.get(c, NOISE[c]))
+            if not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"noise level of '{c}' must be >= 0, got {v!r}")
+            out[c] = v
+        bad = sorted(set(noise) - set(model.CHANNELS))
+        if bad:
+            raise ParameterError(f"noise given for unknown channel '{bad[0]}'")
+        return out
+    raise ParameterError(
+        f"noise must be a scale factor, a dict channel -> sigma or None, got {noise!r}"
+    )
+
+
+def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
+           rate: float | None = None, seed: int | None = None,
+           rtol: float = 1e-8) -> pd.DataFrame:  # fmt: skip
+    """A synthetic measured record: ``truth`` simulated on ``inputs`` plus sensor noise.
+
+    Parameters
+    ----------
+    truth : Params
+        The true system (e.g. from :func:`hidden`).
+    inputs : DataFrame
+        Input programme (``time_s``, ``f_s_Hz``, ``T_l_Nm``).
+    channels : sequence of str
+        Output channels to keep (data-file names).
+    noise : float, dict or None
+        Scale factor on :data:`NOISE` (1 = Table-3-like sensors), a dict ``channel -> σ``
+        (missing channels use :data:`NOISE`), or None for noise-free data.
+    rate : float, optional
+        Resample the inputs to this rate [Hz] first (exact for piecewise-linear inputs).
+    seed : int, optional
+        Seed of the noise generator (:func:`numpy.random.default_rng`).
+    rtol : float
+        Solver tolerance of the truth simulation.
+
+    Returns
+    -------
+    DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` and the noisy ``channels``.
+    """
+    from .simulation import simulate
+
+    inputs = data.validate(inputs, need_time=True, need_inputs=True, where="inputs")
+    channels = list(channels)
+    if not channels:
+        raise DataError("at least one output channel is needed")
+    for c in channels:
+        if c not in model.CHANNELS:
+            raise DataError(f"unknown channel '{c}'; channels: {', '.join(model.CHANNELS)}")
+    if rate is not None:
+        t0, t1 = float(inputs["time_s"].iloc[0]), float(inputs["time_s"].iloc[-1])
+        t = t0 + _grid(t1 - t0, rate)
+        t = t[t <= t1 + 1e-12]
+        inputs = _frame(t, np.interp(t, inputs["time_s"], inputs["f_s_Hz"]),
+                        np.interp(t, inputs["time_s"], inputs["T_l_Nm"]))  # fmt: skip
+    sim = simulate(truth, inputs, rtol=rtol)
+    sig = _noise_levels(noise, channels)
+    rng = np.random.default_rng(seed)
+    out = {"time_s": sim["time_s"].to_numpy(), "f_s_Hz": sim["f_s_Hz"].to_numpy(),
+           "T_l_Nm": sim["T_l_Nm"].to_numpy()}  # fmt: skip
+    for c in channels:
+        y = sim[c].to_numpy()
+        out[c] = y + rng.normal(0.0, sig[c], y.size) if sig[c] > 0 else y.copy()
+    return pd.DataFrame(out)
+
+
+#: Noise of one averaged steady bench point (file units): a 2 s average of the record noise.
+BENCH_NOISE = {"n_p_rpm": 0.3, "n_m_rpm": 0.3, "p_MPa": 0.02, "q_p_Lmin": 0.15, "q_m_Lmin": 0.15}
+
+
+def bench_points(truth, component: str, *, speeds_rpm=(300, 450, 600, 750, 900, 1050),
+                 pressures_MPa=(2, 6, 10, 14, 18, 22), repeats: int = 1, noise=1.0,
+                 seed: int | None = None) -> pd.DataFrame:  # fmt: skip
+    """Synthetic steady bench points for :func:`ifmdh_tf.identify.identify`.
+
+    The flow of the pump (outlet, Eq. (6)) or of the hydraulic motor (inlet, Eq. (7)) of
+    ``truth`` is evaluated - from the generated model outputs, including any correction map
+    or flow effect of ``truth`` - on a grid of set points, and noise of an averaged steady
+    reading (:data:`BENCH_NOISE`, times ``noise``) is added to speed, pressure and flow.
+
+    Parameters
+    ----------
+    truth : Params
+    component : {"pump", "motor"}
+    speeds_rpm, pressures_MPa : sequence of float
+        Set points; every combination is measured ``repeats`` times.
+    noise : float or None
+        Scale factor on :data:`BENCH_NOISE` (None for exact points).
+    seed : int, optional
+
+    Returns
+    -------
+    DataFrame
+        ``n_p_rpm, p_MPa, q_p_Lmin`` (pump) or ``n_m_rpm, p_MPa, q_m_Lmin`` (motor).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> df = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", noise=None)
+    >>> list(df.columns), len(df)
+    (['n_p_rpm', 'p_MPa', 'q_p_Lmin'], 36)
+    """
+    from . import codegen
+
+    if component not in ("pump", "motor"):
+        raise ParameterError(f"component must be 'pump' or 'motor', got {component!r}")
+    if not isinstance(repeats, int) or repeats < 1:
+        raise ParameterError(f"repeats must be a positive integer, got {repeats!r}")
+    n, P = np.meshgrid(np.asarray(speeds_rpm, float), np.asarray(pressures_MPa, float),
+                       indexing="ij")  # fmt: skip
+    n = np.repeat(n.ravel(), repeats)
+    P = np.repeat(P.ravel(), repeats)
+    w = n * math.pi / 30
+    x = np.zeros((7, n.size))
+    if component == "pump":
+        spd, q_name, q_col, n_col = 1, "Q_p", "q_p_Lmin", "n_p_rpm"
+    else:
+        spd, q_name, q_col, n_col = 3, "Q_m", "q_m_Lmin", "n_m_rpm"
+    x[spd] = w
+    x[6] = P * 1e6
+    u = np.zeros((2, n.size))
+    u[0] = 25.0
+    Y = codegen.bind(truth).outputs(np.zeros(n.size), x, u)
+    q = Y[model.OUTPUT_NAMES.index(q_name)] * 6e4
+    rng = np.random.default_rng(seed)
+    scale = 0.0 if noise is None else float(noise)
+    if not (math.isfinite(scale) and scale >= 0):
+        raise ParameterError(f"noise scale must be >= 0, got {noise!r}")
+
+    def noisy(v, col):
+        return v + rng.normal(0.0, BENCH_NOISE[col] * scale, v.size) if scale > 0 else v
+
+    return pd.DataFrame(
+        {n_col: noisy(n, n_col), "p_MPa": noisy(P, "p_MPa"), q_col: noisy(q, q_col)}
+    )
