@@ -15,13 +15,8 @@ others still run, and the command exits non-zero at the end):
 ``cases``          Table 4, Cases 1-2 simulated; the trends of Figures 7-8
 ``diagram``        Figure 2 as a block diagram, checked against the 7-state plant
 ``linear``         Bode plots of the main paths, the modes, the dynamic stiffness
+``stiffness``      Figures 9-12 (Section 6.3) and the claims table of Sections 6, 8
 =================  ================================================================
-
-Further sections appear when the feature modules that provide them are
-installed with the package (speed-stiffness studies of Figures 9-12 and the
-claims table from :mod:`ifmdh_tf.stiffness`; Section 4 identification from
-:mod:`ifmdh_tf.identify`; the discrepancy demo from :mod:`ifmdh_tf.diagnose`);
-:data:`SECTIONS` lists the sections of this installation.
 
 Examples
 --------
@@ -260,6 +255,7 @@ def _section_linear(ctx: _Context) -> None:
     import control as ct
 
     from . import linearization, plotting, presets
+    from .stiffness import speed_stiffness
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT
@@ -280,8 +276,7 @@ def _section_linear(ctx: _Context) -> None:
     modes["pole"] = [f"{z.real:.4g} {'+' if z.imag >= 0 else '−'} {abs(z.imag):.4g}j"
                      for z in modes["pole"]]  # fmt: skip
     ctx.table(modes, f"poles of the linearisation at {f0:g} Hz, {T0:g} N·m")
-    G = np.squeeze(ct.frequency_response(sys_["omega_T", "T_l"], w).complex)
-    K = -1.0 / (G * rpm)
+    K = np.asarray(speed_stiffness(p, f0, T0, definition="dynamic", omega=w))
     fig, ax = plotting.new_figure(1, 1)
     ax[0, 0].loglog(w, np.abs(K))
     ax[0, 0].set_xlabel("ω [rad/s]")
@@ -290,7 +285,11 @@ def _section_linear(ctx: _Context) -> None:
     ctx.figure(fig, "dynamic_stiffness", "dynamic speed stiffness K_s(jω) = −1/G(jω), G: T_l → "
                "ω_T (MODEL.md §6), output side")  # fmt: skip
     dc = float(np.real(-1.0 / (complex(np.squeeze(ct.dcgain(sys_["omega_T", "T_l"]))) * rpm)))
+    local = float(speed_stiffness(p, f0, T0, definition="local"))
     ctx.number("K_s_dynamic_dc_Nm_per_rpm", dc)
+    ctx.number("K_s_local_Nm_per_rpm", local)
+    if abs(dc - local) > 1e-6 * abs(local):
+        raise _CheckFailed(f"K_s(j0) = {dc:.6g} differs from the local stiffness {local:.6g}")
     ctx.number("poles", [[float(z.real), float(z.imag)] for z in sys_.poles()])
     ctx.note(
         "The hydraulic mode (the output inertia on the oil column's compliance) near 23 rad/s and "
@@ -298,6 +297,54 @@ def _section_linear(ctx: _Context) -> None:
         "dynamic stiffness equals the local static stiffness at ω → 0 and dips at the lightly "
         "damped modes."
     )
+
+
+def _section_stiffness(ctx: _Context) -> None:
+    from . import presets, stiffness
+
+    p = presets.paper()
+    ds9 = stiffness.frequency_study(p)
+    ctx.figure(stiffness.plot_figure9(ds9, "secant"), "figure9_secant",
+               "Figure 9: supply frequency - (a) torque-speed curves, (b) drop against the "
+               "ideal speed, (c) secant stiffness T_l/(ω_0 − ω_l)")  # fmt: skip
+    ctx.figure(stiffness.plot_figure9(ds9, "paper"), "figure9_paper",
+               "Figure 9 with the paper's Eq. (20) as printed")  # fmt: skip
+    ds10 = stiffness.motor_study()
+    ctx.figure(stiffness.plot_figure10(ds10, "secant"), "figure10",
+               "Figure 10: E-motor1 against E-motor2 at 27.74 Hz")  # fmt: skip
+    ds11 = stiffness.ratio_study(p)
+    ctx.figure(stiffness.plot_figures11_12(ds11, "secant"), "figures11_12",
+               "Figures 11-12: output reduction ratio 1, 2, 4 (η = 0.96) at 400 rpm output, "
+               "motor side (11) and output side (12)")  # fmt: skip
+    drops = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
+    paper = {("E-motor1", 0.0): 48.0, ("E-motor2", 0.0): 48.0, ("E-motor1", 200.0): 262.0,
+             ("E-motor2", 200.0): 243.0}  # fmt: skip
+    ctx.table(pd.DataFrame([{"motor": m, "T_l [N·m]": T, "paper [rpm]": v,
+                             "model [rpm]": float(drops.loc[m, T])}
+                            for (m, T), v in paper.items()]),
+              "Section 6.3.2 speed drops against the ideal speed at 27.74 Hz (the calibration "
+              "targets of drive.i_d and motor.R_r)")  # fmt: skip
+    gains = ds11[["gain_paper", "gain_secant", "gain_local"]].sel(side="output").mean("T_l")
+    ctx.table(pd.DataFrame({"ratio": ds11["ratio"].values,
+                            **{k: gains[k].values for k in gains.data_vars}}),
+              "output-side stiffness gain over r = 1 (mean over 25-100 N·m); the paper: "
+              "nearly 4 and 16")  # fmt: skip
+    claims = stiffness.claims_table()
+    cols = ["id", "section", "claim", "paper", "definition", "side", "computed", "criterion",
+            "holds"]  # fmt: skip
+    ctx.table(claims[cols], "the claims table: every quantitative or trend claim of Sections 6 "
+              "and 8, recomputed")  # fmt: skip
+    held = int(claims["holds"].sum())
+    ctx.note(
+        f"{held} of {len(claims)} claims hold.  Where a claim holds for some definitions of the "
+        "stiffness and not for others the table shows it row by row; Eq. (20) as printed behaves "
+        "differently from the secant and local stiffness (it counts the whole drop from the "
+        "ideal speed, including the no-load drop)."
+    )
+    ctx.number("claims_held", held)
+    ctx.number("claims_total", len(claims))
+    ctx.number("claims", {r["id"]: {"computed": r["computed"], "holds": bool(r["holds"])}
+                          for _, r in claims.iterrows()})  # fmt: skip
 
 
 class _CheckFailed(IfmdhError):
@@ -313,6 +360,8 @@ SECTIONS: dict[str, tuple[str, str, Callable]] = {
                 _section_diagram),
     "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; MODEL.md §6",
                _section_linear),
+    "stiffness": ("Speed stiffness: Figures 9-12 and the claims table",
+                  "Section 6, Eqs. (20)-(22), Figures 9-12, Section 8", _section_stiffness),
 }  # fmt: skip
 
 

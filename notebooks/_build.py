@@ -508,6 +508,10 @@ NB02 = [
     K_dc = float(np.real(dynamic_stiffness(p, f0, T0, np.array([1e-6]))))
     print(f"K_s(j0) = {K_dc:.4f} N·m/rpm, local (finite difference) = {K_local:.4f} N·m/rpm")
     assert abs(K_dc - K_local) < 1e-3 * K_local
+    # the toolbox's own definitions (ifmdh_tf.speed_stiffness, MODEL.md §6) agree
+    K_tool = ifmdh_tf.speed_stiffness(p, f0, T0, definition="dynamic", omega=w)
+    assert np.allclose(np.asarray(K_tool), K, rtol=1e-9)
+    assert abs(float(ifmdh_tf.speed_stiffness(p, f0, T0, definition="local")) - K_dc) < 1e-9 * K_dc
     """),
     code("""
     fig, ax = plotting.new_figure(2, 1, sharex=True)
@@ -690,10 +694,181 @@ NB03 = [
     """),
 ]
 
+# ---------------------------------------------------------------------------------------------
+# 04 - speed stiffness
+# ---------------------------------------------------------------------------------------------
+NB04 = [
+    md("""
+    # 04 · Speed stiffness: the studies of Figures 9–12
+
+    Speed stiffness is the load torque it takes to pull the load speed down by
+    one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
+    torque (Eqs. (21)–(22)); MODEL.md §6 adds three definitions a controls
+    engineer would also use.  `ifmdh_tf.speed_stiffness` computes all four,
+    in N·m/rpm, on the output side (load speed ω_T against T_l) or the motor
+    side (ω_m against the torque the reducer passes on):
+
+    | definition | K_s |
+    |---|---|
+    | `paper` | (T_l + T_ideal)/(ω_ideal − ω_l), Eqs. (20)–(22) as printed |
+    | `secant` | T_l/(ω_0 − ω_l), ω_0 the no-load speed at the same f_s |
+    | `local` | −dT_l/dω_l at the steady state |
+    | `dynamic` | −1/G(jω), G: T_l → ω_l linearised (notebook 02) |
+
+    `ifmdh_tf.stiffness` also reproduces the three studies of Section 6.3 as
+    `xarray` datasets, draws Figures 9–12 from them, and recomputes every
+    quantitative claim of Sections 6 and 8 (the claims table).
+    """),
+    code("""
+    %matplotlib inline
+    import numpy as np
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf import stiffness
+
+    p = ifmdh_tf.presets.paper()
+    f0, T0 = 27.74, 100.0
+    rows = {}
+    for side in ("output", "motor"):
+        rows[side] = {d: float(ifmdh_tf.speed_stiffness(p, f0, T0, definition=d, side=side))
+                      for d in ("paper", "secant", "local")}
+    table = pd.DataFrame(rows).T
+    table.columns.name = "K_s [N·m/rpm]"
+    table
+    """),
+    md("""
+    Without a reducer (r = 1) the two sides see the same speed and torque, so
+    they agree; the dynamic definition at ω → 0 is the local one:
+    """),
+    code("""
+    assert np.allclose(table.loc["output"], table.loc["motor"], rtol=1e-9)
+    k_dyn0 = complex(ifmdh_tf.speed_stiffness(p, f0, T0, definition="dynamic", omega=[1e-6])[0])
+    assert abs(k_dyn0 - table.loc["output", "local"]) < 1e-6 * table.loc["output", "local"]
+    k_dyn0
+    """),
+    md("""
+    ## Figure 9 — the supply frequency
+
+    `frequency_study` solves the steady state on a (frequency × load) grid:
+    (a) the motor's torque–speed curves under V/f control, (b) the load
+    speed's drop from the ideal speed, (c) the speed stiffness.
+    """),
+    code("""
+    ds9 = stiffness.frequency_study(p)
+    stiffness.plot_figure9(ds9, definition="secant")
+    """),
+    code("""
+    stiffness.plot_figure9(ds9, definition="paper")
+    """),
+    md("""
+    The drop against the ideal speed grows with the frequency at every load
+    (Figure 9b, as the paper says).  The secant and local stiffness fall as
+    the load rises, as the paper states.  Eq. (20) evaluated *as printed*
+    does the opposite: its denominator is the whole drop from the ideal
+    speed, including the no-load drop, and its numerator adds T_ideal, so at
+    light load it is small and it rises with the load.  Whether K_s rises with
+    the supply frequency also depends on the definition; the claims table at
+    the end of this notebook says which statements hold for which.
+    """),
+    code("""
+    drops = ds9["drop_ideal_rpm"]
+    assert bool((drops.diff("f_s") > 0).all())
+    loaded = {"T_l": slice(25, None)}
+    assert bool((ds9["K_s_secant"].sel(loaded).diff("T_l") < 0).all())
+    assert bool((ds9["K_s_local"].sel(loaded).diff("T_l") < 0).all())
+    assert bool((ds9["K_s_paper"].sel(loaded).diff("T_l") > 0).all())
+    pick = {"T_l": [0.0, 50.0, 100.0, 200.0]}
+    pd.concat({d: ds9[f"K_s_{d}"].sel(pick).to_pandas() for d in ("paper", "secant", "local")},
+              axis=1).round(3)
+    """),
+    md("""
+    ## Figure 10 — a stiffer e-motor
+
+    Section 6.3.2 compares two motors with the same breakdown torque and
+    different slip at 27.74 Hz, and prints four numbers: both drop ≈ 48 rpm
+    at no load; at 200 N·m E-motor1 drops 262 rpm and E-motor2 243 rpm.  The
+    paper does not give the motors' rotor resistances or the combiner-box
+    ratio; the presets fit them to these four numbers (`ifmdh_tf.calibrate`,
+    provenance `calibrated`), so agreeing with them is the calibration, not a
+    prediction.  What *is* a prediction is the stiffness comparison.
+    """),
+    code("""
+    ds10 = stiffness.motor_study()
+    fig10 = stiffness.plot_figure10(ds10)
+    drops10 = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
+    paper10 = pd.DataFrame({0.0: [48.0, 48.0], 200.0: [262.0, 243.0]}, index=drops10.index)
+    assert (np.abs(drops10 - paper10) < 5.0).all().all()
+    fig10
+    """),
+    code("""
+    pd.concat({"model [rpm]": drops10, "paper [rpm]": paper10}, axis=1).round(1)
+    """),
+    code("""
+    K10 = ds10["K_s_secant"].sel(T_l=slice(25, None))
+    change = float(np.abs(K10.sel(motor="E-motor2") / K10.sel(motor="E-motor1") - 1).max())
+    print(f"largest relative stiffness change E-motor1 → E-motor2 (25–200 N·m): {change:.1%}")
+    assert change < 0.2      # "cannot be improved significantly" by the motor
+    """),
+    md("""
+    ## Figures 11–12 — an output reducer
+
+    Section 6.3.3 adds a two-stage reducer (η = 0.96) of ratio 2 or 4 and sets
+    the supply frequency, for every load, so that the output runs at
+    400 rpm.  `ratio_study` solves that frequency and evaluates both sides.
+    """),
+    code("""
+    ds11 = stiffness.ratio_study(p)
+    stiffness.plot_figures11_12(ds11, definition="secant")
+    """),
+    md("""
+    The paper: ratios 2 and 4 raise the output speed stiffness "by nearly 4
+    and 16 times" — the square of the ratio.  The reducer scales the speed
+    drop seen at the output by 1/r and the torque at the motor by 1/(r·η):
+    """),
+    code("""
+    gains = ds11[[f"gain_{d}" for d in ("paper", "secant", "local")]].sel(side="output")
+    gains = gains.mean("T_l").to_dataframe().drop(columns=["side", "efficiency"], errors="ignore")
+    print(gains.round(2))
+    for r in (2.0, 4.0):
+        assert abs(float(gains.loc[r, "gain_secant"]) / r**2 - 1) < 0.1
+    """),
+    md("""
+    ## The claims table
+
+    Every quantitative or trend statement of Sections 6 and 8, recomputed with
+    the presets.  `holds` is decided by the stated criterion; where a claim
+    holds for some definitions of the stiffness and not for others, the table
+    says so row by row.  The same table is in the documentation and in the
+    `ifmdh reproduce` report.
+    """),
+    code("""
+    claims = stiffness.claims_table()
+    print(f"{int(claims['holds'].sum())} of {len(claims)} claims hold")
+    claims[["id", "section", "definition", "paper", "computed", "criterion", "holds"]]
+    """),
+    md("""
+    ## Which parameters matter
+
+    `design_sensitivities` ranks the elasticities ∂ln K_s/∂ln θ of every model
+    parameter at an operating point (analytic, by the implicit-function
+    theorem on the steady-state equations).  The paper's conclusion that the
+    output reducer has the greatest effect is the top bar:
+    """),
+    code("""
+    sens = stiffness.design_sensitivities(p, f0, T0, definition="secant")
+    params_only = sens.table[sens.table["kind"] != "input"]
+    assert params_only.index[0] == "reducer.ratio"
+    sens.plot(n=12)
+    """),
+]
+
+
 NOTEBOOKS = {
     "01_block_diagram": NB01,
     "02_linearisation": NB02,
     "03_experiments": NB03,
+    "04_stiffness": NB04,
 }
 
 
