@@ -45,7 +45,13 @@ def best(fn, repeat=5):
 def hand_written_rhs(p):
     """MODEL.md §2 typed by hand (nominal model, no maps): the baseline a user would write."""
     m, pp, hp, ld = p.motor, p.pump, p.hydraulic_motor, p.load
-    K_p, K_m, i_d, r, eta = p.coupling_pump.K, p.coupling_load.K, p.drive.i_d, p.reducer.ratio, p.reducer.efficiency
+    K_p, K_m, i_d, r, eta = (
+        p.coupling_pump.K,
+        p.coupling_load.K,
+        p.drive.i_d,
+        p.reducer.ratio,
+        p.reducer.efficiency,
+    )
     G2 = p.line.V / p.line.E_eff
     two_pi = 2 * math.pi
 
@@ -55,7 +61,15 @@ def hand_written_rhs(p):
         X = (m.X_ls + m.X_lr) * fs / m.f_rated
         ws = two_pi * fs / m.pole_pairs
         S = (ws - w_e) / ws
-        Te = m.phases * m.pole_pairs * U * U * m.R_r * S / (two_pi * fs * ((m.R_s * S + m.R_r) ** 2 + X * X * S * S))
+        Te = (
+            m.phases
+            * m.pole_pairs
+            * U
+            * U
+            * m.R_r
+            * S
+            / (two_pi * fs * ((m.R_s * S + m.R_r) ** 2 + X * X * S * S))
+        )
         G1 = pp.z_p * pp.V_dead * (1 - math.exp((pp.P_0 - P) / pp.E_oil)) / two_pi
         Qp = (pp.D_p - G1 - pp.C_wp) * w_p - pp.C_pp * P
         Qm = (hp.D_m + hp.C_wm) * w_m + hp.C_pm * P
@@ -107,7 +121,9 @@ def bench_simulation(p, quick):
     base_ch = {"n_T_rpm": sol.y[4] * 30 / math.pi, "p_MPa": sol.y[6] * 1e-6}
     rows = [("hand-written RHS, solve_ivp LSODA (baseline)", tb, err(base_ch), sol.nfev)]
     tp, res = best(lambda: ifmdh_tf.simulation.run(p, rec, rtol=rtol, jit=False), 5)
-    rows.append(("ifmdh_tf.simulate (generated RHS, odeint)", tp, err(res.channels()), res.stats["nfev"]))
+    rows.append(
+        ("ifmdh_tf.simulate (generated RHS, odeint)", tp, err(res.channels()), res.stats["nfev"])
+    )
     # the same path at a tolerance where its error is at most the baseline's
     e_base = rows[0][2][0]
     for rt in (7e-7, 5e-7, 3e-7, 2e-7, 1e-7):
@@ -141,9 +157,13 @@ def bench_simulation(p, quick):
                      None))  # fmt: skip
     print(f"\n1. Case-1-like record: {t[-1] + 1 / 2560:.0f} s simulated, {t.size} output samples, "
           f"rtol {rtol:g}")  # fmt: skip
-    print(f"   {'path':70s} {'time':>9s} {'ratio':>7s} {'max|Δn_T| rpm':>14s} {'max|Δp| MPa':>12s} {'RHS calls':>9s}")
+    print(
+        f"   {'path':70s} {'time':>9s} {'ratio':>7s} {'max|Δn_T| rpm':>14s} {'max|Δp| MPa':>12s} {'RHS calls':>9s}"
+    )
     for name, tt, (e_n, e_p), nf in rows:
-        print(f"   {name:70s} {tt * 1e3:7.1f}ms {tt / tb:7.3f} {e_n:14.2e} {e_p:12.2e} {nf if nf else '':>9}")
+        print(
+            f"   {name:70s} {tt * 1e3:7.1f}ms {tt / tb:7.3f} {e_n:14.2e} {e_p:12.2e} {nf if nf else '':>9}"
+        )
     return {name: tt / tb for name, tt, _e, _n in rows}
 
 
@@ -157,8 +177,13 @@ def bench_steady(p, quick):
     tv, ops = best(lambda: ifmdh_tf.steady_state(p, f, T), 5)
     sys = ifmdh_tf.plant(p)
     rng = np.random.default_rng(0)
-    picks = [(int(i), int(j)) for i, j in zip(rng.integers(0, n_f, 100), rng.integers(0, n_T, 100), strict=True)]
-    guesses = [ifmdh_tf.steady_state(p, float(f[i, 0]), 0.0, check_stability=False).x for i, _ in picks]
+    picks = [
+        (int(i), int(j))
+        for i, j in zip(rng.integers(0, n_f, 100), rng.integers(0, n_T, 100), strict=True)
+    ]
+    guesses = [
+        ifmdh_tf.steady_state(p, float(f[i, 0]), 0.0, check_stability=False).x for i, _ in picks
+    ]
     worst = 0.0
     t0 = time.perf_counter()
     found = [ct.find_operating_point(sys, g, [float(f[i, 0]), float(T[0, j])])[0]
@@ -168,7 +193,9 @@ def bench_steady(p, quick):
         worst = max(worst, float(np.max(np.abs(xeq - ops.x[:, i, j]) / np.abs(ops.x[:, i, j]))))
     print(f"\n2. {f.size * T.size:,} operating points")
     print(f"   vectorised steady_state:               {tv * 1e3:8.1f} ms")
-    print(f"   loop of control.find_operating_point:  {t_loop:8.1f} s (extrapolated from {len(picks)} points)")
+    print(
+        f"   loop of control.find_operating_point:  {t_loop:8.1f} s (extrapolated from {len(picks)} points)"
+    )
     print(f"   ratio {tv / t_loop:.2e}; max relative state difference on those points: {worst:.1e}")
     return tv, worst
 
@@ -196,7 +223,9 @@ def bench_linearize():
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="shorter cases, no plain python-control run")
+    ap.add_argument(
+        "--quick", action="store_true", help="shorter cases, no plain python-control run"
+    )
     a = ap.parse_args(argv)
     print(f"ifmdh_tf {ifmdh_tf.__version__} on {platform.processor() or platform.machine()}, "
           f"{platform.python_implementation()} {platform.python_version()}, numba: {ifmdh_tf.jit.available()}")  # fmt: skip

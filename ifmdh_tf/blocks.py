@@ -74,14 +74,14 @@ def laplace_equations() -> dict:
     f = m.rhs
     twist = {th1: f[2] / s, th2: f[5] / s}  # θ = (Δω)/s with zero initial twist
     J = {k: model.symbol(k) for k in ("J_e", "J_p", "J_m", "J_T")}
+    T_e = sp.Symbol("T_e", real=True)
     V, E = model.symbol("V"), model.symbol("E_eff")
     flow = (f[6] * V / E).subs(
         {sp.Symbol("C_p_flow", real=True): _Cp / s, sp.Symbol("C_m_flow", real=True): _Cm / s}
     )
     # each balance as "driving = inertia·s·ω + damping·ω + coupling", as the paper writes them
     return {
-        "10": sp.Eq(sp.Symbol("T_e", real=True),
-                    sp.expand(J["J_e"] * s * w_e - J["J_e"] * f[0].subs(twist) + sp.Symbol("T_e", real=True))),
+        "10": sp.Eq(T_e, sp.expand(J["J_e"] * (s * w_e - f[0].subs(twist)) + T_e)),
         "11": sp.Eq(0, sp.expand(J["J_p"] * (s * w_p - f[1].subs(twist)))),
         "12": sp.Eq(0, sp.expand(J["J_m"] * (s * w_m - f[3].subs(twist)))),
         "13": sp.Eq(0, sp.expand(J["J_T"] * (s * w_T - f[4].subs(twist)))),

@@ -83,7 +83,7 @@ def _rebind(fn, mapping: dict):
 
 
 def _spec_table():
-    """name -> (vectorised, builder(model, compiled) -> (args, expression)) of the generated code."""
+    """name -> (vectorised, builder(model, compiled) -> (args, expression)) of generated code."""
 
     def ode(expr_of):
         def build(m, c):
@@ -240,7 +240,6 @@ class Compiled:
             _lambdify(full, hm.tolist(), vectorised=False),
             tuple(k for k in keys if model.symbol(k) not in self.param_syms),
         )
-
 
     @lru_cache(maxsize=32)  # noqa: B019
     def expression(self, exprs: tuple, variables: tuple, vectorised: bool = False):
@@ -424,4 +423,3 @@ def generate_module() -> str:
         lines.append(f"    {name!r}: {src!r},")
     lines.append("}")
     return "\n".join(lines) + "\n"
-

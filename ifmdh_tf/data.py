@@ -107,7 +107,9 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     return df
 
 
-def read_csv(path: str | Path, *, need_time: bool = True, need_inputs: bool = False) -> pd.DataFrame:
+def read_csv(
+    path: str | Path, *, need_time: bool = True, need_inputs: bool = False
+) -> pd.DataFrame:
     """Read and validate a data file.
 
     Raises

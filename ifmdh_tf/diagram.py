@@ -160,8 +160,8 @@ class FigureTwoSystem(ct.InterconnectedSystem):
         ulist, _ = self.subsystem_io(t, x, u)
         mats = []
         for k, sub in enumerate(self.syslist):
-            xs = x[self.state_offset[k]: self.state_offset[k] + sub.nstates]
-            us = ulist[self.input_offset[k]: self.input_offset[k] + sub.ninputs]
+            xs = x[self.state_offset[k] : self.state_offset[k] + sub.nstates]
+            us = ulist[self.input_offset[k] : self.input_offset[k] + sub.ninputs]
             if isinstance(sub, ct.StateSpace):
                 mats.append((sub.A, sub.B, sub.C, sub.D))
             elif isinstance(sub, _FastBlock):
@@ -205,7 +205,7 @@ def _blkdiag(blocks_, rows, cols):
     r = c = 0
     for b, nr, nc in zip(blocks_, rows, cols, strict=True):
         if nr and nc:
-            out[r: r + nr, c: c + nc] = b
+            out[r : r + nr, c : c + nc] = b
         r += nr
         c += nc
     return out
@@ -315,7 +315,7 @@ def diagram_state(params, f_s: float, T_l: float, diagram: FigureTwoSystem | Non
             x[off] = sig["P"]
         elif isinstance(sub, ct.StateSpace):
             u_val = np.array([sig[lbl] for lbl in sub.input_labels])
-            x[off: off + sub.nstates] = -np.linalg.solve(sub.A, sub.B @ u_val)
+            x[off : off + sub.nstates] = -np.linalg.solve(sub.A, sub.B @ u_val)
         else:  # pragma: no cover - no other stateful blocks in Figure 2
             raise TypeError(f"unexpected block {sub.name}")
     return x, np.array([float(f_s), float(T_l)])
@@ -447,7 +447,9 @@ class CompiledDiagram:
         UN = self.Wx @ XL + self.Wu @ U
         rows = []
         for b, (sx, su, _sy) in zip(self._nl, self._nl_slices, strict=True):
-            vals = [XN[i] for i in range(sx.start, sx.stop)] + [UN[i] for i in range(su.start, su.stop)]
+            vals = [XN[i] for i in range(sx.start, sx.stop)] + [
+                UN[i] for i in range(su.start, su.stop)
+            ]
             rows.extend(np.broadcast_to(np.asarray(v, float), (k,)) for v in b._f_out_vec(vals))
         YN = np.array(rows).reshape(-1, k)
         YL = self._gx @ XL + self._gn @ YN + self._gu @ U

@@ -96,47 +96,79 @@ CATALOGUE: dict[str, EffectSpec] = {
             "coulomb_friction_pump",
             "T_c",
             "pump torque balance: - T_c*tanh(omega_p/omega_s)",
-            EffectParam("T_c", "N·m", "Coulomb friction torque of the pump", "nonnegative", typical=5.0),
+            EffectParam(
+                "T_c", "N·m", "Coulomb friction torque of the pump", "nonnegative", typical=5.0
+            ),
             EffectParam("omega_s", "rad/s", "smoothing speed of sign(omega)", "positive", 1.0, 1.0),
         ),
         _spec(
             "coulomb_friction_motor",
             "T_c",
             "hydraulic-motor torque balance: - T_c*tanh(omega_m/omega_s)",
-            EffectParam("T_c", "N·m", "Coulomb friction torque of the motor", "nonnegative", typical=5.0),
+            EffectParam(
+                "T_c", "N·m", "Coulomb friction torque of the motor", "nonnegative", typical=5.0
+            ),
             EffectParam("omega_s", "rad/s", "smoothing speed of sign(omega)", "positive", 1.0, 1.0),
         ),
         _spec(
             "turbulent_leakage",
             "k",
             "line flow: - k*sign(P)*sqrt(|P|) added to Q_p - Q_m",
-            EffectParam("k", "m³/(s·√Pa)", "orifice-type leakage coefficient", "nonnegative", typical=1e-8),
+            EffectParam(
+                "k", "m³/(s·√Pa)", "orifice-type leakage coefficient", "nonnegative", typical=1e-8
+            ),
         ),
         _spec(
             "leakage_drift",
             "rate",
             "C_pp and C_pm multiplied by (1 + rate*t)",
-            EffectParam("rate", "1/s", "relative growth rate of the laminar leakage", "finite", typical=0.02),
+            EffectParam(
+                "rate", "1/s", "relative growth rate of the laminar leakage", "finite", typical=0.02
+            ),
             time_varying=True,
         ),
         _spec(
             "displacement_loss",
             "k",
             "D_p in Q_p replaced by D_p*(1 - k*P)",
-            EffectParam("k", "1/Pa", "pressure-proportional loss of effective displacement", "nonnegative", typical=1e-9),
+            EffectParam(
+                "k",
+                "1/Pa",
+                "pressure-proportional loss of effective displacement",
+                "nonnegative",
+                typical=1e-9,
+            ),
         ),
         _spec(
             "air_compliance",
             "ratio",
             "G2 replaced by G2*(1 + ratio*exp(-max(P,0)/P_air))",
-            EffectParam("ratio", "-", "extra compliance of entrained air at P = 0, relative to G2", "nonnegative", typical=1.0),
-            EffectParam("P_air", "Pa", "pressure scale over which the air dissolves/compresses", "positive", typical=2e6),
+            EffectParam(
+                "ratio",
+                "-",
+                "extra compliance of entrained air at P = 0, relative to G2",
+                "nonnegative",
+                typical=1.0,
+            ),
+            EffectParam(
+                "P_air",
+                "Pa",
+                "pressure scale over which the air dissolves/compresses",
+                "positive",
+                typical=2e6,
+            ),
         ),
         _spec(
             "rotor_heating",
             "gain",
             "R_r replaced by R_r*(1 + gain*(1 - exp(-t/tau)))",
-            EffectParam("gain", "-", "final relative rise of the rotor resistance", "gt_minus_one", typical=0.2),
+            EffectParam(
+                "gain",
+                "-",
+                "final relative rise of the rotor resistance",
+                "gt_minus_one",
+                typical=0.2,
+            ),
             EffectParam("tau", "s", "thermal time constant", "positive", typical=10.0),
             time_varying=True,
         ),
@@ -144,13 +176,21 @@ CATALOGUE: dict[str, EffectSpec] = {
             "line_pressure_drop",
             "k",
             "pump works against P + k*Q_p*|Q_p|; the pressure channel reads that",
-            EffectParam("k", "Pa·s²/m⁶", "quadratic (turbulent) line resistance", "nonnegative", typical=1e12),
+            EffectParam(
+                "k",
+                "Pa·s²/m⁶",
+                "quadratic (turbulent) line resistance",
+                "nonnegative",
+                typical=1e12,
+            ),
         ),
         _spec(
             "sensor_delay",
             "delay",
             "every output channel reads y(t - delay)",
-            EffectParam("delay", "s", "common delay of all measured channels", "nonnegative", typical=0.01),
+            EffectParam(
+                "delay", "s", "common delay of all measured channels", "nonnegative", typical=0.01
+            ),
         ),
     )
 }

@@ -1,4 +1,4 @@
-"""Regenerate ``ifmdh_tf/_generated.py`` from the symbolic model: ``python -m ifmdh_tf.generate``."""
+"""Regenerate ``ifmdh_tf/_generated.py`` from the model: ``python -m ifmdh_tf.generate``."""
 
 from pathlib import Path
 

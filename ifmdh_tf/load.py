@@ -1,6 +1,6 @@
 """The driven load, Eq. (5) (MODEL.md §2).
 
-    J_T·ω̇_T = K_m·θ_2 − B_T·ω_T − T_l                                        (5)
+J_T·ω̇_T = K_m·θ_2 − B_T·ω_T − T_l                                        (5)
 """
 
 from __future__ import annotations

@@ -14,8 +14,12 @@ The pump, hydraulic-motor and load shaft balances live in :mod:`.pump`,
 
 from __future__ import annotations
 
-__all__ = ["emotor_acceleration", "pump_coupling_twist_rate", "load_coupling_twist_rate",
-           "shaft_torque"]
+__all__ = [
+    "emotor_acceleration",
+    "pump_coupling_twist_rate",
+    "load_coupling_twist_rate",
+    "shaft_torque",
+]
 
 
 def emotor_acceleration(T_e, omega_e, theta_1, *, J_e, B_e, K_p, i_d):

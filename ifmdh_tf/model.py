@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import sympy as sp
 
@@ -114,7 +114,7 @@ _KEY_TO_NAME = {**_PHYSICAL, **_EFFECT_KEYS}
 _NAME_TO_KEY = {v: k for k, v in _KEY_TO_NAME.items()}
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbol(name_or_key: str) -> sp.Symbol:
     """The sympy symbol of a parameter (dotted key or symbol name), state, input or ``t``/``s``."""
     name = _KEY_TO_NAME.get(name_or_key, name_or_key)
@@ -334,10 +334,14 @@ def _build(frozen: dict) -> SymbolicModel:
         P, z_p=_p("z_p"), V_dead=_p("V_dead"), E_oil=_p("E_oil"), P_0=_p("P_0")
     )
     D_p_flow = _p("D_p") * (1 - eff("displacement_loss", "k") * P)
-    Q_p = pump.outlet_flow(w_p, P, D_p_flow=D_p_flow, G1=G1, C_wp=_p("C_wp"),
-                           C_pp=_p("C_pp") * drift, C_p=frozen.get("C_p") or C_p(w_p, P))  # fmt: skip
-    Q_m = hydraulic_motor.inlet_flow(w_m, P, D_m=_p("D_m"), C_wm=_p("C_wm"),
-                                     C_pm=_p("C_pm") * drift, C_m=frozen.get("C_m") or C_m(w_m, P))  # fmt: skip
+    corr_p = frozen.get("C_p") or C_p(w_p, P)
+    corr_m = frozen.get("C_m") or C_m(w_m, P)
+    Q_p = pump.outlet_flow(
+        w_p, P, D_p_flow=D_p_flow, G1=G1, C_wp=_p("C_wp"), C_pp=_p("C_pp") * drift, C_p=corr_p
+    )
+    Q_m = hydraulic_motor.inlet_flow(
+        w_m, P, D_m=_p("D_m"), C_wm=_p("C_wm"), C_pm=_p("C_pm") * drift, C_m=corr_m
+    )
     Q_turb = eff("turbulent_leakage", "k") * ssqrt(P)
     G2 = line.capacitance(V=_p("V"), E_eff=_p("E_eff")) * (
         1 + eff("air_compliance", "ratio") * sp.exp(-pospart(P) / eff("air_compliance", "P_air"))
@@ -345,7 +349,9 @@ def _build(frozen: dict) -> SymbolicModel:
     P_pump = P + eff("line_pressure_drop", "k") * qabs(Q_p)
 
     # --- mechanics, Eqs. (2)-(5) ---------------------------------------------------------------
-    T_fp = eff("coulomb_friction_pump", "T_c") * sp.tanh(w_p / eff("coulomb_friction_pump", "omega_s"))
+    T_fp = eff("coulomb_friction_pump", "T_c") * sp.tanh(
+        w_p / eff("coulomb_friction_pump", "omega_s")
+    )
     T_fm = eff("coulomb_friction_motor", "T_c") * sp.tanh(
         w_m / eff("coulomb_friction_motor", "omega_s")
     )

@@ -193,4 +193,3 @@ def breakdown(params, f_s):
     f = np.asarray(f_s, float)
     args = [kw[k] for k in n["names"]]
     return n["slip"](f, *args) + 0 * f, n["tmax"](f, *args) + 0 * f
-

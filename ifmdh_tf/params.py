@@ -370,7 +370,7 @@ class Params:
                 f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, effects"
             )
         kwargs: dict[str, Any] = {}
-        for section, (klass, rename) in SECTIONS.items():
+        for section, (klass, _rename) in SECTIONS.items():
             raw = data.get(section)
             if raw is None:
                 if section in _OPTIONAL_SECTIONS:
@@ -492,12 +492,22 @@ class Params:
             if parts[0] not in SECTIONS:
                 raise ParameterError(f"unknown key '{key}': no section '{parts[0]}'")
             tbl = nested[parts[0]]
-            if len(parts) == 2 and parts[1] == "correction" and parts[0] in ("pump", "hydraulic_motor"):
+            if (
+                len(parts) == 2
+                and parts[1] == "correction"
+                and parts[0] in ("pump", "hydraulic_motor")
+            ):
                 if value is None:
                     tbl.pop("correction", None)
                 else:
-                    tbl["correction"] = value.to_dict() if isinstance(value, CorrectionMap) else value
-            elif len(parts) == 3 and parts[1] == "correction" and parts[0] in ("pump", "hydraulic_motor"):
+                    tbl["correction"] = (
+                        value.to_dict() if isinstance(value, CorrectionMap) else value
+                    )
+            elif (
+                len(parts) == 3
+                and parts[1] == "correction"
+                and parts[0] in ("pump", "hydraulic_motor")
+            ):
                 tbl.setdefault("correction", {})[parts[2]] = value
             elif len(parts) == 2 and parts[1] in _section_keys(parts[0]):
                 tbl[parts[1]] = value.item() if isinstance(value, np.generic) else value

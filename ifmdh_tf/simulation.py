@@ -56,8 +56,12 @@ class InputSignal:
             self.sf = [0.0]
             self.sT = [0.0]
         else:
-            self.sf = [(self.f[k + 1] - self.f[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)]
-            self.sT = [(self.T[k + 1] - self.T[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)]
+            self.sf = [
+                (self.f[k + 1] - self.f[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)
+            ]
+            self.sT = [
+                (self.T[k + 1] - self.T[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)
+            ]
         self.n = n
 
     @property
@@ -152,7 +156,9 @@ def _state_scale(x0, f_max, params):
     w = 2 * math.pi * f_max / params.motor.pole_pairs
     w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
     sc = np.abs(np.asarray(x0, float))
-    floor = np.array([w, w * params.drive.i_d, 1e-2, w_out, w_out / params.reducer.ratio, 1e-2, 1e6])
+    floor = np.array(
+        [w, w * params.drive.i_d, 1e-2, w_out, w_out / params.reducer.ratio, 1e-2, 1e6]
+    )
     return np.maximum(sc, floor)
 
 
@@ -357,7 +363,9 @@ def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
 
             raise ParameterError(f"solver method {method!r}: {exc}") from None
     if sol.status != 0 or not np.all(np.isfinite(sol.y)):
-        _fail(sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0)
+        _fail(
+            sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0
+        )
     stats = {"method": f"{m} (solve_ivp)", "nfev": int(sol.nfev), "njev": int(sol.njev),
              "nsteps": int(sol.t.size)}  # fmt: skip
     return sol.y, stats

@@ -68,7 +68,9 @@ class OperatingPoint(Mapping):
         self.si = {k: sq(v) for k, v in si.items()}
         self.reason = reason.reshape(shape) if shape else str(reason.reshape(()).item())
         self.breakdown_torque = sq(np.asarray(breakdown_torque, float))
-        self._channels = {ch: sq(si[name] * factor) for ch, (name, factor) in model.CHANNELS.items()}
+        self._channels = {
+            ch: sq(si[name] * factor) for ch, (name, factor) in model.CHANNELS.items()
+        }
 
     # Mapping protocol -------------------------------------------------------------------
     def __getitem__(self, key):
@@ -88,7 +90,10 @@ class OperatingPoint(Mapping):
     @property
     def states(self) -> dict:
         """SI states keyed by name."""
-        return {n: (self.x[i] if self._shape else float(self.x[i])) for i, n in enumerate(model.STATE_NAMES)}
+        return {
+            n: (self.x[i] if self._shape else float(self.x[i]))
+            for i, n in enumerate(model.STATE_NAMES)
+        }
 
     def to_dict(self) -> dict:
         """JSON-ready dict keyed by the data-file output names (scalar points only)."""
@@ -259,7 +264,8 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
         for k in np.flatnonzero(valid):
             eig = poles_at(bound, x[:, k], [f_safe[k], T_safe[k]])
             if np.max(eig.real) > 1e-9 * max(1.0, np.max(np.abs(eig))):
-                why = f"the steady state is dynamically unstable (pole {eig[np.argmax(eig.real)]:.4g})"
+                pole = eig[np.argmax(eig.real)]
+                why = f"the steady state is dynamically unstable (pole {pole:.4g})"
                 if scalar:
                     raise OperatingPointError(
                         f"f_s = {f.item():g} Hz, T_l = {T.item():g} N·m: {why}",

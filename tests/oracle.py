@@ -25,8 +25,12 @@ def motor_torque(params, f_s, w_e, t=0.0):
     R_r = m.R_r * (1 + gain * (1 - math.exp(-t / tau)))
     if S == 0:
         return 0.0
-    return m.phases * m.pole_pairs * U**2 * (R_r / S) / (
-        2 * math.pi * f_s * ((m.R_s + R_r / S) ** 2 + X**2)
+    return (
+        m.phases
+        * m.pole_pairs
+        * U**2
+        * (R_r / S)
+        / (2 * math.pi * f_s * ((m.R_s + R_r / S) ** 2 + X**2))
     )
 
 
@@ -76,7 +80,8 @@ def rhs(params, t, x, u):
             (T_e - mp.B_e * w_e - i_d * K_p * th1) / mp.J_e,
             (K_p * th1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)) / pp.J_p,
             i_d * w_e - w_p,
-            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm)) / hp.J_m,
+            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm))
+            / hp.J_m,
             (K_m * th2 - ld.B_T * w_T - T_l) / ld.J_T,
             w_m / r - w_T,
             (Q_p - Q_m - k_turb * math.copysign(math.sqrt(abs(P)), P)) / G2,

@@ -18,7 +18,9 @@ def _run(args, capsys):
 
 
 def test_steady_json(capsys, paper):
-    code, out, err = _run(["steady", "--params", "paper", "--f-s", "27.74", "--T-l", "200", "--json"], capsys)
+    code, out, err = _run(
+        ["steady", "--params", "paper", "--f-s", "27.74", "--T-l", "200", "--json"], capsys
+    )
     assert code == 0
     d = json.loads(out)
     assert list(d) == list(data.OUTPUT_COLUMNS)
@@ -60,12 +62,16 @@ def test_simulate_roundtrip(tmp_path, capsys):
     inp = tmp_path / "in.csv"
     pd.DataFrame({"time_s": t, "f_s_Hz": 25 + 5 * t, "T_l_Nm": 70.0}).to_csv(inp, index=False)
     out = tmp_path / "out.csv"
-    code, _, _ = _run(["simulate", "--params", "paper", "--inputs", str(inp), "--out", str(out)], capsys)
+    code, _, _ = _run(
+        ["simulate", "--params", "paper", "--inputs", str(inp), "--out", str(out)], capsys
+    )
     assert code == 0
     df = data.read_csv(out, need_inputs=True)
     assert len(df) == 51 and set(data.OUTPUT_COLUMNS) <= set(df.columns)
     # a simulation is a valid input file for the next simulation
-    code, _, _ = _run(["simulate", "--params", "paper", "--inputs", str(out), "--out", str(out)], capsys)
+    code, _, _ = _run(
+        ["simulate", "--params", "paper", "--inputs", str(out), "--out", str(out)], capsys
+    )
     assert code == 0
 
 
@@ -73,7 +79,10 @@ def test_params_file_accepted(tmp_path, capsys, paper):
     import ifmdh_tf
 
     f = ifmdh_tf.save_params(paper.replace({"reducer.ratio": 2.0}), tmp_path / "r2.toml")
-    code, out, _ = _run(["steady", "--params", str(f), "--f-s", "30", "--T-l", "50", "--json"], capsys)
+    code, out, _ = _run(
+        ["steady", "--params", str(f), "--f-s", "30", "--T-l", "50", "--json"], capsys
+    )
     assert code == 0
     assert json.loads(out)["n_T_rpm"] == pytest.approx(
-        ifmdh_tf.steady_state(paper.replace({"reducer.ratio": 2.0}), 30.0, 50.0)["n_T_rpm"])
+        ifmdh_tf.steady_state(paper.replace({"reducer.ratio": 2.0}), 30.0, 50.0)["n_T_rpm"]
+    )

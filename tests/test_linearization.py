@@ -60,7 +60,9 @@ def test_pressure_link_first_order_closed_form(paper):
     w_p, w_m = 90.0, 80.0
     C = p.pump.C_pp + p.hydraulic_motor.C_pm
     G2 = p.line.G2
-    P_inf = ((p.pump.D_p - p.pump.C_wp) * w_p - (p.hydraulic_motor.D_m + p.hydraulic_motor.C_wm) * w_m) / C
+    P_inf = (
+        (p.pump.D_p - p.pump.C_wp) * w_p - (p.hydraulic_motor.D_m + p.hydraulic_motor.C_wm) * w_m
+    ) / C
     t = np.linspace(0, 1.0, 501)
     res = ct.input_output_response(link, t, [np.full_like(t, w_p), np.full_like(t, w_m)], [0.0],
                                    solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-3})  # fmt: skip

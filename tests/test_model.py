@@ -2,14 +2,15 @@
 
 import numpy as np
 import pytest
-from conftest import EFFECT_EXAMPLES
 from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-import oracle
 from ifmdh_tf import codegen, model
 from ifmdh_tf.params import CorrectionMap
+
+import oracle
+from conftest import EFFECT_EXAMPLES
 
 CMAP_P = CorrectionMap([0.0, 60.0, 120.0], [0.0, 1e7, 3e7],
                        [[0.0, 1e-6, 3e-6], [5e-7, 2e-6, 4e-6], [1e-6, 2.5e-6, 6e-6]])  # fmt: skip
@@ -73,7 +74,9 @@ def test_jacobian_matches_finite_differences(paper, effect):
         fd = (oracle.rhs(p, 1.5, xp, u) - oracle.rhs(p, 1.5, xm, u)) / (2 * h)
         np.testing.assert_allclose(A[:, i], fd, rtol=1e-5, atol=1e-6 * np.abs(A).max())
         fdy = (oracle.outputs(p, 1.5, xp, u) - oracle.outputs(p, 1.5, xm, u)) / (2 * h)
-        np.testing.assert_allclose(C[:, i], fdy, rtol=1e-5, atol=1e-6 * (np.abs(C[:, i]).max() + 1e-12))
+        np.testing.assert_allclose(
+            C[:, i], fdy, rtol=1e-5, atol=1e-6 * (np.abs(C[:, i]).max() + 1e-12)
+        )
     for j, h in enumerate((1e-6, 1e-4)):
         up, um = list(u), list(u)
         up[j] += h
@@ -87,8 +90,9 @@ def test_inactive_effects_leave_no_terms():
     names = {s.name for e in nominal.rhs for s in e.free_symbols}
     assert not any("__" in n for n in names)
     assert model.specialise(()).parameter_keys == tuple(
-        k for k in model.PARAM_KEYS if not k.startswith("effects.")
-        and k not in ("pump.correction",)
+        k
+        for k in model.PARAM_KEYS
+        if not k.startswith("effects.") and k not in ("pump.correction",)
     )  # every physical parameter is used
 
 

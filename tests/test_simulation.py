@@ -3,13 +3,14 @@
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import EFFECT_EXAMPLES
 from scipy.integrate import solve_ivp
 
 import ifmdh_tf
-import oracle
 from ifmdh_tf.errors import DataError, ParameterError, SimulationError
 from ifmdh_tf.simulation import InputSignal, run
+
+import oracle
+from conftest import EFFECT_EXAMPLES
 
 
 def _record(T_end=4.0, n=801, f=(20.0, 30.0), T=(60.0, 140.0)):
@@ -31,7 +32,9 @@ def _oracle_run(p, rec, rtol=1e-10):
     return sol.y
 
 
-@pytest.mark.parametrize("effect", [None, "coulomb_friction_motor", "rotor_heating", "line_pressure_drop"])
+@pytest.mark.parametrize(
+    "effect", [None, "coulomb_friction_motor", "rotor_heating", "line_pressure_drop"]
+)
 def test_against_the_independent_rhs(paper, effect):
     p = paper if effect is None else paper.with_effect(effect, **EFFECT_EXAMPLES[effect])
     rec = _record()

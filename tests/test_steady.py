@@ -5,11 +5,12 @@ import math
 import control as ct
 import numpy as np
 import pytest
-from conftest import EFFECT_EXAMPLES
 
 import ifmdh_tf
-import oracle
 from ifmdh_tf.errors import OperatingPointError
+
+import oracle
+from conftest import EFFECT_EXAMPLES
 
 
 def test_is_an_equilibrium_of_the_oracle(paper):

@@ -18,7 +18,9 @@ def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
     """Steady state of the simulation equals steady_state (after a step of both inputs)."""
     f2, T2 = f * (1 + df_rel), max(T + dT, 0.0)
     t = np.linspace(0, 25, 251)
-    rec = pd.DataFrame({"time_s": t, "f_s_Hz": np.where(t < 1, f, f2), "T_l_Nm": np.where(t < 1, T, T2)})
+    rec = pd.DataFrame(
+        {"time_s": t, "f_s_Hz": np.where(t < 1, f, f2), "T_l_Nm": np.where(t < 1, T, T2)}
+    )
     rec.loc[1:, ["f_s_Hz", "T_l_Nm"]] = [f2, T2]
     res = ifmdh_tf.simulation.run(PAPER, rec, rtol=1e-9)
     op = ifmdh_tf.steady_state(PAPER, f2, T2)
