@@ -15,6 +15,7 @@ others still run, and the command exits non-zero at the end):
 ``cases``          Table 4, Cases 1-2 simulated; the trends of Figures 7-8
 ``diagram``        Figure 2 as a block diagram, checked against the 7-state plant
 ``linear``         Bode plots of the main paths, the modes, the dynamic stiffness
+``identify``       Section 4 identification on synthetic bench data: Figures 3-4, Table 1
 ``stiffness``      Figures 9-12 (Section 6.3) and the claims table of Sections 6, 8
 =================  ================================================================
 
@@ -347,6 +348,45 @@ def _section_stiffness(ctx: _Context) -> None:
                           for _, r in claims.iterrows()})  # fmt: skip
 
 
+def _section_identify(ctx: _Context) -> None:
+    from . import identify, presets, synthetic
+
+    p = presets.paper()
+    rows = []
+    for comp, fig_no, seed in (("pump", 3, 1), ("motor", 4, 4)):
+        bench = synthetic.bench_points(p, comp, seed=seed)
+        res = identify.identify(bench, comp, params=p)
+        ctx.figure(res.plot(), comp, f"Figure {fig_no}: {comp} identification on synthetic "
+                   "bench data - (a) fitted plane and data, (b) flow correction (residual "
+                   "map)")  # fmt: skip
+        section = p.pump if comp == "pump" else p.hydraulic_motor
+        for name in res.coefficients:
+            truth = getattr(section, name)
+            rows.append({"component": comp, "coefficient": name,
+                         "Table 1 (paper)": identify.TABLE1_PAPER[comp][name],
+                         "identified (Table 1 form)": res.table1[name],
+                         "stderr (Table 1 form)": res.table1_stderr[name],
+                         "loss form, identified [SI]": res.coefficients[name],
+                         "(estimate − truth)/stderr": (res.coefficients[name] - truth)
+                         / res.stderr[name]})  # fmt: skip
+        ctx.number(comp, res.to_dict())
+    table = pd.DataFrame(rows)
+    ctx.table(table, "Table 1 recovered from synthetic bench data of the 'paper' preset (whose "
+              "coefficients are Table 1's, in the loss form)")  # fmt: skip
+    ctx.note(
+        "The paper's bench data are not public.  The bench here is synthetic "
+        "(ifmdh_tf.synthetic.bench_points): a 6 × 6 grid of speeds 300-1050 rpm and pressures "
+        "2-22 MPa with the noise of an averaged steady reading on speed, pressure and flow, "
+        "generated from the 'paper' preset.  Identification (ifmdh_tf.identify, ordinary least "
+        "squares on Eqs. (6)-(7)) recovers the coefficients within their standard errors; the "
+        "residual map is the flow correction C_p / C_m of Figures 3b / 4b."
+    )
+    worst = float(table["(estimate − truth)/stderr"].abs().max())
+    ctx.number("worst_z", worst)
+    if worst > 4.0:
+        raise _CheckFailed(f"identified coefficients are {worst:.2f} standard errors off the truth")
+
+
 class _CheckFailed(IfmdhError):
     """A reproduction check did not hold (reported in the section)."""
 
@@ -360,6 +400,8 @@ SECTIONS: dict[str, tuple[str, str, Callable]] = {
                 _section_diagram),
     "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; MODEL.md §6",
                _section_linear),
+    "identify": ("Identification of the pump and motor flow losses",
+                 "Section 4, Eqs. (6)-(7), Figures 3-4, Table 1", _section_identify),
     "stiffness": ("Speed stiffness: Figures 9-12 and the claims table",
                   "Section 6, Eqs. (20)-(22), Figures 9-12, Section 8", _section_stiffness),
 }  # fmt: skip

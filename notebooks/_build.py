@@ -864,11 +864,189 @@ NB04 = [
 ]
 
 
+# ---------------------------------------------------------------------------------------------
+# 05 - identification
+# ---------------------------------------------------------------------------------------------
+NB05 = [
+    md("""
+    # 05 · Identifying the pump and motor flow losses (Section 4, Figures 3–4, Table 1)
+
+    The paper measures the flow of the pump and of the hydraulic motor at
+    steady points over speed and pressure, fits the speed- and
+    pressure-related loss coefficients of Eqs. (6)–(7) by least squares
+    (Figures 3a/4a: the fitted plane and the data) and keeps what the plane
+    does not explain as the flow-correction maps C_p(ω, P), C_m(ω, P)
+    (Figures 3b/4b).  Its bench data are not public, so this notebook
+    identifies *synthetic* bench data of a known truth
+    (`ifmdh_tf.synthetic.bench_points`), which lets it check what the method
+    recovers:
+
+    1. the Table 1 coefficients of a clean truth, within their confidence
+       intervals (and that the 95 % intervals cover the truth 95 % of the time);
+    2. a hidden, non-planar loss that only the correction map can carry;
+    3. the identified parameter set written to a file and used by the model.
+    """),
+    code("""
+    %matplotlib inline
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf import identify, synthetic
+
+    p = ifmdh_tf.presets.paper()
+    rms = lambda a: float(np.sqrt(np.mean(np.square(a))))   # noqa: E731
+    """),
+    md("""
+    ## The sign convention of Table 1
+
+    Table 1 prints signed, per-revolution regression coefficients in which the
+    pump's speed term *adds* flow and its pressure coefficient is negative.
+    The toolbox's model uses a loss form (positive = flow lost, per radian,
+    MODEL.md §4).  `identify.to_table1` / `from_table1` convert; the presets
+    hold Table 1 in the loss form:
+    """),
+    code("""
+    rows = []
+    for comp, names, section in (("pump", ("C_wp", "C_pp"), p.pump),
+                                 ("motor", ("C_wm", "C_pm"), p.hydraulic_motor)):
+        loss = {n: getattr(section, n) for n in names}
+        t1 = identify.to_table1(comp, loss)
+        for n in names:
+            rows.append({"coefficient": n, "loss form (SI, model)": loss[n],
+                         "Table 1 form (recomputed)": t1[n],
+                         "Table 1 as printed": identify.TABLE1_PAPER[comp][n]})
+    sign_table = pd.DataFrame(rows).set_index("coefficient")
+    assert np.allclose(sign_table.iloc[:, 1], sign_table.iloc[:, 2], rtol=1e-12)
+    sign_table
+    """),
+    md("""
+    ## 1. The pump on clean synthetic data (Figure 3)
+
+    Truth: the `paper` preset, whose coefficients are Table 1's.  Bench: a
+    6 × 6 grid of speeds (300–1050 rpm) and pressures (2–22 MPa), with the
+    noise of an averaged steady reading on speed, pressure and flow.
+    """),
+    code("""
+    bench_pump = synthetic.bench_points(p, "pump", seed=1)
+    pump = identify.identify(bench_pump, "pump")
+    pump
+    """),
+    code("""
+    pump.plot()
+    """),
+    code("""
+    truth = {"C_wp": p.pump.C_wp, "C_pp": p.pump.C_pp}
+    check = pump.to_dataframe()
+    check["truth"] = [truth[k] for k in check.index]
+    check["(estimate − truth)/stderr"] = (check["value"] - check["truth"]) / check["stderr"]
+    assert (check["(estimate − truth)/stderr"].abs() < 3).all()
+    assert pump.rmse_Lmin < 0.3                     # the plane explains the data to the noise
+    check
+    """),
+    md("""
+    Are the intervals honest?  Over 100 independent benches of the motor, the
+    95 % intervals should contain the true coefficients about 95 times:
+    """),
+    code("""
+    hits = {"C_wm": 0, "C_pm": 0}
+    n_runs = 100
+    for seed in range(n_runs):
+        res = identify.identify(synthetic.bench_points(p, "motor", seed=1000 + seed), "motor")
+        for k in hits:
+            lo, hi = res.conf_int[k]
+            hits[k] += int(lo < getattr(p.hydraulic_motor, k) < hi)
+    coverage = {k: v / n_runs for k, v in hits.items()}
+    print("coverage of the 95 % intervals:", coverage)
+    assert all(0.88 <= c <= 1.0 for c in coverage.values())
+    """),
+    md("""
+    ## 2. A loss the plane cannot describe (Figure 4 and the correction map)
+
+    A real pump's effective displacement shrinks with pressure.  The truth
+    now has the catalogue's `displacement_loss` (D_p → D_p·(1 − k·P), a flow
+    loss proportional to ω·P), which no plane in (ω, P) contains.  The
+    least-squares plane absorbs what it can; the rest appears as the
+    correction map C_p(ω, P), with the saddle shape of ω·P.  Each set point is
+    read four times so that the map averages the noise.
+    """),
+    code("""
+    truth_dl = p.with_effect("displacement_loss", k=2e-9)
+    bench_dl = synthetic.bench_points(truth_dl, "pump", seed=2, repeats=4)
+    pump_dl = identify.identify(bench_dl, "pump", params=p)
+    pump_dl.plot()
+    """),
+    md("""
+    How close is the identified model to the truth at the set points —
+    with the plane alone, and with the plane plus the correction map?  (The
+    model flows come from `synthetic.bench_points(..., noise=None)`, i.e. the
+    generated model outputs of each parameter set.)
+    """),
+    code("""
+    exact = synthetic.bench_points(truth_dl, "pump", noise=None)["q_p_Lmin"]
+    with_map = synthetic.bench_points(pump_dl.params, "pump", noise=None)["q_p_Lmin"]
+    plane_only = synthetic.bench_points(pump_dl.params.replace({"pump.correction": None}), "pump",
+                                        noise=None)["q_p_Lmin"]
+    one_reading = synthetic.BENCH_NOISE["q_p_Lmin"]
+    gap = pd.Series({"plane only": rms(plane_only - exact),
+                     "plane + correction map": rms(with_map - exact),
+                     "noise of one reading": one_reading}, name="RMS flow error [L/min]")
+    assert gap["plane + correction map"] < 0.5 * gap["plane only"]
+    assert gap["plane + correction map"] < one_reading
+    gap
+    """),
+    md("""
+    ## 3. The motor, and the identified set in use
+
+    The motor side works the same way (Eq. (7), Figure 4).  `save_params`
+    writes the parameter file with the fitted coefficients and the correction
+    map (`ifmdh identify BENCH.csv --component motor --save-params OUT.toml`
+    does the same from the command line); the model then uses it like any
+    other parameter set.
+    """),
+    code("""
+    bench_motor = synthetic.bench_points(p, "motor", seed=4)
+    motor_id = identify.identify(bench_motor, "motor")
+    fig = motor_id.plot()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = motor_id.save_params(Path(tmp) / "identified.toml")
+        identified = ifmdh_tf.load_params(path)
+    print(identified)
+    print("correction map:", identified.hydraulic_motor.correction)
+    fig
+    """),
+    md("""
+    The identified set predicts the drive's steady load speed within what the
+    bench can resolve: one reading's flow noise σ_q corresponds to
+    σ_q/D_m ≈ 3 rpm of motor speed.  (This truth has no correction map, so
+    here the map carries only noise — with one reading per grid node it adds
+    about one reading's worth; more repeats per set point shrink it.)
+    """),
+    code("""
+    loads = np.array([50.0, 100.0, 150.0])
+    n_T = {"truth": ifmdh_tf.steady_state(p, 27.74, loads)["n_T_rpm"],
+           "identified": ifmdh_tf.steady_state(identified, 27.74, loads)["n_T_rpm"],
+           "identified, plane only": ifmdh_tf.steady_state(
+               identified.replace({"hydraulic_motor.correction": None}), 27.74, loads)["n_T_rpm"]}
+    diff = pd.DataFrame(n_T, index=pd.Index(loads, name="T_l [N·m]"))
+    sigma_rpm = synthetic.BENCH_NOISE["q_m_Lmin"] / 6e4 / p.hydraulic_motor.D_m * 30 / np.pi
+    print(f"one reading's flow noise = {sigma_rpm:.2f} rpm of motor speed")
+    assert (np.abs(diff["identified"] - diff["truth"]) < 2 * sigma_rpm).all()
+    assert (np.abs(diff["identified, plane only"] - diff["truth"]) < 2 * sigma_rpm).all()
+    diff.round(2)
+    """),
+]
+
+
 NOTEBOOKS = {
     "01_block_diagram": NB01,
     "02_linearisation": NB02,
     "03_experiments": NB03,
     "04_stiffness": NB04,
+    "05_identification": NB05,
 }
 
 
