@@ -1198,7 +1198,7 @@ def claims_table():
         rel = float(np.max(np.abs(k2 / k1 - 1)))
         add(f"motor_little_{definition}", "6.3.2",
             "the motor change (E-motor1 -> E-motor2) changes the speed stiffness little "
-            "(max over 25-200 N·m of |K2/K1 - 1|)", None, definition, "output", rel,
+            "(max over 25-200 N·m of abs(K2/K1 - 1))", None, definition, "output", rel,
             "< 0.2 (an order below the reducer's x4)", rel < 0.2)  # fmt: skip
     # --- Section 6.3.1 / 8: load and frequency trends ----------------------------------------
     p = presets.paper()
@@ -1218,6 +1218,27 @@ def claims_table():
             "at the same load the stiffness is higher at a higher frequency / speed "
             "(share of frequency steps 15-50 Hz, 25-200 N·m, where K_s rises)", None,
             definition, "output", frac, "= 1 (rises at every step)", frac == 1.0)  # fmt: skip
+        fall = 1 - K[:, -1] / K[:, 0]
+        ratio = float(fall[0] / fall[-1])
+        add(f"falls_faster_at_low_frequency_{definition}", "6.3.1",
+            "at low frequency the stiffness decreases faster with the load (relative fall "
+            "25 -> 200 N·m at 15 Hz over that at 50 Hz)", None, definition, "output", ratio,
+            "> 1 with both falls > 0",
+            bool(ratio > 1 and fall[0] > 0 and fall[-1] > 0))  # fmt: skip
+        i, j = np.unravel_index(int(np.nanargmax(K)), K.shape)
+        add(f"max_light_load_high_speed_{definition}", "6.3.1",
+            "K_s is largest under light load and high speed (frequency [Hz] of the largest K_s "
+            "on the 15-50 Hz x 25-200 N·m grid)", None, definition, "output", fr[i],
+            "at 50 Hz and 25 N·m", bool(i == fr.size - 1 and j == 0))  # fmt: skip
+    # the paper's explanation (hydraulic efficiency) fits a stiffness relative to the speed
+    res = _core(p, np.repeat(fr, Tl.size), np.tile(Tl, fr.size), sides=("output",))
+    q = res["output"]
+    Krel = (q["torque"] * q["speed0"] / (q["speed0"] - q["speed"])).reshape(fr.size, Tl.size)
+    frac = float(np.mean(np.diff(Krel, axis=0) > 0))
+    add("rises_with_frequency_relative", "6.3.1, 8",
+        "as rises_with_frequency, for the relative stiffness T_l·ω_0/(ω_0 − ω_l) (load per "
+        "relative speed drop; not a definition of the paper)", None, "secant, relative",
+        "output", frac, "= 1 (rises at every step)", frac == 1.0)  # fmt: skip
     D = np.array([_drop_ideal(p, f, Tl) for f in fr])
     frac = float(np.mean(np.diff(D, axis=0) > 0))
     add("drop_rises_with_frequency", "6.3.1",
@@ -1267,15 +1288,15 @@ def claims_table():
     tab = sens.table[sens.table["kind"] != "input"]
     top = tab.index[0]
     add("reducer_greatest", "8",
-        "the output reducer has the greatest effect on the speed stiffness (|∂ln K_s/∂ln r| "
+        "the output reducer has the greatest effect on the speed stiffness (∂ln K_s/∂ln r "
         f"at 27.74 Hz, 100 N·m; largest is '{top}')", None, "secant", "output",
         float(tab.loc["reducer.ratio", "elasticity"]), "reducer.ratio ranks first among parameters",
         top == "reducer.ratio")  # fmt: skip
     return pd.DataFrame(rows)
 
 
-def claims_markdown(table=None) -> str:
-    """The claims table as a Markdown page (what :func:`write_claims` writes)."""
+def claims_markdown(table=None, sensitivities: bool = True) -> str:
+    """The claims table and the sensitivity ranking as Markdown (see :func:`write_claims`)."""
     t = claims_table() if table is None else table
 
     def fmt(v):
@@ -1300,7 +1321,43 @@ def claims_markdown(table=None) -> str:
             f"{'yes' if r['holds'] else '**no**'} |"
         )
     lines.append("")
+    if sensitivities:
+        lines += _sensitivity_markdown()
     return "\n".join(lines)
+
+
+def _sensitivity_markdown(n: int = 12) -> list:
+    from . import presets
+
+    p = presets.paper()
+    f, T = F_MOTOR_STUDY, 100.0
+    out = [
+        f"## Design sensitivities of `paper` at {f:g} Hz, {T:g} N·m (output side)",
+        "",
+        "Elasticity ∂ln K_s/∂ln θ: the % change of K_s per % change of the parameter, from",
+        "`design_sensitivities` (implicit-function theorem on the steady-state equations).",
+        "`f_s` is the operating frequency, not a parameter.  Integer parameters (pole pairs,",
+        "phases, pistons) are treated as continuous.",
+        "",
+    ]
+    tabs = {d: design_sensitivities(p, f, T, d).table for d in ("secant", "local", "paper")}
+    out.append("| rank | secant | elasticity | local | elasticity | paper | elasticity |")
+    out.append("|---|---|---|---|---|---|---|")
+    for k in range(n):
+        cells = []
+        for d in ("secant", "local", "paper"):
+            t = tabs[d]
+            cells += [f"`{t.index[k]}`", f"{t['elasticity'].iloc[k]:+.4g}"]
+        out.append(f"| {k + 1} | " + " | ".join(cells) + " |")
+    t = tabs["secant"]
+    none = [k for k in t.index if t.loc[k, "value"] != 0 and abs(t.loc[k, "elasticity"]) < 1e-12]
+    at0 = [f"{k} (dK_s/dθ = {t.loc[k, 'dK_dtheta']:.3g} N·m/rpm per {t.loc[k, 'unit']})"
+           for k in t.index if t.loc[k, "value"] == 0]  # fmt: skip
+    out += ["", f"No steady-state effect (elasticity 0 to rounding): {', '.join(none)}.", ""]
+    if at0:
+        out += [f"Parameters at 0 in the preset (elasticity 0 by definition), secant: "
+                f"{'; '.join(at0)}.", ""]  # fmt: skip
+    return out
 
 
 def write_claims(path="docs/claims.md", json_path=None) -> Path:
