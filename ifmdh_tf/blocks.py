@@ -150,6 +150,12 @@ def transfer_functions(*, general: bool = False) -> dict:
         ``"H11"`` … ``"H53"`` → expressions in plain symbols ``s, J_e, B_e, K_p, J_p, B_p,
         D_p, J_m, B_m, K_m, D_m, J_T, B_T, G_1, G_2, C_wp, C_pp, C_wm, C_pm`` (and
         ``i_d, r, eta`` when ``general``).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import blocks
+    >>> str(blocks.transfer_functions()["H53"])
+    '1/(s*(C_pm + C_pp + G_2*s))'
     """
     H = _general()
     if not general:
@@ -169,6 +175,14 @@ def numeric(name: str, params, *, P: float | None = None):
     P : float, optional
         Pressure [Pa] at which the time-varying G_1(P) is frozen (H51 only;
         default: ``pump.P_0``, where G_1 = 0).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import blocks
+    >>> num, den = blocks.numeric("H42", ifmdh_tf.presets.paper())
+    >>> len(num), len(den)
+    (2, 3)
     """
     if name not in BLOCK_NAMES:
         from .errors import ParameterError
@@ -207,8 +221,9 @@ def transfer_function(name: str, params, *, P: float | None = None):
     --------
     >>> import ifmdh_tf, control as ct
     >>> from ifmdh_tf import blocks
-    >>> H11 = blocks.transfer_function("H11", ifmdh_tf.presets.paper())
-    >>> round(float(ct.dcgain(H11)), 12)      # = 1/i_d
+    >>> p = ifmdh_tf.presets.paper()
+    >>> H11 = blocks.transfer_function("H11", p)
+    >>> round(float(ct.dcgain(H11)) * p.drive.i_d, 12)      # H11(0) = 1/i_d
     1.0
     """
     import control as ct

@@ -55,6 +55,14 @@ def _float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``ifmdh`` (all MODEL.md §8 commands).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.cli import build_parser
+    >>> build_parser().parse_args(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"]).f_s
+    30.0
+    """
     from . import __version__
 
     ap = _Parser(prog="ifmdh", description="IFMDH drive toolbox (Geng et al., Lubricants 2024)")
@@ -155,7 +163,14 @@ _COMMANDS = {
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``ifmdh``; returns the exit code."""
+    """Entry point of ``ifmdh``; returns the exit code.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.cli import main
+    >>> main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "5000"])   # doctest: +SKIP
+    2
+    """
     ap = build_parser()
     args = ap.parse_args(argv)
     try:

@@ -160,6 +160,13 @@ class Compiled:
     ``(z, u, p)`` with ``z = (ω_e, ω_m, P)``.  Functions come from the pre-generated
     module for the common specialisations (:data:`PREGENERATED`, kept current by a test)
     and are generated on first use otherwise.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import codegen
+    >>> c = codegen.compiled((), (False, False))
+    >>> c.param_keys[:2]
+    ('motor.phases', 'motor.pole_pairs')
     """
 
     def __init__(self, effects: tuple, maps: tuple):
@@ -271,6 +278,15 @@ class Bound:
     code : Compiled
     p : list of float
         Parameter vector in ``code.param_keys`` order.
+
+    Examples
+    --------
+    >>> import numpy as np, ifmdh_tf
+    >>> from ifmdh_tf import codegen
+    >>> b = codegen.bind(ifmdh_tf.presets.paper())
+    >>> A, B, C, D = b.linear_matrices(0.0, np.ones(7), [30.0, 50.0])
+    >>> A.shape, B.shape, C.shape
+    ((7, 7), (7, 2), (9, 7))
     """
 
     def __init__(self, params, code: Compiled | None = None):
@@ -379,7 +395,18 @@ def _vector_map(prefix, cmap):
 
 
 def bind(params) -> Bound:
-    """Generated functions for ``params`` (cached per parameter set)."""
+    """Generated functions for ``params`` (cached per parameter set).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import codegen
+    >>> p = ifmdh_tf.presets.paper()
+    >>> b = codegen.bind(p)
+    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
+    >>> bool(max(abs(v) for v in b.rhs(0.0, list(op.x), list(op.u), b.p)) < 1e-6)
+    True
+    """
     return _bind_cached(params)
 
 

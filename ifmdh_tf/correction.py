@@ -39,7 +39,7 @@ def evaluate(cmap, speed, pressure):
     --------
     >>> from ifmdh_tf.params import CorrectionMap
     >>> m = CorrectionMap([0.0, 100.0], [0.0, 1e7], [[0.0, 1e-6], [2e-6, 3e-6]])
-    >>> float(evaluate(m, 50.0, 5e6))
+    >>> round(float(evaluate(m, 50.0, 5e6)), 15)
     1.5e-06
     >>> float(evaluate(m, 500.0, 2e7))   # clamped at the edges
     3e-06
@@ -48,7 +48,15 @@ def evaluate(cmap, speed, pressure):
 
 
 def gradient(cmap, speed, pressure):
-    """Partial derivatives (∂C/∂speed, ∂C/∂P) of the map (zero where it is clamped)."""
+    """Partial derivatives (∂C/∂speed, ∂C/∂P) of the map (zero where it is clamped).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.params import CorrectionMap
+    >>> m = CorrectionMap([0.0, 100.0], [0.0, 1e7], [[0.0, 1e-6], [2e-6, 3e-6]])
+    >>> [round(float(g), 20) for g in gradient(m, 50.0, 5e6)]
+    [2e-08, 1e-13]
+    """
     _, dw, dp = _bilinear(cmap, speed, pressure)
     return dw, dp
 
@@ -74,6 +82,14 @@ def scalar_functions(cmap):
     """Fast scalar closures ``(f, f_speed, f_pressure)`` for the generated RHS.
 
     They agree with :func:`evaluate` and :func:`gradient` to rounding.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.params import CorrectionMap
+    >>> f, f_w, f_p = scalar_functions(CorrectionMap([0.0, 100.0], [0.0, 1e7], [[0.0, 1e-6],
+    ...     [2e-6, 3e-6]]))
+    >>> round(f(50.0, 5e6), 15)
+    1.5e-06
     """
     if cmap is None:
         return zero_functions()
@@ -118,5 +134,12 @@ def _zero(w, p):
 
 
 def zero_functions():
-    """Closures of an absent map (identically zero)."""
+    """Closures of an absent map (identically zero).
+
+    Examples
+    --------
+    >>> f, _, _ = zero_functions()
+    >>> f(10.0, 1e6)
+    0.0
+    """
     return _zero, _zero, _zero

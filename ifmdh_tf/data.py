@@ -52,6 +52,13 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     ------
     DataError
         Naming the file/frame, the column and the first offending row.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from ifmdh_tf import data
+    >>> data.validate(pd.DataFrame({"time_s": [0, 1], "p_MPa": ["1.5", "2"]}))["p_MPa"].tolist()
+    [1.5, 2.0]
     """
     if not isinstance(df, pd.DataFrame):
         raise DataError(f"{where}: expected a pandas DataFrame, got {type(df).__name__}")
@@ -116,6 +123,15 @@ def read_csv(
     ------
     DataError
         If the file is missing, unreadable or malformed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from ifmdh_tf import data
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rec.csv"
+    >>> _ = path.write_text("time_s,n_T_rpm\\n0,700\\n0.1,701\\n")
+    >>> data.read_csv(path)["n_T_rpm"].tolist()
+    [700.0, 701.0]
     """
     p = Path(path)
     if not p.is_file():
@@ -135,19 +151,47 @@ def read_csv(
 
 
 def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
-    """Write a record in the data-file format (full float precision)."""
+    """Write a record in the data-file format (full float precision).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, pandas as pd
+    >>> from ifmdh_tf import data
+    >>> p = data.write_csv(pd.DataFrame({"time_s": [0.0], "p_MPa": [12.5]}),
+    ...     pathlib.Path(tempfile.mkdtemp()) / "x.csv")
+    >>> p.read_text().splitlines()
+    ['time_s,p_MPa', '0,12.5']
+    """
     p = Path(path)
     df.to_csv(p, index=False, float_format="%.10g")
     return p
 
 
 def input_arrays(df: pd.DataFrame, where: str = "inputs"):
-    """(time_s, f_s_Hz, T_l_Nm) arrays of a validated input record."""
+    """(time_s, f_s_Hz, T_l_Nm) arrays of a validated input record.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from ifmdh_tf import data
+    >>> t, f, T = data.input_arrays(pd.DataFrame({"time_s": [0.0, 1.0], "f_s_Hz": 30.0,
+    ...     "T_l_Nm": 5.0}))
+    >>> t.tolist(), T.tolist()
+    ([0.0, 1.0], [5.0, 5.0])
+    """
     df = validate(df, need_time=True, need_inputs=True, where=where)
     return (df["time_s"].to_numpy(float), df["f_s_Hz"].to_numpy(float),
             df["T_l_Nm"].to_numpy(float))  # fmt: skip
 
 
 def output_columns(df: pd.DataFrame) -> list[str]:
-    """The output channels present in a record, in the standard order."""
+    """The output channels present in a record, in the standard order.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from ifmdh_tf import data
+    >>> data.output_columns(pd.DataFrame(columns=["time_s", "p_MPa", "n_T_rpm"]))
+    ['n_T_rpm', 'p_MPa']
+    """
     return [c for c in OUTPUT_COLUMNS if c in df.columns]

@@ -103,7 +103,16 @@ class _FastBlock(ct.NonlinearIOSystem):
 
 
 class MotorBlock(_FastBlock):
-    """Eq. (1): T_e(f_s, ω_e) of the V/f-controlled induction motor (no states)."""
+    """Eq. (1): T_e(f_s, ω_e) of the V/f-controlled induction motor (no states).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.diagram import MotorBlock
+    >>> blk = MotorBlock(ifmdh_tf.presets.paper())
+    >>> blk.input_labels, blk.output_labels
+    (['f_s', 'omega_e'], ['T_e'])
+    """
 
     def __init__(self, params, name="motor"):
         m = model.specialise((), model.signature(params)[1])
@@ -121,7 +130,15 @@ class MotorBlock(_FastBlock):
 
 
 class PressureLink(_FastBlock):
-    """H5: the nonlinear pressure link, state P, inputs ω_p and ω_m (Eq. (19))."""
+    """H5: the nonlinear pressure link, state P, inputs ω_p and ω_m (Eq. (19)).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.diagram import PressureLink
+    >>> PressureLink(ifmdh_tf.presets.paper()).state_labels
+    ['P']
+    """
 
     def __init__(self, params, name="H5"):
         m = model.specialise((), model.signature(params)[1])
@@ -148,6 +165,15 @@ class FigureTwoSystem(ct.InterconnectedSystem):
     Differences from the base class: ``linearize`` is analytic (each block is
     linearised exactly and the interconnection is closed by linear algebra), and
     :meth:`compiled` returns the fast simulation path.
+
+    Examples
+    --------
+    >>> import control as ct, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> diag = ifmdh_tf.block_diagram(p)
+    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diag)
+    >>> ct.linearize(diag, x, u).nstates
+    17
     """
 
     ifmdh_params = None
@@ -258,6 +284,13 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     ------
     ParameterError
         If ``params`` has effects.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> diag = ifmdh_tf.block_diagram(ifmdh_tf.presets.paper())
+    >>> sorted(s.name for s in diag.syslist)[:4]
+    ['H11', 'H12', 'H21', 'H22']
     """
     if params.effects:
         raise ParameterError(
@@ -299,6 +332,14 @@ def diagram_state(params, f_s: float, T_l: float, diagram: FigureTwoSystem | Non
     -------
     x : ndarray, shape (17,)
     u : ndarray, shape (2,)
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0)
+    >>> x.shape, u.tolist()
+    ((17,), [30.0, 100.0])
     """
     from .steady import steady_state
 
@@ -327,6 +368,15 @@ class CompiledDiagram:
 
     Same states, inputs and outputs as the diagram; ``simulate`` integrates with
     LSODA (odeint) and the exact Jacobian.
+
+    Examples
+    --------
+    >>> import numpy as np, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> diag = ifmdh_tf.block_diagram(p)
+    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diag)
+    >>> bool(np.allclose(diag.compiled().rhs(0.0, x, u), diag._rhs(0.0, x, u)))
+    True
     """
 
     def __init__(self, diag: FigureTwoSystem):

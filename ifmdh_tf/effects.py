@@ -34,7 +34,14 @@ __all__ = ["CATALOGUE", "EffectSpec", "EffectParam", "Effect", "effect_names"]
 
 @dataclass(frozen=True)
 class EffectParam:
-    """One parameter of a catalogue effect."""
+    """One parameter of a catalogue effect.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.effects import CATALOGUE
+    >>> CATALOGUE["sensor_delay"].param("delay").unit
+    's'
+    """
 
     name: str
     unit: str
@@ -66,7 +73,14 @@ def check_rule(rule: str, value: float) -> str | None:
 
 @dataclass(frozen=True)
 class EffectSpec:
-    """A catalogue entry: the effect's parameters and which one sets its size."""
+    """A catalogue entry: the effect's parameters and which one sets its size.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.effects import CATALOGUE
+    >>> CATALOGUE["air_compliance"].param_names
+    ('ratio', 'P_air')
+    """
 
     name: str
     params: tuple[EffectParam, ...]
@@ -197,7 +211,14 @@ CATALOGUE: dict[str, EffectSpec] = {
 
 
 def effect_names() -> tuple[str, ...]:
-    """Names of the catalogue effects, in catalogue order."""
+    """Names of the catalogue effects, in catalogue order.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.effects import effect_names
+    >>> len(effect_names())
+    9
+    """
     return tuple(CATALOGUE)
 
 

@@ -18,7 +18,13 @@ __all__ = [
 
 
 class IfmdhError(Exception):
-    """Base class of all errors raised by ``ifmdh_tf`` for bad input or failed numerics."""
+    """Base class of all errors raised by ``ifmdh_tf`` for bad input or failed numerics.
+
+    Examples
+    --------
+    >>> issubclass(ParameterError, IfmdhError)
+    True
+    """
 
     def __reduce__(self):  # keep picklable even when subclasses add attributes
         return (self.__class__, self.args, self.__dict__ or None)
@@ -32,11 +38,22 @@ class ParameterError(IfmdhError, ValueError):
     """A parameter (or parameter file) is missing, unknown or out of range.
 
     The message names the parameter, its value and the rule it breaks.
+
+    Examples
+    --------
+    >>> issubclass(ParameterError, ValueError)
+    True
     """
 
 
 class DataError(IfmdhError, ValueError):
-    """A data file or data frame is malformed (columns, units, time axis, values)."""
+    """A data file or data frame is malformed (columns, units, time axis, values).
+
+    Examples
+    --------
+    >>> issubclass(DataError, ValueError)
+    True
+    """
 
 
 class OperatingPointError(IfmdhError, RuntimeError):
@@ -50,6 +67,12 @@ class OperatingPointError(IfmdhError, RuntimeError):
         Load torque [N·m] of the request.
     breakdown_torque : float or None
         Breakdown (pull-out) torque of the e-motor at ``f_s`` [N·m], when known.
+
+    Examples
+    --------
+    >>> e = OperatingPointError('no', f_s=10.0, T_l=900.0, breakdown_torque=300.0)
+    >>> import pickle; pickle.loads(pickle.dumps(e)).breakdown_torque
+    300.0
     """
 
     def __init__(self, message, *, f_s=None, T_l=None, breakdown_torque=None):
@@ -68,6 +91,12 @@ class SimulationError(IfmdhError, RuntimeError):
         Last time [s] the solver reached.
     state : dict or None
         State at that time (SI), keyed by state name.
+
+    Examples
+    --------
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(SimulationError('x', t=1.5))).t
+    1.5
     """
 
     def __init__(self, message, *, t=None, state=None):
@@ -77,4 +106,10 @@ class SimulationError(IfmdhError, RuntimeError):
 
 
 class IfmdhWarning(UserWarning):
-    """Warnings of the toolbox (e.g. poorly identifiable parameters)."""
+    """Warnings of the toolbox (e.g. poorly identifiable parameters).
+
+    Examples
+    --------
+    >>> issubclass(IfmdhWarning, UserWarning)
+    True
+    """

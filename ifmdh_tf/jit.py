@@ -30,7 +30,14 @@ _CACHE: dict = {}
 
 
 def available() -> bool:
-    """True when numba can be imported."""
+    """True when numba can be imported.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import jit
+    >>> isinstance(jit.available(), bool)
+    True
+    """
     try:
         import numba  # noqa: F401
     except Exception:  # pragma: no cover - depends on the environment
@@ -39,7 +46,14 @@ def available() -> bool:
 
 
 def enabled(requested: bool | None) -> bool:
-    """Whether to use the compiled path: ``requested``, else the ``IFMDH_TF_JIT`` variable."""
+    """Whether to use the compiled path: ``requested``, else the ``IFMDH_TF_JIT`` variable.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import jit
+    >>> jit.enabled(False)
+    False
+    """
     if requested is None:
         requested = os.environ.get("IFMDH_TF_JIT", "0").lower() in ("1", "true", "yes")
     return bool(requested) and available()
@@ -126,6 +140,12 @@ def functions(bound):
     ``args`` are ``(tb, fb, sf, Tb, sT, p)``: the input breakpoints, values and slopes
     and the parameter vector (see :func:`odeint_args`).  None when numba is missing or
     the specialisation has correction maps.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import codegen, jit
+    >>> fns = jit.functions(codegen.bind(ifmdh_tf.presets.paper()))  # doctest: +SKIP
     """
     if not available() or any(bound.code.maps):
         return None

@@ -29,12 +29,32 @@ __all__ = ["linearize", "linear_matrices", "poles_at", "modes"]
 
 
 def linear_matrices(params, x, u, t: float = 0.0):
-    """(A, B, C, D) of the plant at state ``x`` and input ``u`` (need not be steady)."""
+    """(A, B, C, D) of the plant at state ``x`` and input ``u`` (need not be steady).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
+    >>> A, B, C, D = ifmdh_tf.linearization.linear_matrices(p, op.x, op.u)
+    >>> A.shape
+    (7, 7)
+    """
     return codegen.bind(params).linear_matrices(t, x, u)
 
 
 def poles_at(bound, x, u, t: float = 0.0):
-    """Eigenvalues of ∂f/∂x at (x, u)."""
+    """Eigenvalues of ∂f/∂x at (x, u).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import codegen, linearization
+    >>> p = ifmdh_tf.presets.paper()
+    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
+    >>> bool(max(linearization.poles_at(codegen.bind(p), op.x, op.u).real) < 0)
+    True
+    """
     A = np.array(bound.jac_x(t, [float(v) for v in x], [float(v) for v in u], bound.p), float)
     return np.linalg.eigvals(A)
 
@@ -62,6 +82,14 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     ------
     OperatingPointError
         When (f_s, T_l) has no stable steady state.
+
+    Examples
+    --------
+    >>> import control as ct, ifmdh_tf
+    >>> sys = ifmdh_tf.linearize(ifmdh_tf.presets.paper(), 27.74, 100.0)
+    >>> g = sys["omega_T", "T_l"]
+    >>> bool(ct.dcgain(g) < 0)
+    True
     """
     import control as ct
 
@@ -88,6 +116,13 @@ def modes(params, f_s: float, T_l: float):
         One row per pole (complex pairs once): ``pole``, ``wn_rad_s``, ``f_Hz``,
         ``zeta``, and ``dominant`` (the state with the largest share of the
         eigenvector, after scaling states to their operating magnitudes).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> df = ifmdh_tf.linearization.modes(ifmdh_tf.presets.paper(), 27.74, 100.0)
+    >>> bool((df["zeta"] > 0).all())
+    True
     """
     import pandas as pd
 

@@ -23,20 +23,48 @@ __all__ = [
 
 
 def emotor_acceleration(T_e, omega_e, theta_1, *, J_e, B_e, K_p, i_d):
-    """ω̇_e of Eq. (2) with the combiner box [rad/s²]."""
+    """ω̇_e of Eq. (2) with the combiner box [rad/s²].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import mechanics
+    >>> mechanics.emotor_acceleration(10.0, 0.0, 0.0, J_e=0.5, B_e=0.0, K_p=1400.0, i_d=1.0)
+    20.0
+    """
     return (T_e - B_e * omega_e - i_d * K_p * theta_1) / J_e
 
 
 def pump_coupling_twist_rate(omega_e, omega_p, *, i_d):
-    """θ̇_1: twist rate of the pump-side coupling [rad/s]."""
+    """θ̇_1: twist rate of the pump-side coupling [rad/s].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import mechanics
+    >>> mechanics.pump_coupling_twist_rate(100.0, 99.0, i_d=1.0)
+    1.0
+    """
     return i_d * omega_e - omega_p
 
 
 def load_coupling_twist_rate(omega_m, omega_T, *, r):
-    """θ̇_2: twist rate of the load-side coupling behind the reducer [rad/s]."""
+    """θ̇_2: twist rate of the load-side coupling behind the reducer [rad/s].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import mechanics
+    >>> mechanics.load_coupling_twist_rate(100.0, 50.0, r=2.0)
+    0.0
+    """
     return omega_m / r - omega_T
 
 
 def shaft_torque(theta_1, *, K_p):
-    """Torque measured in the pump-side coupling, T_sh = K_p·θ_1 [N·m]."""
+    """Torque measured in the pump-side coupling, T_sh = K_p·θ_1 [N·m].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import mechanics
+    >>> mechanics.shaft_torque(0.1, K_p=1400.0)
+    140.0
+    """
     return K_p * theta_1

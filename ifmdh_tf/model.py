@@ -124,7 +124,14 @@ def symbol(name_or_key: str) -> sp.Symbol:
 
 
 def key_of(sym: sp.Symbol) -> str | None:
-    """Dotted parameter key of a parameter symbol (None for states, inputs, t)."""
+    """Dotted parameter key of a parameter symbol (None for states, inputs, t).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import model
+    >>> model.key_of(model.symbol("pump.C_pp"))
+    'pump.C_pp'
+    """
     return _NAME_TO_KEY.get(sym.name)
 
 
@@ -248,6 +255,15 @@ class SymbolicModel:
         Active effects.
     maps : tuple of bool
         Whether the pump / motor correction maps are present.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import model
+    >>> m = model.specialise(("coulomb_friction_pump",))
+    >>> m.effects
+    ('coulomb_friction_pump',)
+    >>> "effects.coulomb_friction_pump.T_c" in m.parameter_keys
+    True
     """
 
     states: tuple

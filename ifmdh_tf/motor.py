@@ -28,22 +28,50 @@ __all__ = [
 
 
 def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
-    """Stator phase voltage of the V/f law [V]."""
+    """Stator phase voltage of the V/f law [V].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> motor.vf_voltage(25.0, 230.0, 50.0)
+    115.0
+    """
     return U_boost + (U_rated - U_boost) * f_s / f_rated
 
 
 def reactance(f_s, X_ls, X_lr, f_rated):
-    """Total leakage reactance at the supply frequency [ohm]."""
+    """Total leakage reactance at the supply frequency [ohm].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> motor.reactance(25.0, 0.35, 0.35, 50.0)
+    0.35
+    """
     return (X_ls + X_lr) * f_s / f_rated
 
 
 def sync_speed(f_s, n_p):
-    """Synchronous speed of the stator field [rad/s]."""
+    """Synchronous speed of the stator field [rad/s].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> round(float(motor.sync_speed(50.0, 2)), 4)
+    157.0796
+    """
     return 2 * sp.pi * f_s / n_p
 
 
 def slip(omega_e, f_s, n_p):
-    """Slip S = (ω_sync − ω_e)/ω_sync [-]."""
+    """Slip S = (ω_sync − ω_e)/ω_sync [-].
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> round(float(motor.slip(150.0, 50.0, 2)), 4)
+    0.0451
+    """
     w = sync_speed(f_s, n_p)
     return (w - omega_e) / w
 
@@ -54,14 +82,30 @@ def torque_of_slip(S, f_s, m, n_p, R_s, R_r, U_s, X):
 
 
 def torque(omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0):
-    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1) [N·m]."""
+    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1) [N·m].
+
+    Examples
+    --------
+    >>> import math
+    >>> from ifmdh_tf import motor
+    >>> kw = dict(m=3, n_p=2, R_s=0.1, R_r=0.08, X_ls=0.35, X_lr=0.35, U_rated=230.9, f_rated=50.0)
+    >>> abs(float(motor.torque(math.pi * 50, 50.0, **kw))) < 1e-9   # synchronous: no torque
+    True
+    """
     U_s = vf_voltage(f_s, U_rated, f_rated, U_boost)
     X = reactance(f_s, X_ls, X_lr, f_rated)
     return torque_of_slip(slip(omega_e, f_s, n_p), f_s, m, n_p, R_s, R_r, U_s, X)
 
 
 def torque_as_printed(S, f_s, m, n_p, R_s, R_r, U_s, X):
-    """Eq. (1) literally as printed (singular at S = 0); for reference checks only."""
+    """Eq. (1) literally as printed (singular at S = 0); for reference checks only.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> round(float(motor.torque_as_printed(0.02, 50.0, 3, 2, 0.1, 0.08, 230.9, 0.7)), 1)
+    235.4
+    """
     return m * n_p * U_s**2 * (R_r / S) / (2 * sp.pi * f_s * ((R_s + R_r / S) ** 2 + X**2))
 
 
@@ -84,13 +128,32 @@ def _bd():
 
 
 def breakdown_slip(f_s, *, R_s, R_r, X_ls, X_lr, f_rated, **_):
-    """Slip of the maximum (breakdown) motoring torque, derived by sympy from dT_e/dS = 0."""
+    """Slip of the maximum (breakdown) motoring torque, derived by sympy from dT_e/dS = 0.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> round(float(motor.breakdown_slip(50.0, R_s=0.0, R_r=0.1, X_ls=0.5, X_lr=0.5,
+    ...     f_rated=50.0)), 6)
+    0.1
+    """
     (S, f, m, n, Rs, Rr, U, X), s_max, _t = _bd()
     return s_max.subs({Rs: R_s, Rr: R_r, X: reactance(f_s, X_ls, X_lr, f_rated)})
 
 
 def breakdown_torque(f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0):
-    """Maximum motoring torque of Eq. (1) at ``f_s`` [N·m] (independent of R_r)."""
+    """Maximum motoring torque of Eq. (1) at ``f_s`` [N·m] (independent of R_r).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor
+    >>> t1 = motor.breakdown_torque(50.0, m=3, n_p=2, R_s=0.1, R_r=0.08, X_ls=0.35, X_lr=0.35,
+    ...     U_rated=230.9, f_rated=50.0)
+    >>> t2 = motor.breakdown_torque(50.0, m=3, n_p=2, R_s=0.1, R_r=0.3, X_ls=0.35, X_lr=0.35,
+    ...     U_rated=230.9, f_rated=50.0)
+    >>> abs(float(t1 - t2)) < 1e-9     # independent of the rotor resistance
+    True
+    """
     (S, f, mm, n, Rs, Rr, U, X), _s, t_max = _bd()
     return t_max.subs(
         {

@@ -98,7 +98,15 @@ class _Section:
 
 @dataclass(frozen=True, kw_only=True)
 class MotorParams(_Section):
-    """Induction motor under V/f control, Eq. (1)."""
+    """Induction motor under V/f control, Eq. (1).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.motor.pole_pairs
+    2
+    """
 
     _section = "motor"
     phases: int = _p("-", "number of stator phases m", "positive_int")
@@ -123,7 +131,15 @@ class MotorParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class DriveParams(_Section):
-    """Combiner box between e-motor and pump coupling."""
+    """Combiner box between e-motor and pump coupling.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.drive.i_d > 0
+    True
+    """
 
     _section = "drive"
     i_d: float = _p("-", "combiner-box ratio (pump-side speed / e-motor speed)", "positive", 1.0)
@@ -131,7 +147,15 @@ class DriveParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class CouplingParams(_Section):
-    """An elastic coupling (torsional spring)."""
+    """An elastic coupling (torsional spring).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.coupling_pump.K
+    1400.0
+    """
 
     _section = "coupling"
     K: float = _p("N·m/rad", "torsional stiffness", "positive")
@@ -149,6 +173,12 @@ class CorrectionMap:
     values : array_like, shape (n, m)
         Correction flow [m³/s]; ``values[i][j]`` belongs to ``speeds[i]``, ``pressures[j]``.
         Positive values are flow lost (as every ``C_*`` of the model).
+
+    Examples
+    --------
+    >>> m = CorrectionMap([0.0, 100.0], [0.0, 2e7], [[0.0, 1e-6], [1e-6, 2e-6]])
+    >>> float(m(50.0, 1e7))
+    1e-06
     """
 
     __slots__ = ("speeds", "pressures", "values")
@@ -213,7 +243,15 @@ class CorrectionMap:
 
 @dataclass(frozen=True, kw_only=True)
 class PumpParams(_Section):
-    """Axial piston pump, Eqs. (3) and (6)."""
+    """Axial piston pump, Eqs. (3) and (6).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> round(p.pump.D_p * 2 * 3.141592653589793 * 1e6, 3)
+    55.0
+    """
 
     _section = "pump"
     D_p: float = _p("m³/rad", "pump displacement per radian", "positive")
@@ -239,7 +277,15 @@ class PumpParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class LineParams(_Section):
-    """Pressure line between pump and hydraulic motor, Eq. (8)."""
+    """Pressure line between pump and hydraulic motor, Eq. (8).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.line.G2 == p.line.V / p.line.E_eff
+    True
+    """
 
     _section = "line"
     V: float = _p("m³", "oil volume of the line", "positive")
@@ -253,7 +299,15 @@ class LineParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class HydraulicMotorParams(_Section):
-    """Hydraulic motor, Eqs. (4) and (7)."""
+    """Hydraulic motor, Eqs. (4) and (7).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> round(p.hydraulic_motor.D_m * 2 * 3.141592653589793 * 1e6, 3)
+    49.0
+    """
 
     _section = "hydraulic_motor"
     D_m: float = _p("m³/rad", "motor displacement per radian", "positive")
@@ -275,7 +329,15 @@ class HydraulicMotorParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class ReducerParams(_Section):
-    """Output reducer between hydraulic motor and load coupling."""
+    """Output reducer between hydraulic motor and load coupling.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.reducer.ratio, p.reducer.efficiency
+    (1.0, 1.0)
+    """
 
     _section = "reducer"
     ratio: float = _p("-", "reduction ratio r (output speed = ω_m/r)", "ratio", 1.0)
@@ -284,7 +346,15 @@ class ReducerParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class LoadParams(_Section):
-    """Load, Eq. (5)."""
+    """Load, Eq. (5).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.load.J_T > 0
+    True
+    """
 
     _section = "load"
     J_T: float = _p("kg·m²", "load moment of inertia", "positive")
@@ -328,6 +398,15 @@ class Params:
 
     Build one with :func:`load_params`, a preset (:mod:`ifmdh_tf.presets`) or
     :meth:`Params.from_dict`; derive variants with :meth:`replace`.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> p.hydraulic_motor.D_m > 0, p.reducer.ratio
+    (True, 1.0)
+    >>> p.with_effect("turbulent_leakage", k=1e-9).effect_names
+    ('turbulent_leakage',)
     """
 
     motor: MotorParams
@@ -611,7 +690,16 @@ def load_params(path: str | Path) -> Params:
 
 
 def save_params(params: Params, path: str | Path) -> Path:
-    """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged."""
+    """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper().replace({"reducer.ratio": 2.0})
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "r2.toml"
+    >>> ifmdh_tf.load_params(ifmdh_tf.save_params(p, path)) == p
+    True
+    """
     import tomli_w
 
     p = Path(path)

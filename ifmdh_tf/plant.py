@@ -30,7 +30,15 @@ __all__ = ["plant", "PlantSystem"]
 
 
 class PlantSystem(ct.NonlinearIOSystem):
-    """NonlinearIOSystem of the 7-state plant with an analytic ``linearize``."""
+    """NonlinearIOSystem of the 7-state plant with an analytic ``linearize``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> sys = ifmdh_tf.plant(ifmdh_tf.presets.paper())
+    >>> sys.output_labels[:3]
+    ['omega_e', 'omega_p', 'omega_m']
+    """
 
     def __init__(self, params, *, name: str = "plant"):
         bound = codegen.bind(params)
@@ -72,5 +80,12 @@ def plant(params, *, name: str = "plant") -> PlantSystem:
 
     Inputs ``f_s`` [Hz], ``T_l`` [N·m]; states :data:`~ifmdh_tf.model.STATE_NAMES`;
     outputs :data:`~ifmdh_tf.model.OUTPUT_NAMES` (SI).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> sys = ifmdh_tf.plant(ifmdh_tf.presets.paper())
+    >>> sys.nstates, sys.input_labels
+    (7, ['f_s', 'T_l'])
     """
     return PlantSystem(params, name=name)

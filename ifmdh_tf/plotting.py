@@ -26,7 +26,15 @@ CHANNEL_LABELS = {
 
 
 def new_figure(nrows=1, ncols=1, **kw):
-    """A matplotlib Figure and axes (uses the object API, no global state)."""
+    """A matplotlib Figure and axes (uses the object API, no global state).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import plotting
+    >>> fig, axes = plotting.new_figure(2, 1)
+    >>> axes.shape
+    (2, 1)
+    """
     from matplotlib.figure import Figure
 
     kw.setdefault("figsize", (7.5, 2.2 * nrows + 0.6))
@@ -39,6 +47,14 @@ def plot_records(records: dict, channels, *, regions=None):
     """Overlay records (name -> DataFrame in the data-file format), one axis per channel.
 
     ``regions`` is an optional list of ``{"channel", "t_start", "t_end"}`` to shade.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from ifmdh_tf import plotting
+    >>> rec = pd.DataFrame({"time_s": [0.0, 1.0], "n_T_rpm": [700.0, 710.0]})
+    >>> len(plotting.plot_records({"run": rec}, ["n_T_rpm"]).axes)
+    1
     """
     channels = [c for c in channels if any(c in df for df in records.values())]
     fig, axes = new_figure(len(channels), 1, sharex=True)
@@ -57,7 +73,15 @@ def plot_records(records: dict, channels, *, regions=None):
 
 
 def bode(systems: dict, omega=None):
-    """Bode magnitude/phase of SISO python-control systems (label -> system)."""
+    """Bode magnitude/phase of SISO python-control systems (label -> system).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from ifmdh_tf import plotting
+    >>> len(plotting.bode({"lag": ct.tf([1], [1, 1])}).axes)
+    2
+    """
     import control as ct
 
     omega = np.logspace(-1, 3, 500) if omega is None else np.asarray(omega)

@@ -41,6 +41,12 @@ class InputSignal:
 
     Collinear samples are dropped (exactly, to rounding), so a ramp sampled at
     2560 Hz is four breakpoints; ``kinks`` are the remaining breakpoints.
+
+    Examples
+    --------
+    >>> sig = InputSignal([0.0, 1.0, 2.0], [10.0, 20.0, 30.0], [5.0, 5.0, 5.0])
+    >>> sig.n, sig(0.5)
+    (2, [15.0, 5.0])
     """
 
     def __init__(self, t, f_s, T_l):
@@ -113,6 +119,14 @@ class SimulationResult:
         (``sensor_delay`` applied).
     stats : dict
         Solver statistics (right-hand-side and Jacobian calls, steps).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> rec = pd.DataFrame({"time_s": [0.0, 0.1], "f_s_Hz": 25.0, "T_l_Nm": 60.0})
+    >>> res = ifmdh_tf.simulation.run(ifmdh_tf.presets.paper(), rec)
+    >>> sorted(res.channels())[:2]
+    ['T_e_Nm', 'T_sh_Nm']
     """
 
     def __init__(self, params, t, x, u, y, stats):
@@ -192,6 +206,14 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         When the first sample has no steady state and no ``x0`` is given.
     SimulationError
         When the solver fails; the message names the time and the state.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> rec = pd.DataFrame({"time_s": np.linspace(0, 0.2, 21), "f_s_Hz": 25.0, "T_l_Nm": 60.0})
+    >>> res = ifmdh_tf.simulation.run(ifmdh_tf.presets.paper(), rec)
+    >>> res.x.shape
+    (7, 21)
     """
     from .steady import steady_state
 
@@ -251,6 +273,15 @@ def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
     """Simulate a record: data-file format in, data-file format out (MODEL.md §5).
 
     Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> t = np.linspace(0.0, 0.5, 51)
+    >>> rec = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 50.0 + 100.0 * t})
+    >>> out = ifmdh_tf.simulate(ifmdh_tf.presets.paper(), rec)
+    >>> len(out), bool(out["p_MPa"].iloc[-1] > out["p_MPa"].iloc[0])
+    (51, True)
     """
     return run(params, inputs, **kwargs).to_dataframe()
 

@@ -52,6 +52,15 @@ class OperatingPoint(Mapping):
         Empty where the point is valid, else why there is no steady state.
     breakdown_torque : float or ndarray
         E-motor breakdown torque at f_s [N·m].
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> op = ifmdh_tf.steady_state(ifmdh_tf.presets.paper(), 30.0, 80.0)
+    >>> op.reason
+    ''
+    >>> list(op.to_dict())[:2]
+    ['n_e_rpm', 'n_p_rpm']
     """
 
     def __init__(self, params, f_s, T_l, x, si, reason, breakdown_torque, shape):
@@ -167,6 +176,17 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
         For a scalar request without a stable steady state (e.g. a load beyond the
         breakdown torque; the message gives the breakdown torque).  Array requests
         never raise for individual points: they are NaN with a reason.
+
+    Examples
+    --------
+    >>> import numpy as np, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> op = ifmdh_tf.steady_state(p, 27.74, 200.0)
+    >>> bool(op["n_T_rpm"] < op["n_e_rpm"])
+    True
+    >>> ops = ifmdh_tf.steady_state(p, 27.74, np.array([0.0, 100.0, 5000.0]))
+    >>> ops.ok.tolist()
+    [True, True, False]
     """
     f_arr, T_arr = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T_l, float))
     shape = f_arr.shape
