@@ -168,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     Examples
     --------
     >>> from ifmdh_tf.cli import main
-    >>> main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "5000"])   # doctest: +SKIP
+    >>> main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "5000"])  # error on stderr
     2
     """
     ap = build_parser()

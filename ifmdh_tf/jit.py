@@ -145,7 +145,10 @@ def functions(bound):
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import codegen, jit
-    >>> fns = jit.functions(codegen.bind(ifmdh_tf.presets.paper()))  # doctest: +SKIP
+    >>> from ifmdh_tf.params import CorrectionMap
+    >>> p = ifmdh_tf.presets.paper().replace({"pump.correction": CorrectionMap([0.0], [0.0], [[0.0]])})
+    >>> jit.functions(codegen.bind(p)) is None      # maps run on the plain path
+    True
     """
     if not available() or any(bound.code.maps):
         return None
