@@ -146,7 +146,8 @@ def functions(bound):
     >>> import ifmdh_tf
     >>> from ifmdh_tf import codegen, jit
     >>> from ifmdh_tf.params import CorrectionMap
-    >>> p = ifmdh_tf.presets.paper().replace({"pump.correction": CorrectionMap([0.0], [0.0], [[0.0]])})
+    >>> flat = CorrectionMap([0.0], [0.0], [[0.0]])
+    >>> p = ifmdh_tf.presets.paper().replace({"pump.correction": flat})
     >>> jit.functions(codegen.bind(p)) is None      # maps run on the plain path
     True
     """
