@@ -390,15 +390,18 @@ class CompiledDiagram:
         ny_all = M.shape[1]
         nu_all = M.shape[0]
 
-        def rng(offsets, k, n):
-            return list(range(offsets[k], offsets[k] + n))
+        def idx(offsets, attr, which) -> list[int]:
+            out: list[int] = []
+            for k in which:
+                out.extend(range(offsets[k], offsets[k] + getattr(diag.syslist[k], attr)))
+            return out
 
-        xs_L = sum((rng(diag.state_offset, k, diag.syslist[k].nstates) for k in lin_idx), [])
-        xs_N = sum((rng(diag.state_offset, k, diag.syslist[k].nstates) for k in nl_idx), [])
-        us_L = sum((rng(diag.input_offset, k, diag.syslist[k].ninputs) for k in lin_idx), [])
-        us_N = sum((rng(diag.input_offset, k, diag.syslist[k].ninputs) for k in nl_idx), [])
-        ys_L = sum((rng(diag.output_offset, k, diag.syslist[k].noutputs) for k in lin_idx), [])
-        ys_N = sum((rng(diag.output_offset, k, diag.syslist[k].noutputs) for k in nl_idx), [])
+        xs_L = idx(diag.state_offset, "nstates", lin_idx)
+        xs_N = idx(diag.state_offset, "nstates", nl_idx)
+        us_L = idx(diag.input_offset, "ninputs", lin_idx)
+        us_N = idx(diag.input_offset, "ninputs", nl_idx)
+        ys_L = idx(diag.output_offset, "noutputs", lin_idx)
+        ys_N = idx(diag.output_offset, "noutputs", nl_idx)
         mats = [diag.syslist[k] for k in lin_idx]
         nxl = [m.nstates for m in mats]
         nul = [m.ninputs for m in mats]
