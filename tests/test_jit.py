@@ -1,0 +1,56 @@
+"""The optional numba path gives the plain path's answer (it only changes how the RHS runs)."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import ifmdh_tf
+from ifmdh_tf import codegen, jit
+from ifmdh_tf.errors import ParameterError
+
+from conftest import EFFECT_EXAMPLES
+
+pytestmark = pytest.mark.skipif(not jit.available(), reason="numba not installed (optional extra)")
+
+
+def _rec():
+    t = np.linspace(0, 3, 601)
+    return pd.DataFrame({
+        "time_s": t,
+        "f_s_Hz": np.interp(t, [0, 0.5, 2.0, 3.0], [15, 15, 35, 35]),
+        "T_l_Nm": np.interp(t, [0, 1.0, 2.5, 3.0], [40, 40, 160, 160]),
+    })  # fmt: skip
+
+
+@pytest.mark.parametrize("effect", [None, "coulomb_friction_pump", "turbulent_leakage", "rotor_heating"])
+def test_jit_equals_plain(paper, effect):
+    p = paper if effect is None else paper.with_effect(effect, **EFFECT_EXAMPLES[effect])
+    a = ifmdh_tf.simulation.run(p, _rec(), rtol=1e-10, jit=False)
+    b = ifmdh_tf.simulation.run(p, _rec(), rtol=1e-10, jit=True)
+    assert "numba" in b.stats["method"] and "numba" not in a.stats["method"]
+    scale = np.abs(a.x).max(axis=1, keepdims=True)
+    assert np.max(np.abs(a.x - b.x) / scale) < 1e-6
+
+
+def test_compiled_rhs_is_the_generated_rhs(paper):
+    b = codegen.bind(paper)
+    rhs, jac = jit.functions(b)
+    sig = ifmdh_tf.simulation.InputSignal([0.0, 1.0], [20.0, 30.0], [50.0, 90.0])
+    args = jit.odeint_args(sig, b.p)
+    x = ifmdh_tf.steady_state(paper, 25.0, 70.0).x * 1.01
+    np.testing.assert_allclose(rhs(x, 0.5, *args), b.rhs(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13)
+    np.testing.assert_allclose(jac(x, 0.5, *args), b.jac_x(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13)
+
+
+def test_environment_switch(monkeypatch):
+    monkeypatch.setenv("IFMDH_TF_JIT", "1")
+    assert jit.enabled(None)
+    monkeypatch.setenv("IFMDH_TF_JIT", "0")
+    assert not jit.enabled(None)
+    assert not jit.enabled(False)
+
+
+def test_jit_requested_without_numba(monkeypatch, paper):
+    monkeypatch.setattr(jit, "available", lambda: False)
+    with pytest.raises(ParameterError, match="numba"):
+        ifmdh_tf.simulation.run(paper, _rec(), jit=True)
