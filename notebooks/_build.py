@@ -699,7 +699,7 @@ NB03 = [
 # ---------------------------------------------------------------------------------------------
 NB04 = [
     md("""
-    # 04 · Speed stiffness: the studies of Figures 9–12
+    # 04 · Speed stiffness: the studies of Figures 9–12 and a batch sweep
 
     Speed stiffness is the load torque it takes to pull the load speed down by
     one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
@@ -860,6 +860,77 @@ NB04 = [
     params_only = sens.table[sens.table["kind"] != "input"]
     assert params_only.index[0] == "reducer.ratio"
     sens.plot(n=12)
+    """),
+    md("""
+    ## A batch sweep, written to netCDF and loaded back
+
+    For maps over many operating points and designs, `ifmdh sweep` evaluates
+    a grid described in a TOML file — any of f_s, T_l and dotted parameter
+    keys — and writes one netCDF file with a dimension per grid key
+    (`ifmdh_tf.sweep.run_sweep` is the same from Python; `--workers N` or a
+    Dask scheduler spread the work).  Here: 9 frequencies × 9 loads × 3
+    reduction ratios of an ideal reducer (η = 1), run through the command
+    line in a temporary directory.
+    """),
+    code("""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    import xarray as xr
+
+    config = '''
+    params = "paper"
+    compute = ["steady", "stiffness.secant", "stiffness.local", "poles"]
+    description = "notebook 04: frequency x load x reduction ratio"
+
+    [grid]
+    f_s = {start = 10.0, stop = 50.0, num = 9}
+    T_l = {start = 0.0, stop = 200.0, num = 9}
+    "reducer.ratio" = [1.0, 2.0, 4.0]
+    '''
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg_path, nc_path = Path(tmp) / "sweep.toml", Path(tmp) / "sweep.nc"
+        cfg_path.write_text(config)
+        run = subprocess.run([sys.executable, "-m", "ifmdh_tf.cli", "sweep", str(cfg_path),
+                              "--out", str(nc_path)], capture_output=True, text=True, check=True)
+        print(run.stdout.strip())
+        with xr.open_dataset(nc_path) as f:
+            sweep = f.load()
+    sweep
+    """),
+    md("""
+    The file carries its provenance (configuration, parameter set, toolbox
+    version) in its attributes.  Every value can be checked against the
+    library at the same point — here the secant stiffness and the poles:
+    """),
+    code("""
+    pt = {"f_s": 30.0, "T_l": 150.0, "reducer.ratio": 2.0}
+    p2 = p.replace({"reducer.ratio": 2.0})
+    k_file = float(sweep["K_s_secant"].sel(pt))
+    k_lib = float(ifmdh_tf.speed_stiffness(p2, 30.0, 150.0, definition="secant"))
+    poles_file = np.sort_complex(sweep["pole_re"].sel(pt).values
+                                 + 1j * sweep["pole_im"].sel(pt).values)
+    poles_lib = np.sort_complex(ifmdh_tf.linearize(p2, 30.0, 150.0).poles())
+    print(f"K_s secant: file {k_file:.6f}, library {k_lib:.6f} N·m/rpm")
+    assert abs(k_file - k_lib) < 1e-9 * k_lib
+    assert np.allclose(poles_file, poles_lib, rtol=1e-8)
+    assert int(sweep.attrs["failed_points"]) == 0
+    print({k: sweep.attrs[k] for k in ("params_name", "compute", "ifmdh_tf_version")})
+    """),
+    code("""
+    from ifmdh_tf import plotting
+
+    fig, ax = plotting.new_figure(1, 3, figsize=(12, 3.4), sharey=True)
+    for a, r in zip(ax[0], sweep["reducer.ratio"].values):
+        K = sweep["K_s_secant"].sel({"reducer.ratio": r}).sel(T_l=slice(25, None))
+        im = a.pcolormesh(K["T_l"], K["f_s"], K.values, shading="nearest")
+        fig.colorbar(im, ax=a, label="K_s secant [N·m/rpm]")
+        a.set_title(f"r = {r:g}")
+        a.set_xlabel("T_l [N·m]")
+    ax[0, 0].set_ylabel("f_s [Hz]")
+    fig
     """),
 ]
 
