@@ -82,13 +82,11 @@ class _FastBlock(ct.NonlinearIOSystem):
     _f_rhs = _g_rhs = None
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
-        x0 = np.atleast_1d(np.asarray(x0, float)) if self.nstates else np.zeros(0)
-        u0 = np.atleast_1d(np.asarray(u0, float))
+        from .linearization import named_statespace, point_arguments
+
+        x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = self.matrices(float(t), x0, u0)
-        lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-        if copy_names:
-            lin._copy_names(self, prefix_suffix_name="linearized")
-        return ct.StateSpace(lin, **kwargs)
+        return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
 
     def matrices(self, t, x, u):
         v = list(map(float, x)) + list(map(float, u))
@@ -199,23 +197,11 @@ class FigureTwoSystem(ct.InterconnectedSystem):
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps."""
-        from control.nlsys import OperatingPoint
+        from .linearization import named_statespace, point_arguments
 
-        if isinstance(x0, OperatingPoint):
-            u0 = x0.inputs if u0 is None else u0
-            x0 = x0.states
-        x0 = np.asarray(x0, float).ravel()
-        u0 = np.zeros(self.ninputs) if u0 is None else np.asarray(u0, float).ravel()
-        mats = self._block_matrices(float(t), x0, u0)
-        A, B, C, D = _close(self, mats)
-        lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-        if copy_names:
-            lin._copy_names(self, prefix_suffix_name="linearized")
-        else:
-            kwargs.setdefault("states", list(self.state_labels))
-            kwargs.setdefault("inputs", list(self.input_labels))
-            kwargs.setdefault("outputs", list(self.output_labels))
-        return ct.StateSpace(lin, **kwargs)
+        x0, u0 = point_arguments(x0, u0, self.ninputs)
+        A, B, C, D = _close(self, self._block_matrices(float(t), x0, u0))
+        return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
 
     def compiled(self) -> CompiledDiagram:
         """The fast simulation path of this diagram (cached)."""

@@ -59,20 +59,11 @@ class PlantSystem(ct.NonlinearIOSystem):
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Analytic linearisation at (x0, u0) (the ``eps`` of finite differences is unused)."""
-        from control.nlsys import OperatingPoint
+        from .linearization import named_statespace, point_arguments
 
-        if isinstance(x0, OperatingPoint):
-            u0 = x0.inputs if u0 is None else u0
-            x0 = x0.states
-        A, B, C, D = self._bound.linear_matrices(float(t), np.ravel(x0), np.ravel(u0))
-        lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-        if copy_names:
-            lin._copy_names(self, prefix_suffix_name="linearized")
-        else:
-            kwargs.setdefault("states", list(model.STATE_NAMES))
-            kwargs.setdefault("inputs", list(model.INPUT_NAMES))
-            kwargs.setdefault("outputs", list(model.OUTPUT_NAMES))
-        return ct.StateSpace(lin, **kwargs)
+        x0, u0 = point_arguments(x0, u0, self.ninputs)
+        A, B, C, D = self._bound.linear_matrices(float(t), x0, u0)
+        return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
 
 
 def plant(params, *, name: str = "plant") -> PlantSystem:
