@@ -331,7 +331,7 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
     table["within_tolerance"] = np.abs(table["residual_rpm"]) <= TOLERANCE_RPM
     fitted = {n: {key: float(math.exp(xi)) for (owner, key), xi in zip(slots, sol.x, strict=True)
                   if owner in ("shared", n)} for n in names}  # fmt: skip
-    start = {n: {key: float(math.exp(xi)) for (owner, key), xi in zip(slots, x0, strict=True)
+    start = {n: {key: float(base[n].to_dict()[key]) for owner, key in slots
                  if owner in ("shared", n)} for n in names}  # fmt: skip
     breakdown = {n: float(motor.breakdown(ps[n], f_s)[1]) for n in names}
     ok = bool(sol.success and table["within_tolerance"].all())

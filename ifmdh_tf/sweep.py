@@ -78,6 +78,8 @@ COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "
 INPUTS = ("f_s", "T_l")
 _TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description")
 _DEFAULT_CHUNK = 20000
+#: how long to wait for a Dask scheduler given by address
+SCHEDULER_TIMEOUT = "10s"
 _N_POLES = len(model.STATE_NAMES)
 _UNITS = {"rpm": "rpm", "MPa": "MPa", "Lmin": "L/min", "Nm": "N·m"}
 _LONG = {
@@ -487,7 +489,7 @@ def _empty(names, n, reason):
     if "pole_re" in names:
         out["pole_re"] = np.full((n, _N_POLES), np.nan)
         out["pole_im"] = np.full((n, _N_POLES), np.nan)
-    out["reason"] = np.full(n, reason, dtype=object).astype(str)
+    out["reason"] = np.full(n, reason, dtype=object)
     return out
 
 
@@ -682,7 +684,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
                 except ImportError:  # pragma: no cover - distributed is a dependency here
                     raise ParameterError("--scheduler needs the 'distributed' package") from None
                 try:
-                    client = Client(scheduler, timeout="10s")
+                    client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
                 except (OSError, TimeoutError, ValueError) as exc:
                     raise ParameterError(
                         f"cannot connect to the Dask scheduler at '{scheduler}': {exc}"
@@ -773,7 +775,7 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
         else:
             unit = _UNITS[name.rsplit("_", 1)[1]]
             data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": _LONG[name]})
-    data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=str)),
+    data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=object)),
                       {"long_name": "empty, or why the point has no values (NaN)"})  # fmt: skip
     coords = {}
     for k in cfg.dims:

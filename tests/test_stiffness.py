@@ -1,0 +1,376 @@
+"""Speed stiffness: definitions, studies, design sensitivities, claims table, CLI.
+
+The oracles are independent of the implicit-function code under test: finite
+differences of steady states, the integral identity between the secant and the
+local stiffness, hand-typed Eqs. (20)-(22), the kinematics of the reducer and the
+high-frequency (inertia) limit of the dynamic stiffness.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib.figure
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import ifmdh_tf
+from ifmdh_tf import stiffness as S
+from ifmdh_tf.cli import main
+from ifmdh_tf.errors import OperatingPointError, ParameterError
+
+RPM = 30 / math.pi
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def geared(paper):
+    return paper.replace({"reducer.ratio": 2.5, "reducer.efficiency": 0.93})
+
+
+def _speed(params, f, T, side="output"):
+    op = ifmdh_tf.steady_state(params, f, T)
+    return op["n_T_rpm"] if side == "output" else op["n_m_rpm"]
+
+
+# --- definitions ----------------------------------------------------------------------------
+@pytest.mark.parametrize("side", ["output", "motor"])
+@pytest.mark.parametrize("T", [0.0, 80.0, 190.0])
+def test_local_matches_finite_difference_of_steady_states(geared, side, T):
+    h = 1e-3
+    scale = 1.0 if side == "output" else 1 / (2.5 * 0.93)
+    dn = _speed(geared, 31.0, T + h, side) - _speed(geared, 31.0, T - h, side)
+    fd = -(2 * h * scale) / dn  # N·m/rpm
+    k = float(S.speed_stiffness(geared, 31.0, T, "local", side))
+    assert k == pytest.approx(fd, rel=2e-7)  # ~7 digits: limited by the difference
+
+
+@pytest.mark.parametrize("side", ["output", "motor"])
+def test_secant_and_paper_match_hand_typed_definitions(geared, side):
+    p = geared
+    f, T = 36.0, 120.0
+    op, op0 = ifmdh_tf.steady_state(p, f, T), ifmdh_tf.steady_state(p, f, 0.0)
+    r, eta = p.reducer.ratio, p.reducer.efficiency
+    key = "n_T_rpm" if side == "output" else "n_m_rpm"
+    torque = T if side == "output" else T / (r * eta)
+    secant = torque / (op0[key] - op[key])
+    # Eqs. (20)-(22) as printed: i_l = 1/r on the output side, 1 on the motor side
+    i_l = 1 / r if side == "output" else 1.0
+    ratio = p.drive.i_d * (p.pump.D_p / p.hydraulic_motor.D_m) * i_l
+    n_ideal = 60 * f / p.motor.pole_pairs * ratio  # rpm
+    paper = (torque + op0["T_e_Nm"] * ratio) / (n_ideal - op[key])
+    ks = S.speed_stiffness(p, f, T, "secant", side)
+    kp = S.speed_stiffness(p, f, T, "paper", side)
+    assert float(ks) == pytest.approx(secant, rel=1e-10)
+    assert float(kp) == pytest.approx(paper, rel=1e-10)
+    assert ks.drop_rpm == pytest.approx(op0[key] - op[key], rel=1e-10)
+    assert kp.drop_rpm == pytest.approx(n_ideal - op[key], rel=1e-10)
+
+
+def test_secant_is_the_load_average_of_the_local_compliance(paper):
+    # ω_0 − ω(T) = ∫_0^T dT'/K_local(T')  =>  T/K_secant = that integral (Gauss-Legendre)
+    f, T = 33.0, 170.0
+    x, w = np.polynomial.legendre.leggauss(12)
+    kl = S.speed_stiffness(paper, f, 0.5 * T * (x + 1), "local").value
+    integral = 0.5 * T * np.sum(w / kl)
+    ks = float(S.speed_stiffness(paper, f, T, "secant"))
+    assert T / ks == pytest.approx(integral, rel=1e-11)
+
+
+def test_reducer_kinematics_relate_the_two_sides(geared):
+    # ω_T = ω_m/r and T_motor = T_l/(r η): K_output = r² η K_motor, exactly
+    r, eta = 2.5, 0.93
+    T = np.array([20.0, 90.0, 160.0])
+    for d in ("secant", "local"):
+        ko = S.speed_stiffness(geared, 29.0, T, d, "output").value
+        km = S.speed_stiffness(geared, 29.0, T, d, "motor").value
+        np.testing.assert_allclose(ko, r**2 * eta * km, rtol=1e-12)
+
+
+def test_without_reducer_both_sides_agree(paper):
+    T = np.array([0.0, 60.0, 150.0])
+    for d in ("paper", "secant", "local"):
+        np.testing.assert_allclose(
+            S.speed_stiffness(paper, 40.0, T, d, "output").value,
+            S.speed_stiffness(paper, 40.0, T, d, "motor").value,
+            rtol=1e-12,
+        )
+
+
+def test_secant_at_zero_load_is_the_local_limit(paper):
+    k0 = S.speed_stiffness(paper, 27.74, 0.0, "secant")
+    kl = S.speed_stiffness(paper, 27.74, 0.0, "local")
+    assert float(k0) == float(kl)
+    # and the secant approaches it continuously
+    k_small = float(S.speed_stiffness(paper, 27.74, 1e-2, "secant"))
+    assert k_small == pytest.approx(float(kl), rel=1e-4)
+    assert np.isfinite(float(k0))
+
+
+def test_dynamic_stiffness_limits(paper, geared):
+    f, T = 30.0, 110.0
+    kl = float(S.speed_stiffness(paper, f, T, "local"))
+    kd = S.speed_stiffness(paper, f, T, "dynamic", omega=[1e-7, 1e5])
+    assert kd.shape == (2,)
+    assert kd[0].real == pytest.approx(kl, rel=1e-7)
+    assert abs(kd[0].imag) < 1e-6 * kl
+    # far above the coupling resonance only the load inertia resists: K ≈ jωJ_T + B_T
+    w = 1e5
+    expected = (1j * w * paper.load.J_T + paper.load.B_T) / RPM
+    assert kd[1] == pytest.approx(expected, rel=1e-4)
+    # the motor-side dynamic stiffness at ω → 0 is the motor-side local stiffness
+    km = float(S.speed_stiffness(geared, f, T, "local", "motor"))
+    kdm = S.speed_stiffness(geared, f, T, "dynamic", "motor", omega=[1e-7])
+    assert kdm[0].real == pytest.approx(km, rel=1e-7)
+
+
+def test_vectorised_equals_pointwise(paper):
+    f = np.array([[18.0], [33.0], [47.0]])
+    T = np.array([0.0, 75.0, 180.0])
+    for d in ("paper", "secant", "local"):
+        ks = S.speed_stiffness(paper, f, T, d)
+        assert ks.shape == (3, 3)
+        for i in range(3):
+            for j in range(3):
+                one = S.speed_stiffness(paper, float(f[i, 0]), float(T[j]), d)
+                assert ks.value[i, j] == pytest.approx(float(one), rel=1e-12)
+
+
+def test_no_steady_state_scalar_raises_array_is_nan(paper):
+    with pytest.raises(OperatingPointError, match="breakdown torque"):
+        S.speed_stiffness(paper, 20.0, 900.0, "secant")
+    ks = S.speed_stiffness(paper, 20.0, [50.0, 900.0], "secant")
+    assert np.isfinite(ks.value[0]) and np.isnan(ks.value[1])
+    assert ks.reason[0] == "" and "breakdown" in ks.reason[1]
+    assert list(ks.ok) == [True, False]
+
+
+def test_bad_options_are_parameter_errors(paper):
+    with pytest.raises(ParameterError, match="definition"):
+        S.speed_stiffness(paper, 30.0, 50.0, "tangent")
+    with pytest.raises(ParameterError, match="side"):
+        S.speed_stiffness(paper, 30.0, 50.0, "secant", "pump")
+
+
+def test_result_object(paper):
+    ks = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], "secant")
+    assert ks.unit == "N·m/rpm"
+    assert np.all(ks > 0) and (ks * 2).shape == (3,)
+    df = ks.to_dataframe()
+    assert list(df.columns[:3]) == ["f_s_Hz", "T_l_Nm", "K_s_secant"]
+    json.dumps(ks.to_dict())
+    assert "secant/output" in repr(ks)
+    assert isinstance(ks.plot(), matplotlib.figure.Figure)
+    kd = S.speed_stiffness(paper, 27.74, 100.0, "dynamic", omega=[1.0, 10.0])
+    assert len(kd.to_dataframe()) == 2
+    json.dumps(kd.to_dict())
+    assert isinstance(kd.plot(), matplotlib.figure.Figure)
+
+
+@given(f=st.floats(15.0, 50.0), T=st.floats(5.0, 200.0))
+def test_secant_between_local_values(f, T):
+    # the drop is convex in the load (the local stiffness falls with load), so the
+    # secant lies between the local stiffness at the load and at no load
+    p = ifmdh_tf.presets.paper()
+    k = S.speed_stiffness(p, f, [0.0, T], "local").value
+    ks = float(S.speed_stiffness(p, f, T, "secant"))
+    assert k[1] <= ks * (1 + 1e-12) and ks <= k[0] * (1 + 1e-12)
+
+
+# --- studies ------------------------------------------------------------------------------------
+def test_frequency_study(paper):
+    ds = S.frequency_study(paper, frequencies=[20.0, 35.0, 50.0], loads=[0.0, 100.0, 200.0])
+    assert dict(ds.sizes) == {"f_s": 3, "T_l": 3, "slip": 121}
+    assert ds["K_s_local"].attrs["units"] == "N·m/rpm"
+    # Figure 9a: curves reach zero torque at synchronous speed, 60 f / n_p rpm
+    assert ds["curve_n_e_rpm"].isel(slip=0).values == pytest.approx([600.0, 1050.0, 1500.0])
+    assert np.all(np.abs(ds["curve_T_e_Nm"].isel(slip=0).values) < 1e-9)
+    assert np.all(ds["curve_T_e_Nm"].max("slip") <= ds["breakdown_torque_Nm"] * (1 + 1e-9))
+    # same numbers as the direct function
+    k = float(S.speed_stiffness(paper, 35.0, 100.0, "paper"))
+    assert float(ds["K_s_paper"].sel(f_s=35.0, T_l=100.0)) == pytest.approx(k, rel=1e-12)
+    assert np.all(ds["drop_noload_rpm"].sel(T_l=0.0) == 0)
+    assert isinstance(S.plot_figure9(ds), matplotlib.figure.Figure)
+    assert isinstance(S.plot_study(ds, "paper"), matplotlib.figure.Figure)
+
+
+def test_motor_study(e_motor1, e_motor2):
+    ds = S.motor_study(loads=[0.0, 100.0, 200.0])
+    assert [str(m) for m in ds["motor"].values] == ["E-motor1", "E-motor2"]
+    bt = ds["breakdown_torque_Nm"].values
+    assert bt[0] == pytest.approx(bt[1], rel=1e-12)
+    # E-motor2 has the smaller slip, hence the smaller drop under load
+    n = ds["n_e_rpm"].sel(T_l=200.0).values
+    assert n[1] > n[0]
+    assert float(ds["drop_ideal_rpm"].sel(motor="E-motor1", T_l=200.0)) == pytest.approx(
+        float(S.speed_stiffness(e_motor1, 27.74, 200.0, "paper").drop_rpm), rel=1e-12
+    )
+    assert isinstance(S.plot_figure10(ds, "local"), matplotlib.figure.Figure)
+
+
+def test_ratio_study(paper):
+    ds = S.ratio_study(paper, loads=[25.0, 100.0])
+    assert dict(ds.sizes) == {"ratio": 3, "side": 2, "T_l": 2}
+    # the frequency is set for 400 rpm at the output, for every ratio and load
+    np.testing.assert_allclose(ds["n_l_rpm"].sel(side="output"), 400.0, rtol=1e-9)
+    # motor side runs r times faster
+    motor = ds["n_l_rpm"].sel(side="motor").transpose("ratio", "T_l").values
+    np.testing.assert_allclose(motor, np.outer(ds["ratio"].values, [400.0, 400.0]), rtol=1e-9)
+    assert list(ds["efficiency"].values) == [1.0, 0.96, 0.96]
+    # at the solved frequency a direct evaluation agrees
+    f = float(ds["f_s_Hz"].sel(ratio=4.0, T_l=100.0))
+    p4 = paper.replace({"reducer.ratio": 4.0, "reducer.efficiency": 0.96})
+    k = float(S.speed_stiffness(p4, f, 100.0, "secant"))
+    assert float(ds["K_s_secant"].sel(ratio=4.0, T_l=100.0, side="output")) == pytest.approx(k)
+    np.testing.assert_allclose(ds["gain_secant"].sel(ratio=1.0), 1.0)
+    assert isinstance(S.plot_figures11_12(ds), matplotlib.figure.Figure)
+
+
+def test_ratio_study_secant_gains_are_near_4_and_16(paper):
+    # the issue's target; r² η = 3.84 and 15.36 is what the kinematics alone give
+    ds = S.ratio_study(paper)
+    g = ds["gain_secant"].sel(side="output").mean("T_l")
+    assert float(g.sel(ratio=2.0)) == pytest.approx(4.0, rel=0.10)
+    assert float(g.sel(ratio=4.0)) == pytest.approx(16.0, rel=0.10)
+
+
+def test_plot_study_rejects_other_datasets():
+    import xarray as xr
+
+    with pytest.raises(ParameterError, match="not a stiffness study"):
+        S.plot_study(xr.Dataset())
+
+
+# --- design sensitivities ----------------------------------------------------------------------
+_ZERO_EFFECT = ("motor.J_e", "pump.J_p", "hydraulic_motor.J_m", "load.J_T", "line.V",
+                "line.E_eff", "coupling_pump.K_p", "coupling_load.K_m")  # fmt: skip
+
+
+@pytest.mark.parametrize("definition", ["secant", "local", "paper"])
+def test_sensitivities_match_finite_differences(geared, definition):
+    side = "motor" if definition == "local" else "output"
+    f, T = 31.0, 90.0
+    s = S.design_sensitivities(geared, f, T, definition, side)
+    assert s.K_s == pytest.approx(float(S.speed_stiffness(geared, f, T, definition, side)))
+    flat = geared.to_dict()
+    h = 1e-5
+    checked = 0
+    for key, row in s.table.iterrows():
+        if row["kind"] == "integer" or row["value"] == 0 or key in _ZERO_EFFECT:
+            continue
+        v = f if key == "f_s" else flat[key]
+        vals = []
+        for sign in (1, -1):
+            x = v * (1 + sign * h)
+            if key == "f_s":
+                vals.append(float(S.speed_stiffness(geared, x, T, definition, side)))
+            else:
+                q = geared.replace({key: x})
+                vals.append(float(S.speed_stiffness(q, f, T, definition, side)))
+        fd = (math.log(vals[0]) - math.log(vals[1])) / (2 * h)
+        assert row["elasticity"] == pytest.approx(fd, abs=2e-7), key
+        checked += 1
+    assert checked >= 20
+
+
+def test_sensitivities_ranking_and_zero_rows(paper):
+    s = S.design_sensitivities(paper, 27.74, 100.0)
+    t = s.table
+    assert list(t["rank"]) == list(range(1, len(t) + 1))
+    assert np.all(np.diff(np.abs(t["elasticity"].to_numpy())) <= 0)
+    for key in _ZERO_EFFECT:  # inertias, spring rates and the line volume: no steady effect
+        assert abs(t.loc[key, "elasticity"]) < 1e-12
+    assert t.loc["motor.U_boost", "elasticity"] == 0.0  # value 0 ...
+    assert t.loc["motor.U_boost", "dK_dtheta"] > 0  # ... but a boost would stiffen the motor
+    # the leakage coefficients share one pressure: their derivatives are equal
+    assert t.loc["pump.C_pp", "dK_dtheta"] == pytest.approx(
+        t.loc["hydraulic_motor.C_pm", "dK_dtheta"]
+    )
+    assert t.loc["f_s", "kind"] == "input"
+    json.dumps(s.to_dict())
+    assert isinstance(s.plot(), matplotlib.figure.Figure)
+    assert "reducer.ratio" in repr(s)
+
+
+def test_sensitivities_need_second_derivatives_for_local(paper):
+    from ifmdh_tf.params import CorrectionMap
+
+    cmap = CorrectionMap([0.0, 200.0], [0.0, 4e7], [[0.0, 1e-6], [1e-6, 2e-6]])
+    p = paper.replace({"pump.correction": cmap})
+    s = S.design_sensitivities(p, 30.0, 80.0, "secant")
+    assert np.isfinite(s.K_s)
+    with pytest.raises(ParameterError, match="second derivatives"):
+        S.design_sensitivities(p, 30.0, 80.0, "local")
+
+
+def test_sensitivities_scalar_errors(paper):
+    with pytest.raises(OperatingPointError):
+        S.design_sensitivities(paper, 20.0, 900.0)
+    with pytest.raises(ParameterError):
+        S.design_sensitivities(paper, 30.0, 50.0, "dynamic")
+
+
+# --- claims --------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def claims():
+    return S.claims_table()
+
+
+def test_claims_values_unchanged(claims):
+    expected = json.loads((ROOT / "tests" / "data" / "claims_expected.json").read_text())
+    got = claims.set_index("id")
+    assert sorted(got.index) == sorted(expected)
+    for cid, e in expected.items():
+        assert got.loc[cid, "computed"] == pytest.approx(e["computed"], rel=1e-6, abs=1e-9), cid
+        assert bool(got.loc[cid, "holds"]) is e["holds"], cid
+        assert got.loc[cid, "definition"] == e["definition"], cid
+
+
+def test_claims_page_is_current(claims):
+    page = (ROOT / "docs" / "claims.md").read_text(encoding="utf-8")
+    assert page == S.claims_markdown(claims), "regenerate with ifmdh_tf.stiffness.write_claims()"
+
+
+def test_claims_physics(claims):
+    c = claims.set_index("id")
+    # the calibrated presets meet the Section 6.3.2 numbers
+    for cid in ("drop0_E1", "drop0_E2", "drop200_E1", "drop200_E2"):
+        assert c.loc[cid, "holds"]
+    # the printed definition does not give the paper's x4 / x16, the secant does
+    assert not c.loc["ratio2_paper", "holds"] and not c.loc["ratio4_paper", "holds"]
+    assert c.loc["ratio2_secant", "holds"] and c.loc["ratio4_secant", "holds"]
+    # output/motor gain is r² η exactly (kinematics)
+    assert c.loc["output_beats_motor_secant", "computed"] == pytest.approx(16 * 0.96)
+
+
+# --- CLI ------------------------------------------------------------------------------------------
+def test_cli_stiffness_json(capsys, paper):
+    rc = main(["stiffness", "--params", "paper", "--f-s", "27.74", "--T-l", "0,100,200",
+               "--definition", "secant", "--json"])  # fmt: skip
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["unit"] == "N·m/rpm" and d["definition"] == "secant" and d["side"] == "output"
+    expected = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], "secant").value
+    assert d["K_s"] == pytest.approx(list(expected))
+
+
+def test_cli_stiffness_text_and_motor_side(capsys, paper):
+    rc = main(["stiffness", "--params", "paper", "--f-s", "30", "--T-l", "50",
+               "--definition", "paper", "--side", "motor"])  # fmt: skip
+    assert rc == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "paper, motor side" in out[0]
+    k = float(out[2].split()[1])
+    assert k == pytest.approx(
+        float(S.speed_stiffness(paper, 30.0, 50.0, "paper", "motor")), rel=1e-5
+    )
+
+
+def test_cli_stiffness_error_is_one_line(capsys):
+    rc = main(["stiffness", "--params", "paper", "--f-s", "20", "--T-l", "50,900",
+               "--definition", "local"])  # fmt: skip
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "T_l = 900" in err[0] and "breakdown" in err[0]
