@@ -59,21 +59,29 @@ def main():
     a = ap.parse_args()
     cfg = parse_config(CONFIG)
     assert cfg.size == 100_000, cfg.size
-    run_sweep(parse_config({**CONFIG, "grid": {"f_s": [20.0, 30.0], "T_l": [0.0, 50.0],
-                                                "reducer.ratio": [1.0, 2.0]}}),
-              progress=False)  # warm-up: code generation, caches  # fmt: skip
+    small = parse_config({**CONFIG, "grid": {"f_s": [20.0, 30.0], "T_l": [0.0, 50.0],
+                                              "reducer.ratio": [1.0, 2.0]}})  # fmt: skip
+    with tempfile.TemporaryDirectory() as d:  # warm-up: code generation, caches, imports
+        run_sweep(small, os.path.join(d, "warm.nc"), progress=False)
     times = []
     for _ in range(a.repeat):
         t0 = time.perf_counter()
         ds = run_sweep(cfg, progress=False)
         times.append(time.perf_counter() - t0)
     best = min(times)
+    t0 = time.perf_counter()  # the steady states alone: one vectorised call per ratio
+    F, T = np.meshgrid(cfg.grid["f_s"], cfg.grid["T_l"], indexing="ij")
+    for r in cfg.grid["reducer.ratio"]:
+        ifmdh_tf.steady_state(cfg.params.replace({"reducer.ratio": float(r)}), F, T)
+    t_steady = time.perf_counter() - t0
     per_point = baseline(cfg)
     base_total = per_point * cfg.size
     n_bad = int(ds.attrs["failed_points"])
     print(f"sweep 100000 points (f_s 50 x T_l 50 x reducer.ratio 40; steady + K_s secant, "
           f"local, paper), embedded: best {best:.3f} s of {a.repeat} "
           f"({', '.join(f'{t:.3f}' for t in times)}); {n_bad} points without a steady state")  # fmt: skip
+    print(f"steady states alone (40 vectorised steady_state calls): {t_steady:.3f} s; the "
+          f"stiffness adds x{best / t_steady:.2f}")  # fmt: skip
     print(f"baseline scalar loop: {per_point * 1e3:.2f} ms/point -> {base_total:.1f} s "
           f"extrapolated; speed-up x{base_total / best:.0f}")  # fmt: skip
     print(f"target <= 1 s: {'met' if best <= 1.0 else 'NOT met'} (ratio to target "
