@@ -1,0 +1,203 @@
+"""Generate the documentation's tables from the package (called by conf.py at build time).
+
+Everything written here is computed from ``ifmdh_tf`` itself - the parameter provenance,
+the sympy-derived H-blocks, the effect catalogue, the command-line help and the list of
+top-level names - so the pages cannot drift from the code.  Files go to
+``docs/_generated/`` (not a source directory of its own: pages ``{include}`` them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import re
+from pathlib import Path
+
+
+def _write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        if v == 0 or (1e-3 <= abs(v) < 1e5):
+            s = f"{v:.6g}"
+        else:
+            s = f"{v:.6e}".replace("e-0", "e-").replace("e+0", "e+")
+        return s
+    return str(v).replace("|", "\\|").replace("\n", " ")
+
+
+def provenance_markdown(name: str = "paper") -> str:
+    from ifmdh_tf import presets
+
+    prov = presets.provenance(name)
+    lines = ["| key | value | unit | source | note |", "|---|---|---|---|---|"]
+    for key, row in prov.items():
+        lines.append(f"| `{key}` | {_cell(float(row['value']))} | {_cell(row['unit'])} | "
+                     f"{row['source']} | {_cell(row['note'])} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def provenance_counts_markdown(name: str = "paper") -> str:
+    from ifmdh_tf import presets
+
+    prov = presets.provenance(name)
+    counts: dict[str, list[str]] = {}
+    for key, row in prov.items():
+        counts.setdefault(row["source"], []).append(key)
+    lines = ["| source | values | keys |", "|---|---|---|"]
+    for src in sorted(counts):
+        keys = ", ".join(f"`{k}`" for k in counts[src])
+        lines.append(f"| {src} | {len(counts[src])} | {keys} |")
+    return "\n".join(lines) + "\n"
+
+
+def preset_differences_markdown() -> str:
+    """Values in which the presets differ from ``paper``."""
+    from ifmdh_tf import presets
+
+    base = presets.provenance("paper")
+    lines = ["| preset | key | value | source | note |", "|---|---|---|---|---|"]
+    for name in presets.NAMES:
+        if name == "paper":
+            continue
+        for key, row in presets.provenance(name).items():
+            if row["value"] != base[key]["value"] or row["note"] != base[key]["note"]:
+                lines.append(f"| {name} | `{key}` | {_cell(float(row['value']))} | "
+                             f"{row['source']} | {_cell(row['note'])} |")  # fmt: skip
+    if len(lines) == 2:
+        lines.append("| – | – | – | – | the presets equal `paper` |")
+    return "\n".join(lines) + "\n"
+
+
+def table1_markdown() -> str:
+    """Table 1 as printed and in the model's loss form (from the ``paper`` preset)."""
+    from ifmdh_tf import presets
+
+    p = presets.provenance("paper")
+    rows = [
+        ("C_wp", "pump.C_wp", "4.236 × 10⁻⁷ m³/r", "speed term *adds* flow",
+         "C_wp = −4.236e-7/(2π)"),
+        ("C_pp", "pump.C_pp", "−3.392 × 10⁻¹²", "negative pressure coefficient",
+         "C_pp = +3.392e-12"),
+        ("C_wm", "hydraulic_motor.C_wm", "3.121 × 10⁻⁶ m³/r", "flow lost",
+         "C_wm = +3.121e-6/(2π)"),
+        ("C_pm", "hydraulic_motor.C_pm", "8.214 × 10⁻¹³", "flow lost", "C_pm = +8.214e-13"),
+    ]  # fmt: skip
+    lines = ["| coefficient | Table 1 (signed, per rev) | meaning in Table 1 | loss form (MODEL.md §4) "
+             "| preset value [SI] |", "|---|---|---|---|---|"]  # fmt: skip
+    for sym, key, printed, meaning, loss in rows:
+        v = float(p[key]["value"])
+        lines.append(f"| `{sym}` | {printed} | {meaning} | {loss} | {_cell(v)} {p[key]['unit']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _latex(expr) -> str:
+    """LaTeX of a sympy expression with the loss coefficients written C_{ωp} (not ℘)."""
+    import sympy as sp
+
+    names = {"C_wp": r"C_{\omega p}", "C_wm": r"C_{\omega m}"}
+    sym_names = {x: names[x.name] for x in expr.free_symbols if x.name in names}
+    return sp.latex(expr, symbol_names=sym_names)
+
+
+def _rst_to_md(text: str) -> str:
+    """Inline RST of a docstring summary line as Markdown code spans."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"`\1`", text)
+    return text.replace("``", "`")
+
+
+def hblocks_markdown() -> str:
+    import sympy as sp
+
+    from ifmdh_tf import blocks
+
+    out = []
+    printed = blocks.transfer_functions()
+    general = blocks.transfer_functions(general=True)
+    out.append("### As printed (i_d = r = η = 1)\n")
+    for name, expr in printed.items():
+        sym = f"H_{{{name[1:]}}}"
+        out.append(f"$$\n{sym} = {_latex(expr)}\n$$\n")
+    out.append("### With the combiner-box ratio i_d, reducer ratio r and efficiency η\n")
+    for name, expr in general.items():
+        if sp.simplify(expr - printed[name]) == 0:
+            continue
+        sym = f"H_{{{name[1:]}}}"
+        out.append(f"$$\n{sym} = {_latex(expr)}\n$$\n")
+    return "\n".join(out)
+
+
+def laplace_markdown() -> str:
+    import sympy as sp
+
+    from ifmdh_tf import blocks
+
+    out = []
+    for key, eq in blocks.laplace_equations().items():
+        out.append(f"$$\n{_latex(eq.lhs)} = {_latex(eq.rhs)} \\tag{{{key}}}\n$$\n")
+    return "\n".join(out)
+
+
+def effects_markdown() -> str:
+    from ifmdh_tf.effects import CATALOGUE
+
+    lines = ["| effect | parameters | what it changes |", "|---|---|---|"]
+    for name, spec in CATALOGUE.items():
+        ps = ", ".join(f"`{p.name}` [{p.unit}]" for p in spec.params)
+        lines.append(f"| `{name}` | {ps} | {_cell(spec.changes)} |")
+    return "\n".join(lines) + "\n"
+
+
+def cli_help_text() -> str:
+    from ifmdh_tf.cli import build_parser
+
+    os.environ["COLUMNS"] = "96"
+    ap = build_parser()
+    out = [ap.format_help()]
+    for action in ap._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                out.append(f"\n$ ifmdh {name} --help\n{sub.format_help()}")
+    return "\n".join(out)
+
+
+def toplevel_markdown() -> str:
+    import ifmdh_tf
+
+    lines = ["| name | what | documented in |", "|---|---|---|"]
+    for name in ifmdh_tf.__all__:
+        if name.startswith("__"):
+            continue
+        obj = getattr(ifmdh_tf, name)
+        if inspect.ismodule(obj):
+            doc = _rst_to_md((obj.__doc__ or "").strip().splitlines()[0])
+            lines.append(f"| `ifmdh_tf.{name}` | {_cell(doc)} | {{py:mod}}`{obj.__name__}` |")
+            continue
+        mod = getattr(obj, "__module__", "ifmdh_tf")
+        doc = (inspect.getdoc(obj) or "").strip().splitlines()
+        first = _rst_to_md(doc[0]) if doc else ""
+        role = "py:class" if inspect.isclass(obj) else "py:func"
+        lines.append(f"| `ifmdh_tf.{name}` | {_cell(first)} | {{{role}}}`{mod}.{name}` |")
+    return "\n".join(lines) + "\n"
+
+
+def generate_all(outdir: Path) -> None:
+    outdir = Path(outdir)
+    _write(outdir / "provenance_paper.md", provenance_markdown("paper"))
+    _write(outdir / "provenance_counts.md", provenance_counts_markdown("paper"))
+    _write(outdir / "preset_differences.md", preset_differences_markdown())
+    _write(outdir / "table1.md", table1_markdown())
+    _write(outdir / "hblocks.md", hblocks_markdown())
+    _write(outdir / "laplace.md", laplace_markdown())
+    _write(outdir / "effects.md", effects_markdown())
+    _write(outdir / "cli_help.txt", cli_help_text())
+    _write(outdir / "toplevel.md", toplevel_markdown())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    generate_all(Path(__file__).resolve().parent / "_generated")
