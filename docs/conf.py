@@ -30,8 +30,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
-import ifmdh_tf  # noqa: E402
 from _gen import generate_all  # noqa: E402
+
+import ifmdh_tf  # noqa: E402
 
 project = "ifmdh_tf"
 author = "ifmdh_tf developers"
