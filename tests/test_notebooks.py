@@ -9,8 +9,9 @@ from __future__ import annotations
 import importlib.util
 
 import nbformat
-import nbrunner
 import pytest
+
+import nbrunner
 
 PATHS = nbrunner.notebook_paths()
 NAMES = [p.stem for p in PATHS]
