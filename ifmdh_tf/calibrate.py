@@ -86,11 +86,8 @@ def speed_drop(params, f_s, T_l):
 def uncalibrated(name: str):
     """The preset ``name`` built from its base values only (before calibration)."""
     from . import presets
-    from .params import Params
 
-    if name not in presets.NAMES:
-        raise ParameterError(f"unknown preset '{name}'; presets: {', '.join(presets.NAMES)}")
-    return Params.from_dict(presets._nested(presets._BASE), name=name)
+    return presets.base(name)
 
 
 def _check_open(key: str):
@@ -98,7 +95,10 @@ def _check_open(key: str):
     from .params import field_info
 
     field_info(key)  # unknown key -> ParameterError
-    src = presets._BASE.get(key, (None, "assumed", ""))[1]
+    try:
+        src = presets.base_source(key)
+    except ParameterError:
+        src = "assumed"
     if src not in ("assumed", "calibrated"):
         raise ParameterError(
             f"'{key}' is given by the paper (source '{src}'); only parameters the paper leaves "

@@ -27,7 +27,7 @@ import sympy as sp
 
 from . import correction, model
 
-__all__ = ["compiled", "bind", "Compiled", "Bound"]
+__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify"]
 
 
 def _scalar_ssqrt(x):
@@ -73,6 +73,24 @@ def _lambdify(args, expr, vectorised: bool):
     funcs.update({n: _placeholder for n in _MAP_NAMES})
     mods = [funcs, "numpy" if vectorised else "math"]
     return sp.lambdify(args, expr, modules=mods, cse=True, docstring_limit=0)
+
+
+def lambdify(args, expr, *, vectorised: bool):
+    """Generate a function from model expressions the way the toolbox does everywhere.
+
+    Scalar functions use :mod:`math`, vectorised ones numpy; the model's helper
+    functions (signed square root, correction maps, ...) are resolved, the maps once
+    the function is bound to a parameter set with :meth:`Bound.bind_function`.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from ifmdh_tf import codegen
+    >>> x = sp.Symbol("x")
+    >>> codegen.lambdify([x], [x**2, sp.exp(x)], vectorised=False)(0.0)
+    [0.0, 1.0]
+    """
+    return _lambdify(args, expr, vectorised)
 
 
 def _rebind(fn, mapping: dict):
@@ -314,6 +332,22 @@ class Bound:
 
     def _v(self, fn):
         return _rebind(fn, self._vector_maps)
+
+    def bind_function(self, fn, *, vectorised: bool):
+        """``fn`` (from :func:`lambdify`) with this parameter set's correction maps resolved.
+
+        Examples
+        --------
+        >>> import ifmdh_tf
+        >>> from ifmdh_tf import codegen, model
+        >>> b = codegen.bind(ifmdh_tf.presets.paper())
+        >>> m = model.specialise((), (True, False))
+        >>> w, P = m.states[1], m.states[6]
+        >>> f = codegen.lambdify([w, P], [model.C_p(w, P)], vectorised=False)
+        >>> b.bind_function(f, vectorised=False)(100.0, 1e7)   # no pump map in the preset
+        [0.0]
+        """
+        return self._v(fn) if vectorised else self._s(fn)
 
     @cached_property
     def rhs(self):

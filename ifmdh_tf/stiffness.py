@@ -145,11 +145,11 @@ class _Symbolic:
             exprs += [q.speed.diff(v) for v in self.z] + [q.speed.diff(T_l), q.speed.diff(f_s)]
             exprs += [q.scale, q.factor, q.ideal_speed]
         # every expression must broadcast: add 0*f_s so constants come back as arrays
-        self._vec = codegen._lambdify(args, [e + 0 * f_s for e in exprs], vectorised=True)
+        self._vec = codegen.lambdify(args, [e + 0 * f_s for e in exprs], vectorised=True)
 
     def vector_terms(self, bound, z, u):
         """Numeric first-order terms at arrays of points (dict of arrays)."""
-        vals = codegen._rebind(self._vec, bound._vector_maps)(z, u, bound.p)
+        vals = bound.bind_function(self._vec, vectorised=True)(z, u, bound.p)
         n = np.broadcast(*u).shape
         vals = [np.broadcast_to(np.asarray(v, float), n) for v in vals]
         out = {"R_T": np.array(vals[0:3]), "R_f": np.array(vals[3:6])}
@@ -918,13 +918,13 @@ class _SensFns:
         self.shapes = [first[k].shape for k in self.names]
         flat = [e for k in self.names for e in first[k]]
         try:
-            self._fn = codegen._lambdify([z, sym.u, sym.theta], flat, vectorised=False)
+            self._fn = codegen.lambdify([z, sym.u, sym.theta], flat, vectorised=False)
         except NotImplementedError as exc:  # pragma: no cover - maps without second derivatives
             raise ParameterError(str(exc)) from None
         self.ntheta = len(th)
 
     def __call__(self, bound, z, u):
-        vals = codegen._rebind(self._fn, bound._scalar_maps)(list(z), list(u), bound.p)
+        vals = bound.bind_function(self._fn, vectorised=False)(list(z), list(u), bound.p)
         out, k = {}, 0
         for name, shp in zip(self.names, self.shapes, strict=True):
             n = shp[0] * shp[1]

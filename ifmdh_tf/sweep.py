@@ -429,14 +429,14 @@ def _jac_vec(signature):
     code = codegen.compiled(*signature)
     args = [m.t, list(m.states), list(m.inputs), list(code.param_syms)]
     J = m.rhs.jacobian(list(m.states))
-    return codegen._lambdify(args, [e + 0 * m.inputs[0] for e in J], vectorised=True)
+    return codegen.lambdify(args, [e + 0 * m.inputs[0] for e in J], vectorised=True)
 
 
 def _poles(params, op, f, T):
     from . import codegen
 
     bound = codegen.bind(params)
-    fn = codegen._rebind(_jac_vec(model.signature(params)), bound._vector_maps)
+    fn = bound.bind_function(_jac_vec(model.signature(params)), vectorised=True)
     n = f.size
     x = np.asarray(op.x, float).reshape(7, n)
     out = np.full((n, _N_POLES), np.nan + 0j)

@@ -42,7 +42,9 @@ import math
 
 from ..params import Params
 
-__all__ = ["NAMES", "get", "paper", "e_motor1", "e_motor2", "provenance", "table"]
+__all__ = [
+    "NAMES", "get", "base", "base_source", "paper", "e_motor1", "e_motor2", "provenance", "table",
+]  # fmt: skip
 
 NAMES = ("paper", "e_motor1", "e_motor2")
 _TWO_PI = 2 * math.pi
@@ -159,6 +161,28 @@ def _nested(entries) -> dict:
         sec, k = key.split(".")
         nested.setdefault(sec, {})[k] = value
     return nested
+
+
+def base(name: str = "paper") -> Params:
+    """The preset ``name`` from its base values only, before calibration (``_OVERRIDES``).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> presets.base("e_motor2").motor.R_r == presets.base("e_motor1").motor.R_r
+    True
+    """
+    _entries(name)  # validates the name
+    return Params.from_dict(_nested(_BASE), name=name)
+
+
+def base_source(key: str) -> str:
+    """Where the base value of ``key`` comes from (``table1``/``table2``/``table3``/``assumed``)."""
+    if key not in _BASE:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"unknown key '{key}'")
+    return _BASE[key][1]
 
 
 def get(name: str) -> Params:
