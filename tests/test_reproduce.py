@@ -1,0 +1,159 @@
+"""``ifmdh reproduce``: the report a newcomer runs first.
+
+One full run of the command (a subprocess, exactly as a user starts it) is shared by the
+checks of its files and numbers; the failure-isolation checks run small in-process
+reports with a section replaced by one that fails.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ifmdh_tf import cli, reproduce
+from ifmdh_tf.errors import OperatingPointError, ParameterError
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "report"  # created by the command
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "ifmdh_tf.cli", "reproduce", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    seconds = time.perf_counter() - t0
+    print(f"ifmdh reproduce took {seconds:.1f} s")
+    return out, proc, seconds
+
+
+def test_command_succeeds_and_says_where(run):
+    out, proc, _ = run
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert str(out / "report.html") in proc.stdout
+    assert str(out / "figures") in proc.stdout
+    assert "ifmdh reproduce" in proc.stderr and "100%" in proc.stderr  # tqdm progress
+
+
+def test_every_section_ran(run):
+    out, _, _ = run
+    rep = json.loads((out / "report.json").read_text())
+    assert [s["key"] for s in rep["sections"]] == list(reproduce.SECTIONS)
+    bad = {s["key"]: s["error"] for s in rep["sections"] if not s["ok"]}
+    assert rep["ok"] and not bad, bad
+
+
+def test_figures_exist_and_are_linked(run):
+    out, _, _ = run
+    page = (out / "report.html").read_text(encoding="utf-8")
+    linked = set(re.findall(r'<img src="figures/([^"]+\.png)"', page))
+    on_disk = {p.name for p in (out / "figures").glob("*.png")}
+    assert linked == on_disk
+    assert len(on_disk) >= 12
+    for name in on_disk:
+        blob = (out / "figures" / name).read_bytes()
+        assert blob.startswith(PNG) and len(blob) > 10_000, name
+    for key in ("cases_case1", "cases_case2", "linear_bode_speed", "identify_pump",
+                "identify_motor", "stiffness_figure9_secant", "stiffness_figure10",
+                "stiffness_figures11_12"):  # fmt: skip
+        assert f"{key}.png" in on_disk, key
+
+
+def test_report_holds_the_tables(run):
+    from ifmdh_tf import presets
+    from ifmdh_tf.stiffness import claims_table
+
+    out, _, _ = run
+    page = html.unescape((out / "report.html").read_text(encoding="utf-8"))
+    for title, _paper, _fn in reproduce.SECTIONS.values():
+        assert title in page
+    for key in presets.provenance("paper"):
+        assert key in page, key
+    claims = claims_table()
+    for cid in claims["id"]:
+        assert f"<td>{cid}</td>" in page, cid
+
+
+def test_report_numbers(run):
+    out, _, _ = run
+    rep = {s["key"]: s for s in json.loads((out / "report.json").read_text())["sections"]}
+    cases = rep["cases"]["numbers"]
+    assert cases["trends_hold"] is True
+    assert abs(cases["case1"]["n_e_low_rpm"] - 280.0) < 0.5
+    assert abs(cases["case1"]["n_e_high_rpm"] - 1000.0) < 0.5
+    assert cases["case2"]["n_T_drop_rpm"] > 0
+    assert rep["diagram"]["numbers"]["step_gap_rpm"] < 0.01
+    lin = rep["linear"]["numbers"]
+    assert abs(lin["K_s_dynamic_dc_Nm_per_rpm"] - lin["K_s_local_Nm_per_rpm"]) < 1e-6
+    assert all(re_ < 0 for re_, _im in lin["poles"])
+    assert rep["identify"]["numbers"]["worst_z"] < 4.0
+    st = rep["stiffness"]["numbers"]
+    assert st["claims_held"] == sum(c["holds"] for c in st["claims"].values())
+    assert st["claims_total"] == len(st["claims"])
+
+
+# ---------------------------------------------------------------------------------------------
+# failure isolation (in-process, cheap sections only)
+# ---------------------------------------------------------------------------------------------
+def _broken_physics(ctx):
+    raise OperatingPointError("no steady state at f_s = 1 Hz, T_l = 900 N·m: beyond breakdown")
+
+
+def _broken_code(ctx):
+    raise RuntimeError("a bug in a section")
+
+
+def test_failed_section_is_reported_and_others_survive(tmp_path, monkeypatch):
+    monkeypatch.setitem(reproduce.SECTIONS, "broken", ("A broken section", "-", _broken_physics))
+    monkeypatch.setitem(reproduce.SECTIONS, "buggy", ("A buggy section", "-", _broken_code))
+    rep = reproduce.reproduce(tmp_path, sections=["parameters", "broken", "linear", "buggy"],
+                              progress=False)  # fmt: skip
+    status = {s.key: s.ok for s in rep.sections}
+    assert status == {"parameters": True, "broken": False, "linear": True, "buggy": False}
+    assert not rep.ok
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert page.count("This section failed") == 2
+    assert "OperatingPointError: no steady state at f_s = 1 Hz" in html.unescape(page)
+    assert "RuntimeError" in page and "Traceback" in page  # a bug shows its traceback
+    assert (tmp_path / "figures" / "linear_bode_speed.png").is_file()
+    data = json.loads((tmp_path / "report.json").read_text())
+    assert [s["ok"] for s in data["sections"]] == [True, False, True, False]
+
+
+def test_cli_exit_status(tmp_path, monkeypatch, capsys):
+    sections = {k: reproduce.SECTIONS[k] for k in ("parameters",)}
+    monkeypatch.setattr(reproduce, "SECTIONS", sections)
+    assert cli.main(["reproduce", "--out", str(tmp_path / "ok")]) == 0
+    sections["broken"] = ("A broken section", "-", _broken_physics)
+    assert cli.main(["reproduce", "--out", str(tmp_path / "bad")]) == 1
+    err = capsys.readouterr().err
+    assert "section 'broken' failed: OperatingPointError" in err
+
+
+def test_bad_output_path_is_a_user_error(tmp_path, capsys):
+    target = tmp_path / "a_file"
+    target.write_text("not a directory")
+    assert cli.main(["reproduce", "--out", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is not a directory" in err[0]
+
+
+def test_unknown_section(tmp_path):
+    with pytest.raises(ParameterError, match="unknown report section 'nope'"):
+        reproduce.reproduce(tmp_path, sections=["nope"], progress=False)
+
+
+def test_report_object(tmp_path):
+    rep = reproduce.reproduce(tmp_path, sections=["parameters"], progress=False)
+    assert "1 sections" in repr(rep) and "all sections ok" in repr(rep)
+    df = rep.to_dataframe()
+    assert list(df["key"]) == ["parameters"] and bool(df["ok"].all())
+    fig = rep.plot()
+    assert fig.axes
+    assert rep.to_dict()["sections"][0]["numbers"]["sources"]["table2"] > 0
