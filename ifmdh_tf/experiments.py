@@ -77,6 +77,13 @@ class Case:
         Case 2: the constant supply frequency [Hz].
     T_l_Nm : tuple of float
         Load torque of the low and high plateaus [N·m] (equal for Case 1).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import experiments
+    >>> c = experiments.CASES[1]
+    >>> c.operation, c.n_e_rpm, c.T_l_Nm
+    ('Varying speed operation', (280.0, 1000.0), (170.0, 170.0))
     """
 
     number: int
@@ -250,6 +257,16 @@ class CaseResult:
         The steady state at the instantaneous inputs of every sample (same columns).
     trends : dict
         Scalar trend measures (see :func:`run_case`).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import experiments
+    >>> res = experiments.run_case(2, sample_rate=10.0)
+    >>> d = res.to_dict()
+    >>> d["case"], d["operation"], sorted(d["trends"])[:2]
+    (2, 'Varying load operation', ['n_T_drop_rpm', 'n_T_heavy_rpm'])
+    >>> len(res.record) == len(res.quasi_static) == 241
+    True
     """
 
     def __init__(self, case, params, record, quasi_static, trends):

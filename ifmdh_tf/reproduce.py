@@ -77,6 +77,13 @@ class Section:
     detail : str or None
         Traceback when the failure was not an ``IfmdhError`` (a bug).
     seconds : float
+
+    Examples
+    --------
+    >>> from ifmdh_tf.reproduce import Section
+    >>> s = Section("demo", "A demo section", "Table 2")
+    >>> s.to_dict()["ok"], s.to_dict()["figures"]
+    (True, [])
     """
 
     key: str
@@ -419,6 +426,15 @@ class ReproduceReport:
     sections : list of Section
     seconds : float
         Wall time of the run.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from ifmdh_tf.reproduce import reproduce
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     rep = reproduce(d, sections=["parameters"], progress=False)
+    >>> rep.ok, [s.key for s in rep.failed], rep.to_dataframe()["key"].tolist()
+    (True, [], ['parameters'])
     """
 
     def __init__(self, out_dir: Path, sections: list[Section], seconds: float):
@@ -591,6 +607,17 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
     ------
     ParameterError
         For an unknown section key or an output path that is not a directory.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> from ifmdh_tf.reproduce import reproduce
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     rep = reproduce(d, sections=["parameters"], progress=False)
+    ...     data = json.loads((Path(d) / "report.json").read_text())
+    >>> data["ok"], [s["key"] for s in data["sections"]]
+    (True, ['parameters'])
     """
     from tqdm.auto import tqdm
 
@@ -624,7 +651,27 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
 
 
 def cli_reproduce(args) -> int:
-    """``ifmdh reproduce [--out DIR]``: exit 0 when every section ran, 1 otherwise."""
+    """``ifmdh reproduce [--out DIR]``: exit 0 when every section ran, 1 otherwise.
+
+    Runs every section of :data:`SECTIONS` into ``args.out``, prints where the figures
+    and ``report.html`` are (stdout) and one line per failed section (stderr).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``out``: the output directory (``reproduce_out`` by default).
+
+    Returns
+    -------
+    int
+        0 when every section ran, 1 when some failed (the page says which and why).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.cli import build_parser
+    >>> build_parser().parse_args(["reproduce"]).out        # the default output directory
+    'reproduce_out'
+    """
     report = reproduce(args.out, progress=True)
     for s in report.failed:
         print(f"ifmdh reproduce: section '{s.key}' failed: {s.error}", file=sys.stderr)
