@@ -88,8 +88,11 @@ def table1_markdown() -> str:
          "C_wm = +3.121e-6/(2π)"),
         ("C_pm", "hydraulic_motor.C_pm", "8.214 × 10⁻¹³", "flow lost", "C_pm = +8.214e-13"),
     ]  # fmt: skip
-    lines = ["| coefficient | Table 1 (signed, per rev) | meaning in Table 1 "
-             "| loss form (MODEL.md §4) | preset value [SI] |", "|---|---|---|---|---|"]
+    lines = [
+        "| coefficient | Table 1 (signed, per rev) | meaning in Table 1 "
+        "| loss form (MODEL.md §4) | preset value [SI] |",
+        "|---|---|---|---|---|",
+    ]
     for sym, key, printed, meaning, loss in rows:
         v = float(p[key]["value"])
         lines.append(f"| `{sym}` | {printed} | {meaning} | {loss} | {_cell(v)} {p[key]['unit']} |")
