@@ -187,11 +187,11 @@ def _section_cases(ctx: _Context) -> None:
         ("Case 1", "pressure shows steps at the start and end of the ramp",
          f"p excess {t1['p_excess_up_MPa']:+.3f} / {t1['p_excess_down_MPa']:+.3f} MPa",
          t1["p_excess_up_MPa"] > 0 > t1["p_excess_down_MPa"]),
-        ("Case 2", "loading 50 → 170 N·m, speeds and flows decrease slightly",
-         f"n_T −{t2['n_T_drop_rpm']:.1f} rpm (of {t2['n_T_light_rpm']:.0f}), "
-         f"q_m −{t2['q_m_drop_Lmin']:.2f} L/min",
-         t2["n_T_drop_rpm"] > 0 and t2["q_m_drop_Lmin"] > 0
-         and t2["n_T_drop_rpm"] < 0.2 * t2["n_T_light_rpm"]),
+        ("Case 2", "loading 50 → 170 N·m, speeds and flows decrease (\"slightly\")",
+         f"n_T −{t2['n_T_drop_rpm']:.1f} rpm "
+         f"({100 * t2['n_T_drop_rpm'] / t2['n_T_light_rpm']:.0f} % of "
+         f"{t2['n_T_light_rpm']:.0f}), q_m −{t2['q_m_drop_Lmin']:.2f} L/min",
+         t2["n_T_drop_rpm"] > 0 and t2["q_m_drop_Lmin"] > 0),
         ("Case 2", "the drop is due to motor slip and hydraulic leakage",
          f"e-motor slip {t2['n_e_drop_rpm']:.1f} rpm, the rest leakage",
          0 < t2["n_e_drop_rpm"] < t2["n_T_drop_rpm"]),
@@ -205,7 +205,8 @@ def _section_cases(ctx: _Context) -> None:
         "the paper describes.  The paper gives the end points of the experiments, not their "
         "timing; the schedule is the toolbox's choice (ifmdh_tf.experiments).  Case 1's plateau "
         "frequencies are computed so that the steady e-motor speed is 280 and 1000 rpm under "
-        "170 N·m."
+        "170 N·m.  'holds' checks the direction of each trend; the paper gives no magnitudes "
+        "(its 'slightly' is not a number), so the size of the Case 2 drop is shown, not judged."
     )
     ctx.number("case1", t1)
     ctx.number("case2", t2)
