@@ -188,6 +188,44 @@ def toplevel_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
+#: the public modules of the API reference, by group (a module not installed is left out)
+API_GROUPS = (
+    ("Parameters, presets, errors", ("params", "presets", "errors", "effects", "correction")),
+    ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
+                                        "hydraulic_motor", "load", "codegen", "blocks",
+                                        "diagram", "plant")),
+    ("Analysis", ("steady", "simulation", "jit", "linearization", "experiments", "stiffness",
+                  "calibrate", "sweep", "identify", "fit", "synthetic", "diagnose")),
+    ("Data, plots, command line, report", ("data", "plotting", "cli", "reproduce")),
+)  # fmt: skip
+
+
+def api_pages(stub_dir: Path) -> str:
+    """One automodule page per public module (``docs/generated/``) and the index tables.
+
+    The stubs are written here rather than by autosummary because autosummary resolves
+    ``ifmdh_tf.plant`` to the top-level *function* ``plant`` that shadows the module.
+    """
+    import importlib
+    import importlib.util
+
+    out = []
+    for title, mods in API_GROUPS:
+        names = [f"ifmdh_tf.{m}" for m in mods if importlib.util.find_spec(f"ifmdh_tf.{m}")]
+        out += [f"## {title}", "", "| module | |", "|---|---|"]
+        for name in names:
+            mod = importlib.import_module(name)
+            first = (mod.__doc__ or "").strip().splitlines()
+            summary = _cell(_rst_to_md(first[0])) if first else ""
+            out.append(f"| {{doc}}`{name} <generated/{name}>` | {summary} |")
+            title_line = name.replace("_", "\\_")
+            _write(stub_dir / f"{name}.rst",
+                   f"{title_line}\n{'=' * len(title_line)}\n\n.. automodule:: {name}\n")
+        out += ["", "```{toctree}", ":hidden:", ""] + [f"generated/{n}" for n in names]
+        out += ["```", ""]
+    return "\n".join(out)
+
+
 def generate_all(outdir: Path) -> None:
     outdir = Path(outdir)
     _write(outdir / "provenance_paper.md", provenance_markdown("paper"))
@@ -199,6 +237,7 @@ def generate_all(outdir: Path) -> None:
     _write(outdir / "effects.md", effects_markdown())
     _write(outdir / "cli_help.txt", cli_help_text())
     _write(outdir / "toplevel.md", toplevel_markdown())
+    _write(outdir / "api_modules.md", api_pages(outdir.parent / "generated"))
 
 
 if __name__ == "__main__":  # pragma: no cover

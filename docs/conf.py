@@ -44,7 +44,6 @@ extensions = [
     "myst_nb",  # Markdown (MyST) pages and notebooks; includes myst_parser
     "numpydoc",
     "sphinx.ext.autodoc",
-    "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
 ]
@@ -54,14 +53,12 @@ root_doc = "index"
 exclude_patterns = [
     "_build",
     "_generated",
-    "_templates",
     "Thumbs.db",
     ".DS_Store",
     "notebooks/.ipynb_checkpoints",
     "notebooks/_build.py",
     "**/.ipynb_checkpoints",
 ]
-templates_path = ["_templates"]
 
 # -- MyST / myst-nb ---------------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
@@ -73,9 +70,7 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
 
-# -- autodoc / autosummary / numpydoc -----------------------------------------------------------
-autosummary_generate = True
-autosummary_imported_members = False
+# -- autodoc / numpydoc (one automodule page per public module, written by _gen.py) ------------
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"  # numpydoc documents the types
