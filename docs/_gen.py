@@ -219,8 +219,10 @@ def api_pages(stub_dir: Path) -> str:
             summary = _cell(_rst_to_md(first[0])) if first else ""
             out.append(f"| {{doc}}`{name} <generated/{name}>` | {summary} |")
             title_line = name.replace("_", "\\_")
-            _write(stub_dir / f"{name}.rst",
-                   f"{title_line}\n{'=' * len(title_line)}\n\n.. automodule:: {name}\n")
+            _write(
+                stub_dir / f"{name}.rst",
+                f"{title_line}\n{'=' * len(title_line)}\n\n.. automodule:: {name}\n",
+            )
         out += ["", "```{toctree}", ":hidden:", ""] + [f"generated/{n}" for n in names]
         out += ["```", ""]
     return "\n".join(out)
