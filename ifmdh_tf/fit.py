@@ -295,8 +295,8 @@ class Sensitivities:
         return self.y[i] * fac, self.dy[i] * fac
 
 
-def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 1e-7,
-                  atol=None) -> Sensitivities:  # fmt: skip
+def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
+                  rtol: float = 1e-6, atol=None) -> Sensitivities:  # fmt: skip
     """Outputs of a simulated record and their forward sensitivities to ``keys``.
 
     Parameters
@@ -309,17 +309,26 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
         ``time_s``, ``f_s_Hz``, ``T_l_Nm``.
     keys : sequence of str
         Dotted parameter keys.
+    variants : sequence of (key, dict)
+        Extra columns along the same trajectory: the sensitivity to the main parameter
+        ``key`` of an effect that is at its neutral value, with that effect's other
+        parameters set as in the dict (e.g. ``("effects.rotor_heating.gain",
+        {"effects.rotor_heating.tau": 3.0})``).  At the neutral value the trajectory does
+        not depend on them, so one integration serves a whole grid of shape values (the
+        score test of :mod:`ifmdh_tf.diagnose`).
     x0 : array_like, optional
         Initial state; default the steady state of the first sample (whose sensitivity
         ``−f_x⁻¹ f_θ`` is then the initial sensitivity).
     rtol : float
-        Relative tolerance of the augmented integration.
+        Relative tolerance of the augmented integration (the sensitivities are part of the
+        error control; 1e-6 gives them to about 1e-4 relative).
     atol : array_like, optional
         Absolute tolerance per state (also used for the sensitivity of that state).
 
     Returns
     -------
     Sensitivities
+        Columns: ``keys`` then ``variants``.
 
     Examples
     --------
@@ -354,17 +363,48 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
     tr = t - t[0]
     sig = simulation.InputSignal(tr, f, T)
     bound = codegen.bind(params)
+    flat = params.to_dict()
     ode_keys = tuple(k for k in keys if k != DELAY_KEY)
     code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
         bound.code.effects, bound.code.maps, ode_keys
     )
-    flat = params.to_dict()
     p = list(bound.p)
     pe = p + [float(flat[k]) if k in flat else 0.0 for k in extra]
     fth = bound._s(fth_g)
     hth, hx, hu, ht = (bound._v(g) for g in (hth_g, hx_g, hu_g, ht_g))
     F, J = bound.rhs, bound.jac_x
+
+    # variant columns: (scalar ∂f/∂θ, vectorised ∂h/∂θ, parameter vector)
+    var_cols = []
+    for item in variants:
+        try:
+            vkey, over = item
+            over = dict(over)
+        except (TypeError, ValueError):
+            raise ParameterError(f"a variant must be (key, {{key: value}}), got {item!r}") from None
+        spec, ep = _effect_of(vkey)
+        if spec is None or ep.name != spec.main:
+            raise ParameterError(f"variant '{vkey}' must be the main parameter of an effect")
+        eff = params.effect(spec.name)
+        if eff is None or eff[spec.main] != ep.neutral:
+            raise ParameterError(
+                f"variant '{vkey}' needs effect '{spec.name}' active at its neutral value"
+            )
+        if vkey == DELAY_KEY:
+            raise ParameterError("sensor_delay has no shape parameter to vary")
+        _, vextra, vfth, vhth, *_ = _generated(bound.code.effects, bound.code.maps, (vkey,))
+        pv = list(p) + [0.0] * len(vextra)
+        for ok, val in over.items():
+            s2, _ = _effect_of(ok)
+            if s2 is None or s2.name != spec.name or ok not in code.param_keys:
+                raise ParameterError(
+                    f"variant override '{ok}' must be a parameter of effect '{spec.name}'"
+                )
+            pv[code.param_keys.index(ok)] = float(val)
+        var_cols.append((bound._s(vfth), bound._v(vhth), pv))
     k = len(ode_keys)
+    kv = len(var_cols)
+    kt = k + kv
 
     steady_start = x0 is None
     if steady_start:
@@ -374,12 +414,20 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
         if x0.shape != (7,) or not np.all(np.isfinite(x0)):
             raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
     u0 = sig(0.0)
-    if steady_start and k:
+
+    def ftheta(tt, x, u):
+        cols = np.empty((7, kt))
+        if k:
+            cols[:, :k] = np.array(fth(tt, x, u, pe)).reshape(7, k)
+        for j, (vf, _vh, pv) in enumerate(var_cols):
+            cols[:, k + j] = np.array(vf(tt, x, u, pv)).reshape(7)
+        return cols
+
+    if steady_start and kt:
         fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
-        f0 = np.array(fth(0.0, x0.tolist(), u0, pe), float).reshape(7, k)
-        S0 = -np.linalg.solve(fx0, f0)
+        S0 = -np.linalg.solve(fx0, ftheta(0.0, x0.tolist(), u0))
     else:
-        S0 = np.zeros((7, k))
+        S0 = np.zeros((7, kt))
 
     eff = params.effect("sensor_delay")
     delay = eff["delay"] if eff is not None else 0.0
@@ -388,38 +436,42 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
     if atol is None:
         atol = rtol * scale
     atol = np.broadcast_to(np.asarray(atol, float), (7,))
-    n_aug = 7 * (k + 1)
-    eye_k = np.eye(k)
+    n_aug = 7 * (kt + 1)
+    eye_k = np.eye(kt)
 
     def func(z, tt):
         x = z[:7].tolist()
         u = sig(tt)
         fx = np.array(J(tt, x, u, p))
-        ft = np.array(fth(tt, x, u, pe)).reshape(7, k)
-        dS = fx @ z[7:].reshape(7, k) + ft
         out = np.empty(n_aug)
         out[:7] = F(tt, x, u, p)
-        out[7:] = dS.ravel()
+        out[7:] = (fx @ z[7:].reshape(7, kt) + ftheta(tt, x, u)).ravel()
         return out
 
     def dfun(z, tt):
+        # block-diagonal iteration matrix (the ∂(f_x S)/∂x coupling only affects how fast
+        # the corrector converges, not what it converges to)
         fx = np.array(J(tt, z[:7].tolist(), sig(tt), p))
         M = np.zeros((n_aug, n_aug))
         M[:7, :7] = fx
-        if k:
+        if kt:
             M[7:, 7:] = np.kron(fx, eye_k)
         return M
 
     z0 = np.concatenate([x0, S0.ravel()])
-    at = np.concatenate([atol, np.repeat(atol, k)])
+    at = np.concatenate([atol, np.repeat(atol, kt)])
     kw = {}
     if sig.kinks.size and sig.kinks.size < 20000:
         kw["tcrit"] = sig.kinks
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with np.errstate(all="ignore"):
-            Z, info = odeint(func, z0, t_eval, Dfun=dfun, rtol=rtol, atol=at,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+            try:
+                Z, info = odeint(func, z0, t_eval, Dfun=dfun, rtol=rtol, atol=at,
+                                 full_output=True, mxstep=200000, **kw)  # fmt: skip
+            except (OverflowError, ZeroDivisionError, ValueError) as exc:
+                simulation._fail(f"sensitivity integration: the model is not finite ({exc})",
+                                 float("nan"), x0)  # fmt: skip
     if info["message"] != "Integration successful." or not np.all(np.isfinite(Z)):
         reached = np.asarray(info["tcur"], float)
         t_last = float(np.max(reached)) if reached.size else 0.0
@@ -428,14 +480,16 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
                          Z[last, :7])  # fmt: skip
     m = t_eval.size
     X = Z[:, :7].T.copy()
-    S = Z[:, 7:].reshape(m, 7, k).transpose(1, 0, 2)  # (7, m, k)
+    S = Z[:, 7:].reshape(m, 7, kt).transpose(1, 0, 2)  # (7, m, kt)
     U = sig.vector(t_eval)
     tl, xl, ul = t_eval, list(X), list(U)
     Y = bound.outputs(tl, X, U)
     Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
     dY = np.einsum("oim,imk->omk", Hx, S)
     if k:
-        dY += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+        dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+    for j, (_vf, vh, pv) in enumerate(var_cols):
+        dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
     stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
              "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
 
@@ -455,9 +509,13 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, x0=None, rtol: float = 
             cols.append(col)
         else:
             cols.append(dY[:, idx_del, ode_keys.index(key)])
+    for j in range(kv):
+        cols.append(dY[:, idx_del, k + j])
     dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
+    labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
+                                              dict(ov).items()) for vk, ov in variants)  # fmt: skip
     return Sensitivities(
-        t=t, keys=keys, y=Y[:, idx_del], dy=dy, x=X[:, idx_now], dx=S[:, idx_now, :],
+        t=t, keys=labels, y=Y[:, idx_del], dy=dy, x=X[:, idx_now], dx=S[:, idx_now, :],
         stats=stats,
     )
 
@@ -498,6 +556,25 @@ class FitResult:
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
+        self._sims: dict = {}
+
+    def _sim(self, which):
+        if which not in self._sims:
+            from .simulation import simulate
+
+            p = self.params if which == "fitted" else self.params_initial
+            self._sims[which] = simulate(p, self.data, **self._sim_opts)
+        return self._sims[which]
+
+    @property
+    def simulated(self) -> pd.DataFrame:
+        """The record simulated with the fitted parameters."""
+        return self._sim("fitted")
+
+    @property
+    def initial_simulated(self) -> pd.DataFrame:
+        """The record simulated with the starting parameters."""
+        return self._sim("initial")
 
     def conf_interval(self, level: float = 0.95) -> dict:
         """Wald confidence intervals ``key -> (low, high)`` at ``level``."""
@@ -592,8 +669,9 @@ def _simulate_channels(params, df, channels, rtol, x0):
 
 def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         bounds: dict | None = None, channels=None, noise: dict | None = None,
-        jac: str = "sensitivity", rtol: float | None = None, diff_step: float | None = None,
-        max_nfev: int = 40, x0=None, warn: bool = True) -> FitResult:  # fmt: skip
+        jac: str = "sensitivity", rtol: float | None = None, jac_rtol: float | None = None,
+        diff_step: float | None = None, max_nfev: int = 40, x0=None, xtol: float = 1e-6,
+        ftol: float = 1e-8, warn: bool = True) -> FitResult:  # fmt: skip
     """Fit model parameters to a time-series record by simulation (output error).
 
     Parameters
@@ -618,7 +696,11 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     jac : {"sensitivity", "fd"}
         Forward sensitivities of the symbolic model (default) or forward differences.
     rtol : float, optional
-        Solver tolerance (default 1e-7 for sensitivities, 1e-9 for finite differences).
+        Solver tolerance of the simulations that give the residual (default 1e-7; 1e-9 with
+        finite differences, whose step must stay far above the integration error).
+    jac_rtol : float, optional
+        Tolerance of the sensitivity integration (default 1e-6: sensitivities to ~1e-4
+        relative, ample for the Gauss-Newton step and the covariance).
     diff_step : float, optional
         Finite-difference step relative to each parameter's scale (default 1e-3; must be at
         least 1e4·rtol so the step is resolved by the solver).
@@ -626,6 +708,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         Maximum number of residual evaluations.
     x0 : array_like, optional
         Initial state; default the steady state of the first sample for every trial θ.
+    xtol, ftol : float
+        Termination tolerances of :func:`scipy.optimize.least_squares` on the relative step
+        (in units of each parameter's scale) and on the relative change of the cost.
     warn : bool
         Issue :class:`~ifmdh_tf.errors.IfmdhWarning` for identifiability problems.
 
@@ -671,6 +756,8 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         raise ParameterError(f"jac must be 'sensitivity' or 'fd', got {jac!r}")
     if rtol is None:
         rtol = 1e-7 if jac == "sensitivity" else 1e-9
+    if jac_rtol is None:
+        jac_rtol = max(rtol, 1e-6)
     if diff_step is None:
         diff_step = 1e-3
     if jac == "fd" and diff_step < 1e4 * rtol:
@@ -731,8 +818,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         return _with_values(base, dict(zip(keys, (float(v) for v in theta), strict=True)))
 
     # noise weights
-    y_init = _simulate_channels(base, df, channels, rtol, x0)
+    y_init = None
     if noise is None:
+        y_init = _simulate_channels(base, df, channels, rtol, x0)
         sigma = np.array([noise_level(y_meas[i] - y_init[i]) for i in range(len(channels))])
     else:
         missing = [c for c in channels if c not in noise]
@@ -754,7 +842,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         return cache[key]
 
     def jacobian(z):
-        s = sensitivities(params_at(z * scales), df, keys, x0=x0, rtol=rtol)
+        s = sensitivities(params_at(z * scales), df, keys, x0=x0, rtol=jac_rtol)
         cols = [s.channel(c)[1] for c in channels]  # (n, k) each
         Jm = -np.concatenate([c * w[i, 0] for i, c in enumerate(cols)], axis=0)
         return Jm * scales[None, :]
@@ -766,7 +854,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     margin = np.minimum(1e-2, 0.25 * (zh - zl))
     z0 = np.clip(z0, zl + margin, zh - margin)
     opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, max_nfev=max_nfev,
-                ftol=1e-8, xtol=1e-8, gtol=1e-8)  # fmt: skip
+                ftol=ftol, xtol=xtol, gtol=1e-10)  # fmt: skip
     with np.errstate(all="ignore"):
         if jac == "sensitivity":
             sol = least_squares(residual, z0, jac=jacobian, **opts)
@@ -800,10 +888,8 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         for msg in notes:
             warnings.warn(msg, IfmdhWarning, stacklevel=2)
     y_fit = y_meas - r.reshape(len(channels), n_s) / w
-    from . import simulation
-
-    sim_df = simulation.simulate(fitted, df, rtol=rtol, x0=x0)
-    init_df = simulation.simulate(base, df, rtol=rtol, x0=x0)
+    if y_init is None:
+        y_init = _simulate_channels(base, df, channels, rtol, x0)
     at_bound = {kk: bool(np.isclose(z[i], zl[i]) or np.isclose(z[i], zh[i]))
                 for i, kk in enumerate(keys)}  # fmt: skip
     return FitResult(
@@ -819,15 +905,16 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         bic=chi2 + k * math.log(N),
         n=N,
         nfev=int(sol.nfev),
+        njev=int(sol.njev or 0),
         success=bool(sol.success),
         message=str(sol.message),
         noise={c: float(sigma[i]) for i, c in enumerate(channels)},
         nrmse_before={c: nrmse(y_meas[i], y_init[i]) for i, c in enumerate(channels)},
         nrmse_after={c: nrmse(y_meas[i], y_fit[i]) for i, c in enumerate(channels)},
         params=fitted,
-        simulated=sim_df,
-        initial_simulated=init_df,
+        params_initial=base,
         data=df,
+        _sim_opts={"rtol": rtol, "x0": x0},
         channels=channels,
         at_bound=at_bound,
         warnings=notes,

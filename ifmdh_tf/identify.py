@@ -463,7 +463,7 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
 
 
 def cli_identify(args) -> int:
-    """``ifmdh identify BENCH.csv --component pump|motor [--params P] [--json] [--save-params F]``."""
+    """``ifmdh identify BENCH.csv --component pump|motor [--json] [--save-params F]``."""
     from .params import load_params
 
     params = load_params(args.params)
