@@ -17,6 +17,7 @@ others still run, and the command exits non-zero at the end):
 ``linear``         Bode plots of the main paths, the modes, the dynamic stiffness
 ``identify``       Section 4 identification on synthetic bench data: Figures 3-4, Table 1
 ``stiffness``      Figures 9-12 (Section 6.3) and the claims table of Sections 6, 8
+``diagnose``       one discrepancy demo: a record with a hidden effect, found and added
 =================  ================================================================
 
 Examples
@@ -399,6 +400,50 @@ def _section_identify(ctx: _Context) -> None:
         raise _CheckFailed(f"identified coefficients are {worst:.2f} standard errors off the truth")
 
 
+def _section_diagnose(ctx: _Context) -> None:
+    from . import presets, synthetic
+    from .diagnose import diagnose
+
+    nominal = presets.paper()
+    effect, k = "turbulent_leakage", 2e-9
+    truth = synthetic.hidden(effect, k=k)
+    record = synthetic.record(truth, synthetic.protocol(11, duration=8.0, rate=200.0), seed=5)
+    rep = diagnose(record, nominal)
+    ctx.figure(rep.plot(), "record", "a synthetic record with a hidden effect: measured, the "
+               "nominal model and the model with the effect the workflow named (shaded: "
+               "regions where the nominal residual leaves the noise band)")  # fmt: skip
+    ctx.table(pd.DataFrame([{"effect": r["effect"], "score (ΔBIC)": r["score"],
+                             "refitted": bool(r.get("refitted", False)),
+                             "parameters": ", ".join(f"{n}={v:.4g}"
+                                                     for n, v in r["parameters"].items())}
+                            for r in rep.ranking[:6]]),
+              "ranking of the catalogue (best first)")  # fmt: skip
+    ctx.table(pd.DataFrame({"channel": list(rep.nrmse_before),
+                            "nrmse before": list(rep.nrmse_before.values()),
+                            "nrmse after": [rep.nrmse_after[c] for c in rep.nrmse_before],
+                            "noise floor": [rep.noise_floor[c] for c in rep.nrmse_before]}),
+              "the gap before and after adding the named effect")  # fmt: skip
+    found = rep.parameters.get("k") if rep.effect == effect else None
+    ctx.table(pd.DataFrame([
+        {"": "hidden effect (truth)", "effect": effect, "k [m³/(s·√Pa)]": k},
+        {"": "named by the workflow", "effect": rep.effect or "none",
+         "k [m³/(s·√Pa)]": float("nan") if found is None else found},
+    ]), f"significant: {rep.significant}, explained: {rep.explained}")  # fmt: skip
+    ctx.note(
+        "The truth is the 'paper' preset with turbulent leakage (MODEL.md §7) added; the record "
+        "is a randomised bench protocol (ifmdh_tf.synthetic.protocol, 8 s at 200 Hz) with the "
+        "noise of Table-3-like sensors.  The workflow (ifmdh_tf.diagnose) sees only the record "
+        "and the nominal parameter set: it estimates the noise, tests the residual, ranks every "
+        "catalogue effect by a score test, refits the best by output-error fitting and adds the "
+        "winner by BIC."
+    )
+    ctx.number("report", rep.to_dict())
+    ctx.number("hidden", {"effect": effect, "k": k})
+    if rep.effect != effect or not rep.explained:
+        raise _CheckFailed(f"the workflow named {rep.effect!r} (explained: {rep.explained}) for "
+                           f"a hidden {effect}")  # fmt: skip
+
+
 class _CheckFailed(IfmdhError):
     """A reproduction check did not hold (reported in the section)."""
 
@@ -416,6 +461,9 @@ SECTIONS: dict[str, tuple[str, str, Callable]] = {
                  "Section 4, Eqs. (6)-(7), Figures 3-4, Table 1", _section_identify),
     "stiffness": ("Speed stiffness: Figures 9-12 and the claims table",
                   "Section 6, Eqs. (20)-(22), Figures 9-12, Section 8", _section_stiffness),
+    "diagnose": ("The discrepancy workflow: a record with a hidden effect",
+                 "beyond the paper (MODEL.md §7-8); cf. Section 7 on health supervision",
+                 _section_diagnose),
 }  # fmt: skip
 
 

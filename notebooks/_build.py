@@ -1112,12 +1112,202 @@ NB05 = [
 ]
 
 
+# ---------------------------------------------------------------------------------------------
+# 06 - discrepancy workflow
+# ---------------------------------------------------------------------------------------------
+NB06 = [
+    md("""
+    # 06 · The discrepancy workflow: a record with a hidden effect
+
+    When a measured record and the model disagree, `ifmdh_tf.diagnose` finds
+    where, decides whether the difference is more than noise, ranks every
+    effect of the catalogue (MODEL.md §7) by how well it would explain the
+    residual, fits the best ones, adds the winner to the model and shows the
+    gap shrink.  This notebook runs it on a synthetic bench record whose truth
+    has one effect the nominal model lacks — so we can check the answer:
+
+    1. the record and the nominal residuals, with the regions where they
+       leave the noise band;
+    2. the significance statistics per channel;
+    3. the ranking of the catalogue;
+    4. the effect added, its fitted size against the truth, and the nrmse
+       before and after against the noise floor;
+    5. a clean record (no hidden effect) as a control, and the command line.
+    """),
+    code("""
+    %matplotlib inline
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf import data, plotting, synthetic
+    from ifmdh_tf.diagnose import diagnose
+
+    nominal = ifmdh_tf.presets.paper()
+    """),
+    md("""
+    ## The record
+
+    The truth is the `paper` preset with **turbulent leakage** through a worn
+    gap, −k·sign(P)·√|P| in the line's flow balance, with k = 2·10⁻⁹
+    m³/(s·√Pa) (≈ 0.5 L/min at 20 MPa).  The input programme is a randomised
+    bench protocol (`synthetic.protocol`: a speed ramp, load steps and ramps,
+    a low-pressure section), 8 s at 200 Hz, and the channels carry the noise
+    of the paper's Table 3 sensors.  The workflow sees only the record.
+    """),
+    code("""
+    hidden = {"effect": "turbulent_leakage", "k": 2e-9}
+    truth = synthetic.hidden(hidden["effect"], k=hidden["k"])
+    inputs = synthetic.protocol(11, duration=8.0, rate=200.0)
+    record = synthetic.record(truth, inputs, seed=5)
+    record.head()
+    """),
+    code("""
+    report = diagnose(record, nominal)
+    report
+    """),
+    md("""
+    ## 1. Nominal residuals and regions
+
+    The residual of the nominal model, y − ŷ, per channel.  The shaded
+    regions are where its low-pass part leaves the ±4σ band of the noise
+    (σ estimated from the data themselves, from second differences).  The
+    leakage takes flow from the line before it reaches the hydraulic motor,
+    so the motor runs slower than the nominal model says — by more, the
+    higher the pressure — while the pressure itself, set by the load, hardly
+    changes.
+    """),
+    code("""
+    channels = list(report.channels)
+    residual = {"nominal model": report.data[["time_s"]].copy(),
+                f"with {report.effect}": report.data[["time_s"]].copy()}
+    for c in channels:
+        residual["nominal model"][c] = report.data[c] - report.nominal[c]
+        residual[f"with {report.effect}"][c] = report.data[c] - report.augmented[c]
+    fig = plotting.plot_records(residual, channels, regions=report.regions)
+    fig.suptitle("residual y − ŷ (shaded: regions beyond the noise band)", fontsize="medium")
+    fig
+    """),
+    code("""
+    regions = pd.DataFrame(report.regions)
+    assert "n_m_rpm" in set(regions["channel"])
+    regions
+    """),
+    md("""
+    ## 2. Is the disagreement more than noise?
+
+    Per channel: the noise σ estimated from the data, the nrmse that pure
+    noise of that σ would give (the noise floor), and the two generic
+    statistics — the noise-floor ratio as a z-score and the ΔBIC of the best
+    smooth correction — before and after adding the effect.
+    """),
+    code("""
+    stats = report.to_dataframe()
+    assert report.significant
+    stats.round(4)
+    """),
+    md("""
+    ## 3. Ranking the catalogue
+
+    Every effect of the catalogue is scored cheaply by a score (Lagrange
+    multiplier) test on the output sensitivities at the nominal model, and
+    the top candidates are refitted by output-error trajectory fitting and
+    scored by ΔBIC against the nominal model (`refitted`).  Candidates whose
+    sensitivities are nearly collinear are flagged and refitted together, so
+    the data — not the order — decide between them.
+    """),
+    code("""
+    ranking = pd.DataFrame(report.ranking)
+    assert ranking.loc[0, "effect"] == hidden["effect"]
+    ranking[["effect", "score", "refitted", "collinear_with", "parameters"]]
+    """),
+    md("""
+    ## 4. The effect added, and the gap shrinking
+
+    The workflow names the effect, fits its size, adds it to the model and
+    re-simulates.  The fitted size is compared with the hidden truth, and the
+    nrmse of every channel with its noise floor: `explained` means that what
+    is left is consistent with noise.
+    """),
+    code("""
+    k_fit = report.parameters["k"]
+    print(f"named: {report.effect}; k = {k_fit:.4g} (truth {hidden['k']:.4g}, "
+          f"{100 * (k_fit / hidden['k'] - 1):+.1f} %); explained: {report.explained}")
+    assert report.effect == hidden["effect"] and report.explained
+    assert abs(k_fit / hidden["k"] - 1) < 0.1
+    gap = pd.DataFrame({"nrmse before": report.nrmse_before, "nrmse after": report.nrmse_after,
+                        "noise floor": report.noise_floor})
+    assert (gap["nrmse after"] <= gap["nrmse before"] + 1e-12).all()
+    assert (gap["nrmse after"] < 1.1 * gap["noise floor"]).all()
+    gap.round(4)
+    """),
+    code("""
+    report.plot()
+    """),
+    md("""
+    The augmented model is an ordinary parameter set with an
+    `[effects.turbulent_leakage]` table; `save_model` writes it, and every
+    other tool of the toolbox uses it — here, the steady operating point it
+    predicts against the truth's:
+    """),
+    code("""
+    with tempfile.TemporaryDirectory() as tmp:
+        learned = ifmdh_tf.load_params(report.save_model(Path(tmp) / "learned.toml"))
+    print(learned)
+    loads = np.array([50.0, 150.0])
+    cmp = pd.DataFrame({
+        "nominal": ifmdh_tf.steady_state(nominal, 27.74, loads)["n_T_rpm"],
+        "learned": ifmdh_tf.steady_state(learned, 27.74, loads)["n_T_rpm"],
+        "truth": ifmdh_tf.steady_state(truth, 27.74, loads)["n_T_rpm"],
+    }, index=pd.Index(loads, name="T_l [N·m]"))
+    error = {m: np.abs(cmp[m] - cmp["truth"]) for m in ("nominal", "learned")}
+    assert (error["learned"] < 0.2 * error["nominal"]).all()
+    cmp.round(2)
+    """),
+    md("""
+    ## 5. A control, and the command line
+
+    The same protocol recorded from the nominal model itself (a different
+    noise seed): nothing to find, and the workflow must say so.  Then the
+    record with the hidden effect through `ifmdh diagnose`, whose `--json`
+    output has exactly the fields of MODEL.md §8.
+    """),
+    code("""
+    clean = synthetic.record(nominal, inputs, seed=6)
+    control = diagnose(clean, nominal)
+    print(control.significant, control.effect)
+    assert not control.significant and control.effect is None
+    """),
+    code("""
+    with tempfile.TemporaryDirectory() as tmp:
+        csv, out = Path(tmp) / "record.csv", Path(tmp) / "diagnosis.json"
+        data.write_csv(record, csv)
+        run = subprocess.run([sys.executable, "-m", "ifmdh_tf.cli", "diagnose", str(csv),
+                              "--params", "paper", "--json", str(out)],
+                             capture_output=True, text=True, check=True)
+        result = json.loads(out.read_text())
+    print(run.stdout.strip())
+    assert sorted(result) == sorted(["significant", "effect", "explained", "parameters",
+                                     "nrmse_before", "nrmse_after", "ranking", "regions",
+                                     "recalibrated"])
+    assert result["effect"] == hidden["effect"]
+    {k: result[k] for k in ("significant", "effect", "explained", "parameters")}
+    """),
+]
+
 NOTEBOOKS = {
     "01_block_diagram": NB01,
     "02_linearisation": NB02,
     "03_experiments": NB03,
     "04_stiffness": NB04,
     "05_identification": NB05,
+    "06_diagnose": NB06,
 }
 
 

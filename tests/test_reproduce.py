@@ -61,7 +61,7 @@ def test_figures_exist_and_are_linked(run):
         assert blob.startswith(PNG) and len(blob) > 10_000, name
     for key in ("cases_case1", "cases_case2", "linear_bode_speed", "identify_pump",
                 "identify_motor", "stiffness_figure9_secant", "stiffness_figure10",
-                "stiffness_figures11_12"):  # fmt: skip
+                "stiffness_figures11_12", "diagnose_record"):  # fmt: skip
         assert f"{key}.png" in on_disk, key
 
 
@@ -93,6 +93,10 @@ def test_report_numbers(run):
     assert abs(lin["K_s_dynamic_dc_Nm_per_rpm"] - lin["K_s_local_Nm_per_rpm"]) < 1e-6
     assert all(re_ < 0 for re_, _im in lin["poles"])
     assert rep["identify"]["numbers"]["worst_z"] < 4.0
+    dg = rep["diagnose"]["numbers"]
+    assert dg["report"]["effect"] == dg["hidden"]["effect"]
+    assert dg["report"]["significant"] and dg["report"]["explained"]
+    assert abs(dg["report"]["parameters"]["k"] / dg["hidden"]["k"] - 1) < 0.1
     st = rep["stiffness"]["numbers"]
     assert st["claims_held"] == sum(c["holds"] for c in st["claims"].values())
     assert st["claims_total"] == len(st["claims"])
