@@ -25,8 +25,8 @@ def _generator():
 
 
 def test_there_are_notebooks():
-    assert len(PATHS) >= 3, PATHS
-    assert NAMES[:3] == ["01_block_diagram", "02_linearisation", "03_experiments"]
+    assert NAMES == ["01_block_diagram", "02_linearisation", "03_experiments", "04_stiffness",
+                     "05_identification", "06_diagnose"]  # fmt: skip
 
 
 @pytest.mark.parametrize("path", PATHS, ids=NAMES)
