@@ -66,6 +66,7 @@ def test_only_public_api():
 @pytest.mark.parametrize("name", NAMES)
 def test_runs_top_to_bottom(name):
     run = nbrunner.execute(name)
+    print(f"{name}.ipynb executed in {run.seconds:.1f} s")
     assert run.ok, f"{name}.ipynb failed after {run.seconds:.1f} s:\n{run.error}"
     outputs = [o for c in run.notebook.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
