@@ -545,6 +545,8 @@ class ReproduceReport:
 
 def _html_table(df: pd.DataFrame) -> str:
     def fmt(v):
+        if v is None:
+            return ""
         if isinstance(v, bool | np.bool_):
             return "✔" if v else "✘"
         if isinstance(v, float | np.floating):
