@@ -1119,7 +1119,8 @@ NB06 = [
     md("""
     # 06 · The discrepancy workflow: a record with a hidden effect
 
-    When a measured record and the model disagree, `ifmdh_tf.diagnose` finds
+    When a measured record and the model disagree, `ifmdh_tf.diagnose`
+    (MODEL.md §7–8; the statistics are explained in its module) finds
     where, decides whether the difference is more than noise, ranks every
     effect of the catalogue (MODEL.md §7) by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the
@@ -1147,7 +1148,6 @@ NB06 = [
 
     import ifmdh_tf
     from ifmdh_tf import data, plotting, synthetic
-    from ifmdh_tf.diagnose import diagnose
 
     nominal = ifmdh_tf.presets.paper()
     """),
@@ -1169,7 +1169,7 @@ NB06 = [
     record.head()
     """),
     code("""
-    report = diagnose(record, nominal)
+    report = ifmdh_tf.diagnose(record, nominal)
     report
     """),
     md("""
@@ -1280,7 +1280,7 @@ NB06 = [
     """),
     code("""
     clean = synthetic.record(nominal, inputs, seed=6)
-    control = diagnose(clean, nominal)
+    control = ifmdh_tf.diagnose(clean, nominal)
     print(control.significant, control.effect)
     assert not control.significant and control.effect is None
     """),
