@@ -16,9 +16,9 @@ effect, add it and show the gap shrink (MODEL.md §7-8).
    white noise:
 
    * the *noise-floor ratio* ``ρ_c = mean(r_c²)/σ_c²`` (1 for pure noise), as
-     ``z_c = (ρ_c − 1)·√n / 2.45`` (the 2.45 accounts for the sampling error of σ_c,
-     measured by Monte Carlo), compared with the one-sided normal quantile at
-     ``alpha`` / number of channels;
+     ``z_c = ln(ρ_c)·√n / 2.45`` (the 2.45 accounts for the sampling error of σ_c,
+     measured by Monte Carlo; the log removes the skew of a ratio), compared with the
+     one-sided normal quantile at ``alpha`` / number of channels;
    * a *penalised improvement*: the residual's leading ``K`` cosine (DCT-II) components up
      to ``f_c = 2 Hz`` are the best smooth correction of the record; its ΔBIC
      ``Σ_{k<K} d_k² − K·ln n`` (maximised over K = 1, 2, 4, …) must be positive.  For white
@@ -151,7 +151,7 @@ def _generic(r: np.ndarray, sigma: float, duration: float, alpha_c: float):
 
     n = r.size
     rho = float(np.mean(r**2) / sigma**2)
-    z = (rho - 1.0) * math.sqrt(n) / _RHO_SD
+    z = math.log(max(rho, 1e-300)) * math.sqrt(n) / _RHO_SD  # log: ρ is right-skewed
     d = fft.dct(r / sigma, type=2, norm="ortho")
     K = _smooth_order(n, duration)
     cum = np.cumsum(d[:K] ** 2)

@@ -237,6 +237,42 @@ def _generated(effects: tuple, maps: tuple, keys: tuple):
     return code, extra, fth, hth, hx, hu, ht
 
 
+@lru_cache(maxsize=64)
+def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
+    """One generated scalar function for the augmented right-hand side.
+
+    ``g(t, x, u, q, S) -> [f (7), f_x·S + f_θ (7·k, row-major)]`` where ``q`` is the
+    parameter vector followed by the values of ``extra`` keys and of the variant overrides
+    (``vspecs``: ``(main_key, override_keys)`` per variant column).  Sharing the common
+    subexpressions of f, f_x and f_θ in one function is several times faster than calling
+    them separately.
+    """
+    import sympy as sp
+
+    code = codegen.compiled(effects, maps)
+    m = code.model
+    states = list(m.states)
+    syms = [model.symbol(k) for k in keys]
+    extra = tuple(k for k, s in zip(keys, syms, strict=True) if s not in code.param_syms)
+    cols = [m.rhs.diff(s) for s in syms]
+    vsyms = []
+    for j, (vkey, okeys) in enumerate(vspecs):
+        subs = {}
+        for ok in okeys:
+            v = sp.Symbol(f"_variant_{j}_{ok.split('.')[-1]}", real=True)
+            subs[model.symbol(ok)] = v
+            vsyms.append(v)
+        cols.append(m.rhs.diff(model.symbol(vkey)).subs(subs))
+    k = len(cols)
+    S = sp.Matrix(7, k, lambda i, j: sp.Symbol(f"_S_{i}_{j}", real=True))
+    rhs = list(m.rhs)
+    if k:
+        rhs += list(m.rhs.jacobian(states) * S + sp.Matrix.hstack(*cols))
+    args = [m.t, states, list(m.inputs),
+            list(code.param_syms) + [model.symbol(e) for e in extra] + vsyms, list(S)]  # fmt: skip
+    return codegen._lambdify(args, rhs, vectorised=False), extra
+
+
 def _stack(nested, shape) -> np.ndarray:
     """Nested lists of scalars/arrays from a vectorised lambdify -> one float array."""
     rows = [np.broadcast_to(np.asarray(v, float), shape[-1:]) for row in nested for v in row]
@@ -370,12 +406,13 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     )
     p = list(bound.p)
     pe = p + [float(flat[k]) if k in flat else 0.0 for k in extra]
-    fth = bound._s(fth_g)
     hth, hx, hu, ht = (bound._v(g) for g in (hth_g, hx_g, hu_g, ht_g))
-    F, J = bound.rhs, bound.jac_x
+    J = bound.jac_x
 
-    # variant columns: (scalar ∂f/∂θ, vectorised ∂h/∂θ, parameter vector)
+    # variant columns: (override keys, vectorised ∂h/∂θ, parameter vector for ∂h/∂θ)
     var_cols = []
+    vspecs = []
+    q_over: list = []
     for item in variants:
         try:
             vkey, over = item
@@ -392,19 +429,25 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
             )
         if vkey == DELAY_KEY:
             raise ParameterError("sensor_delay has no shape parameter to vary")
-        _, vextra, vfth, vhth, *_ = _generated(bound.code.effects, bound.code.maps, (vkey,))
+        _, vextra, _vfth, vhth, *_ = _generated(bound.code.effects, bound.code.maps, (vkey,))
         pv = list(p) + [0.0] * len(vextra)
-        for ok, val in over.items():
+        okeys = tuple(sorted(over))
+        for ok in okeys:
             s2, _ = _effect_of(ok)
             if s2 is None or s2.name != spec.name or ok not in code.param_keys:
                 raise ParameterError(
                     f"variant override '{ok}' must be a parameter of effect '{spec.name}'"
                 )
-            pv[code.param_keys.index(ok)] = float(val)
-        var_cols.append((bound._s(vfth), bound._v(vhth), pv))
+            pv[code.param_keys.index(ok)] = float(over[ok])
+            q_over.append(float(over[ok]))
+        vspecs.append((vkey, okeys))
+        var_cols.append((bound._v(vhth), pv))
     k = len(ode_keys)
     kv = len(var_cols)
     kt = k + kv
+    fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
+    fused = bound._s(fused)
+    q = pe + q_over
 
     steady_start = x0 is None
     if steady_start:
@@ -414,18 +457,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         if x0.shape != (7,) or not np.all(np.isfinite(x0)):
             raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
     u0 = sig(0.0)
-
-    def ftheta(tt, x, u):
-        cols = np.empty((7, kt))
-        if k:
-            cols[:, :k] = np.array(fth(tt, x, u, pe)).reshape(7, k)
-        for j, (vf, _vh, pv) in enumerate(var_cols):
-            cols[:, k + j] = np.array(vf(tt, x, u, pv)).reshape(7)
-        return cols
+    zeros = [0.0] * (7 * kt)
 
     if steady_start and kt:
         fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
-        S0 = -np.linalg.solve(fx0, ftheta(0.0, x0.tolist(), u0))
+        f0 = np.array(fused(0.0, x0.tolist(), u0, q, zeros)[7:], float).reshape(7, kt)
+        S0 = -np.linalg.solve(fx0, f0)
     else:
         S0 = np.zeros((7, kt))
 
@@ -440,13 +477,8 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     eye_k = np.eye(kt)
 
     def func(z, tt):
-        x = z[:7].tolist()
-        u = sig(tt)
-        fx = np.array(J(tt, x, u, p))
-        out = np.empty(n_aug)
-        out[:7] = F(tt, x, u, p)
-        out[7:] = (fx @ z[7:].reshape(7, kt) + ftheta(tt, x, u)).ravel()
-        return out
+        zl = z.tolist()
+        return fused(tt, zl[:7], sig(tt), q, zl[7:])
 
     def dfun(z, tt):
         # block-diagonal iteration matrix (the ∂(f_x S)/∂x coupling only affects how fast
@@ -488,7 +520,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     dY = np.einsum("oim,imk->omk", Hx, S)
     if k:
         dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
-    for j, (_vf, vh, pv) in enumerate(var_cols):
+    for j, (vh, pv) in enumerate(var_cols):
         dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
     stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
              "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip

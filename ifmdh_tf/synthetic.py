@@ -61,6 +61,8 @@ __all__ = [
     "custom_inputs",
     "protocol",
     "hidden",
+    "EFFECT_RANGES",
+    "draw_effect",
     "record",
     "bench_points",
 ]
@@ -281,6 +283,46 @@ def hidden(effect: str, params=None, **values):
 
     base = presets.paper() if params is None else params
     return base.with_effect(effect, **values)
+
+
+#: Plausible sizes of each hidden effect for records of 5-30 s (log-uniform ranges; shape
+#: parameters given as a fraction of the record length are marked ``"T*"``).  Each range
+#: starts where the effect changes some channel by roughly its noise level and ends where
+#: it is obvious - the region where naming it is a real test.
+EFFECT_RANGES: dict[str, dict] = {
+    "coulomb_friction_pump": {"T_c": (1.5, 6.0)},  # N·m; pump rated ~200 N·m
+    "coulomb_friction_motor": {"T_c": (1.5, 6.0)},  # N·m
+    "turbulent_leakage": {"k": (1.0e-9, 4.0e-9)},  # 0.23-0.9 L/min at 15 MPa
+    "leakage_drift": {"rate": (0.01, 0.04)},  # 1/s: +10-40 % laminar leakage in 10 s
+    "displacement_loss": {"k": (0.5e-9, 2.0e-9)},  # 1/Pa: 0.75-3 % of D_p at 15 MPa
+    "air_compliance": {"ratio": (1.0, 5.0), "P_air": (0.8e6, 3.0e6)},
+    "rotor_heating": {"gain": (0.15, 0.5), "tau": ("T*", 0.1, 0.3)},
+    "line_pressure_drop": {"k": (2e11, 1e12)},  # Pa·s²/m⁶: 0.14-0.7 MPa at 50 L/min
+    "sensor_delay": {"delay": (0.004, 0.025)},  # s
+}
+
+
+def draw_effect(effect: str, rng, duration: float) -> dict:
+    """Random parameters of ``effect`` from :data:`EFFECT_RANGES` (log-uniform).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf import synthetic
+    >>> v = synthetic.draw_effect("rotor_heating", np.random.default_rng(0), 20.0)
+    >>> 0.15 <= v["gain"] <= 0.5 and 2.0 <= v["tau"] <= 6.0
+    True
+    """
+    if effect not in EFFECT_RANGES:
+        raise ParameterError(f"no range for effect {effect!r}; known: {', '.join(EFFECT_RANGES)}")
+    out = {}
+    for name, rng_spec in EFFECT_RANGES[effect].items():
+        if rng_spec[0] == "T*":
+            lo, hi = rng_spec[1] * duration, rng_spec[2] * duration
+        else:
+            lo, hi = rng_spec
+        out[name] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+    return out
 
 
 def _noise_levels(noise, channels) -> dict:
