@@ -1,0 +1,134 @@
+"""Synthetic bench records: inputs, noise, channels, seeds, bench points (ifmdh_tf.synthetic)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import ifmdh_tf
+from ifmdh_tf import synthetic
+from ifmdh_tf.errors import DataError, ParameterError
+
+
+def test_case1_is_the_papers_speed_ramp():
+    df = synthetic.case1_inputs(duration=20.0, rate=100.0, T_l=120.0)
+    f = df["f_s_Hz"].to_numpy()
+    # synchronous frequencies of 280 and 1000 rpm for a 4-pole motor
+    assert f.min() == pytest.approx(280 * 2 / 60)
+    assert f.max() == pytest.approx(1000 * 2 / 60)
+    assert np.all(df["T_l_Nm"] == 120.0)
+    # hold - ramp up - hold - ramp down - hold: f first rises monotonically, then falls
+    k = int(np.argmax(f))
+    assert np.all(np.diff(f[: k + 1]) >= -1e-12)
+    assert f[-1] == pytest.approx(f[0])
+    assert len(df) == 2001 and df["time_s"].iloc[-1] == pytest.approx(20.0)
+
+
+def test_case2_is_the_papers_load_ramp():
+    df = synthetic.case2_inputs(duration=10.0, rate=50.0, f_s=28.0)
+    assert float(df["T_l_Nm"].min()) == 50.0 and float(df["T_l_Nm"].max()) == 170.0
+    assert np.all(df["f_s_Hz"] == 28.0)
+
+
+def test_steps_jump_at_the_requested_time():
+    df = synthetic.step_inputs(2.0, 100.0, f_s=20.0, T_l=40.0, steps=[(0.5, 30.0, None),
+                                                                       (1.5, None, 90.0)])
+    t = df["time_s"].to_numpy()
+    assert np.all(df["f_s_Hz"][t < 0.5] == 20.0) and np.all(df["f_s_Hz"][t >= 0.5] == 30.0)
+    assert np.all(df["T_l_Nm"][t < 1.5] == 40.0) and np.all(df["T_l_Nm"][t >= 1.5] == 90.0)
+
+
+def test_protocol_is_reproducible_and_exercises_the_regimes():
+    a = synthetic.protocol(42, duration=20.0, rate=100.0)
+    b = synthetic.protocol(42, duration=20.0, rate=100.0)
+    c = synthetic.protocol(43, duration=20.0, rate=100.0)
+    assert a.equals(b) and not a.equals(c)
+    T = a["T_l_Nm"].to_numpy()
+    n = a["f_s_Hz"].to_numpy() * 60 / 2
+    assert T.min() <= 10.0 and T.max() >= 140.0  # low-pressure section and high load
+    assert n.min() <= 450.0 and n.max() >= 850.0  # speed ramp
+
+
+def test_record_noise_matches_the_declared_sensor_levels(paper):
+    inp = synthetic.case2_inputs(duration=40.0, rate=500.0)
+    clean = synthetic.record(paper, inp, noise=None)
+    noisy = synthetic.record(paper, inp, noise=1.0, seed=11)
+    n = len(clean)
+    for c in synthetic.DEFAULT_CHANNELS:
+        e = noisy[c] - clean[c]
+        # sample std of 20001 normal draws: relative standard error 0.5 %; allow 4 of them
+        assert float(np.std(e)) == pytest.approx(synthetic.NOISE[c], rel=4 / math.sqrt(2 * n))
+        assert abs(float(np.mean(e))) < 4 * synthetic.NOISE[c] / math.sqrt(n)
+    # independent channels
+    r = np.corrcoef(noisy["p_MPa"] - clean["p_MPa"], noisy["T_sh_Nm"] - clean["T_sh_Nm"])[0, 1]
+    assert abs(r) < 4 / math.sqrt(n)
+
+
+def test_record_seeds_channels_scale_and_rate(paper):
+    inp = synthetic.case1_inputs(duration=2.0, rate=1000.0)
+    a = synthetic.record(paper, inp, seed=3, channels=["p_MPa", "n_T_rpm"], rate=50.0)
+    b = synthetic.record(paper, inp, seed=3, channels=["p_MPa", "n_T_rpm"], rate=50.0)
+    c = synthetic.record(paper, inp, seed=4, channels=["p_MPa", "n_T_rpm"], rate=50.0)
+    assert list(a.columns) == ["time_s", "f_s_Hz", "T_l_Nm", "p_MPa", "n_T_rpm"]
+    assert len(a) == 101 and np.allclose(np.diff(a["time_s"]), 0.02)
+    assert a.equals(b) and not a.equals(c)
+    clean = synthetic.record(paper, inp, noise=None, channels=["p_MPa"], rate=50.0)
+    d = synthetic.record(paper, inp, seed=3, noise={"p_MPa": 0.5}, channels=["p_MPa"], rate=50.0)
+    assert float(np.std(d["p_MPa"] - clean["p_MPa"])) > 0.3  # the dict overrides the table
+    # noise-free record = the simulation itself
+    sim = ifmdh_tf.simulate(paper, clean[["time_s", "f_s_Hz", "T_l_Nm"]], rtol=1e-8)
+    assert np.allclose(clean["p_MPa"], sim["p_MPa"], rtol=0, atol=1e-9)
+
+
+def test_hidden_effect_changes_the_record(paper):
+    inp = synthetic.case2_inputs(duration=4.0, rate=50.0)
+    truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    assert truth.effect_names == ("coulomb_friction_pump",)
+    a = synthetic.record(paper, inp, noise=None)
+    b = synthetic.record(truth, inp, noise=None)
+    # the pump's Coulomb torque appears (almost entirely) in the shaft torque
+    assert float(np.median(b["T_sh_Nm"] - a["T_sh_Nm"])) == pytest.approx(5.0, rel=0.02)
+
+
+def test_draw_effect_stays_in_the_declared_ranges():
+    rng = np.random.default_rng(0)
+    for name, ranges in synthetic.EFFECT_RANGES.items():
+        ifmdh_tf.presets.paper().with_effect(name, **synthetic.draw_effect(name, rng, 10.0))
+        for _ in range(20):
+            v = synthetic.draw_effect(name, rng, 10.0)
+            for par, spec in ranges.items():
+                lo, hi = (spec[1] * 10.0, spec[2] * 10.0) if spec[0] == "T*" else spec
+                assert lo <= v[par] <= hi
+    assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.effects.CATALOGUE)
+
+
+def test_bench_points_follow_eq6_and_eq7(paper):
+    """Noise-free bench flow against Eqs. (6)-(7) typed here as an independent oracle."""
+    pump = synthetic.bench_points(paper, "pump", noise=None)
+    pp = paper.pump
+    w = pump["n_p_rpm"].to_numpy() * math.pi / 30
+    P = pump["p_MPa"].to_numpy() * 1e6
+    G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - P) / pp.E_oil)) / (2 * math.pi)
+    q = ((pp.D_p - G1 - pp.C_wp) * w - pp.C_pp * P) * 6e4
+    assert np.allclose(pump["q_p_Lmin"], q, rtol=1e-12)
+    motor = synthetic.bench_points(paper, "motor", noise=None, repeats=2)
+    hm = paper.hydraulic_motor
+    w = motor["n_m_rpm"].to_numpy() * math.pi / 30
+    P = motor["p_MPa"].to_numpy() * 1e6
+    assert len(motor) == 72
+    assert np.allclose(motor["q_m_Lmin"], ((hm.D_m + hm.C_wm) * w + hm.C_pm * P) * 6e4,
+                       rtol=1e-12)  # fmt: skip
+
+
+def test_bad_arguments_are_clear_errors(paper):
+    inp = synthetic.case1_inputs(duration=1.0, rate=20.0)
+    with pytest.raises(DataError, match="unknown channel 'p_bar'"):
+        synthetic.record(paper, inp, channels=["p_bar"])
+    with pytest.raises(ParameterError, match="noise"):
+        synthetic.record(paper, inp, noise=-1.0)
+    with pytest.raises(ParameterError, match="duration"):
+        synthetic.case1_inputs(duration=0.0)
+    with pytest.raises(ParameterError, match="component"):
+        synthetic.bench_points(paper, "valve")
+    with pytest.raises(ParameterError, match="each step"):
+        synthetic.step_inputs(1.0, 10.0, steps=[(0.5, 20.0)])
