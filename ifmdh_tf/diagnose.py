@@ -9,22 +9,24 @@ effect, add it and show the gap shrink (MODEL.md §7-8).
    ``r_c = y_c − ŷ_c`` is formed per channel.
 
 2. **Noise level from the data.**  ``σ_c`` is estimated from the residual's second
-   differences with the median absolute deviation (:func:`ifmdh_tf.fit.noise_level`): a
+   differences, trimmed of its 5 % most extreme samples (:func:`ifmdh_tf.fit.noise_level`): a
    high-pass estimate that systematic, slowly varying model errors hardly touch.
 
 3. **Is there a discrepancy?**  Two generic statistics per channel, both calibrated for
    white noise:
 
    * the *noise-floor ratio* ``ρ_c = mean(r_c²)/σ_c²`` (1 for pure noise), as
-     ``z_c = ln(ρ_c)·√n / 2.45`` (the 2.45 accounts for the sampling error of σ_c,
+     ``z_c = ln(ρ_c)·√n / 1.50`` (the 1.50 accounts for the sampling error of σ_c,
      measured by Monte Carlo; the log removes the skew of a ratio), compared with the
      one-sided normal quantile at ``alpha`` / number of channels;
    * a *penalised improvement*: the residual's leading ``K`` cosine (DCT-II) components up
-     to ``f_c = 2 Hz`` are the best smooth correction of the record; its ΔBIC
-     ``Σ_{k<K} d_k² − K·ln n`` (maximised over K = 1, 2, 4, …) must be positive.  For white
-     noise the ``d_k`` are independent N(0, 1), so this is a χ² statistic with a BIC
-     penalty - it does not fire on noise of any distribution unless σ is badly
-     underestimated.
+     to ``f_c = 2 Hz`` are the best smooth correction of the record; its improvement
+     ``Σ_{k<K} d_k²`` (for K = 1, 2, 4, …) must beat both the BIC penalty ``K·ln n`` and the
+     Bonferroni χ²_K quantile.  For white noise the ``d_k`` are independent N(0, 1), so this
+     is a χ² statistic with a BIC penalty - it does not fire on noise of any distribution
+     unless σ is badly underestimated.
+
+   ``alpha`` (default 1 %) is split between the two statistics and over the channels.
 
    A channel disagrees when both fire (whiteness or variance alone false-alarms on clean
    data, e.g. when σ is slightly underestimated).  Independently, the *targeted* path:
@@ -64,8 +66,9 @@ effect, add it and show the gap shrink (MODEL.md §7-8).
    the noise, it is named with ``explained: false``.
 
 The report's :meth:`~DiagnosisReport.to_dict` has exactly the MODEL.md §8 fields; ranking
-entries carry, besides ``effect``, ``score`` and ``parameters``, whether they were
-``refitted`` and which candidates they are ``collinear_with``.
+entries carry, besides ``effect``, ``score`` and ``parameters``, the score-test
+``statistic`` (LM, χ²₁), whether they were ``refitted`` and which candidates they are
+``collinear_with``.
 
 Examples
 --------
@@ -98,8 +101,8 @@ from .fit import noise_level, nrmse, parameter_bounds, parameter_scale
 
 __all__ = ["diagnose", "DiagnosisReport", "cli_diagnose", "fitted_parameters", "SHAPE_GRIDS"]
 
-#: sampling-error factor of the noise-floor ratio: sd(ρ) ≈ 2.45/√n for the MAD estimate
-_RHO_SD = 2.45
+#: sampling-error factor of the noise-floor ratio: sd(ln ρ) ≈ 1.50/√n (Monte Carlo, n = 800-20000)
+_RHO_SD = 1.50
 #: cut-off frequency of the smooth residual model and of the regions [Hz]
 _F_SMOOTH = 2.0
 #: |corr| above which two candidates are reported as collinear
@@ -146,7 +149,13 @@ def _smooth_order(n: int, duration: float) -> int:
 
 
 def _generic(r: np.ndarray, sigma: float, duration: float, alpha_c: float):
-    """Noise-floor z and smooth-correction ΔBIC of one channel's residual; flags."""
+    """Noise-floor z and smooth-correction statistics of one channel's residual; flags.
+
+    ``alpha_c`` is split between the two statistics.  The smooth correction with K
+    components is flagged when its χ² improvement exceeds both its BIC penalty K·ln n and
+    the χ²_K quantile at ``alpha_c/2`` over the orders tried (Bonferroni), so on white noise
+    the two flags together fire with probability ≤ ``alpha_c``.
+    """
     from scipy import fft, stats
 
     n = r.size
@@ -157,9 +166,12 @@ def _generic(r: np.ndarray, sigma: float, duration: float, alpha_c: float):
     cum = np.cumsum(d[:K] ** 2)
     ks = sorted({min(2**j, K) for j in range(0, int(math.log2(K)) + 2)})
     dbic = max(float(cum[k - 1]) - k * math.log(n) for k in ks)
-    z_crit = float(stats.norm.isf(alpha_c))
+    a_k = alpha_c / 2 / len(ks)
+    excess = max(float(cum[k - 1]) - max(k * math.log(n), float(stats.chi2.isf(a_k, k)))
+                 for k in ks)  # fmt: skip
+    z_crit = float(stats.norm.isf(alpha_c / 2))
     return {"rho": rho, "z": z, "z_crit": z_crit, "smooth_dbic": dbic,
-            "z_flag": z > z_crit, "smooth_flag": dbic > 0}  # fmt: skip
+            "z_flag": z > z_crit, "smooth_flag": excess > 0}  # fmt: skip
 
 
 def _lowpass(r: np.ndarray, sigma: float, duration: float):
@@ -600,7 +612,8 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         for key, v in b["shape"].items():
             pars[key.split(".")[-1]] = v
         ranking.append({"effect": e, "score": b["lm"] - k_e * logN, "parameters": pars,
-                        "refitted": False, "collinear_with": [], "_lm": b["lm"]})  # fmt: skip
+                        "statistic": b["lm"], "refitted": False,
+                        "collinear_with": []})  # fmt: skip
     # collinearity of the (projected, weighted) signatures
     cols = {e: best_var[e]["col"] for e in candidates}
     norms = {e: float(np.linalg.norm(v)) for e, v in cols.items()}
@@ -613,7 +626,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
             if abs(corr) > COLLINEAR:
                 a["collinear_with"].append(eb)
     ranking.sort(key=lambda r: -r["score"])
-    lm_flag = any(r["_lm"] > lm_crit for r in ranking) or (
+    lm_flag = any(r["statistic"] > lm_crit for r in ranking) or (
         k_psi and lm_recal > float(stats.chi2.isf(alpha, k_psi)))
     timing["ranking"] = time.perf_counter() - t1
 
@@ -707,9 +720,10 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         aug_resid, aug_df = null_resid, null_df
     else:
         aug_resid, aug_df = residual_of(augmented_params)
-    # the noise level for the final verdict: re-estimated from the final residual when that
-    # is lower (fast transients the nominal model got wrong inflate the first estimate)
-    sigma_final = {c: min(sigma[c], noise_level(aug_resid[c])) if noise is None else sigma[c]
+    # the noise level for the final verdict: re-estimated from the final residual, which is
+    # the cleanest (fast transients the nominal model got wrong inflate the first estimate)
+    final_resid = aug_resid if significant else r0
+    sigma_final = {c: noise_level(final_resid[c]) if noise is None else sigma[c]
                    for c in channels}  # fmt: skip
     explained, gen_after = _consistent(aug_resid, sigma_final, duration, alpha)
     if not significant:
@@ -717,8 +731,6 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     floor = {c: sigma_final[c] * math.sqrt(n) / max(float(np.linalg.norm(y[c] - y[c].mean())),
                                                     1e-300) for c in channels}  # fmt: skip
     regions = _regions(t, r0, sigma, duration) if significant else []
-    for r in ranking:
-        r.pop("_lm", None)
     timing["total"] = time.perf_counter() - t_start
     statistics = {
         "before": gen_before,

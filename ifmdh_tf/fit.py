@@ -70,7 +70,12 @@ __all__ = [
     "nrmse",
 ]
 
-_MAD = 1.482602218505602  # MAD -> standard deviation for a normal distribution
+_TRIM = 0.05  # fraction of second differences discarded by noise_level
+# E[X² | |X| < z] for X ~ N(0, 1), z the two-sided (1 - _TRIM) quantile: 1 - 2zφ(z)/(1 - _TRIM)
+_TRIM_Z = 1.959963984540054
+_TRIM_FACTOR = 1.0 - 2 * _TRIM_Z * math.exp(-0.5 * _TRIM_Z**2) / math.sqrt(2 * math.pi) / (
+    1 - _TRIM
+)
 _INT_KEYS = {"motor.phases", "motor.pole_pairs", "pump.z_p"}
 DELAY_KEY = "effects.sensor_delay.delay"
 
@@ -83,8 +88,12 @@ def noise_level(x) -> float:
 
     The second difference ``Δ²x_k = x_{k+1} − 2x_k + x_{k−1}`` of white noise of standard
     deviation σ has standard deviation ``√6·σ``, while a smooth signal contributes almost
-    nothing to it; the median absolute deviation makes the estimate insensitive to the few
-    samples where the signal itself is not smooth (steps, kinks).
+    nothing to it.  The estimate is the root-mean-square of ``Δ²x/√6`` after discarding
+    the 5 % of samples farthest from the median (where the signal itself is not smooth:
+    steps, kinks, fast transients), corrected for the trimming of a normal distribution.
+    It is nearly as efficient as the plain RMS (relative standard error ≈ 1.04/√n against
+    1.41/√n for a median-absolute-deviation estimate) and nearly as robust as the MAD to
+    sparse non-smooth samples.
 
     Parameters
     ----------
@@ -110,7 +119,9 @@ def noise_level(x) -> float:
     if x.size < 5:
         raise DataError(f"noise estimate needs at least 5 samples, got {x.size}")
     d2 = np.diff(x, 2)
-    s = _MAD * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    dev = np.abs(d2 - np.median(d2))
+    keep = dev <= np.quantile(dev, 1.0 - _TRIM)
+    s = float(np.sqrt(np.mean(dev[keep] ** 2) / (6.0 * _TRIM_FACTOR)))
     if s <= 0:  # quantised or noise-free: fall back to the RMS of the second difference
         s = float(np.sqrt(np.mean(d2**2) / 6.0))
     floor = 1e-12 * (float(np.sqrt(np.mean(x**2))) + 1e-300)
