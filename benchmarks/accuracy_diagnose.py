@@ -4,11 +4,13 @@ Run on demand (not a test):
 
     python benchmarks/accuracy_diagnose.py [--trials 8] [--nulls 40] [--duration 10]
                                            [--rate 250] [--noise 1.0] [--seed 5000]
-                                           [--workers 1] [--out results.csv]
+                                           [--workers 1] [--inputs protocol|paper]
+                                           [--out results.csv]
 
 For every catalogue effect, ``--trials`` records are generated, each with
 
-* a randomised bench protocol (:func:`ifmdh_tf.synthetic.protocol`) from its own seed,
+* a randomised bench protocol (:func:`ifmdh_tf.synthetic.protocol`) from its own seed, or
+  with ``--inputs paper`` the paper's Case 1 (speed ramp) and Case 2 (load ramp) in turn,
 * the effect's size drawn log-uniformly from :data:`ifmdh_tf.synthetic.EFFECT_RANGES`,
 * Table-3-like white sensor noise (:data:`ifmdh_tf.synthetic.NOISE` times ``--noise``) on
   the default bench channels,
@@ -41,10 +43,17 @@ def one(job):
     from ifmdh_tf import synthetic
     from ifmdh_tf.effects import CATALOGUE
 
-    effect, idx, seed, duration, rate, noise = job
+    effect, idx, seed, duration, rate, noise, kind = job
     rng = np.random.default_rng(seed)
     p = ifmdh_tf.presets.paper()
-    inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, rate=rate)
+    pseed = int(rng.integers(1 << 30))
+    if kind == "paper":  # the paper's Cases 1 and 2 in turn, levels jittered by the seed
+        if idx % 2 == 0:
+            inp = synthetic.case1_inputs(duration, rate, T_l=float(rng.uniform(60, 140)))
+        else:
+            inp = synthetic.case2_inputs(duration, rate, f_s=float(rng.uniform(20, 32)))
+    else:
+        inp = synthetic.protocol(pseed, duration=duration, rate=rate)
     if effect is None:
         truth, true_pars = p, {}
     else:
@@ -81,6 +90,8 @@ def main(argv=None):
     ap.add_argument("--noise", type=float, default=1.0)
     ap.add_argument("--seed", type=int, default=5000)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--inputs", choices=["protocol", "paper"], default="protocol",
+                    help="randomised bench protocol, or the paper's Case 1/Case 2 ramps")
     ap.add_argument("--out", default=None, help="write the per-record results as CSV")
     a = ap.parse_args(argv)
 
@@ -90,10 +101,10 @@ def main(argv=None):
     s = a.seed
     for e in CATALOGUE:
         for i in range(a.trials):
-            jobs.append((e, i, s, a.duration, a.rate, a.noise))
+            jobs.append((e, i, s, a.duration, a.rate, a.noise, a.inputs))
             s += 1
     for i in range(a.nulls):
-        jobs.append((None, i, s, a.duration, a.rate, a.noise))
+        jobs.append((None, i, s, a.duration, a.rate, a.noise, a.inputs))
         s += 1
     t0 = time.perf_counter()
     rows = []
@@ -119,8 +130,8 @@ def main(argv=None):
         eff["main_within_20pct"] = eff["main_within_20pct"].astype(bool)
     null = df[df.effect == "none"]
     print(f"# diagnose accuracy: {len(eff)} hidden-effect records ({a.trials} per effect), "
-          f"{len(null)} null records; {a.duration:g} s at {a.rate:g} Hz, noise x{a.noise:g}, "
-          f"seeds from {a.seed}")  # fmt: skip
+          f"{len(null)} null records; {a.inputs} inputs, {a.duration:g} s at {a.rate:g} Hz, "
+          f"noise x{a.noise:g}, seeds from {a.seed}")  # fmt: skip
     print(f"{'effect':24s} {'named':>7s} {'main±20%':>9s} {'explained':>9s} {'after/floor':>11s}  "
           "most common wrong name")  # fmt: skip
     for e, g in eff.groupby("effect", sort=False):

@@ -99,7 +99,7 @@ from .effects import CATALOGUE
 from .errors import DataError, IfmdhError, IfmdhWarning, ParameterError, SimulationError
 from .fit import noise_level, nrmse, parameter_bounds, parameter_scale
 
-__all__ = ["diagnose", "DiagnosisReport", "cli_diagnose", "fitted_parameters", "SHAPE_GRIDS"]
+__all__ = ["diagnose", "DiagnosisReport", "cli_diagnose", "fitted_parameters", "shape_grids"]
 
 #: sampling-error factor of the noise-floor ratio: sd(ln ρ) ≈ 1.50/√n (Monte Carlo, n = 800-20000)
 _RHO_SD = 1.50
@@ -123,7 +123,7 @@ def fitted_parameters(name: str) -> tuple[str, ...]:
     )
 
 
-def SHAPE_GRIDS(duration: float) -> dict:
+def shape_grids(duration: float) -> dict:
     """Grids of the shape parameters on which the score test is taken (sup-score)."""
     T = float(duration)
     return {
@@ -527,7 +527,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
 
     # 3. sensitivities at theta = 0 ------------------------------------------------------
     t1 = time.perf_counter()
-    grids = SHAPE_GRIDS(duration)
+    grids = shape_grids(duration)
     first = {k: v[0] for k, v in grids.items()}
     probe = _with_neutral(params, candidates, first)
     main_keys = [f"effects.{e}.{CATALOGUE[e].main}" for e in candidates]

@@ -130,15 +130,24 @@ def test_parameter_change_outside_the_refit_set_is_not_claimed_as_explained(pape
     assert set(rep.recalibrated) <= {"pump.C_pp"}
 
 
-def test_recalibration_is_not_mistaken_for_a_missing_effect(paper):
+def test_recalibration_is_not_mistaken_for_a_missing_effect(paper, tmp_path):
+    """A mis-calibrated motor leakage with that coefficient declared for re-fitting (through
+    the CLI's --recalibrate): no effect is named, the recalibrated value is the truth."""
     truth = paper.replace({"hydraulic_motor.C_pm": 1.5 * paper.hydraulic_motor.C_pm})
     rec = _record(truth, 32)
-    rep = ifmdh_tf.diagnose(rec, paper, recalibrate=["hydraulic_motor.C_pm"])
-    assert rep.significant and rep.effect is None and rep.explained
-    assert rep.recalibrated["hydraulic_motor.C_pm"] == pytest.approx(
+    csv, out, model = tmp_path / "r.csv", tmp_path / "d.json", tmp_path / "m.toml"
+    data.write_csv(rec, csv)
+    assert cli.main(["diagnose", str(csv), "--params", "paper", "--recalibrate",
+                     "hydraulic_motor.C_pm", "--json", str(out), "--save-model", str(model)]) == 0
+    d = json.loads(out.read_text())
+    assert d["significant"] and d["effect"] is None and d["explained"]
+    assert d["recalibrated"]["hydraulic_motor.C_pm"] == pytest.approx(
         truth.hydraulic_motor.C_pm, rel=0.03)
-    assert _at_noise_floor(rep, rec)
-    assert rep.params_augmented.hydraulic_motor.C_pm == rep.recalibrated["hydraulic_motor.C_pm"]
+    floor = _true_floor(rec, list(d["nrmse_after"]))
+    assert all(d["nrmse_after"][c] <= 1.5 * floor[c] for c in floor)
+    learned = ifmdh_tf.load_params(model)
+    assert learned.hydraulic_motor.C_pm == d["recalibrated"]["hydraulic_motor.C_pm"]
+    assert learned.effects == ()
 
 
 def test_collinear_candidates_are_flagged_in_the_ranking(paper):

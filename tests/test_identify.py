@@ -138,8 +138,10 @@ def test_cli_identify_json_and_save_params(paper, tmp_path, capsys):
     assert d["component"] == "pump" and d["n"] == 36
     assert d["table1"]["C_pp"] == pytest.approx(-d["coefficients"]["C_pp"])
     assert ifmdh_tf.load_params(out).pump.correction is not None
-    rc = cli.main(["identify", str(csv), "--component", "pump"])
+    png = tmp_path / "fig3.png"
+    rc = cli.main(["identify", str(csv), "--component", "pump", "--plot", str(png)])
     assert rc == 0 and "Table 1" in capsys.readouterr().out
+    assert png.stat().st_size > 0
 
 
 def test_bad_bench_data_is_a_clear_error(paper, tmp_path, capsys):
