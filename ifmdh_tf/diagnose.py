@@ -96,7 +96,7 @@ import pandas as pd
 
 from . import data, model
 from .effects import CATALOGUE
-from .errors import DataError, IfmdhError, IfmdhWarning, ParameterError, SimulationError
+from .errors import DataError, IfmdhError, IfmdhWarning, ParameterError
 from .fit import noise_level, nrmse, parameter_bounds, parameter_scale
 
 __all__ = ["diagnose", "DiagnosisReport", "cli_diagnose", "fitted_parameters", "shape_grids"]
@@ -574,7 +574,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
             recal_values = dict(fr.values)
             null_resid, null_df = residual_of(null_params)
             notes.extend(f"recalibration: {m}" for m in fr.warnings)
-        except (SimulationError, ParameterError) as exc:
+        except IfmdhError as exc:
             notes.append(f"recalibration failed ({exc}); the nominal model is the null model")
     chi2_null = chi2_of(null_resid)
     if k_psi and recal_values:
@@ -668,7 +668,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
                     fr = fit(df, start, all_keys, initial=init, bounds=bnds, channels=channels,
                              noise=sigma, rtol=rtol, jac_rtol=sens_rtol, max_nfev=max_nfev,
                              xtol=1e-4, ftol=1e-6, warn=False)  # fmt: skip
-            except (SimulationError, ParameterError) as exc:
+            except IfmdhError as exc:
                 notes.append(f"refit of {e} failed: {exc}")
                 continue
             chi2_e = fr.chi2
@@ -778,10 +778,7 @@ def cli_diagnose(args) -> int:
     recal = getattr(args, "recalibrate", None) or ()
     if isinstance(recal, str):
         recal = tuple(k.strip() for k in recal.split(",") if k.strip())
-    try:
-        rep = diagnose(rec, params, recalibrate=recal)
-    except IfmdhError:
-        raise
+    rep = diagnose(rec, params, recalibrate=recal)
     print(repr(rep))
     for note in rep.notes:
         print(f"note: {note}", file=sys.stderr)

@@ -57,7 +57,7 @@ import pandas as pd
 
 from . import codegen, data, model
 from .effects import CATALOGUE
-from .errors import DataError, IfmdhWarning, ParameterError
+from .errors import DataError, IfmdhWarning, OperatingPointError, ParameterError, SimulationError
 
 __all__ = [
     "fit",
@@ -595,6 +595,9 @@ class FitResult:
         The record simulated with the fitted parameters.
     warnings : list of str
         Identifiability problems found (also issued as IfmdhWarning when ``warn``).
+    failed_trials : list of str
+        Trial points of the optimiser where the model had no steady state or the solver
+        failed (rejected as infinitely bad steps).
     """
 
     def __init__(self, **kw):
@@ -876,13 +879,26 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
 
     cache: dict = {}
 
+    failed: list = []
+
     def residual(z):
         key = z.tobytes()
         if key not in cache:
+            try:
+                ys = _simulate_channels(params_at(z * scales), df, channels, rtol, x0)
+            except (OperatingPointError, SimulationError) as exc:
+                if not cache_first:
+                    raise
+                # a trial point where the model has no steady state or the solver fails:
+                # a huge residual makes the trust region reject the step and shrink
+                failed.append(f"{dict(zip(keys, (z * scales).tolist(), strict=True))}: {exc}")
+                return np.full(y_meas.size, 1e6)
             cache.clear()
-            ys = _simulate_channels(params_at(z * scales), df, channels, rtol, x0)
             cache[key] = ((y_meas - ys) * w).ravel()
+            cache_first.append(True)
         return cache[key]
+
+    cache_first: list = []
 
     def jacobian(z):
         s = sensitivities(params_at(z * scales), df, keys, x0=x0, rtol=jac_rtol)
@@ -961,6 +977,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         channels=channels,
         at_bound=at_bound,
         warnings=notes,
+        failed_trials=failed,
         jacobian=Jz,
     )
 
