@@ -102,7 +102,7 @@ def bench_simulation(p, quick):
     f, T = rec["f_s_Hz"].to_numpy(), rec["T_l_Nm"].to_numpy()
     rtol = 1e-6
     x0 = ifmdh_tf.steady_state(p, f[0], T[0]).x
-    atol = rtol * ifmdh_tf.simulation._state_scale(x0, f.max(), p)
+    atol = rtol * ifmdh_tf.simulation.state_scale(x0, f.max(), p)
     sig = InputSignal(t, f, T)
     rhs = hand_written_rhs(p)
 

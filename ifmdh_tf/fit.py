@@ -238,7 +238,9 @@ def _generated(effects: tuple, maps: tuple, keys: tuple):
     args = [m.t, list(m.states), list(m.inputs),
             list(code.param_syms) + [model.symbol(k) for k in extra]]  # fmt: skip
     H = code.output_exprs
-    lam = codegen._lambdify
+    def lam(a, e, vec):
+        return codegen.lambdify(a, e, vectorised=vec)
+
     zero7 = sp.zeros(7, 0)
     fth = lam(args, (m.rhs.jacobian(syms) if syms else zero7).tolist(), False)
     hth = lam(args, (H.jacobian(syms) if syms else sp.zeros(9, 0)).tolist(), True)
@@ -281,7 +283,7 @@ def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
         rhs += list(m.rhs.jacobian(states) * S + sp.Matrix.hstack(*cols))
     args = [m.t, states, list(m.inputs),
             list(code.param_syms) + [model.symbol(e) for e in extra] + vsyms, list(S)]  # fmt: skip
-    return codegen._lambdify(args, rhs, vectorised=False), extra
+    return codegen.lambdify(args, rhs, vectorised=False), extra
 
 
 def _stack(nested, shape) -> np.ndarray:
@@ -417,7 +419,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     )
     p = list(bound.p)
     pe = p + [float(flat[k]) if k in flat else 0.0 for k in extra]
-    hth, hx, hu, ht = (bound._v(g) for g in (hth_g, hx_g, hu_g, ht_g))
+    hth, hx, hu, ht = (bound.bind_function(g, vectorised=True) for g in (hth_g, hx_g, hu_g, ht_g))
     J = bound.jac_x
 
     # variant columns: (override keys, vectorised ∂h/∂θ, parameter vector for ∂h/∂θ)
@@ -452,12 +454,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
             pv[code.param_keys.index(ok)] = float(over[ok])
             q_over.append(float(over[ok]))
         vspecs.append((vkey, okeys))
-        var_cols.append((bound._v(vhth), pv))
+        var_cols.append((bound.bind_function(vhth, vectorised=True), pv))
     k = len(ode_keys)
     kv = len(var_cols)
     kt = k + kv
     fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
-    fused = bound._s(fused)
+    fused = bound.bind_function(fused, vectorised=False)
     q = pe + q_over
 
     steady_start = x0 is None
@@ -480,7 +482,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     eff = params.effect("sensor_delay")
     delay = eff["delay"] if eff is not None else 0.0
     t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = simulation._state_scale(x0, float(np.max(f)), params)
+    scale = simulation.state_scale(x0, float(np.max(f)), params)
     if atol is None:
         atol = rtol * scale
     atol = np.broadcast_to(np.asarray(atol, float), (7,))
@@ -513,13 +515,13 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
                 Z, info = odeint(func, z0, t_eval, Dfun=dfun, rtol=rtol, atol=at,
                                  full_output=True, mxstep=200000, **kw)  # fmt: skip
             except (OverflowError, ZeroDivisionError, ValueError) as exc:
-                simulation._fail(f"sensitivity integration: the model is not finite ({exc})",
-                                 float("nan"), x0)  # fmt: skip
+                why = f"sensitivity integration: the model is not finite ({exc})"
+                simulation.solver_failure(why, float("nan"), x0)
     if info["message"] != "Integration successful." or not np.all(np.isfinite(Z)):
         reached = np.asarray(info["tcur"], float)
         t_last = float(np.max(reached)) if reached.size else 0.0
         last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
-        simulation._fail("sensitivity integration: " + info["message"].strip(), t_last,
+        simulation.solver_failure("sensitivity integration: " + info["message"].strip(), t_last,
                          Z[last, :7])  # fmt: skip
     m = t_eval.size
     X = Z[:, :7].T.copy()

@@ -144,7 +144,7 @@ def _flow_model(params, component: str):
     bound = codegen.bind(base)
     i_out = model.OUTPUT_NAMES.index(spec["output"])
     _code, extra, _fth, hth_g, *_ = _generated(bound.code.effects, bound.code.maps, keys)
-    hth = bound._v(hth_g)
+    hth = bound.bind_function(hth_g, vectorised=True)
     pe = list(bound.p) + [0.0] * len(extra)
 
     def evaluate(w, P):

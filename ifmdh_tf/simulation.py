@@ -33,7 +33,7 @@ import pandas as pd
 from . import codegen, data, model
 from .errors import SimulationError
 
-__all__ = ["simulate", "run", "SimulationResult", "InputSignal"]
+__all__ = ["simulate", "run", "SimulationResult", "InputSignal", "state_scale", "solver_failure"]
 
 
 class InputSignal:
@@ -166,7 +166,17 @@ class SimulationResult:
         )
 
 
-def _state_scale(x0, f_max, params):
+def state_scale(x0, f_max, params):
+    """Typical magnitude of each state (SI) for absolute tolerances: |x0| or a floor.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper()
+    >>> x0 = ifmdh_tf.steady_state(p, 30.0, 50.0).x
+    >>> bool((state_scale(x0, 30.0, p) >= abs(x0)).all())
+    True
+    """
     w = 2 * math.pi * f_max / params.motor.pole_pairs
     w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
     sc = np.abs(np.asarray(x0, float))
@@ -235,7 +245,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     t_eval = tr
     if delay > 0:
         t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = _state_scale(x0, float(np.max(f)), params)
+    scale = state_scale(x0, float(np.max(f)), params)
     if atol is None:
         atol = rtol * scale
     rhs, jac = _functions(bound, jit)
@@ -257,7 +267,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         else:
             X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
     except _NotFinite as exc:
-        _fail(exc.why, exc.t, exc.x)
+        solver_failure(exc.why, exc.t, exc.x)
     U_eval = sig.vector(t_eval)
     Y = bound.outputs(t_eval, X, U_eval)
     if delay > 0:
@@ -312,7 +322,17 @@ def _functions(bound, jit):
     return _guard(lambda t, x, u: f(t, x, u, p)), _guard(lambda t, x, u: J(t, x, u, p))
 
 
-def _fail(message, t_last, x_last):
+def solver_failure(message, t_last, x_last):
+    """Raise the :class:`SimulationError` of a failed integration, naming time and state.
+
+    Examples
+    --------
+    >>> try:
+    ...     solver_failure("step size too small", 1.5, [0.0] * 7)
+    ... except Exception as exc:
+    ...     print(type(exc).__name__, exc.t)
+    SimulationError 1.5
+    """
     state = {n: float(v) for n, v in zip(model.STATE_NAMES, x_last, strict=True)}
     st = ", ".join(f"{k}={v:.6g}" for k, v in state.items())
     raise SimulationError(f"solver failed at t = {t_last:.6g} s ({message}); state: {st}",
@@ -370,7 +390,7 @@ def _check_odeint(X, info, t_eval):
         last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
         while last > 0 and not np.all(np.isfinite(X[last])):
             last -= 1
-        _fail(info["message"].strip(), t_last, X[last])
+        solver_failure(info["message"].strip(), t_last, X[last])
 
 
 def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
@@ -394,7 +414,7 @@ def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
 
             raise ParameterError(f"solver method {method!r}: {exc}") from None
     if sol.status != 0 or not np.all(np.isfinite(sol.y)):
-        _fail(
+        solver_failure(
             sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0
         )
     stats = {"method": f"{m} (solve_ivp)", "nfev": int(sol.nfev), "njev": int(sol.njev),
