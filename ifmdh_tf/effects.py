@@ -12,12 +12,12 @@ name                       parameters               what it changes
 =========================  =======================  =============================================
 coulomb_friction_pump      T_c [N·m], omega_s       pump torque: − T_c·tanh(ω_p/ω_s)
 coulomb_friction_motor     T_c [N·m], omega_s       hydraulic-motor torque: − T_c·tanh(ω_m/ω_s)
-turbulent_leakage          k [m³/(s·√Pa)]           line flow: − k·sign(P)·√|P|
+turbulent_leakage          k [m³/(s·√Pa)]           line flow: − k·sign(P)·√abs(P)
 leakage_drift              rate [1/s]               C_pp, C_pm multiplied by (1 + rate·t)
 displacement_loss          k [1/Pa]                 D_p in Q_p replaced by D_p·(1 − k·P)
 air_compliance             ratio [-], P_air [Pa]    G2 → G2·(1 + ratio·exp(−max(P, 0)/P_air))
 rotor_heating              gain [-], tau [s]        R_r → R_r·(1 + gain·(1 − exp(−t/tau)))
-line_pressure_drop         k [Pa·s²/m⁶]             pump (and pressure sensor) sees P + k·Q_p·|Q_p|
+line_pressure_drop         k [Pa·s²/m⁶]             pump (and pressure sensor) sees P + k·Q_p·abs(Q_p)
 sensor_delay               delay [s]                every output reads y(t − delay)
 =========================  =======================  =============================================
 
@@ -127,7 +127,7 @@ CATALOGUE: dict[str, EffectSpec] = {
         _spec(
             "turbulent_leakage",
             "k",
-            "line flow: - k*sign(P)*sqrt(|P|) added to Q_p - Q_m",
+            "line flow: - k*sign(P)*sqrt(abs(P)) added to Q_p - Q_m",
             EffectParam(
                 "k", "m³/(s·√Pa)", "orifice-type leakage coefficient", "nonnegative", typical=1e-8
             ),
@@ -189,7 +189,7 @@ CATALOGUE: dict[str, EffectSpec] = {
         _spec(
             "line_pressure_drop",
             "k",
-            "pump works against P + k*Q_p*|Q_p|; the pressure channel reads that",
+            "pump works against P + k*Q_p*abs(Q_p); the pressure channel reads that",
             EffectParam(
                 "k",
                 "Pa·s²/m⁶",

@@ -137,7 +137,7 @@ def key_of(sym: sp.Symbol) -> str | None:
 
 # ---------------------------------------------------------------------------------------------
 # Functions with hand-given derivatives: sympy differentiates them exactly, lambdify maps them
-# to the numeric implementations in codegen.  (sign·sqrt, max(·,0) and Q·|Q| written this way
+# to the numeric implementations in codegen.  (sign·sqrt, max(·,0) and Q·abs(Q) written this way
 # avoid DiracDelta/re/im terms in the Jacobians.)
 # ---------------------------------------------------------------------------------------------
 class _NoSecond(sp.Function):
@@ -188,13 +188,13 @@ class C_m(sp.Function):
 
 
 class ssqrt_d(_NoSecond):
-    """d/dP of sign(P)·sqrt(|P|) = 1/(2·sqrt(|P|))."""
+    """d/dP of sign(P)·sqrt(abs(P)) = 1/(2·sqrt(abs(P)))."""
 
     nargs = 1
 
 
 class ssqrt(sp.Function):
-    """sign(P)·sqrt(|P|)."""
+    """sign(P)·sqrt(abs(P))."""
 
     nargs = 1
 
@@ -218,13 +218,13 @@ class pospart(sp.Function):
 
 
 class absd(_NoSecond):
-    """d/dQ (Q·|Q|) = 2·|Q|."""
+    """d/dQ (Q·abs(Q)) = 2·abs(Q)."""
 
     nargs = 1
 
 
 class qabs(sp.Function):
-    """Q·|Q| (signed square)."""
+    """Q·abs(Q) (signed square)."""
 
     nargs = 1
 

@@ -167,7 +167,7 @@ class SimulationResult:
 
 
 def state_scale(x0, f_max, params):
-    """Typical magnitude of each state (SI) for absolute tolerances: |x0| or a floor.
+    """Typical magnitude of each state (SI) for absolute tolerances: abs(x0) or a floor.
 
     Examples
     --------

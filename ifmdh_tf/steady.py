@@ -4,7 +4,7 @@ At a steady state the kinematics give ω_p = i_d·ω_e and ω_T = ω_m/r and the
 pump and load balances fix the coupling twists, which leaves three equations in
 (ω_e, ω_m, P) (:func:`ifmdh_tf.model.steady_equations`).  They are solved by a
 vectorised Newton iteration with the analytic Jacobian, every point at once,
-with the e-motor slip held on the stable branch of Eq. (1) (|S| below the
+with the e-motor slip held on the stable branch of Eq. (1) (abs(S) below the
 breakdown slip).  Points where Newton does not settle are re-solved one by one
 by bracketing on the e-motor speed; a load the motor cannot carry is reported
 with the breakdown torque.  Effects that depend on time are taken at t = 0.
