@@ -17,7 +17,7 @@ leakage_drift              rate [1/s]               C_pp, C_pm multiplied by (1 
 displacement_loss          k [1/Pa]                 D_p in Q_p replaced by D_p·(1 − k·P)
 air_compliance             ratio [-], P_air [Pa]    G2 → G2·(1 + ratio·exp(−max(P, 0)/P_air))
 rotor_heating              gain [-], tau [s]        R_r → R_r·(1 + gain·(1 − exp(−t/tau)))
-line_pressure_drop         k [Pa·s²/m⁶]             pump (and pressure sensor) sees P + k·Q_p·abs(Q_p)
+line_pressure_drop         k [Pa·s²/m⁶]             pump and pressure sensor see P + k·Q_p·abs(Q_p)
 sensor_delay               delay [s]                every output reads y(t − delay)
 =========================  =======================  =============================================
 
