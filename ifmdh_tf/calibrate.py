@@ -51,7 +51,30 @@ TOLERANCE_RPM = 5.0
 
 @dataclass(frozen=True)
 class Target:
-    """One reported number: the output drop against the ideal speed [rpm] at a load [N·m]."""
+    """One reported number: the output drop against the ideal speed [rpm] at a load [N·m].
+
+    Attributes
+    ----------
+    preset : str
+        Preset the number belongs to (``e_motor1``, ``e_motor2``).
+    T_l : float
+        Load torque [N·m].
+    drop_rpm : float
+        Reported drop ω_ideal − ω_T at :data:`F_S` [rpm].
+    source : str
+        Where the paper reports it.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> from ifmdh_tf.calibrate import F_S, Target, speed_drop
+    >>> t = Target("e_motor2", 200.0, 243.0)
+    >>> t.source
+    'Section 6.3.2 / Figure 10b'
+    >>> got = float(speed_drop(presets.get(t.preset), F_S, t.T_l)[0])
+    >>> round(got - t.drop_rpm, 2)                       # residual of the calibrated preset
+    0.03
+    """
 
     preset: str
     T_l: float
@@ -74,6 +97,35 @@ def speed_drop(params, f_s, T_l):
 
     ``ω_ideal = ω_sync·i_d·(D_p/D_m)/r`` (paper Eq. (21), MODEL.md §6).  NaN where there is
     no steady state.
+
+    Parameters
+    ----------
+    params : Params
+    f_s : float
+        Supply frequency [Hz].
+    T_l : float or array_like
+        Load torque(s) [N·m].
+
+    Returns
+    -------
+    ndarray
+        Drop [rpm], 1-D, one value per load.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import presets
+    >>> from ifmdh_tf.calibrate import speed_drop
+    >>> p = presets.e_motor2()
+    >>> speed_drop(p, 27.74, [0.0, 200.0]).round(1).tolist()     # paper: 48 and 243 rpm
+    [47.5, 243.0]
+    >>> n_ideal = 60 * 27.74 / p.motor.pole_pairs * p.drive.i_d * p.pump.D_p / (
+    ...     p.hydraulic_motor.D_m * p.reducer.ratio)               # Eq. (21) [rpm]
+    >>> n_T = ifmdh_tf.steady_state(p, 27.74, 200.0)["n_T_rpm"]
+    >>> bool(abs(n_ideal - n_T - speed_drop(p, 27.74, 200.0)[0]) < 1e-9)
+    True
+    >>> speed_drop(p, 27.74, [100.0, 5000.0]).round(1).tolist()  # beyond breakdown: NaN
+    [143.7, nan]
     """
     from .stiffness import RPM, _core
 
@@ -84,7 +136,27 @@ def speed_drop(params, f_s, T_l):
 
 
 def uncalibrated(name: str):
-    """The preset ``name`` built from its base values only (before calibration)."""
+    """The preset ``name`` built from its base values only (before calibration).
+
+    The default starting point of :func:`calibrate` (same as :func:`ifmdh_tf.presets.base`).
+
+    Parameters
+    ----------
+    name : {"paper", "e_motor1", "e_motor2"}
+
+    Returns
+    -------
+    Params
+
+    Examples
+    --------
+    >>> from ifmdh_tf.calibrate import speed_drop, uncalibrated
+    >>> p = uncalibrated("e_motor1")
+    >>> p.drive.i_d, p.motor.R_r                                # start values
+    (1.0, 0.08)
+    >>> speed_drop(p, 27.74, [0.0, 200.0]).round(1).tolist()    # paper: 48 and 262 rpm
+    [56.1, 216.9]
+    """
     from . import presets
 
     return presets.base(name)
@@ -139,6 +211,27 @@ class CalibrationResult:
         The optimiser's message.
     nfev : int
         Number of model evaluations.
+    params : dict
+        Preset -> calibrated Params.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> from ifmdh_tf.calibrate import calibrate
+    >>> res = calibrate()                                   # the default fit (4 targets)
+    >>> res.success, round(res.max_abs_residual, 2)         # rpm
+    (True, 0.52)
+    >>> {k: round(v, 4) for k, v in res.fitted["e_motor1"].items()}
+    {'drive.i_d': 0.8055, 'motor.R_r': 0.3481}
+    >>> {k: round(v, 4) for k, v in res.fitted["e_motor2"].items()}   # i_d is shared
+    {'drive.i_d': 0.8055, 'motor.R_r': 0.2744}
+    >>> fitted, shipped = res.params["e_motor2"], presets.e_motor2()
+    >>> bool(abs(fitted.motor.R_r / shipped.motor.R_r - 1) < 1e-6)   # what the presets ship
+    True
+    >>> res.targets["residual_rpm"].round(2).tolist()
+    [0.52, -0.03, -0.52, 0.03]
+    >>> {n: round(t, 1) for n, t in res.breakdown_torque.items()}   # N·m, unchanged by R_r
+    {'e_motor1': 564.0, 'e_motor2': 564.0}
     """
 
     def __init__(self, fitted, start, targets, breakdown, success, message, nfev, params):
@@ -153,7 +246,7 @@ class CalibrationResult:
 
     @property
     def max_abs_residual(self) -> float:
-        """Largest |residual| [rpm]."""
+        """Largest abs(residual) [rpm]."""
         return float(np.max(np.abs(self.targets["residual_rpm"])))
 
     def to_dataframe(self):

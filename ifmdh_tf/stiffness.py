@@ -10,7 +10,7 @@ rpm.  Four definitions are offered, all reported in N·m/rpm:
     e-motor torque of the no-load steady state at the same ``f_s``.
 ``secant``
     ``K_s = T_l/(ω_0 − ω_l)``: load over the speed drop from the no-load steady
-    state at the same ``f_s``.  At ``T_l = 0`` (|T_l| < 1e-6 N·m) the secant is
+    state at the same ``f_s``.  At ``T_l = 0`` (abs(T_l) < 1e-6 N·m) the secant is
     replaced by its limit, the local stiffness there.
 ``local``
     ``K_s = −dT_l/dω_l`` at the steady state, from the implicit-function theorem on
@@ -84,7 +84,7 @@ DEFINITIONS = ("paper", "secant", "local", "dynamic")
 SIDES = ("output", "motor")
 #: rad/s -> rpm
 RPM = 30.0 / math.pi
-#: |T_l| below which the secant is replaced by its T_l -> 0 limit (the local value) [N·m]
+#: abs(T_l) below which the secant is replaced by its T_l -> 0 limit (the local value) [N·m]
 SECANT_ZERO_LOAD = 1e-6
 #: the paper's Section 6.3.2 frequency [Hz]
 F_MOTOR_STUDY = 27.74
@@ -294,6 +294,22 @@ class SpeedStiffness(NDArrayOperatorsMixin):
         Steady speed ω_l [rpm] on the chosen side.
     reason : str or ndarray of str
         Empty where the value is valid, else why it is NaN.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import ifmdh_tf
+    >>> ks = ifmdh_tf.speed_stiffness(ifmdh_tf.presets.paper(), 27.74, [50.0, 100.0])
+    >>> ks.definition, ks.side, ks.shape
+    ('secant', 'output', (2,))
+    >>> ks.value.round(3).tolist()                           # N·m/rpm: softer under load
+    [0.961, 0.954]
+    >>> ks.drop_rpm.round(1).tolist()                        # rpm below the no-load speed
+    [52.0, 104.8]
+    >>> bool(np.allclose(ks.torque / ks.drop_rpm, ks))       # the secant definition
+    True
+    >>> list(ks.to_dataframe().columns)
+    ['f_s_Hz', 'T_l_Nm', 'K_s_secant', 'torque_Nm', 'drop_rpm', 'speed_rpm', 'reason']
     """
 
     unit = "N·m/rpm"
@@ -395,7 +411,7 @@ class SpeedStiffness(NDArrayOperatorsMixin):
         return d
 
     def plot(self):
-        """K_s against load (or frequency); |K_s(jω)| and phase for ``dynamic``."""
+        """K_s against load (or frequency); abs(K_s(jω)) and phase for ``dynamic``."""
         from .plotting import new_figure
 
         f, T = np.broadcast_arrays(np.asarray(self.f_s, float), np.asarray(self.T_l, float))
@@ -800,7 +816,30 @@ def _style_axes(ax, xlabel, ylabel):
 
 
 def plot_figure9(ds, definition: str = "secant"):
-    """Figure 9 from :func:`frequency_study`: (a) torque-speed curves, (b) speed drop, (c) K_s."""
+    """Figure 9 from :func:`frequency_study`: (a) torque-speed curves, (b) speed drop, (c) K_s.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A :func:`frequency_study` result.
+    definition : {"secant", "local", "paper"}
+        The stiffness shown in panel (c).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes, one curve per supply frequency in each.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import stiffness
+    >>> ds = stiffness.frequency_study(frequencies=[20.0, 40.0], loads=[0.0, 100.0])
+    >>> fig = stiffness.plot_figure9(ds, "local")
+    >>> len(fig.axes), fig.axes[2].get_ylabel()
+    (3, 'K_s (local) [N·m/rpm]')
+    >>> [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
+    ['20 Hz', '40 Hz']
+    """
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
@@ -824,7 +863,29 @@ def plot_figure9(ds, definition: str = "secant"):
 
 
 def plot_figure10(ds, definition: str = "secant"):
-    """Figure 10 from :func:`motor_study`: (a) motor curves, (b) speed drop, (c) K_s."""
+    """Figure 10 from :func:`motor_study`: (a) motor curves, (b) speed drop, (c) K_s.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A :func:`motor_study` result.
+    definition : {"secant", "local", "paper"}
+        The stiffness shown in panel (c).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes, one curve per motor in each.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import stiffness
+    >>> fig = stiffness.plot_figure10(stiffness.motor_study(loads=[0.0, 200.0]))
+    >>> len(fig.axes), fig.get_suptitle()
+    (3, 'Figure 10: E-motor1 against E-motor2 at 27.74 Hz')
+    >>> [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
+    ['E-motor1', 'E-motor2']
+    """
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
@@ -847,7 +908,31 @@ def plot_figure10(ds, definition: str = "secant"):
 
 
 def plot_figures11_12(ds, definition: str = "secant"):
-    """Figures 11 (motor side) and 12 (output side) from :func:`ratio_study`."""
+    """Figures 11 (motor side) and 12 (output side) from :func:`ratio_study`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A :func:`ratio_study` result.
+    definition : {"secant", "local", "paper"}
+        The stiffness shown in the (b) panels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 x 2 axes: row 1 motor side (Figure 11), row 2 output side (Figure 12); (a) speed
+        drop, (b) K_s; one curve per ratio.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import stiffness
+    >>> ds = stiffness.ratio_study(ratios=(1.0, 2.0), loads=[50.0])
+    >>> fig = stiffness.plot_figures11_12(ds)
+    >>> [ax.get_title(loc="left") for ax in fig.axes]
+    ['Figure 11(a)', 'Figure 11(b)', 'Figure 12(a)', 'Figure 12(b)']
+    >>> [t.get_text() for t in fig.axes[3].get_legend().get_texts()]
+    ['r = 1', 'r = 2']
+    """
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
@@ -869,7 +954,36 @@ def plot_figures11_12(ds, definition: str = "secant"):
 
 
 def plot_study(ds, definition: str = "secant"):
-    """The figure of any of the three studies (dispatch on ``ds.attrs['study']``)."""
+    """The figure of any of the three studies (dispatch on ``ds.attrs['study']``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A :func:`frequency_study`, :func:`motor_study` or :func:`ratio_study` result.
+    definition : {"secant", "local", "paper"}
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        :func:`plot_figure9`, :func:`plot_figure10` or :func:`plot_figures11_12`.
+
+    Raises
+    ------
+    ParameterError
+        When ``ds`` is not one of the three studies.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import stiffness
+    >>> ds = stiffness.motor_study(loads=[0.0, 200.0])
+    >>> ds.attrs["study"], len(stiffness.plot_study(ds, "paper").axes)
+    ('figure10', 3)
+    >>> import xarray as xr
+    >>> stiffness.plot_study(xr.Dataset())
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: not a stiffness study dataset (study = None)
+    """
     fn = {"figure9": plot_figure9, "figure10": plot_figure10,
           "figures11_12": plot_figures11_12}.get(ds.attrs.get("study"))  # fmt: skip
     if fn is None:
@@ -963,7 +1077,29 @@ class DesignSensitivities:
         Indexed by parameter key (``f_s`` for the supply frequency): ``value``,
         ``unit``, ``dK_dtheta`` [N·m/rpm per unit of θ], ``elasticity`` [-],
         ``kind`` (``parameter``, ``integer`` (continuous relaxation) or ``input``),
-        ``rank`` (1 = largest |elasticity|), sorted by rank.
+        ``rank`` (1 = largest abs(elasticity)), sorted by rank.
+
+    Examples
+    --------
+    >>> import math
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.stiffness import design_sensitivities
+    >>> p = ifmdh_tf.presets.paper()
+    >>> s = design_sensitivities(p, 27.74, 100.0)             # secant, output side
+    >>> round(s.K_s, 4)                                       # N·m/rpm
+    0.9541
+    >>> list(s.top(3).index)
+    ['reducer.ratio', 'hydraulic_motor.D_m', 'reducer.efficiency']
+    >>> e = float(s.table.loc["reducer.ratio", "elasticity"])
+    >>> round(e, 2)                                           # K_s grows about as r²
+    2.01
+    >>> def k(r):
+    ...     return float(ifmdh_tf.speed_stiffness(p.replace({"reducer.ratio": r}), 27.74, 100.0))
+    >>> h = 1e-6                                              # cross-check: finite difference
+    >>> bool(abs((math.log(k(1 + h)) - math.log(k(1.0))) / math.log(1 + h) - e) < 1e-4)
+    True
+    >>> s.table.loc["f_s", "kind"]                            # the frequency is an input
+    'input'
     """
 
     def __init__(self, table, K_s, definition, side, f_s, T_l, params_name):
@@ -1296,7 +1432,32 @@ def claims_table():
 
 
 def claims_markdown(table=None, sensitivities: bool = True) -> str:
-    """The claims table and the sensitivity ranking as Markdown (see :func:`write_claims`)."""
+    """The claims table and the sensitivity ranking as Markdown (see :func:`write_claims`).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame, optional
+        A :func:`claims_table` result, or any subset of its rows (default: computed).
+    sensitivities : bool
+        Append the ranking of :func:`design_sensitivities` for the three definitions.
+
+    Returns
+    -------
+    str
+        Markdown: a title, notes and one table row per claim (``holds`` as ``yes`` or
+        ``**no**``).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.stiffness import claims_markdown, claims_table
+    >>> t = claims_table()
+    >>> md = claims_markdown(t[t["id"] == "breakdown_equal"], sensitivities=False)
+    >>> md.splitlines()[0]
+    '# Claims of Sections 6 and 8, recomputed'
+    >>> row = md.splitlines()[-1]
+    >>> row.split(" | ")[0], row.split(" | ")[-1]
+    ('| breakdown_equal', 'yes |')
+    """
     t = claims_table() if table is None else table
 
     def fmt(v):
@@ -1361,7 +1522,34 @@ def _sensitivity_markdown(n: int = 12) -> list:
 
 
 def write_claims(path="docs/claims.md", json_path=None) -> Path:
-    """Write the claims table as Markdown (and, optionally, the values as JSON)."""
+    """Write the claims table as Markdown (and, optionally, the values as JSON).
+
+    Parameters
+    ----------
+    path : path
+        Markdown file (:func:`claims_markdown`); parent directories are created.
+    json_path : path, optional
+        Also write claim id -> ``{"computed", "holds", "definition"}`` as JSON.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import json, shutil, tempfile
+    >>> from pathlib import Path
+    >>> from ifmdh_tf.stiffness import write_claims
+    >>> d = Path(tempfile.mkdtemp())
+    >>> md = write_claims(d / "docs" / "claims.md", json_path=d / "claims.json")
+    >>> md.name, md.read_text(encoding="utf-8").startswith("# Claims of Sections 6 and 8")
+    ('claims.md', True)
+    >>> c = json.loads((d / "claims.json").read_text(encoding="utf-8"))
+    >>> c["drop200_E2"]["holds"], round(c["drop200_E2"]["computed"], 1)   # 243 rpm in the paper
+    (True, 243.0)
+    >>> shutil.rmtree(d)
+    """
     t = claims_table()
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -1382,6 +1570,37 @@ def cli_stiffness(args) -> int:
     """``ifmdh stiffness``: stiffness at one frequency and one or more loads.
 
     Every requested point must have a stable steady state (else one-line error, exit 2).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``params``, ``f_s`` [Hz], ``T_l`` (list of N·m), ``definition``, ``side``, ``json``
+        (see :func:`ifmdh_tf.cli.build_parser`).
+
+    Returns
+    -------
+    int
+        0; the table (or one JSON object) is printed on stdout.
+
+    Raises
+    ------
+    OperatingPointError
+        For a load without a stable steady state.
+
+    Examples
+    --------
+    >>> import contextlib, io, json
+    >>> from ifmdh_tf.cli import main
+    >>> out = io.StringIO()
+    >>> with contextlib.redirect_stdout(out):
+    ...     code = main(["stiffness", "--params", "paper", "--f-s", "27.74", "--T-l", "50,100",
+    ...                  "--definition", "secant", "--json"])
+    >>> d = json.loads(out.getvalue())
+    >>> code, d["unit"], [round(k, 3) for k in d["K_s"]], [round(v, 1) for v in d["drop_rpm"]]
+    (0, 'N·m/rpm', [0.961, 0.954], [52.0, 104.8])
+    >>> main(["stiffness", "--params", "paper", "--f-s", "27.74", "--T-l", "5000",
+    ...       "--definition", "local"])                     # beyond breakdown: error on stderr
+    2
     """
     import sys
 

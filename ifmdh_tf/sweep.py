@@ -111,6 +111,24 @@ class SweepConfig:
     description : str
     text : str
         The configuration as given (TOML text), for provenance.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.sweep import parse_config
+    >>> cfg = parse_config({"params": "paper", "compute": ["steady"],
+    ...                     "grid": {"reducer.ratio": [1.0, 2.0], "T_l": [0.0, 50.0, 100.0]},
+    ...                     "fixed": {"f_s": 30.0, "reducer.efficiency": 0.96}})
+    >>> cfg.dims, cfg.shape, cfg.size
+    (('reducer.ratio', 'T_l'), (2, 3), 6)
+    >>> cfg.param_axes, cfg.input_values("f_s").tolist()
+    (('reducer.ratio',), [30.0])
+    >>> cfg.params.reducer.efficiency                    # [fixed] parameters are applied
+    0.96
+    >>> other = parse_config({"params": "paper", "compute": ["steady"],
+    ...                       "grid": {"reducer.ratio": [1.0, 2.0], "T_l": [0.0, 50.0, 100.0]},
+    ...                       "fixed": {"f_s": 30.0, "reducer.efficiency": 0.95}})
+    >>> cfg.fingerprint() == other.fingerprint()         # resuming needs the same numbers
+    False
     """
 
     params: object
@@ -235,10 +253,44 @@ def _check_input(where, key, vals):
 def load_config(path) -> SweepConfig:
     """Read and validate a sweep configuration file (TOML; never executed).
 
+    Parameters
+    ----------
+    path : path
+        The TOML file; a parameter file named in it is relative to the file's directory.
+
+    Returns
+    -------
+    SweepConfig
+
     Raises
     ------
     ParameterError
         One line naming the file and what is wrong.
+
+    Examples
+    --------
+    >>> import shutil, tempfile
+    >>> from pathlib import Path
+    >>> from ifmdh_tf import presets
+    >>> from ifmdh_tf.params import save_params
+    >>> from ifmdh_tf.sweep import load_config
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = save_params(presets.e_motor2(), d / "motor2.toml")
+    >>> _ = (d / "sweep.toml").write_text('''
+    ... params = "motor2.toml"
+    ... compute = ["steady", "stiffness.local"]
+    ... [grid]
+    ... f_s = {start = 20.0, stop = 50.0, num = 4}
+    ... T_l = [0.0, 100.0]
+    ... ''', encoding="utf-8")
+    >>> cfg = load_config(d / "sweep.toml")
+    >>> cfg.grid["f_s"].tolist(), cfg.compute
+    ([20.0, 30.0, 40.0, 50.0], ('steady', 'stiffness.local'))
+    >>> Path(cfg.params_source) == d / "motor2.toml"     # relative to the configuration
+    True
+    >>> round(cfg.params.motor.R_r, 4)                   # E-motor2's rotor resistance [ohm]
+    0.2744
+    >>> shutil.rmtree(d)
     """
     p = Path(path)
     where = f"sweep config '{p}'"
@@ -617,6 +669,24 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     Returns
     -------
     xarray.Dataset
+        One dimension per grid key (see the module documentation for the variables).
+
+    Raises
+    ------
+    ParameterError
+        For an invalid configuration, engine choice or output directory (before any work).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.sweep import run_sweep
+    >>> ds = run_sweep({"params": "paper", "compute": ["stiffness.secant"],
+    ...                 "grid": {"reducer.ratio": [1.0, 2.0, 4.0]},
+    ...                 "fixed": {"f_s": 27.74, "T_l": 50.0}}, progress=False)
+    >>> dict(ds.sizes), ds.attrs["engine"], ds.attrs["failed_points"]
+    ({'reducer.ratio': 3}, 'embedded', 0)
+    >>> k = ds["K_s_secant"]
+    >>> (k / k.isel({"reducer.ratio": 0})).round(1).values.tolist()   # K_s grows as r²
+    [1.0, 4.0, 16.0]
     """
     from tqdm.auto import tqdm
 
@@ -823,7 +893,51 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
 
 # ---------------------------------------------------------------------------------------------
 def cli_sweep(args) -> int:
-    """``ifmdh sweep CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]``."""
+    """``ifmdh sweep CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``config``, ``out``, ``workers``, ``scheduler`` (see
+        :func:`ifmdh_tf.cli.build_parser`).
+
+    Returns
+    -------
+    int
+        0; one summary line on stdout (points without a steady state are NaN in the
+        file, with a reason, and do not fail the command).
+
+    Raises
+    ------
+    ParameterError
+        For an invalid configuration or options.
+
+    Examples
+    --------
+    >>> import shutil, tempfile
+    >>> from pathlib import Path
+    >>> import xarray as xr
+    >>> from ifmdh_tf.cli import main
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = (d / "sweep.toml").write_text('''
+    ... params = "paper"
+    ... compute = ["steady", "poles"]
+    ... [grid]
+    ... f_s = [20.0, 40.0]
+    ... T_l = [0.0, 100.0, 5000.0]
+    ... ''', encoding="utf-8")
+    >>> main(["sweep", str(d / "sweep.toml"), "--out", str(d / "result.nc")])  # doctest: +ELLIPSIS
+    wrote .../result.nc (f_s 2 x T_l 3 = 6 points, 2 without values)
+    0
+    >>> with xr.open_dataset(d / "result.nc") as ds:
+    ...     why = str(ds["reason"].sel(f_s=20.0, T_l=5000.0).values)
+    ...     stable = bool((ds["pole_re"].sel(T_l=100.0) < 0).all())
+    >>> "more than its breakdown torque" in why, stable   # NaN and why; poles in the LHP
+    (True, True)
+    >>> sorted(p.name for p in d.iterdir())               # the .partial directory is gone
+    ['result.nc', 'sweep.toml']
+    >>> shutil.rmtree(d)
+    """
     cfg = load_config(args.config)
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be a positive integer, got {args.workers}")

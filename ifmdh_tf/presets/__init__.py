@@ -177,7 +177,32 @@ def base(name: str = "paper") -> Params:
 
 
 def base_source(key: str) -> str:
-    """Where the base value of ``key`` comes from (``table1``/``table2``/``table3``/``assumed``)."""
+    """Where the base value of ``key`` comes from (``table1``/``table2``/``table3``/``assumed``).
+
+    Parameters
+    ----------
+    key : str
+        Dotted parameter key, e.g. ``"pump.D_p"``.
+
+    Returns
+    -------
+    str
+        The source tag of the base value (before calibration: a calibrated key such as
+        ``motor.R_r`` reports ``assumed``, its start value).
+
+    Raises
+    ------
+    ParameterError
+        For a key that has no base value.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> presets.base_source("pump.D_p"), presets.base_source("motor.R_r")
+    ('table2', 'assumed')
+    >>> presets.provenance("paper")["motor.R_r"]["source"]     # after calibration
+    'calibrated'
+    """
     if key not in _BASE:
         from ..errors import ParameterError
 
@@ -186,27 +211,120 @@ def base_source(key: str) -> str:
 
 
 def get(name: str) -> Params:
-    """The preset ``name`` as a validated :class:`~ifmdh_tf.params.Params`."""
+    """The preset ``name`` as a validated :class:`~ifmdh_tf.params.Params`.
+
+    Parameters
+    ----------
+    name : {"paper", "e_motor1", "e_motor2"}
+        Preset name (:data:`NAMES`).
+
+    Returns
+    -------
+    Params
+        Base values with the calibrated overrides applied; ``.name`` is ``name``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> p = presets.get("e_motor2")
+    >>> p.name, round(p.motor.R_r, 4)                    # calibrated rotor resistance [ohm]
+    ('e_motor2', 0.2744)
+    >>> presets.get("e_motor3")
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: unknown preset 'e_motor3'; presets: paper, e_motor1, e_motor2
+    """
     return Params.from_dict(_nested(_entries(name)), name=name)
 
 
 def paper() -> Params:
-    """The paper's bench (E-motor1)."""
+    """The paper's bench (E-motor1).
+
+    Returns
+    -------
+    Params
+        The ``paper`` preset: Tables 1-3 plus the calibrated ``drive.i_d`` and ``motor.R_r``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> p = presets.paper()
+    >>> p.motor.pole_pairs, round(p.motor.U_rated, 1), round(p.drive.i_d, 4)   # -, V, -
+    (2, 230.9, 0.8055)
+    >>> round(p.hydraulic_motor.D_m * 2 * 3.141592653589793 * 1e6, 6)         # mL/rev
+    49.0
+    """
     return get("paper")
 
 
 def e_motor1() -> Params:
-    """Section 6.3.2, E-motor1 (the softer motor)."""
+    """Section 6.3.2, E-motor1 (the softer motor).
+
+    Returns
+    -------
+    Params
+        The bench motor: the same values as :func:`paper`, named ``e_motor1``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> p = presets.e_motor1()
+    >>> p == presets.paper(), p.name                 # equality ignores the name
+    (True, 'e_motor1')
+    >>> round(p.motor.R_r, 4)                        # ohm
+    0.3481
+    """
     return get("e_motor1")
 
 
 def e_motor2() -> Params:
-    """Section 6.3.2, E-motor2 (same breakdown torque, smaller slip)."""
+    """Section 6.3.2, E-motor2 (same breakdown torque, smaller slip).
+
+    Returns
+    -------
+    Params
+        E-motor1 with a lower rotor resistance ``motor.R_r`` (Eq. (1)'s breakdown
+        torque does not depend on it; the breakdown slip is proportional to it).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import motor, presets
+    >>> s1, t1 = motor.breakdown(presets.e_motor1(), 27.74)     # slip [-], torque [N·m]
+    >>> s2, t2 = motor.breakdown(presets.e_motor2(), 27.74)
+    >>> round(float(t1), 1), round(float(t2), 1)                # the same maximum torque
+    (564.0, 564.0)
+    >>> bool(s2 < s1)                                           # reached at a smaller slip
+    True
+    """
     return get("e_motor2")
 
 
 def provenance(name: str = "paper") -> dict[str, dict]:
-    """Where every value of a preset comes from: key -> {value, unit, source, note}."""
+    """Where every value of a preset comes from: key -> {value, unit, source, note}.
+
+    Parameters
+    ----------
+    name : {"paper", "e_motor1", "e_motor2"}
+        Preset name.
+
+    Returns
+    -------
+    dict
+        Dotted key -> ``{"value": SI value, "unit": str, "source": "table1" | "table2" |
+        "table3" | "assumed" | "calibrated", "note": str}``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> e = presets.provenance("paper")["pump.D_p"]
+    >>> e["unit"], e["source"], e["note"], round(e["value"] * 2 * 3.141592653589793 * 1e6, 6)
+    ('m³/rad', 'table2', '55 mL/rev', 55.0)
+    """
     from ..params import field_info
 
     return {
@@ -216,7 +334,27 @@ def provenance(name: str = "paper") -> dict[str, dict]:
 
 
 def table(name: str = "paper"):
-    """:func:`provenance` as a pandas DataFrame indexed by key."""
+    """:func:`provenance` as a pandas DataFrame indexed by key.
+
+    Parameters
+    ----------
+    name : {"paper", "e_motor1", "e_motor2"}
+        Preset name.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``value``, ``unit``, ``source``, ``note``; one row per parameter key.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> t = presets.table("e_motor2")
+    >>> list(t.columns)
+    ['value', 'unit', 'source', 'note']
+    >>> sorted(t.index[t["source"] == "calibrated"])      # the fitted keys
+    ['drive.i_d', 'motor.R_r']
+    """
     import pandas as pd
 
     return pd.DataFrame.from_dict(provenance(name), orient="index")
