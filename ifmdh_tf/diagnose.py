@@ -124,7 +124,31 @@ def fitted_parameters(name: str) -> tuple[str, ...]:
 
 
 def shape_grids(duration: float) -> dict:
-    """Grids of the shape parameters on which the score test is taken (sup-score)."""
+    """Grids of the shape parameters on which the score test is taken (sup-score).
+
+    Air compliance is tested at fixed ``P_air`` levels of the bench's pressure range;
+    the rotor-heating time constant ``tau`` scales with the record (a heating much faster
+    than the record looks like an offset, a much slower one like a drift).
+
+    Parameters
+    ----------
+    duration : float
+        Record length [s].
+
+    Returns
+    -------
+    dict
+        Dotted shape-parameter key -> list of values (SI).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.diagnose import shape_grids
+    >>> g = shape_grids(20.0)
+    >>> sorted(g)
+    ['effects.air_compliance.P_air', 'effects.rotor_heating.tau']
+    >>> [round(v, 2) for v in g["effects.rotor_heating.tau"]]      # s, for a 20 s record
+    [0.67, 2.0, 5.0, 13.33, 40.0]
+    """
     T = float(duration)
     return {
         "effects.air_compliance.P_air": [0.5e6, 1.0e6, 2.0e6, 4.0e6, 8.0e6],
@@ -265,6 +289,30 @@ class DiagnosisReport:
     params_nominal, params_augmented : Params
     data, nominal, augmented : DataFrame
         The record and the two simulations.
+
+    Examples
+    --------
+    A short record of the nominal model itself (1 s at 100 Hz, two channels): nothing is
+    significant, and the report says so in the MODEL.md §8 form:
+
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> rec = synthetic.record(p, synthetic.case2_inputs(duration=1.0, rate=100.0),
+    ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
+    >>> rep = ifmdh_tf.diagnose(rec, p)
+    >>> d = rep.to_dict()
+    >>> list(d)  # doctest: +NORMALIZE_WHITESPACE
+    ['significant', 'effect', 'explained', 'parameters', 'nrmse_before', 'nrmse_after',
+     'ranking', 'regions', 'recalibrated']
+    >>> d["significant"], d["effect"], d["explained"], d["regions"]
+    (False, None, True, [])
+    >>> sorted(r["effect"] for r in d["ranking"]) == sorted(ifmdh_tf.effects.CATALOGUE)
+    True
+    >>> rep.to_dataframe().index.tolist()
+    ['p_MPa', 'T_sh_Nm']
+    >>> all(0.5 < d["nrmse_before"][c] / rep.noise_floor[c] < 1.5 for c in rep.channels)
+    True
     """
 
     def __init__(self, **kw):
@@ -328,8 +376,11 @@ class DiagnosisReport:
         from .plotting import plot_records
 
         channels = list(channels or self.channels)
-        label = f"with {self.effect}" if self.effect else (
-            "recalibrated" if self.recalibrated else "augmented (= nominal)")
+        label = (
+            f"with {self.effect}"
+            if self.effect
+            else ("recalibrated" if self.recalibrated else "augmented (= nominal)")
+        )
         recs = {"measured": self.data, "nominal": self.nominal, label: self.augmented}
         fig = plot_records(recs, channels, regions=self.regions)
         verdict = ("no significant discrepancy" if not self.significant else
@@ -443,6 +494,26 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         For a malformed record, an unknown or missing channel or too few samples.
     ParameterError
         For unknown effects or recalibration keys.
+
+    Examples
+    --------
+    A pump with 5 N·m of Coulomb friction that the nominal model lacks, seen in a 1 s
+    record (Case 2 inputs, 100 Hz, pressure and shaft torque):
+
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=1.0, rate=100.0),
+    ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
+    >>> rep = ifmdh_tf.diagnose(rec, p)
+    >>> rep.significant, rep.effect, rep.explained
+    (True, 'coulomb_friction_pump', True)
+    >>> round(rep.parameters["T_c"])                   # N·m
+    5
+    >>> b, a = rep.nrmse_before["T_sh_Nm"], rep.nrmse_after["T_sh_Nm"]
+    >>> round(b, 2), round(a, 2), round(rep.noise_floor["T_sh_Nm"], 2)   # down to the noise
+    (0.09, 0.02, 0.02)
     """
     from . import simulation
     from .fit import _check_key, fit, sensitivities
@@ -627,7 +698,8 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
                 a["collinear_with"].append(eb)
     ranking.sort(key=lambda r: -r["score"])
     lm_flag = any(r["statistic"] > lm_crit for r in ranking) or (
-        k_psi and lm_recal > float(stats.chi2.isf(alpha, k_psi)))
+        k_psi and lm_recal > float(stats.chi2.isf(alpha, k_psi))
+    )
     timing["ranking"] = time.perf_counter() - t1
 
     # 6. full refits of the top candidates ---------------------------------------------------
@@ -770,7 +842,44 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
 
 
 def cli_diagnose(args) -> int:
-    """``ifmdh diagnose DATA.csv --params P [--json OUT] [--save-model OUT] [--plot OUT]``."""
+    """``ifmdh diagnose DATA.csv --params P [--json OUT] [--save-model OUT] [--plot OUT]``.
+
+    Prints the report's ``repr`` to stdout and notes to stderr; writes the MODEL.md §8
+    JSON, the augmented parameter file and the figure when asked.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed ``ifmdh diagnose`` arguments (:func:`ifmdh_tf.cli.build_parser`).
+
+    Returns
+    -------
+    int
+        Exit code 0 (user errors raise :class:`~ifmdh_tf.errors.IfmdhError`, which
+        :func:`ifmdh_tf.cli.main` turns into exit code 2).
+
+    Examples
+    --------
+    >>> import contextlib, io, json, pathlib, tempfile
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import cli, data, synthetic
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=1.0, rate=100.0),
+    ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
+    >>> _ = data.write_csv(rec, d / "record.csv")
+    >>> out = io.StringIO()
+    >>> with contextlib.redirect_stdout(out):
+    ...     rc = cli.main(["diagnose", str(d / "record.csv"), "--params", "paper",
+    ...                    "--json", str(d / "report.json"), "--save-model", str(d / "m.toml")])
+    >>> rc, out.getvalue().splitlines()[0]
+    (0, "<DiagnosisReport: significant=True, effect='coulomb_friction_pump', explained=True")
+    >>> report = json.loads((d / "report.json").read_text())
+    >>> report["effect"], round(report["parameters"]["T_c"])
+    ('coulomb_friction_pump', 5)
+    >>> ifmdh_tf.load_params(d / "m.toml").effect_names
+    ('coulomb_friction_pump',)
+    """
     from .params import load_params
 
     params = load_params(args.params)

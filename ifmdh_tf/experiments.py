@@ -20,6 +20,14 @@ Schedule of both cases: a 3 s plateau, a 6 s ramp, a 5 s plateau, a 6 s ramp
 back and a 4 s plateau (24 s), sampled at 100 Hz.  The inputs are linear
 between samples (MODEL.md §1), so the ramps are exact.
 
+:data:`CASES` is the one place the Table 4 end points live, and
+:func:`ramp_profile` the one place their hold-ramp-hold-ramp-hold shape is built.
+:func:`ifmdh_tf.synthetic.case1_inputs` / :func:`~ifmdh_tf.synthetic.case2_inputs`
+build on both for the synthetic test records; they differ from
+:func:`case_inputs` only in parameters chosen on purpose for those records (record
+length, sample rate, load, supply frequency, synchronous instead of loaded plateau
+speeds - see their docstrings).
+
 :func:`run_case` simulates a case and measures the trends the paper reports for
 Figures 7 and 8 against the quasi-static reference (the steady state at the
 instantaneous inputs): the extra e-motor torque and pressure while the drive
@@ -50,6 +58,7 @@ __all__ = [
     "Case",
     "CASES",
     "SCHEDULE",
+    "ramp_profile",
     "frequency_for_speed",
     "case_inputs",
     "run_case",
@@ -184,10 +193,51 @@ def frequency_for_speed(params, n_e_rpm: float, T_l: float) -> float:
     return float(brentq(gap, lo, hi, xtol=1e-12, rtol=1e-13))
 
 
-def _profile(t, low, high):
+def ramp_profile(t, knots, low, high) -> np.ndarray:
+    """The input shape of both Table 4 cases: hold, ramp up, hold, ramp back, hold.
+
+    The signal holds ``low`` until ``knots[0]``, ramps linearly to ``high`` at
+    ``knots[1]``, holds until ``knots[2]``, ramps back to ``low`` at ``knots[3]`` and
+    holds ``low`` to the end.  Case 1 applies it to the supply frequency, Case 2 to the
+    load torque (:func:`case_inputs`, :func:`ifmdh_tf.synthetic.case1_inputs`,
+    :func:`ifmdh_tf.synthetic.case2_inputs`).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s].
+    knots : sequence of 4 float
+        Start and end of the ramp up, start and end of the ramp back [s],
+        non-decreasing (equal neighbours make a step).
+    low, high : float
+        Plateau values (any unit: Hz or N·m).
+
+    Returns
+    -------
+    ndarray
+        The signal at ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf.experiments import SCHEDULE, ramp_profile
+    >>> knots = np.cumsum(SCHEDULE[:4]).tolist()       # the paper cases' schedule [s]
+    >>> knots
+    [3.0, 9.0, 14.0, 20.0]
+    >>> t = [0.0, 3.0, 6.0, 9.0, 12.0, 17.0, 24.0]
+    >>> ramp_profile(t, knots, 50.0, 170.0).tolist()    # Case 2's load [N·m]
+    [50.0, 50.0, 110.0, 170.0, 170.0, 110.0, 50.0]
+    """
+    k = np.asarray(knots, float)
+    if k.shape != (4,) or not np.all(np.isfinite(k)) or np.any(np.diff(k) < 0):
+        raise ParameterError(f"knots must be 4 non-decreasing times [s], got {knots!r}")
+    return np.interp(np.asarray(t, float), k, [low, high, high, low])
+
+
+def _knots() -> np.ndarray:
+    """The four ramp start/end times of :data:`SCHEDULE` [s]."""
     a, b, c, d, _e = SCHEDULE
-    knots = np.cumsum([0.0, a, b, c, d])
-    return np.interp(t, knots, [low, low, high, high, low])
+    return np.cumsum([a, b, c, d])
 
 
 def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFrame:
@@ -228,10 +278,10 @@ def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFram
             params = presets.paper()
         f_lo = frequency_for_speed(params, c.n_e_rpm[0], c.T_l_Nm[0])
         f_hi = frequency_for_speed(params, c.n_e_rpm[1], c.T_l_Nm[0])
-        f = _profile(t, f_lo, f_hi)
+        f = ramp_profile(t, _knots(), f_lo, f_hi)
     else:
         f = np.full(n, float(c.f_s_Hz))
-    T = _profile(t, *c.T_l_Nm)
+    T = ramp_profile(t, _knots(), *c.T_l_Nm)
     df = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": T})
     df.attrs["case"] = c.number
     return df

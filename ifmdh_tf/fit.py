@@ -129,7 +129,31 @@ def noise_level(x) -> float:
 
 
 def nrmse(y, yhat) -> float:
-    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (MODEL.md §8)."""
+    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (MODEL.md §8).
+
+    0 for a perfect model, 1 for a model that only gets the mean right; ``inf`` for a
+    constant channel that the model misses (0 if it matches it).
+
+    Parameters
+    ----------
+    y : array_like
+        Measured channel.
+    yhat : array_like
+        Simulated channel, same shape and unit.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from ifmdh_tf.fit import nrmse
+    >>> y = [1.0, 2.0, 3.0]
+    >>> nrmse(y, y), nrmse(y, [2.0, 2.0, 2.0])      # perfect; predicts only the mean
+    (0.0, 1.0)
+    >>> round(nrmse(y, [1.1, 2.1, 3.1]), 4)           # 0.1·√3 / √2
+    0.1225
+    """
     y = np.asarray(y, float)
     yhat = np.asarray(yhat, float)
     den = float(np.linalg.norm(y - y.mean()))
@@ -170,6 +194,29 @@ def parameter_scale(params, key: str) -> float:
 
     Effect parameters use the catalogue's ``typical`` value; physical parameters their
     magnitude in ``params`` (1 when it is zero).
+
+    Parameters
+    ----------
+    params : Params
+    key : str
+        Dotted parameter key.
+
+    Returns
+    -------
+    float
+        Positive scale, in the SI unit of ``key``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.fit import parameter_scale
+    >>> p = ifmdh_tf.presets.paper()
+    >>> parameter_scale(p, "hydraulic_motor.C_pm")          # its value in the preset
+    8.214e-13
+    >>> parameter_scale(p, "effects.rotor_heating.gain")    # the catalogue's typical size
+    0.2
+    >>> p.motor.U_boost, parameter_scale(p, "motor.U_boost")  # zero in the preset: 1
+    (0.0, 1.0)
     """
     spec, ep = _effect_of(key)
     if spec is not None:
@@ -189,7 +236,34 @@ _RULE_BOUNDS = {
 
 
 def parameter_bounds(key: str) -> tuple[float, float]:
-    """Physical bounds of a parameter from its validation rule (open ends nudged inside)."""
+    """Physical bounds of a parameter from its validation rule (open ends nudged inside).
+
+    Parameters
+    ----------
+    key : str
+        Dotted parameter key (a physical parameter or ``effects.NAME.param``).
+
+    Returns
+    -------
+    (float, float)
+        ``(low, high)`` in the SI unit of ``key``; ±inf where the rule sets no limit.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key or an integer count (``motor.pole_pairs``), which cannot be
+        fitted.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.fit import parameter_bounds
+    >>> parameter_bounds("effects.coulomb_friction_pump.T_c")   # a friction torque is >= 0
+    (0.0, inf)
+    >>> parameter_bounds("reducer.efficiency")                 # 0 < η <= 1
+    (1e-09, 1.0)
+    >>> parameter_bounds("pump.C_wp")                          # a signed loss coefficient
+    (-inf, inf)
+    """
     from .params import field_info
 
     _check_key(key)
@@ -238,6 +312,7 @@ def _generated(effects: tuple, maps: tuple, keys: tuple):
     args = [m.t, list(m.states), list(m.inputs),
             list(code.param_syms) + [model.symbol(k) for k in extra]]  # fmt: skip
     H = code.output_exprs
+
     def lam(a, e, vec):
         return codegen.lambdify(a, e, vectorised=vec)
 
@@ -325,6 +400,28 @@ class Sensitivities:
         State sensitivities (not delayed).
     stats : dict
         Solver statistics.
+
+    Examples
+    --------
+    At constant inputs the record stays at its steady state, so the sensitivity must
+    equal the slope of the steady state, here against a finite difference:
+
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf.fit import sensitivities
+    >>> p = ifmdh_tf.presets.paper()
+    >>> inp = pd.DataFrame({"time_s": np.linspace(0, 1, 11), "f_s_Hz": 30.0, "T_l_Nm": 100.0})
+    >>> s = sensitivities(p, inp, ["hydraulic_motor.C_pm"])
+    >>> s.keys, s.y.shape, s.dy.shape
+    (('hydraulic_motor.C_pm',), (9, 11), (9, 11, 1))
+    >>> y, dy = s.channel("n_T_rpm")                     # rpm per m³/(s·Pa)
+    >>> round(float(dy[-1, 0]) * 1e-13, 2)               # 1e-13 more leakage costs 1.55 rpm
+    -1.55
+    >>> h = 1e-2 * p.hydraulic_motor.C_pm
+    >>> q = p.replace({"hydraulic_motor.C_pm": p.hydraulic_motor.C_pm + h})
+    >>> fd = (ifmdh_tf.steady_state(q, 30.0, 100.0)["n_T_rpm"]
+    ...       - ifmdh_tf.steady_state(p, 30.0, 100.0)["n_T_rpm"]) / h
+    >>> round(float(dy[-1, 0]) / fd, 3)
+    1.0
     """
 
     t: np.ndarray
@@ -547,8 +644,11 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
             Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
             Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
             Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
-            ydot = np.einsum("oim,im->om", Hx, Fv) + np.einsum("oim,im->om", Hu,
-                                                               _input_slopes(sig, tl)) + Ht
+            ydot = (
+                np.einsum("oim,im->om", Hx, Fv)
+                + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl))
+                + Ht
+            )
             col = -ydot[:, idx_del]
             col[:, tr - delay <= 0] = 0.0
             cols.append(col)
@@ -560,7 +660,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
                                               dict(ov).items()) for vk, ov in variants)  # fmt: skip
     return Sensitivities(
-        t=t, keys=labels, y=Y[:, idx_del], dy=dy, x=X[:, idx_now], dx=S[:, idx_now, :],
+        t=t,
+        keys=labels,
+        y=Y[:, idx_del],
+        dy=dy,
+        x=X[:, idx_now],
+        dx=S[:, idx_now, :],
         stats=stats,
     )
 
@@ -600,6 +705,25 @@ class FitResult:
     failed_trials : list of str
         Trial points of the optimiser where the model had no steady state or the solver
         failed (rejected as infinitely bad steps).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import fit, synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> truth = p.replace({"hydraulic_motor.C_pm": 1.2e-12})
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, rate=50.0), seed=1)
+    >>> res = fit.fit(rec, p, ["hydraulic_motor.C_pm"])
+    >>> res.success, res.keys, res.warnings
+    (True, ('hydraulic_motor.C_pm',), [])
+    >>> lo, hi = res.conf_interval(0.95)["hydraulic_motor.C_pm"]
+    >>> bool(lo < 1.2e-12 < hi)                        # the truth is inside the interval
+    True
+    >>> # the motor leakage shows in the motor speed: its nrmse drops to the noise level
+    >>> round(res.nrmse_before["n_m_rpm"], 2), round(res.nrmse_after["n_m_rpm"], 2)
+    (0.12, 0.04)
+    >>> res.to_dataframe().columns.tolist()
+    ['value', 'stderr', 'ci95_low', 'ci95_high', 'initial', 'at_bound']
     """
 
     def __init__(self, **kw):
@@ -829,8 +953,11 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         v = _current_value(params, k)
         if v is None:
             spec, ep = _effect_of(k)
-            v = ep.neutral if ep.name == spec.main else (
-                ep.default if ep.default is not None else ep.typical)
+            v = (
+                ep.neutral
+                if ep.name == spec.main
+                else (ep.default if ep.default is not None else ep.typical)
+            )
         start[k] = float(v)
     base = _with_values(params, start)
     scales = np.array([parameter_scale(base, k) for k in keys])

@@ -138,9 +138,7 @@ def _flow_model(params, component: str):
     spec = _component(component)
     sec = spec["section"]
     keys = tuple(f"{sec}.{n}" for n in spec["names"])
-    base = params.without_effects().replace(
-        {keys[0]: 0.0, keys[1]: 0.0, f"{sec}.correction": None}
-    )
+    base = params.without_effects().replace({keys[0]: 0.0, keys[1]: 0.0, f"{sec}.correction": None})
     bound = codegen.bind(base)
     i_out = model.OUTPUT_NAMES.index(spec["output"])
     _code, extra, _fth, hth_g, *_ = _generated(bound.code.effects, bound.code.maps, keys)
@@ -201,6 +199,21 @@ def correction_map(speed, pressure, values, *, speeds=None, pressures=None,
     Returns
     -------
     CorrectionMap
+
+    Examples
+    --------
+    A residual that is bilinear in speed and pressure has no second differences, so the
+    fitted map reproduces it exactly, also between the set points:
+
+    >>> import numpy as np
+    >>> from ifmdh_tf.identify import correction_map
+    >>> w, P = np.meshgrid([30.0, 60.0, 90.0], [5e6, 1e7, 1.5e7, 2e7], indexing="ij")
+    >>> r = 1e-6 * (w / 100 + P / 2e7)                 # m³/s
+    >>> cmap = correction_map(w.ravel(), P.ravel(), r.ravel())
+    >>> cmap.values.shape                              # 3 speed x 4 pressure levels
+    (3, 4)
+    >>> round(float(cmap(45.0, 1.25e7)) / 1e-6, 6)     # 0.45 + 0.625 (µ m³/s)
+    1.075
     """
     from .params import CorrectionMap
 
@@ -259,6 +272,23 @@ class IdentificationResult:
         ``params`` with the fitted coefficients and the correction map.
     residuals : ndarray
         Measured minus fitted flow at the points [L/min].
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import identify, synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> res = identify.identify(synthetic.bench_points(p, "pump", seed=0), "pump")
+    >>> list(res.to_dict())                            # the ``identify --json`` object
+    ['component', 'coefficients', 'stderr', 'table1', 'rmse_Lmin', 'n']
+    >>> df = res.to_dataframe()
+    >>> df.index.tolist(), df.columns.tolist()[:4]
+    (['C_wp', 'C_pp'], ['value', 'stderr', 'ci95_low', 'ci95_high'])
+    >>> lo, hi = res.conf_int["C_pp"]                  # the preset's value is inside
+    >>> bool(lo < p.pump.C_pp < hi), round(res.rmse_Lmin, 2)   # ~ the 0.15 L/min bench noise
+    (True, 0.14)
+    >>> res.params.pump.C_pp == res.coefficients["C_pp"]
+    True
     """
 
     def __init__(self, **kw):
@@ -366,6 +396,19 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     DataError
         For a missing column, too few points, or points that do not vary speed and
         pressure independently (the coefficients would not be identifiable).
+
+    Examples
+    --------
+    Noise-free bench points of the ``paper`` preset give back its Table 1 exactly:
+
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import identify, synthetic
+    >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", noise=None)
+    >>> res = identify.identify(bench, "pump")
+    >>> {k: float(f"{v:.4g}") for k, v in res.table1.items()}
+    {'C_wp': 4.236e-07, 'C_pp': -3.392e-12}
+    >>> res.n, res.rmse_Lmin < 1e-9
+    (36, True)
     """
     from scipy import stats
 
@@ -463,7 +506,41 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
 
 
 def cli_identify(args) -> int:
-    """``ifmdh identify BENCH.csv --component pump|motor [--json] [--save-params F]``."""
+    """``ifmdh identify BENCH.csv --component pump|motor [--json] [--save-params F]``.
+
+    Prints the coefficients (a table, or the MODEL.md §8 JSON object with ``--json``) and
+    optionally writes the fitted parameter file and the Figure 3/4 plot.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed ``ifmdh identify`` arguments (:func:`ifmdh_tf.cli.build_parser`).
+
+    Returns
+    -------
+    int
+        Exit code 0 (user errors raise :class:`~ifmdh_tf.errors.IfmdhError`, which
+        :func:`ifmdh_tf.cli.main` turns into exit code 2).
+
+    Examples
+    --------
+    >>> import contextlib, io, json, pathlib, tempfile
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import cli, data, synthetic
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "motor", seed=0)
+    >>> _ = data.write_csv(bench, d / "bench.csv")
+    >>> out = io.StringIO()
+    >>> with contextlib.redirect_stdout(out):
+    ...     rc = cli.main(["identify", str(d / "bench.csv"), "--component", "motor",
+    ...                    "--json", "--save-params", str(d / "fitted.toml")])
+    >>> res = json.loads(out.getvalue())
+    >>> rc, res["component"], res["n"], round(res["table1"]["C_wm"] / 3.121e-6, 1)
+    (0, 'motor', 36, 1.0)
+    >>> fitted = ifmdh_tf.load_params(d / "fitted.toml")
+    >>> fitted.hydraulic_motor.C_pm == res["coefficients"]["C_pm"]
+    True
+    """
     from .params import load_params
 
     params = load_params(args.params)

@@ -49,6 +49,7 @@ import pandas as pd
 
 from . import data, model
 from .errors import DataError, ParameterError
+from .experiments import CASES, frequency_for_speed, ramp_profile
 
 __all__ = [
     "NOISE",
@@ -116,25 +117,68 @@ def _rpm_to_hz(n_rpm, pole_pairs):
     return np.asarray(n_rpm, float) * pole_pairs / 60.0
 
 
-def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *, n_low: float = 280.0,
-                 n_high: float = 1000.0, T_l: float = 100.0, pole_pairs: int = 2,
-                 shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
+def _shape_knots(shape, duration: float) -> np.ndarray:
+    """Ramp start/end times [s] of a case programme from its ``shape`` fractions."""
+    try:
+        a, b, c, d = (float(v) for v in shape)
+    except (TypeError, ValueError):
+        raise ParameterError(f"shape must be 4 fractions of the duration, got {shape!r}") from None
+    if min(a, b, c, d) < 0 or a + b + c + d > 1:
+        raise ParameterError(f"shape fractions must be >= 0 and sum to <= 1, got {shape!r}")
+    return np.array([a, a + b, a + b + c, a + b + c + d]) * duration
+
+
+_CASE1, _CASE2 = CASES[1], CASES[2]
+
+
+def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
+                 n_low: float = _CASE1.n_e_rpm[0], n_high: float = _CASE1.n_e_rpm[1],
+                 T_l: float = 100.0, pole_pairs: int | None = None,
+                 shape=(0.1, 0.3, 0.2, 0.3), params=None) -> pd.DataFrame:  # fmt: skip
     """Case 1 of the paper: varying speed at constant load.
 
-    The supply frequency holds the synchronous frequency of ``n_low``, ramps to that of
-    ``n_high``, holds, ramps back and holds (fractions of ``duration`` in ``shape``:
-    first hold, ramp up, top hold, ramp down; the rest is the final hold).
+    The supply frequency holds the frequency of ``n_low``, ramps to that of ``n_high``,
+    holds, ramps back and holds (fractions of ``duration`` in ``shape``: first hold, ramp
+    up, top hold, ramp down; the rest is the final hold) - the Table 4 case of
+    :data:`ifmdh_tf.experiments.CASES` with the shape of
+    :func:`ifmdh_tf.experiments.ramp_profile`.
 
     Parameters
     ----------
     duration, rate : float
         Record length [s] and sample rate [Hz].
     n_low, n_high : float
-        Synchronous speeds [rpm] of the low and high frequency (f = n·pole_pairs/60).
+        Plateau speeds [rpm]; default Table 4's 280 and 1000 rpm.  Without ``params``
+        they are *synchronous* speeds (f = n·pole_pairs/60); with ``params``, steady
+        e-motor speeds under ``T_l``.
     T_l : float
         Constant load torque [N·m].
-    pole_pairs : int
-        Pole pairs of the e-motor (2 for the paper's 4-pole motor).
+    pole_pairs : int, optional
+        Pole pairs of the e-motor for the synchronous frequencies (default 2, the paper's
+        4-pole motor; with ``params``, the motor's own, and a different value is an
+        error).
+    shape : sequence of 4 float
+        Fractions of ``duration``: first hold, ramp up, top hold, ramp down.
+    params : Params, optional
+        If given, the plateau frequencies are those at which the steady e-motor speed
+        under ``T_l`` is ``n_low`` and ``n_high``
+        (:func:`ifmdh_tf.experiments.frequency_for_speed`), as in
+        :func:`ifmdh_tf.experiments.case_inputs`.
+
+    Notes
+    -----
+    The defaults differ on purpose from :func:`ifmdh_tf.experiments.case_inputs`, which
+    fixes the paper's experiment for Figures 7-8 (24 s at 100 Hz, 170 N·m, loaded
+    plateau speeds).  These records serve the fitting and diagnosis tests, doctests and
+    benchmarks: ``duration`` and ``shape`` scale together so a 2-8 s record keeps the
+    case's form; 1 kHz is a bench acquisition rate; the load is a medium one (100 N·m,
+    ≈ 13 MPa); and the plateau speeds are synchronous, so the input programme - what
+    the inverter is told - does not depend on the parameter set whose record it is (a
+    hidden truth must not leak into the inputs) and needs no steady-state solve.  The
+    e-motor then runs below them by its slip: with the ``paper`` preset at 100 N·m, at
+    about 227 and 945 rpm.  Those tests were written against these defaults, so they
+    are kept; every one is a parameter, and the paper's version is one call away (see
+    the example).
 
     Examples
     --------
@@ -142,23 +186,61 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *, n_low: float =
     >>> df = synthetic.case1_inputs(duration=10.0, rate=10.0)
     >>> round(float(df["f_s_Hz"].min()), 3), round(float(df["f_s_Hz"].max()), 3)
     (9.333, 33.333)
+
+    The paper's Case 1 as :mod:`ifmdh_tf.experiments` defines it:
+
+    >>> import numpy as np, ifmdh_tf
+    >>> from ifmdh_tf import experiments
+    >>> p = ifmdh_tf.presets.paper()
+    >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
+    >>> a = synthetic.case1_inputs(24.0, 100.0, T_l=170.0, shape=shape, params=p)
+    >>> b = experiments.case_inputs(1, p)
+    >>> bool(np.allclose(a.to_numpy(), b.to_numpy(), rtol=1e-12, atol=1e-9))
+    True
     """
     t = _grid(duration, rate)
-    a, b, c, d = shape
-    if min(shape) < 0 or a + b + c + d > 1:
-        raise ParameterError(f"shape fractions must be >= 0 and sum to <= 1, got {shape!r}")
-    knots = np.array([0, a, a + b, a + b + c, a + b + c + d, 1.0]) * duration
-    f_lo, f_hi = _rpm_to_hz([n_low, n_high], pole_pairs)
-    f = np.interp(t, knots, [f_lo, f_lo, f_hi, f_hi, f_lo, f_lo])
+    knots = _shape_knots(shape, duration)
+    if params is None:
+        f_lo, f_hi = _rpm_to_hz([n_low, n_high], 2 if pole_pairs is None else pole_pairs)
+    else:
+        if pole_pairs is not None and pole_pairs != params.motor.pole_pairs:
+            raise ParameterError(
+                f"pole_pairs = {pole_pairs!r} contradicts params '{params.name}' "
+                f"(motor.pole_pairs = {params.motor.pole_pairs}); leave it out with params"
+            )
+        f_lo = frequency_for_speed(params, float(n_low), float(T_l))
+        f_hi = frequency_for_speed(params, float(n_high), float(T_l))
+    f = ramp_profile(t, knots, f_lo, f_hi)
     return _frame(t, f, np.full_like(t, float(T_l)))
 
 
-def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *, T_low: float = 50.0,
-                 T_high: float = 170.0, f_s: float = 25.0,
-                 shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
+def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
+                 T_low: float = _CASE2.T_l_Nm[0], T_high: float = _CASE2.T_l_Nm[1],
+                 f_s: float = 25.0, shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
     """Case 2 of the paper: varying load at constant supply frequency.
 
-    The load holds ``T_low``, ramps to ``T_high``, holds, ramps back and holds.
+    The load holds ``T_low``, ramps to ``T_high``, holds, ramps back and holds - the
+    Table 4 case of :data:`ifmdh_tf.experiments.CASES` with the shape of
+    :func:`ifmdh_tf.experiments.ramp_profile`.
+
+    Parameters
+    ----------
+    duration, rate : float
+        Record length [s] and sample rate [Hz].
+    T_low, T_high : float
+        Plateau loads [N·m]; default Table 4's 50 and 170 N·m (valve 0.4 V - 0.8 V).
+    f_s : float
+        Constant supply frequency [Hz].
+    shape : sequence of 4 float
+        Fractions of ``duration``: first hold, ramp up, top hold, ramp down.
+
+    Notes
+    -----
+    The paper does not print Case 2's inverter frequency.
+    :func:`ifmdh_tf.experiments.case_inputs` assumes 27.74 Hz (the one frequency
+    Section 6.3.2 names) for the paper's figures; these test records keep 25 Hz
+    (750 rpm synchronous), against which the existing tests and benchmarks were written.
+    Duration, rate and shape differ for the reasons given in :func:`case1_inputs`.
 
     Examples
     --------
@@ -166,13 +248,18 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *, T_low: float =
     >>> df = synthetic.case2_inputs(duration=10.0, rate=10.0)
     >>> float(df["T_l_Nm"].min()), float(df["T_l_Nm"].max()), df["f_s_Hz"].unique().tolist()
     (50.0, 170.0, [25.0])
+
+    The paper's Case 2 as :mod:`ifmdh_tf.experiments` defines it:
+
+    >>> import numpy as np
+    >>> from ifmdh_tf import experiments
+    >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
+    >>> a = synthetic.case2_inputs(24.0, 100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
+    >>> bool(np.allclose(a.to_numpy(), experiments.case_inputs(2).to_numpy(), atol=1e-9))
+    True
     """
     t = _grid(duration, rate)
-    a, b, c, d = shape
-    if min(shape) < 0 or a + b + c + d > 1:
-        raise ParameterError(f"shape fractions must be >= 0 and sum to <= 1, got {shape!r}")
-    knots = np.array([0, a, a + b, a + b + c, a + b + c + d, 1.0]) * duration
-    T = np.interp(t, knots, [T_low, T_low, T_high, T_high, T_low, T_low])
+    T = ramp_profile(t, _shape_knots(shape, duration), T_low, T_high)
     return _frame(t, np.full_like(t, float(f_s)), T)
 
 
@@ -213,13 +300,66 @@ def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25
 
 def slow_inputs(duration: float = 600.0, rate: float = 10.0, *, f_s: float = 30.0,
                 T_l: float = 120.0) -> pd.DataFrame:  # fmt: skip
-    """A long record at one operating point (for slow effects: heating, drift)."""
+    """A long record at one operating point (for slow effects: heating, drift).
+
+    Parameters
+    ----------
+    duration, rate : float
+        Record length [s] and sample rate [Hz] (a slow effect needs no fast sampling).
+    f_s, T_l : float
+        Supply frequency [Hz] and load torque [N·m].
+
+    Examples
+    --------
+    Rotor heating raises the slip at constant inputs, so the load speed sinks with the
+    heating time constant:
+
+    >>> from ifmdh_tf import synthetic
+    >>> inp = synthetic.slow_inputs(60.0, 2.0)
+    >>> len(inp), inp["f_s_Hz"].unique().tolist(), inp["T_l_Nm"].unique().tolist()
+    (121, [30.0], [120.0])
+    >>> truth = synthetic.hidden("rotor_heating", gain=0.3, tau=20.0)
+    >>> rec = synthetic.record(truth, inp, channels=["n_T_rpm"], noise=None)
+    >>> n = rec["n_T_rpm"].to_numpy()
+    >>> round(float(n[0] - n[-1]), 1)                  # rpm lost after 3 time constants
+    15.4
+    """
     t = _grid(duration, rate)
     return _frame(t, np.full_like(t, float(f_s)), np.full_like(t, float(T_l)))
 
 
 def custom_inputs(time_s, f_s_Hz, T_l_Nm) -> pd.DataFrame:
-    """An input record from arrays (validated: increasing time, positive frequency)."""
+    """An input record from arrays (validated: increasing time, positive frequency).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Strictly increasing sample times [s].
+    f_s_Hz, T_l_Nm : array_like or float
+        Supply frequency [Hz] and load torque [N·m] at those times (a scalar is held).
+
+    Returns
+    -------
+    DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm``; between samples the inputs are linear
+        (MODEL.md §1).
+
+    Raises
+    ------
+    DataError
+        For non-increasing time or a non-positive supply frequency.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> df = synthetic.custom_inputs([0.0, 1.0, 2.0], [20.0, 30.0, 30.0], 80.0)
+    >>> df.to_dict("list")
+    {'time_s': [0.0, 1.0, 2.0], 'f_s_Hz': [20.0, 30.0, 30.0], 'T_l_Nm': [80.0, 80.0, 80.0]}
+    >>> synthetic.custom_inputs([0.0, 1.0, 1.0], 25.0, 80.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    ifmdh_tf.errors.DataError: inputs: 'time_s' must be strictly increasing ...
+    """
     t = np.asarray(time_s, float)
     f = np.broadcast_to(np.asarray(f_s_Hz, float), t.shape)
     T = np.broadcast_to(np.asarray(T_l_Nm, float), t.shape)
@@ -375,6 +515,25 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     -------
     DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm`` and the noisy ``channels``.
+
+    Examples
+    --------
+    A noise-free record is the simulation itself; the noise of a noisy one has the
+    declared sensor level (0.1 MPa for the pressure):
+
+    >>> import numpy as np, ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> inp = synthetic.case2_inputs(duration=2.0, rate=500.0)
+    >>> clean = synthetic.record(p, inp, channels=["p_MPa"], noise=None, rate=100.0)
+    >>> noisy = synthetic.record(p, inp, channels=["p_MPa"], seed=0, rate=100.0)
+    >>> list(noisy.columns), len(noisy)                # resampled to 100 Hz
+    (['time_s', 'f_s_Hz', 'T_l_Nm', 'p_MPa'], 201)
+    >>> sim = ifmdh_tf.simulate(p, clean[["time_s", "f_s_Hz", "T_l_Nm"]], rtol=1e-8)
+    >>> bool(np.array_equal(sim["p_MPa"], clean["p_MPa"]))
+    True
+    >>> synthetic.NOISE["p_MPa"], round(float(np.std(noisy["p_MPa"] - clean["p_MPa"])), 2)
+    (0.1, 0.1)
     """
     from .simulation import simulate
 

@@ -30,9 +30,40 @@ def test_case2_is_the_papers_load_ramp():
     assert np.all(df["f_s_Hz"] == 28.0)
 
 
+def test_cases_are_the_table4_cases_of_experiments(paper):
+    """One definition of Table 4: with experiments' schedule, load, frequency and loaded
+    plateau speeds, synthetic's case programmes are experiments' input records."""
+    from ifmdh_tf import experiments
+
+    assert synthetic.case1_inputs(20.0, 10.0).equals(
+        synthetic.case1_inputs(20.0, 10.0, n_low=experiments.CASES[1].n_e_rpm[0],
+                               n_high=experiments.CASES[1].n_e_rpm[1]))  # fmt: skip
+    lo, hi = experiments.CASES[2].T_l_Nm
+    c2 = synthetic.case2_inputs(20.0, 10.0)
+    assert (c2["T_l_Nm"].min(), c2["T_l_Nm"].max()) == (lo, hi)
+    shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
+    c1 = synthetic.case1_inputs(24.0, 100.0, T_l=170.0, shape=shape, params=paper)
+    np.testing.assert_allclose(c1.to_numpy(), experiments.case_inputs(1, paper).to_numpy(),
+                               rtol=1e-12, atol=1e-9)  # fmt: skip
+    # with params the plateaus are steady e-motor speeds under the load, not synchronous
+    op = ifmdh_tf.steady_state(paper, c1["f_s_Hz"].to_numpy()[[100, 1200]], 170.0)
+    np.testing.assert_allclose(op["n_e_rpm"], [280.0, 1000.0], rtol=1e-9)
+    assert c1["f_s_Hz"].iloc[0] > 280.0 * 2 / 60  # the motor slips below synchronous
+    c2 = synthetic.case2_inputs(24.0, 100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
+    np.testing.assert_allclose(c2.to_numpy(), experiments.case_inputs(2).to_numpy(),
+                               rtol=1e-12, atol=1e-9)  # fmt: skip
+    with pytest.raises(ParameterError, match="pole_pairs = 3 contradicts"):
+        synthetic.case1_inputs(4.0, 10.0, pole_pairs=3, params=paper)
+    with pytest.raises(ParameterError, match="shape must be 4 fractions"):
+        synthetic.case2_inputs(4.0, 10.0, shape=(0.5, 0.5))
+    with pytest.raises(ParameterError, match="knots must be 4 non-decreasing"):
+        experiments.ramp_profile([0.0, 1.0], [2.0, 1.0, 3.0, 4.0], 0.0, 1.0)
+
+
 def test_steps_jump_at_the_requested_time():
-    df = synthetic.step_inputs(2.0, 100.0, f_s=20.0, T_l=40.0, steps=[(0.5, 30.0, None),
-                                                                       (1.5, None, 90.0)])
+    df = synthetic.step_inputs(
+        2.0, 100.0, f_s=20.0, T_l=40.0, steps=[(0.5, 30.0, None), (1.5, None, 90.0)]
+    )
     t = df["time_s"].to_numpy()
     assert np.all(df["f_s_Hz"][t < 0.5] == 20.0) and np.all(df["f_s_Hz"][t >= 0.5] == 30.0)
     assert np.all(df["T_l_Nm"][t < 1.5] == 40.0) and np.all(df["T_l_Nm"][t >= 1.5] == 90.0)
