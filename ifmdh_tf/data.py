@@ -98,7 +98,7 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
             i = int(np.flatnonzero(dt <= 0)[0])
             raise DataError(
                 f"{where}: 'time_s' must be strictly increasing (data row {i + 2}: "
-                f"{t[i + 1]!r} after {t[i]!r})"
+                f"{float(t[i + 1])!r} after {float(t[i])!r})"
             )
     if need_inputs:
         for c in INPUT_COLUMNS:
@@ -108,7 +108,7 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
         if np.any(f <= 0):
             i = int(np.flatnonzero(f <= 0)[0])
             raise DataError(
-                f"{where}: column 'f_s_Hz', data row {i + 1}: supply frequency {f[i]!r} "
+                f"{where}: column 'f_s_Hz', data row {i + 1}: supply frequency {float(f[i])!r} "
                 "must be > 0 (Eq. (1) divides by f_s)"
             )
     return df
@@ -151,7 +151,7 @@ def read_csv(
 
 
 def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
-    """Write a record in the data-file format (full float precision).
+    """Write a record in the data-file format (shortest repr that round-trips every float).
 
     Examples
     --------
@@ -160,10 +160,10 @@ def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
     >>> p = data.write_csv(pd.DataFrame({"time_s": [0.0], "p_MPa": [12.5]}),
     ...     pathlib.Path(tempfile.mkdtemp()) / "x.csv")
     >>> p.read_text().splitlines()
-    ['time_s,p_MPa', '0,12.5']
+    ['time_s,p_MPa', '0.0,12.5']
     """
     p = Path(path)
-    df.to_csv(p, index=False, float_format="%.10g")
+    df.to_csv(p, index=False)
     return p
 
 

@@ -105,7 +105,7 @@ __all__ = ["diagnose", "DiagnosisReport", "cli_diagnose", "fitted_parameters", "
 _RHO_SD = 1.50
 #: cut-off frequency of the smooth residual model and of the regions [Hz]
 _F_SMOOTH = 2.0
-#: |corr| above which two candidates are reported as collinear
+#: abs(corr) above which two candidates are reported as collinear
 COLLINEAR = 0.95
 
 
