@@ -90,8 +90,12 @@ def main(argv=None):
     ap.add_argument("--noise", type=float, default=1.0)
     ap.add_argument("--seed", type=int, default=5000)
     ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--inputs", choices=["protocol", "paper"], default="protocol",
-                    help="randomised bench protocol, or the paper's Case 1/Case 2 ramps")
+    ap.add_argument(
+        "--inputs",
+        choices=["protocol", "paper"],
+        default="protocol",
+        help="randomised bench protocol, or the paper's Case 1/Case 2 ramps",
+    )
     ap.add_argument("--out", default=None, help="write the per-record results as CSV")
     a = ap.parse_args(argv)
 

@@ -44,8 +44,10 @@ def main(argv=None):
     t0 = time.perf_counter()
     ifmdh_tf.simulate(p, inputs)  # warm-up (code generation for the nominal model)
     t_sim = min(_timed(lambda: ifmdh_tf.simulate(p, inputs))[0] for _ in range(3))
-    print(f"baseline: one nominal simulation of the record {t_sim:.3f} s "
-          f"(first-call code generation {time.perf_counter() - t0 - 3 * t_sim:.2f} s)")
+    print(
+        f"baseline: one nominal simulation of the record {t_sim:.3f} s "
+        f"(first-call code generation {time.perf_counter() - t0 - 3 * t_sim:.2f} s)"
+    )
     for k in range(a.repeat):
         el, rep = _timed(lambda: ifmdh_tf.diagnose(rec, p))
         stages = ", ".join(f"{s} {v:.2f}" for s, v in rep.timing.items() if s != "total")

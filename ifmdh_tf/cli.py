@@ -108,8 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", dest="json_out", default=None, help="write the report as JSON")
     p.add_argument("--save-model", dest="save_model", default=None)
     p.add_argument("--plot", default=None)
-    p.add_argument("--recalibrate", default=None, metavar="KEY[,KEY...]",
-                   help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm")
+    p.add_argument(
+        "--recalibrate",
+        default=None,
+        metavar="KEY[,KEY...]",
+        help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm",
+    )
 
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", help="output directory")

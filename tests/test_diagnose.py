@@ -37,7 +37,9 @@ HIDDEN = {
 
 
 def _record(truth, i, inputs=None, **kw):
-    inputs = synthetic.protocol(1100 + i, duration=DURATION, rate=RATE) if inputs is None else inputs
+    inputs = (
+        synthetic.protocol(1100 + i, duration=DURATION, rate=RATE) if inputs is None else inputs
+    )
     return synthetic.record(truth, inputs, seed=1200 + i, **kw)
 
 
@@ -137,12 +139,28 @@ def test_recalibration_is_not_mistaken_for_a_missing_effect(paper, tmp_path):
     rec = _record(truth, 32)
     csv, out, model = tmp_path / "r.csv", tmp_path / "d.json", tmp_path / "m.toml"
     data.write_csv(rec, csv)
-    assert cli.main(["diagnose", str(csv), "--params", "paper", "--recalibrate",
-                     "hydraulic_motor.C_pm", "--json", str(out), "--save-model", str(model)]) == 0
+    assert (
+        cli.main(
+            [
+                "diagnose",
+                str(csv),
+                "--params",
+                "paper",
+                "--recalibrate",
+                "hydraulic_motor.C_pm",
+                "--json",
+                str(out),
+                "--save-model",
+                str(model),
+            ]
+        )
+        == 0
+    )
     d = json.loads(out.read_text())
     assert d["significant"] and d["effect"] is None and d["explained"]
     assert d["recalibrated"]["hydraulic_motor.C_pm"] == pytest.approx(
-        truth.hydraulic_motor.C_pm, rel=0.03)
+        truth.hydraulic_motor.C_pm, rel=0.03
+    )
     floor = _true_floor(rec, list(d["nrmse_after"]))
     assert all(d["nrmse_after"][c] <= 1.5 * floor[c] for c in floor)
     learned = ifmdh_tf.load_params(model)

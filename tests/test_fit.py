@@ -29,8 +29,11 @@ def _fd(params, inputs, key, h, channels=("n_m_rpm", "p_MPa", "T_sh_Nm")):
     [
         ("hydraulic_motor.C_pm", {}, 2e-14),
         ("coupling_pump.K_p", {}, 1.0),
-        ("effects.rotor_heating.gain", {"effects.rotor_heating.gain": 0.2,
-                                        "effects.rotor_heating.tau": 2.0}, 1e-3),
+        (
+            "effects.rotor_heating.gain",
+            {"effects.rotor_heating.gain": 0.2, "effects.rotor_heating.tau": 2.0},
+            1e-3,
+        ),
         ("effects.line_pressure_drop.k", {"effects.line_pressure_drop.k": 5e11}, 1e9),
         ("effects.sensor_delay.delay", {"effects.sensor_delay.delay": 0.01}, 1e-4),
     ],
@@ -70,7 +73,9 @@ def test_sensitivity_at_the_neutral_value_and_of_the_initial_state(paper):
 def test_variant_columns_equal_direct_runs(paper, inputs):
     probe = paper.with_effect("rotor_heating", gain=0.0, tau=1.0)
     key = "effects.rotor_heating.gain"
-    s = fit.sensitivities(probe, inputs, [key], variants=[(key, {"effects.rotor_heating.tau": 4.0})])
+    s = fit.sensitivities(
+        probe, inputs, [key], variants=[(key, {"effects.rotor_heating.tau": 4.0})]
+    )
     direct = fit.sensitivities(probe.replace({"effects.rotor_heating.tau": 4.0}), inputs, [key])
     assert s.keys == (key, "effects.rotor_heating.gain@tau=4")
     np.testing.assert_allclose(s.dy[:, :, 1], direct.dy[:, :, 0], rtol=0,

@@ -13,8 +13,14 @@ from ifmdh_tf.errors import DataError, ParameterError
 
 
 def _truth(paper):
-    return paper.replace({"pump.C_wp": 3.0e-8, "pump.C_pp": 4.5e-12,
-                          "hydraulic_motor.C_wm": 2.0e-7, "hydraulic_motor.C_pm": 1.1e-12})
+    return paper.replace(
+        {
+            "pump.C_wp": 3.0e-8,
+            "pump.C_pp": 4.5e-12,
+            "hydraulic_motor.C_wm": 2.0e-7,
+            "hydraulic_motor.C_pm": 1.1e-12,
+        }
+    )
 
 
 def test_table1_mapping_reproduces_the_preset_and_round_trips(paper):
@@ -83,8 +89,9 @@ def test_standard_errors_agree_with_statsmodels_ols(paper):
     q = bench["q_p_Lmin"].to_numpy() / 6e4
     G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - P) / pp.E_oil)) / (2 * math.pi)
     ols = sm.OLS(q - (pp.D_p - G1) * w, np.column_stack([-w, -P])).fit()
-    assert [res.coefficients["C_wp"], res.coefficients["C_pp"]] == pytest.approx(ols.params,
-                                                                                 rel=1e-9)
+    assert [res.coefficients["C_wp"], res.coefficients["C_pp"]] == pytest.approx(
+        ols.params, rel=1e-9
+    )
     assert [res.stderr["C_wp"], res.stderr["C_pp"]] == pytest.approx(ols.bse, rel=1e-9)
     ci = ols.conf_int(0.05)
     assert res.conf_int["C_pp"] == pytest.approx(tuple(ci[1]), rel=1e-9)

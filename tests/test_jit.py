@@ -22,7 +22,9 @@ def _rec():
     })  # fmt: skip
 
 
-@pytest.mark.parametrize("effect", [None, "coulomb_friction_pump", "turbulent_leakage", "rotor_heating"])
+@pytest.mark.parametrize(
+    "effect", [None, "coulomb_friction_pump", "turbulent_leakage", "rotor_heating"]
+)
 def test_jit_equals_plain(paper, effect):
     p = paper if effect is None else paper.with_effect(effect, **EFFECT_EXAMPLES[effect])
     a = ifmdh_tf.simulation.run(p, _rec(), rtol=1e-10, jit=False)
@@ -38,8 +40,12 @@ def test_compiled_rhs_is_the_generated_rhs(paper):
     sig = ifmdh_tf.simulation.InputSignal([0.0, 1.0], [20.0, 30.0], [50.0, 90.0])
     args = jit.odeint_args(sig, b.p)
     x = ifmdh_tf.steady_state(paper, 25.0, 70.0).x * 1.01
-    np.testing.assert_allclose(rhs(x, 0.5, *args), b.rhs(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13)
-    np.testing.assert_allclose(jac(x, 0.5, *args), b.jac_x(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13)
+    np.testing.assert_allclose(
+        rhs(x, 0.5, *args), b.rhs(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13
+    )
+    np.testing.assert_allclose(
+        jac(x, 0.5, *args), b.jac_x(0.5, x.tolist(), sig(0.5), b.p), rtol=1e-13
+    )
 
 
 def test_environment_switch(monkeypatch):
