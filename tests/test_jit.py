@@ -10,7 +10,7 @@ from ifmdh_tf.errors import ParameterError
 
 from conftest import EFFECT_EXAMPLES
 
-pytestmark = pytest.mark.skipif(not jit.available(), reason="numba not installed (optional extra)")
+needs_numba = pytest.mark.skipif(not jit.available(), reason="numba not installed (optional extra)")
 
 
 def _rec():
@@ -22,6 +22,7 @@ def _rec():
     })  # fmt: skip
 
 
+@needs_numba
 @pytest.mark.parametrize(
     "effect", [None, "coulomb_friction_pump", "turbulent_leakage", "rotor_heating"]
 )
@@ -34,6 +35,7 @@ def test_jit_equals_plain(paper, effect):
     assert np.max(np.abs(a.x - b.x) / scale) < 1e-6
 
 
+@needs_numba
 def test_compiled_rhs_is_the_generated_rhs(paper):
     b = codegen.bind(paper)
     rhs, jac = jit.functions(b)
@@ -48,6 +50,7 @@ def test_compiled_rhs_is_the_generated_rhs(paper):
     )
 
 
+@needs_numba
 def test_environment_switch(monkeypatch):
     monkeypatch.setenv("IFMDH_TF_JIT", "1")
     assert jit.enabled(None)
