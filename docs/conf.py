@@ -22,7 +22,6 @@ them without outputs.
 from __future__ import annotations
 
 import os
-import re
 import sys
 from pathlib import Path
 
@@ -95,28 +94,5 @@ def _generate(app):
     generate_all(HERE / "_generated")
 
 
-_ABS = re.compile(r"(?<![\\|])\|(?=[^\s|])([^|\n]*?[^\s|\\])\|(?![|_])")
-
-
-def _escape_abs(line: str) -> str:
-    """Escape |x| (absolute values in the docstrings' plain-text maths) outside literals.
-
-    reStructuredText reads |x| as a substitution reference; the package's docstrings use
-    no substitutions, so every such pair is an absolute value.  Lines that start with
-    ``|`` (line blocks, grid tables) and ````literal```` spans are left alone.
-    """
-    if line.lstrip().startswith(("|", "+")):
-        return line
-    parts = line.split("``")
-    for k in range(0, len(parts), 2):  # even parts are outside ``literals``
-        parts[k] = _ABS.sub(r"\\|\1\\|", parts[k])
-    return "``".join(parts)
-
-
-def _process_docstring(app, what, name, obj, options, lines):
-    lines[:] = [_escape_abs(line) for line in lines]
-
-
 def setup(app):
     app.connect("builder-inited", _generate)
-    app.connect("autodoc-process-docstring", _process_docstring)
