@@ -194,9 +194,11 @@ API_GROUPS = (
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant")),
-    ("Analysis", ("steady", "simulation", "jit", "linearization", "experiments", "stiffness",
-                  "calibrate", "sweep", "identify", "fit", "synthetic", "diagnose")),
-    ("Data, plots, command line, report", ("data", "plotting", "cli", "reproduce")),
+    ("Analysis", ("steady", "simulation", "jit", "linearization", "stiffness",
+                  "stiffness_sensitivity", "sweep", "identify", "fit", "synthetic", "diagnose")),
+    ("Data, plots, command line", ("data", "plotting", "cli")),
+    ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
+                                  "paper.studies", "paper.claims", "paper.reproduce")),
 )  # fmt: skip
 
 

@@ -34,3 +34,12 @@ __all__ += ["speed_stiffness"]
 from .diagnose import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
+
+# Transitional (remove when branch i9's rewrite of synthetic.py is merged): synthetic.py
+# still imports ``ifmdh_tf.experiments``, which is now ``ifmdh_tf.paper.experiments``.
+import sys as _sys  # noqa: E402
+
+from .paper import experiments as _experiments  # noqa: E402
+
+_sys.modules.setdefault(f"{__name__}.experiments", _experiments)
+del _sys, _experiments

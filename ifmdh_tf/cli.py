@@ -165,7 +165,7 @@ _COMMANDS = {
     "sweep": _lazy("sweep", "cli_sweep"),
     "identify": _lazy("identify", "cli_identify"),
     "diagnose": _lazy("diagnose", "cli_diagnose"),
-    "reproduce": _lazy("reproduce", "cli_reproduce"),
+    "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
 }
 
 

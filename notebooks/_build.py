@@ -580,7 +580,7 @@ NB03 = [
 
     Section 5 validates the model on two bench experiments, described in
     Table 4 and shown in Figures 7 and 8.  The paper gives their end points
-    but not their timing; `ifmdh_tf.experiments` fixes a schedule (documented
+    but not their timing; `ifmdh_tf.paper.experiments` fixes a schedule (documented
     in the module) and computes the inverter frequencies that give the
     printed speeds.  The measured records are not public, so this notebook
     shows what the model predicts and checks the trends the paper describes.
@@ -591,7 +591,8 @@ NB03 = [
     import pandas as pd
 
     import ifmdh_tf
-    from ifmdh_tf import experiments, plotting
+    from ifmdh_tf import plotting
+    from ifmdh_tf.paper import experiments
 
     p = ifmdh_tf.presets.paper()
     pd.DataFrame([{"case": c.number, "operation": c.operation, "description": c.description}
@@ -715,9 +716,9 @@ NB04 = [
     | `local` | −dT_l/dω_l at the steady state |
     | `dynamic` | −1/G(jω), G: T_l → ω_l linearised (notebook 02) |
 
-    `ifmdh_tf.stiffness` also reproduces the three studies of Section 6.3 as
-    `xarray` datasets, draws Figures 9–12 from them, and recomputes every
-    quantitative claim of Sections 6 and 8 (the claims table).
+    `ifmdh_tf.paper.studies` reproduces the three studies of Section 6.3 as
+    `xarray` datasets and draws Figures 9–12 from them; `ifmdh_tf.paper.claims`
+    recomputes every quantitative claim of Sections 6 and 8 (the claims table).
     """),
     code("""
     %matplotlib inline
@@ -725,7 +726,8 @@ NB04 = [
     import pandas as pd
 
     import ifmdh_tf
-    from ifmdh_tf import stiffness
+    from ifmdh_tf.paper import claims, studies
+    from ifmdh_tf.stiffness_sensitivity import design_sensitivities
 
     p = ifmdh_tf.presets.paper()
     f0, T0 = 27.74, 100.0
@@ -755,11 +757,11 @@ NB04 = [
     speed's drop from the ideal speed, (c) the speed stiffness.
     """),
     code("""
-    ds9 = stiffness.frequency_study(p)
-    stiffness.plot_figure9(ds9, definition="secant")
+    ds9 = studies.frequency_study(p)
+    studies.plot_figure9(ds9, definition="secant")
     """),
     code("""
-    stiffness.plot_figure9(ds9, definition="paper")
+    studies.plot_figure9(ds9, definition="paper")
     """),
     md("""
     The drop against the ideal speed grows with the frequency at every load
@@ -789,13 +791,13 @@ NB04 = [
     different slip at 27.74 Hz, and prints four numbers: both drop ≈ 48 rpm
     at no load; at 200 N·m E-motor1 drops 262 rpm and E-motor2 243 rpm.  The
     paper does not give the motors' rotor resistances or the combiner-box
-    ratio; the presets fit them to these four numbers (`ifmdh_tf.calibrate`,
+    ratio; the presets fit them to these four numbers (`ifmdh_tf.paper.calibrate`,
     provenance `calibrated`), so agreeing with them is the calibration, not a
     prediction.  What *is* a prediction is the stiffness comparison.
     """),
     code("""
-    ds10 = stiffness.motor_study()
-    fig10 = stiffness.plot_figure10(ds10)
+    ds10 = studies.motor_study()
+    fig10 = studies.plot_figure10(ds10)
     drops10 = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
     paper10 = pd.DataFrame({0.0: [48.0, 48.0], 200.0: [262.0, 243.0]}, index=drops10.index)
     assert (np.abs(drops10 - paper10) < 5.0).all().all()
@@ -818,8 +820,8 @@ NB04 = [
     400 rpm.  `ratio_study` solves that frequency and evaluates both sides.
     """),
     code("""
-    ds11 = stiffness.ratio_study(p)
-    stiffness.plot_figures11_12(ds11, definition="secant")
+    ds11 = studies.ratio_study(p)
+    studies.plot_figures11_12(ds11, definition="secant")
     """),
     md("""
     The paper: ratios 2 and 4 raise the output speed stiffness "by nearly 4
@@ -843,9 +845,9 @@ NB04 = [
     `ifmdh reproduce` report.
     """),
     code("""
-    claims = stiffness.claims_table()
-    print(f"{int(claims['holds'].sum())} of {len(claims)} claims hold")
-    claims[["id", "section", "definition", "paper", "computed", "criterion", "holds"]]
+    claim_rows = claims.claims_table()
+    print(f"{int(claim_rows['holds'].sum())} of {len(claim_rows)} claims hold")
+    claim_rows[["id", "section", "definition", "paper", "computed", "criterion", "holds"]]
     """),
     md("""
     ## Which parameters matter
@@ -856,7 +858,7 @@ NB04 = [
     output reducer has the greatest effect is the top bar:
     """),
     code("""
-    sens = stiffness.design_sensitivities(p, f0, T0, definition="secant")
+    sens = design_sensitivities(p, f0, T0, definition="secant")
     params_only = sens.table[sens.table["kind"] != "input"]
     assert params_only.index[0] == "reducer.ratio"
     sens.plot(n=12)

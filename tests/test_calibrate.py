@@ -8,8 +8,9 @@ import matplotlib.figure
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import calibrate, motor, presets
+from ifmdh_tf import motor, presets
 from ifmdh_tf.errors import ParameterError
+from ifmdh_tf.paper import calibrate
 
 F = 27.74
 TARGETS = {("e_motor1", 0.0): 48.0, ("e_motor1", 200.0): 262.0,

@@ -74,7 +74,8 @@ def test_notebooks_rendered_with_outputs(site):
 
 def test_api_reference_covers_public_modules(site):
     for mod in ("params", "presets", "steady", "simulation", "linearization", "blocks",
-                "diagram", "stiffness", "identify", "sweep", "experiments", "reproduce"):  # fmt: skip
+                "diagram", "stiffness", "identify", "sweep", "paper.experiments",
+                "paper.reproduce"):  # fmt: skip
         page = site / "generated" / f"ifmdh_tf.{mod}.html"
         assert page.is_file(), mod
     text = _text(site, "generated/ifmdh_tf.steady")

@@ -16,8 +16,9 @@ import time
 
 import pytest
 
-from ifmdh_tf import cli, reproduce
+from ifmdh_tf import cli
 from ifmdh_tf.errors import OperatingPointError, ParameterError
+from ifmdh_tf.paper import reproduce
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -67,7 +68,7 @@ def test_figures_exist_and_are_linked(run):
 
 def test_report_holds_the_tables(run):
     from ifmdh_tf import presets
-    from ifmdh_tf.stiffness import claims_table
+    from ifmdh_tf.paper.claims import claims_table
 
     out, _, _ = run
     page = html.unescape((out / "report.html").read_text(encoding="utf-8"))

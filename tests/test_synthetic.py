@@ -33,7 +33,7 @@ def test_case2_is_the_papers_load_ramp():
 def test_cases_are_the_table4_cases_of_experiments(paper):
     """One definition of Table 4: with experiments' schedule, load, frequency and loaded
     plateau speeds, synthetic's case programmes are experiments' input records."""
-    from ifmdh_tf import experiments
+    from ifmdh_tf.paper import experiments
 
     assert synthetic.case1_inputs(20.0, 10.0).equals(
         synthetic.case1_inputs(20.0, 10.0, n_low=experiments.CASES[1].n_e_rpm[0],

@@ -25,7 +25,8 @@ the residuals are recorded in the presets' provenance.
 
 Examples
 --------
->>> from ifmdh_tf import calibrate, presets
+>>> from ifmdh_tf import presets
+>>> from ifmdh_tf.paper import calibrate
 >>> d = calibrate.speed_drop(presets.e_motor1(), 27.74, [0.0, 200.0])
 >>> [round(float(v)) for v in d]
 [49, 262]
@@ -38,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["Target", "TARGETS", "F_S", "TOLERANCE_RPM", "DEFAULT_FIT", "speed_drop",
            "uncalibrated", "calibrate", "CalibrationResult"]  # fmt: skip
@@ -67,7 +68,7 @@ class Target:
     Examples
     --------
     >>> from ifmdh_tf import presets
-    >>> from ifmdh_tf.calibrate import F_S, Target, speed_drop
+    >>> from ifmdh_tf.paper.calibrate import F_S, Target, speed_drop
     >>> t = Target("e_motor2", 200.0, 243.0)
     >>> t.source
     'Section 6.3.2 / Figure 10b'
@@ -115,7 +116,7 @@ def speed_drop(params, f_s, T_l):
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import presets
-    >>> from ifmdh_tf.calibrate import speed_drop
+    >>> from ifmdh_tf.paper.calibrate import speed_drop
     >>> p = presets.e_motor2()
     >>> speed_drop(p, 27.74, [0.0, 200.0]).round(1).tolist()     # paper: 48 and 243 rpm
     [47.5, 243.0]
@@ -127,7 +128,7 @@ def speed_drop(params, f_s, T_l):
     >>> speed_drop(p, 27.74, [100.0, 5000.0]).round(1).tolist()  # beyond breakdown: NaN
     [143.7, nan]
     """
-    from .stiffness import RPM, _core
+    from ..stiffness import RPM, _core
 
     T = np.atleast_1d(np.asarray(T_l, float))
     res = _core(params, np.full(T.shape, float(f_s)), T, sides=("output",))
@@ -150,21 +151,21 @@ def uncalibrated(name: str):
 
     Examples
     --------
-    >>> from ifmdh_tf.calibrate import speed_drop, uncalibrated
+    >>> from ifmdh_tf.paper.calibrate import speed_drop, uncalibrated
     >>> p = uncalibrated("e_motor1")
     >>> p.drive.i_d, p.motor.R_r                                # start values
     (1.0, 0.08)
     >>> speed_drop(p, 27.74, [0.0, 200.0]).round(1).tolist()    # paper: 48 and 262 rpm
     [56.1, 216.9]
     """
-    from . import presets
+    from .. import presets
 
     return presets.base(name)
 
 
 def _check_open(key: str):
-    from . import presets
-    from .params import field_info
+    from .. import presets
+    from ..params import field_info
 
     field_info(key)  # unknown key -> ParameterError
     try:
@@ -217,7 +218,7 @@ class CalibrationResult:
     Examples
     --------
     >>> from ifmdh_tf import presets
-    >>> from ifmdh_tf.calibrate import calibrate
+    >>> from ifmdh_tf.paper.calibrate import calibrate
     >>> res = calibrate()                                   # the default fit (4 targets)
     >>> res.success, round(res.max_abs_residual, 2)         # rpm
     (True, 0.52)
@@ -277,8 +278,8 @@ class CalibrationResult:
                          f"{r.computed_rpm:.2f} computed ({r.residual_rpm:+.2f})"
                          for r in rows.itertuples()]  # fmt: skip
                 scope = "shared by both motors; " if shared else ""
-                note = (f"{scope}fitted by ifmdh_tf.calibrate to the Section 6.3.2 output drop "
-                        f"against ideal at {F_S:g} Hz - " + "; ".join(parts))  # fmt: skip
+                note = (f"{scope}fitted by ifmdh_tf.paper.calibrate to the Section 6.3.2 output "
+                        f"drop against ideal at {F_S:g} Hz - " + "; ".join(parts))  # fmt: skip
                 entries[key] = (float(val), "calibrated", note)
             out[preset] = entries
         return out
@@ -301,7 +302,7 @@ class CalibrationResult:
 
     def plot(self):
         """Drop against load for each calibrated preset, with the targets."""
-        from .plotting import new_figure
+        from ..plotting import new_figure
 
         fig, axes = new_figure(1, 1)
         ax = axes[0, 0]
@@ -353,14 +354,14 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
 
     Examples
     --------
-    >>> from ifmdh_tf.calibrate import calibrate
+    >>> from ifmdh_tf.paper.calibrate import calibrate
     >>> res = calibrate()
     >>> res.success, res.max_abs_residual < 1.0
     (True, True)
     """
     from scipy.optimize import least_squares
 
-    from . import motor
+    from .. import motor
 
     targets = tuple(targets)
     fit = dict(DEFAULT_FIT if fit is None else fit)

@@ -22,7 +22,7 @@ others still run, and the command exits non-zero at the end):
 
 Examples
 --------
->>> import tempfile, ifmdh_tf.reproduce as rp
+>>> import tempfile, ifmdh_tf.paper.reproduce as rp
 >>> with tempfile.TemporaryDirectory() as d:
 ...     rep = rp.reproduce(d, sections=["parameters"], progress=False)
 ...     (rep.ok, rep.html_path.name, sorted(p.name for p in rep.out_dir.iterdir()))
@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import IfmdhError, ParameterError
+from ..errors import IfmdhError, ParameterError
 
 __all__ = ["reproduce", "cli_reproduce", "ReproduceReport", "Section", "SECTIONS"]
 
@@ -81,7 +81,7 @@ class Section:
 
     Examples
     --------
-    >>> from ifmdh_tf.reproduce import Section
+    >>> from ifmdh_tf.paper.reproduce import Section
     >>> s = Section("demo", "A demo section", "Table 2")
     >>> s.to_dict()["ok"], s.to_dict()["figures"]
     (True, [])
@@ -146,7 +146,7 @@ class _Context:
 # sections
 # ---------------------------------------------------------------------------------------------
 def _section_parameters(ctx: _Context) -> None:
-    from . import presets
+    from .. import presets
 
     prov = presets.table("paper")
     counts = prov["source"].value_counts().to_dict()
@@ -162,7 +162,8 @@ def _section_parameters(ctx: _Context) -> None:
 
 
 def _section_cases(ctx: _Context) -> None:
-    from . import experiments, presets
+    from .. import presets
+    from . import experiments
 
     p = presets.paper()
     c1 = experiments.run_case(1, p)
@@ -204,9 +205,9 @@ def _section_cases(ctx: _Context) -> None:
     ctx.note(
         "The measured records of Figures 7-8 are not public, so the comparison is with the trends "
         "the paper describes.  The paper gives the end points of the experiments, not their "
-        "timing; the schedule is the toolbox's choice (ifmdh_tf.experiments).  Case 1's plateau "
-        "frequencies are computed so that the steady e-motor speed is 280 and 1000 rpm under "
-        "170 N·m.  'holds' checks the direction of each trend; the paper gives no magnitudes "
+        "timing; the schedule is the toolbox's choice (ifmdh_tf.paper.experiments).  Case 1's "
+        "plateau frequencies are computed so that the steady e-motor speed is 280 and 1000 rpm "
+        "under 170 N·m.  'holds' checks the direction of each trend; the paper gives no magnitudes "
         "(its 'slightly' is not a number), so the size of the Case 2 drop is shown, not judged."
     )
     ctx.number("case1", t1)
@@ -217,7 +218,7 @@ def _section_cases(ctx: _Context) -> None:
 def _section_diagram(ctx: _Context) -> None:
     import control as ct
 
-    from . import block_diagram, diagram_state, linearize, plotting, presets, simulation
+    from .. import block_diagram, diagram_state, linearize, plotting, presets, simulation
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT
@@ -268,8 +269,8 @@ def _section_diagram(ctx: _Context) -> None:
 def _section_linear(ctx: _Context) -> None:
     import control as ct
 
-    from . import linearization, plotting, presets
-    from .stiffness import speed_stiffness
+    from .. import linearization, plotting, presets
+    from ..stiffness import speed_stiffness
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT
@@ -314,20 +315,29 @@ def _section_linear(ctx: _Context) -> None:
 
 
 def _section_stiffness(ctx: _Context) -> None:
-    from . import presets, stiffness
+    from .. import presets
+    from .claims import claims_table
+    from .studies import (
+        frequency_study,
+        motor_study,
+        plot_figure9,
+        plot_figure10,
+        plot_figures11_12,
+        ratio_study,
+    )
 
     p = presets.paper()
-    ds9 = stiffness.frequency_study(p)
-    ctx.figure(stiffness.plot_figure9(ds9, "secant"), "figure9_secant",
+    ds9 = frequency_study(p)
+    ctx.figure(plot_figure9(ds9, "secant"), "figure9_secant",
                "Figure 9: supply frequency - (a) torque-speed curves, (b) drop against the "
                "ideal speed, (c) secant stiffness T_l/(ω_0 − ω_l)")  # fmt: skip
-    ctx.figure(stiffness.plot_figure9(ds9, "paper"), "figure9_paper",
+    ctx.figure(plot_figure9(ds9, "paper"), "figure9_paper",
                "Figure 9 with the paper's Eq. (20) as printed")  # fmt: skip
-    ds10 = stiffness.motor_study()
-    ctx.figure(stiffness.plot_figure10(ds10, "secant"), "figure10",
+    ds10 = motor_study()
+    ctx.figure(plot_figure10(ds10, "secant"), "figure10",
                "Figure 10: E-motor1 against E-motor2 at 27.74 Hz")  # fmt: skip
-    ds11 = stiffness.ratio_study(p)
-    ctx.figure(stiffness.plot_figures11_12(ds11, "secant"), "figures11_12",
+    ds11 = ratio_study(p)
+    ctx.figure(plot_figures11_12(ds11, "secant"), "figures11_12",
                "Figures 11-12: output reduction ratio 1, 2, 4 (η = 0.96) at 400 rpm output, "
                "motor side (11) and output side (12)")  # fmt: skip
     drops = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
@@ -343,7 +353,7 @@ def _section_stiffness(ctx: _Context) -> None:
                             **{k: gains[k].values for k in gains.data_vars}}),
               "output-side stiffness gain over r = 1 (mean over 25-100 N·m); the paper: "
               "nearly 4 and 16")  # fmt: skip
-    claims = stiffness.claims_table()
+    claims = claims_table()
     cols = ["id", "section", "claim", "paper", "definition", "side", "computed", "criterion",
             "holds"]  # fmt: skip
     ctx.table(claims[cols], "the claims table: every quantitative or trend claim of Sections 6 "
@@ -362,7 +372,7 @@ def _section_stiffness(ctx: _Context) -> None:
 
 
 def _section_identify(ctx: _Context) -> None:
-    from . import identify, presets, synthetic
+    from .. import identify, presets, synthetic
 
     p = presets.paper()
     rows = []
@@ -401,8 +411,8 @@ def _section_identify(ctx: _Context) -> None:
 
 
 def _section_diagnose(ctx: _Context) -> None:
-    from . import presets, synthetic
-    from .diagnose import diagnose
+    from .. import presets, synthetic
+    from ..diagnose import diagnose
 
     nominal = presets.paper()
     effect, k = "turbulent_leakage", 2e-9
@@ -483,7 +493,7 @@ class ReproduceReport:
     Examples
     --------
     >>> import tempfile
-    >>> from ifmdh_tf.reproduce import reproduce
+    >>> from ifmdh_tf.paper.reproduce import reproduce
     >>> with tempfile.TemporaryDirectory() as d:
     ...     rep = reproduce(d, sections=["parameters"], progress=False)
     >>> rep.ok, [s.key for s in rep.failed], rep.to_dataframe()["key"].tolist()
@@ -513,7 +523,7 @@ class ReproduceReport:
         return [self.out_dir / FIG_DIR / name for s in self.sections for name, _ in s.figures]
 
     def to_dict(self) -> dict:
-        from . import __version__
+        from .. import __version__
 
         return {"version": __version__, "seconds": round(self.seconds, 3), "ok": self.ok,
                 "sections": [s.to_dict() for s in self.sections]}  # fmt: skip
@@ -526,7 +536,7 @@ class ReproduceReport:
 
     def plot(self):
         """Bar chart of the time each section took (red: failed)."""
-        from .plotting import new_figure
+        from ..plotting import new_figure
 
         fig, ax = new_figure(1, 1)
         names = [s.key for s in self.sections]
@@ -582,7 +592,7 @@ figcaption{font-size:.85rem;color:#444}.caption{font-size:.85rem;color:#444;marg
 
 
 def _write_html(report: ReproduceReport) -> Path:
-    from . import __version__
+    from .. import __version__
 
     when = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     toc = []
@@ -667,7 +677,7 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
     --------
     >>> import json, tempfile
     >>> from pathlib import Path
-    >>> from ifmdh_tf.reproduce import reproduce
+    >>> from ifmdh_tf.paper.reproduce import reproduce
     >>> with tempfile.TemporaryDirectory() as d:
     ...     rep = reproduce(d, sections=["parameters"], progress=False)
     ...     data = json.loads((Path(d) / "report.json").read_text())

@@ -36,7 +36,7 @@ under load and their recovery after unloading.
 
 Examples
 --------
->>> from ifmdh_tf import experiments
+>>> from ifmdh_tf.paper import experiments
 >>> df = experiments.case_inputs(2)
 >>> float(df["T_l_Nm"].min()), float(df["T_l_Nm"].max()), float(df["time_s"].iloc[-1])
 (50.0, 170.0, 24.0)
@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .errors import OperatingPointError, ParameterError
+from ..errors import OperatingPointError, ParameterError
 
 __all__ = [
     "Case",
@@ -89,7 +89,7 @@ class Case:
 
     Examples
     --------
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> c = experiments.CASES[1]
     >>> c.operation, c.n_e_rpm, c.T_l_Nm
     ('Varying speed operation', (280.0, 1000.0), (170.0, 170.0))
@@ -156,7 +156,7 @@ def frequency_for_speed(params, n_e_rpm: float, T_l: float) -> float:
     Examples
     --------
     >>> import ifmdh_tf
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> p = ifmdh_tf.presets.paper()
     >>> f = experiments.frequency_for_speed(p, 1000.0, 170.0)
     >>> round(ifmdh_tf.steady_state(p, f, 170.0)["n_e_rpm"], 6)
@@ -166,7 +166,7 @@ def frequency_for_speed(params, n_e_rpm: float, T_l: float) -> float:
     """
     from scipy.optimize import brentq
 
-    from .steady import steady_state
+    from ..steady import steady_state
 
     if not (math.isfinite(n_e_rpm) and n_e_rpm > 0):
         raise ParameterError(f"n_e_rpm = {n_e_rpm!r} must be a positive speed [rpm]")
@@ -220,7 +220,7 @@ def ramp_profile(t, knots, low, high) -> np.ndarray:
     Examples
     --------
     >>> import numpy as np
-    >>> from ifmdh_tf.experiments import SCHEDULE, ramp_profile
+    >>> from ifmdh_tf.paper.experiments import SCHEDULE, ramp_profile
     >>> knots = np.cumsum(SCHEDULE[:4]).tolist()       # the paper cases' schedule [s]
     >>> knots
     [3.0, 9.0, 14.0, 20.0]
@@ -260,7 +260,7 @@ def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFram
 
     Examples
     --------
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> df = experiments.case_inputs(1)
     >>> float(df["T_l_Nm"].iloc[0]), len(df)
     (170.0, 2401)
@@ -273,7 +273,7 @@ def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFram
     t = np.linspace(0.0, total, n)
     if c.n_e_rpm is not None:
         if params is None:
-            from . import presets
+            from .. import presets
 
             params = presets.paper()
         f_lo = frequency_for_speed(params, c.n_e_rpm[0], c.T_l_Nm[0])
@@ -310,7 +310,7 @@ class CaseResult:
 
     Examples
     --------
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> res = experiments.run_case(2, sample_rate=10.0)
     >>> d = res.to_dict()
     >>> d["case"], d["operation"], sorted(d["trends"])[:2]
@@ -342,7 +342,7 @@ class CaseResult:
         -------
         matplotlib.figure.Figure
         """
-        from .plotting import plot_records
+        from ..plotting import plot_records
 
         if channels is None:
             channels = ("f_s_Hz", "T_l_Nm", "n_e_rpm", "n_T_rpm", "p_MPa", "q_m_Lmin", "T_e_Nm")
@@ -388,14 +388,14 @@ def run_case(case, params=None, *, sample_rate: float = 100.0) -> CaseResult:
 
     Examples
     --------
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> res = experiments.run_case(2, sample_rate=20.0)
     >>> bool(res.trends["n_T_drop_rpm"] > 0 and abs(res.trends["n_T_recovery_rpm"]) < 0.5)
     True
     """
-    from . import presets
-    from .simulation import simulate
-    from .steady import steady_state
+    from .. import presets
+    from ..simulation import simulate
+    from ..steady import steady_state
 
     c = _case(case)
     params = presets.paper() if params is None else params
