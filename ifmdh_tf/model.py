@@ -89,6 +89,8 @@ _PHYSICAL = {
     "pump.P_0": "P_0",
     "line.V": "V",
     "line.E_eff": "E_eff",
+    "relief_valve.P_crack": "P_crack",
+    "relief_valve.K": "K_r",
     "hydraulic_motor.D_m": "D_m",
     "hydraulic_motor.J_m": "J_m",
     "hydraulic_motor.B_m": "B_m",
@@ -318,6 +320,7 @@ def frozen_model() -> SymbolicModel:
         }
     )
     subs = _neutral_subs(())
+    subs[symbol("relief_valve.K")] = 0  # the paper's H-blocks have no relief valve
     return SymbolicModel(
         states=m.states, inputs=m.inputs, t=m.t, rhs=m.rhs.subs(subs),
         outputs={k: v.subs(subs) for k, v in m.outputs.items()},
@@ -359,6 +362,7 @@ def _build(frozen: dict) -> SymbolicModel:
         w_m, P, D_m=_p("D_m"), C_wm=_p("C_wm"), C_pm=_p("C_pm") * drift, C_m=corr_m
     )
     Q_turb = eff("turbulent_leakage", "k") * ssqrt(P)
+    Q_r = line.relief_flow(P, P_crack=_p("P_crack"), K=_p("K_r"), pospart=pospart)
     G2 = line.capacitance(V=_p("V"), E_eff=_p("E_eff")) * (
         1 + eff("air_compliance", "ratio") * sp.exp(-pospart(P) / eff("air_compliance", "P_air"))
     )
@@ -383,7 +387,7 @@ def _build(frozen: dict) -> SymbolicModel:
                                          eta=_p("eta"), T_friction=T_fm),
             load.acceleration(th2, w_T, T_l, K_m=_p("K_m"), J_T=_p("J_T"), B_T=_p("B_T")),
             mechanics.load_coupling_twist_rate(w_m, w_T, r=_p("r")),
-            line.pressure_rate(Q_p, Q_m, G2=G2, Q_extra=Q_turb),
+            line.pressure_rate(Q_p, Q_m, G2=G2, Q_extra=Q_turb + Q_r),
         ]
     )  # fmt: skip
     outputs = {
@@ -399,7 +403,7 @@ def _build(frozen: dict) -> SymbolicModel:
     }
     parts = {
         "T_e": T_e, "Q_p": Q_p, "Q_m": Q_m, "G1": G1, "G2": G2, "P_pump": P_pump,
-        "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm,
+        "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm, "Q_r": Q_r,
     }  # fmt: skip
     return SymbolicModel(
         states=(w_e, w_p, th1, w_m, w_T, th2, P),

@@ -48,6 +48,8 @@ __all__ = [
     "ReducerParams",
     "LoadParams",
     "CorrectionMap",
+    "ReliefValveParams",
+    "LimitsParams",
     "load_params",
     "save_params",
     "SECTIONS",
@@ -361,6 +363,72 @@ class LoadParams(_Section):
     B_T: float = _p("N·m·s/rad", "load viscous damping", "nonnegative")
 
 
+@dataclass(frozen=True, kw_only=True)
+class ReliefValveParams(_Section):
+    """Pressure-relief valve on the line: Q_r = K·max(P − P_crack, 0) leaves the line.
+
+    The equation lives in the symbolic model (:func:`ifmdh_tf.line.relief_flow`); a
+    parameter set without this table has no relief valve (K = 0).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> rv = ifmdh_tf.presets.paper().relief_valve
+    >>> round(rv.P_crack / 1e6, 1)          # cracking pressure [MPa]
+    42.0
+    """
+
+    _section = "relief_valve"
+    P_crack: float = _p("Pa", "cracking pressure of the relief valve", "positive")
+    K: float = _p("m³/(s·Pa)", "flow gradient of the open valve (flow per pressure above P_crack)",
+                  "positive")  # fmt: skip
+
+
+@dataclass(frozen=True, kw_only=True)
+class LimitsParams(_Section):
+    """Operating envelope, checked and reported, never enforced (units as in the file).
+
+    A limit left out (None) is not checked.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> lim = ifmdh_tf.presets.paper().limits
+    >>> lim.n_p_max, lim.q_max                # rpm, L/min
+    (3300.0, 150.0)
+    """
+
+    _section = "limits"
+    P_max: float | None = field(
+        default=None, metadata={"unit": "Pa", "doc": "rated system pressure"}
+    )
+    n_p_max: float | None = field(
+        default=None, metadata={"unit": "rpm", "doc": "maximum pump speed"}
+    )
+    n_m_max: float | None = field(
+        default=None, metadata={"unit": "rpm", "doc": "maximum hydraulic-motor speed"}
+    )
+    q_max: float | None = field(
+        default=None, metadata={"unit": "L/min", "doc": "range of the flow sensors"}
+    )
+    P_sensor_max: float | None = field(
+        default=None, metadata={"unit": "Pa", "doc": "range of the pressure transducer"}
+    )
+
+    def _check(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None:
+                continue
+            why = check_rule("positive", value)
+            if why:
+                raise ParameterError(
+                    f"parameter 'limits.{f.name}' = {value!r} {why} "
+                    f"({f.metadata['doc']}, {f.metadata['unit']})"
+                )
+            object.__setattr__(self, f.name, float(value))
+
+
 class _PumpCoupling(CouplingParams):
     _section = "coupling_pump"
     _keys = {"K": "K_p"}
@@ -384,6 +452,8 @@ SECTIONS: dict[str, tuple[type, dict[str, str]]] = {
     "load": (LoadParams, {}),
 }
 _OPTIONAL_SECTIONS = {"drive", "reducer"}
+#: optional tables absent unless given (None on the Params)
+OPTIONAL_TABLES: dict[str, type] = {"relief_valve": ReliefValveParams, "limits": LimitsParams}
 
 
 def _section_keys(section: str) -> dict[str, dataclasses.Field]:
@@ -419,6 +489,8 @@ class Params:
     coupling_load: CouplingParams
     load: LoadParams
     effects: tuple[Effect, ...] = ()
+    relief_valve: ReliefValveParams | None = None
+    limits: LimitsParams | None = None
     name: str = field(default="custom", compare=False)
 
     def __post_init__(self):
@@ -443,10 +515,11 @@ class Params:
         """Build from the nested TOML structure of MODEL.md §4 (strict keys)."""
         if not isinstance(data, Mapping):
             raise ParameterError("parameter data must be a table")
-        unknown = sorted(set(data) - set(SECTIONS) - {"effects"})
+        unknown = sorted(set(data) - set(SECTIONS) - set(OPTIONAL_TABLES) - {"effects"})
         if unknown:
             raise ParameterError(
-                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, effects"
+                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, "
+                f"{', '.join(OPTIONAL_TABLES)}, effects"
             )
         kwargs: dict[str, Any] = {}
         for section, (klass, _rename) in SECTIONS.items():
@@ -497,6 +570,8 @@ class Params:
         if not isinstance(eff, Mapping):
             raise ParameterError("'[effects]' must be a table of effect tables")
         kwargs["effects"] = tuple(Effect.create(n, dict(v)) for n, v in eff.items())
+        for section, klass in OPTIONAL_TABLES.items():
+            kwargs[section] = _optional_table(section, klass, data.get(section))
         return cls(**kwargs, name=name)
 
     # -- views ------------------------------------------------------------------------
@@ -514,6 +589,11 @@ class Params:
             out[section] = tbl
         if self.effects:
             out["effects"] = {e.name: e.values for e in self.effects}
+        for section in OPTIONAL_TABLES:
+            obj = getattr(self, section)
+            if obj is not None:
+                tbl = {f.name: getattr(obj, f.name) for f in fields(obj)}
+                out[section] = {k: v for k, v in tbl.items() if v is not None}
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -567,6 +647,9 @@ class Params:
                     eff.setdefault(parts[1], {})[parts[2]] = value
                 else:
                     raise ParameterError(f"unknown key '{key}'")
+                continue
+            if parts[0] in OPTIONAL_TABLES:
+                _replace_optional(nested, parts, key, value)
                 continue
             if parts[0] not in SECTIONS:
                 raise ParameterError(f"unknown key '{key}': no section '{parts[0]}'")
@@ -627,6 +710,47 @@ class Params:
         )
 
 
+def _optional_table(section: str, klass: type, raw):
+    """The optional table ``section`` from the file data (None when absent)."""
+    if raw is None:
+        return None
+    if isinstance(raw, klass):
+        return raw
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"'[{section}]' must be a table")
+    names = [f.name for f in fields(klass)]
+    bad = sorted(set(raw) - set(names))
+    if bad:
+        raise ParameterError(
+            f"unknown key '{section}.{bad[0]}'; '[{section}]' takes: {', '.join(names)}"
+        )
+    for f in fields(klass):
+        if f.default is _MISSING and f.name not in raw:
+            raise ParameterError(
+                f"missing key '{section}.{f.name}' ({f.metadata['doc']}, {f.metadata['unit']})"
+            )
+    return klass(**{k: (v.item() if isinstance(v, np.generic) else v) for k, v in raw.items()})
+
+
+def _replace_optional(nested: dict, parts: list, key: str, value) -> None:
+    """Apply one change of :meth:`Params.replace` to an optional table."""
+    section = parts[0]
+    if len(parts) == 1:
+        if value is None:
+            nested.pop(section, None)
+        else:
+            nested[section] = dict(value)
+        return
+    names = [f.name for f in fields(OPTIONAL_TABLES[section])]
+    if len(parts) != 2 or parts[1] not in names:
+        raise ParameterError(f"unknown key '{key}'; '[{section}]' takes: {', '.join(names)}")
+    tbl = nested.setdefault(section, {})
+    if value is None:
+        tbl.pop(parts[1], None)
+    else:
+        tbl[parts[1]] = value
+
+
 def scalar_keys() -> tuple[str, ...]:
     """Dotted keys of every scalar model parameter (effects excluded)."""
     out = []
@@ -642,6 +766,10 @@ def field_info(key: str) -> dict:
     if parts[0] == "effects" and len(parts) == 3 and parts[1] in CATALOGUE:
         p = CATALOGUE[parts[1]].param(parts[2])
         return {"unit": p.unit, "doc": p.doc, "rule": p.rule}
+    if parts[0] in OPTIONAL_TABLES and len(parts) == 2:
+        for f in fields(OPTIONAL_TABLES[parts[0]]):
+            if f.name == parts[1]:
+                return dict(f.metadata)
     if parts[0] in SECTIONS and len(parts) == 2:
         keys = _section_keys(parts[0])
         if parts[1] in keys:
