@@ -2,8 +2,8 @@
 
 ::
 
-    ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json]
-    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv
+    ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json] [--strict]
+    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--strict]
     ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…] --definition paper|secant|local
                     [--side output|motor] [--json]
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
@@ -16,7 +16,10 @@
 ``--params`` takes a file or a preset name (``paper``, ``e_motor1``, ``e_motor2``).
 A user error (bad parameter, malformed file, impossible operating point, failed
 solver) is one line on stderr and exit code 2; anything else is a bug and shows
-its traceback.
+its traceback.  Every output path is checked before any work is done
+(:func:`ifmdh_tf.fileio.check_output`) and written atomically.  Excursions beyond
+the operating envelope (:mod:`ifmdh_tf.envelope`) are summarised on stderr, one
+``warning:`` line each; ``--strict`` turns them into an error (exit 2).
 """
 
 from __future__ import annotations
@@ -24,8 +27,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 
-from .errors import IfmdhError
+from .errors import IfmdhError, IfmdhWarning
 
 __all__ = ["main", "build_parser"]
 
@@ -69,54 +73,81 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"ifmdh_tf {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
+    _PARAMS = "parameter file (TOML, SI units) or preset name: paper, e_motor1, e_motor2"
+    _STRICT = ("turn every excursion beyond [limits], a stalled or reversed hydraulic motor "
+               "and negative gauge pressure into an error (exit 2)")  # fmt: skip
+
     p = sub.add_parser("steady", help="steady operating point")
-    p.add_argument("--params", required=True, help="parameter file or preset name")
-    p.add_argument("--f-s", dest="f_s", type=_float, required=True, help="supply frequency [Hz]")
-    p.add_argument("--T-l", dest="T_l", type=_float, required=True, help="load torque [N·m]")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--f-s", dest="f_s", type=_float, required=True, metavar="HZ",
+                   help="supply frequency [Hz]")  # fmt: skip
+    p.add_argument("--T-l", dest="T_l", type=_float, required=True, metavar="NM",
+                   help="load torque [N·m]")  # fmt: skip
+    p.add_argument("--json", action="store_true",
+                   help="print JSON: inputs, outputs (file units), warnings")  # fmt: skip
+    p.add_argument("--strict", action="store_true", help=_STRICT)
 
     p = sub.add_parser("simulate", help="simulate an input record")
-    p.add_argument("--params", required=True)
-    p.add_argument("--inputs", required=True, help="CSV with time_s, f_s_Hz, T_l_Nm")
-    p.add_argument("--out", required=True, help="output CSV (data-file format)")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--inputs", required=True, metavar="IN.csv",
+                   help="input record (CSV): time_s [s], f_s_Hz [Hz], T_l_Nm [N·m]")  # fmt: skip
+    p.add_argument("--out", required=True, metavar="OUT.csv",
+                   help="output record (CSV, data-file format: rpm, MPa, L/min, N·m)")  # fmt: skip
+    p.add_argument("--strict", action="store_true", help=_STRICT)
 
     p = sub.add_parser("stiffness", help="speed stiffness at operating points")
-    p.add_argument("--params", required=True)
-    p.add_argument("--f-s", dest="f_s", type=_float, required=True)
-    p.add_argument("--T-l", dest="T_l", type=_floats, required=True, help="load torque(s) [N·m]")
-    p.add_argument("--definition", required=True, choices=["paper", "secant", "local"])
-    p.add_argument("--side", default="output", choices=["output", "motor"])
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--f-s", dest="f_s", type=_float, required=True, metavar="HZ",
+                   help="supply frequency [Hz]")  # fmt: skip
+    p.add_argument("--T-l", dest="T_l", type=_floats, required=True, metavar="NM[,NM...]",
+                   help="load torque(s) [N·m], comma-separated")  # fmt: skip
+    p.add_argument("--definition", required=True, choices=["paper", "secant", "local"],
+                   help="stiffness definition (result in N·m/rpm)")  # fmt: skip
+    p.add_argument("--side", default="output", choices=["output", "motor"],
+                   help="speed and torque at the load (output) or the hydraulic motor")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON (K_s in N·m/rpm)")
 
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
-    p.add_argument("config", help="sweep configuration (TOML)")
-    p.add_argument("--out", required=True, help="result file (.nc)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")
+    p.add_argument("--out", required=True, metavar="RESULT.nc", help="result file (netCDF)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (count)")  # fmt: skip
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler address (host:port)")  # fmt: skip
 
     p = sub.add_parser("identify", help="identify pump or motor flow losses from bench data")
-    p.add_argument("bench", help="bench CSV (speed, pressure, flow)")
-    p.add_argument("--component", required=True, choices=["pump", "motor"])
-    p.add_argument("--params", default="paper")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--save-params", dest="save_params", default=None)
-    p.add_argument("--plot", default=None, help="Figures 3/4: fitted plane and flow correction")
+    p.add_argument("bench", metavar="BENCH.csv",
+                   help="bench CSV: n_p_rpm|n_m_rpm [rpm], p_MPa [MPa], q [L/min]")  # fmt: skip
+    p.add_argument("--component", required=True, choices=["pump", "motor"],
+                   help="which flow-loss law to fit")  # fmt: skip
+    p.add_argument("--params", default="paper", metavar="P.toml",
+                   help=_PARAMS + " (nominal displacement and G1; default paper)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON (coefficients in SI)")
+    p.add_argument("--save-params", dest="save_params", default=None, metavar="OUT.toml",
+                   help="write the parameter file with the fitted coefficients (SI)")  # fmt: skip
+    p.add_argument("--plot", default=None, metavar="OUT.png",
+                   help="Figures 3/4: fitted plane and flow correction (image file)")  # fmt: skip
 
     p = sub.add_parser("diagnose", help="find, name and add the effect a record shows")
-    p.add_argument("data", help="measured record (CSV)")
-    p.add_argument("--params", required=True)
-    p.add_argument("--json", dest="json_out", default=None, help="write the report as JSON")
-    p.add_argument("--save-model", dest="save_model", default=None)
-    p.add_argument("--plot", default=None)
+    p.add_argument("data", metavar="DATA.csv", help="measured record (CSV, data-file format)")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--json", dest="json_out", default=None, metavar="OUT.json",
+                   help="write the report as JSON (nrmse [-], parameters SI)")  # fmt: skip
+    p.add_argument("--save-model", dest="save_model", default=None, metavar="OUT.toml",
+                   help="write the parameter file with the effects found (SI)")  # fmt: skip
+    p.add_argument("--plot", default=None, metavar="OUT.png",
+                   help="record against the model before and after (image file)")  # fmt: skip
     p.add_argument(
         "--recalibrate",
         default=None,
         metavar="KEY[,KEY...]",
-        help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm",
+        help="nominal parameters that may be re-fitted (dotted keys, SI), "
+        "e.g. hydraulic_motor.C_pm",
     )
 
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
-    p.add_argument("--out", default="reproduce_out", help="output directory")
+    p.add_argument("--out", default="reproduce_out", metavar="DIR",
+                   help="output directory (created): figures, report.html/json")  # fmt: skip
     return ap
 
 
@@ -126,11 +157,16 @@ def _cmd_steady(a) -> int:
     from .steady import steady_state
 
     params = load_params(a.params)
-    op = steady_state(params, a.f_s, a.T_l)
+    op = steady_state(params, a.f_s, a.T_l, strict=a.strict)
     if a.json:
-        print(json.dumps(op.to_dict()))
+        doc = {"params": params.name, "f_s_Hz": a.f_s, "T_l_Nm": a.T_l, **op.to_dict()}
+        doc["warnings"] = list(op.warnings)
+        print(json.dumps(doc))
     else:
-        print(f"# steady state of '{params.name}' at f_s = {a.f_s:g} Hz, T_l = {a.T_l:g} N·m")
+        head = f"# steady state of '{params.name}' at f_s = {a.f_s:g} Hz, T_l = {a.T_l:g} N·m"
+        if op.limits:
+            head += f" - NOT an operating point of the bench: {op.limits} (see warnings)"
+        print(head)
         for k, v in op.items():
             print(f"{k:10s} {v:14.6f}")
     return 0
@@ -143,10 +179,49 @@ def _cmd_simulate(a) -> int:
 
     params = load_params(a.params)
     inputs = read_csv(a.inputs, need_inputs=True)
-    out = simulate(params, inputs)
+    out = simulate(params, inputs, strict=a.strict)
     write_csv(out, a.out)
     print(f"wrote {len(out)} samples to {a.out}", file=sys.stderr)
     return 0
+
+
+# command -> output options (attribute, option); every one is checked before any work
+_OUTPUTS = {
+    "simulate": (("out", "--out"),),
+    "sweep": (("out", "--out"),),
+    "identify": (("save_params", "--save-params"), ("plot", "--plot")),
+    "diagnose": (("json_out", "--json"), ("save_model", "--save-model"), ("plot", "--plot")),
+}
+_INPUTS = ("params", "inputs", "bench", "data", "config", "validate", "controller")
+
+
+def _check_outputs(a) -> None:
+    """Refuse unusable output paths before any work (DataError, one line, exit 2)."""
+    from .fileio import check_output, check_output_dir
+
+    if a.command == "reproduce":
+        check_output_dir(a.out, what="--out")
+        return
+    inputs = [getattr(a, k) for k in _INPUTS if isinstance(getattr(a, k, None), str)]
+    seen: dict = {}
+    for attr, opt in _OUTPUTS.get(a.command, ()):
+        path = getattr(a, attr, None)
+        if not path:
+            continue
+        p = check_output(path, inputs=inputs, what=opt)
+        key = str(p.resolve())
+        if key in seen:
+            from .errors import DataError
+
+            raise DataError(f"{opt} '{path}' is the same file as {seen[key]}")
+        seen[key] = opt
+
+
+def _warning_lines(command: str, caught) -> None:
+    """The summary of the run's IfmdhWarnings on stderr, one line each."""
+    for w in caught:
+        msg = " ".join(str(w.message).split())
+        print(f"ifmdh {command}: warning: {msg}", file=sys.stderr)
 
 
 def _lazy(module: str, func: str):
@@ -181,7 +256,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     try:
-        return int(_COMMANDS[args.command](args) or 0)
+        _check_outputs(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", IfmdhWarning)
+            try:
+                return int(_COMMANDS[args.command](args) or 0)
+            finally:
+                ours = [w for w in caught if issubclass(w.category, IfmdhWarning)]
+                for w in caught:
+                    if not issubclass(w.category, IfmdhWarning):
+                        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+                _warning_lines(args.command, ours)
     except IfmdhError as exc:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)

@@ -81,9 +81,9 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
         bad = num.isna()
         if bad.any():
             i = int(np.flatnonzero(bad.to_numpy())[0])
-            raise DataError(
-                f"{where}: column '{c}', data row {i + 1}: {raw.iloc[i]!r} is not a number"
-            )
+            cell = raw.iloc[i]
+            shown = "an empty cell" if pd.isna(cell) else repr(_plain(cell))
+            raise DataError(f"{where}: column '{c}', data row {i + 1}: {shown} is not a number")
         vals = num.to_numpy(dtype=float)
         if not np.all(np.isfinite(vals)):
             i = int(np.flatnonzero(~np.isfinite(vals))[0])
@@ -114,6 +114,11 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     return df
 
 
+def _plain(cell):
+    """A cell as a plain Python value (no ``np.float64(...)`` in messages)."""
+    return cell.item() if isinstance(cell, np.generic) else cell
+
+
 def read_csv(
     path: str | Path, *, need_time: bool = True, need_inputs: bool = False
 ) -> pd.DataFrame:
@@ -134,6 +139,8 @@ def read_csv(
     [700.0, 701.0]
     """
     p = Path(path)
+    if p.is_dir():
+        raise DataError(f"data file '{p}' is a directory, not a file")
     if not p.is_file():
         raise DataError(f"data file '{p}' not found")
     try:
@@ -162,8 +169,11 @@ def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
     >>> p.read_text().splitlines()
     ['time_s,p_MPa', '0.0,12.5']
     """
+    from .fileio import atomic_path
+
     p = Path(path)
-    df.to_csv(p, index=False)
+    with atomic_path(p) as tmp:
+        df.to_csv(tmp, index=False)
     return p
 
 

@@ -892,8 +892,9 @@ def cli_diagnose(args) -> int:
     for note in rep.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json_out:
-        with open(args.json_out, "w", encoding="utf-8") as fh:
-            json.dump(rep.to_dict(), fh, indent=2)
+        from .fileio import write_text
+
+        write_text(args.json_out, json.dumps(rep.to_dict(), indent=2))
         print(f"wrote {args.json_out}", file=sys.stderr)
     if args.save_model:
         rep.save_model(args.save_model)
@@ -901,6 +902,8 @@ def cli_diagnose(args) -> int:
         print(f"wrote {args.save_model} ({what}"
               f"{', recalibrated' if rep.recalibrated else ''})", file=sys.stderr)  # fmt: skip
     if args.plot:
-        rep.plot().savefig(args.plot, dpi=120)
+        from .fileio import save_figure
+
+        save_figure(rep.plot(), args.plot, dpi=120)
         print(f"wrote {args.plot}", file=sys.stderr)
     return 0

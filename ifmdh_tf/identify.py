@@ -564,6 +564,8 @@ def cli_identify(args) -> int:
         print(f"wrote {save} (coefficients and correction map)", file=sys.stderr)
     plot = getattr(args, "plot", None)
     if plot:
-        res.plot().savefig(plot, dpi=120)
+        from .fileio import save_figure
+
+        save_figure(res.plot(), plot, dpi=120)
         print(f"wrote {plot}", file=sys.stderr)
     return 0

@@ -801,6 +801,8 @@ def load_params(path: str | Path) -> Params:
     if isinstance(path, str) and path in presets.NAMES:
         return presets.get(path)
     p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"parameter file '{p}' is a directory, not a file")
     if not p.is_file():
         hint = f" (presets: {', '.join(presets.NAMES)})" if not p.suffix else ""
         raise ParameterError(f"parameter file '{p}' not found{hint}")
@@ -835,6 +837,7 @@ def save_params(params: Params, path: str | Path) -> Path:
         f"# ifmdh_tf parameter set '{params.name}' (SI units; MODEL.md section 4)\n"
         "# Loss coefficients C_*: positive = flow lost.\n"
     )
+    from .fileio import write_text
+
     text = tomli_w.dumps(params.to_nested())
-    p.write_text(header + text, encoding="utf-8")
-    return p
+    return write_text(p, header + text)

@@ -46,6 +46,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import IfmdhError, ParameterError
+from .fileio import save_figure, write_text
 
 __all__ = ["reproduce", "cli_reproduce", "ReproduceReport", "Section", "SECTIONS"]
 
@@ -129,7 +130,7 @@ class _Context:
 
     def figure(self, fig, name: str, caption: str) -> None:
         fname = f"{self.section.key}_{name}.png"
-        fig.savefig(self.fig_dir / fname, dpi=_DPI)
+        save_figure(fig, self.fig_dir / fname, dpi=_DPI)
         self.section.figures.append((fname, caption))
 
     def table(self, df: pd.DataFrame, caption: str) -> None:
@@ -619,7 +620,7 @@ def _write_html(report: ReproduceReport) -> Path:
 {"".join(parts)}
 </body></html>
 """
-    report.html_path.write_text(page, encoding="utf-8")
+    write_text(report.html_path, page)
     return report.html_path
 
 
@@ -700,8 +701,7 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
     bar.close()
     report = ReproduceReport(out, done, time.perf_counter() - t0)
     _write_html(report)
-    (out / "report.json").write_text(json.dumps(report.to_dict(), indent=2, allow_nan=False),
-                                     encoding="utf-8")  # fmt: skip
+    write_text(out / "report.json", json.dumps(report.to_dict(), indent=2, allow_nan=False))
     return report
 
 

@@ -119,6 +119,10 @@ class SimulationResult:
         (``sensor_delay`` applied).
     stats : dict
         Solver statistics (right-hand-side and Jacobian calls, steps).
+    excursions : list of Excursion
+        Where the record leaves the operating envelope (:mod:`ifmdh_tf.envelope`).
+    warnings : list of str
+        The excursions as messages (also ``to_dataframe().attrs["warnings"]``).
 
     Examples
     --------
@@ -136,6 +140,8 @@ class SimulationResult:
         self.u = u
         self.y = y
         self.stats = stats
+        self.excursions: list = []  # beyond the operating envelope (ifmdh_tf.envelope)
+        self.warnings: list[str] = []
 
     def channels(self) -> dict:
         """Data-file channels (rpm, MPa, L/min, N·m)."""
@@ -148,6 +154,7 @@ class SimulationResult:
         df = pd.DataFrame(cols)
         df.attrs["params"] = self.params.name
         df.attrs["solver"] = dict(self.stats)
+        df.attrs["warnings"] = list(self.warnings)
         return df
 
     def plot(self, channels=("n_e_rpm", "n_T_rpm", "p_MPa", "T_sh_Nm"), *, measured=None):
@@ -187,7 +194,8 @@ def state_scale(x0, f_max, params):
 
 
 def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
-        method: str = "LSODA", jit: bool | None = None) -> SimulationResult:  # fmt: skip
+        method: str = "LSODA", jit: bool | None = None,
+        strict: bool = False) -> SimulationResult:  # fmt: skip
     """Simulate a record and return the full :class:`SimulationResult`.
 
     Parameters
@@ -207,6 +215,10 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     jit : bool, optional
         Use the numba-compiled path (:mod:`ifmdh_tf.jit`; LSODA only).  Default: the
         ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
+    strict : bool
+        Raise :class:`~ifmdh_tf.errors.SimulationError` when the record leaves the
+        operating envelope (:mod:`ifmdh_tf.envelope`) instead of warning
+        (:class:`~ifmdh_tf.errors.IfmdhWarning`, one per excursion).
 
     Raises
     ------
@@ -215,7 +227,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     OperatingPointError
         When the first sample has no steady state and no ``x0`` is given.
     SimulationError
-        When the solver fails; the message names the time and the state.
+        When the solver fails; the message names the time and the state.  With
+        ``strict``, when the record leaves the operating envelope.
 
     Examples
     --------
@@ -231,7 +244,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
     if x0 is None:
-        op = steady_state(params, float(f[0]), float(T[0]))
+        op = steady_state(params, float(f[0]), float(T[0]), warn=False)
         x0 = np.asarray(op.x, float)
     else:
         x0 = np.asarray(x0, float).ravel()
@@ -276,7 +289,19 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         X = X[:, idx_now]
         Y = Y[:, idx_del]
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    return SimulationResult(params, t, X, np.array([f, T]), y, stats)
+    res = SimulationResult(params, t, X, np.array([f, T]), y, stats)
+    _envelope(res, strict)
+    return res
+
+
+def _envelope(res: SimulationResult, strict: bool) -> None:
+    """Check the record against the operating envelope; warn or (strict) raise."""
+    from . import envelope
+    from .errors import SimulationError
+
+    res.excursions = envelope.check(res.params, res.channels(), T_l=res.u[1], time=res.t)
+    res.warnings = envelope.report(res.excursions, strict=strict, error=SimulationError,
+                                   stacklevel=5)  # fmt: skip
 
 
 def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:

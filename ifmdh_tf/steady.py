@@ -52,6 +52,12 @@ class OperatingPoint(Mapping):
         Empty where the point is valid, else why there is no steady state.
     breakdown_torque : float or ndarray
         E-motor breakdown torque at f_s [N·m].
+    excursions : list of Excursion
+        Where the point(s) leave the operating envelope (:mod:`ifmdh_tf.envelope`).
+    limits : str or ndarray of str
+        Per point, the excursion kinds (comma-separated; empty inside the envelope).
+    warnings : list of str
+        The excursions as messages (what ``steady --json`` prints as ``warnings``).
 
     Examples
     --------
@@ -80,6 +86,9 @@ class OperatingPoint(Mapping):
         self._channels = {
             ch: sq(si[name] * factor) for ch, (name, factor) in model.CHANNELS.items()
         }
+        self.excursions: list = []
+        self.limits: str | np.ndarray = "" if not shape else np.full(shape, "", dtype=object)
+        self.warnings: list[str] = []
 
     # Mapping protocol -------------------------------------------------------------------
     def __getitem__(self, key):
@@ -124,7 +133,8 @@ class OperatingPoint(Mapping):
             bad = int(np.sum(self.reason != ""))
             return f"<OperatingPoint {self._shape} points, {bad} without steady state>"
         vals = ", ".join(f"{k}={v:.6g}" for k, v in self._channels.items())
-        return f"<OperatingPoint f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m: {vals}>"
+        out = f" outside the envelope ({self.limits})" if self.limits else ""
+        return f"<OperatingPoint f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m{out}: {vals}>"
 
 
 def _solve3(J, R):
@@ -152,7 +162,15 @@ def _as_vec(R, n):
     return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in R])
 
 
-def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> OperatingPoint:
+def steady_state(
+    params,
+    f_s,
+    T_l,
+    *,
+    check_stability: bool | None = None,
+    strict: bool = False,
+    warn: bool | None = None,
+) -> OperatingPoint:
     """Stable steady operating point(s) of the plant.
 
     Parameters
@@ -165,6 +183,13 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     check_stability : bool, optional
         Check that the linearisation's poles are in the left half-plane
         (default: True for a scalar request, False for arrays).
+    strict : bool
+        Raise :class:`~ifmdh_tf.errors.OperatingPointError` when a point leaves the
+        operating envelope (:mod:`ifmdh_tf.envelope`: ``[limits]``, a stalled or reversed
+        hydraulic motor, negative gauge pressure) instead of warning.
+    warn : bool, optional
+        Emit an :class:`~ifmdh_tf.errors.IfmdhWarning` per excursion (default: True for
+        a scalar request; array requests only record them in ``excursions``/``limits``).
 
     Returns
     -------
@@ -175,7 +200,8 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     OperatingPointError
         For a scalar request without a stable steady state (e.g. a load beyond the
         breakdown torque; the message gives the breakdown torque).  Array requests
-        never raise for individual points: they are NaN with a reason.
+        never raise for individual points: they are NaN with a reason.  With
+        ``strict``, for any excursion beyond the operating envelope.
 
     Examples
     --------
@@ -292,7 +318,29 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
                         f_s=f.item(), T_l=T.item(), breakdown_torque=float(t_max[0]),
                     )  # fmt: skip
                 op.reason.reshape(-1)[k] = why
+    _envelope(op, strict=strict, warn=scalar if warn is None else warn)
     return op
+
+
+def _envelope(op: OperatingPoint, *, strict: bool, warn: bool) -> None:
+    """Record (and report) the excursions of ``op`` beyond the operating envelope."""
+    from . import envelope
+
+    op.excursions = envelope.check(op.params, op._channels, T_l=op.T_l)
+    kinds = envelope.flags(op.params, op._channels, T_l=op.T_l)
+    if op._shape:
+        lim = np.full(op._shape, "", dtype=object)
+        for kind, mask in kinds.items():
+            mask = np.broadcast_to(mask, op._shape)
+            lim[mask] = [f"{v},{kind}" if v else kind for v in lim[mask]]
+        op.limits = lim
+    else:
+        op.limits = ",".join(kinds)
+    if not (strict or warn):
+        op.warnings = [e.message() for e in op.excursions]
+        return
+    where = "" if op._shape else f"f_s = {op.f_s:g} Hz, T_l = {op.T_l:g} N·m"
+    op.warnings = envelope.report(op.excursions, strict=strict, where=where, stacklevel=4)
 
 
 def _newton(res_fn, jac_fn, p, z, u, w_sync, s_lim, scale, idx, maxiter=40):

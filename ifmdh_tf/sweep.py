@@ -812,7 +812,11 @@ def _netcdf_engine() -> str:
 
 
 def _write_netcdf(ds, path):
-    ds.to_netcdf(path, engine=_netcdf_engine())
+    from .fileio import atomic_path
+
+    engine = _netcdf_engine()
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine=engine)
 
 
 def _dataset(cfg: SweepConfig, arrays, reason, engine):
