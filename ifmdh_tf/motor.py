@@ -1,13 +1,31 @@
 """Induction motor under constant-V/f control, paper Eq. (1) (MODEL.md §2).
 
-    U_s = U_boost + (U_rated − U_boost)·f_s/f_rated        X = (X_ls + X_lr)·f_s/f_rated
+    U_s = min(U_boost + (U_rated − U_boost)·|f_s|/f_rated, U_rated)   (field weakening)
+    X = (X_ls + X_lr)·f_s/f_rated
     ω_sync = 2π·f_s/n_p        S = (ω_sync − ω_e)/ω_sync
     T_e = m·n_p·U_s²·(R_r/S) / (2π·f_s·[(R_s + R_r/S)² + X²])
 
-The functions build sympy expressions (they also accept plain numbers).  The
-torque is written with numerator and denominator multiplied by S², which is
-the same function for S ≠ 0 and takes its limit T_e = 0 at synchronous speed
-instead of dividing by zero; a test checks the identity with the printed form.
+Above ``f_rated`` the inverter holds the voltage at ``U_rated`` (field weakening:
+the flux, and with it the breakdown torque, falls as 1/f_s²).  A negative ``f_s``
+reverses the phase sequence: the voltage follows |f_s| and the torque is odd in
+(f_s, ω_e).
+
+The torque is written in the slip speed s_ω = ω_sync − ω_e (numerator and
+denominator multiplied by ω_sync²; n_p·ω_sync = 2π·f_s):
+
+    T_e = m·U_s²·R_r·s_ω / ((R_s·s_ω + R_r·ω_sync)² + X²·s_ω² + (R_r·ω_0)²·exp(−(ω_sync/ω_0)²))
+
+Without the last term this is Eq. (1) exactly, for every f_s ≠ 0, with T_e = 0 at
+synchronous speed instead of a division by zero.  That term is a regularisation
+at standstill of the supply field: Eq. (1) has no magnetising branch, so at
+(f_s, ω_e) → (0, 0) its torque is not defined (its generating breakdown torque
+grows like 1/f_s, and with a boost voltage the DC stator current would brake
+with a torque ∝ 1/ω_e).  The floor (R_r·ω_0)², ω_0 = :data:`OMEGA_0` = 1 rad/s, is
+switched on by a Gaussian in ω_sync only within a few ω_0 of f_s = 0 (below
+|ω_sync| ≈ 6·ω_0 it changes nothing in double precision), so T_e is a smooth,
+bounded function of (f_s, ω_e) everywhere.  At f_s = 0 it gives a DC-braking-like
+torque T_e = −m·U_boost²·R_r·ω_e / (R_s²·ω_e² + (R_r·ω_0)²) (zero without boost).
+The breakdown formulas below are those of Eq. (1) (valid wherever the floor is off).
 """
 
 from __future__ import annotations
@@ -16,6 +34,7 @@ import numpy as np
 import sympy as sp
 
 __all__ = [
+    "OMEGA_0",
     "vf_voltage",
     "reactance",
     "sync_speed",
@@ -27,16 +46,32 @@ __all__ = [
 ]
 
 
+#: speed scale of the standstill regularisation of Eq. (1) [rad/s]
+OMEGA_0 = 1.0
+
+
+def _is_number(*vals) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
+
+
 def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
-    """Stator phase voltage of the V/f law [V].
+    """Stator phase voltage of the V/f law with field weakening above f_rated [V].
+
+    ``U_boost + (U_rated − U_boost)·|f_s|/f_rated``, held at ``U_rated`` above
+    ``f_rated``.  Plain numbers give a float, sympy expressions a ``Piecewise``.
 
     Examples
     --------
     >>> from ifmdh_tf import motor
     >>> motor.vf_voltage(25.0, 230.0, 50.0)
     115.0
+    >>> motor.vf_voltage(63.0, 230.0, 50.0)      # field weakening
+    230.0
     """
-    return U_boost + (U_rated - U_boost) * f_s / f_rated
+    if _is_number(f_s, U_rated, f_rated, U_boost):
+        return min(U_boost + (U_rated - U_boost) * abs(f_s) / f_rated, float(U_rated))
+    lin = U_boost + (U_rated - U_boost) * sp.Abs(f_s) / f_rated
+    return sp.Piecewise((U_rated, lin > U_rated), (lin, True))
 
 
 def reactance(f_s, X_ls, X_lr, f_rated):
@@ -81,8 +116,28 @@ def torque_of_slip(S, f_s, m, n_p, R_s, R_r, U_s, X):
     return m * n_p * U_s**2 * R_r * S / (2 * sp.pi * f_s * ((R_s * S + R_r) ** 2 + X**2 * S**2))
 
 
+def torque_of_slip_speed(s_w, w_sync, m, R_s, R_r, U_s, X, omega_0=OMEGA_0):
+    """Eq. (1) in the slip speed s_ω = ω_sync − ω_e, regularised at ω_sync → 0 [N·m].
+
+    Examples
+    --------
+    >>> import math
+    >>> from ifmdh_tf import motor
+    >>> w = math.pi * 50.0                     # 50 Hz, two pole pairs
+    >>> a = float(motor.torque_of_slip_speed(0.02 * w, w, 3, 0.1, 0.08, 230.9, 0.7))
+    >>> b = float(motor.torque_of_slip(0.02, 50.0, 3, 2, 0.1, 0.08, 230.9, 0.7))
+    >>> abs(a - b) < 1e-9 * b
+    True
+    """
+    floor = (R_r * omega_0) ** 2 * sp.exp(-((w_sync / omega_0) ** 2))
+    return m * U_s**2 * R_r * s_w / ((R_s * s_w + R_r * w_sync) ** 2 + X**2 * s_w**2 + floor)
+
+
 def torque(omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0):
-    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1) [N·m].
+    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1) with field weakening [N·m].
+
+    Finite and smooth for every (ω_e, f_s), f_s = 0 and negative included (see the
+    module notes for the standstill regularisation).
 
     Examples
     --------
@@ -94,7 +149,8 @@ def torque(omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_bo
     """
     U_s = vf_voltage(f_s, U_rated, f_rated, U_boost)
     X = reactance(f_s, X_ls, X_lr, f_rated)
-    return torque_of_slip(slip(omega_e, f_s, n_p), f_s, m, n_p, R_s, R_r, U_s, X)
+    w_sync = sync_speed(f_s, n_p)
+    return torque_of_slip_speed(w_sync - omega_e, w_sync, m, R_s, R_r, U_s, X)
 
 
 def torque_as_printed(S, f_s, m, n_p, R_s, R_r, U_s, X):
@@ -185,9 +241,10 @@ def _numeric_exprs():
     """(args, expression) of the vectorised motor functions, from the expressions above."""
     syms = {n: sp.Symbol(n, positive=True) for n in _MOTOR_ARGS}
     f, w = sp.symbols("f_s omega_e", positive=True)
+    fr, wr = sp.symbols("f_s omega_e", real=True)
     ps = [syms[n] for n in _MOTOR_ARGS]
     return {
-        "torque": ([f, w, *ps], torque(w, f, **syms)),
+        "torque": ([fr, wr, *ps], torque(wr, fr, **syms)),
         "slip": ([f, *ps], breakdown_slip(f, **syms)),
         "tmax": ([f, *ps], breakdown_torque(f, **syms)),
     }

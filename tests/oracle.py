@@ -16,13 +16,21 @@ def _eff(params, name, key, default=0.0):
 
 def motor_torque(params, f_s, w_e, t=0.0):
     m = params.motor
-    U = m.U_boost + (m.U_rated - m.U_boost) * f_s / m.f_rated
+    # V/f law, field weakening above f_rated; the phase sequence reverses for f_s < 0
+    U = min(m.U_boost + (m.U_rated - m.U_boost) * abs(f_s) / m.f_rated, m.U_rated)
     X = (m.X_ls + m.X_lr) * f_s / m.f_rated
     w_sync = 2 * math.pi * f_s / m.pole_pairs
-    S = (w_sync - w_e) / w_sync
     gain = _eff(params, "rotor_heating", "gain")
     tau = _eff(params, "rotor_heating", "tau", 1.0)
     R_r = m.R_r * (1 + gain * (1 - math.exp(-t / tau)))
+    if abs(w_sync) < 8.0:  # near standstill of the field: the regularised slip-speed form
+        w0 = 1.0
+        sw = w_sync - w_e
+        den = (m.R_s * sw + R_r * w_sync) ** 2 + X**2 * sw**2 + (R_r * w0) ** 2 * math.exp(
+            -((w_sync / w0) ** 2)
+        )
+        return m.phases * U**2 * R_r * sw / den
+    S = (w_sync - w_e) / w_sync
     if S == 0:
         return 0.0
     return (

@@ -21,11 +21,18 @@ def test_dc_gain_equals_static_slope(paper, f, T):
     for out in ("omega_T", "P", "T_e", "omega_e"):
         g = float(ct.dcgain(lin[out, "T_l"]))
         assert g == pytest.approx(_fd(paper, f, T, out, 1e-3), rel=1e-6)
-    # f_s path too
+    # f_s path too; at f_rated (the field-weakening kink) the linearisation is the slope from
+    # below, so a second-order one-sided difference from below is compared there
     h = 1e-5
-    up = ifmdh_tf.steady_state(paper, f + h, T).si["omega_T"]
-    dn = ifmdh_tf.steady_state(paper, f - h, T).si["omega_T"]
-    assert float(ct.dcgain(lin["omega_T", "f_s"])) == pytest.approx((up - dn) / (2 * h), rel=1e-6)
+
+    def w(fs):
+        return ifmdh_tf.steady_state(paper, fs, T).si["omega_T"]
+
+    if f == paper.motor.f_rated:
+        slope = (3 * w(f) - 4 * w(f - h) + w(f - 2 * h)) / (2 * h)
+    else:
+        slope = (w(f + h) - w(f - h)) / (2 * h)
+    assert float(ct.dcgain(lin["omega_T", "f_s"])) == pytest.approx(slope, rel=1e-6)
 
 
 def test_named_signals(paper):
