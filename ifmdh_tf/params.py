@@ -47,6 +47,7 @@ __all__ = [
     "HydraulicMotorParams",
     "ReducerParams",
     "LoadParams",
+    "InverterParams",
     "CorrectionMap",
     "load_params",
     "save_params",
@@ -361,6 +362,36 @@ class LoadParams(_Section):
     B_T: float = _p("N·m·s/rad", "load viscous damping", "nonnegative")
 
 
+@dataclass(frozen=True, kw_only=True)
+class InverterParams(_Section):
+    """Limits of the frequency inverter: clamp and rate limit of the commanded f_s.
+
+    The drive clamps the commanded supply frequency to ``[f_min, f_max]`` and limits
+    its rate of change to ``ramp`` (0 = unlimited); see :mod:`ifmdh_tf.inverter`.
+    An absent ``[inverter]`` section means no limits.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper().replace({"inverter.f_max": 60.0, "inverter.ramp": 50.0})
+    >>> p.inverter.f_min, p.inverter.f_max, p.inverter.ramp
+    (0.0, 60.0, 50.0)
+    """
+
+    _section = "inverter"
+    f_min: float = _p("Hz", "lowest supply frequency the inverter outputs", "finite", 0.0)
+    f_max: float = _p("Hz", "highest supply frequency the inverter outputs", "finite")
+    ramp: float = _p("Hz/s", "rate limit of the supply frequency (0 = unlimited)",
+                     "nonnegative", 0.0)  # fmt: skip
+
+    def _check(self):
+        if not self.f_min < self.f_max:
+            raise ParameterError(
+                f"parameter 'inverter.f_min' = {self.f_min!r} must be below "
+                f"'inverter.f_max' = {self.f_max!r}"
+            )
+
+
 class _PumpCoupling(CouplingParams):
     _section = "coupling_pump"
     _keys = {"K": "K_p"}
@@ -418,6 +449,7 @@ class Params:
     reducer: ReducerParams = field(default_factory=ReducerParams)
     coupling_load: CouplingParams
     load: LoadParams
+    inverter: InverterParams | None = None
     effects: tuple[Effect, ...] = ()
     name: str = field(default="custom", compare=False)
 
@@ -443,10 +475,11 @@ class Params:
         """Build from the nested TOML structure of MODEL.md §4 (strict keys)."""
         if not isinstance(data, Mapping):
             raise ParameterError("parameter data must be a table")
-        unknown = sorted(set(data) - set(SECTIONS) - {"effects"})
+        unknown = sorted(set(data) - set(SECTIONS) - {"effects", "inverter"})
         if unknown:
             raise ParameterError(
-                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, effects"
+                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, "
+                "inverter, effects"
             )
         kwargs: dict[str, Any] = {}
         for section, (klass, _rename) in SECTIONS.items():
@@ -497,6 +530,7 @@ class Params:
         if not isinstance(eff, Mapping):
             raise ParameterError("'[effects]' must be a table of effect tables")
         kwargs["effects"] = tuple(Effect.create(n, dict(v)) for n, v in eff.items())
+        kwargs["inverter"] = _inverter_from(data.get("inverter"))
         return cls(**kwargs, name=name)
 
     # -- views ------------------------------------------------------------------------
@@ -512,6 +546,8 @@ class Params:
             if corr is not None:
                 tbl["correction"] = corr.to_dict()
             out[section] = tbl
+        if self.inverter is not None:
+            out["inverter"] = {f.name: getattr(self.inverter, f.name) for f in fields(self.inverter)}
         if self.effects:
             out["effects"] = {e.name: e.values for e in self.effects}
         return out
@@ -565,6 +601,14 @@ class Params:
                     if parts[1] not in CATALOGUE:
                         raise ParameterError(f"unknown key '{key}': no effect '{parts[1]}'")
                     eff.setdefault(parts[1], {})[parts[2]] = value
+                else:
+                    raise ParameterError(f"unknown key '{key}'")
+                continue
+            if parts[0] == "inverter":
+                if len(parts) == 1 and value is None:
+                    nested.pop("inverter", None)
+                elif len(parts) == 2:
+                    nested.setdefault("inverter", {})[parts[1]] = value
                 else:
                     raise ParameterError(f"unknown key '{key}'")
                 continue
@@ -625,6 +669,24 @@ class Params:
             f"D_m={self.hydraulic_motor.D_m * 2 * math.pi * 1e6:.4g} mL/rev, "
             f"i_d={self.drive.i_d:g}, r={self.reducer.ratio:g}{eff}>"
         )
+
+
+def _inverter_from(raw) -> InverterParams | None:
+    if raw is None:
+        return None
+    if isinstance(raw, InverterParams):
+        return raw
+    if not isinstance(raw, Mapping):
+        raise ParameterError("'[inverter]' must be a table")
+    keys = [f.name for f in fields(InverterParams)]
+    bad = sorted(set(raw) - set(keys))
+    if bad:
+        raise ParameterError(f"unknown key 'inverter.{bad[0]}'; '[inverter]' takes: "
+                             f"{', '.join(keys)}")  # fmt: skip
+    if "f_max" not in raw:
+        raise ParameterError("missing key 'inverter.f_max' (highest supply frequency, Hz)")
+    return InverterParams(**{k: (v.item() if isinstance(v, np.generic) else v)
+                             for k, v in raw.items()})  # fmt: skip
 
 
 def scalar_keys() -> tuple[str, ...]:

@@ -227,6 +227,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     """
     from .steady import steady_state
 
+    if params.inverter is not None:
+        return _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method)
     t, f, T = data.input_arrays(inputs)
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
@@ -279,10 +281,29 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     return SimulationResult(params, t, X, np.array([f, T]), y, stats)
 
 
-def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
+def _with_inverter(params, inputs, *, x0, rtol, atol, method):
+    """Open loop through the ``[inverter]`` limits (the input's f_s_Hz is the command)."""
+    from .errors import ParameterError
+    from .loop import run_loop
+
+    if x0 is not None or method != "LSODA":
+        raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
+    if params.effect("sensor_delay") is not None:
+        raise ParameterError("sensor_delay is not supported together with [inverter] limits")
+    return run_loop(params, inputs, None, rtol=rtol, atol=atol)
+
+
+def simulate(params, inputs: pd.DataFrame, controller=None, **kwargs) -> pd.DataFrame:
     """Simulate a record: data-file format in, data-file format out (MODEL.md §5).
 
-    Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.
+    Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.  With
+    ``controller`` (a :class:`~ifmdh_tf.controller.Controller` or a controller file),
+    the inputs hold ``n_T_ref_rpm`` instead of ``f_s_Hz`` and the closed loop runs on
+    the fast path (:func:`ifmdh_tf.loop.run_loop`); ``f_s_Hz`` in the result is then
+    the supply frequency the controller commands (after the ``[inverter]`` limits).
+    With an ``[inverter]`` section the commanded ``f_s_Hz`` of an open-loop record is
+    clamped and rate-limited before it reaches the motor, and the result's ``f_s_Hz``
+    is what the motor is fed.
 
     Examples
     --------
@@ -293,6 +314,14 @@ def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
     >>> len(out), bool(out["p_MPa"].iloc[-1] > out["p_MPa"].iloc[0])
     (51, True)
     """
+    if controller is not None:
+        from .loop import run_loop
+
+        if set(kwargs) - {"rtol", "atol"}:
+            from .errors import ParameterError
+
+            raise ParameterError(f"closed-loop simulate takes only rtol, atol; got {sorted(kwargs)}")
+        return run_loop(params, inputs, controller, **kwargs).to_dataframe()
     return run(params, inputs, **kwargs).to_dataframe()
 
 

@@ -1,0 +1,283 @@
+"""The drive in the loop: inverter (and PI) around the 7-state plant, on the fast path.
+
+The drive (the PI of :mod:`.controller`, if any, and the inverter of
+:mod:`.inverter`) is assembled from their sympy expressions into one small
+generated function of its states ``x_c`` (``x_i`` and/or ``f_r``) and the signals
+``(a, ω_T, f_ff)`` — ``a`` is the speed set point ``n_T_ref`` [rpm] in closed loop
+or the commanded ``f_cmd`` [Hz] in open loop — returning ``ẋ_c`` and the supply
+frequency ``f_s``, with its exact Jacobian.  The closed-loop right-hand side is
+``(f(t, x, (f_s, T_l)), ẋ_c)`` with the plant's generated ``f``; its Jacobian is
+composed by the chain rule from the plant's generated ``∂f/∂x``, ``∂f/∂u`` and the
+drive's Jacobian, and LSODA (:func:`scipy.integrate.odeint`) integrates it, exactly
+as the open-loop path does.  The feedforward depends on the inputs only; it is
+evaluated on the input samples (and 16 points inside each segment between input
+breakpoints) and interpolated linearly.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> p = ifmdh_tf.presets.paper()
+>>> rec = pd.DataFrame({"time_s": np.linspace(0, 1, 101), "n_T_ref_rpm": 700.0,
+...                     "T_l_Nm": np.where(np.linspace(0, 1, 101) < 0.3, 50.0, 100.0)})
+>>> out = ifmdh_tf.simulate(p, rec, controller=ifmdh_tf.controller.Controller(K_p=0.01, K_i=0.2))
+>>> abs(out["n_T_rpm"].iloc[-1] - 700.0) < 1.0
+True
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+import sympy as sp
+
+from . import codegen, inverter, model
+from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
+from .controller import steady_frequency
+from .errors import DataError
+from .simulation import InputSignal, SimulationResult, state_scale
+
+__all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
+
+_RPM = 30 / math.pi
+
+
+@lru_cache(maxsize=64)
+def drive_code(ctrl: Controller | None, inv):
+    """Generated ``(g, jac, names)`` of the drive: ``g(x_c, w) = [ẋ_c..., f_s]``.
+
+    ``jac(x_c, w)`` is the Jacobian of ``g`` with respect to ``(x_c..., ω_T)``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import loop
+    >>> from ifmdh_tf.controller import Controller
+    >>> g, jac, names = loop.drive_code(Controller(K_p=0.01, K_i=0.1, anti_windup="none"), None)
+    >>> names, g([1.0], [100.0, 0.0, 0.0])
+    (('x_i',), [10.0, 2.0])
+    """
+    if ctrl is None:
+        a = inverter.F_CMD
+        eq = inverter.equations(inv, a)
+        states, rhs = list(eq.states), list(eq.rhs)
+    else:
+        a = N_REF
+        dx, u = pi_equations(ctrl, inv)
+        eq = inverter.equations(inv, u)
+        states, rhs = [X_I, *eq.states], [dx, *eq.rhs]
+    exprs = sp.Matrix([*rhs, eq.output])
+    args = [states, [a, OMEGA_T, F_FF]]
+    g = codegen.lambdify(args, list(exprs), vectorised=False)
+    jac = codegen.lambdify(args, exprs.jacobian([*states, OMEGA_T]).tolist(), vectorised=False)
+    return g, jac, tuple(str(s) for s in states)
+
+
+class LoopResult(SimulationResult):
+    """A simulated record of the drive with its inverter (and controller).
+
+    As :class:`~ifmdh_tf.simulation.SimulationResult`; ``u[0]`` is the supply
+    frequency the inverter feeds the motor, ``reference`` the input column that
+    drove it (``n_T_ref_rpm`` or the commanded ``f_s_Hz``), ``x_c`` the drive states.
+    """
+
+    def __init__(self, params, t, x, u, y, stats, reference, ref_name, x_c, names):
+        super().__init__(params, t, x, u, y, stats)
+        self.reference = reference
+        self.ref_name = ref_name
+        self.x_c = x_c
+        self.drive_states = names
+
+    def to_dataframe(self) -> pd.DataFrame:
+        df = super().to_dataframe()
+        if self.ref_name == "n_T_ref_rpm":
+            df.insert(1, "n_T_ref_rpm", self.reference)
+        return df
+
+
+def _inputs(inputs: pd.DataFrame, closed: bool):
+    need = ("time_s", "n_T_ref_rpm" if closed else "f_s_Hz", "T_l_Nm")
+    if not isinstance(inputs, pd.DataFrame):
+        raise DataError("inputs must be a table (DataFrame)")
+    for c in need:
+        if c not in inputs.columns:
+            what = " (the closed loop's output-speed set point)" if c == "n_T_ref_rpm" else ""
+            raise DataError(f"inputs: missing column '{c}'{what}")
+    arr = [np.asarray(inputs[c], float) for c in need]
+    if not all(np.all(np.isfinite(a)) for a in arr):
+        raise DataError(f"inputs: non-finite values in {', '.join(need)}")
+    t = arr[0]
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise DataError("inputs: time_s must be strictly increasing with at least 2 samples")
+    return t, arr[1], arr[2]
+
+
+def _feedforward(params, ctrl, t, ref, T):
+    """Feedforward f_ff(t) on the samples and inside each segment, as an InputSignal."""
+    if ctrl is None or not ctrl.feedforward:
+        return None
+    sig = InputSignal(t, ref, T)
+    grid = [sig.t[0]]
+    for a, b in zip(sig.t[:-1], sig.t[1:], strict=True):
+        grid.extend(np.linspace(a, b, 17)[1:].tolist())
+    vals, f = [], None
+    for tt in grid:
+        n, TT = sig(tt)
+        f = steady_frequency(params, n, TT, f0=f)
+        vals.append(f)
+    return InputSignal(np.array(grid), np.array(vals), np.zeros(len(grid)))
+
+
+def _start(params, ctrl, ref0, T0, ff0):
+    """Initial plant and drive states: the steady state of the first sample."""
+    from .steady import steady_state
+
+    inv = params.inverter
+    f_cmd = steady_frequency(params, ref0, T0) if ctrl is not None else ref0
+    f0 = f_cmd if inv is None else min(max(f_cmd, inv.f_min), inv.f_max)
+    x0 = list(steady_state(params, f0, T0).x)
+    xc = [f0 - ff0] if ctrl is not None else []
+    return x0, xc + inverter.initial_state(inv, f0)
+
+
+def _functions(bound, g, jac_d, k, sig, ff):
+    f, J, Ju, p = bound.rhs, bound.jac_x, bound.jac_u, bound.p
+
+    def signals(t, z):
+        a, T = sig(t)
+        return [a, z[4], ff(t)[0] if ff is not None else 0.0], T
+
+    def rhs(z, t):
+        z = z.tolist()
+        w, T = signals(t, z)
+        d = g(z[7:], w)
+        return f(t, z[:7], [d[-1], T], p) + d[:-1]
+
+    def jac(z, t):
+        z = z.tolist()
+        w, T = signals(t, z)
+        d = g(z[7:], w)
+        u = [d[-1], T]
+        x = z[:7]
+        out = np.zeros((7 + k, 7 + k))
+        out[:7, :7] = J(t, x, u, p)
+        bf = np.array(Ju(t, x, u, p), dtype=float)[:, 0]
+        jd = np.array(jac_d(z[7:], w), dtype=float)
+        out[:7, 4] += bf * jd[k, k]
+        out[:7, 7:] = np.outer(bf, jd[k, :k])
+        out[7:, 4] = jd[:k, k]
+        out[7:, 7:] = jd[:k, :k]
+        return out
+
+    return rhs, jac, signals
+
+
+def run_loop(params, inputs: pd.DataFrame, controller=None, *, rtol: float = 1e-6,
+             atol=None) -> LoopResult:  # fmt: skip
+    """Simulate the drive with its inverter limits, in open loop or under a controller.
+
+    Parameters
+    ----------
+    params : Params
+    inputs : DataFrame
+        ``time_s``, ``T_l_Nm`` and ``n_T_ref_rpm`` (with a controller) or ``f_s_Hz``
+        (the commanded frequency, open loop).
+    controller : Controller or path, optional
+    rtol, atol : float
+        Solver tolerances (atol default: ``rtol`` times each state's scale).
+
+    Raises
+    ------
+    DataError, ParameterError, OperatingPointError, SimulationError
+    """
+    from scipy.integrate import odeint
+
+    from .simulation import _check_odeint
+
+    ctrl = load_controller(controller) if controller is not None else None
+    t, ref, T = _inputs(inputs, ctrl is not None)
+    tr = t - t[0]
+    sig = InputSignal(tr, ref, T)
+    ff = _feedforward(params, ctrl, tr, ref, T)
+    g, jac_d, names = drive_code(ctrl, params.inverter)
+    k = len(names)
+    ff0 = ff(0.0)[0] if ff is not None else 0.0
+    x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
+    bound = codegen.bind(params)
+    rhs, jac, signals = _functions(bound, g, jac_d, k, sig, ff)
+    f_top = float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
+    sc = np.concatenate([state_scale(x0, max(f_top, 1.0), params), np.full(k, max(f_top, 1.0))])
+    atol = rtol * sc if atol is None else atol
+    kw = {"tcrit": sig.kinks} if 0 < sig.kinks.size < 20000 else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            Z, info = odeint(rhs, np.array(x0 + xc0), tr, Dfun=jac, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    _check_odeint(Z[:, :7], info, tr)
+    Z = Z.T.copy()
+    f_s = np.array([g(Z[7:, i].tolist(), signals(tr[i], Z[:, i].tolist())[0])[-1]
+                    for i in range(tr.size)])  # fmt: skip
+    Y = bound.outputs(tr, Z[:7], np.array([f_s, T]))
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    stats = {"method": "LSODA (odeint), drive in the loop", "nfev": int(info["nfe"][-1]),
+             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
+    return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:], names)
+
+
+def closed_loop_system(params, controller, *, name: str = "closed_loop"):
+    """Plant, PI (with anti-windup), inverter and feedforward as one ``control`` interconnection.
+
+    Inputs ``n_T_ref`` [rpm] and ``T_l`` [N·m]; outputs the plant's outputs (SI) and
+    ``f_s`` [Hz].  The same equations as the fast path of :func:`run_loop`, evaluated by
+    python-control (much slower); for a user's own interconnections the pieces are
+    :func:`ifmdh_tf.plant`, :func:`ifmdh_tf.controller.pi_system`,
+    :func:`ifmdh_tf.inverter.inverter_system` and
+    :func:`ifmdh_tf.controller.feedforward_system`.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import loop
+    >>> from ifmdh_tf.controller import Controller
+    >>> p = ifmdh_tf.presets.paper().replace({"inverter.f_max": 45.0})
+    >>> sys = loop.closed_loop_system(p, Controller(K_p=0.003, K_i=0.08))
+    >>> sys.input_labels, sys.nstates
+    (['n_T_ref', 'T_l'], 8)
+    """
+    import control as ct
+
+    from .controller import feedforward_system, pi_system
+    from .plant import plant
+
+    ctrl = load_controller(controller)
+    parts = [plant(params), pi_system(ctrl, params), inverter.inverter_system(params)]
+    if ctrl.feedforward:
+        parts.append(feedforward_system(params))
+    outputs = [*model.OUTPUT_NAMES, "f_s"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return ct.interconnect(parts, inputs=["n_T_ref", "T_l"], outputs=outputs, name=name)
+
+
+def start_state(params, controller, n_T_ref: float, T_l: float) -> np.ndarray:
+    """State of :func:`closed_loop_system` at rest at ``(n_T_ref, T_l)`` (plant, x_i, f_r).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import loop
+    >>> from ifmdh_tf.controller import Controller
+    >>> loop.start_state(ifmdh_tf.presets.paper(), Controller(K_p=0.003, K_i=0.08),
+    ...                  700.0, 50.0).shape
+    (8,)
+    """
+    from .controller import steady_frequency
+
+    ctrl = load_controller(controller)
+    ff0 = steady_frequency(params, n_T_ref, T_l) if ctrl.feedforward else 0.0
+    x0, xc = _start(params, ctrl, n_T_ref, T_l, ff0)
+    return np.array(x0 + xc)
