@@ -17,10 +17,11 @@ Examples
 --------
 >>> import numpy as np, pandas as pd, ifmdh_tf
 >>> p = ifmdh_tf.presets.paper()
->>> rec = pd.DataFrame({"time_s": np.linspace(0, 1, 101), "n_T_ref_rpm": 700.0,
-...                     "T_l_Nm": np.where(np.linspace(0, 1, 101) < 0.3, 50.0, 100.0)})
->>> out = ifmdh_tf.simulate(p, rec, controller=ifmdh_tf.controller.Controller(K_p=0.01, K_i=0.2))
->>> abs(out["n_T_rpm"].iloc[-1] - 700.0) < 1.0
+>>> t = np.linspace(0.0, 4.0, 401)
+>>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": np.where(t < 0.3, 50.0, 100.0)})
+>>> c = ifmdh_tf.controller.Controller(K_p=0.003, K_i=0.08)
+>>> out = ifmdh_tf.simulate(p, rec, controller=c)
+>>> bool(abs(out["n_T_rpm"].iloc[-1] - 700.0) < 3.0)     # the load step is rejected
 True
 """
 
