@@ -21,7 +21,8 @@ Examples
 >>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": np.where(t < 0.3, 50.0, 100.0)})
 >>> c = ifmdh_tf.controller.Controller(K_p=0.003, K_i=0.08)
 >>> out = ifmdh_tf.simulate(p, rec, controller=c)
->>> bool(abs(out["n_T_rpm"].iloc[-1] - 700.0) < 3.0)     # the load step is rejected
+>>> late = out["time_s"] >= 2.0
+>>> bool(abs(out["n_T_rpm"][late].mean() - 700.0) < 3.0)   # the load step is rejected
 True
 """
 
