@@ -43,3 +43,7 @@ from .paper import experiments as _experiments  # noqa: E402
 
 _sys.modules.setdefault(f"{__name__}.experiments", _experiments)
 del _sys, _experiments
+from . import controller, inverter, loop  # noqa: E402
+from .controller import load_controller  # noqa: E402
+
+__all__ += ["load_controller"]

@@ -47,6 +47,7 @@ __all__ = [
     "HydraulicMotorParams",
     "ReducerParams",
     "LoadParams",
+    "InverterParams",
     "CorrectionMap",
     "ReliefValveParams",
     "LimitsParams",
@@ -364,6 +365,36 @@ class LoadParams(_Section):
 
 
 @dataclass(frozen=True, kw_only=True)
+class InverterParams(_Section):
+    """Limits of the frequency inverter: clamp and rate limit of the commanded f_s.
+
+    The drive clamps the commanded supply frequency to ``[f_min, f_max]`` and limits
+    its rate of change to ``ramp`` (0 = unlimited); see :mod:`ifmdh_tf.inverter`.
+    An absent ``[inverter]`` section means no limits.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper().replace({"inverter.f_max": 60.0, "inverter.ramp": 50.0})
+    >>> p.inverter.f_min, p.inverter.f_max, p.inverter.ramp
+    (0.0, 60.0, 50.0)
+    """
+
+    _section = "inverter"
+    f_min: float = _p("Hz", "lowest supply frequency the inverter outputs", "finite", 0.0)
+    f_max: float = _p("Hz", "highest supply frequency the inverter outputs", "finite")
+    ramp: float = _p("Hz/s", "rate limit of the supply frequency (0 = unlimited)",
+                     "nonnegative", 0.0)  # fmt: skip
+
+    def _check(self):
+        if not self.f_min < self.f_max:
+            raise ParameterError(
+                f"parameter 'inverter.f_min' = {self.f_min!r} must be below "
+                f"'inverter.f_max' = {self.f_max!r}"
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
 class ReliefValveParams(_Section):
     """Pressure-relief valve on the line: Q_r = K·max(P − P_crack, 0) leaves the line.
 
@@ -453,7 +484,11 @@ SECTIONS: dict[str, tuple[type, dict[str, str]]] = {
 }
 _OPTIONAL_SECTIONS = {"drive", "reducer"}
 #: optional tables absent unless given (None on the Params)
-OPTIONAL_TABLES: dict[str, type] = {"relief_valve": ReliefValveParams, "limits": LimitsParams}
+OPTIONAL_TABLES: dict[str, type] = {
+    "inverter": InverterParams,
+    "relief_valve": ReliefValveParams,
+    "limits": LimitsParams,
+}
 
 
 def _section_keys(section: str) -> dict[str, dataclasses.Field]:
@@ -488,6 +523,7 @@ class Params:
     reducer: ReducerParams = field(default_factory=ReducerParams)
     coupling_load: CouplingParams
     load: LoadParams
+    inverter: InverterParams | None = None
     effects: tuple[Effect, ...] = ()
     relief_valve: ReliefValveParams | None = None
     limits: LimitsParams | None = None
