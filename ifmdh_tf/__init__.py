@@ -34,3 +34,6 @@ __all__ += ["speed_stiffness"]
 from .diagnose import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
+from .fmu import export_fmu  # noqa: E402
+
+__all__ += ["export_fmu"]
