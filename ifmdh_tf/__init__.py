@@ -47,3 +47,6 @@ from . import controller, inverter, loop  # noqa: E402
 from .controller import load_controller  # noqa: E402
 
 __all__ += ["load_controller"]
+from .fmu import export_fmu  # noqa: E402
+
+__all__ += ["export_fmu"]
