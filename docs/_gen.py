@@ -90,12 +90,26 @@ def table1_markdown() -> str:
     ]  # fmt: skip
     lines = [
         "| coefficient | Table 1 (signed, per rev) | meaning in Table 1 "
-        "| loss form (MODEL.md §4) | preset value [SI] |",
+        "| loss form (this page) | preset value [SI] |",
         "|---|---|---|---|---|",
     ]
     for sym, key, printed, meaning, loss in rows:
         v = float(p[key]["value"])
         lines.append(f"| `{sym}` | {printed} | {meaning} | {loss} | {_cell(v)} {p[key]['unit']} |")
+    return "\n".join(lines) + "\n"
+
+
+def params_keys_markdown() -> str:
+    """Every key of every section of a parameter file, with unit, rule and default."""
+    from ifmdh_tf import params as P
+
+    lines = ["| section | key | unit | meaning | rule | default |", "|---|---|---|---|---|---|"]
+    for section in P.SECTIONS:
+        for key, f in P._section_keys(section).items():
+            md = f.metadata
+            default = "required" if f.default is P._MISSING else _cell(f.default)
+            lines.append(f"| `[{section}]` | `{key}` | {_cell(md.get('unit', ''))} | "
+                         f"{_cell(md.get('doc', ''))} | {_cell(md.get('rule', ''))} | {default} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -237,6 +251,7 @@ def generate_all(outdir: Path) -> None:
     _write(outdir / "hblocks.md", hblocks_markdown())
     _write(outdir / "laplace.md", laplace_markdown())
     _write(outdir / "effects.md", effects_markdown())
+    _write(outdir / "params_keys.md", params_keys_markdown())
     _write(outdir / "cli_help.txt", cli_help_text())
     _write(outdir / "toplevel.md", toplevel_markdown())
     _write(outdir / "api_modules.md", api_pages(outdir.parent / "generated"))

@@ -176,6 +176,20 @@ class FigureTwoSystem(ct.InterconnectedSystem):
 
     ifmdh_params = None
 
+    def _update_params(self, params):
+        """Refuse python-control's ``params=``: the blocks are built from the parameter set.
+
+        Inside a user's interconnection, names that are not parameter keys belong to the
+        other subsystems and are passed on; a dotted key of the parameter set is refused
+        (build the diagram of ``params.replace({...})`` instead).
+        """
+        import sys
+
+        caller = sys._getframe(1).f_locals.get("self")
+        inside = isinstance(caller, ct.InterconnectedSystem) and caller is not self
+        _refuse_params(params, inside=inside)
+        super()._update_params(params)
+
     def subsystem_io(self, t, x, u):
         """Inputs and outputs of every subsystem at (t, x, u) (python-control's own loop)."""
         return self._compute_static_io(t, np.asarray(x, float), np.asarray(u, float))
@@ -198,7 +212,11 @@ class FigureTwoSystem(ct.InterconnectedSystem):
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps."""
         from .linearization import named_statespace, point_arguments
+        from .steady import SteadyState
 
+        _refuse_params(params, inside=False)
+        if isinstance(x0, SteadyState):  # the 7-state point -> the diagram's 17 states
+            x0, u0 = diagram_state(self.ifmdh_params, x0.f_s, x0.T_l, self)
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = _close(self, self._block_matrices(float(t), x0, u0))
         return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
@@ -210,6 +228,21 @@ class FigureTwoSystem(ct.InterconnectedSystem):
             c = CompiledDiagram(self)
             self._compiled = c
         return c
+
+
+def _refuse_params(params, *, inside: bool) -> None:
+    from .params import SECTIONS
+
+    if not params:
+        return
+    ours = [k for k in params if str(k).split(".")[0] in (*SECTIONS, "effects")]
+    if ours or not inside:
+        raise ParameterError(
+            f"the Figure-2 diagram does not take python-control params= ({sorted(params)}): "
+            "its blocks are built from the parameter set; use "
+            "ifmdh_tf.block_diagram(params.replace({...})) or ifmdh_tf.plant, which applies "
+            "dotted overrides"
+        )
 
 
 def _blkdiag(blocks_, rows, cols):
@@ -256,8 +289,8 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
 
     Parameters
     ----------
-    params : Params
-        A parameter set without effects (the effects of the catalogue are not part of
+    params : Params, str or Mapping
+        A parameter set (or preset name, path, dotted overrides) without effects (the effects of the catalogue are not part of
         the paper's diagram; use :func:`ifmdh_tf.plant` for them).
 
     Returns
@@ -278,6 +311,9 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     >>> sorted(s.name for s in diag.syslist)[:4]
     ['H11', 'H12', 'H21', 'H22']
     """
+    from .params import as_params
+
+    params = as_params(params)
     if params.effects:
         raise ParameterError(
             "block_diagram realises the paper's Figure 2 without effects; "
@@ -327,8 +363,10 @@ def diagram_state(params, f_s: float, T_l: float, diagram: FigureTwoSystem | Non
     >>> x.shape, u.tolist()
     ((17,), [30.0, 100.0])
     """
+    from .params import as_params
     from .steady import steady_state
 
+    params = as_params(params)
     diag = diagram if diagram is not None else block_diagram(params)
     op = steady_state(params, f_s, T_l)
     sig = dict(op.states)

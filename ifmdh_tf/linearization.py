@@ -21,6 +21,7 @@ True
 
 from __future__ import annotations
 
+import control as ct
 import numpy as np
 
 from . import codegen, model
@@ -31,12 +32,14 @@ __all__ = [
     "poles_at",
     "modes",
     "named_statespace",
+    "LinearizedSystem",
     "point_arguments",
 ]
 
 
 def point_arguments(x0, u0, ninputs: int):
-    """``(x0, u0)`` as flat float arrays; accepts a python-control ``OperatingPoint`` as x0.
+    """``(x0, u0)`` as flat float arrays; x0 may be a python-control ``OperatingPoint``
+    or the package's :class:`~ifmdh_tf.steady.SteadyState` (its states and inputs are used).
 
     Examples
     --------
@@ -46,6 +49,11 @@ def point_arguments(x0, u0, ninputs: int):
     """
     from control.nlsys import OperatingPoint
 
+    from .steady import SteadyState
+
+    if isinstance(x0, SteadyState):
+        u0 = x0.u if u0 is None else u0
+        x0 = x0.x
     if isinstance(x0, OperatingPoint):
         u0 = x0.inputs if u0 is None else u0
         x0 = x0.states
@@ -116,7 +124,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
 
     Parameters
     ----------
-    params : Params
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
     f_s : float
         Supply frequency [Hz].
     T_l : float
@@ -126,8 +135,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
 
     Returns
     -------
-    control.StateSpace
-        Deviation model around the operating point (SI); the operating point is
+    LinearizedSystem
+        A :class:`control.StateSpace`: deviation model around the operating point (SI); the operating point is
         attached as ``sys.operating_point``.
 
     Raises
@@ -147,9 +156,12 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
 
     from .steady import steady_state
 
+    from .params import as_params
+
+    params = as_params(params)
     op = steady_state(params, f_s, T_l)
     A, B, C, D = codegen.bind(params).linear_matrices(0.0, op.x, op.u)
-    sys = ct.ss(
+    sys = LinearizedSystem(
         A, B, C, D,
         states=list(model.STATE_NAMES), inputs=list(model.INPUT_NAMES),
         outputs=list(model.OUTPUT_NAMES),
@@ -157,6 +169,32 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     )  # fmt: skip
     sys.operating_point = op
     return sys
+
+
+class LinearizedSystem(ct.StateSpace):
+    """A ``control.StateSpace`` that keeps its ``operating_point`` when indexed.
+
+    ``sys["omega_T", "T_l"]`` of a plain StateSpace returns a new StateSpace without the
+    attributes of the original; this subclass carries ``operating_point`` over.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> sys = ifmdh_tf.linearize(ifmdh_tf.presets.paper(), 27.74, 100.0)
+    >>> sys["omega_T", "T_l"].operating_point is sys.operating_point
+    True
+    """
+
+    operating_point = None
+
+    def __getitem__(self, key):
+        sub = super().__getitem__(key)
+        out = LinearizedSystem(
+            sub.A, sub.B, sub.C, sub.D, name=sub.name, states=list(sub.state_labels),
+            inputs=list(sub.input_labels), outputs=list(sub.output_labels),
+        )  # fmt: skip
+        out.operating_point = self.operating_point
+        return out
 
 
 def modes(params, f_s: float, T_l: float):

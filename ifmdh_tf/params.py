@@ -1,4 +1,4 @@
-"""Validated, immutable parameter sets in SI units (MODEL.md §4).
+"""Validated, immutable parameter sets in SI units (:ref:`params-file`).
 
 A :class:`Params` is a frozen tree of section dataclasses (``motor``, ``drive``,
 ``coupling_pump``, ``pump``, ``line``, ``hydraulic_motor``, ``reducer``,
@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from . import plausibility
 from .effects import CATALOGUE, Effect, check_rule
 from .errors import ParameterError
 
@@ -50,6 +51,7 @@ __all__ = [
     "CorrectionMap",
     "load_params",
     "save_params",
+    "as_params",
     "SECTIONS",
 ]
 
@@ -440,7 +442,7 @@ class Params:
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: Mapping, *, name: str = "custom") -> Params:
-        """Build from the nested TOML structure of MODEL.md §4 (strict keys)."""
+        """Build from the nested TOML structure of a parameter file (:ref:`params-file`; strict keys)."""
         if not isinstance(data, Mapping):
             raise ParameterError("parameter data must be a table")
         unknown = sorted(set(data) - set(SECTIONS) - {"effects"})
@@ -497,7 +499,9 @@ class Params:
         if not isinstance(eff, Mapping):
             raise ParameterError("'[effects]' must be a table of effect tables")
         kwargs["effects"] = tuple(Effect.create(n, dict(v)) for n, v in eff.items())
-        return cls(**kwargs, name=name)
+        out = cls(**kwargs, name=name)
+        plausibility.check_params(out)  # IfmdhWarning naming a likely unit mistake
+        return out
 
     # -- views ------------------------------------------------------------------------
     def to_nested(self) -> dict:
@@ -650,7 +654,7 @@ def field_info(key: str) -> dict:
 
 
 def load_params(path: str | Path) -> Params:
-    """Read a parameter file (TOML, MODEL.md §4), or a preset name.
+    """Read a parameter file (TOML, :ref:`params-file`), or a preset name.
 
     Parameters
     ----------
@@ -704,9 +708,66 @@ def save_params(params: Params, path: str | Path) -> Path:
 
     p = Path(path)
     header = (
-        f"# ifmdh_tf parameter set '{params.name}' (SI units; MODEL.md section 4)\n"
+        f"# ifmdh_tf parameter set '{params.name}' (SI units; see the parameter-file reference, docs/files.md)\n"
         "# Loss coefficients C_*: positive = flow lost.\n"
     )
     text = tomli_w.dumps(params.to_nested())
     p.write_text(header + text, encoding="utf-8")
     return p
+
+
+def as_params(obj) -> Params:
+    """The one resolver of the API: a :class:`Params`, preset name, path or overrides -> Params.
+
+    Every public function that takes ``params`` passes it through here, so each accepts
+    any of these forms.
+
+    Parameters
+    ----------
+    obj : Params, str, os.PathLike or Mapping
+        A :class:`Params` (returned as is); a preset name (``"paper"``, ``"e_motor1"``,
+        ``"e_motor2"``) or the path of a parameter file (:func:`load_params`); a mapping of
+        dotted overrides of the ``paper`` preset (``{"reducer.ratio": 2.0}``, as
+        :meth:`Params.replace` takes them; a ``"base"`` key names another preset or file);
+        or a nested mapping with the sections of a parameter file (:ref:`params-file`).
+
+    Raises
+    ------
+    ParameterError
+        For anything else, naming the type received, or for a bad name, file or value.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> as_params("paper").name
+    'paper'
+    >>> as_params({"reducer.ratio": 2.0}).reducer.ratio
+    2.0
+    >>> p = ifmdh_tf.presets.paper()
+    >>> as_params(p) is p
+    True
+    """
+    import os
+
+    if isinstance(obj, Params):
+        return obj
+    if isinstance(obj, (str, os.PathLike)):
+        return load_params(obj)
+    if isinstance(obj, Mapping):
+        if obj and all(isinstance(v, Mapping) for v in obj.values()) and not any(
+            "." in str(k) for k in obj
+        ):
+            return Params.from_dict(obj)
+        changes = dict(obj)
+        base = changes.pop("base", "paper")
+        return as_params(base).replace(changes)
+    raise ParameterError(
+        f"params must be a Params, a preset name ({', '.join(_preset_names())}), the path of a "
+        f"parameter file or a mapping of dotted overrides; got {type(obj).__name__}"
+    )
+
+
+def _preset_names() -> tuple[str, ...]:
+    from . import presets
+
+    return tuple(presets.NAMES)

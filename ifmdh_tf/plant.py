@@ -1,10 +1,19 @@
 """The 7-state physical plant as a python-control ``NonlinearIOSystem``.
 
-This is the canonical form of the model (MODEL.md §2), with every effect of the
+This is the canonical form of the model (:ref:`model-equations`), with every effect of the
 parameter set's ``[effects.*]`` tables switched on (``sensor_delay`` acts on
 measured outputs only and is applied by :func:`ifmdh_tf.simulate`).  Its right
 hand side is the generated, fused function of :mod:`.codegen`; ``linearize``
 is analytic, so ``control.linearize(plant, x, u)`` is exact.
+
+python-control's ``params=`` (``control.input_output_response(sys, T, U, X0,
+params=...)``, ``control.linearize(sys, x, u, params=...)``) is applied as dotted
+overrides of the parameter set (``{"reducer.ratio": 2.0}``,
+:ref:`params-file`); a key that is not a parameter is refused with a
+:class:`~ifmdh_tf.errors.ParameterError`.  Inside a user's ``control.interconnect``
+python-control hands every subsystem all parameters of the interconnection; there the
+plant takes the dotted keys of its own sections and leaves undotted names
+(a controller's gains) to the other subsystems.
 
 Examples
 --------
@@ -42,13 +51,13 @@ class PlantSystem(ct.NonlinearIOSystem):
 
     def __init__(self, params, *, name: str = "plant"):
         bound = codegen.bind(params)
-        rhs, p = bound.rhs, bound.p
 
         def updfcn(t, x, u, _params):
-            return np.array(rhs(float(t), x.tolist(), u.tolist(), p))
+            b = self._active
+            return np.array(b.rhs(float(t), x.tolist(), u.tolist(), b.p))
 
         def outfcn(t, x, u, _params):
-            return bound.outputs(float(t), x, u)
+            return self._active.outputs(float(t), x, u)
 
         super().__init__(
             updfcn, outfcn, name=name, states=list(model.STATE_NAMES),
@@ -56,13 +65,46 @@ class PlantSystem(ct.NonlinearIOSystem):
         )  # fmt: skip
         self.ifmdh_params = params
         self._bound = bound
+        self._active = bound
+
+    def _update_params(self, params):
+        """Apply python-control's ``params`` as dotted overrides (see the module docstring)."""
+        import sys
+
+        super()._update_params(params)
+        # python-control's InterconnectedSystem._update_params passes every subsystem the
+        # parameters of the whole interconnection: there, names that are not ours belong to
+        # other subsystems; called on the plant itself, such a name is a user error
+        caller = sys._getframe(1).f_locals.get("self")
+        inside = isinstance(caller, ct.InterconnectedSystem) and caller is not self
+        self._active = codegen.bind(self._overridden(self._current_params, inside=inside))
+
+    def _overridden(self, params, *, inside: bool = False):
+        from .params import SECTIONS
+
+        if not params:
+            return self.ifmdh_params
+        ours = {k: v for k, v in params.items() if str(k).split(".")[0] in (*SECTIONS, "effects")}
+        foreign = [k for k in params if k not in ours]
+        if foreign and not inside:
+            from .errors import ParameterError
+
+            raise ParameterError(
+                f"params {foreign} are not parameters of the plant; python-control's params= "
+                "takes dotted keys of the parameter set, e.g. {'reducer.ratio': 2.0}"
+            )
+        return self.ifmdh_params.replace(ours) if ours else self.ifmdh_params
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
-        """Analytic linearisation at (x0, u0) (the ``eps`` of finite differences is unused)."""
+        """Analytic linearisation at (x0, u0) (the ``eps`` of finite differences is unused).
+
+        ``params`` are dotted overrides of the parameter set (see the module docstring).
+        """
         from .linearization import named_statespace, point_arguments
 
         x0, u0 = point_arguments(x0, u0, self.ninputs)
-        A, B, C, D = self._bound.linear_matrices(float(t), x0, u0)
+        bound = codegen.bind(self._overridden(params)) if params else self._bound
+        A, B, C, D = bound.linear_matrices(float(t), x0, u0)
         return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
 
 
@@ -79,4 +121,6 @@ def plant(params, *, name: str = "plant") -> PlantSystem:
     >>> sys.nstates, sys.input_labels
     (7, ['f_s', 'T_l'])
     """
-    return PlantSystem(params, name=name)
+    from .params import as_params
+
+    return PlantSystem(as_params(params), name=name)

@@ -4,7 +4,7 @@ The right-hand side and its Jacobian are the generated functions of
 :mod:`.codegen`; the integrator is LSODA driven from Fortran
 (:func:`scipy.integrate.odeint`, stiff/non-stiff switching, analytic Jacobian),
 or any :func:`scipy.integrate.solve_ivp` method on request.  Inputs are linear
-in time between the samples of the input table (MODEL.md §1); their kinks are
+in time between the samples of the input table (:ref:`model-signals`); their kinks are
 passed to the solver as critical times.  A run starts at the steady state of
 its first input sample unless a state is given, and the time-varying effects
 count time from the first sample.
@@ -142,7 +142,7 @@ class SimulationResult:
         return {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
 
     def to_dataframe(self) -> pd.DataFrame:
-        """The record in the data-file format (MODEL.md §5)."""
+        """The record in the data-file format (:ref:`data-files`)."""
         cols = {"time_s": self.t, "f_s_Hz": self.u[0], "T_l_Nm": self.u[1]}
         cols.update(self.channels())
         df = pd.DataFrame(cols)
@@ -192,9 +192,10 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
 
     Parameters
     ----------
-    params : Params
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
     inputs : DataFrame
-        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (MODEL.md §5).
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional
         Initial state (SI); default: the steady state of the first input sample.
     rtol : float
@@ -225,8 +226,11 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     >>> res.x.shape
     (7, 21)
     """
+    from .params import as_params
     from .steady import steady_state
 
+    params = as_params(params)
+    _check_method(method)
     t, f, T = data.input_arrays(inputs)
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
@@ -279,10 +283,12 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     return SimulationResult(params, t, X, np.array([f, T]), y, stats)
 
 
-def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
-    """Simulate a record: data-file format in, data-file format out (MODEL.md §5).
+def simulate(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
+             method: str = "LSODA", jit: bool | None = None) -> pd.DataFrame:  # fmt: skip
+    """Simulate a record: data-file format in, data-file format out (:ref:`data-files`).
 
-    Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.
+    The parameters are those of :func:`run` (``params`` may be a :class:`~ifmdh_tf.Params`,
+    a preset name, a path or a mapping of overrides); returns ``run(...).to_dataframe()``.
 
     Examples
     --------
@@ -293,7 +299,25 @@ def simulate(params, inputs: pd.DataFrame, **kwargs) -> pd.DataFrame:
     >>> len(out), bool(out["p_MPa"].iloc[-1] > out["p_MPa"].iloc[0])
     (51, True)
     """
-    return run(params, inputs, **kwargs).to_dataframe()
+    return run(
+        params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit
+    ).to_dataframe()
+
+
+#: solver names :func:`run` accepts (odeint's LSODA first, then solve_ivp's methods)
+METHODS = ("LSODA", "LSODA-ivp", "BDF", "Radau", "RK45", "RK23", "DOP853")
+
+
+def _check_method(method) -> None:
+    if method in METHODS:
+        return
+    from .errors import ParameterError
+
+    close = [m for m in METHODS if str(method).lower() == m.lower()]
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ParameterError(
+        f"unknown solver method {method!r}; valid methods: {', '.join(METHODS)}{hint}"
+    )
 
 
 class _NotFinite(Exception):

@@ -29,11 +29,31 @@ import numpy as np
 from . import codegen, model, motor
 from .errors import OperatingPointError
 
-__all__ = ["steady_state", "OperatingPoint"]
+__all__ = ["steady_state", "SteadyState"]
 
 
-class OperatingPoint(Mapping):
+def __getattr__(name):
+    # the class was called OperatingPoint, the name python-control uses for its own
+    # (different) class; the old name keeps working with a DeprecationWarning
+    if name == "OperatingPoint":
+        import warnings
+
+        warnings.warn(
+            "ifmdh_tf.steady.OperatingPoint is renamed SteadyState (it is not "
+            "control.OperatingPoint; SteadyState.to_control() gives one)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return SteadyState
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class SteadyState(Mapping):
     """Steady operating point(s): a mapping from data-file channel names to values.
+
+    Not python-control's ``OperatingPoint``: :meth:`to_control` converts a scalar point
+    to one; ``control.linearize`` of the package's systems (:func:`~ifmdh_tf.plant`,
+    :func:`~ifmdh_tf.block_diagram`) also takes a ``SteadyState`` directly.
 
     Scalar requests give floats, array requests arrays of the broadcast shape
     (NaN where no steady state exists, with the reason in :attr:`reason`).
@@ -104,6 +124,26 @@ class OperatingPoint(Mapping):
             for i, n in enumerate(model.STATE_NAMES)
         }
 
+    def to_control(self):
+        """This (scalar) point as a :class:`control.OperatingPoint` of the 7-state plant.
+
+        Examples
+        --------
+        >>> import control as ct, ifmdh_tf
+        >>> p = ifmdh_tf.presets.paper()
+        >>> op = ifmdh_tf.steady_state(p, 30.0, 80.0)
+        >>> res = ct.input_output_response(ifmdh_tf.plant(p), [0, 0.1], op.u,
+        ...                                X0=op.to_control())
+        >>> bool(abs(res.states[4, -1] - op.x[4]) < 1e-6 * op.x[4])
+        True
+        """
+        import control as ct
+
+        if self._shape:
+            raise OperatingPointError("to_control() needs a scalar steady state, not an array")
+        out = np.array([self.si[n] for n in model.OUTPUT_NAMES], float)
+        return ct.OperatingPoint(np.asarray(self.x, float), np.asarray(self.u, float), out)
+
     def to_dict(self) -> dict:
         """JSON-ready dict keyed by the data-file output names (scalar points only)."""
         if self._shape:
@@ -122,9 +162,9 @@ class OperatingPoint(Mapping):
     def __repr__(self):
         if self._shape:
             bad = int(np.sum(self.reason != ""))
-            return f"<OperatingPoint {self._shape} points, {bad} without steady state>"
+            return f"<SteadyState {self._shape} points, {bad} without steady state>"
         vals = ", ".join(f"{k}={v:.6g}" for k, v in self._channels.items())
-        return f"<OperatingPoint f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m: {vals}>"
+        return f"<SteadyState f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m: {vals}>"
 
 
 def _solve3(J, R):
@@ -152,12 +192,13 @@ def _as_vec(R, n):
     return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in R])
 
 
-def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> OperatingPoint:
+def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> SteadyState:
     """Stable steady operating point(s) of the plant.
 
     Parameters
     ----------
-    params : Params
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
     f_s : float or array_like
         Supply frequency [Hz], > 0.
     T_l : float or array_like
@@ -168,7 +209,7 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
 
     Returns
     -------
-    OperatingPoint
+    SteadyState
 
     Raises
     ------
@@ -188,7 +229,12 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     >>> ops.ok.tolist()
     [True, True, False]
     """
+    from .params import as_params
+    from .plausibility import check_frequency
+
+    params = as_params(params)
     f_arr, T_arr = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T_l, float))
+    check_frequency(params, f_arr)
     shape = f_arr.shape
     f = f_arr.ravel().copy()
     T = T_arr.ravel().copy()
@@ -268,7 +314,7 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     si_arr[:, ~valid] = np.nan
     si = {name: si_arr[i] for i, name in enumerate(model.OUTPUT_NAMES)}
     t_max = np.where(bad_f, np.nan, t_max)
-    op = OperatingPoint(params, f_arr, T_arr, x, si, reason, t_max, shape)
+    op = SteadyState(params, f_arr, T_arr, x, si, reason, t_max, shape)
 
     scalar = shape == ()
     if scalar and op.reason:

@@ -1,4 +1,4 @@
-"""Speed stiffness (paper Section 6, MODEL.md §6): definitions, studies, design sensitivities.
+"""Speed stiffness (paper Section 6, :ref:`model-stiffness`): definitions, studies, design sensitivities.
 
 Speed stiffness is the load torque it takes to pull the load speed down by one
 rpm.  Four definitions are offered, all reported in N·m/rpm:
@@ -202,7 +202,7 @@ def _jacobian(bound, z, u, n):
 def _core(params, f, T, *, sides=SIDES, op=None, want_df=False):
     """Stiffness quantities at flat arrays ``f`` [Hz], ``T`` [N·m] (same length).
 
-    Returns a dict: ``op`` (loaded OperatingPoint), ``reason`` (str array) and per side
+    Returns a dict: ``op`` (loaded SteadyState), ``reason`` (str array) and per side
     ``K_paper``, ``K_secant``, ``K_local`` [N·m/(rad/s)], ``speed``, ``speed0``,
     ``ideal_speed`` [rad/s], ``torque``, ``ideal_torque`` [N·m] and (``want_df``)
     ``dspeed_df`` [rad/s per Hz].
@@ -452,13 +452,14 @@ class SpeedStiffness(NDArrayOperatorsMixin):
                 f"shape {self.shape}, {bad} points without a value>")  # fmt: skip
 
 
-def speed_stiffness(params, f_s, T_l, definition: str = "secant", side: str = "output", *,
+def speed_stiffness(params, f_s, T_l, *, definition: str = "secant", side: str = "output",
                     omega=None) -> SpeedStiffness:  # fmt: skip
-    """Speed stiffness of the drive at steady operating point(s) (MODEL.md §6) [N·m/rpm].
+    """Speed stiffness of the drive at steady operating point(s) (:ref:`model-stiffness`) [N·m/rpm].
 
     Parameters
     ----------
-    params : Params
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
     f_s : float or array_like
         Supply frequency [Hz].
     T_l : float or array_like
@@ -471,7 +472,8 @@ def speed_stiffness(params, f_s, T_l, definition: str = "secant", side: str = "o
         ``output``: load speed ω_T against T_l; ``motor``: hydraulic-motor speed ω_m
         against the torque the reducer passes to it, ``T_l/(r·η)``.
     omega : array_like, optional
-        Angular frequencies [rad/s] for ``dynamic`` (default 0.1 ... 1000 rad/s).
+        Angular frequencies [rad/s] for ``dynamic`` (default 0.1 ... 1000 rad/s); refused
+        for the other definitions, which have no frequency.
 
     Returns
     -------
@@ -484,7 +486,7 @@ def speed_stiffness(params, f_s, T_l, definition: str = "secant", side: str = "o
     OperatingPointError
         For a scalar request without a stable steady state.
     ParameterError
-        For an unknown definition or side.
+        For an unknown definition or side, or ``omega`` without ``definition="dynamic"``.
 
     Examples
     --------
@@ -493,14 +495,21 @@ def speed_stiffness(params, f_s, T_l, definition: str = "secant", side: str = "o
     >>> ks = ifmdh_tf.speed_stiffness(p, 27.74, 100.0, definition="local")
     >>> bool(0.1 < float(ks) < 10)
     True
-    >>> kd = ifmdh_tf.speed_stiffness(p, 27.74, 100.0, "dynamic", omega=[1e-6])
+    >>> kd = ifmdh_tf.speed_stiffness(p, 27.74, 100.0, definition="dynamic", omega=[1e-6])
     >>> kd.shape                                       # one point, one frequency
     (1,)
     >>> bool(abs(kd[0] - float(ks)) < 1e-6 * float(ks))   # K_s(j0) is the local stiffness
     True
     """
+    from .params import as_params
+
+    params = as_params(params)
     _check_choice("definition", definition, DEFINITIONS)
     _check_choice("side", side, SIDES)
+    if omega is not None and definition != "dynamic":
+        raise ParameterError(
+            f"omega is only used with definition='dynamic' (got definition={definition!r})"
+        )
     f_arr, T_arr = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T_l, float))
     shape = f_arr.shape
     scalar = shape == ()

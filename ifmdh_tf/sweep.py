@@ -840,7 +840,7 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
                            "plant's poles, sorted by magnitude"})  # fmt: skip
         elif name.startswith("K_s_"):
             d = name[4:]
-            long = f"speed stiffness, definition '{d}', output side (MODEL.md §6)"
+            long = f"speed stiffness, definition '{d}', output side (docs/model.md)"
             data[name] = (cfg.dims, shaped(a), {"units": "N·m/rpm", "long_name": long})
         else:
             unit = _UNITS[name.rsplit("_", 1)[1]]

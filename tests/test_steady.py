@@ -102,6 +102,6 @@ def test_mapping_interface(paper):
     assert d["n_T_rpm"] == op["n_T_rpm"]
     assert op["p_MPa"] == pytest.approx(op.si["P"] * 1e-6)
     assert op["q_p_Lmin"] == pytest.approx(op["q_m_Lmin"], rel=1e-12)  # no line loss nominally
-    assert "OperatingPoint" in repr(op)
+    assert "SteadyState" in repr(op)
     df = ifmdh_tf.steady_state(paper, [20.0, 30.0], 80.0).to_dataframe()
     assert list(df["f_s_Hz"]) == [20.0, 30.0]

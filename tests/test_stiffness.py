@@ -43,7 +43,7 @@ def test_local_matches_finite_difference_of_steady_states(geared, side, T):
     scale = 1.0 if side == "output" else 1 / (2.5 * 0.93)
     dn = _speed(geared, 31.0, T + h, side) - _speed(geared, 31.0, T - h, side)
     fd = -(2 * h * scale) / dn  # N·m/rpm
-    k = float(S.speed_stiffness(geared, 31.0, T, "local", side))
+    k = float(S.speed_stiffness(geared, 31.0, T, definition="local", side=side))
     assert k == pytest.approx(fd, rel=2e-7)  # ~7 digits: limited by the difference
 
 
@@ -61,8 +61,8 @@ def test_secant_and_paper_match_hand_typed_definitions(geared, side):
     ratio = p.drive.i_d * (p.pump.D_p / p.hydraulic_motor.D_m) * i_l
     n_ideal = 60 * f / p.motor.pole_pairs * ratio  # rpm
     paper = (torque + op0["T_e_Nm"] * ratio) / (n_ideal - op[key])
-    ks = S.speed_stiffness(p, f, T, "secant", side)
-    kp = S.speed_stiffness(p, f, T, "paper", side)
+    ks = S.speed_stiffness(p, f, T, definition="secant", side=side)
+    kp = S.speed_stiffness(p, f, T, definition="paper", side=side)
     assert float(ks) == pytest.approx(secant, rel=1e-10)
     assert float(kp) == pytest.approx(paper, rel=1e-10)
     assert ks.drop_rpm == pytest.approx(op0[key] - op[key], rel=1e-10)
@@ -73,9 +73,9 @@ def test_secant_is_the_load_average_of_the_local_compliance(paper):
     # ω_0 − ω(T) = ∫_0^T dT'/K_local(T')  =>  T/K_secant = that integral (Gauss-Legendre)
     f, T = 33.0, 170.0
     x, w = np.polynomial.legendre.leggauss(12)
-    kl = S.speed_stiffness(paper, f, 0.5 * T * (x + 1), "local").value
+    kl = S.speed_stiffness(paper, f, 0.5 * T * (x + 1), definition="local").value
     integral = 0.5 * T * np.sum(w / kl)
-    ks = float(S.speed_stiffness(paper, f, T, "secant"))
+    ks = float(S.speed_stiffness(paper, f, T, definition="secant"))
     assert T / ks == pytest.approx(integral, rel=1e-11)
 
 
@@ -84,8 +84,8 @@ def test_reducer_kinematics_relate_the_two_sides(geared):
     r, eta = 2.5, 0.93
     T = np.array([20.0, 90.0, 160.0])
     for d in ("secant", "local"):
-        ko = S.speed_stiffness(geared, 29.0, T, d, "output").value
-        km = S.speed_stiffness(geared, 29.0, T, d, "motor").value
+        ko = S.speed_stiffness(geared, 29.0, T, definition=d, side="output").value
+        km = S.speed_stiffness(geared, 29.0, T, definition=d, side="motor").value
         np.testing.assert_allclose(ko, r**2 * eta * km, rtol=1e-12)
 
 
@@ -93,26 +93,26 @@ def test_without_reducer_both_sides_agree(paper):
     T = np.array([0.0, 60.0, 150.0])
     for d in ("paper", "secant", "local"):
         np.testing.assert_allclose(
-            S.speed_stiffness(paper, 40.0, T, d, "output").value,
-            S.speed_stiffness(paper, 40.0, T, d, "motor").value,
+            S.speed_stiffness(paper, 40.0, T, definition=d, side="output").value,
+            S.speed_stiffness(paper, 40.0, T, definition=d, side="motor").value,
             rtol=1e-12,
         )
 
 
 def test_secant_at_zero_load_is_the_local_limit(paper):
-    k0 = S.speed_stiffness(paper, 27.74, 0.0, "secant")
-    kl = S.speed_stiffness(paper, 27.74, 0.0, "local")
+    k0 = S.speed_stiffness(paper, 27.74, 0.0, definition="secant")
+    kl = S.speed_stiffness(paper, 27.74, 0.0, definition="local")
     assert float(k0) == float(kl)
     # and the secant approaches it continuously
-    k_small = float(S.speed_stiffness(paper, 27.74, 1e-2, "secant"))
+    k_small = float(S.speed_stiffness(paper, 27.74, 1e-2, definition="secant"))
     assert k_small == pytest.approx(float(kl), rel=1e-4)
     assert np.isfinite(float(k0))
 
 
 def test_dynamic_stiffness_limits(paper, geared):
     f, T = 30.0, 110.0
-    kl = float(S.speed_stiffness(paper, f, T, "local"))
-    kd = S.speed_stiffness(paper, f, T, "dynamic", omega=[1e-7, 1e5])
+    kl = float(S.speed_stiffness(paper, f, T, definition="local"))
+    kd = S.speed_stiffness(paper, f, T, definition="dynamic", omega=[1e-7, 1e5])
     assert kd.shape == (2,)
     assert kd[0].real == pytest.approx(kl, rel=1e-7)
     assert abs(kd[0].imag) < 1e-6 * kl
@@ -121,8 +121,8 @@ def test_dynamic_stiffness_limits(paper, geared):
     expected = (1j * w * paper.load.J_T + paper.load.B_T) / RPM
     assert kd[1] == pytest.approx(expected, rel=1e-4)
     # the motor-side dynamic stiffness at ω → 0 is the motor-side local stiffness
-    km = float(S.speed_stiffness(geared, f, T, "local", "motor"))
-    kdm = S.speed_stiffness(geared, f, T, "dynamic", "motor", omega=[1e-7])
+    km = float(S.speed_stiffness(geared, f, T, definition="local", side="motor"))
+    kdm = S.speed_stiffness(geared, f, T, definition="dynamic", side="motor", omega=[1e-7])
     assert kdm[0].real == pytest.approx(km, rel=1e-7)
 
 
@@ -130,18 +130,18 @@ def test_vectorised_equals_pointwise(paper):
     f = np.array([[18.0], [33.0], [47.0]])
     T = np.array([0.0, 75.0, 180.0])
     for d in ("paper", "secant", "local"):
-        ks = S.speed_stiffness(paper, f, T, d)
+        ks = S.speed_stiffness(paper, f, T, definition=d)
         assert ks.shape == (3, 3)
         for i in range(3):
             for j in range(3):
-                one = S.speed_stiffness(paper, float(f[i, 0]), float(T[j]), d)
+                one = S.speed_stiffness(paper, float(f[i, 0]), float(T[j]), definition=d)
                 assert ks.value[i, j] == pytest.approx(float(one), rel=1e-12)
 
 
 def test_no_steady_state_scalar_raises_array_is_nan(paper):
     with pytest.raises(OperatingPointError, match="breakdown torque"):
-        S.speed_stiffness(paper, 20.0, 900.0, "secant")
-    ks = S.speed_stiffness(paper, 20.0, [50.0, 900.0], "secant")
+        S.speed_stiffness(paper, 20.0, 900.0, definition="secant")
+    ks = S.speed_stiffness(paper, 20.0, [50.0, 900.0], definition="secant")
     assert np.isfinite(ks.value[0]) and np.isnan(ks.value[1])
     assert ks.reason[0] == "" and "breakdown" in ks.reason[1]
     assert list(ks.ok) == [True, False]
@@ -149,13 +149,13 @@ def test_no_steady_state_scalar_raises_array_is_nan(paper):
 
 def test_bad_options_are_parameter_errors(paper):
     with pytest.raises(ParameterError, match="definition"):
-        S.speed_stiffness(paper, 30.0, 50.0, "tangent")
+        S.speed_stiffness(paper, 30.0, 50.0, definition="tangent")
     with pytest.raises(ParameterError, match="side"):
-        S.speed_stiffness(paper, 30.0, 50.0, "secant", "pump")
+        S.speed_stiffness(paper, 30.0, 50.0, definition="secant", side="pump")
 
 
 def test_result_object(paper):
-    ks = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], "secant")
+    ks = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], definition="secant")
     assert ks.unit == "N·m/rpm"
     assert np.all(ks > 0) and (ks * 2).shape == (3,)
     df = ks.to_dataframe()
@@ -163,7 +163,7 @@ def test_result_object(paper):
     json.dumps(ks.to_dict())
     assert "secant/output" in repr(ks)
     assert isinstance(ks.plot(), matplotlib.figure.Figure)
-    kd = S.speed_stiffness(paper, 27.74, 100.0, "dynamic", omega=[1.0, 10.0])
+    kd = S.speed_stiffness(paper, 27.74, 100.0, definition="dynamic", omega=[1.0, 10.0])
     assert len(kd.to_dataframe()) == 2
     json.dumps(kd.to_dict())
     assert isinstance(kd.plot(), matplotlib.figure.Figure)
@@ -174,8 +174,8 @@ def test_secant_between_local_values(f, T):
     # the drop is convex in the load (the local stiffness falls with load), so the
     # secant lies between the local stiffness at the load and at no load
     p = ifmdh_tf.presets.paper()
-    k = S.speed_stiffness(p, f, [0.0, T], "local").value
-    ks = float(S.speed_stiffness(p, f, T, "secant"))
+    k = S.speed_stiffness(p, f, [0.0, T], definition="local").value
+    ks = float(S.speed_stiffness(p, f, T, definition="secant"))
     assert k[1] <= ks * (1 + 1e-12) and ks <= k[0] * (1 + 1e-12)
 
 
@@ -189,7 +189,7 @@ def test_frequency_study(paper):
     assert np.all(np.abs(ds["curve_T_e_Nm"].isel(slip=0).values) < 1e-9)
     assert np.all(ds["curve_T_e_Nm"].max("slip") <= ds["breakdown_torque_Nm"] * (1 + 1e-9))
     # same numbers as the direct function
-    k = float(S.speed_stiffness(paper, 35.0, 100.0, "paper"))
+    k = float(S.speed_stiffness(paper, 35.0, 100.0, definition="paper"))
     assert float(ds["K_s_paper"].sel(f_s=35.0, T_l=100.0)) == pytest.approx(k, rel=1e-12)
     assert np.all(ds["drop_noload_rpm"].sel(T_l=0.0) == 0)
     assert isinstance(S.plot_figure9(ds), matplotlib.figure.Figure)
@@ -205,7 +205,7 @@ def test_motor_study(e_motor1, e_motor2):
     n = ds["n_e_rpm"].sel(T_l=200.0).values
     assert n[1] > n[0]
     assert float(ds["drop_ideal_rpm"].sel(motor="E-motor1", T_l=200.0)) == pytest.approx(
-        float(S.speed_stiffness(e_motor1, 27.74, 200.0, "paper").drop_rpm), rel=1e-12
+        float(S.speed_stiffness(e_motor1, 27.74, 200.0, definition="paper").drop_rpm), rel=1e-12
     )
     assert isinstance(S.plot_figure10(ds, "local"), matplotlib.figure.Figure)
 
@@ -222,7 +222,7 @@ def test_ratio_study(paper):
     # at the solved frequency a direct evaluation agrees
     f = float(ds["f_s_Hz"].sel(ratio=4.0, T_l=100.0))
     p4 = paper.replace({"reducer.ratio": 4.0, "reducer.efficiency": 0.96})
-    k = float(S.speed_stiffness(p4, f, 100.0, "secant"))
+    k = float(S.speed_stiffness(p4, f, 100.0, definition="secant"))
     assert float(ds["K_s_secant"].sel(ratio=4.0, T_l=100.0, side="output")) == pytest.approx(k)
     np.testing.assert_allclose(ds["gain_secant"].sel(ratio=1.0), 1.0)
     assert isinstance(S.plot_figures11_12(ds), matplotlib.figure.Figure)
@@ -253,7 +253,7 @@ def test_sensitivities_match_finite_differences(geared, definition):
     side = "motor" if definition == "local" else "output"
     f, T = 31.0, 90.0
     s = S.design_sensitivities(geared, f, T, definition, side)
-    assert s.K_s == pytest.approx(float(S.speed_stiffness(geared, f, T, definition, side)))
+    assert s.K_s == pytest.approx(float(S.speed_stiffness(geared, f, T, definition=definition, side=side)))
     flat = geared.to_dict()
     h = 1e-5
     checked = 0
@@ -265,10 +265,10 @@ def test_sensitivities_match_finite_differences(geared, definition):
         for sign in (1, -1):
             x = v * (1 + sign * h)
             if key == "f_s":
-                vals.append(float(S.speed_stiffness(geared, x, T, definition, side)))
+                vals.append(float(S.speed_stiffness(geared, x, T, definition=definition, side=side)))
             else:
                 q = geared.replace({key: x})
-                vals.append(float(S.speed_stiffness(q, f, T, definition, side)))
+                vals.append(float(S.speed_stiffness(q, f, T, definition=definition, side=side)))
         fd = (math.log(vals[0]) - math.log(vals[1])) / (2 * h)
         assert row["elasticity"] == pytest.approx(fd, abs=2e-7), key
         checked += 1
@@ -352,7 +352,7 @@ def test_cli_stiffness_json(capsys, paper):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["unit"] == "N·m/rpm" and d["definition"] == "secant" and d["side"] == "output"
-    expected = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], "secant").value
+    expected = S.speed_stiffness(paper, 27.74, [0.0, 100.0, 200.0], definition="secant").value
     assert d["K_s"] == pytest.approx(list(expected))
 
 
@@ -364,7 +364,7 @@ def test_cli_stiffness_text_and_motor_side(capsys, paper):
     assert "paper, motor side" in out[0]
     k = float(out[2].split()[1])
     assert k == pytest.approx(
-        float(S.speed_stiffness(paper, 30.0, 50.0, "paper", "motor")), rel=1e-5
+        float(S.speed_stiffness(paper, 30.0, 50.0, definition="paper", side="motor")), rel=1e-5
     )
 
 

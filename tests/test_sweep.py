@@ -141,7 +141,7 @@ def test_sweep_values_match_direct_calls(embedded, paper):
         for ch in ("n_e_rpm", "n_T_rpm", "p_MPa", "q_m_Lmin", "T_sh_Nm"):
             assert float(sel[ch]) == pytest.approx(op[ch], rel=1e-12)
         for d in ("paper", "secant", "local"):
-            k = float(speed_stiffness(p, f, T, d))
+            k = float(speed_stiffness(p, f, T, definition=d))
             assert float(sel[f"K_s_{d}"]) == pytest.approx(k, rel=1e-12)
         lin = ifmdh_tf.linearize(p, f, T)
         poles = np.linalg.eigvals(lin.A)
@@ -249,7 +249,7 @@ def test_stale_partial_results_are_discarded(tmp_path, monkeypatch, capsys):
     ds = run_sweep(parse_config(changed), out, progress=False)
     assert "discarded 2 partial task files" in capsys.readouterr().err
     p = ifmdh_tf.presets.paper().replace({"reducer.ratio": 3.0, "reducer.efficiency": 0.9})
-    k = float(speed_stiffness(p, 35.0, 120.0, "secant"))
+    k = float(speed_stiffness(p, 35.0, 120.0, definition="secant"))
     assert float(
         ds["K_s_secant"].sel(T_l=120.0, f_s=35.0, **{"reducer.ratio": 3.0})
     ) == pytest.approx(k)
@@ -335,7 +335,7 @@ def test_cli_sweep_subprocess(tmp_path):
     assert "6 points, 0 without values" in r.stdout
     with xr.open_dataset(out) as ds:
         assert dict(ds.sizes) == {"f_s": 3, "T_l": 2}
-        k = float(speed_stiffness(ifmdh_tf.presets.paper(), 30.0, 100.0, "secant"))
+        k = float(speed_stiffness(ifmdh_tf.presets.paper(), 30.0, 100.0, definition="secant"))
         assert float(ds["K_s_secant"].sel(f_s=30.0, T_l=100.0)) == pytest.approx(k, rel=1e-12)
 
 
@@ -362,6 +362,6 @@ def test_cli_sweep_workers(tmp_path, capsys):
     assert main(["sweep", str(cfg), "--out", str(out), "--workers", "2"]) == 0
     with xr.open_dataset(out) as ds:
         assert set(ds.data_vars) == {"K_s_local", "reason"}
-        k = float(speed_stiffness(ifmdh_tf.presets.paper(), 40.0, 50.0, "local"))
+        k = float(speed_stiffness(ifmdh_tf.presets.paper(), 40.0, 50.0, definition="local"))
         assert float(ds["K_s_local"].sel(f_s=40.0, T_l=50.0)) == pytest.approx(k, rel=1e-12)
     assert main(["sweep", str(cfg), "--out", str(out), "--workers", "0"]) == 2
