@@ -4,7 +4,7 @@ The right-hand side and its Jacobian are the generated functions of
 :mod:`.codegen`; the integrator is LSODA driven from Fortran
 (:func:`scipy.integrate.odeint`, stiff/non-stiff switching, analytic Jacobian),
 or any :func:`scipy.integrate.solve_ivp` method on request.  Inputs are linear
-in time between the samples of the input table (MODEL.md §1); their kinks are
+in time between the samples of the input table (:ref:`model-signals`); their kinks are
 passed to the solver as critical times.  A run starts at the steady state of
 its first input sample unless a state is given, and the time-varying effects
 count time from the first sample.
@@ -148,7 +148,7 @@ class SimulationResult:
         return {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
 
     def to_dataframe(self) -> pd.DataFrame:
-        """The record in the data-file format (MODEL.md §5)."""
+        """The record in the data-file format (:ref:`data-files`)."""
         cols = {"time_s": self.t, "f_s_Hz": self.u[0], "T_l_Nm": self.u[1]}
         cols.update(self.channels())
         df = pd.DataFrame(cols)
@@ -200,9 +200,10 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
 
     Parameters
     ----------
-    params : Params
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
     inputs : DataFrame
-        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (MODEL.md §5).
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional
         Initial state (SI); default: the steady state of the first input sample.
     rtol : float
@@ -238,8 +239,11 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     >>> res.x.shape
     (7, 21)
     """
+    from .params import as_params
     from .steady import steady_state
 
+    params = as_params(params)
+    _check_method(method)
     if params.inverter is not None:
         return _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method)
     t, f, T = data.input_arrays(inputs)
@@ -318,11 +322,23 @@ def _with_inverter(params, inputs, *, x0, rtol, atol, method):
     return run_loop(params, inputs, None, rtol=rtol, atol=atol)
 
 
-def simulate(params, inputs: pd.DataFrame, controller=None, **kwargs) -> pd.DataFrame:
-    """Simulate a record: data-file format in, data-file format out (MODEL.md §5).
+def simulate(
+    params,
+    inputs: pd.DataFrame,
+    *,
+    controller=None,
+    x0=None,
+    rtol: float = 1e-6,
+    atol=None,
+    method: str = "LSODA",
+    jit: bool | None = None,
+    strict: bool = False,
+) -> pd.DataFrame:
+    """Simulate a record: data-file format in, data-file format out (:ref:`data-files`).
 
-    Same parameters as :func:`run`; returns ``run(...).to_dataframe()``.  With
-    ``controller`` (a :class:`~ifmdh_tf.controller.Controller` or a controller file),
+    The parameters are those of :func:`run` (``params`` may be a :class:`~ifmdh_tf.Params`,
+    a preset name, a path or a mapping of overrides); returns ``run(...).to_dataframe()``.
+    With ``controller`` (a :class:`~ifmdh_tf.controller.Controller` or a controller file),
     the inputs hold ``n_T_ref_rpm`` instead of ``f_s_Hz`` and the closed loop runs on
     the fast path (:func:`ifmdh_tf.loop.run_loop`); ``f_s_Hz`` in the result is then
     the supply frequency the controller commands (after the ``[inverter]`` limits).
@@ -340,14 +356,30 @@ def simulate(params, inputs: pd.DataFrame, controller=None, **kwargs) -> pd.Data
     (51, True)
     """
     if controller is not None:
+        from .errors import ParameterError
         from .loop import run_loop
+        from .params import as_params
 
-        if set(kwargs) - {"rtol", "atol"}:
-            from .errors import ParameterError
+        if x0 is not None or method != "LSODA" or jit:
+            raise ParameterError("closed-loop simulate takes only rtol and atol among the options")
+        return run_loop(as_params(params), inputs, controller, rtol=rtol, atol=atol).to_dataframe()
+    return run(
+        params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit, strict=strict
+    ).to_dataframe()
+#: solver names :func:`run` accepts (odeint's LSODA first, then solve_ivp's methods)
+METHODS = ("LSODA", "LSODA-ivp", "BDF", "Radau", "RK45", "RK23", "DOP853")
 
-            raise ParameterError(f"closed-loop simulate takes only rtol, atol; got {sorted(kwargs)}")
-        return run_loop(params, inputs, controller, **kwargs).to_dataframe()
-    return run(params, inputs, **kwargs).to_dataframe()
+
+def _check_method(method) -> None:
+    if method in METHODS:
+        return
+    from .errors import ParameterError
+
+    close = [m for m in METHODS if str(method).lower() == m.lower()]
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ParameterError(
+        f"unknown solver method {method!r}; valid methods: {', '.join(METHODS)}{hint}"
+    )
 
 
 class _NotFinite(Exception):
