@@ -3,7 +3,8 @@
 __version__ = "0.1.0"
 from . import presets
 from .errors import DataError, IfmdhError, OperatingPointError, ParameterError, SimulationError
-from .params import Params, load_params, save_params
+from .params import Params
+from .params_io import load_params, save_params
 
 __all__ = [
     "__version__",
@@ -35,11 +36,14 @@ from .diagnose import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
 
-# Transitional (remove when branch i9's rewrite of synthetic.py is merged): synthetic.py
-# still imports ``ifmdh_tf.experiments``, which is now ``ifmdh_tf.paper.experiments``.
+# Transitional (remove when branch i9's rewrite of diagnose.py, fit.py and synthetic.py is
+# merged): synthetic.py still imports ``ifmdh_tf.experiments``, now ``ifmdh_tf.paper.experiments``,
+# and diagnose.py ``load_params``/``save_params`` from ``params``, now in ``params_io``.
 import sys as _sys  # noqa: E402
 
+from . import params as _params  # noqa: E402
 from .paper import experiments as _experiments  # noqa: E402
 
 _sys.modules.setdefault(f"{__name__}.experiments", _experiments)
-del _sys, _experiments
+_params.load_params, _params.save_params = load_params, save_params
+del _sys, _experiments, _params

@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 # -- commands ---------------------------------------------------------------------------------
 def _cmd_steady(a) -> int:
-    from .params import load_params
+    from .params_io import load_params
     from .steady import steady_state
 
     params = load_params(a.params)
@@ -138,7 +138,7 @@ def _cmd_steady(a) -> int:
 
 def _cmd_simulate(a) -> int:
     from .data import read_csv, write_csv
-    from .params import load_params
+    from .params_io import load_params
     from .simulation import simulate
 
     params = load_params(a.params)

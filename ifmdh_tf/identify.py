@@ -322,7 +322,7 @@ class IdentificationResult:
 
     def save_params(self, path) -> object:
         """Write :attr:`params` (coefficients and correction map) as a TOML file."""
-        from .params import save_params
+        from .params_io import save_params
 
         return save_params(self.params, path)
 
@@ -412,7 +412,8 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     """
     from scipy import stats
 
-    from .params import Params, load_params
+    from .params import Params
+    from .params_io import load_params
 
     spec = _component(component)
     if not isinstance(params, Params):
@@ -541,7 +542,7 @@ def cli_identify(args) -> int:
     >>> fitted.hydraulic_motor.C_pm == res["coefficients"]["C_pm"]
     True
     """
-    from .params import load_params
+    from .params_io import load_params
 
     params = load_params(args.params)
     bench = data.read_csv(args.bench, need_time=False)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import codegen, model
+from .steady import poles_at, steady_state
 
 __all__ = [
     "linearize",
@@ -95,22 +96,6 @@ def linear_matrices(params, x, u, t: float = 0.0):
     return codegen.bind(params).linear_matrices(t, x, u)
 
 
-def poles_at(bound, x, u, t: float = 0.0):
-    """Eigenvalues of ∂f/∂x at (x, u).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> from ifmdh_tf import codegen, linearization
-    >>> p = ifmdh_tf.presets.paper()
-    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
-    >>> bool(max(linearization.poles_at(codegen.bind(p), op.x, op.u).real) < 0)
-    True
-    """
-    A = np.array(bound.jac_x(t, [float(v) for v in x], [float(v) for v in u], bound.p), float)
-    return np.linalg.eigvals(A)
-
-
 def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     """Linearised plant at the steady state of (f_s, T_l).
 
@@ -144,8 +129,6 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     True
     """
     import control as ct
-
-    from .steady import steady_state
 
     op = steady_state(params, f_s, T_l)
     A, B, C, D = codegen.bind(params).linear_matrices(0.0, op.x, op.u)

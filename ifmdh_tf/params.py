@@ -7,7 +7,8 @@ unit and its rule in the dataclass metadata; construction checks every rule
 and raises :class:`~ifmdh_tf.errors.ParameterError` naming the parameter, the
 value and the rule.
 
-Files are TOML and are parsed with :mod:`tomllib` (never executed).
+Reading and writing parameter files, and resolving a preset name, a path or a
+mapping of overrides into a :class:`Params`, is :mod:`ifmdh_tf.params_io`.
 
 Examples
 --------
@@ -26,10 +27,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -48,8 +47,6 @@ __all__ = [
     "ReducerParams",
     "LoadParams",
     "CorrectionMap",
-    "load_params",
-    "save_params",
     "SECTIONS",
 ]
 
@@ -396,7 +393,7 @@ def _section_keys(section: str) -> dict[str, dataclasses.Field]:
 class Params:
     """A complete, validated parameter set of the IFMDH system (SI units).
 
-    Build one with :func:`load_params`, a preset (:mod:`ifmdh_tf.presets`) or
+    Build one with :func:`~ifmdh_tf.params_io.load_params`, a preset (:mod:`ifmdh_tf.presets`) or
     :meth:`Params.from_dict`; derive variants with :meth:`replace`.
 
     Examples
@@ -647,66 +644,3 @@ def field_info(key: str) -> dict:
         if parts[1] in keys:
             return dict(keys[parts[1]].metadata)
     raise ParameterError(f"unknown key '{key}'")
-
-
-def load_params(path: str | Path) -> Params:
-    """Read a parameter file (TOML, MODEL.md §4), or a preset name.
-
-    Parameters
-    ----------
-    path : str or Path
-        A ``.toml`` file, or one of the preset names ``paper``, ``e_motor1``, ``e_motor2``.
-
-    Raises
-    ------
-    ParameterError
-        If the file is missing, is not TOML, or breaks a rule.
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> ifmdh_tf.load_params("paper").name
-    'paper'
-    """
-    from . import presets
-
-    if isinstance(path, str) and path in presets.NAMES:
-        return presets.get(path)
-    p = Path(path)
-    if not p.is_file():
-        hint = f" (presets: {', '.join(presets.NAMES)})" if not p.suffix else ""
-        raise ParameterError(f"parameter file '{p}' not found{hint}")
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"parameter file '{p}' is not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise ParameterError(f"cannot read parameter file '{p}': {exc}") from None
-    try:
-        return Params.from_dict(data, name=p.stem)
-    except ParameterError as exc:
-        raise ParameterError(f"{p}: {exc}") from None
-
-
-def save_params(params: Params, path: str | Path) -> Path:
-    """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib, ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper().replace({"reducer.ratio": 2.0})
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "r2.toml"
-    >>> ifmdh_tf.load_params(ifmdh_tf.save_params(p, path)) == p
-    True
-    """
-    import tomli_w
-
-    p = Path(path)
-    header = (
-        f"# ifmdh_tf parameter set '{params.name}' (SI units; MODEL.md section 4)\n"
-        "# Loss coefficients C_*: positive = flow lost.\n"
-    )
-    text = tomli_w.dumps(params.to_nested())
-    p.write_text(header + text, encoding="utf-8")
-    return p

@@ -29,7 +29,7 @@ import numpy as np
 from . import codegen, model, motor
 from .errors import OperatingPointError
 
-__all__ = ["steady_state", "OperatingPoint"]
+__all__ = ["steady_state", "OperatingPoint", "poles_at"]
 
 
 class OperatingPoint(Mapping):
@@ -279,8 +279,6 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     if check_stability is None:
         check_stability = scalar
     if check_stability:
-        from .linearization import poles_at
-
         for k in np.flatnonzero(valid):
             eig = poles_at(bound, x[:, k], [f_safe[k], T_safe[k]])
             if np.max(eig.real) > 1e-9 * max(1.0, np.max(np.abs(eig))):
@@ -293,6 +291,24 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
                     )  # fmt: skip
                 op.reason.reshape(-1)[k] = why
     return op
+
+
+def poles_at(bound, x, u, t: float = 0.0):
+    """Eigenvalues of ∂f/∂x at (x, u): the stability check of a steady state.
+
+    ``bound`` is the parameter set bound by :func:`ifmdh_tf.codegen.bind`.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import codegen, steady
+    >>> p = ifmdh_tf.presets.paper()
+    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
+    >>> bool(max(steady.poles_at(codegen.bind(p), op.x, op.u).real) < 0)
+    True
+    """
+    A = np.array(bound.jac_x(t, [float(v) for v in x], [float(v) for v in u], bound.p), float)
+    return np.linalg.eigvals(A)
 
 
 def _newton(res_fn, jac_fn, p, z, u, w_sync, s_lim, scale, idx, maxiter=40):

@@ -590,7 +590,7 @@ def cli_stiffness(args) -> int:
     """
     import sys
 
-    from .params import load_params
+    from .params_io import load_params
 
     params = load_params(args.params)
     T = np.asarray(args.T_l, float)

@@ -272,7 +272,7 @@ def load_config(path) -> SweepConfig:
     >>> import shutil, tempfile
     >>> from pathlib import Path
     >>> from ifmdh_tf import presets
-    >>> from ifmdh_tf.params import save_params
+    >>> from ifmdh_tf.params_io import save_params
     >>> from ifmdh_tf.sweep import load_config
     >>> d = Path(tempfile.mkdtemp())
     >>> _ = save_params(presets.e_motor2(), d / "motor2.toml")
@@ -323,7 +323,8 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
     ...
     ifmdh_tf.errors.ParameterError: sweep config: grid 'T_l' is empty
     """
-    from .params import Params, load_params
+    from .params import Params
+    from .params_io import load_params
 
     if not isinstance(data, dict):
         raise _err(where, "must be a table")

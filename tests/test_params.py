@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 import ifmdh_tf
 from ifmdh_tf import presets
 from ifmdh_tf.errors import ParameterError
-from ifmdh_tf.params import CorrectionMap, Params, field_info, load_params, save_params
+from ifmdh_tf.params import CorrectionMap, Params, field_info
+from ifmdh_tf.params_io import load_params, save_params
 
 
 def test_table1_sign_mapping(paper):

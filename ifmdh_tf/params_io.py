@@ -1,0 +1,141 @@
+"""Parameter sets from and to files, and from whatever names one (MODEL.md §4).
+
+:func:`load_params` reads a TOML parameter file (parsed with :mod:`tomllib`, never
+executed) or returns a preset; :func:`save_params` writes a file that reads back
+unchanged; :func:`as_params` is the one place that turns anything that names a
+parameter set - a :class:`~ifmdh_tf.params.Params`, a preset name, a path, a mapping
+of dotted overrides - into a :class:`~ifmdh_tf.params.Params`.
+
+This module sits above both :mod:`ifmdh_tf.params` and :mod:`ifmdh_tf.presets`, so
+neither imports the other back.
+
+Examples
+--------
+>>> from ifmdh_tf.params_io import as_params
+>>> as_params("paper").name
+'paper'
+>>> as_params({"reducer.ratio": 2.0}).reducer.ratio
+2.0
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+
+from . import presets
+from .errors import ParameterError
+from .params import Params
+
+__all__ = ["as_params", "load_params", "save_params"]
+
+
+def as_params(obj) -> Params:
+    """The parameter set that ``obj`` names.
+
+    Parameters
+    ----------
+    obj : Params, str, os.PathLike or Mapping
+        A :class:`~ifmdh_tf.params.Params` (returned as it is); a preset name
+        (:data:`ifmdh_tf.presets.NAMES`); the path of a ``.toml`` parameter file
+        (:func:`load_params`); or a mapping of dotted keys to values, applied to the
+        ``paper`` preset with :meth:`~ifmdh_tf.params.Params.replace`.
+
+    Returns
+    -------
+    Params
+
+    Raises
+    ------
+    ParameterError
+        For a missing or malformed file, an unknown preset, an unknown key or a value
+        that breaks a rule, and for an ``obj`` of any other type (the message names it).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.params_io import as_params
+    >>> p = ifmdh_tf.presets.paper()
+    >>> as_params(p) is p
+    True
+    >>> as_params({"reducer.ratio": 4.0, "reducer.efficiency": 0.96}) == p.replace(
+    ...     {"reducer.ratio": 4.0, "reducer.efficiency": 0.96})
+    True
+    >>> as_params(3.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: cannot make a parameter set from a float (3.0); give a ...
+    """
+    if isinstance(obj, Params):
+        return obj
+    if isinstance(obj, str | Path):
+        return load_params(obj)
+    if isinstance(obj, Mapping):
+        return presets.paper().replace(obj)
+    raise ParameterError(
+        f"cannot make a parameter set from a {type(obj).__name__} ({obj!r:.60}); give a "
+        f"Params, a preset name ({', '.join(presets.NAMES)}), a .toml file or a mapping of "
+        "dotted keys"
+    )
+
+
+def load_params(path: str | Path) -> Params:
+    """Read a parameter file (TOML, MODEL.md §4), or a preset name.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.toml`` file, or one of the preset names ``paper``, ``e_motor1``, ``e_motor2``.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, is not TOML, or breaks a rule.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> ifmdh_tf.load_params("paper").name
+    'paper'
+    """
+    if isinstance(path, str) and path in presets.NAMES:
+        return presets.get(path)
+    p = Path(path)
+    if not p.is_file():
+        hint = f" (presets: {', '.join(presets.NAMES)})" if not p.suffix else ""
+        raise ParameterError(f"parameter file '{p}' not found{hint}")
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"parameter file '{p}' is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file '{p}': {exc}") from None
+    try:
+        return Params.from_dict(data, name=p.stem)
+    except ParameterError as exc:
+        raise ParameterError(f"{p}: {exc}") from None
+
+
+def save_params(params: Params, path: str | Path) -> Path:
+    """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper().replace({"reducer.ratio": 2.0})
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "r2.toml"
+    >>> ifmdh_tf.load_params(ifmdh_tf.save_params(p, path)) == p
+    True
+    """
+    import tomli_w
+
+    p = Path(path)
+    header = (
+        f"# ifmdh_tf parameter set '{params.name}' (SI units; MODEL.md section 4)\n"
+        "# Loss coefficients C_*: positive = flow lost.\n"
+    )
+    text = tomli_w.dumps(params.to_nested())
+    p.write_text(header + text, encoding="utf-8")
+    return p

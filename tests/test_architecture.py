@@ -1,0 +1,261 @@
+"""The package's structure: no import circles, no module shadowed by a function, sizes.
+
+The source is read with :mod:`ast` (nothing is imported or run).  Every import
+counts, at module level or inside a function (a deferred import is still a
+dependency).  ``from pkg import name`` depends on the submodule ``pkg.name`` when
+there is one, else on ``pkg`` itself (for the package: its ``__init__.py``).
+
+Sizes: a module is at most :data:`MAX_MODULE_LINES` lines; a function (or method)
+at most :data:`MAX_FUNCTION_LINES` lines from its ``def`` to its last line, not
+counting its docstring (documentation with doctested examples is not work the
+function does).  The few exceptions are listed below with their reason; an entry
+that is no longer needed fails too, so the lists only shrink.
+
+The checks are first run on small packages written to a temporary directory, so
+each is seen to fail on what it forbids.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "ifmdh_tf"
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80
+
+#: module -> reason it may be longer than MAX_MODULE_LINES
+ALLOW_LONG_MODULES = {
+    "ifmdh_tf.diagnose": "split into a package of stages on branch i9 (issue 9)",
+    "ifmdh_tf.fit": "split into set-up, Jacobian, solver and result on branch i9 (issue 9)",
+    "ifmdh_tf.synthetic": "restructured on branch i9 (issue 9)",
+}
+#: module.function -> reason it may be longer than MAX_FUNCTION_LINES
+ALLOW_LONG_FUNCTIONS = {
+    "ifmdh_tf.diagnose.diagnose": "split into stages on branch i9 (issue 9)",
+    "ifmdh_tf.fit.fit": "split on branch i9 (issue 9)",
+    "ifmdh_tf.fit.sensitivities": "split on branch i9 (issue 9)",
+}
+#: top-level name -> reason it may share its name with a submodule
+ALLOW_SHADOWING = {
+    "diagnose": "the module is renamed on branch i9 (issue 9); ifmdh_tf.diagnose stays the "
+    "function",
+}
+
+
+# -- the walker ------------------------------------------------------------------------------
+def modules(package: Path) -> dict[str, Path]:
+    """Dotted module name -> file, for every ``.py`` file of ``package``."""
+    out = {}
+    for path in sorted(package.rglob("*.py")):
+        parts = list(path.relative_to(package.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        out[".".join(parts)] = path
+    return out
+
+
+def _is_package(name: str, mods: dict[str, Path]) -> bool:
+    return mods[name].name == "__init__.py"
+
+
+def imports(name: str, path: Path, mods: dict[str, Path]) -> set[str]:
+    """The modules of the package that module ``name`` imports (anywhere in its body)."""
+    here = name if _is_package(name, mods) else name.rpartition(".")[0]
+    top = next(iter(mods)).split(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                target = a.name
+                while target and target not in mods:
+                    target = target.rpartition(".")[0]
+                if target:
+                    out.add(target)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                base = ".".join(base + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            if base.split(".")[0] != top:
+                continue
+            for a in node.names:
+                sub = f"{base}.{a.name}"
+                if sub in mods:
+                    out.add(sub)
+                elif base in mods:
+                    out.add(base)
+    out.discard(name)
+    return out
+
+
+def graph(package: Path) -> dict[str, set[str]]:
+    mods = modules(package)
+    return {name: imports(name, path, mods) for name, path in mods.items()}
+
+
+def circles(g: dict[str, set[str]]) -> list[list[str]]:
+    """The import circles of ``g`` (strongly connected components of more than one module)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out = []
+
+    def visit(v):  # Tarjan
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(g.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(g):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _docstring_lines(node) -> int:
+    first = node.body[0]
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+        if isinstance(first.value.value, str):
+            return first.end_lineno - first.lineno + 1
+    return 0
+
+
+def long_functions(package: Path, limit: int = MAX_FUNCTION_LINES) -> dict[str, int]:
+    """``module.function`` (methods as ``module.Class.method``) -> lines, over ``limit``."""
+    out = {}
+    for name, path in modules(package).items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+
+        def walk(node, prefix):
+            for child in ast.iter_child_nodes(node):
+                if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                    n = child.end_lineno - child.lineno + 1 - _docstring_lines(child)
+                    if n > limit:
+                        out[f"{prefix}.{child.name}"] = n
+                    walk(child, f"{prefix}.{child.name}")
+                elif isinstance(child, ast.ClassDef):
+                    walk(child, f"{prefix}.{child.name}")
+                else:
+                    walk(child, prefix)
+
+        walk(tree, name)
+    return out
+
+
+def long_modules(package: Path, limit: int = MAX_MODULE_LINES) -> dict[str, int]:
+    out = {}
+    for name, path in modules(package).items():
+        n = len(path.read_text(encoding="utf-8").splitlines())
+        if n > limit:
+            out[name] = n
+    return out
+
+
+def shadowed(package: Path) -> dict[str, str]:
+    """Names the package's ``__init__.py`` binds to something other than the submodule
+    of the same name -> what it binds (``ifmdh_tf.plant`` the function, not the module)."""
+    mods = modules(package)
+    subs = {m.split(".")[1] for m in mods if m.count(".") >= 1}
+    tree = ast.parse((package / "__init__.py").read_text(encoding="utf-8"))
+    out = {}
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            for a in node.names:
+                bound = a.asname or a.name
+                is_itself = node.level == 1 and node.module is None and a.name == bound
+                if bound in subs and not is_itself:
+                    out[bound] = f"from {'.' * node.level}{node.module or ''} import {a.name}"
+        elif isinstance(node, ast.FunctionDef | ast.ClassDef) and node.name in subs:
+            out[node.name] = f"def/class {node.name}"
+        elif isinstance(node, ast.Assign):
+            for t in node.targets:
+                if isinstance(t, ast.Name) and t.id in subs:
+                    out[t.id] = f"{t.id} = ..."
+    return out
+
+
+# -- the checks see what they forbid ----------------------------------------------------------
+def _package(tmp_path: Path, files: dict[str, str]) -> Path:
+    pkg = tmp_path / "pkg"
+    for rel, text in files.items():
+        p = pkg / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text, encoding="utf-8")
+    return pkg
+
+
+def test_walker_finds_circles_through_deferred_and_package_imports(tmp_path):
+    pkg = _package(tmp_path, {
+        "__init__.py": "from .a import f\n",
+        "a.py": "from . import b\ndef f():\n    return b\n",
+        "b.py": "def g():\n    from .sub.c import h\n    return h\n",
+        "sub/__init__.py": "",
+        "sub/c.py": "def h():\n    from ..a import f\n    return f\n",
+        "d.py": "import pkg.a\nfrom pkg import b\n",
+    })  # fmt: skip
+    g = graph(pkg)
+    assert g["pkg.d"] == {"pkg.a", "pkg.b"}
+    assert g["pkg.sub.c"] == {"pkg.a"}
+    assert circles(g) == [["pkg.a", "pkg.b", "pkg.sub.c"]]
+    (pkg / "sub" / "c.py").write_text("def h():\n    return 1\n", encoding="utf-8")
+    assert circles(graph(pkg)) == []
+
+
+def test_walker_measures_functions_without_docstrings_and_modules(tmp_path):
+    body = "".join(f"    x{k} = {k}\n" for k in range(10))
+    doc = '    """' + "\n" * 30 + '    """\n'
+    method = (body + body).replace("    ", "        ")
+    pkg = _package(tmp_path, {
+        "__init__.py": "",
+        "m.py": f"def short():\n{doc}{body}\nclass C:\n    def long(self):\n{method}\n",
+    })  # fmt: skip
+    assert long_functions(pkg, limit=12) == {"pkg.m.C.long": 21}
+    assert long_modules(pkg, limit=50) == {"pkg.m": len((pkg / "m.py").read_text().splitlines())}
+
+
+def test_walker_finds_shadowing(tmp_path):
+    pkg = _package(tmp_path, {
+        "__init__.py": "from . import presets\nfrom .plant import plant\nfrom .x import y as z\n",
+        "presets.py": "", "plant.py": "def plant():\n    pass\n", "x.py": "y = 1\n",
+        "z.py": "",
+    })  # fmt: skip
+    assert shadowed(pkg) == {"plant": "from .plant import plant", "z": "from .x import y"}
+
+
+# -- the package ------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def package_graph():
+    return graph(PACKAGE)
+
+
+def test_the_walker_sees_the_package(package_graph):
+    assert {"ifmdh_tf.model", "ifmdh_tf.paper.reproduce", "ifmdh_tf.presets"} <= set(package_graph)
+    assert "ifmdh_tf.model" in package_graph["ifmdh_tf.codegen"]
+    assert "ifmdh_tf.params" in package_graph["ifmdh_tf.presets"]
+
+
+def test_no_import_circles(package_graph):
+    found = circles(package_graph)
+    assert not found, "import circles: " + "; ".join(" <-> ".join(c) for c in found)
