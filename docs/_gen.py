@@ -194,7 +194,7 @@ API_GROUPS = (
                                      "correction")),
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
-                                        "diagram", "plant")),
+                                        "diagram", "plant_system")),
     ("Analysis", ("steady", "simulation", "jit", "linearization", "stiffness",
                   "stiffness_sensitivity", "sweep", "identify", "fit", "synthetic", "diagnose")),
     ("Data, plots, command line", ("data", "plotting", "cli")),
@@ -206,13 +206,15 @@ API_GROUPS = (
 def api_pages(stub_dir: Path) -> str:
     """One automodule page per public module (``docs/generated/``) and the index tables.
 
-    The stubs are written here rather than by autosummary because autosummary resolves
-    ``ifmdh_tf.plant`` to the top-level *function* ``plant`` that shadows the module.
+    The stubs are written here rather than by autosummary, so that the page of a module is
+    never confused with a top-level function; stubs of modules no longer listed (renamed or
+    moved) are removed.
     """
     import importlib
     import importlib.util
 
     out = []
+    listed: set[str] = set()
     for title, mods in API_GROUPS:
         names = [f"ifmdh_tf.{m}" for m in mods if importlib.util.find_spec(f"ifmdh_tf.{m}")]
         out += [f"## {title}", "", "| module | |", "|---|---|"]
@@ -228,6 +230,10 @@ def api_pages(stub_dir: Path) -> str:
             )
         out += ["", "```{toctree}", ":hidden:", ""] + [f"generated/{n}" for n in names]
         out += ["```", ""]
+        listed.update(names)
+    for stale in stub_dir.glob("ifmdh_tf*.rst"):
+        if stale.stem not in listed:
+            stale.unlink()
     return "\n".join(out)
 
 

@@ -19,7 +19,7 @@ __all__ = [
     "SimulationError",
 ]
 from .linearization import linearize  # noqa: E402
-from .plant import plant  # noqa: E402
+from .plant_system import plant  # noqa: E402
 from .steady import steady_state  # noqa: E402
 
 __all__ += ["linearize", "plant", "steady_state"]

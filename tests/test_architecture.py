@@ -259,3 +259,10 @@ def test_the_walker_sees_the_package(package_graph):
 def test_no_import_circles(package_graph):
     found = circles(package_graph)
     assert not found, "import circles: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def test_no_module_is_shadowed_by_a_function():
+    found = {k: v for k, v in shadowed(PACKAGE).items() if k not in ALLOW_SHADOWING}
+    assert not found, f"top-level names that hide a submodule: {found}"
+    stale = set(ALLOW_SHADOWING) - set(shadowed(PACKAGE))
+    assert not stale, f"no longer shadowed, remove from ALLOW_SHADOWING: {sorted(stale)}"
