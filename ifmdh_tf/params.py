@@ -7,8 +7,9 @@ unit and its rule in the dataclass metadata; construction checks every rule
 and raises :class:`~ifmdh_tf.errors.ParameterError` naming the parameter, the
 value and the rule.
 
-Reading and writing parameter files, and resolving a preset name, a path or a
-mapping of overrides into a :class:`Params`, is :mod:`ifmdh_tf.params_io`.
+The section dataclasses are :mod:`ifmdh_tf.params_sections`; reading and writing
+parameter files, and resolving a preset name, a path or a mapping of overrides into
+a :class:`Params`, is :mod:`ifmdh_tf.params_io`.
 
 Examples
 --------
@@ -28,13 +29,27 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .effects import CATALOGUE, Effect, check_rule
+from .effects import CATALOGUE, Effect
 from .errors import ParameterError
+from .params_sections import (
+    OPTIONAL_SECTIONS,
+    SECTIONS,
+    CorrectionMap,
+    CouplingParams,
+    DriveParams,
+    HydraulicMotorParams,
+    LineParams,
+    LoadParams,
+    MotorParams,
+    PumpParams,
+    ReducerParams,
+    section_keys,
+)
 
 __all__ = [
     "Params",
@@ -49,344 +64,6 @@ __all__ = [
     "CorrectionMap",
     "SECTIONS",
 ]
-
-_MISSING = dataclasses.MISSING
-
-
-def _p(unit: str, doc: str, rule: str = "finite", default: Any = _MISSING):
-    """A parameter field: unit, description and validation rule in the metadata."""
-    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
-
-
-def _validate_fields(obj, section: str) -> None:
-    for f in fields(obj):
-        rule = f.metadata.get("rule")
-        if rule is None:
-            continue
-        value = getattr(obj, f.name)
-        key = f"{section}.{getattr(obj, '_keys', {}).get(f.name, f.name)}"
-        if rule == "positive_int":
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f"parameter '{key}' = {value!r} must be a positive integer")
-            if not (math.isfinite(value) and value == int(value) and value >= 1):
-                raise ParameterError(f"parameter '{key}' = {value!r} must be a positive integer")
-            object.__setattr__(obj, f.name, int(value))
-            continue
-        why = check_rule(rule, value)
-        if why:
-            raise ParameterError(
-                f"parameter '{key}' = {value!r} {why} ({f.metadata['doc']}, {f.metadata['unit']})"
-            )
-        object.__setattr__(obj, f.name, float(value))
-
-
-class _Section:
-    """Mixin: validation on construction."""
-
-    _section = ""
-
-    def __post_init__(self):
-        _validate_fields(self, self._section)
-        self._check()
-
-    def _check(self) -> None:  # cross-field rules
-        pass
-
-
-@dataclass(frozen=True, kw_only=True)
-class MotorParams(_Section):
-    """Induction motor under V/f control, Eq. (1).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.motor.pole_pairs
-    2
-    """
-
-    _section = "motor"
-    phases: int = _p("-", "number of stator phases m", "positive_int")
-    pole_pairs: int = _p("-", "number of pole pairs n_p", "positive_int")
-    R_s: float = _p("ohm", "stator resistance (per phase)", "nonnegative")
-    R_r: float = _p("ohm", "rotor resistance referred to the stator", "positive")
-    X_ls: float = _p("ohm", "stator leakage reactance at f_rated", "nonnegative")
-    X_lr: float = _p("ohm", "rotor leakage reactance at f_rated", "nonnegative")
-    U_rated: float = _p("V", "rated phase voltage", "positive")
-    f_rated: float = _p("Hz", "rated supply frequency", "positive")
-    U_boost: float = _p("V", "low-frequency voltage boost of the V/f law", "nonnegative", 0.0)
-    J_e: float = _p("kg·m²", "rotor inertia of the e-motor", "positive")
-    B_e: float = _p("N·m·s/rad", "viscous damping of the e-motor", "nonnegative")
-
-    def _check(self):
-        if not self.U_boost < self.U_rated:
-            raise ParameterError(
-                f"parameter 'motor.U_boost' = {self.U_boost!r} must be below "
-                f"motor.U_rated = {self.U_rated!r}"
-            )
-
-
-@dataclass(frozen=True, kw_only=True)
-class DriveParams(_Section):
-    """Combiner box between e-motor and pump coupling.
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.drive.i_d > 0
-    True
-    """
-
-    _section = "drive"
-    i_d: float = _p("-", "combiner-box ratio (pump-side speed / e-motor speed)", "positive", 1.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class CouplingParams(_Section):
-    """An elastic coupling (torsional spring).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.coupling_pump.K
-    1400.0
-    """
-
-    _section = "coupling"
-    K: float = _p("N·m/rad", "torsional stiffness", "positive")
-
-
-class CorrectionMap:
-    """Flow-correction table over (speed, pressure): bilinear, clamped at the edges.
-
-    Parameters
-    ----------
-    speeds : array_like, shape (n,)
-        Strictly increasing speeds [rad/s].
-    pressures : array_like, shape (m,)
-        Strictly increasing pressures [Pa].
-    values : array_like, shape (n, m)
-        Correction flow [m³/s]; ``values[i][j]`` belongs to ``speeds[i]``, ``pressures[j]``.
-        Positive values are flow lost (as every ``C_*`` of the model).
-
-    Examples
-    --------
-    >>> m = CorrectionMap([0.0, 100.0], [0.0, 2e7], [[0.0, 1e-6], [1e-6, 2e-6]])
-    >>> float(m(50.0, 1e7))
-    1e-06
-    """
-
-    __slots__ = ("speeds", "pressures", "values")
-
-    def __init__(self, speeds, pressures, values, *, where: str = "correction"):
-        try:
-            sp = np.array(speeds, dtype=float, ndmin=1)
-            pr = np.array(pressures, dtype=float, ndmin=1)
-            va = np.array(values, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ParameterError(f"'{where}' must hold numbers ({exc})") from None
-        for name, ax in (("speeds", sp), ("pressures", pr)):
-            if ax.ndim != 1 or ax.size < 1:
-                raise ParameterError(f"'{where}.{name}' must be a non-empty list")
-            if not np.all(np.isfinite(ax)):
-                raise ParameterError(f"'{where}.{name}' must be finite")
-            if ax.size > 1 and not np.all(np.diff(ax) > 0):
-                raise ParameterError(f"'{where}.{name}' must be strictly increasing")
-        if va.shape != (sp.size, pr.size):
-            raise ParameterError(
-                f"'{where}.values' has shape {va.shape}; expected "
-                f"(len(speeds), len(pressures)) = ({sp.size}, {pr.size})"
-            )
-        if not np.all(np.isfinite(va)):
-            raise ParameterError(f"'{where}.values' must be finite")
-        for a in (sp, pr, va):
-            a.setflags(write=False)
-        self.speeds, self.pressures, self.values = sp, pr, va
-
-    def __eq__(self, other):
-        if not isinstance(other, CorrectionMap):
-            return NotImplemented
-        return (
-            np.array_equal(self.speeds, other.speeds)
-            and np.array_equal(self.pressures, other.pressures)
-            and np.array_equal(self.values, other.values)
-        )
-
-    def __hash__(self):
-        return hash((self.speeds.tobytes(), self.pressures.tobytes(), self.values.tobytes()))
-
-    def __repr__(self):
-        return (
-            f"CorrectionMap({self.speeds.size}x{self.pressures.size}, "
-            f"speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g} rad/s, "
-            f"pressures {self.pressures[0]:.4g}..{self.pressures[-1]:.4g} Pa)"
-        )
-
-    def to_dict(self) -> dict:
-        return {
-            "speeds": self.speeds.tolist(),
-            "pressures": self.pressures.tolist(),
-            "values": self.values.tolist(),
-        }
-
-    def __call__(self, speed, pressure):
-        """Correction flow [m³/s] at ``speed`` [rad/s] and ``pressure`` [Pa] (vectorised)."""
-        from .correction import evaluate
-
-        return evaluate(self, speed, pressure)
-
-
-@dataclass(frozen=True, kw_only=True)
-class PumpParams(_Section):
-    """Axial piston pump, Eqs. (3) and (6).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> round(p.pump.D_p * 2 * 3.141592653589793 * 1e6, 3)
-    55.0
-    """
-
-    _section = "pump"
-    D_p: float = _p("m³/rad", "pump displacement per radian", "positive")
-    J_p: float = _p("kg·m²", "pump moment of inertia", "positive")
-    B_p: float = _p("N·m·s/rad", "pump viscous damping", "nonnegative")
-    C_wp: float = _p("m³/rad", "speed-related flow loss (positive = lost)")
-    C_pp: float = _p("m³/(s·Pa)", "pressure-related flow loss (positive = lost)")
-    z_p: int = _p("-", "number of pistons", "positive_int")
-    V_dead: float = _p("m³", "dead volume per piston (compression loss)", "nonnegative")
-    E_oil: float = _p("Pa", "bulk modulus of the oil in the piston chambers", "positive")
-    P_0: float = _p("Pa", "pressure at which the compression loss vanishes (suction side)")
-    correction: CorrectionMap | None = field(
-        default=None, metadata={"unit": "m³/s", "doc": "flow-correction map C_p(ω_p, P)"}
-    )
-
-    def _check(self):
-        if not self.D_p - self.C_wp > 0:
-            raise ParameterError(
-                f"parameter 'pump.C_wp' = {self.C_wp!r} leaves no effective displacement "
-                f"(D_p - C_wp must be > 0, D_p = {self.D_p!r})"
-            )
-
-
-@dataclass(frozen=True, kw_only=True)
-class LineParams(_Section):
-    """Pressure line between pump and hydraulic motor, Eq. (8).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.line.G2 == p.line.V / p.line.E_eff
-    True
-    """
-
-    _section = "line"
-    V: float = _p("m³", "oil volume of the line", "positive")
-    E_eff: float = _p("Pa", "effective bulk modulus of oil and hose", "positive")
-
-    @property
-    def G2(self) -> float:
-        """Line capacitance G2 = V/E_eff [m³/Pa]."""
-        return self.V / self.E_eff
-
-
-@dataclass(frozen=True, kw_only=True)
-class HydraulicMotorParams(_Section):
-    """Hydraulic motor, Eqs. (4) and (7).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> round(p.hydraulic_motor.D_m * 2 * 3.141592653589793 * 1e6, 3)
-    49.0
-    """
-
-    _section = "hydraulic_motor"
-    D_m: float = _p("m³/rad", "motor displacement per radian", "positive")
-    J_m: float = _p("kg·m²", "motor moment of inertia", "positive")
-    B_m: float = _p("N·m·s/rad", "motor viscous damping", "nonnegative")
-    C_wm: float = _p("m³/rad", "speed-related flow loss (positive = lost)")
-    C_pm: float = _p("m³/(s·Pa)", "pressure-related flow loss (positive = lost)")
-    correction: CorrectionMap | None = field(
-        default=None, metadata={"unit": "m³/s", "doc": "flow-correction map C_m(ω_m, P)"}
-    )
-
-    def _check(self):
-        if not self.D_m + self.C_wm > 0:
-            raise ParameterError(
-                f"parameter 'hydraulic_motor.C_wm' = {self.C_wm!r} makes D_m + C_wm <= 0 "
-                f"(D_m = {self.D_m!r})"
-            )
-
-
-@dataclass(frozen=True, kw_only=True)
-class ReducerParams(_Section):
-    """Output reducer between hydraulic motor and load coupling.
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.reducer.ratio, p.reducer.efficiency
-    (1.0, 1.0)
-    """
-
-    _section = "reducer"
-    ratio: float = _p("-", "reduction ratio r (output speed = ω_m/r)", "ratio", 1.0)
-    efficiency: float = _p("-", "mechanical efficiency η", "efficiency", 1.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class LoadParams(_Section):
-    """Load, Eq. (5).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> p.load.J_T > 0
-    True
-    """
-
-    _section = "load"
-    J_T: float = _p("kg·m²", "load moment of inertia", "positive")
-    B_T: float = _p("N·m·s/rad", "load viscous damping", "nonnegative")
-
-
-class _PumpCoupling(CouplingParams):
-    _section = "coupling_pump"
-    _keys = {"K": "K_p"}
-
-
-class _LoadCoupling(CouplingParams):
-    _section = "coupling_load"
-    _keys = {"K": "K_m"}
-
-
-# TOML section -> (dataclass, {toml key: field name})
-SECTIONS: dict[str, tuple[type, dict[str, str]]] = {
-    "motor": (MotorParams, {}),
-    "drive": (DriveParams, {}),
-    "coupling_pump": (_PumpCoupling, {"K_p": "K"}),
-    "pump": (PumpParams, {}),
-    "line": (LineParams, {}),
-    "hydraulic_motor": (HydraulicMotorParams, {}),
-    "reducer": (ReducerParams, {}),
-    "coupling_load": (_LoadCoupling, {"K_m": "K"}),
-    "load": (LoadParams, {}),
-}
-_OPTIONAL_SECTIONS = {"drive", "reducer"}
-
-
-def _section_keys(section: str) -> dict[str, dataclasses.Field]:
-    cls, rename = SECTIONS[section]
-    inv = {v: k for k, v in rename.items()}
-    return {inv.get(f.name, f.name): f for f in fields(cls) if f.name != "correction"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -449,13 +126,13 @@ class Params:
         for section, (klass, _rename) in SECTIONS.items():
             raw = data.get(section)
             if raw is None:
-                if section in _OPTIONAL_SECTIONS:
+                if section in OPTIONAL_SECTIONS:
                     raw = {}
                 else:
                     raise ParameterError(f"missing section '[{section}]'")
             if not isinstance(raw, Mapping):
                 raise ParameterError(f"'[{section}]' must be a table")
-            keys = _section_keys(section)
+            keys = section_keys(section)
             has_corr = section in ("pump", "hydraulic_motor")
             bad = sorted(set(raw) - set(keys) - ({"correction"} if has_corr else set()))
             if bad:
@@ -466,7 +143,7 @@ class Params:
             for key, f in keys.items():
                 if key in raw:
                     args[f.name] = raw[key]
-                elif f.default is _MISSING:
+                elif f.default is dataclasses.MISSING:
                     raise ParameterError(
                         f"missing key '{section}.{key}' ({f.metadata['doc']}, {f.metadata['unit']})"
                     )
@@ -503,7 +180,7 @@ class Params:
         for section in SECTIONS:
             obj = getattr(self, section)
             tbl = {}
-            for key, f in _section_keys(section).items():
+            for key, f in section_keys(section).items():
                 tbl[key] = getattr(obj, f.name)
             corr = getattr(obj, "correction", None)
             if corr is not None:
@@ -585,12 +262,12 @@ class Params:
                 and parts[0] in ("pump", "hydraulic_motor")
             ):
                 tbl.setdefault("correction", {})[parts[2]] = value
-            elif len(parts) == 2 and parts[1] in _section_keys(parts[0]):
+            elif len(parts) == 2 and parts[1] in section_keys(parts[0]):
                 tbl[parts[1]] = value.item() if isinstance(value, np.generic) else value
             else:
                 raise ParameterError(
                     f"unknown key '{key}'; '[{parts[0]}]' takes: "
-                    f"{', '.join(_section_keys(parts[0]))}"
+                    f"{', '.join(section_keys(parts[0]))}"
                 )
         return Params.from_dict(nested, name=self.name)
 
@@ -628,7 +305,7 @@ def scalar_keys() -> tuple[str, ...]:
     """Dotted keys of every scalar model parameter (effects excluded)."""
     out = []
     for section in SECTIONS:
-        for key in _section_keys(section):
+        for key in section_keys(section):
             out.append(f"{section}.{key}")
     return tuple(out)
 
@@ -640,7 +317,7 @@ def field_info(key: str) -> dict:
         p = CATALOGUE[parts[1]].param(parts[2])
         return {"unit": p.unit, "doc": p.doc, "rule": p.rule}
     if parts[0] in SECTIONS and len(parts) == 2:
-        keys = _section_keys(parts[0])
+        keys = section_keys(parts[0])
         if parts[1] in keys:
             return dict(keys[parts[1]].metadata)
     raise ParameterError(f"unknown key '{key}'")
