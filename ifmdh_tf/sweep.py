@@ -1,24 +1,7 @@
 """Batch sweeps over operating points and parameters, to netCDF (MODEL.md §8).
 
-A sweep configuration is a TOML file::
-
-    params  = "paper"                      # a preset name or a parameter file (relative to
-                                           # the configuration file)
-    compute = ["steady", "stiffness.secant", "stiffness.local", "stiffness.paper", "poles"]
-    chunk_size = 20000                     # optional: points per task (resume granularity)
-    description = "..."                    # optional, copied into the file's attributes
-
-    [grid]                                 # one dimension per key, in this order
-    f_s = {start = 10.0, stop = 50.0, num = 41}
-    T_l = [0.0, 50.0, 100.0, 150.0]
-    "reducer.ratio" = [1.0, 2.0, 4.0]      # any dotted parameter key (quoted)
-
-    [fixed]                                # optional: scalars for f_s, T_l or parameter keys
-    "reducer.efficiency" = 0.96
-
-The whole configuration is checked before any work starts (unknown keys, empty
-grids, grid values a parameter refuses, missing inputs): a problem is one
-:class:`~ifmdh_tf.errors.ParameterError` line naming the key.
+The configuration (a TOML file: ``params``, ``compute``, ``[grid]``, ``[fixed]``)
+is read and checked by :mod:`ifmdh_tf.sweep_config` before any work starts.
 
 The result is an :class:`xarray.Dataset` with one dimension per grid key and the
 variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
@@ -27,7 +10,7 @@ variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
 ``pole``, sorted by magnitude) and ``reason`` (empty, or why a point has no
 values: NaN there, and the sweep goes on).  Units are in each variable's
 ``units`` attribute; the configuration, the parameter set and the toolbox
-version are in the global attributes.
+version are in the global attributes (:mod:`ifmdh_tf.sweep_output`).
 
 Work is split into tasks (one parameter combination, up to ``chunk_size``
 operating points, evaluated vectorised).  With an output file each finished
@@ -54,15 +37,12 @@ True
 from __future__ import annotations
 
 import concurrent.futures as cf
-import hashlib
 import itertools
 import json
-import math
 import os
 import shutil
 import sys
-import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -70,366 +50,14 @@ import numpy as np
 
 from . import model
 from .errors import IfmdhError, ParameterError
+from .sweep_config import COMPUTE, SweepConfig, load_config, parse_config
+from .sweep_output import dataset, write_netcdf
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep"]
 
-#: what a sweep can compute
-COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles")
-INPUTS = ("f_s", "T_l")
-_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description")
-_DEFAULT_CHUNK = 20000
 #: how long to wait for a Dask scheduler given by address
 SCHEDULER_TIMEOUT = "10s"
 _N_POLES = len(model.STATE_NAMES)
-_UNITS = {"rpm": "rpm", "MPa": "MPa", "Lmin": "L/min", "Nm": "N·m"}
-_LONG = {
-    "n_e_rpm": "e-motor speed", "n_p_rpm": "pump speed", "n_m_rpm": "hydraulic-motor speed",
-    "n_T_rpm": "load speed", "p_MPa": "system pressure", "q_p_Lmin": "pump outlet flow",
-    "q_m_Lmin": "motor inlet flow", "T_e_Nm": "e-motor torque", "T_sh_Nm": "pump shaft torque",
-}  # fmt: skip
-
-
-# ---------------------------------------------------------------------------------------------
-# configuration
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SweepConfig:
-    """A validated sweep configuration.
-
-    Attributes
-    ----------
-    params : Params
-        The base parameter set with the ``[fixed]`` parameter values applied.
-    params_source : str
-        Preset name or parameter-file path as resolved.
-    grid : dict
-        Grid key -> 1-D float array, in dimension order.
-    fixed : dict
-        ``[fixed]`` scalars (inputs and parameters).
-    compute : tuple of str
-    chunk_size : int
-    description : str
-    text : str
-        The configuration as given (TOML text), for provenance.
-
-    Examples
-    --------
-    >>> from ifmdh_tf.sweep import parse_config
-    >>> cfg = parse_config({"params": "paper", "compute": ["steady"],
-    ...                     "grid": {"reducer.ratio": [1.0, 2.0], "T_l": [0.0, 50.0, 100.0]},
-    ...                     "fixed": {"f_s": 30.0, "reducer.efficiency": 0.96}})
-    >>> cfg.dims, cfg.shape, cfg.size
-    (('reducer.ratio', 'T_l'), (2, 3), 6)
-    >>> cfg.param_axes, cfg.input_values("f_s").tolist()
-    (('reducer.ratio',), [30.0])
-    >>> cfg.params.reducer.efficiency                    # [fixed] parameters are applied
-    0.96
-    >>> other = parse_config({"params": "paper", "compute": ["steady"],
-    ...                       "grid": {"reducer.ratio": [1.0, 2.0], "T_l": [0.0, 50.0, 100.0]},
-    ...                       "fixed": {"f_s": 30.0, "reducer.efficiency": 0.95}})
-    >>> cfg.fingerprint() == other.fingerprint()         # resuming needs the same numbers
-    False
-    """
-
-    params: object
-    params_source: str
-    grid: dict
-    fixed: dict
-    compute: tuple
-    chunk_size: int = _DEFAULT_CHUNK
-    description: str = ""
-    text: str = ""
-    where: str = field(default="sweep config", compare=False)
-
-    @property
-    def dims(self) -> tuple:
-        return tuple(self.grid)
-
-    @property
-    def shape(self) -> tuple:
-        return tuple(len(v) for v in self.grid.values())
-
-    @property
-    def size(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
-
-    @property
-    def param_axes(self) -> tuple:
-        return tuple(k for k in self.grid if k not in INPUTS)
-
-    def input_values(self, name) -> np.ndarray:
-        if name in self.grid:
-            return self.grid[name]
-        return np.array([float(self.fixed[name])])
-
-    def fingerprint(self) -> str:
-        """SHA-256 of everything that determines the numbers (for resuming)."""
-        from . import __version__
-
-        blob = json.dumps(
-            {
-                "params": _jsonable(self.params.to_dict()),
-                "effects": list(self.params.effect_names),
-                "grid": {k: v.tolist() for k, v in self.grid.items()},
-                "fixed": self.fixed,
-                "compute": list(self.compute),
-                "chunk_size": self.chunk_size,
-                "version": __version__,
-            },
-            sort_keys=True,
-        )
-        return hashlib.sha256(blob.encode()).hexdigest()
-
-
-def _jsonable(d):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        elif isinstance(v, np.generic):
-            v = v.item()
-        out[k] = v
-    return out
-
-
-def _err(where, msg):
-    return ParameterError(f"{where}: {msg}")
-
-
-def _number(where, key, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise _err(where, f"'{key}' values must be numbers, got {v!r}")
-    if not math.isfinite(v):
-        raise _err(where, f"'{key}' values must be finite, got {v!r}")
-    return float(v)
-
-
-def _axis(where, key, spec) -> np.ndarray:
-    if isinstance(spec, dict):
-        extra = sorted(set(spec) - {"start", "stop", "num"})
-        if extra:
-            raise _err(where, f"grid '{key}': unknown key '{extra[0]}' (use start, stop, num)")
-        for k in ("start", "stop", "num"):
-            if k not in spec:
-                raise _err(where, f"grid '{key}': missing '{k}' (a range needs start, stop, num)")
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int):
-            raise _err(where, f"grid '{key}': num must be an integer, got {num!r}")
-        if num < 1:
-            raise _err(where, f"grid '{key}' is empty (num = {num})")
-        start = _number(where, f"grid.{key}.start", spec["start"])
-        stop = _number(where, f"grid.{key}.stop", spec["stop"])
-        vals = np.linspace(start, stop, num)
-    elif isinstance(spec, list):
-        if not spec:
-            raise _err(where, f"grid '{key}' is empty")
-        vals = np.array([_number(where, f"grid.{key}", v) for v in spec], float)
-    else:
-        raise _err(where, f"grid '{key}' must be a list or {{start, stop, num}}, got {spec!r}")
-    uniq, counts = np.unique(vals, return_counts=True)
-    if np.any(counts > 1):
-        raise _err(where, f"grid '{key}' repeats the value {uniq[counts > 1][0]:g}")
-    return vals
-
-
-def _check_key(where, params, key, section):
-    from .params import field_info
-
-    if key in INPUTS:
-        return
-    try:
-        field_info(key)
-    except ParameterError:
-        raise _err(where, f"[{section}] '{key}' is not f_s, T_l or a parameter key "
-                          "(dotted, e.g. 'reducer.ratio')") from None  # fmt: skip
-
-
-def _check_input(where, key, vals):
-    v = np.asarray(vals, float)
-    if key == "f_s" and np.any(v <= 0):
-        raise _err(where, f"'f_s' values must be positive frequencies [Hz], got {v[v <= 0][0]:g}")
-
-
-def load_config(path) -> SweepConfig:
-    """Read and validate a sweep configuration file (TOML; never executed).
-
-    Parameters
-    ----------
-    path : path
-        The TOML file; a parameter file named in it is relative to the file's directory.
-
-    Returns
-    -------
-    SweepConfig
-
-    Raises
-    ------
-    ParameterError
-        One line naming the file and what is wrong.
-
-    Examples
-    --------
-    >>> import shutil, tempfile
-    >>> from pathlib import Path
-    >>> from ifmdh_tf import presets
-    >>> from ifmdh_tf.params_io import save_params
-    >>> from ifmdh_tf.sweep import load_config
-    >>> d = Path(tempfile.mkdtemp())
-    >>> _ = save_params(presets.e_motor2(), d / "motor2.toml")
-    >>> _ = (d / "sweep.toml").write_text('''
-    ... params = "motor2.toml"
-    ... compute = ["steady", "stiffness.local"]
-    ... [grid]
-    ... f_s = {start = 20.0, stop = 50.0, num = 4}
-    ... T_l = [0.0, 100.0]
-    ... ''', encoding="utf-8")
-    >>> cfg = load_config(d / "sweep.toml")
-    >>> cfg.grid["f_s"].tolist(), cfg.compute
-    ([20.0, 30.0, 40.0, 50.0], ('steady', 'stiffness.local'))
-    >>> Path(cfg.params_source) == d / "motor2.toml"     # relative to the configuration
-    True
-    >>> round(cfg.params.motor.R_r, 4)                   # E-motor2's rotor resistance [ohm]
-    0.2744
-    >>> shutil.rmtree(d)
-    """
-    p = Path(path)
-    where = f"sweep config '{p}'"
-    if not p.is_file():
-        raise ParameterError(f"{where} not found")
-    try:
-        text = p.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{where} is not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"cannot read {where}: {exc}") from None
-    return parse_config(data, base_dir=p.parent, text=text, where=where)
-
-
-def parse_config(data, *, base_dir=None, text: str | None = None,
-                 where: str = "sweep config") -> SweepConfig:  # fmt: skip
-    """Validate a configuration given as a dict (the TOML structure); see the module docs.
-
-    Every grid value of every parameter key is applied to the parameter set (all
-    combinations of the parameter axes) so that a value a parameter refuses is an
-    error here, before any work.
-
-    Examples
-    --------
-    >>> from ifmdh_tf.sweep import parse_config
-    >>> parse_config({"params": "paper", "compute": ["steady"],
-    ...               "grid": {"f_s": [30.0], "T_l": [], }})
-    Traceback (most recent call last):
-    ...
-    ifmdh_tf.errors.ParameterError: sweep config: grid 'T_l' is empty
-    """
-    from .params import Params
-    from .params_io import load_params
-
-    if not isinstance(data, dict):
-        raise _err(where, "must be a table")
-    unknown = sorted(set(data) - set(_TOP_KEYS))
-    if unknown:
-        raise _err(
-            where, f"unknown key '{unknown[0]}'; a sweep config takes: {', '.join(_TOP_KEYS)}"
-        )
-    # params
-    if "params" not in data:
-        raise _err(where, "missing 'params' (a preset name or a parameter file)")
-    src = data["params"]
-    if isinstance(src, Params):
-        params, source = src, src.name
-    elif isinstance(src, str):
-        from . import presets
-
-        if src in presets.NAMES:
-            source = src
-        else:
-            path = Path(src)
-            if base_dir is not None and not path.is_absolute():
-                path = Path(base_dir) / path
-            source = str(path)
-        try:
-            params = load_params(source)
-        except ParameterError as exc:
-            raise _err(where, f"params: {exc}") from None
-    else:
-        raise _err(where, f"'params' must be a preset name or a file path, got {src!r}")
-    # compute
-    if "compute" not in data:
-        raise _err(where, f"missing 'compute' (any of {', '.join(COMPUTE)})")
-    comp = data["compute"]
-    if isinstance(comp, str):
-        comp = [comp]
-    if not isinstance(comp, list) or not comp:
-        raise _err(where, f"'compute' must be a non-empty list of {', '.join(COMPUTE)}")
-    for c in comp:
-        if c not in COMPUTE:
-            raise _err(where, f"compute: unknown item {c!r}; choose from {', '.join(COMPUTE)}")
-    if len(set(comp)) != len(comp):
-        raise _err(where, "compute lists an item twice")
-    compute = tuple(c for c in COMPUTE if c in comp)
-    # chunk size, description
-    chunk = data.get("chunk_size", _DEFAULT_CHUNK)
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise _err(where, f"'chunk_size' must be a positive integer, got {chunk!r}")
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise _err(where, "'description' must be a string")
-    # fixed
-    fixed_raw = data.get("fixed", {}) or {}
-    if not isinstance(fixed_raw, dict):
-        raise _err(where, "[fixed] must be a table of scalars")
-    fixed = {}
-    for k, v in fixed_raw.items():
-        _check_key(where, params, k, "fixed")
-        fixed[k] = _number(where, f"fixed.{k}", v)
-        if k in INPUTS:
-            _check_input(where, k, [fixed[k]])
-    # grid
-    grid_raw = data.get("grid")
-    if grid_raw is None:
-        raise _err(where, "missing [grid]")
-    if not isinstance(grid_raw, dict) or not grid_raw:
-        raise _err(where, "[grid] must be a non-empty table (keys f_s, T_l or parameter keys)")
-    grid = {}
-    for k, spec in grid_raw.items():
-        _check_key(where, params, k, "grid")
-        if k in fixed:
-            raise _err(where, f"'{k}' is both in [grid] and in [fixed]")
-        grid[k] = _axis(where, k, spec)
-        if k in INPUTS:
-            _check_input(where, k, grid[k])
-    for k in INPUTS:
-        if k not in grid and k not in fixed:
-            raise _err(where, f"'{k}' is neither in [grid] nor in [fixed]")
-    # apply the fixed parameters, then check every value of every parameter axis
-    fixed_params = {k: v for k, v in fixed.items() if k not in INPUTS}
-    if fixed_params:
-        try:
-            params = params.replace(fixed_params)
-        except ParameterError as exc:
-            raise _err(where, f"[fixed]: {exc}") from None
-    axes = [k for k in grid if k not in INPUTS]
-    for k in axes:
-        for v in grid[k]:
-            try:
-                params.replace({k: float(v)})
-            except ParameterError as exc:
-                raise _err(where, f"grid '{k}' value {v:g}: {exc}") from None
-    if len(axes) > 1:
-        for combo in itertools.product(*(grid[k] for k in axes)):
-            try:
-                params.replace(dict(zip(axes, map(float, combo), strict=True)))
-            except ParameterError as exc:
-                vals = ", ".join(f"{k} = {v:g}" for k, v in zip(axes, combo, strict=True))
-                raise _err(where, f"grid combination {vals}: {exc}") from None
-    if text is None:
-        text = json.dumps({k: v for k, v in data.items() if k != "params"} | {"params": source},
-                          default=str)  # fmt: skip
-    return SweepConfig(params=params, params_source=source, grid=grid, fixed=fixed,
-                       compute=compute, chunk_size=chunk, description=desc, text=text,
-                       where=where)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------
@@ -697,199 +325,134 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
         cfg = parse_config(config)
     else:
         cfg = load_config(config)
+    _check_engine_options(workers, executor, scheduler)
+    tasks, n_plane = _tasks(cfg)
+    out_path = None if out is None else Path(out)
+    if out_path is not None and out_path.parent and not out_path.parent.exists():
+        raise ParameterError(f"output directory '{out_path.parent}' does not exist")
+    partial, done = _open_partial(out_path, cfg, len(tasks))
+    results = _Results(cfg, tasks, n_plane)
+    bar = tqdm(total=cfg.size, unit="pt", desc="sweep", file=sys.stderr, leave=False,
+               disable=(None if progress is None else not progress))  # fmt: skip
+    try:
+        for k, res in done.items():
+            if k in results.by_index:
+                bar.update(results.store(k, res))
+        todo = [t for t in tasks if t.index not in done]
+
+        def finished(index, res):
+            if partial is not None:
+                partial.save(index, res)
+            bar.update(results.store(index, res))
+
+        engine = _run_tasks(cfg, todo, finished, workers, executor, scheduler)
+    finally:
+        bar.close()
+
+    ds = dataset(cfg, results.arrays, results.reason, engine)
+    if out_path is not None:
+        tmp = out_path.with_name(f".{out_path.name}.tmp")
+        write_netcdf(ds, tmp)
+        os.replace(tmp, out_path)
+        partial.remove()
+    return ds
+
+
+def _check_engine_options(workers, executor, scheduler):
     given = sum(x is not None for x in (workers, executor, scheduler))
     if given > 1:
         raise ParameterError("give at most one of workers, executor and scheduler")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):  # fmt: skip
         raise ParameterError(f"workers must be a positive integer, got {workers!r}")
-    tasks, n_plane = _tasks(cfg)
-    names = _names(cfg.compute)
-    out_path = None if out is None else Path(out)
-    if out_path is not None and out_path.parent and not out_path.parent.exists():
-        raise ParameterError(f"output directory '{out_path.parent}' does not exist")
-    partial = None
-    done: dict = {}
-    if out_path is not None:
-        partial = _Partial(out_path, cfg, len(tasks))
-        done = partial.open()
-        if partial.discarded:
-            print(f"sweep: discarded {partial.discarded} partial task files from a different "
-                  f"configuration in {partial.dir}", file=sys.stderr)  # fmt: skip
-        elif done:
-            print(f"sweep: resuming, {len(done)} of {len(tasks)} tasks already done",
-                  file=sys.stderr)  # fmt: skip
 
-    n_combo = max(1, int(np.prod([len(cfg.grid[a]) for a in cfg.param_axes], dtype=np.int64)))
-    arrays = {k: np.full((n_combo, n_plane), np.nan) for k in names if not k.startswith("pole")}
-    if "pole_re" in names:
-        arrays["pole_re"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
-        arrays["pole_im"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
-    reason = np.full((n_combo, n_plane), "", dtype=object)
-    combo_shape = tuple(len(cfg.grid[a]) for a in cfg.param_axes)
-    by_index = {t.index: t for t in tasks}
 
-    def store(index, res):
-        t = by_index[index]
-        c = int(np.ravel_multi_index(t.combo, combo_shape)) if combo_shape else 0
-        for k in arrays:
-            arrays[k][c, t.start : t.stop] = res[k]
-        reason[c, t.start : t.stop] = np.asarray(res["reason"], dtype=object)
+def _open_partial(out_path, cfg, n_tasks):
+    """The partial-results store of ``out_path`` (None without a file) and what it holds."""
+    if out_path is None:
+        return None, {}
+    partial = _Partial(out_path, cfg, n_tasks)
+    done = partial.open()
+    if partial.discarded:
+        print(f"sweep: discarded {partial.discarded} partial task files from a different "
+              f"configuration in {partial.dir}", file=sys.stderr)  # fmt: skip
+    elif done:
+        print(f"sweep: resuming, {len(done)} of {n_tasks} tasks already done",
+              file=sys.stderr)  # fmt: skip
+    return partial, done
 
-    bar = tqdm(total=cfg.size, unit="pt", desc="sweep", file=sys.stderr, leave=False,
-               disable=(None if progress is None else not progress))  # fmt: skip
+
+class _Results:
+    """The sweep's arrays, (parameter combination, point of the (f_s, T_l) plane[, pole])."""
+
+    def __init__(self, cfg, tasks, n_plane):
+        names = _names(cfg.compute)
+        n_combo = max(1, int(np.prod([len(cfg.grid[a]) for a in cfg.param_axes],
+                                     dtype=np.int64)))  # fmt: skip
+        self.arrays = {k: np.full((n_combo, n_plane), np.nan)
+                       for k in names if not k.startswith("pole")}  # fmt: skip
+        if "pole_re" in names:
+            self.arrays["pole_re"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
+            self.arrays["pole_im"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
+        self.reason = np.full((n_combo, n_plane), "", dtype=object)
+        self.combo_shape = tuple(len(cfg.grid[a]) for a in cfg.param_axes)
+        self.by_index = {t.index: t for t in tasks}
+
+    def store(self, index, res) -> int:
+        """Put the result of task ``index`` in place; the number of points it holds."""
+        t = self.by_index[index]
+        c = int(np.ravel_multi_index(t.combo, self.combo_shape)) if self.combo_shape else 0
+        for k in self.arrays:
+            self.arrays[k][c, t.start : t.stop] = res[k]
+        self.reason[c, t.start : t.stop] = np.asarray(res["reason"], dtype=object)
+        return t.stop - t.start
+
+
+def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
+    """Run ``todo`` in-process or on the chosen engine, calling ``finished(index, result)``
+    for each; returns the engine's description."""
+    engine = "embedded"
+    client = None
+    ex = None
+    own = False
     try:
-        for k, res in done.items():
-            if k in by_index:
-                store(k, res)
-                bar.update(by_index[k].stop - by_index[k].start)
-        todo = [t for t in tasks if t.index not in done]
-        engine = "embedded"
-        client = None
-        ex = None
-        own = False
-        try:
-            if scheduler is not None:
-                try:
-                    from distributed import Client
-                except ImportError:  # pragma: no cover - distributed is a dependency here
-                    raise ParameterError("--scheduler needs the 'distributed' package") from None
-                try:
-                    client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
-                except (OSError, TimeoutError, ValueError) as exc:
-                    raise ParameterError(
-                        f"cannot connect to the Dask scheduler at '{scheduler}': {exc}"
-                    ) from None
-                ex = client.get_executor()
-                engine = f"dask ({scheduler})"
-            elif executor is not None:
-                ex = _as_executor(executor)
-                engine = f"executor ({type(executor).__name__})"
-            elif workers is not None and workers > 1 and len(todo) > 1:
-                ex = cf.ProcessPoolExecutor(max_workers=workers)
-                own = True
-                engine = f"processes ({workers})"
-            if ex is None:
-                for t in todo:
-                    index, res = _run_task(cfg.params, t, cfg.compute)
-                    if partial is not None:
-                        partial.save(index, res)
-                    store(index, res)
-                    bar.update(t.stop - t.start)
-            else:
-                futures = [ex.submit(_run_task, cfg.params, t, cfg.compute) for t in todo]
-                for fut in cf.as_completed(futures):
-                    index, res = fut.result()
-                    if partial is not None:
-                        partial.save(index, res)
-                    store(index, res)
-                    bar.update(by_index[index].stop - by_index[index].start)
-        finally:
-            if own:
-                ex.shutdown(cancel_futures=True)
-            if client is not None:
-                client.close()
-    finally:
-        bar.close()
-
-    ds = _dataset(cfg, arrays, reason, engine)
-    if out_path is not None:
-        tmp = out_path.with_name(f".{out_path.name}.tmp")
-        _write_netcdf(ds, tmp)
-        os.replace(tmp, out_path)
-        partial.remove()
-    return ds
-
-
-def _netcdf_engine() -> str:
-    """netCDF4 when importable, else h5netcdf (which needs h5py)."""
-    for engine, module in (("netcdf4", "netCDF4"), ("h5netcdf", "h5py")):
-        try:
-            __import__(module)
-        except ImportError:
-            continue
-        return engine
-    raise ParameterError("writing netCDF needs the netCDF4 package (or h5netcdf with h5py)")
-
-
-def _write_netcdf(ds, path):
-    ds.to_netcdf(path, engine=_netcdf_engine())
-
-
-def _dataset(cfg: SweepConfig, arrays, reason, engine):
-    import xarray as xr
-
-    from . import __version__
-    from .params import field_info
-
-    axes = cfg.param_axes
-    inputs = [k for k in INPUTS if k in cfg.grid]
-    internal = list(axes) + inputs  # storage order: parameter axes, then f_s, T_l
-    shape_int = tuple(len(cfg.grid[k]) for k in internal)
-    order = [internal.index(k) for k in cfg.dims]
-
-    def shaped(a, extra=()):
-        a = a.reshape(shape_int + extra)
-        return np.transpose(a, order + list(range(len(shape_int), len(shape_int) + len(extra))))
-
-    data = {}
-    for name, a in arrays.items():
-        if name.startswith("pole"):
-            part = "real" if name == "pole_re" else "imaginary"
-            data[name] = (cfg.dims + ("pole",), shaped(a, (_N_POLES,)),
-                          {"units": "rad/s", "long_name": f"{part} part of the linearised "
-                           "plant's poles, sorted by magnitude"})  # fmt: skip
-        elif name.startswith("K_s_"):
-            d = name[4:]
-            long = f"speed stiffness, definition '{d}', output side (MODEL.md §6)"
-            data[name] = (cfg.dims, shaped(a), {"units": "N·m/rpm", "long_name": long})
+        if scheduler is not None:
+            client = _connect(scheduler)
+            ex = client.get_executor()
+            engine = f"dask ({scheduler})"
+        elif executor is not None:
+            ex = _as_executor(executor)
+            engine = f"executor ({type(executor).__name__})"
+        elif workers is not None and workers > 1 and len(todo) > 1:
+            ex = cf.ProcessPoolExecutor(max_workers=workers)
+            own = True
+            engine = f"processes ({workers})"
+        if ex is None:
+            for t in todo:
+                finished(*_run_task(cfg.params, t, cfg.compute))
         else:
-            unit = _UNITS[name.rsplit("_", 1)[1]]
-            data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": _LONG[name]})
-    data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=object)),
-                      {"long_name": "empty, or why the point has no values (NaN)"})  # fmt: skip
-    coords = {}
-    for k in cfg.dims:
-        unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
-        long = {"f_s": "supply frequency", "T_l": "load torque"}.get(k) or field_info(k)["doc"]
-        coords[k] = (k, cfg.grid[k], {"units": unit, "long_name": long})
-    if "poles" in cfg.compute:
-        coords["pole"] = ("pole", np.arange(_N_POLES))
-    n_bad = int(np.sum(np.asarray(reason, dtype=str) != ""))
-    prov = ""
-    from . import presets
+            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute) for t in todo]
+            for fut in cf.as_completed(futures):
+                finished(*fut.result())
+    finally:
+        if own:
+            ex.shutdown(cancel_futures=True)
+        if client is not None:
+            client.close()
+    return engine
 
-    if cfg.params_source in presets.NAMES:
-        prov = json.dumps(
-            {k: v["source"] for k, v in presets.provenance(cfg.params_source).items()}
-        )
-    import datetime as _dt
 
-    attrs = {
-        "title": "ifmdh_tf sweep",
-        "description": cfg.description,
-        "ifmdh_tf_version": __version__,
-        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "engine": engine,
-        "config": cfg.text,
-        "config_sha256": cfg.fingerprint(),
-        "params_source": cfg.params_source,
-        "params_name": cfg.params.name,
-        "params_json": json.dumps(_jsonable(cfg.params.to_dict()), sort_keys=True),
-        "params_effects": ", ".join(cfg.params.effect_names),
-        "params_provenance": prov,
-        "fixed_json": json.dumps(cfg.fixed, sort_keys=True),
-        "compute": ", ".join(cfg.compute),
-        "stiffness_side": "output",
-        "stiffness_notes": (
-            "K_s_paper: Eqs. (20)-(22) as printed; K_s_secant: T_l/(w_0 - w_T) with the no-load "
-            "speed at the same f_s, its T_l -> 0 limit (the local value) where |T_l| < 1e-6 N·m; "
-            "K_s_local: -dT_l/dw_T (implicit-function theorem). N·m/rpm."
-        ),
-        "failed_points": n_bad,
-        "Conventions": "units in each variable's 'units' attribute; SI parameters",
-    }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+def _connect(scheduler):
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - distributed is a dependency here
+        raise ParameterError("--scheduler needs the 'distributed' package") from None
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ParameterError(
+            f"cannot connect to the Dask scheduler at '{scheduler}': {exc}"
+        ) from None
 
 
 # ---------------------------------------------------------------------------------------------

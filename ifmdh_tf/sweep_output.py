@@ -1,0 +1,120 @@
+"""The result of a sweep as an :class:`xarray.Dataset` with units and provenance, and netCDF.
+
+One dimension per grid key; variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file
+outputs, ``steady``), ``K_s_paper``, ``K_s_secant``, ``K_s_local`` (N·m/rpm, output
+side), ``pole_re``/``pole_im`` (rad/s, dimension ``pole``) and ``reason``; units in
+each variable's ``units`` attribute; the configuration, the parameter set and the
+toolbox version in the global attributes.  Used by :func:`ifmdh_tf.sweep.run_sweep`.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from . import model
+from .errors import ParameterError
+from .sweep_config import INPUTS, SweepConfig, _jsonable
+
+__all__ = ["dataset", "write_netcdf", "netcdf_engine"]
+
+_N_POLES = len(model.STATE_NAMES)
+_UNITS = {"rpm": "rpm", "MPa": "MPa", "Lmin": "L/min", "Nm": "N·m"}
+_LONG = {
+    "n_e_rpm": "e-motor speed", "n_p_rpm": "pump speed", "n_m_rpm": "hydraulic-motor speed",
+    "n_T_rpm": "load speed", "p_MPa": "system pressure", "q_p_Lmin": "pump outlet flow",
+    "q_m_Lmin": "motor inlet flow", "T_e_Nm": "e-motor torque", "T_sh_Nm": "pump shaft torque",
+}  # fmt: skip
+
+
+def netcdf_engine() -> str:
+    """netCDF4 when importable, else h5netcdf (which needs h5py)."""
+    for engine, module in (("netcdf4", "netCDF4"), ("h5netcdf", "h5py")):
+        try:
+            __import__(module)
+        except ImportError:
+            continue
+        return engine
+    raise ParameterError("writing netCDF needs the netCDF4 package (or h5netcdf with h5py)")
+
+
+def write_netcdf(ds, path):
+    """Write ``ds`` to ``path`` with :func:`netcdf_engine`."""
+    ds.to_netcdf(path, engine=netcdf_engine())
+
+
+def dataset(cfg: SweepConfig, arrays, reason, engine):
+    """The Dataset of a finished sweep: ``arrays`` (name -> (combination, plane[, pole])),
+    ``reason`` (combination, plane), ``engine`` the description of where it ran."""
+    import xarray as xr
+
+    from . import __version__, presets
+    from .params import field_info
+
+    axes = cfg.param_axes
+    inputs = [k for k in INPUTS if k in cfg.grid]
+    internal = list(axes) + inputs  # storage order: parameter axes, then f_s, T_l
+    shape_int = tuple(len(cfg.grid[k]) for k in internal)
+    order = [internal.index(k) for k in cfg.dims]
+
+    def shaped(a, extra=()):
+        a = a.reshape(shape_int + extra)
+        return np.transpose(a, order + list(range(len(shape_int), len(shape_int) + len(extra))))
+
+    data = {}
+    for name, a in arrays.items():
+        if name.startswith("pole"):
+            part = "real" if name == "pole_re" else "imaginary"
+            data[name] = (cfg.dims + ("pole",), shaped(a, (_N_POLES,)),
+                          {"units": "rad/s", "long_name": f"{part} part of the linearised "
+                           "plant's poles, sorted by magnitude"})  # fmt: skip
+        elif name.startswith("K_s_"):
+            d = name[4:]
+            long = f"speed stiffness, definition '{d}', output side (MODEL.md §6)"
+            data[name] = (cfg.dims, shaped(a), {"units": "N·m/rpm", "long_name": long})
+        else:
+            unit = _UNITS[name.rsplit("_", 1)[1]]
+            data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": _LONG[name]})
+    data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=object)),
+                      {"long_name": "empty, or why the point has no values (NaN)"})  # fmt: skip
+    coords = {}
+    for k in cfg.dims:
+        unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
+        long = {"f_s": "supply frequency", "T_l": "load torque"}.get(k) or field_info(k)["doc"]
+        coords[k] = (k, cfg.grid[k], {"units": unit, "long_name": long})
+    if "poles" in cfg.compute:
+        coords["pole"] = ("pole", np.arange(_N_POLES))
+    n_bad = int(np.sum(np.asarray(reason, dtype=str) != ""))
+    prov = ""
+    if cfg.params_source in presets.NAMES:
+        prov = json.dumps(
+            {k: v["source"] for k, v in presets.provenance(cfg.params_source).items()}
+        )
+    import datetime as _dt
+
+    attrs = {
+        "title": "ifmdh_tf sweep",
+        "description": cfg.description,
+        "ifmdh_tf_version": __version__,
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "engine": engine,
+        "config": cfg.text,
+        "config_sha256": cfg.fingerprint(),
+        "params_source": cfg.params_source,
+        "params_name": cfg.params.name,
+        "params_json": json.dumps(_jsonable(cfg.params.to_dict()), sort_keys=True),
+        "params_effects": ", ".join(cfg.params.effect_names),
+        "params_provenance": prov,
+        "fixed_json": json.dumps(cfg.fixed, sort_keys=True),
+        "compute": ", ".join(cfg.compute),
+        "stiffness_side": "output",
+        "stiffness_notes": (
+            "K_s_paper: Eqs. (20)-(22) as printed; K_s_secant: T_l/(w_0 - w_T) with the no-load "
+            "speed at the same f_s, its T_l -> 0 limit (the local value) where |T_l| < 1e-6 N·m; "
+            "K_s_local: -dT_l/dw_T (implicit-function theorem). N·m/rpm."
+        ),
+        "failed_points": n_bad,
+        "Conventions": "units in each variable's 'units' attribute; SI parameters",
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
