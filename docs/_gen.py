@@ -195,7 +195,7 @@ API_GROUPS = (
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant_system")),
-    ("Analysis", ("steady", "simulation", "jit", "linearization", "stiffness",
+    ("Analysis", ("steady", "simulation", "jit", "linearization", "stiffness", "stiffness_symbolic",
                   "stiffness_sensitivity", "sweep", "sweep_config", "sweep_output",
                   "identify", "fit", "synthetic", "diagnose")),
     ("Data, plots, command line", ("data", "plotting", "cli")),

@@ -47,15 +47,14 @@ from __future__ import annotations
 
 import json
 import math
-from functools import lru_cache
 
 import numpy as np
-import sympy as sp
 from numpy.lib.mixins import NDArrayOperatorsMixin
 
-from . import codegen, model, motor
+from . import codegen, model
 from .errors import OperatingPointError, ParameterError
 from .steady import steady_state
+from .stiffness_symbolic import SIDES, symbolic_for
 
 __all__ = [
     "DEFINITIONS",
@@ -69,7 +68,6 @@ __all__ = [
 DEFINITIONS = ("paper", "secant", "local", "dynamic")
 #: the definitions that have a value at a steady state (``dynamic`` is a frequency response)
 STATIC_DEFINITIONS = ("paper", "secant", "local")
-SIDES = ("output", "motor")
 #: rad/s -> rpm
 RPM = 30.0 / math.pi
 #: abs(T_l) below which the secant is replaced by its T_l -> 0 limit (the local value) [N·m]
@@ -79,87 +77,6 @@ SECANT_ZERO_LOAD = 1e-6
 def _check_choice(name, value, allowed):
     if value not in allowed:
         raise ParameterError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
-
-
-# ---------------------------------------------------------------------------------------------
-# symbolic pieces: Eqs. (20)-(22) and the implicit-function derivatives of the steady state
-# ---------------------------------------------------------------------------------------------
-class _Side:
-    """Symbolic quantities of one side: speed, torque scale, ideal speed, ideal torque factor."""
-
-    def __init__(self, side, back):
-        r, eta = model.symbol("reducer.ratio"), model.symbol("reducer.efficiency")
-        i_d = model.symbol("drive.i_d")
-        i_h = model.symbol("pump.D_p") / model.symbol("hydraulic_motor.D_m")  # Eq. (21)
-        f_s = model.symbol("f_s")
-        w_sync = motor.sync_speed(f_s, model.symbol("motor.pole_pairs"))
-        if side == "output":
-            self.speed = back[model.symbol("omega_T")]
-            self.scale = sp.Integer(1)
-            i_l = 1 / r
-        else:
-            self.speed = back[model.symbol("omega_m")]
-            self.scale = 1 / (r * eta)
-            i_l = sp.Integer(1)
-        self.factor = i_d * i_h * i_l  # Eq. (22) as printed: T_ideal = T_E0·i_d·i_h·i_l
-        self.ideal_speed = w_sync * self.factor  # Eq. (21): ω_ideal = ω_E·i_d·i_h·i_l
-
-
-class _Symbolic:
-    """Steady-state equations of one specialisation and the functions stiffness needs."""
-
-    def __init__(self, effects, maps):
-        self.signature = (effects, maps)
-        unknowns, residual, back = model.steady_equations(effects, maps)
-        m = model.specialise(effects, maps)
-        self.z = list(unknowns)
-        self.u = list(m.inputs)
-        self.R = residual
-        self.back = back
-        code = codegen.compiled(effects, maps)
-        self.param_keys = code.param_keys
-        self.theta = list(code.param_syms)
-        sub = {s: back[s] for s in m.states}
-        self.T_e = m.outputs["T_e"].subs(m.t, 0).subs(sub)
-        self.sides = {s: _Side(s, back) for s in SIDES}
-        self.z_index = [model.STATE_NAMES.index(str(s)) for s in self.z]
-        f_s, T_l = self.u
-        args = [self.z, self.u, self.theta]
-        exprs = list(residual.diff(T_l)) + list(residual.diff(f_s))
-        for s in SIDES:
-            q = self.sides[s]
-            exprs += [q.speed.diff(v) for v in self.z] + [q.speed.diff(T_l), q.speed.diff(f_s)]
-            exprs += [q.scale, q.factor, q.ideal_speed]
-        # every expression must broadcast: add 0*f_s so constants come back as arrays
-        self._vec = codegen.lambdify(args, [e + 0 * f_s for e in exprs], vectorised=True)
-
-    def vector_terms(self, bound, z, u):
-        """Numeric first-order terms at arrays of points (dict of arrays)."""
-        vals = bound.bind_function(self._vec, vectorised=True)(z, u, bound.p)
-        n = np.broadcast(*u).shape
-        vals = [np.broadcast_to(np.asarray(v, float), n) for v in vals]
-        out = {"R_T": np.array(vals[0:3]), "R_f": np.array(vals[3:6])}
-        k = 6
-        for s in SIDES:
-            out[s] = {
-                "y_z": np.array(vals[k : k + 3]),
-                "y_T": vals[k + 3],
-                "y_f": vals[k + 4],
-                "scale": vals[k + 5],
-                "factor": vals[k + 6],
-                "ideal_speed": vals[k + 7],
-            }
-            k += 8
-        return out
-
-
-@lru_cache(maxsize=32)
-def _symbolic(effects, maps) -> _Symbolic:
-    return _Symbolic(effects, maps)
-
-
-def _sym_for(params) -> _Symbolic:
-    return _symbolic(*model.signature(params))
 
 
 def _solve3(J, b):
@@ -208,7 +125,7 @@ def _core(params, f, T, *, sides=SIDES, op=None, want_df=False):
     bad = reason != ""
 
     bound = codegen.bind(params)
-    sym = _sym_for(params)
+    sym = symbolic_for(params)
     x = np.asarray(op.x, float).reshape(7, n)
     x0 = np.asarray(op0.x, float).reshape(7, -1)[:, inv]
     z = [x[i] for i in sym.z_index]

@@ -24,16 +24,8 @@ import sympy as sp
 from . import codegen, model
 from .errors import ParameterError
 from .steady import steady_state
-from .stiffness import (
-    RPM,
-    SECANT_ZERO_LOAD,
-    SIDES,
-    STATIC_DEFINITIONS,
-    _check_choice,
-    _sym_for,
-    _Symbolic,
-    _symbolic,
-)
+from .stiffness import RPM, SECANT_ZERO_LOAD, STATIC_DEFINITIONS, _check_choice
+from .stiffness_symbolic import SIDES, Symbolic, symbolic, symbolic_for
 
 __all__ = ["design_sensitivities", "DesignSensitivities"]
 
@@ -41,7 +33,7 @@ __all__ = ["design_sensitivities", "DesignSensitivities"]
 class _SensFns:
     """Scalar first- and second-order derivative functions for one specialisation and side."""
 
-    def __init__(self, sym: _Symbolic, side: str, second: bool):
+    def __init__(self, sym: Symbolic, side: str, second: bool):
         f_s, T_l = sym.u
         z = sym.z
         th = sym.theta + [f_s]  # parameters, then the supply frequency as an operating input
@@ -94,7 +86,7 @@ class _SensFns:
 @lru_cache(maxsize=32)
 def _sens_fns(signature, side, second) -> _SensFns:
     try:
-        return _SensFns(_symbolic(*signature), side, second)
+        return _SensFns(symbolic(*signature), side, second)
     except NotImplementedError as exc:
         raise ParameterError(
             f"the local-stiffness sensitivities need second derivatives the model does not "
@@ -241,7 +233,7 @@ def design_sensitivities(params, f_s: float, T_l: float, definition: str = "seca
     steady_state(params, f_s, T_l)  # raises if there is no stable steady state
     op = steady_state(params, f_s, T_l, check_stability=False)
     op0 = steady_state(params, f_s, 0.0, check_stability=False)
-    sym = _sym_for(params)
+    sym = symbolic_for(params)
     bound = codegen.bind(params)
     use_local = definition == "local" or (definition == "secant" and abs(T_l) < SECANT_ZERO_LOAD)
     fns = _sens_fns(model.signature(params), side, use_local)
