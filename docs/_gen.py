@@ -200,7 +200,8 @@ API_GROUPS = (
                   "identify", "fit", "synthetic", "diagnose")),
     ("Data, plots, command line", ("data", "plotting", "cli")),
     ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
-                                  "paper.studies", "paper.claims", "paper.reproduce")),
+                                  "paper.studies", "paper.claims", "paper.sections",
+                                  "paper.report", "paper.reproduce")),
 )  # fmt: skip
 
 

@@ -204,27 +204,12 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     f_safe = np.where(bad_f, 1.0, f)
     T_safe = np.where(bad_T, 0.0, T)
 
-    mp, pp, hp = params.motor, params.pump, params.hydraulic_motor
-    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
-    w_sync = 2 * math.pi * f_safe / mp.pole_pairs
+    w_sync = 2 * math.pi * f_safe / params.motor.pole_pairs
     s_max, t_max = motor.breakdown(params, f_safe)
     s_lim = 0.999999 * s_max
-
-    # initial guess from the lossless chain and the small-slip motor slope
-    U = mp.U_boost + (mp.U_rated - mp.U_boost) * f_safe / mp.f_rated
-    k_slip = mp.phases * mp.pole_pairs * U**2 / (2 * math.pi * f_safe * mp.R_r)
-    w_m0 = i_d * w_sync * pp.D_p / hp.D_m
-    P0 = (T_safe / (r * eta) + (hp.B_m + params.load.B_T / (r * r * eta)) * w_m0) / hp.D_m
-    T_dem = i_d * (pp.D_p * P0 + pp.B_p * i_d * w_sync) + mp.B_e * w_sync
-    s0 = np.clip(T_dem / k_slip, -0.5 * s_max, 0.5 * s_max)
-    w_e = w_sync * (1 - s0)
-    leak = (pp.C_pp + hp.C_pm) * P0
-    w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - leak) / (hp.D_m + hp.C_wm)
-    P = P0
+    (w_e, w_m, P), scale = _initial_guess(params, f_safe, T_safe, w_sync, s_max)
     u = [f_safe, T_safe]
-
     active = reason == ""
-    scale = np.array([w_sync, w_sync * i_d * pp.D_p / hp.D_m + 1.0, np.abs(P0) + 1e5])
     w_e, w_m, P, converged = _newton(
         res_fn, jac_fn, p, (w_e, w_m, P), u, w_sync, s_lim, scale, np.flatnonzero(active)
     )
@@ -233,32 +218,8 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     ok = converged & active & np.all(np.isfinite(R), axis=0)
     todo = np.flatnonzero(active & ~ok)
     if todo.size:
-        # bracket test on the stable branch, vectorised: the e-motor balance at the breakdown
-        # speed (and at the generating limit) with the hydraulic part in balance
-        lo = w_sync[todo] * (1 - s_lim[todo])
-        hi = w_sync[todo] * (1 + s_lim[todo])
-        ut = [f_safe[todo], T_safe[todo]]
-        g_lo, _ = _inner_vec(bound, lo, ut)
-        g_hi, _ = _inner_vec(bound, hi, ut)
-        over = g_lo < 0
-        gen = ~over & (g_hi > 0)
-        for k, d in zip(todo[over], t_max[todo][over] - mp.J_e * g_lo[over], strict=True):
-            reason[k] = (
-                f"the load needs {d:.4g} N·m at the e-motor, more than its breakdown torque "
-                f"{t_max[k]:.4g} N·m at {f_safe[k]:g} Hz"
-            )
-        for k in todo[gen]:
-            reason[k] = (
-                "the overhauling load drives the e-motor beyond its generating breakdown "
-                f"torque at {f_safe[k]:g} Hz"
-            )
-        for k in todo[~over & ~gen]:
-            sol, why = _solve_point(bound, float(f_safe[k]), float(T_safe[k]), float(s_max[k]),
-                                    float(t_max[k]))  # fmt: skip
-            if sol is None:
-                reason[k] = why
-            else:
-                w_e[k], w_m[k], P[k] = sol
+        _explain_or_solve(bound, params, todo, (f_safe, T_safe), (w_sync, s_lim, s_max, t_max),
+                          reason, (w_e, w_m, P))  # fmt: skip
     valid = reason == ""
     x = np.array(
         [np.broadcast_to(np.asarray(v, float), (n,)) for v in states_fn([w_e, w_m, P], u, p)]
@@ -279,18 +240,79 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> Op
     if check_stability is None:
         check_stability = scalar
     if check_stability:
-        for k in np.flatnonzero(valid):
-            eig = poles_at(bound, x[:, k], [f_safe[k], T_safe[k]])
-            if np.max(eig.real) > 1e-9 * max(1.0, np.max(np.abs(eig))):
-                pole = eig[np.argmax(eig.real)]
-                why = f"the steady state is dynamically unstable (pole {pole:.4g})"
-                if scalar:
-                    raise OperatingPointError(
-                        f"f_s = {f.item():g} Hz, T_l = {T.item():g} N·m: {why}",
-                        f_s=f.item(), T_l=T.item(), breakdown_torque=float(t_max[0]),
-                    )  # fmt: skip
-                op.reason.reshape(-1)[k] = why
+        _check_stability(bound, op, x, u, valid, (f, T, t_max) if scalar else None)
     return op
+
+
+def _initial_guess(params, f_safe, T_safe, w_sync, s_max):
+    """(ω_e, ω_m, P) from the lossless chain and the small-slip motor slope, and the
+    Newton scales of the three unknowns."""
+    mp, pp, hp = params.motor, params.pump, params.hydraulic_motor
+    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    U = mp.U_boost + (mp.U_rated - mp.U_boost) * f_safe / mp.f_rated
+    k_slip = mp.phases * mp.pole_pairs * U**2 / (2 * math.pi * f_safe * mp.R_r)
+    w_m0 = i_d * w_sync * pp.D_p / hp.D_m
+    P0 = (T_safe / (r * eta) + (hp.B_m + params.load.B_T / (r * r * eta)) * w_m0) / hp.D_m
+    T_dem = i_d * (pp.D_p * P0 + pp.B_p * i_d * w_sync) + mp.B_e * w_sync
+    s0 = np.clip(T_dem / k_slip, -0.5 * s_max, 0.5 * s_max)
+    w_e = w_sync * (1 - s0)
+    leak = (pp.C_pp + hp.C_pm) * P0
+    w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - leak) / (hp.D_m + hp.C_wm)
+    scale = np.array([w_sync, w_sync * i_d * pp.D_p / hp.D_m + 1.0, np.abs(P0) + 1e5])
+    return (w_e, w_m, P0), scale
+
+
+def _explain_or_solve(bound, params, todo, inputs, limits, reason, z):
+    """Points ``todo`` where Newton failed: the reason there is no steady state (beyond the
+    motoring or generating breakdown torque), else the point solved on its own.  Writes
+    into ``reason`` and the unknown arrays ``z`` in place."""
+    f_safe, T_safe = inputs
+    w_sync, s_lim, s_max, t_max = limits
+    w_e, w_m, P = z
+    # bracket test on the stable branch, vectorised: the e-motor balance at the breakdown
+    # speed (and at the generating limit) with the hydraulic part in balance
+    lo = w_sync[todo] * (1 - s_lim[todo])
+    hi = w_sync[todo] * (1 + s_lim[todo])
+    ut = [f_safe[todo], T_safe[todo]]
+    g_lo, _ = _inner_vec(bound, lo, ut)
+    g_hi, _ = _inner_vec(bound, hi, ut)
+    over = g_lo < 0
+    gen = ~over & (g_hi > 0)
+    for k, d in zip(todo[over], t_max[todo][over] - params.motor.J_e * g_lo[over], strict=True):
+        reason[k] = (
+            f"the load needs {d:.4g} N·m at the e-motor, more than its breakdown torque "
+            f"{t_max[k]:.4g} N·m at {f_safe[k]:g} Hz"
+        )
+    for k in todo[gen]:
+        reason[k] = (
+            "the overhauling load drives the e-motor beyond its generating breakdown "
+            f"torque at {f_safe[k]:g} Hz"
+        )
+    for k in todo[~over & ~gen]:
+        sol, why = _solve_point(bound, float(f_safe[k]), float(T_safe[k]), float(s_max[k]),
+                                float(t_max[k]))  # fmt: skip
+        if sol is None:
+            reason[k] = why
+        else:
+            w_e[k], w_m[k], P[k] = sol
+
+
+def _check_stability(bound, op, x, u, valid, scalar_point):
+    """Steady states with a pole in the right half-plane: the reason in ``op`` (arrays), or
+    an OperatingPointError when ``scalar_point`` = (f, T, breakdown torque) is given."""
+    f_safe, T_safe = u
+    for k in np.flatnonzero(valid):
+        eig = poles_at(bound, x[:, k], [f_safe[k], T_safe[k]])
+        if np.max(eig.real) > 1e-9 * max(1.0, np.max(np.abs(eig))):
+            pole = eig[np.argmax(eig.real)]
+            why = f"the steady state is dynamically unstable (pole {pole:.4g})"
+            if scalar_point is not None:
+                f, T, t_max = scalar_point
+                raise OperatingPointError(
+                    f"f_s = {f.item():g} Hz, T_l = {T.item():g} N·m: {why}",
+                    f_s=f.item(), T_l=T.item(), breakdown_torque=float(t_max[0]),
+                )  # fmt: skip
+            op.reason.reshape(-1)[k] = why
 
 
 def poles_at(bound, x, u, t: float = 0.0):

@@ -105,3 +105,18 @@ def test_mapping_interface(paper):
     assert "OperatingPoint" in repr(op)
     df = ifmdh_tf.steady_state(paper, [20.0, 30.0], 80.0).to_dataframe()
     assert list(df["f_s_Hz"]) == [20.0, 30.0]
+
+
+def test_a_right_half_plane_pole_is_a_reason_or_an_error(paper, monkeypatch):
+    """The stability check: a pole with positive real part marks an array point and makes a
+    scalar request an OperatingPointError (the poles are replaced so that the path runs)."""
+    from ifmdh_tf import steady
+
+    monkeypatch.setattr(steady, "poles_at", lambda bound, x, u, t=0.0: np.array([0.5 + 2j, -3]))
+    ops = steady.steady_state(paper, [20.0, 30.0], [10.0, 5000.0], check_stability=True)
+    assert ops.reason[0] == "the steady state is dynamically unstable (pole 0.5+2j)"
+    assert ops.reason[1].startswith("the load needs")  # no steady state: no stability check
+    assert steady.steady_state(paper, [20.0], [10.0]).ok.tolist() == [True]  # arrays: off
+    with pytest.raises(OperatingPointError, match="dynamically unstable") as err:
+        steady.steady_state(paper, 20.0, 10.0)
+    assert err.value.breakdown_torque > 0
