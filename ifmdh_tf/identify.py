@@ -410,8 +410,6 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     >>> res.n, res.rmse_Lmin < 1e-9
     (36, True)
     """
-    from scipy import stats
-
     from .params import Params
     from .params_io import load_params
 
@@ -420,54 +418,18 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
         params = load_params(params)
     if not 0 < level < 1:
         raise ParameterError(f"confidence level must be in (0, 1), got {level!r}")
-    df = data.validate(bench, need_time=False, where="bench data")
-    for col in (spec["speed"], "p_MPa", spec["flow"]):
-        if col not in df:
-            raise DataError(
-                f"bench data: missing column '{col}' (a {component} bench file needs "
-                f"{spec['speed']}, p_MPa, {spec['flow']})"
-            )
-    w = df[spec["speed"]].to_numpy(float) * math.pi / 30
-    P = df["p_MPa"].to_numpy(float) * 1e6
-    q = df[spec["flow"]].to_numpy(float) / 6e4
+    w, P, q = _bench_arrays(bench, component, spec)
     n = w.size
-    if n < 4:
-        raise DataError(f"bench data: {n} points; at least 4 are needed to fit 2 coefficients "
-                        "with an error estimate")  # fmt: skip
     base, keys, evaluate = _flow_model(params, component)
     Q0, X = evaluate(w, P)
     y = q - Q0
-    # identifiability: speed and pressure must vary independently
-    Xn = X / np.linalg.norm(X, axis=0)
-    sv = np.linalg.svd(Xn, compute_uv=False)
-    if sv[-1] < 1e-6 * sv[0] or np.ptp(w) == 0 or np.ptp(P) == 0:
-        raise DataError(
-            "bench data: speed and pressure do not vary independently, so the speed- and "
-            "pressure-related losses cannot be separated (measure several pressures at "
-            "several speeds)"
-        )
-    theta, *_ = np.linalg.lstsq(X, y, rcond=None)
-    e = y - X @ theta
-    dof = n - 2
-    s2 = float(e @ e) / dof
-    cov = s2 * np.linalg.inv(X.T @ X)
-    se = np.sqrt(np.diag(cov))
-    tq = float(stats.t.ppf(0.5 + level / 2, dof))
+    theta, e, cov, se, tq = _least_squares(X, y, w, P, level)
     names = spec["names"]
     coef = {nm: float(theta[i]) for i, nm in enumerate(names)}
     stderr = {nm: float(se[i]) for i, nm in enumerate(names)}
     # residual map: positive = flow lost
     map_vals = spec["map_sign"] * e
-    if grid is not None:
-        try:
-            gs, gp = grid
-            gs = np.asarray(gs, float) * math.pi / 30
-            gp = np.asarray(gp, float) * 1e6
-        except (TypeError, ValueError):
-            raise ParameterError("grid must be (speeds_rpm, pressures_MPa)") from None
-        cmap = correction_map(w, P, map_vals, speeds=gs, pressures=gp)
-    else:
-        cmap = correction_map(w, P, map_vals)
+    cmap = _residual_map(w, P, map_vals, grid)
     sec = spec["section"]
     try:
         fitted = params.replace({f"{sec}.{names[0]}": coef[names[0]],
@@ -504,6 +466,60 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
         level=level,
         _plane=plane,
     )
+
+
+def _bench_arrays(bench, component, spec):
+    """Speed [rad/s], pressure [Pa] and flow [m³/s] of the bench points, checked."""
+    df = data.validate(bench, need_time=False, where="bench data")
+    for col in (spec["speed"], "p_MPa", spec["flow"]):
+        if col not in df:
+            raise DataError(
+                f"bench data: missing column '{col}' (a {component} bench file needs "
+                f"{spec['speed']}, p_MPa, {spec['flow']})"
+            )
+    w = df[spec["speed"]].to_numpy(float) * math.pi / 30
+    P = df["p_MPa"].to_numpy(float) * 1e6
+    q = df[spec["flow"]].to_numpy(float) / 6e4
+    if w.size < 4:
+        raise DataError(f"bench data: {w.size} points; at least 4 are needed to fit 2 "
+                        "coefficients with an error estimate")  # fmt: skip
+    return w, P, q
+
+
+def _least_squares(X, y, w, P, level):
+    """θ of y = X·θ, the residuals, cov(θ), standard errors and the t quantile of ``level``;
+    DataError when speed and pressure do not vary independently."""
+    from scipy import stats
+
+    Xn = X / np.linalg.norm(X, axis=0)
+    sv = np.linalg.svd(Xn, compute_uv=False)
+    if sv[-1] < 1e-6 * sv[0] or np.ptp(w) == 0 or np.ptp(P) == 0:
+        raise DataError(
+            "bench data: speed and pressure do not vary independently, so the speed- and "
+            "pressure-related losses cannot be separated (measure several pressures at "
+            "several speeds)"
+        )
+    theta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    e = y - X @ theta
+    dof = y.size - 2
+    s2 = float(e @ e) / dof
+    cov = s2 * np.linalg.inv(X.T @ X)
+    se = np.sqrt(np.diag(cov))
+    tq = float(stats.t.ppf(0.5 + level / 2, dof))
+    return theta, e, cov, se, tq
+
+
+def _residual_map(w, P, map_vals, grid):
+    """The correction map of the residuals, on ``grid`` (rpm, MPa) or the data's levels."""
+    if grid is None:
+        return correction_map(w, P, map_vals)
+    try:
+        gs, gp = grid
+        gs = np.asarray(gs, float) * math.pi / 30
+        gp = np.asarray(gp, float) * 1e6
+    except (TypeError, ValueError):
+        raise ParameterError("grid must be (speeds_rpm, pressures_MPa)") from None
+    return correction_map(w, P, map_vals, speeds=gs, pressures=gp)
 
 
 def cli_identify(args) -> int:

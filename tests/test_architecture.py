@@ -38,6 +38,8 @@ ALLOW_LONG_FUNCTIONS = {
     "ifmdh_tf.diagnose.diagnose": "split into stages on branch i9 (issue 9)",
     "ifmdh_tf.fit.fit": "split on branch i9 (issue 9)",
     "ifmdh_tf.fit.sensitivities": "split on branch i9 (issue 9)",
+    "ifmdh_tf.model._build": "assembles the physics modules' equations (85 lines); branches "
+    "i9, i11 and i13 add outputs and effects to it this round: split once they are merged",
 }
 #: top-level name -> reason it may share its name with a submodule
 ALLOW_SHADOWING = {
@@ -266,3 +268,19 @@ def test_no_module_is_shadowed_by_a_function():
     assert not found, f"top-level names that hide a submodule: {found}"
     stale = set(ALLOW_SHADOWING) - set(shadowed(PACKAGE))
     assert not stale, f"no longer shadowed, remove from ALLOW_SHADOWING: {sorted(stale)}"
+
+
+def test_modules_are_short():
+    found = long_modules(PACKAGE)
+    over = {k: v for k, v in found.items() if k not in ALLOW_LONG_MODULES}
+    assert not over, f"modules over {MAX_MODULE_LINES} lines: {over}"
+    stale = set(ALLOW_LONG_MODULES) - set(found)
+    assert not stale, f"now short, remove from ALLOW_LONG_MODULES: {sorted(stale)}"
+
+
+def test_functions_are_short():
+    found = long_functions(PACKAGE)
+    over = {k: v for k, v in found.items() if k not in ALLOW_LONG_FUNCTIONS}
+    assert not over, f"functions over {MAX_FUNCTION_LINES} lines (docstring not counted): {over}"
+    stale = set(ALLOW_LONG_FUNCTIONS) - set(found)
+    assert not stale, f"now short, remove from ALLOW_LONG_FUNCTIONS: {sorted(stale)}"

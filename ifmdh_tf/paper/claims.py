@@ -61,8 +61,7 @@ def claims_table():
 
     from .. import presets
 
-    e1, e2 = presets.e_motor1(), presets.e_motor2()
-    f10 = F_MOTOR_STUDY
+    e1, e2, p = presets.e_motor1(), presets.e_motor2(), presets.paper()
     rows = []
 
     def add(cid, section, claim, paper, definition, side, computed, criterion, holds):
@@ -70,6 +69,16 @@ def claims_table():
                      "definition": definition, "side": side, "computed": float(computed),
                      "criterion": criterion, "holds": bool(holds)})  # fmt: skip
 
+    _claims_motors(add, e1, e2)
+    _claims_trends(add, p)
+    _claims_ratio(add, p)
+    _claims_design(add, p)
+    return pd.DataFrame(rows)
+
+
+def _claims_motors(add, e1, e2):
+    """Section 6.3.2: the two e-motors at 27.74 Hz."""
+    f10 = F_MOTOR_STUDY
     # --- Section 6.3.2: speed drops against the ideal speed at 27.74 Hz --------------------
     d1 = _drop_ideal(e1, f10, [0.0, 200.0])
     d2 = _drop_ideal(e2, f10, [0.0, 200.0])
@@ -98,8 +107,11 @@ def claims_table():
             "the motor change (E-motor1 -> E-motor2) changes the speed stiffness little "
             "(max over 25-200 N·m of abs(K2/K1 - 1))", None, definition, "output", rel,
             "< 0.2 (an order below the reducer's x4)", rel < 0.2)  # fmt: skip
+
+
+def _claims_trends(add, p):
+    """Sections 6.3.1 and 8: how the stiffness follows the load and the frequency."""
     # --- Section 6.3.1 / 8: load and frequency trends ----------------------------------------
-    p = presets.paper()
     fr = np.array([15.0, 20.0, 27.74, 35.0, 42.5, 50.0])
     Tl = np.arange(25.0, 201.0, 25.0)
     for definition in STATIC_DEFINITIONS:
@@ -143,6 +155,10 @@ def claims_table():
         "the absolute output speed drop increases with the supply frequency (Fig. 9b; share of "
         "frequency steps where the drop against ideal rises)", None, "drop vs ideal (Eq. 21)",
         "output", frac, "= 1", frac == 1.0)  # fmt: skip
+
+
+def _claims_ratio(add, p):
+    """Section 6.3.3: the output reduction ratio."""
     # --- Section 6.3.3: reduction ratio ---------------------------------------------------------
     ds = ratio_study(p)
     for definition in STATIC_DEFINITIONS:
@@ -171,6 +187,11 @@ def claims_table():
     add("motor_drop_falls_with_ratio", "6.3.3",
         "the motor-side speed drop at the same load falls as the ratio rises (Fig. 11a; share "
         "of ratio steps)", None, "drop vs no-load", "motor", frac, "= 1", frac == 1.0)  # fmt: skip
+
+
+def _claims_design(add, p):
+    """Section 8: wear lowers the stiffness; the reducer has the greatest effect."""
+    f10 = F_MOTOR_STUDY
     # --- Section 8: wear (leakage) lowers the stiffness -----------------------------------------
     worn = p.replace(
         {"pump.C_pp": 2 * p.pump.C_pp, "hydraulic_motor.C_pm": 2 * p.hydraulic_motor.C_pm}
@@ -190,7 +211,6 @@ def claims_table():
         f"at 27.74 Hz, 100 N·m; largest is '{top}')", None, "secant", "output",
         float(tab.loc["reducer.ratio", "elasticity"]), "reducer.ratio ranks first among parameters",
         top == "reducer.ratio")  # fmt: skip
-    return pd.DataFrame(rows)
 
 
 def claims_markdown(table=None, sensitivities: bool = True) -> str:
