@@ -1,7 +1,7 @@
 """ifmdh_tf: control-systems toolbox for inverter-fed, motor-driven hydraulic drives."""
 
-__version__ = "0.1.0"
 from . import presets
+from ._version import __version__
 from .errors import DataError, IfmdhError, OperatingPointError, ParameterError, SimulationError
 from .params import Params
 from .params_io import load_params, save_params

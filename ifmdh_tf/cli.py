@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     >>> build_parser().parse_args(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"]).f_s
     30.0
     """
-    from . import __version__
+    from ._version import __version__
 
     ap = _Parser(prog="ifmdh", description="IFMDH drive toolbox (Geng et al., Lubricants 2024)")
     ap.add_argument("--version", action="version", version=f"ifmdh_tf {__version__}")

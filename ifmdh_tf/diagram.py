@@ -82,7 +82,7 @@ class _FastBlock(ct.NonlinearIOSystem):
     _f_rhs = _g_rhs = None
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
-        from .linearization import named_statespace, point_arguments
+        from .plant_system import named_statespace, point_arguments
 
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = self.matrices(float(t), x0, u0)
@@ -197,7 +197,7 @@ class FigureTwoSystem(ct.InterconnectedSystem):
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps."""
-        from .linearization import named_statespace, point_arguments
+        from .plant_system import named_statespace, point_arguments
 
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = _close(self, self._block_matrices(float(t), x0, u0))

@@ -31,54 +31,7 @@ __all__ = [
     "linear_matrices",
     "poles_at",
     "modes",
-    "named_statespace",
-    "point_arguments",
 ]
-
-
-def point_arguments(x0, u0, ninputs: int):
-    """``(x0, u0)`` as flat float arrays; accepts a python-control ``OperatingPoint`` as x0.
-
-    Examples
-    --------
-    >>> x, u = point_arguments([1, 2], None, 2)
-    >>> x.tolist(), u.tolist()
-    ([1.0, 2.0], [0.0, 0.0])
-    """
-    from control.nlsys import OperatingPoint
-
-    if isinstance(x0, OperatingPoint):
-        u0 = x0.inputs if u0 is None else u0
-        x0 = x0.states
-    x0 = np.asarray(x0, float).ravel()
-    u0 = np.zeros(ninputs) if u0 is None else np.asarray(u0, float).ravel()
-    return x0, u0
-
-
-def named_statespace(A, B, C, D, source, *, copy_names=False, **kwargs):
-    """A ``control.StateSpace`` carrying the signal names of ``source`` (a linearisation).
-
-    With ``copy_names`` python-control's "linearized" naming is used, else the state,
-    input and output labels of ``source`` (overridable through ``kwargs``).
-
-    Examples
-    --------
-    >>> import numpy as np, ifmdh_tf
-    >>> src = ifmdh_tf.plant(ifmdh_tf.presets.paper())
-    >>> Z = np.zeros
-    >>> named_statespace(Z((7, 7)), Z((7, 2)), Z((9, 7)), Z((9, 2)), src).input_labels
-    ['f_s', 'T_l']
-    """
-    import control as ct
-
-    lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-    if copy_names:
-        lin._copy_names(source, prefix_suffix_name="linearized")
-    else:
-        kwargs.setdefault("states", list(source.state_labels))
-        kwargs.setdefault("inputs", list(source.input_labels))
-        kwargs.setdefault("outputs", list(source.output_labels))
-    return ct.StateSpace(lin, **kwargs)
 
 
 def linear_matrices(params, x, u, t: float = 0.0):

@@ -126,7 +126,7 @@ class SweepConfig:
 
     def fingerprint(self) -> str:
         """SHA-256 of everything that determines the numbers (for resuming)."""
-        from . import __version__
+        from ._version import __version__
 
         blob = json.dumps(
             {

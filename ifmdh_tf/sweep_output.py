@@ -49,7 +49,8 @@ def dataset(cfg: SweepConfig, arrays, reason, engine):
     ``reason`` (combination, plane), ``engine`` the description of where it ran."""
     import xarray as xr
 
-    from . import __version__, presets
+    from . import presets
+    from ._version import __version__
     from .params import field_info
 
     axes = cfg.param_axes

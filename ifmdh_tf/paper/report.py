@@ -160,7 +160,7 @@ class ReproduceReport:
         return [self.out_dir / FIG_DIR / name for s in self.sections for name, _ in s.figures]
 
     def to_dict(self) -> dict:
-        from .. import __version__
+        from .._version import __version__
 
         return {"version": __version__, "seconds": round(self.seconds, 3), "ok": self.ok,
                 "sections": [s.to_dict() for s in self.sections]}  # fmt: skip
@@ -230,7 +230,7 @@ figcaption{font-size:.85rem;color:#444}.caption{font-size:.85rem;color:#444;marg
 
 def write_html(report: ReproduceReport) -> Path:
     """Write ``report.html`` into the report's directory; its path."""
-    from .. import __version__
+    from .._version import __version__
 
     when = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     toc = []

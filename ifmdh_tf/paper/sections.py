@@ -95,7 +95,9 @@ def _section_cases(ctx: Context) -> None:
 def _section_diagram(ctx: Context) -> None:
     import control as ct
 
-    from .. import block_diagram, diagram_state, linearize, plotting, presets, simulation
+    from .. import plotting, presets, simulation
+    from ..diagram import block_diagram, diagram_state
+    from ..linearization import linearize
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT

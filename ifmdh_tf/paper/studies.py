@@ -66,7 +66,7 @@ def _curves(params, f_s, n_slip=121):
 
 
 def _attrs(study, params_names, **extra):
-    from .. import __version__
+    from .._version import __version__
 
     a = {"study": study, "params": ", ".join(params_names), "ifmdh_tf_version": __version__,
          "stiffness_unit": "N·m/rpm",
