@@ -1,9 +1,10 @@
 """ifmdh_tf: control-systems toolbox for inverter-fed, motor-driven hydraulic drives."""
 
-__version__ = "0.1.0"
 from . import presets
+from ._version import __version__
 from .errors import DataError, IfmdhError, OperatingPointError, ParameterError, SimulationError
-from .params import Params, load_params, save_params
+from .params import Params
+from .params_io import load_params, save_params
 
 __all__ = [
     "__version__",
@@ -18,7 +19,7 @@ __all__ = [
     "SimulationError",
 ]
 from .linearization import linearize  # noqa: E402
-from .plant import plant  # noqa: E402
+from .plant_system import plant  # noqa: E402
 from .steady import steady_state  # noqa: E402
 
 __all__ += ["linearize", "plant", "steady_state"]
@@ -35,14 +36,17 @@ from .diagnose import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
 
-# Transitional (remove when branch i9's rewrite of synthetic.py is merged): synthetic.py
-# still imports ``ifmdh_tf.experiments``, which is now ``ifmdh_tf.paper.experiments``.
+# Transitional (remove when branch i9's rewrite of diagnose.py, fit.py and synthetic.py is
+# merged): synthetic.py still imports ``ifmdh_tf.experiments``, now ``ifmdh_tf.paper.experiments``,
+# and diagnose.py ``load_params``/``save_params`` from ``params``, now in ``params_io``.
 import sys as _sys  # noqa: E402
 
+from . import params as _params  # noqa: E402
 from .paper import experiments as _experiments  # noqa: E402
 
 _sys.modules.setdefault(f"{__name__}.experiments", _experiments)
-del _sys, _experiments
+_params.load_params, _params.save_params = load_params, save_params
+del _sys, _experiments, _params
 from . import controller, inverter, loop  # noqa: E402
 from .controller import load_controller  # noqa: E402
 

@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     >>> build_parser().parse_args(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"]).f_s
     30.0
     """
-    from . import __version__
+    from ._version import __version__
 
     ap = _Parser(prog="ifmdh", description="IFMDH drive toolbox (Geng et al., Lubricants 2024)")
     ap.add_argument("--version", action="version", version=f"ifmdh_tf {__version__}")
@@ -153,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 # -- commands ---------------------------------------------------------------------------------
 def _cmd_steady(a) -> int:
-    from .params import load_params
+    from .params_io import load_params
     from .steady import steady_state
 
     params = load_params(a.params)
@@ -174,7 +174,7 @@ def _cmd_steady(a) -> int:
 
 def _cmd_simulate(a) -> int:
     from .data import read_csv, write_csv
-    from .params import load_params
+    from .params_io import load_params
     from .simulation import simulate
 
     params = load_params(a.params)

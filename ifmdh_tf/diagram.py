@@ -82,7 +82,7 @@ class _FastBlock(ct.NonlinearIOSystem):
     _f_rhs = _g_rhs = None
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
-        from .linearization import named_statespace, point_arguments
+        from .plant_system import named_statespace, point_arguments
 
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = self.matrices(float(t), x0, u0)
@@ -211,7 +211,7 @@ class FigureTwoSystem(ct.InterconnectedSystem):
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps."""
-        from .linearization import named_statespace, point_arguments
+        from .plant_system import named_statespace, point_arguments
         from .steady import SteadyState
 
         _refuse_params(params, inside=False)
@@ -311,7 +311,7 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     >>> sorted(s.name for s in diag.syslist)[:4]
     ['H11', 'H12', 'H21', 'H22']
     """
-    from .params import as_params
+    from .params_io import as_params
 
     params = as_params(params)
     if params.effects:
@@ -363,7 +363,7 @@ def diagram_state(params, f_s: float, T_l: float, diagram: FigureTwoSystem | Non
     >>> x.shape, u.tolist()
     ((17,), [30.0, 100.0])
     """
-    from .params import as_params
+    from .params_io import as_params
     from .steady import steady_state
 
     params = as_params(params)

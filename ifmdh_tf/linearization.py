@@ -25,67 +25,15 @@ import control as ct
 import numpy as np
 
 from . import codegen, model
+from .steady import poles_at, steady_state
 
 __all__ = [
     "linearize",
     "linear_matrices",
     "poles_at",
     "modes",
-    "named_statespace",
     "LinearizedSystem",
-    "point_arguments",
 ]
-
-
-def point_arguments(x0, u0, ninputs: int):
-    """``(x0, u0)`` as flat float arrays; x0 may be a python-control ``OperatingPoint``
-    or the package's :class:`~ifmdh_tf.steady.SteadyState` (its states and inputs are used).
-
-    Examples
-    --------
-    >>> x, u = point_arguments([1, 2], None, 2)
-    >>> x.tolist(), u.tolist()
-    ([1.0, 2.0], [0.0, 0.0])
-    """
-    from control.nlsys import OperatingPoint
-
-    from .steady import SteadyState
-
-    if isinstance(x0, SteadyState):
-        u0 = x0.u if u0 is None else u0
-        x0 = x0.x
-    if isinstance(x0, OperatingPoint):
-        u0 = x0.inputs if u0 is None else u0
-        x0 = x0.states
-    x0 = np.asarray(x0, float).ravel()
-    u0 = np.zeros(ninputs) if u0 is None else np.asarray(u0, float).ravel()
-    return x0, u0
-
-
-def named_statespace(A, B, C, D, source, *, copy_names=False, **kwargs):
-    """A ``control.StateSpace`` carrying the signal names of ``source`` (a linearisation).
-
-    With ``copy_names`` python-control's "linearized" naming is used, else the state,
-    input and output labels of ``source`` (overridable through ``kwargs``).
-
-    Examples
-    --------
-    >>> import numpy as np, ifmdh_tf
-    >>> src = ifmdh_tf.plant(ifmdh_tf.presets.paper())
-    >>> Z = np.zeros
-    >>> named_statespace(Z((7, 7)), Z((7, 2)), Z((9, 7)), Z((9, 2)), src).input_labels
-    ['f_s', 'T_l']
-    """
-    import control as ct
-
-    lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-    if copy_names:
-        lin._copy_names(source, prefix_suffix_name="linearized")
-    else:
-        kwargs.setdefault("states", list(source.state_labels))
-        kwargs.setdefault("inputs", list(source.input_labels))
-        kwargs.setdefault("outputs", list(source.output_labels))
-    return ct.StateSpace(lin, **kwargs)
 
 
 def linear_matrices(params, x, u, t: float = 0.0):
@@ -103,29 +51,13 @@ def linear_matrices(params, x, u, t: float = 0.0):
     return codegen.bind(params).linear_matrices(t, x, u)
 
 
-def poles_at(bound, x, u, t: float = 0.0):
-    """Eigenvalues of ∂f/∂x at (x, u).
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> from ifmdh_tf import codegen, linearization
-    >>> p = ifmdh_tf.presets.paper()
-    >>> op = ifmdh_tf.steady_state(p, 30.0, 50.0)
-    >>> bool(max(linearization.poles_at(codegen.bind(p), op.x, op.u).real) < 0)
-    True
-    """
-    A = np.array(bound.jac_x(t, [float(v) for v in x], [float(v) for v in u], bound.p), float)
-    return np.linalg.eigvals(A)
-
-
 def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     """Linearised plant at the steady state of (f_s, T_l).
 
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
     f_s : float
         Supply frequency [Hz].
     T_l : float
@@ -154,9 +86,7 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     """
     import control as ct
 
-    from .steady import steady_state
-
-    from .params import as_params
+    from .params_io import as_params
 
     params = as_params(params)
     op = steady_state(params, f_s, T_l)

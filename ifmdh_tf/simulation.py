@@ -201,7 +201,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
     inputs : DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional
@@ -239,7 +239,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     >>> res.x.shape
     (7, 21)
     """
-    from .params import as_params
+    from .params_io import as_params
     from .steady import steady_state
 
     params = as_params(params)
@@ -358,7 +358,7 @@ def simulate(
     if controller is not None:
         from .errors import ParameterError
         from .loop import run_loop
-        from .params import as_params
+        from .params_io import as_params
 
         if x0 is not None or method != "LSODA" or jit:
             raise ParameterError("closed-loop simulate takes only rtol and atol among the options")
