@@ -159,7 +159,7 @@ def _cmd_steady(a) -> int:
     params = load_params(a.params)
     op = steady_state(params, a.f_s, a.T_l, strict=a.strict)
     if a.json:
-        doc = {"params": params.name, "f_s_Hz": a.f_s, "T_l_Nm": a.T_l, **op.to_dict()}
+        doc = {"f_s_Hz": a.f_s, "T_l_Nm": a.T_l, **op.to_dict()}
         doc["warnings"] = list(op.warnings)
         print(json.dumps(doc))
     else:

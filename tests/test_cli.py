@@ -23,7 +23,9 @@ def test_steady_json(capsys, paper):
     )
     assert code == 0
     d = json.loads(out)
-    assert list(d) == list(data.OUTPUT_COLUMNS)
+    # the inputs echoed, the outputs by their data-file names, the envelope's warnings
+    assert list(d) == ["f_s_Hz", "T_l_Nm", *data.OUTPUT_COLUMNS, "warnings"]
+    assert (d["f_s_Hz"], d["T_l_Nm"], d["warnings"]) == (27.74, 200.0, [])
     import ifmdh_tf
 
     assert d["n_T_rpm"] == pytest.approx(ifmdh_tf.steady_state(paper, 27.74, 200.0)["n_T_rpm"])
@@ -69,10 +71,12 @@ def test_simulate_roundtrip(tmp_path, capsys):
     df = data.read_csv(out, need_inputs=True)
     assert len(df) == 51 and set(data.OUTPUT_COLUMNS) <= set(df.columns)
     # a simulation is a valid input file for the next simulation
+    again = tmp_path / "again.csv"
     code, _, _ = _run(
-        ["simulate", "--params", "paper", "--inputs", str(out), "--out", str(out)], capsys
+        ["simulate", "--params", "paper", "--inputs", str(out), "--out", str(again)], capsys
     )
     assert code == 0
+    assert data.read_csv(again)["n_T_rpm"].to_numpy() == pytest.approx(df["n_T_rpm"].to_numpy())
 
 
 def test_params_file_accepted(tmp_path, capsys, paper):

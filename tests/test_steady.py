@@ -15,7 +15,7 @@ from conftest import EFFECT_EXAMPLES
 
 def test_is_an_equilibrium_of_the_oracle(paper):
     for f, T in [(10.0, 20.0), (27.74, 200.0), (50.0, 0.0), (35.0, -30.0)]:
-        op = ifmdh_tf.steady_state(paper, f, T)
+        op = ifmdh_tf.steady_state(paper, f, T, warn=False)  # -30 N·m: negative gauge pressure
         d = oracle.rhs(paper, 0.0, op.x, op.u)
         scale = np.array([1e3, 1e3, 1.0, 1e3, 1e3, 1.0, 1e10])
         assert np.all(np.abs(d) / scale < 1e-9), (f, T, d)
@@ -47,7 +47,8 @@ def test_vectorised_equals_scalar(paper):
     assert ops["n_T_rpm"].shape == (3, 4)
     for i in range(3):
         for j in range(4):
-            one = ifmdh_tf.steady_state(paper, float(f[i, 0]), float(T[0, j]))
+            # 10 Hz, 250 N·m is outside the envelope (motor turns backwards): no warning here
+            one = ifmdh_tf.steady_state(paper, float(f[i, 0]), float(T[0, j]), warn=False)
             for k in one:
                 assert ops[k][i, j] == pytest.approx(one[k], rel=1e-12, abs=1e-9)
 
