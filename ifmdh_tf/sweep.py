@@ -71,7 +71,8 @@ import numpy as np
 from . import model
 from .errors import IfmdhError, ParameterError
 
-__all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep"]
+__all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
+           "sweep_summary", "POINT_ERRORS"]  # fmt: skip
 
 #: what a sweep can compute
 COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles")
@@ -533,6 +534,9 @@ def _evaluate(params, f, T, compute):
         out["pole_re"] = P.real.copy()
         out["pole_im"] = P.imag.copy()
     out["reason"] = reason
+    lim = np.asarray(op.limits, dtype=object).ravel().copy()
+    lim[reason != ""] = ""
+    out["limits"] = lim
     return out
 
 
@@ -542,11 +546,18 @@ def _empty(names, n, reason):
         out["pole_re"] = np.full((n, _N_POLES), np.nan)
         out["pole_im"] = np.full((n, _N_POLES), np.nan)
     out["reason"] = np.full(n, reason, dtype=object)
+    out["limits"] = np.full(n, "", dtype=object)
     return out
 
 
+#: what makes a point NaN with a reason; anything else is a bug and stops the sweep
+POINT_ERRORS = (IfmdhError, np.linalg.LinAlgError, ArithmeticError)
+
+
 def _run_task(base, task: _Task, compute):
-    """Evaluate one task; never raises for a failing point (NaN and a reason instead)."""
+    """Evaluate one task; a point that fails with one of :data:`POINT_ERRORS` (the toolbox's
+    errors, a singular matrix, a floating-point failure) is NaN with a reason; any other
+    exception is a bug and propagates with its traceback."""
     names = _names(compute)
     n = task.stop - task.start
     try:
@@ -555,12 +566,12 @@ def _run_task(base, task: _Task, compute):
         return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
     try:
         return task.index, _evaluate(params, task.f, task.T, compute)
-    except Exception:  # noqa: BLE001 - isolate the failing point(s), keep the sweep going
+    except POINT_ERRORS:  # isolate the failing point(s), keep the sweep going
         out = _empty(names, n, "")
         for k in range(n):
             try:
                 one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute)
-            except Exception as exc:  # noqa: BLE001
+            except POINT_ERRORS as exc:
                 msg = " ".join(str(exc).split()) or type(exc).__name__
                 out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
                 continue
@@ -619,8 +630,8 @@ class _Partial:
         path = self.dir / f"task_{index:07d}.npz"
         tmp = self.dir / f".task_{index:07d}.tmp"
         with open(tmp, "wb") as fh:
-            np.savez(fh, **{k: np.asarray(v) if k != "reason" else np.asarray(v, dtype=str)
-                            for k, v in arrays.items()})  # fmt: skip
+            np.savez(fh, **{k: np.asarray(v) if k not in ("reason", "limits")
+                            else np.asarray(v, dtype=str) for k, v in arrays.items()})  # fmt: skip
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -725,6 +736,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
         arrays["pole_re"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
         arrays["pole_im"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
     reason = np.full((n_combo, n_plane), "", dtype=object)
+    limits = np.full((n_combo, n_plane), "", dtype=object)
     combo_shape = tuple(len(cfg.grid[a]) for a in cfg.param_axes)
     by_index = {t.index: t for t in tasks}
 
@@ -734,6 +746,8 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
         for k in arrays:
             arrays[k][c, t.start : t.stop] = res[k]
         reason[c, t.start : t.stop] = np.asarray(res["reason"], dtype=object)
+        if "limits" in res:  # partial files of older versions have none
+            limits[c, t.start : t.stop] = np.asarray(res["limits"], dtype=object)
 
     bar = tqdm(total=cfg.size, unit="pt", desc="sweep", file=sys.stderr, leave=False,
                disable=(None if progress is None else not progress))  # fmt: skip
@@ -791,11 +805,9 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     finally:
         bar.close()
 
-    ds = _dataset(cfg, arrays, reason, engine)
+    ds = _dataset(cfg, arrays, reason, engine, limits)
     if out_path is not None:
-        tmp = out_path.with_name(f".{out_path.name}.tmp")
-        _write_netcdf(ds, tmp)
-        os.replace(tmp, out_path)
+        _write_netcdf(ds, out_path)  # atomic: temporary file, then rename
         partial.remove()
     return ds
 
@@ -819,7 +831,7 @@ def _write_netcdf(ds, path):
         ds.to_netcdf(tmp, engine=engine)
 
 
-def _dataset(cfg: SweepConfig, arrays, reason, engine):
+def _dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
     import xarray as xr
 
     from . import __version__
@@ -851,6 +863,13 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
             data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": _LONG[name]})
     data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=object)),
                       {"long_name": "empty, or why the point has no values (NaN)"})  # fmt: skip
+    if limits is None:
+        limits = np.full(np.shape(reason), "", dtype=object)
+    long_lim = (
+        "empty inside the operating envelope, else the excursions (comma-separated: "
+        "[limits] keys, stalled, reversed, negative_pressure; ifmdh_tf.envelope)"
+    )
+    data["limits"] = (cfg.dims, shaped(np.asarray(limits, dtype=object)), {"long_name": long_lim})
     coords = {}
     for k in cfg.dims:
         unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
@@ -890,6 +909,7 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
             "K_s_local: -dT_l/dw_T (implicit-function theorem). N·m/rpm."
         ),
         "failed_points": n_bad,
+        "envelope_points": int(np.sum(np.asarray(limits, dtype=str) != "")),
         "Conventions": "units in each variable's 'units' attribute; SI parameters",
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -952,4 +972,52 @@ def cli_sweep(args) -> int:
     n_bad = int(ds.attrs["failed_points"])
     dims = " x ".join(f"{k} {n}" for k, n in ds.sizes.items() if k != "pole")
     print(f"wrote {out} ({dims} = {cfg.size} points, {n_bad} without values)")
+    for line in sweep_summary(ds):
+        print(line, file=sys.stderr)
     return 0
+
+
+def sweep_summary(ds, max_lines: int = 10) -> list[str]:
+    """Lines naming the failed points (with their reason) and the envelope's excursions.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.sweep import parse_config, run_sweep, sweep_summary
+    >>> ds = run_sweep(parse_config({"params": "paper", "compute": ["steady"],
+    ...                 "grid": {"f_s": [30.0], "T_l": [100.0, 330.0]}}), progress=False)
+    >>> sweep_summary(ds)
+    ['outside the operating envelope: 1 point (P_max 1); see the limits variable']
+    """
+    reason = ds["reason"].stack(point=ds["reason"].dims) if ds["reason"].ndim else ds["reason"]
+    lines = []
+    bad = [(i, str(r)) for i, r in enumerate(np.ravel(reason.values)) if str(r)]
+    for i, r in bad[:max_lines]:
+        where = ", ".join(f"{k} = {_plain(v)}" for k, v in _point_coords(reason, i).items())
+        lines.append(f"failed point {where}: {r}")
+    if len(bad) > max_lines:
+        lines.append(f"... and {len(bad) - max_lines} more failed points (see the reason variable)")
+    kinds: dict = {}
+    lim = [str(v) for v in np.ravel(ds["limits"].values)] if "limits" in ds else []
+    for v in lim:
+        for k in filter(None, v.split(",")):
+            kinds[k] = kinds.get(k, 0) + 1
+    n_out = sum(1 for v in lim if v)
+    if n_out:
+        what = ", ".join(f"{k} {n}" for k, n in kinds.items())
+        lines.append(f"outside the operating envelope: {n_out} point{'s' if n_out > 1 else ''} "
+                     f"({what}); see the limits variable")  # fmt: skip
+    return lines
+
+
+def _plain(v):
+    v = v.item() if hasattr(v, "item") else v
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _point_coords(stacked, i) -> dict:
+    if "point" not in stacked.dims:
+        return {}
+    idx = stacked["point"].values[i]
+    names = stacked.indexes["point"].names
+    return dict(zip(names, idx if isinstance(idx, tuple) else (idx,), strict=True))

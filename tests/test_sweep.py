@@ -12,7 +12,7 @@ import xarray as xr
 import ifmdh_tf
 from ifmdh_tf import sweep
 from ifmdh_tf.cli import main
-from ifmdh_tf.errors import ParameterError
+from ifmdh_tf.errors import ParameterError, SimulationError
 from ifmdh_tf.stiffness import speed_stiffness
 from ifmdh_tf.sweep import load_config, parse_config, run_sweep
 
@@ -151,34 +151,81 @@ def test_sweep_values_match_direct_calls(embedded, paper):
 
 
 def test_failed_points_are_nan_with_reason(embedded):
-    ds = embedded
-    bad = ds.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 1.0})
+    # 700 N·m at r = 1 needs 90 MPa: the relief valve opens and the load drives the motor
+    # backwards - a steady state, but none of the bench: the limits variable says so
+    rev = embedded.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 1.0})
+    assert str(rev["reason"].values) == "" and float(rev["n_m_rpm"]) < 0
+    assert "reversed" in str(rev["limits"].values).split(",")
+    # with r = 3 the same load is carried, inside the envelope
+    ok = embedded.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 3.0})
+    assert str(ok["reason"].values) == "" and str(ok["limits"].values) == ""
+    # beyond the e-motor's breakdown torque there is no steady state at all
+    ds = run_sweep(parse_config(_cfg(grid={"T_l": [0.0, 5000.0], "f_s": [22.0]})), progress=False)
+    bad = ds.sel(T_l=5000.0, f_s=22.0)
     assert "breakdown torque" in str(bad["reason"].values)
     assert np.isnan(float(bad["n_T_rpm"])) and np.isnan(float(bad["K_s_secant"]))
     assert np.all(np.isnan(bad["pole_re"].values))
-    assert ds.attrs["failed_points"] == int((ds["reason"] != "").sum()) >= 1
-    # with r = 3 the same load is carried
-    assert str(ds["reason"].sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 3.0}).values) == ""
+    assert ds.attrs["failed_points"] == int((ds["reason"] != "").sum()) == 1
 
 
-def test_an_exception_fails_only_its_point(monkeypatch):
+def test_a_solver_failure_fails_only_its_point(monkeypatch):
     real = sweep._evaluate
 
     def flaky(params, f, T, compute):
         if np.any(f == 35.0) and np.any(T == 120.0) and params.reducer.ratio == 3.0:
             if f.size == 1 and T[0] == 120.0 and f[0] == 35.0:
-                raise RuntimeError("solver exploded")
+                raise SimulationError("solver exploded")
             if f.size > 1:
-                raise RuntimeError("solver exploded")
+                raise SimulationError("solver exploded")
         return real(params, f, T, compute)
 
     monkeypatch.setattr(sweep, "_evaluate", flaky)
     ds = run_sweep(parse_config(_cfg()), progress=False)
     sel = ds.sel(T_l=120.0, f_s=35.0, **{"reducer.ratio": 3.0})
-    assert str(sel["reason"].values) == "failed: RuntimeError: solver exploded"
+    assert str(sel["reason"].values) == "failed: SimulationError: solver exploded"
     assert np.isnan(float(sel["K_s_local"]))
     ok = ds.sel(T_l=0.0, f_s=35.0, **{"reducer.ratio": 3.0})
     assert str(ok["reason"].values) == "" and np.isfinite(float(ok["K_s_local"]))
+
+
+@pytest.mark.parametrize("exc", [TypeError("bad operand"), KeyError("x"), RuntimeError("bug")])
+def test_any_other_exception_stops_the_sweep(monkeypatch, exc):
+    """A bug is not a NaN point: it propagates with its traceback."""
+
+    def buggy(params, f, T, compute):
+        raise exc
+
+    monkeypatch.setattr(sweep, "_evaluate", buggy)
+    with pytest.raises(type(exc)):
+        run_sweep(parse_config(_cfg()), progress=False)
+
+
+def test_limits_variable_and_summary(tmp_path, capsys):
+    cfg = parse_config({"params": "paper", "compute": ["steady"],
+                        "grid": {"f_s": [30.0], "T_l": [-300.0, 100.0, 330.0, 5000.0]}})  # fmt: skip
+    ds = run_sweep(cfg, progress=False)
+    lim = [str(v) for v in ds["limits"].sel(f_s=30.0).values]
+    assert lim == ["negative_pressure", "", "P_max", ""]  # 5000 N·m has no values at all
+    assert ds.attrs["envelope_points"] == 2
+    # the envelope agrees with the steady state's own check, point by point
+    for T, want in zip([-300.0, 100.0, 330.0], lim, strict=False):
+        assert ifmdh_tf.steady_state(ds_params := cfg.params, 30.0, T, warn=False).limits == want
+    del ds_params
+    lines = sweep.sweep_summary(ds)
+    assert lines[0].startswith("failed point f_s = 30, T_l = 5000: ")
+    assert "more than its breakdown torque" in lines[0]
+    assert lines[1] == (
+        "outside the operating envelope: 2 points (negative_pressure 1, P_max 1); "
+        "see the limits variable"
+    )
+    conf = tmp_path / "s.toml"
+    conf.write_text('params = "paper"\ncompute = ["steady"]\n[grid]\nf_s = [30.0]\n'
+                    "T_l = [-300.0, 100.0, 330.0, 5000.0]\n")  # fmt: skip
+    assert main(["sweep", str(conf), "--out", str(tmp_path / "r.nc")]) == 0
+    err = capsys.readouterr().err
+    assert "failed point f_s = 30, T_l = 5000" in err and "outside the operating envelope" in err
+    with xr.open_dataset(tmp_path / "r.nc") as back:
+        assert [str(v) for v in back["limits"].sel(f_s=30.0).values] == lim
 
 
 def test_netcdf_round_trip(tmp_path, embedded):
@@ -361,7 +408,7 @@ def test_cli_sweep_workers(tmp_path, capsys):
     out = tmp_path / "res.nc"
     assert main(["sweep", str(cfg), "--out", str(out), "--workers", "2"]) == 0
     with xr.open_dataset(out) as ds:
-        assert set(ds.data_vars) == {"K_s_local", "reason"}
+        assert set(ds.data_vars) == {"K_s_local", "reason", "limits"}
         k = float(speed_stiffness(ifmdh_tf.presets.paper(), 40.0, 50.0, "local"))
         assert float(ds["K_s_local"].sel(f_s=40.0, T_l=50.0)) == pytest.approx(k, rel=1e-12)
     assert main(["sweep", str(cfg), "--out", str(out), "--workers", "0"]) == 2
