@@ -69,6 +69,8 @@ def _validate_fields(obj, section: str) -> None:
         if rule is None:
             continue
         value = getattr(obj, f.name)
+        if isinstance(value, np.generic):  # plain numbers in messages, not np.float64(...)
+            value = value.item()
         key = f"{section}.{getattr(obj, '_keys', {}).get(f.name, f.name)}"
         if rule == "positive_int":
             if isinstance(value, bool) or not isinstance(value, (int, float)):

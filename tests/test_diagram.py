@@ -86,8 +86,14 @@ def test_ten_seconds_of_the_diagram_follow_the_plant(paper, diag):
     for i, k in enumerate(["omega_e", "omega_p", "omega_m", "omega_T"]):
         assert np.max(np.abs(Y[i] - res.y[k])) * rpm < 0.01, k
     assert np.max(np.abs(Y[4] - res.y["P"])) * 1e-6 < 0.001
-    # no drift of the s = 0 modes: the end state is still consistent with the physics
-    x_end, _ = ifmdh_tf.diagram_state(paper, f[-1], T[-1], diag)
+    # no drift of the s = 0 modes: after 3 s at constant inputs the diagram rests at the
+    # physical operating point of the final inputs, computed independently of the run
+    x_end, u_end = ifmdh_tf.diagram_state(paper, f[-1], T[-1], diag)
+    y_run = diag.output(t[-1], X[:, -1], u_end)
+    y_ref = diag.output(t[-1], x_end, u_end)
+    assert np.max(np.abs(y_run[:4] - y_ref[:4])) * rpm < 0.01  # omega_e, _p, _m, _T
+    assert abs(y_run[4] - y_ref[4]) * 1e-6 < 0.001  # P [MPa]
+    assert abs(y_run[5] - y_ref[5]) < 0.01  # T_e [N·m]
     assert abs(Y[3, -1] - res.y["omega_T"][-1]) * rpm < 0.01
 
 

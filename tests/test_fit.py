@@ -39,14 +39,22 @@ def _fd(params, inputs, key, h, channels=("n_m_rpm", "p_MPa", "T_sh_Nm")):
     ],
 )
 def test_sensitivities_match_finite_differences(paper, inputs, key, setup, h):
+    """Against the Richardson extrapolation of central differences at h and 2h.
+
+    Measured (max error / max abs(reference)): the extrapolated reference agrees with the
+    sensitivities to 2e-7 ... 1.7e-4 over these cases (the sensitivity integration at
+    rtol 1e-8 is the limit, not the reference), so 5e-4 is the bound, not 1 %.
+    """
     params = paper.replace(setup) if setup else paper
     s = fit.sensitivities(params, inputs, [key], rtol=1e-8)
     ref = _fd(params, inputs, key, h)
+    ref2 = _fd(params, inputs, key, 2 * h)
     for c, d in ref.items():
+        rich = (4 * d - ref2[c]) / 3  # central differences: error O(h²) cancels
         _, dy = s.channel(c)
-        scale = np.max(np.abs(d))
+        scale = np.max(np.abs(rich))
         assert scale > 0
-        assert np.max(np.abs(dy[:, 0] - d)) < 1e-2 * scale, c
+        assert np.max(np.abs(dy[:, 0] - rich)) < 5e-4 * scale, c
 
 
 def test_sensitivity_at_the_neutral_value_and_of_the_initial_state(paper):
