@@ -73,3 +73,61 @@ def test_numeric_transfer_function(paper):
     assert float(ct.dcgain(H51)) == pytest.approx((pp.D_p - G1 - pp.C_wp) / C, rel=1e-12)
     with pytest.raises(Exception, match="unknown block"):
         blocks.transfer_function("H99", paper)
+
+
+# --- the diagram's nonlinear H5 against the symbolic H51, H52, H53 -------------------------
+def _h_numeric(params, G1):
+    """H51, H52, H53 of `blocks` as numeric functions of s for ``params`` (G_1 given)."""
+    H = blocks.transfer_functions()
+    p = params
+    vals = {D_p: p.pump.D_p, C_wp: p.pump.C_wp, C_pp: p.pump.C_pp, D_m: p.hydraulic_motor.D_m,
+            C_wm: p.hydraulic_motor.C_wm, C_pm: p.hydraulic_motor.C_pm, G_2: p.line.G2,
+            G_1: G1}  # fmt: skip
+    return {k: sp.lambdify(s, H[k].subs(vals)) for k in ("H51", "H52", "H53")}
+
+
+@pytest.mark.parametrize("w_p, P", [(73.0, 8e6), (60.0, 25e6)])
+def test_pressure_link_linearisation_equals_H51_H52_H53(w_p, P):
+    """With G1 constant (no dead volume: the frozen operating point of Eq. (19)), the
+    linearised H5 block, B/(s - A), is H51 from ω_p and −H52 from ω_m; a constant
+    correction flow c shifts Ṗ by −c/G2, which is −s·H53·c through the same dynamics."""
+    import ifmdh_tf
+    from ifmdh_tf.diagram import PressureLink
+    from ifmdh_tf.params import CorrectionMap
+
+    p = ifmdh_tf.presets.paper().replace({"pump.V_dead": 0.0})
+    link = PressureLink(p)
+    A, B, C, D = link.matrices(0.0, [P], [w_p, 74.0])
+    assert C.tolist() == [[1.0]] and D.tolist() == [[0.0, 0.0]]
+    H = _h_numeric(p, 0.0)
+    for sv in (0.0, 3.0j, 40.0 + 700.0j, 1e4j):
+        assert B[0, 0] / (sv - A[0, 0]) == pytest.approx(complex(H["H51"](sv)), rel=1e-12)
+        assert -B[0, 1] / (sv - A[0, 0]) == pytest.approx(complex(H["H52"](sv)), rel=1e-12)
+    c = 2e-6  # m³/s, a constant motor correction map
+    pc = p.replace({"hydraulic_motor.correction": CorrectionMap([0.0, 500.0], [0.0, 5e7],
+                                                                 [[c, c], [c, c]])})  # fmt: skip
+    link_c = PressureLink(pc)
+    shift = link_c._f_rhs([P, w_p, 74.0])[0] - link._f_rhs([P, w_p, 74.0])[0]
+    assert shift == pytest.approx(-c / p.line.G2, rel=1e-12)
+    Ac = link_c.matrices(0.0, [P], [w_p, 74.0])[0]
+    assert Ac[0, 0] == A[0, 0]  # a constant map adds no slope
+    for sv in (3.0j, 40.0 + 700.0j):
+        assert shift / (sv - A[0, 0]) == pytest.approx(-c * sv * complex(H["H53"](sv)), rel=1e-12)
+
+
+def test_pressure_link_input_gains_are_the_H5_numerators_with_G1_frozen():
+    """With dead volume, G1(P) is frozen at the point: H51's numerator with G_1 = G1(P)."""
+    import ifmdh_tf
+    from ifmdh_tf import pump
+    from ifmdh_tf.diagram import PressureLink
+
+    p = ifmdh_tf.presets.paper()
+    P = 20e6
+    G1 = float(pump.compression_loss(P, z_p=p.pump.z_p, V_dead=p.pump.V_dead,
+                                     E_oil=p.pump.E_oil, P_0=p.pump.P_0))  # fmt: skip
+    assert G1 > 0
+    _A, B, _C, _D = PressureLink(p).matrices(0.0, [P], [73.0, 74.0])
+    H = _h_numeric(p, G1)
+    den = p.pump.C_pp + p.hydraulic_motor.C_pm  # G2·s + C at s = 0
+    assert B[0, 0] * p.line.G2 == pytest.approx(complex(H["H51"](0.0)).real * den, rel=1e-12)
+    assert -B[0, 1] * p.line.G2 == pytest.approx(complex(H["H52"](0.0)).real * den, rel=1e-12)
