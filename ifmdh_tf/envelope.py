@@ -107,12 +107,11 @@ class Excursion:
         if self.kind == "stalled":
             text = f"{self.doc} stalls under load ({self.channel} = {v}): no operating point"
         elif self.kind == "reversed":
-            text = (
-                f"{self.doc} turns backwards under load ({self.channel} = {v}): no operating point"
-            )
+            text = f"{self.doc} turns backwards under load ({self.channel} = {v})"
+            text += ": no operating point" if self.t is None else ""
         elif self.kind == "negative_pressure":
-            text = (f"negative gauge pressure ({self.channel} = {v}): the line would cavitate, "
-                    "no operating point")  # fmt: skip
+            text = f"negative gauge pressure ({self.channel} = {v}): the line would cavitate"
+            text += ", no operating point" if self.t is None else " (the model has no cavitation)"
         else:
             text = f"{self.channel} = {v} is above limits.{self.kind} = {lim} ({self.doc})"
         if self.t is not None:

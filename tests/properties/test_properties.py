@@ -1,5 +1,7 @@
 """Hypothesis properties across realisations (xarray-style properties/ folder)."""
 
+import warnings
+
 import control as ct
 import numpy as np
 import pandas as pd
@@ -22,7 +24,12 @@ def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
         {"time_s": t, "f_s_Hz": np.where(t < 1, f, f2), "T_l_Nm": np.where(t < 1, T, T2)}
     )
     rec.loc[1:, ["f_s_Hz", "T_l_Nm"]] = [f2, T2]
-    res = ifmdh_tf.simulation.run(PAPER, rec, rtol=1e-9)
+    with warnings.catch_warnings():
+        # a fast frequency drop may pull the line below 0 bar for a moment (reported as a
+        # negative-pressure excursion); nothing else may leave the envelope here
+        warnings.simplefilter("ignore", ifmdh_tf.errors.IfmdhWarning)
+        res = ifmdh_tf.simulation.run(PAPER, rec, rtol=1e-9)
+    assert {e.kind for e in res.excursions} <= {"negative_pressure"}
     op = ifmdh_tf.steady_state(PAPER, f2, T2)
     np.testing.assert_allclose(res.x[:, -1], op.x, rtol=1e-5, atol=1e-7)
 
