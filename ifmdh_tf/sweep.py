@@ -51,9 +51,10 @@ import numpy as np
 from . import model
 from .errors import IfmdhError, ParameterError
 from .sweep_config import COMPUTE, SweepConfig, load_config, parse_config
-from .sweep_output import dataset, write_netcdf
+from .sweep_output import dataset, sweep_summary, write_netcdf
 
-__all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep"]
+__all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
+           "sweep_summary", "POINT_ERRORS"]  # fmt: skip
 
 #: how long to wait for a Dask scheduler given by address
 SCHEDULER_TIMEOUT = "10s"
@@ -162,6 +163,9 @@ def _evaluate(params, f, T, compute):
         out["pole_re"] = P.real.copy()
         out["pole_im"] = P.imag.copy()
     out["reason"] = reason
+    lim = np.asarray(op.limits, dtype=object).ravel().copy()
+    lim[reason != ""] = ""
+    out["limits"] = lim
     return out
 
 
@@ -171,11 +175,18 @@ def _empty(names, n, reason):
         out["pole_re"] = np.full((n, _N_POLES), np.nan)
         out["pole_im"] = np.full((n, _N_POLES), np.nan)
     out["reason"] = np.full(n, reason, dtype=object)
+    out["limits"] = np.full(n, "", dtype=object)
     return out
 
 
+#: what makes a point NaN with a reason; anything else is a bug and stops the sweep
+POINT_ERRORS = (IfmdhError, np.linalg.LinAlgError, ArithmeticError)
+
+
 def _run_task(base, task: _Task, compute):
-    """Evaluate one task; never raises for a failing point (NaN and a reason instead)."""
+    """Evaluate one task; a point that fails with one of :data:`POINT_ERRORS` (the toolbox's
+    errors, a singular matrix, a floating-point failure) is NaN with a reason; any other
+    exception is a bug and propagates with its traceback."""
     names = _names(compute)
     n = task.stop - task.start
     try:
@@ -184,12 +195,12 @@ def _run_task(base, task: _Task, compute):
         return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
     try:
         return task.index, _evaluate(params, task.f, task.T, compute)
-    except Exception:  # noqa: BLE001 - isolate the failing point(s), keep the sweep going
+    except POINT_ERRORS:  # isolate the failing point(s), keep the sweep going
         out = _empty(names, n, "")
         for k in range(n):
             try:
                 one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute)
-            except Exception as exc:  # noqa: BLE001
+            except POINT_ERRORS as exc:
                 msg = " ".join(str(exc).split()) or type(exc).__name__
                 out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
                 continue
@@ -248,8 +259,8 @@ class _Partial:
         path = self.dir / f"task_{index:07d}.npz"
         tmp = self.dir / f".task_{index:07d}.tmp"
         with open(tmp, "wb") as fh:
-            np.savez(fh, **{k: np.asarray(v) if k != "reason" else np.asarray(v, dtype=str)
-                            for k, v in arrays.items()})  # fmt: skip
+            np.savez(fh, **{k: np.asarray(v) if k not in ("reason", "limits")
+                            else np.asarray(v, dtype=str) for k, v in arrays.items()})  # fmt: skip
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -349,11 +360,9 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     finally:
         bar.close()
 
-    ds = dataset(cfg, results.arrays, results.reason, engine)
+    ds = dataset(cfg, results.arrays, results.reason, engine, results.limits)
     if out_path is not None:
-        tmp = out_path.with_name(f".{out_path.name}.tmp")
-        write_netcdf(ds, tmp)
-        os.replace(tmp, out_path)
+        write_netcdf(ds, out_path)  # atomic: temporary file, then rename
         partial.remove()
     return ds
 
@@ -395,6 +404,7 @@ class _Results:
             self.arrays["pole_re"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
             self.arrays["pole_im"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
         self.reason = np.full((n_combo, n_plane), "", dtype=object)
+        self.limits = np.full((n_combo, n_plane), "", dtype=object)
         self.combo_shape = tuple(len(cfg.grid[a]) for a in cfg.param_axes)
         self.by_index = {t.index: t for t in tasks}
 
@@ -405,6 +415,8 @@ class _Results:
         for k in self.arrays:
             self.arrays[k][c, t.start : t.stop] = res[k]
         self.reason[c, t.start : t.stop] = np.asarray(res["reason"], dtype=object)
+        if "limits" in res:  # partial files of older versions have none
+            self.limits[c, t.start : t.stop] = np.asarray(res["limits"], dtype=object)
         return t.stop - t.start
 
 
@@ -512,4 +524,6 @@ def cli_sweep(args) -> int:
     n_bad = int(ds.attrs["failed_points"])
     dims = " x ".join(f"{k} {n}" for k, n in ds.sizes.items() if k != "pole")
     print(f"wrote {out} ({dims} = {cfg.size} points, {n_bad} without values)")
+    for line in sweep_summary(ds):
+        print(line, file=sys.stderr)
     return 0

@@ -17,7 +17,7 @@ from . import model
 from .errors import ParameterError
 from .sweep_config import INPUTS, SweepConfig, _jsonable
 
-__all__ = ["dataset", "write_netcdf", "netcdf_engine"]
+__all__ = ["dataset", "write_netcdf", "netcdf_engine", "sweep_summary"]
 
 _N_POLES = len(model.STATE_NAMES)
 _UNITS = {"rpm": "rpm", "MPa": "MPa", "Lmin": "L/min", "Nm": "N·m"}
@@ -48,7 +48,7 @@ def write_netcdf(ds, path):
         ds.to_netcdf(tmp, engine=engine)
 
 
-def dataset(cfg: SweepConfig, arrays, reason, engine):
+def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
     """The Dataset of a finished sweep: ``arrays`` (name -> (combination, plane[, pole])),
     ``reason`` (combination, plane), ``engine`` the description of where it ran."""
     import xarray as xr
@@ -83,6 +83,13 @@ def dataset(cfg: SweepConfig, arrays, reason, engine):
             data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": _LONG[name]})
     data["reason"] = (cfg.dims, shaped(np.asarray(reason, dtype=object)),
                       {"long_name": "empty, or why the point has no values (NaN)"})  # fmt: skip
+    if limits is None:
+        limits = np.full(np.shape(reason), "", dtype=object)
+    long_lim = (
+        "empty inside the operating envelope, else the excursions (comma-separated: "
+        "[limits] keys, stalled, reversed, negative_pressure; ifmdh_tf.envelope)"
+    )
+    data["limits"] = (cfg.dims, shaped(np.asarray(limits, dtype=object)), {"long_name": long_lim})
     coords = {}
     for k in cfg.dims:
         unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
@@ -120,6 +127,53 @@ def dataset(cfg: SweepConfig, arrays, reason, engine):
             "K_s_local: -dT_l/dw_T (implicit-function theorem). N·m/rpm."
         ),
         "failed_points": n_bad,
+        "envelope_points": int(np.sum(np.asarray(limits, dtype=str) != "")),
         "Conventions": "units in each variable's 'units' attribute; SI parameters",
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def sweep_summary(ds, max_lines: int = 10) -> list[str]:
+    """Lines naming the failed points (with their reason) and the envelope's excursions.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.sweep import parse_config, run_sweep, sweep_summary
+    >>> ds = run_sweep(parse_config({"params": "paper", "compute": ["steady"],
+    ...                 "grid": {"f_s": [30.0], "T_l": [100.0, 330.0]}}), progress=False)
+    >>> sweep_summary(ds)
+    ['outside the operating envelope: 1 point (P_max 1); see the limits variable']
+    """
+    reason = ds["reason"].stack(point=ds["reason"].dims) if ds["reason"].ndim else ds["reason"]
+    lines = []
+    bad = [(i, str(r)) for i, r in enumerate(np.ravel(reason.values)) if str(r)]
+    for i, r in bad[:max_lines]:
+        where = ", ".join(f"{k} = {_plain(v)}" for k, v in _point_coords(reason, i).items())
+        lines.append(f"failed point {where}: {r}")
+    if len(bad) > max_lines:
+        lines.append(f"... and {len(bad) - max_lines} more failed points (see the reason variable)")
+    kinds: dict = {}
+    lim = [str(v) for v in np.ravel(ds["limits"].values)] if "limits" in ds else []
+    for v in lim:
+        for k in filter(None, v.split(",")):
+            kinds[k] = kinds.get(k, 0) + 1
+    n_out = sum(1 for v in lim if v)
+    if n_out:
+        what = ", ".join(f"{k} {n}" for k, n in kinds.items())
+        lines.append(f"outside the operating envelope: {n_out} point{'s' if n_out > 1 else ''} "
+                     f"({what}); see the limits variable")  # fmt: skip
+    return lines
+
+
+def _plain(v):
+    v = v.item() if hasattr(v, "item") else v
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _point_coords(stacked, i) -> dict:
+    if "point" not in stacked.dims:
+        return {}
+    idx = stacked["point"].values[i]
+    names = stacked.indexes["point"].names
+    return dict(zip(names, idx if isinstance(idx, tuple) else (idx,), strict=True))
