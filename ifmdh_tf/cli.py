@@ -3,7 +3,7 @@
 ::
 
     ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json]
-    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv
+    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--controller CTRL.toml]
     ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…] --definition paper|secant|local
                     [--side output|motor] [--json]
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
@@ -11,6 +11,8 @@
                     [--save-params OUT.toml]
     ifmdh diagnose  DATA.csv --params P.toml [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
+    ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
+                    [--plot BODE.png]
     ifmdh reproduce [--out DIR]
 
 ``--params`` takes a file or a preset name (``paper``, ``e_motor1``, ``e_motor2``).
@@ -79,6 +81,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", required=True)
     p.add_argument("--inputs", required=True, help="CSV with time_s, f_s_Hz, T_l_Nm")
     p.add_argument("--out", required=True, help="output CSV (data-file format)")
+    p.add_argument("--controller", default=None,
+                   help="controller file (TOML): closed loop, inputs n_T_ref_rpm, T_l_Nm")
+
+    p = sub.add_parser("linearize", help="poles, DC gains and (with a controller) loop margins")
+    p.add_argument("--params", required=True)
+    p.add_argument("--f-s", dest="f_s", type=_float, required=True, help="supply frequency [Hz]")
+    p.add_argument("--T-l", dest="T_l", type=_float, required=True, help="load torque [N·m]")
+    p.add_argument("--controller", default=None, help="controller file (TOML)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", default=None, help="Bode plot of the loop (or plant) to this file")
 
     p = sub.add_parser("stiffness", help="speed stiffness at operating points")
     p.add_argument("--params", required=True)
@@ -142,8 +154,13 @@ def _cmd_simulate(a) -> int:
     from .simulation import simulate
 
     params = load_params(a.params)
-    inputs = read_csv(a.inputs, need_inputs=True)
-    out = simulate(params, inputs)
+    if a.controller is not None:
+        from .controller import load_controller
+
+        ctrl = load_controller(a.controller)
+        out = simulate(params, read_csv(a.inputs), controller=ctrl)
+    else:
+        out = simulate(params, read_csv(a.inputs, need_inputs=True))
     write_csv(out, a.out)
     print(f"wrote {len(out)} samples to {a.out}", file=sys.stderr)
     return 0
@@ -166,6 +183,7 @@ _COMMANDS = {
     "identify": _lazy("identify", "cli_identify"),
     "diagnose": _lazy("diagnose", "cli_diagnose"),
     "reproduce": _lazy("reproduce", "cli_reproduce"),
+    "linearize": _lazy("design", "cli_linearize"),
 }
 
 

@@ -111,7 +111,26 @@ def poles_at(bound, x, u, t: float = 0.0):
     return np.linalg.eigvals(A)
 
 
-def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
+#: engineering-unit state names and factors from SI (rpm, rad, MPa)
+ENGINEERING_STATES = (("n_e_rpm", 30 / np.pi), ("n_p_rpm", 30 / np.pi), ("theta_1_rad", 1.0),
+                      ("n_m_rpm", 30 / np.pi), ("n_T_rpm", 30 / np.pi), ("theta_2_rad", 1.0),
+                      ("p_MPa", 1e-6))  # fmt: skip
+
+
+def _engineering(A, B, C, D):
+    """State and output scaling to rpm, MPa, L/min, N·m (inputs stay Hz and N·m)."""
+    s = np.array([f for _, f in ENGINEERING_STATES])
+    y = np.array([model.CHANNELS[ch][1] for ch in _ENG_OUTPUTS])
+    return (A * s[:, None] / s[None, :], B * s[:, None], C * y[:, None] / s[None, :],
+            D * y[:, None])  # fmt: skip
+
+
+_ENG_OUTPUTS = tuple(
+    next(ch for ch, (nm, _f) in model.CHANNELS.items() if nm == name) for name in model.OUTPUT_NAMES
+)
+
+
+def linearize(params, f_s: float, T_l: float, *, name: str | None = None, units: str = "si"):
     """Linearised plant at the steady state of (f_s, T_l).
 
     Parameters
@@ -123,6 +142,11 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
         Load torque [N·m].
     name : str, optional
         Name of the returned system.
+    units : {"si", "engineering"}
+        ``"engineering"``: states and outputs in rpm, MPa, L/min, N·m (and rad for the
+        twists), named like the data-file channels (``n_T_rpm``, ``p_MPa``, ...); the
+        inputs stay ``f_s`` [Hz] and ``T_l`` [N·m].  The gains then read like the data
+        files and the transfer functions are well scaled.
 
     Returns
     -------
@@ -142,17 +166,26 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     >>> g = sys["omega_T", "T_l"]
     >>> bool(ct.dcgain(g) < 0)
     True
+    >>> eng = ifmdh_tf.linearize(ifmdh_tf.presets.paper(), 27.74, 100.0, units="engineering")
+    >>> round(float(ct.dcgain(eng["n_T_rpm", "T_l"])) / float(ct.dcgain(g)), 4)   # rpm per rad/s
+    9.5493
     """
     import control as ct
 
+    from .errors import ParameterError
     from .steady import steady_state
 
+    if units not in ("si", "engineering"):
+        raise ParameterError(f"units = {units!r}; expected 'si' or 'engineering'")
     op = steady_state(params, f_s, T_l)
     A, B, C, D = codegen.bind(params).linear_matrices(0.0, op.x, op.u)
+    states, outputs = list(model.STATE_NAMES), list(model.OUTPUT_NAMES)
+    if units == "engineering":
+        A, B, C, D = _engineering(A, B, C, D)
+        states, outputs = [n for n, _f in ENGINEERING_STATES], list(_ENG_OUTPUTS)
     sys = ct.ss(
         A, B, C, D,
-        states=list(model.STATE_NAMES), inputs=list(model.INPUT_NAMES),
-        outputs=list(model.OUTPUT_NAMES),
+        states=states, inputs=list(model.INPUT_NAMES), outputs=outputs,
         name=name or f"{params.name}_linearized",
     )  # fmt: skip
     sys.operating_point = op

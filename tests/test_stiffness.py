@@ -230,10 +230,19 @@ def test_ratio_study(paper):
 
 def test_ratio_study_secant_gains_are_near_4_and_16(paper):
     # the target; r² η = 3.84 and 15.36 is what the kinematics alone give
+    # at ratio 4 the 400 rpm output needs ~63 Hz, above f_rated = 50 Hz: field weakening
+    # softens the motor there and the gain is ~12; the same motor rated for 70 Hz (same V/Hz,
+    # same inductances) runs that point below its rating and gives the kinematic ~16 again
     ds = S.ratio_study(paper)
     g = ds["gain_secant"].sel(side="output").mean("T_l")
     assert float(g.sel(ratio=2.0)) == pytest.approx(4.0, rel=0.10)
-    assert float(g.sel(ratio=4.0)) == pytest.approx(16.0, rel=0.10)
+    assert 11.0 < float(g.sel(ratio=4.0)) < 13.5
+    m = paper.motor
+    k = 70.0 / m.f_rated
+    wide = paper.replace({"motor.f_rated": 70.0, "motor.U_rated": m.U_rated * k,
+                          "motor.X_ls": m.X_ls * k, "motor.X_lr": m.X_lr * k})  # fmt: skip
+    g70 = S.ratio_study(wide)["gain_secant"].sel(side="output").mean("T_l")
+    assert float(g70.sel(ratio=4.0)) == pytest.approx(16.0, rel=0.10)
 
 
 def test_plot_study_rejects_other_datasets():
@@ -338,9 +347,13 @@ def test_claims_physics(claims):
     # the calibrated presets meet the Section 6.3.2 numbers
     for cid in ("drop0_E1", "drop0_E2", "drop200_E1", "drop200_E2"):
         assert c.loc[cid, "holds"]
-    # the printed definition does not give the paper's x4 / x16, the secant does
+    # the printed definition does not give the paper's x4 / x16; the secant gives x4 at
+    # ratio 2 (below f_rated), but at ratio 4 the 400 rpm output needs ~63 Hz, where field
+    # weakening (U_s held at U_rated) softens the motor: about x12 instead of r²·η = 15.4
     assert not c.loc["ratio2_paper", "holds"] and not c.loc["ratio4_paper", "holds"]
-    assert c.loc["ratio2_secant", "holds"] and c.loc["ratio4_secant", "holds"]
+    assert c.loc["ratio2_secant", "holds"] and not c.loc["ratio4_secant", "holds"]
+    assert 11.0 < c.loc["ratio4_secant", "computed"] < 13.5
+    assert 11.0 < c.loc["ratio4_local", "computed"] < 13.5
     # output/motor gain is r² η exactly (kinematics)
     assert c.loc["output_beats_motor_secant", "computed"] == pytest.approx(16 * 0.96)
 
