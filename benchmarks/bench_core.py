@@ -13,6 +13,10 @@ the same case, at the same tolerances, so the machine's load cancels out as far 
    ``control.find_operating_point`` (timed on a subset, extrapolated), with their agreement.
 3. ``linearize`` + Bode at 500 frequencies: first call in a fresh process (after import)
    and warm.
+4. Closed loop (10 s, set point ramp 400 -> 900 rpm and a 100 -> 150 N·m load step, PI with
+   anti-windup at [inverter] limits): ``simulate(..., controller=...)`` against the open-loop
+   ``simulate`` of the same record (fed the f_s the loop commanded) and against python-control's
+   ``input_output_response`` of the same interconnection (``ifmdh_tf.loop.closed_loop_system``).
 """
 
 from __future__ import annotations
@@ -221,6 +225,43 @@ def bench_linearize():
     return first, warm
 
 
+def bench_closed_loop(p, quick):
+    from ifmdh_tf import loop
+    from ifmdh_tf.controller import Controller
+
+    import control as ct
+
+    q = p.replace({"inverter.f_min": 5.0, "inverter.f_max": 45.0, "inverter.ramp": 50.0})
+    ctrl = Controller(K_p=0.003, K_i=0.08, anti_windup="back_calculation", T_t=1.0)
+    t = np.linspace(0.0, 10.0, 1001)
+    n_ref = np.interp(t, [0, 1, 6, 10], [400, 400, 900, 900])
+    T = np.interp(t, [0, 7, 7.01, 10], [100, 100, 150, 150])
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": n_ref, "T_l_Nm": T})
+    t_cl, out = best(lambda: ifmdh_tf.simulate(q, rec, controller=ctrl), 3)
+    # the open-loop record: the same supply frequency, no limits to apply (inside them)
+    ol = pd.DataFrame({"time_s": t, "f_s_Hz": out["f_s_Hz"], "T_l_Nm": T})
+    t_ol, out_ol = best(lambda: ifmdh_tf.simulate(p, ol), 3)
+    n_pc = 201 if quick else t.size
+    tp = t[:n_pc]
+    cl = loop.closed_loop_system(q, ctrl)
+    x0 = loop.start_state(q, ctrl, n_ref[0], T[0])
+    t0 = time.perf_counter()
+    r = ct.input_output_response(cl, tp, np.array([n_ref[:n_pc], T[:n_pc]]), x0,
+                                 solve_ivp_kwargs=dict(method="LSODA", rtol=1e-6, atol=1e-6))  # fmt: skip
+    t_pc = (time.perf_counter() - t0) * (t.size - 1) / (n_pc - 1)
+    i_T = cl.output_labels.index("omega_T")
+    err = np.max(np.abs(r.outputs[i_T] * 30 / math.pi - out["n_T_rpm"][:n_pc])) / np.max(
+        np.abs(out["n_T_rpm"][:n_pc])
+    )
+    print(f"\n4. closed loop, {t[-1]:.0f} s, {t.size} samples (PI + back-calculation, inverter limits)")
+    print(f"   simulate(..., controller=):      {t_cl * 1e3:8.1f} ms")
+    print(f"   open-loop simulate, same record: {t_ol * 1e3:8.1f} ms   ratio {t_cl / t_ol:5.2f} (target <= 2)")
+    how = "extrapolated from the first 2 s" if quick else "full run"
+    print(f"   python-control ({how}): {t_pc:8.2f} s    ratio {t_pc / t_cl:7.0f}x slower (target >= 50)")
+    print(f"   max relative n_T difference fast path vs python-control: {err:.1e}")
+    return t_cl, t_ol, t_pc
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -233,6 +274,7 @@ def main(argv=None):
     bench_simulation(p, a.quick)
     bench_steady(p, a.quick)
     bench_linearize()
+    bench_closed_loop(p, a.quick)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,8 @@ A sweep configuration is a TOML file::
     compute = ["steady", "stiffness.secant", "stiffness.local", "stiffness.paper", "poles"]
     chunk_size = 20000                     # optional: points per task (resume granularity)
     description = "..."                    # optional, copied into the file's attributes
+    controller = "pi.toml"                 # needed by compute "margins" (relative to the
+                                           # configuration file)
 
     [grid]                                 # one dimension per key, in this order
     f_s = {start = 10.0, stop = 50.0, num = 41}
@@ -24,7 +26,9 @@ The result is an :class:`xarray.Dataset` with one dimension per grid key and the
 variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
 ``K_s_paper``, ``K_s_secant``, ``K_s_local`` (N·m/rpm, output side; see
 :mod:`ifmdh_tf.stiffness`), ``pole_re``/``pole_im`` (rad/s, extra dimension
-``pole``, sorted by magnitude) and ``reason`` (empty, or why a point has no
+``pole``, sorted by magnitude), ``gain_margin_dB``, ``phase_margin_deg``,
+``crossover_rad_s``, ``loop_stable`` (``margins``: the speed loop of the
+configuration's controller, :func:`ifmdh_tf.design.margins`) and ``reason`` (empty, or why a point has no
 values: NaN there, and the sweep goes on).  Units are in each variable's
 ``units`` attribute; the configuration, the parameter set and the toolbox
 version are in the global attributes.
@@ -74,9 +78,16 @@ from .errors import IfmdhError, ParameterError
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep"]
 
 #: what a sweep can compute
-COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles")
+COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles", "margins")
+#: speed-loop margins (compute "margins", with ``controller = "CTRL.toml"``): name -> (unit, text)
+MARGINS = {
+    "gain_margin_dB": ("dB", "gain margin of the speed loop"),
+    "phase_margin_deg": ("degree", "phase margin of the speed loop"),
+    "crossover_rad_s": ("rad/s", "gain-crossover frequency of the speed loop"),
+    "loop_stable": ("1", "1 when the linearised closed loop is stable, else 0"),
+}
 INPUTS = ("f_s", "T_l")
-_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description")
+_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description", "controller")
 _DEFAULT_CHUNK = 20000
 #: how long to wait for a Dask scheduler given by address
 SCHEDULER_TIMEOUT = "10s"
@@ -140,6 +151,7 @@ class SweepConfig:
     description: str = ""
     text: str = ""
     where: str = field(default="sweep config", compare=False)
+    controller: object = None
 
     @property
     def dims(self) -> tuple:
@@ -174,6 +186,7 @@ class SweepConfig:
                 "fixed": self.fixed,
                 "compute": list(self.compute),
                 "chunk_size": self.chunk_size,
+                "controller": self.controller.to_dict() if self.controller is not None else None,
                 "version": __version__,
             },
             sort_keys=True,
@@ -368,6 +381,7 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
     if len(set(comp)) != len(comp):
         raise _err(where, "compute lists an item twice")
     compute = tuple(c for c in COMPUTE if c in comp)
+    controller = _controller(where, data.get("controller"), "margins" in compute, base_dir)
     # chunk size, description
     chunk = data.get("chunk_size", _DEFAULT_CHUNK)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
@@ -428,7 +442,28 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
                           default=str)  # fmt: skip
     return SweepConfig(params=params, params_source=source, grid=grid, fixed=fixed,
                        compute=compute, chunk_size=chunk, description=desc, text=text,
-                       where=where)  # fmt: skip
+                       where=where, controller=controller)  # fmt: skip
+
+
+def _controller(where, src, needed: bool, base_dir):
+    """The sweep's controller (``controller = "CTRL.toml"``), required by ``margins``."""
+    from .controller import Controller, load_controller
+
+    if src is None:
+        if needed:
+            raise _err(where, "compute 'margins' needs controller = \"CTRL.toml\" in the config")
+        return None
+    if isinstance(src, Controller):
+        return src
+    if not isinstance(src, str):
+        raise _err(where, f"'controller' must be a controller file path, got {src!r}")
+    path = Path(src)
+    if base_dir is not None and not path.is_absolute():
+        path = Path(base_dir) / path
+    try:
+        return load_controller(path)
+    except ParameterError as exc:
+        raise _err(where, f"controller: {exc}") from None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -469,6 +504,8 @@ def _variables(compute):
     for c in compute:
         if c.startswith("stiffness."):
             names.append("K_s_" + c.split(".", 1)[1])
+    if "margins" in compute:
+        names += list(MARGINS)
     return names
 
 
@@ -506,7 +543,20 @@ def _poles(params, op, f, T):
     return out
 
 
-def _evaluate(params, f, T, compute):
+def _margins(params, controller, f, T, reason):
+    from .design import margins
+
+    out = {k: np.full(f.size, np.nan) for k in MARGINS}
+    for k in np.flatnonzero(reason == ""):
+        m = margins(params, controller, float(f[k]), float(T[k]))
+        out["gain_margin_dB"][k] = m.gain_margin_dB
+        out["phase_margin_deg"][k] = m.phase_margin_deg
+        out["crossover_rad_s"][k] = m.crossover_rad_s
+        out["loop_stable"][k] = float(m.stable)
+    return out
+
+
+def _evaluate(params, f, T, compute, controller=None):
     """All requested quantities at flat points (one parameter set); dict of arrays."""
     from .steady import steady_state
     from .stiffness import RPM, _core
@@ -532,6 +582,8 @@ def _evaluate(params, f, T, compute):
         P[reason != ""] = np.nan
         out["pole_re"] = P.real.copy()
         out["pole_im"] = P.imag.copy()
+    if "margins" in compute:
+        out.update(_margins(params, controller, f, T, reason))
     out["reason"] = reason
     return out
 
@@ -545,7 +597,7 @@ def _empty(names, n, reason):
     return out
 
 
-def _run_task(base, task: _Task, compute):
+def _run_task(base, task: _Task, compute, controller=None):
     """Evaluate one task; never raises for a failing point (NaN and a reason instead)."""
     names = _names(compute)
     n = task.stop - task.start
@@ -554,12 +606,12 @@ def _run_task(base, task: _Task, compute):
     except IfmdhError as exc:
         return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
     try:
-        return task.index, _evaluate(params, task.f, task.T, compute)
+        return task.index, _evaluate(params, task.f, task.T, compute, controller)
     except Exception:  # noqa: BLE001 - isolate the failing point(s), keep the sweep going
         out = _empty(names, n, "")
         for k in range(n):
             try:
-                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute)
+                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute, controller)
             except Exception as exc:  # noqa: BLE001
                 msg = " ".join(str(exc).split()) or type(exc).__name__
                 out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
@@ -770,13 +822,14 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
                 engine = f"processes ({workers})"
             if ex is None:
                 for t in todo:
-                    index, res = _run_task(cfg.params, t, cfg.compute)
+                    index, res = _run_task(cfg.params, t, cfg.compute, cfg.controller)
                     if partial is not None:
                         partial.save(index, res)
                     store(index, res)
                     bar.update(t.stop - t.start)
             else:
-                futures = [ex.submit(_run_task, cfg.params, t, cfg.compute) for t in todo]
+                futures = [ex.submit(_run_task, cfg.params, t, cfg.compute, cfg.controller)
+                           for t in todo]  # fmt: skip
                 for fut in cf.as_completed(futures):
                     index, res = fut.result()
                     if partial is not None:
@@ -838,6 +891,9 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine):
             data[name] = (cfg.dims + ("pole",), shaped(a, (_N_POLES,)),
                           {"units": "rad/s", "long_name": f"{part} part of the linearised "
                            "plant's poles, sorted by magnitude"})  # fmt: skip
+        elif name in MARGINS:
+            unit, long = MARGINS[name]
+            data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": long})
         elif name.startswith("K_s_"):
             d = name[4:]
             long = f"speed stiffness, definition '{d}', output side (MODEL.md §6)"
