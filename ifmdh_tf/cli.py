@@ -3,7 +3,8 @@
 ::
 
     ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json] [--strict]
-    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--strict]
+    ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--controller CTRL.toml]
+                    [--strict]
     ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…] --definition paper|secant|local
                     [--side output|motor] [--json]
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
@@ -11,6 +12,8 @@
                     [--save-params OUT.toml]
     ifmdh diagnose  DATA.csv --params P.toml [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
+    ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
+                    [--plot BODE.png]
     ifmdh reproduce [--out DIR]
 
 ``--params`` takes a file or a preset name (``paper``, ``e_motor1``, ``e_motor2``).
@@ -94,6 +97,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="OUT.csv",
                    help="output record (CSV, data-file format: rpm, MPa, L/min, N·m)")  # fmt: skip
     p.add_argument("--strict", action="store_true", help=_STRICT)
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="controller file (TOML): closed loop; the inputs then hold "
+                        "n_T_ref_rpm [rpm] and T_l_Nm [N·m]")  # fmt: skip
+
+    p = sub.add_parser("linearize", help="poles, DC gains and (with a controller) loop margins")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--f-s", dest="f_s", type=_float, required=True, metavar="HZ",
+                   help="supply frequency [Hz]")  # fmt: skip
+    p.add_argument("--T-l", dest="T_l", type=_float, required=True, metavar="NM",
+                   help="load torque [N·m]")  # fmt: skip
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="controller file (TOML): adds the loop margins")  # fmt: skip
+    p.add_argument("--json", action="store_true",
+                   help="print JSON: poles [rad/s] with damping, DC gains, margins [dB, deg]")  # fmt: skip
+    p.add_argument("--plot", default=None, metavar="BODE.png",
+                   help="Bode plot of the loop (or the plant) to this image file")  # fmt: skip
 
     p = sub.add_parser("stiffness", help="speed stiffness at operating points")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
@@ -178,8 +197,13 @@ def _cmd_simulate(a) -> int:
     from .simulation import simulate
 
     params = load_params(a.params)
-    inputs = read_csv(a.inputs, need_inputs=True)
-    out = simulate(params, inputs, strict=a.strict)
+    if a.controller is not None:
+        from .controller import load_controller
+
+        ctrl = load_controller(a.controller)
+        out = simulate(params, read_csv(a.inputs), controller=ctrl, strict=a.strict)
+    else:
+        out = simulate(params, read_csv(a.inputs, need_inputs=True), strict=a.strict)
     write_csv(out, a.out)
     print(f"wrote {len(out)} samples to {a.out}", file=sys.stderr)
     return 0
@@ -241,6 +265,7 @@ _COMMANDS = {
     "identify": _lazy("identify", "cli_identify"),
     "diagnose": _lazy("diagnose", "cli_diagnose"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
+    "linearize": _lazy("design", "cli_linearize"),
 }
 
 

@@ -7,7 +7,9 @@ The result is an :class:`xarray.Dataset` with one dimension per grid key and the
 variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
 ``K_s_paper``, ``K_s_secant``, ``K_s_local`` (N·m/rpm, output side; see
 :mod:`ifmdh_tf.stiffness`), ``pole_re``/``pole_im`` (rad/s, extra dimension
-``pole``, sorted by magnitude) and ``reason`` (empty, or why a point has no
+``pole``, sorted by magnitude), ``gain_margin_dB``, ``phase_margin_deg``,
+``crossover_rad_s``, ``loop_stable`` (``margins``: the speed loop of the
+configuration's controller, :func:`ifmdh_tf.design.margins`) and ``reason`` (empty, or why a point has no
 values: NaN there, and the sweep goes on).  Units are in each variable's
 ``units`` attribute; the configuration, the parameter set and the toolbox
 version are in the global attributes (:mod:`ifmdh_tf.sweep_output`).
@@ -50,7 +52,7 @@ import numpy as np
 
 from . import model
 from .errors import IfmdhError, ParameterError
-from .sweep_config import COMPUTE, SweepConfig, load_config, parse_config
+from .sweep_config import COMPUTE, MARGINS, SweepConfig, load_config, parse_config
 from .sweep_output import dataset, sweep_summary, write_netcdf
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
@@ -99,6 +101,8 @@ def _variables(compute):
     for c in compute:
         if c.startswith("stiffness."):
             names.append("K_s_" + c.split(".", 1)[1])
+    if "margins" in compute:
+        names += list(MARGINS)
     return names
 
 
@@ -136,7 +140,20 @@ def _poles(params, op, f, T):
     return out
 
 
-def _evaluate(params, f, T, compute):
+def _margins(params, controller, f, T, reason):
+    from .design import margins
+
+    out = {k: np.full(f.size, np.nan) for k in MARGINS}
+    for k in np.flatnonzero(reason == ""):
+        m = margins(params, controller, float(f[k]), float(T[k]))
+        out["gain_margin_dB"][k] = m.gain_margin_dB
+        out["phase_margin_deg"][k] = m.phase_margin_deg
+        out["crossover_rad_s"][k] = m.crossover_rad_s
+        out["loop_stable"][k] = float(m.stable)
+    return out
+
+
+def _evaluate(params, f, T, compute, controller=None):
     """All requested quantities at flat points (one parameter set); dict of arrays."""
     from .steady import steady_state
     from .stiffness import RPM, _core
@@ -162,6 +179,8 @@ def _evaluate(params, f, T, compute):
         P[reason != ""] = np.nan
         out["pole_re"] = P.real.copy()
         out["pole_im"] = P.imag.copy()
+    if "margins" in compute:
+        out.update(_margins(params, controller, f, T, reason))
     out["reason"] = reason
     lim = np.asarray(op.limits, dtype=object).ravel().copy()
     lim[reason != ""] = ""
@@ -183,7 +202,7 @@ def _empty(names, n, reason):
 POINT_ERRORS = (IfmdhError, np.linalg.LinAlgError, ArithmeticError)
 
 
-def _run_task(base, task: _Task, compute):
+def _run_task(base, task: _Task, compute, controller=None):
     """Evaluate one task; a point that fails with one of :data:`POINT_ERRORS` (the toolbox's
     errors, a singular matrix, a floating-point failure) is NaN with a reason; any other
     exception is a bug and propagates with its traceback."""
@@ -194,12 +213,12 @@ def _run_task(base, task: _Task, compute):
     except IfmdhError as exc:
         return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
     try:
-        return task.index, _evaluate(params, task.f, task.T, compute)
+        return task.index, _evaluate(params, task.f, task.T, compute, controller)
     except POINT_ERRORS:  # isolate the failing point(s), keep the sweep going
         out = _empty(names, n, "")
         for k in range(n):
             try:
-                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute)
+                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute, controller)
             except POINT_ERRORS as exc:
                 msg = " ".join(str(exc).split()) or type(exc).__name__
                 out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
@@ -441,9 +460,10 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
             engine = f"processes ({workers})"
         if ex is None:
             for t in todo:
-                finished(*_run_task(cfg.params, t, cfg.compute))
+                finished(*_run_task(cfg.params, t, cfg.compute, cfg.controller))
         else:
-            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute) for t in todo]
+            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute, cfg.controller)
+                       for t in todo]  # fmt: skip
             for fut in cf.as_completed(futures):
                 finished(*fut.result())
     finally:

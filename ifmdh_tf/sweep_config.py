@@ -7,6 +7,8 @@ A sweep configuration is a TOML file::
     compute = ["steady", "stiffness.secant", "stiffness.local", "stiffness.paper", "poles"]
     chunk_size = 20000                     # optional: points per task (resume granularity)
     description = "..."                    # optional, copied into the file's attributes
+    controller = "pi.toml"                 # needed by compute "margins" (relative to the
+                                           # configuration file)
 
     [grid]                                 # one dimension per key, in this order
     f_s = {start = 10.0, stop = 50.0, num = 41}
@@ -47,10 +49,17 @@ from .errors import ParameterError
 __all__ = ["COMPUTE", "INPUTS", "SweepConfig", "load_config", "parse_config"]
 
 #: what a sweep can compute
-COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles")
+COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles", "margins")
+#: speed-loop margins (compute "margins", with ``controller = "CTRL.toml"``): name -> (unit, text)
+MARGINS = {
+    "gain_margin_dB": ("dB", "gain margin of the speed loop"),
+    "phase_margin_deg": ("degree", "phase margin of the speed loop"),
+    "crossover_rad_s": ("rad/s", "gain-crossover frequency of the speed loop"),
+    "loop_stable": ("1", "1 when the linearised closed loop is stable, else 0"),
+}
 #: the operating inputs a sweep grids or fixes
 INPUTS = ("f_s", "T_l")
-_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description")
+_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description", "controller")
 _DEFAULT_CHUNK = 20000
 
 
@@ -102,6 +111,7 @@ class SweepConfig:
     description: str = ""
     text: str = ""
     where: str = field(default="sweep config", compare=False)
+    controller: object = None
 
     @property
     def dims(self) -> tuple:
@@ -136,6 +146,7 @@ class SweepConfig:
                 "fixed": self.fixed,
                 "compute": list(self.compute),
                 "chunk_size": self.chunk_size,
+                "controller": self.controller.to_dict() if self.controller is not None else None,
                 "version": __version__,
             },
             sort_keys=True,
@@ -294,6 +305,7 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
         )
     params, source = _params_of(where, data, base_dir)
     compute = _compute_of(where, data)
+    controller = _controller(where, data.get("controller"), "margins" in compute, base_dir)
     chunk = data.get("chunk_size", _DEFAULT_CHUNK)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise _err(where, f"'chunk_size' must be a positive integer, got {chunk!r}")
@@ -308,7 +320,28 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
                           default=str)  # fmt: skip
     return SweepConfig(params=params, params_source=source, grid=grid, fixed=fixed,
                        compute=compute, chunk_size=chunk, description=desc, text=text,
-                       where=where)  # fmt: skip
+                       where=where, controller=controller)  # fmt: skip
+
+
+def _controller(where, src, needed: bool, base_dir):
+    """The sweep's controller (``controller = "CTRL.toml"``), required by ``margins``."""
+    from .controller import Controller, load_controller
+
+    if src is None:
+        if needed:
+            raise _err(where, "compute 'margins' needs controller = \"CTRL.toml\" in the config")
+        return None
+    if isinstance(src, Controller):
+        return src
+    if not isinstance(src, str):
+        raise _err(where, f"'controller' must be a controller file path, got {src!r}")
+    path = Path(src)
+    if base_dir is not None and not path.is_absolute():
+        path = Path(base_dir) / path
+    try:
+        return load_controller(path)
+    except ParameterError as exc:
+        raise _err(where, f"controller: {exc}") from None
 
 
 def _params_of(where, data, base_dir):

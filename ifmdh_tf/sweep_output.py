@@ -15,7 +15,7 @@ import numpy as np
 
 from . import model
 from .errors import ParameterError
-from .sweep_config import INPUTS, SweepConfig, _jsonable
+from .sweep_config import INPUTS, MARGINS, SweepConfig, _jsonable
 
 __all__ = ["dataset", "write_netcdf", "netcdf_engine", "sweep_summary"]
 
@@ -74,6 +74,9 @@ def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
             data[name] = (cfg.dims + ("pole",), shaped(a, (_N_POLES,)),
                           {"units": "rad/s", "long_name": f"{part} part of the linearised "
                            "plant's poles, sorted by magnitude"})  # fmt: skip
+        elif name in MARGINS:
+            unit, long = MARGINS[name]
+            data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": long})
         elif name.startswith("K_s_"):
             d = name[4:]
             long = f"speed stiffness, definition '{d}', output side (docs/model.md)"

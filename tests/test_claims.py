@@ -35,8 +35,12 @@ def test_claims_physics(claims):
     # the calibrated presets meet the Section 6.3.2 numbers
     for cid in ("drop0_E1", "drop0_E2", "drop200_E1", "drop200_E2"):
         assert c.loc[cid, "holds"]
-    # the printed definition does not give the paper's x4 / x16, the secant does
+    # the printed definition does not give the paper's x4 / x16; the secant gives x4 at
+    # ratio 2 (below f_rated), but at ratio 4 the 400 rpm output needs ~63 Hz, where field
+    # weakening (U_s held at U_rated) softens the motor: about x12 instead of r²·η = 15.4
     assert not c.loc["ratio2_paper", "holds"] and not c.loc["ratio4_paper", "holds"]
-    assert c.loc["ratio2_secant", "holds"] and c.loc["ratio4_secant", "holds"]
+    assert c.loc["ratio2_secant", "holds"] and not c.loc["ratio4_secant", "holds"]
+    assert 11.0 < c.loc["ratio4_secant", "computed"] < 13.5
+    assert 11.0 < c.loc["ratio4_local", "computed"] < 13.5
     # output/motor gain is r² η exactly (kinematics)
     assert c.loc["output_beats_motor_secant", "computed"] == pytest.approx(16 * 0.96)
