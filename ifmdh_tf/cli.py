@@ -11,6 +11,7 @@
                     [--save-params OUT.toml]
     ifmdh diagnose  DATA.csv --params P.toml [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
+    ifmdh export-fmu --params P.toml --out MODEL.fmu
     ifmdh reproduce [--out DIR]
 
 ``--params`` takes a file or a preset name (``paper``, ``e_motor1``, ``e_motor2``).
@@ -115,6 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm",
     )
 
+    p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
+    p.add_argument("--params", required=True, help="parameter file or preset name")
+    p.add_argument("--out", required=True, help="the .fmu file to write")
+
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", help="output directory")
     return ap
@@ -149,6 +154,15 @@ def _cmd_simulate(a) -> int:
     return 0
 
 
+def _cmd_export_fmu(a) -> int:
+    from .fmu import export_fmu
+    from .params import load_params
+
+    path = export_fmu(load_params(a.params), a.out)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
 def _lazy(module: str, func: str):
     def run(a):
         import importlib
@@ -166,6 +180,7 @@ _COMMANDS = {
     "identify": _lazy("identify", "cli_identify"),
     "diagnose": _lazy("diagnose", "cli_diagnose"),
     "reproduce": _lazy("reproduce", "cli_reproduce"),
+    "export-fmu": _cmd_export_fmu,
 }
 
 

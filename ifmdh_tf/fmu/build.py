@@ -39,7 +39,9 @@ __all__ = ["export_fmu", "find_compiler", "platform_dir", "BUILD_LINE"]
 _TEMPLATES = ("fmi2_ifmdh.c", "ifmdh_runtime.h", "fmi2Functions.h", "fmi2FunctionTypes.h",
               "fmi2TypesPlatform.h")  # fmt: skip
 #: how ``sources/`` builds (``{cc}``, ``{out}`` filled in)
-BUILD_LINE = "{cc} -shared -fPIC -O1 -I. -o {out} fmi2_ifmdh.c -lm"
+BUILD_LINE = (
+    "{cc} -shared -fPIC -O1 -Werror=implicit-function-declaration -I. -o {out} fmi2_ifmdh.c -lm"
+)
 
 
 def platform_dir() -> tuple[str, str]:

@@ -167,7 +167,7 @@ def _targets(name: str, mat, sparse: bool) -> list:
 def _map_tables(params, used: set) -> list:
     lines = []
     for prefix, section in MAP_SECTIONS.items():
-        if not any(_MAP_FUNCS[n][0] == prefix for n in used):
+        if not any(_MAP_FUNCS[n][0] == prefix for n in used & set(_MAP_FUNCS)):
             continue
         cmap = getattr(params, section).correction
         if cmap is None:  # pragma: no cover - specialise() removes absent maps
@@ -333,7 +333,6 @@ def generate(params, start=None) -> GeneratedModel:
     outs = [sym.outputs[n] for n in output_names()]
     everything = list(sym.rhs) + outs + list(residual) + list(back.values())
     _check_functions(everything)
-    used = _function_names(everything)
     printer = _Printer(_user_functions())
     nx, nu, nz = len(sym.states), len(sym.inputs), len(unknowns)
     head = [
@@ -352,6 +351,9 @@ def generate(params, start=None) -> GeneratedModel:
         body = _functions(code, sym, printer)
     except sp.printing.codeprinter.PrintMethodNotImplementedError as exc:
         raise ExportError(f"the model holds a term the C printer cannot express: {exc}") from None
+    text = "\n".join(body)
+    used = {n for n in HELPERS if f"ifmdh_{n}(" in text}
+    used |= {n for n in _MAP_FUNCS if f"ifmdh_map_{n}(" in text}
     src = "\n".join(
         head + _config(params, code, start, sym) + _helpers(used) + _map_tables(params, used)
         + [""] + body

@@ -1,0 +1,269 @@
+"""FMI 2.0 export: the FMU validates, and FMPy's CVODE run of it agrees with simulate.
+
+Each FMU runs in its own process (tests/fmu_worker.py).  FMPy 0.3's Model-Exchange loop
+applies inputs only at communication points and events (its CVODE right-hand side does
+not re-apply them), so the case inputs are handed to it as their zero-order hold at the
+case's own sample rate, written with an input event at every sample; ``ifmdh_tf.simulate``
+gets the same signal (steps of 1e-9 s width).  Both sides then integrate the same
+problem and agree to the solvers' tolerance.
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import EFFECT_EXAMPLES
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+import ifmdh_tf
+from ifmdh_tf import codegen, experiments, model
+from ifmdh_tf.cli import main
+from ifmdh_tf.fmu import ExportError, ccode
+from ifmdh_tf.fmu.xml import output_variable_names
+
+
+HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
+needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler on this machine")
+WORKER = Path(__file__).with_name("fmu_worker.py")
+EPS = 1e-9
+
+
+@pytest.fixture(scope="module")
+def paper_fmu(tmp_path_factory, paper):
+    if not HAVE_CC:
+        pytest.skip("no C compiler on this machine")
+    return ifmdh_tf.export_fmu(paper, tmp_path_factory.mktemp("fmu") / "paper.fmu")
+
+
+def _held(df, t0=0.0):
+    """(FMPy structured array with an event per sample, the same signal for simulate)."""
+    t, f, T = (df[c].to_numpy() for c in ("time_s", "f_s_Hz", "T_l_Nm"))
+
+    def stairs(v):
+        return np.concatenate([[v[0]], np.column_stack([v[:-1], v[1:]]).ravel()])
+
+    tt = np.concatenate([[t[0]], np.repeat(t[1:], 2)])
+    sig = np.array(list(zip(tt + t0, stairs(f), stairs(T), strict=True)),
+                   dtype=[("time", float), ("f_s", float), ("T_l", float)])  # fmt: skip
+    tr = np.concatenate([[t[0]], np.column_stack([t[1:], t[1:] + EPS]).ravel()])
+    ref = pd.DataFrame({"time_s": tr, "f_s_Hz": stairs(f), "T_l_Nm": stairs(T)})
+    return sig, ref
+
+
+def _run_fmu(tmp_path, fmu, sig, start, start_time=0.0):
+    np.savez(tmp_path / "in.npz", inputs=sig)
+    out = tmp_path / "out.npz"
+    cmd = [sys.executable, str(WORKER), "simulate", str(fmu), str(tmp_path / "in.npz"),
+           str(out), json.dumps(start), repr(start_time)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:] + proc.stdout[-2000:]
+    return dict(np.load(out))
+
+
+def _compare(res, ref_df, params, rtol=1e-5):
+    ref = ifmdh_tf.simulate(params, ref_df, rtol=1e-11)
+    ref = ref.iloc[np.r_[0, 2 : len(ref) : 2]]  # the samples just after each step
+    worst = {}
+    for ch, name in output_variable_names().items():
+        si, factor = model.CHANNELS[ch]
+        a = res[name] * factor
+        b = ref[ch].to_numpy()
+        assert a.shape == b.shape
+        worst[ch] = float(np.max(np.abs(a - b) / np.abs(b)))
+    assert max(worst.values()) < rtol, worst
+    return worst
+
+
+def test_validates(paper_fmu):
+    assert validate_fmu(str(paper_fmu)) == []
+
+
+def test_model_description(paper_fmu, paper):
+    md = read_model_description(str(paper_fmu))
+    by = {v.name: v for v in md.modelVariables}
+    assert [v.name for v in md.modelVariables if v.causality == "input"] == ["f_s", "T_l"]
+    outs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert outs == ["n_e", "n_p", "n_m", "n_T", "p", "q_p", "q_m", "T_e", "T_sh"]
+    assert (by["n_e"].unit, by["n_e"].displayUnit) == ("rad/s", "rpm")
+    assert (by["p"].unit, by["p"].displayUnit) == ("Pa", "MPa")
+    assert (by["q_m"].unit, by["q_m"].displayUnit) == ("m3/s", "L/min")
+    units = {u.name: {d.name: d.factor for d in u.displayUnits} for u in md.unitDefinitions}
+    assert units["rad/s"]["rpm"] == pytest.approx(30 / np.pi, rel=1e-15)
+    assert units["m3/s"]["L/min"] == pytest.approx(6e4, rel=1e-15)
+    flat = paper.to_dict()
+    params = [v for v in md.modelVariables if v.causality == "parameter"]
+    assert {v.name for v in params} == {k for k, v in flat.items() if isinstance(v, float | int)}
+    for v in params:
+        assert v.variability == "tunable" and v.description and v.unit
+        assert float(v.start) == pytest.approx(float(flat[v.name]), rel=1e-15)
+    assert by["reducer.ratio"].unit == "1" and by["pump.C_pp"].unit == "m3/(s.Pa)"
+    states = [d.variable.derivative.name for d in md.derivatives]
+    assert states == list(model.STATE_NAMES)
+    assert md.modelExchange.providesDirectionalDerivative
+
+
+def test_model_structure_dependencies(paper_fmu):
+    md = read_model_description(str(paper_fmu))
+
+    def deps(unknowns, name):
+        (u,) = [u for u in unknowns if u.variable.name == name]
+        return sorted(d.name for d in u.dependencies)
+
+    assert deps(md.derivatives, "der(theta_1)") == ["omega_e", "omega_p"]
+    assert deps(md.derivatives, "der(theta_2)") == ["omega_T", "omega_m"]
+    assert deps(md.derivatives, "der(omega_T)") == ["T_l", "omega_T", "theta_2"]
+    assert deps(md.outputs, "n_T") == ["omega_T"]
+    assert deps(md.outputs, "T_e") == ["f_s", "omega_e"]
+    # the start state depends on both inputs and on parameters of every part of the drive
+    init = deps(md.initialUnknowns, "omega_T")
+    assert {"f_s", "T_l", "reducer.ratio", "hydraulic_motor.C_pm", "motor.R_r"} <= set(init)
+    assert "omega_e" not in init
+
+
+@needs_cc
+@pytest.mark.parametrize(
+    "case, start",
+    [
+        (1, {}),
+        (2, {}),
+        (1, {"reducer.ratio": 2.0, "reducer.efficiency": 0.95}),
+        (2, {"hydraulic_motor.C_pm": 3e-12, "pump.C_pp": 5e-12}),
+    ],
+)
+def test_fmpy_cvode_agrees_with_simulate(tmp_path, paper_fmu, paper, case, start):
+    df = experiments.case_inputs(case)
+    sig, ref_df = _held(df)
+    res = _run_fmu(tmp_path, paper_fmu, sig, {"f_s": sig["f_s"][0], "T_l": sig["T_l"][0],
+                                              **start})  # fmt: skip
+    # the run starts at the steady state of its first inputs (no transient)
+    op = ifmdh_tf.steady_state(paper.replace(start), float(df.f_s_Hz[0]), float(df.T_l_Nm[0]))
+    assert res["n_T"][0] * 30 / np.pi == pytest.approx(op["n_T_rpm"], rel=1e-10)
+    _compare(res, ref_df, paper.replace(start))
+
+
+@needs_cc
+def test_effects_maps_and_start_time(tmp_path, paper):
+    """Every equation effect, a pump correction map, and a start time of 5 s (the
+    time-varying effects count from it)."""
+    p = paper
+    for name, values in EFFECT_EXAMPLES.items():
+        if name != "sensor_delay":
+            p = p.with_effect(name, **values)
+    cmap = {"speeds": [0.0, 80.0, 200.0], "pressures": [0.0, 1e7, 3e7],
+            "values": [[0.0, 2e-6, 4e-6], [1e-6, 3e-6, 2e-6], [0.0, -1e-6, 5e-6]]}  # fmt: skip
+    p = p.replace({"pump.correction": cmap})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "effects.fmu")
+    assert validate_fmu(str(fmu)) == []
+    t = np.linspace(0.0, 4.0, 401)
+    df = pd.DataFrame({"time_s": t, "f_s_Hz": experiments.ramp_profile(t, [0.5, 2, 2.5, 3.5],
+                       20.0, 32.0), "T_l_Nm": 60.0 + 30.0 * np.sin(t)})  # fmt: skip
+    sig, ref_df = _held(df, t0=5.0)
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 20.0, "T_l": 60.0}, start_time=5.0)
+    _compare(res, ref_df, p)
+
+
+@needs_cc
+def test_directional_derivative_is_the_analytic_jacobian(tmp_path, paper_fmu, paper):
+    start = {"f_s": 35.0, "T_l": 120.0, "reducer.ratio": 1.5}
+    out = tmp_path / "jac.npz"
+    cmd = [sys.executable, str(WORKER), "jacobian", str(paper_fmu), str(out), json.dumps(start)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    r = np.load(out)
+    p = paper.replace({"reducer.ratio": 1.5})
+    op = ifmdh_tf.steady_state(p, 35.0, 120.0)
+    np.testing.assert_allclose(r["x"], op.x, rtol=1e-10)
+    assert np.max(np.abs(r["dx"]) / np.abs(op.x)) < 1e-8
+    A, B, C, D = codegen.bind(p).linear_matrices(0.0, r["x"], [35.0, 120.0])
+    idx = [model.OUTPUT_NAMES.index(si) for si, _ in model.CHANNELS.values()]
+    J = np.block([[A, B], [C[idx], D[idx]]])
+    np.testing.assert_allclose(r["J"], J, rtol=1e-12, atol=1e-12 * np.max(np.abs(J)))
+
+
+@needs_cc
+def test_no_steady_state_is_an_fmi_error(tmp_path, paper_fmu):
+    sig = np.array([(0.0, 20.0, 5000.0), (1.0, 20.0, 5000.0)],
+                   dtype=[("time", float), ("f_s", float), ("T_l", float)])  # fmt: skip
+    np.savez(tmp_path / "in.npz", inputs=sig)
+    cmd = [sys.executable, str(WORKER), "simulate", str(paper_fmu), str(tmp_path / "in.npz"),
+           str(tmp_path / "o.npz"), json.dumps({"f_s": 20.0, "T_l": 5000.0}), "0.0"]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0
+    assert "no steady state of the start inputs f_s = 20 Hz, T_l = 5000 N.m" in proc.stdout
+    assert "fmi2ExitInitializationMode failed" in proc.stderr
+
+
+@needs_cc
+def test_sources_build_elsewhere(tmp_path, paper_fmu):
+    with zipfile.ZipFile(paper_fmu) as zf:
+        zf.extractall(tmp_path)
+    src = tmp_path / "sources"
+    line = (src / "README.txt").read_text().split("\n\n")[1].strip()
+    assert line.startswith("cc -shared")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    proc = subprocess.run([cc, *line.split()[1:]], cwd=src, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert (src / "MODEL.so").stat().st_size > 10000
+
+
+def test_generated_c_follows_the_model(paper):
+    """Terms of the symbolic model reach the C code: an effect adds its parameter."""
+    nominal = ccode.generate(paper)
+    leak = ccode.generate(paper.with_effect("turbulent_leakage", k=1e-9))
+    assert "effects.turbulent_leakage.k" in leak.param_keys
+    assert "ifmdh_ssqrt(" in leak.source and "ifmdh_ssqrt(" not in nominal.source
+    assert nominal.param_keys == codegen.compiled((), (False, False)).param_keys
+
+
+def test_unknown_model_function_is_refused():
+    import sympy as sp
+
+    x = sp.Symbol("x")
+    with pytest.raises(ExportError, match="no C implementation"):
+        ccode._check_functions([sp.Function("brand_new")(x)])
+
+
+# -- command line ----------------------------------------------------------------------------
+def _one_line_exit_2(capsys, argv, match):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and match in err, err
+
+
+@needs_cc
+def test_cli_export(tmp_path, capsys):
+    out = tmp_path / "m.fmu"
+    assert main(["export-fmu", "--params", "paper", "--out", str(out)]) == 0
+    assert validate_fmu(str(out)) == []
+
+
+def test_cli_no_compiler(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out", str(tmp_path / "a.fmu")],
+                     "not found")  # fmt: skip
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out", str(tmp_path / "a.fmu")],
+                     "no C compiler found")  # fmt: skip
+    assert not (tmp_path / "a.fmu").exists()
+
+
+def test_cli_unwritable_path(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out",
+                              str(tmp_path / "file" / "a.fmu")], "cannot write FMU")  # fmt: skip
+    _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out", str(tmp_path)],
+                     "is a directory")  # fmt: skip
+
+
+def test_cli_inexpressible_parameter_set(tmp_path, capsys, paper):
+    path = ifmdh_tf.save_params(paper.with_effect("sensor_delay", delay=0.01), tmp_path / "d.toml")
+    _one_line_exit_2(capsys, ["export-fmu", "--params", str(path), "--out",
+                              str(tmp_path / "d.fmu")], "sensor_delay")  # fmt: skip
