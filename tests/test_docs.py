@@ -20,7 +20,7 @@ import nbrunner
 
 ROOT = nbrunner.ROOT
 PAGES = ("index", "getting_started", "cli", "model", "hblocks", "claims", "benchmarks", "api",
-         "stiffness", "diagnose")  # fmt: skip
+         "stiffness", "diagnose", "fmu")  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,9 @@ applies inputs only at communication points and events (its CVODE right-hand sid
 not re-apply them), so the case inputs are handed to it as their zero-order hold at the
 case's own sample rate, written with an input event at every sample; ``ifmdh_tf.simulate``
 gets the same signal (steps of 1e-9 s width).  Both sides then integrate the same
-problem and agree to the solvers' tolerance.
+problem and agree to the solvers' tolerance.  A second check drives FMPy's CVODE solver
+class directly with the case inputs exactly as given (linear between samples, applied at
+every right-hand-side call) and compares with ``simulate`` on the unchanged case inputs.
 """
 
 import json
@@ -18,7 +20,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import EFFECT_EXAMPLES
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
@@ -28,6 +29,7 @@ from ifmdh_tf.cli import main
 from ifmdh_tf.fmu import ExportError, ccode
 from ifmdh_tf.fmu.xml import output_variable_names
 
+from conftest import EFFECT_EXAMPLES
 
 HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
 needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler on this machine")
@@ -146,6 +148,25 @@ def test_fmpy_cvode_agrees_with_simulate(tmp_path, paper_fmu, paper, case, start
     op = ifmdh_tf.steady_state(paper.replace(start), float(df.f_s_Hz[0]), float(df.T_l_Nm[0]))
     assert res["n_T"][0] * 30 / np.pi == pytest.approx(op["n_T_rpm"], rel=1e-10)
     _compare(res, ref_df, paper.replace(start))
+
+
+@needs_cc
+@pytest.mark.parametrize("case, start", [(1, {}), (2, {"reducer.ratio": 1.6})])
+def test_fmpy_cvode_on_the_linear_case_inputs(tmp_path, paper_fmu, paper, case, start):
+    df = experiments.case_inputs(case)
+    sig = np.array(list(zip(df.time_s, df.f_s_Hz, df.T_l_Nm, strict=True)),
+                   dtype=[("time", float), ("f_s", float), ("T_l", float)])  # fmt: skip
+    np.savez(tmp_path / "in.npz", inputs=sig)
+    cmd = [sys.executable, str(WORKER), "linear", str(paper_fmu), str(tmp_path / "in.npz"),
+           str(tmp_path / "out.npz"), json.dumps(start)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = dict(np.load(tmp_path / "out.npz"))
+    ref = ifmdh_tf.simulate(paper.replace(start), df, rtol=1e-11)
+    for ch, name in output_variable_names().items():
+        a = res[name] * model.CHANNELS[ch][1]
+        b = ref[ch].to_numpy()
+        assert np.max(np.abs(a - b) / np.abs(b)) < 1e-5, ch
 
 
 @needs_cc

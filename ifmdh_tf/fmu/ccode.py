@@ -80,6 +80,8 @@ class GeneratedModel:
         Number of states, inputs and steady-state unknowns.
     start : tuple of float
         Default start inputs (f_s [Hz], T_l [N·m]).
+    x_nominal : tuple of float
+        Nominal magnitude of each state (SI; the solver's absolute-tolerance scale).
     """
 
     source: str
@@ -91,6 +93,7 @@ class GeneratedModel:
     nu: int
     nz: int
     start: tuple
+    x_nominal: tuple
 
     @property
     def ny(self) -> int:
@@ -112,9 +115,7 @@ def _function_names(exprs) -> set:
     names = set()
     for e in exprs:
         for f in e.atoms(sp.Function):
-            if isinstance(f, sp.core.function.AppliedUndef) or type(f).__module__.endswith(
-                "model"
-            ):
+            if isinstance(f, sp.core.function.AppliedUndef) or type(f).__module__.endswith("model"):
                 names.add(type(f).__name__)
     return names
 
@@ -232,8 +233,9 @@ def check_expressible(params) -> None:
                 )
 
 
-def _config(params, code, start, sym) -> list:
-    """Defaults, the reference steady state for the start-up continuation, and nominals."""
+def _config(params, code, start, sym) -> tuple:
+    """(state nominals, C lines): defaults, the reference steady state for the start-up
+    continuation, and the nominals."""
     from ..simulation import state_scale
     from ..steady import steady_state
 
@@ -251,7 +253,7 @@ def _config(params, code, start, sym) -> list:
         return f"static const double {name}[{len(vals)}] = {{{', '.join(map(repr, vals))}}};"
 
     p = [float(v) for v in codegen.bind(params).p]
-    return [
+    return nom, [
         arr("ifmdh_p_default", p or [0.0]),
         arr("ifmdh_u_default", [float(v) for v in start]),
         arr("ifmdh_z_ref", z0),
@@ -354,10 +356,8 @@ def generate(params, start=None) -> GeneratedModel:
     text = "\n".join(body)
     used = {n for n in HELPERS if f"ifmdh_{n}(" in text}
     used |= {n for n in _MAP_FUNCS if f"ifmdh_map_{n}(" in text}
-    src = "\n".join(
-        head + _config(params, code, start, sym) + _helpers(used) + _map_tables(params, used)
-        + [""] + body
-    )  # fmt: skip
+    nominal, config = _config(params, code, start, sym)
+    src = "\n".join(head + config + _helpers(used) + _map_tables(params, used) + [""] + body)
     flat = [float(v) for v in codegen.bind(params).p]
     return GeneratedModel(
         source=src + "\n",
@@ -369,4 +369,5 @@ def generate(params, start=None) -> GeneratedModel:
         nu=nu,
         nz=nz,
         start=(float(start[0]), float(start[1])),
+        x_nominal=tuple(nominal),
     )

@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 from xml.sax.saxutils import quoteattr
 
-
 from .. import __version__, model
 from ..params import field_info
 from .errors import ExportError
@@ -85,7 +84,7 @@ def _variables(gen) -> list:
         attrs = {"causality": "parameter", "variability": "tunable"}
         out.append((key, i, attrs, {"start": val, "unit": fmi_unit(info["unit"])}, info["doc"]))
     vr = len(gen.param_keys)
-    nom = _nominals(gen)
+    nom = gen.x_nominal
     for k, s in enumerate(sym.states):
         unit = _state_unit(s.name)[0]
         out.append((s.name, vr + k, {"causality": "local", "variability": "continuous",
@@ -118,13 +117,6 @@ def _variables(gen) -> list:
                                         "initial": "calculated"}, ta,
                     f"{si} (SI); data-file column {ch}"))  # fmt: skip
     return out
-
-
-def _nominals(gen) -> list:
-    import re
-
-    m = re.search(r"ifmdh_x_nominal\[\d+\] = \{([^}]*)\}", gen.source)
-    return [float(v) for v in m.group(1).split(",")]
 
 
 def _fmt(v) -> str:
@@ -197,9 +189,10 @@ def _structure(gen, variables) -> str:
     lines += ["    </Derivatives>", "    <InitialUnknowns>"]
     rows = [(index[n], init(e)) for n, e in zip(onames, outs, strict=True)]
     rows += [(index[s.name], init(s)) for s in sym.states]
-    rows += [(index[f"der({s.name})"], init(f.subs(sym.t, 0))) for s, f in zip(sym.states,
-                                                                                 sym.rhs,
-                                                                                 strict=True)]
+    rows += [
+        (index[f"der({s.name})"], init(f.subs(sym.t, 0)))
+        for s, f in zip(sym.states, sym.rhs, strict=True)
+    ]
     lines += [unknown(i, d) for i, d in sorted(rows)]
     lines += ["    </InitialUnknowns>", "  </ModelStructure>"]
     return "\n".join(lines)
@@ -237,4 +230,3 @@ def _description(gen) -> str:
         "IFMDH drive (Geng et al., Lubricants 2024): induction motor, pump, line, hydraulic "
         f"motor, reducer, load; effects: {eff}; correction maps: {', '.join(maps) or 'none'}"
     )
-
