@@ -101,7 +101,11 @@ def test_model_description(paper_fmu, paper):
     assert units["m3/s"]["L/min"] == pytest.approx(6e4, rel=1e-15)
     flat = paper.to_dict()
     params = [v for v in md.modelVariables if v.causality == "parameter"]
-    assert {v.name for v in params} == {k for k, v in flat.items() if isinstance(v, float | int)}
+    dynamic = {k for k, v in flat.items() if isinstance(v, float | int)} - {
+        k for k in flat if k.split(".")[0] in ccode.NOT_DYNAMIC
+    }
+    assert {v.name for v in params} == dynamic
+    assert len(dynamic) >= 34  # every physical parameter of the model
     for v in params:
         assert v.variability == "tunable" and v.description and v.unit
         assert float(v.start) == pytest.approx(float(flat[v.name]), rel=1e-15)

@@ -57,6 +57,9 @@ _MAP_FUNCS = {
     "C_p": ("C_p", 0), "C_p_dw": ("C_p", 1), "C_p_dP": ("C_p", 2),
     "C_m": ("C_m", 0), "C_m_dw": ("C_m", 1), "C_m_dP": ("C_m", 2),
 }  # fmt: skip
+#: parameter-set sections that do not enter the dynamics (an operating envelope, checked and
+#: reported by the toolbox, never enforced): the FMU leaves them out
+NOT_DYNAMIC = frozenset({"limits"})
 #: map prefix -> parameter-set section that holds the table
 MAP_SECTIONS = {"C_p": "pump", "C_m": "hydraulic_motor"}
 
@@ -115,7 +118,8 @@ def _function_names(exprs) -> set:
     names = set()
     for e in exprs:
         for f in e.atoms(sp.Function):
-            if isinstance(f, sp.core.function.AppliedUndef) or type(f).__module__.endswith("model"):
+            mod = type(f).__module__
+            if isinstance(f, sp.core.function.AppliedUndef) or not mod.startswith("sympy"):
                 names.add(type(f).__name__)
     return names
 
@@ -205,9 +209,10 @@ def _helpers(used: set) -> list:
 def check_expressible(params) -> None:
     """Refuse a parameter set whose model the FMU cannot carry, naming what is missing.
 
-    Every numeric value of every active effect must be a parameter of the symbolic model
-    (an effect applied outside the equations, such as ``sensor_delay``, cannot be
-    exported: a Model-Exchange FMU has no delay buffer).
+    Every numeric parameter of the set must be a parameter of the symbolic model (or belong
+    to a section that does not enter the dynamics, :data:`NOT_DYNAMIC`): an effect or a
+    limit applied outside the equations, such as ``sensor_delay``, cannot be exported (a
+    Model-Exchange FMU has no delay buffer).
 
     Examples
     --------
@@ -221,6 +226,15 @@ def check_expressible(params) -> None:
     """
     sym = model.specialise(*model.signature(params))
     used = set(sym.parameter_keys)
+    for key, value in params.to_dict().items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        section = key.split(".")[0]
+        if key in used or section == "effects" or section in NOT_DYNAMIC:
+            continue
+        raise ExportError(
+            f"parameter '{key}' is not part of the model equations, so the FMU cannot carry it"
+        )
     for eff in params.effects:
         for name, value in eff.values.items():
             if not isinstance(value, (int, float)):
