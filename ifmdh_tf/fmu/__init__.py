@@ -1,14 +1,13 @@
-"""FMI 2.0 Model-Exchange export of the model (:func:`export_fmu`)."""
+"""FMI 2.0 Model-Exchange export of the model (:func:`export_fmu`).
+
+:mod:`.ccode` prints the parameter set's symbolic model to C, :mod:`.xml` writes
+``modelDescription.xml``, :mod:`.build` compiles and zips the FMU; the FMI wrapper and
+the runtime helpers are C templates in ``templates/`` (package data).
+"""
 
 from __future__ import annotations
 
+from .build import export_fmu
 from .errors import ExportError
 
 __all__ = ["export_fmu", "ExportError"]
-
-
-def export_fmu(params, path, **kwargs):
-    """Write the FMU of ``params`` to ``path``; see :func:`ifmdh_tf.fmu.build.export_fmu`."""
-    from .build import export_fmu as _export
-
-    return _export(params, path, **kwargs)

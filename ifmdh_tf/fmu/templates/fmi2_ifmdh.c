@@ -251,10 +251,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     size_t k;
     for (k = 0; k < n; k++) {
         fmi2ValueReference r = vr[k];
+        if (!isfinite(value[k])) return fail(i, "fmi2SetReal: value is not finite%s", "");
         if (r < VR_X) i->v.p[r] = value[k];
         else if (r >= VR_U && r < VR_Y) i->v.u[r - VR_U] = value[k];
         else return fail(i, "fmi2SetReal: value reference %s is not a parameter or an input", "");
-        if (!isfinite(value[k])) return fail(i, "fmi2SetReal: value is not finite%s", "");
         i->v.steady_valid = 0;
     }
     return fmi2OK;
