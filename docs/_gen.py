@@ -197,7 +197,7 @@ API_GROUPS = (
     ("Analysis", ("steady", "simulation", "jit", "linearization", "experiments", "stiffness",
                   "calibrate", "sweep", "identify", "fit", "synthetic", "diagnose")),
     ("Data, plots, command line, report", ("data", "plotting", "cli", "reproduce")),
-    ("FMU export", ("fmu", "fmu.build", "fmu.ccode", "fmu.xml", "fmu.errors")),
+    ("FMU export", ("fmu.build", "fmu.ccode", "fmu.xml", "fmu.errors")),
 )  # fmt: skip
 
 
