@@ -216,6 +216,7 @@ API_GROUPS = (
     ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
                                   "paper.studies", "paper.claims", "paper.sections",
                                   "paper.report", "paper.reproduce")),
+    ("FMU export", ("fmu.build", "fmu.ccode", "fmu.xml", "fmu.errors")),
 )  # fmt: skip
 
 

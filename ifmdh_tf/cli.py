@@ -14,6 +14,7 @@
                     [--plot OUT.png]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
                     [--plot BODE.png]
+    ifmdh export-fmu --params P.toml --out MODEL.fmu
     ifmdh reproduce [--out DIR]
 
 ``--params`` takes a file or a preset name (``paper``, ``e_motor1``, ``e_motor2``).
@@ -164,6 +165,10 @@ def build_parser() -> argparse.ArgumentParser:
         "e.g. hydraulic_motor.C_pm",
     )
 
+    p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--out", required=True, metavar="MODEL.fmu", help="the .fmu file to write")
+
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", metavar="DIR",
                    help="output directory (created): figures, report.html/json")  # fmt: skip
@@ -215,6 +220,8 @@ _OUTPUTS = {
     "sweep": (("out", "--out"),),
     "identify": (("save_params", "--save-params"), ("plot", "--plot")),
     "diagnose": (("json_out", "--json"), ("save_model", "--save-model"), ("plot", "--plot")),
+    "linearize": (("plot", "--plot"),),
+    "export-fmu": (("out", "--out"),),
 }
 _INPUTS = ("params", "inputs", "bench", "data", "config", "validate", "controller")
 
@@ -248,6 +255,15 @@ def _warning_lines(command: str, caught) -> None:
         print(f"ifmdh {command}: warning: {msg}", file=sys.stderr)
 
 
+def _cmd_export_fmu(a) -> int:
+    from .fmu import export_fmu
+    from .params_io import load_params
+
+    path = export_fmu(load_params(a.params), a.out)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
 def _lazy(module: str, func: str):
     def run(a):
         import importlib
@@ -266,6 +282,7 @@ _COMMANDS = {
     "diagnose": _lazy("diagnose", "cli_diagnose"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
     "linearize": _lazy("design", "cli_linearize"),
+    "export-fmu": _cmd_export_fmu,
 }
 
 

@@ -57,6 +57,9 @@ _MAP_FUNCS = {
     "C_p": ("C_p", 0), "C_p_dw": ("C_p", 1), "C_p_dP": ("C_p", 2),
     "C_m": ("C_m", 0), "C_m_dw": ("C_m", 1), "C_m_dP": ("C_m", 2),
 }  # fmt: skip
+#: parameter-set sections that do not enter the dynamics (an operating envelope, checked and
+#: reported by the toolbox, never enforced): the FMU leaves them out
+NOT_DYNAMIC = frozenset({"limits"})
 #: map prefix -> parameter-set section that holds the table
 MAP_SECTIONS = {"C_p": "pump", "C_m": "hydraulic_motor"}
 
@@ -80,6 +83,8 @@ class GeneratedModel:
         Number of states, inputs and steady-state unknowns.
     start : tuple of float
         Default start inputs (f_s [Hz], T_l [N·m]).
+    x_nominal : tuple of float
+        Nominal magnitude of each state (SI; the solver's absolute-tolerance scale).
     """
 
     source: str
@@ -91,6 +96,7 @@ class GeneratedModel:
     nu: int
     nz: int
     start: tuple
+    x_nominal: tuple
 
     @property
     def ny(self) -> int:
@@ -112,9 +118,8 @@ def _function_names(exprs) -> set:
     names = set()
     for e in exprs:
         for f in e.atoms(sp.Function):
-            if isinstance(f, sp.core.function.AppliedUndef) or type(f).__module__.endswith(
-                "model"
-            ):
+            mod = type(f).__module__
+            if isinstance(f, sp.core.function.AppliedUndef) or not mod.startswith("sympy"):
                 names.add(type(f).__name__)
     return names
 
@@ -167,7 +172,7 @@ def _targets(name: str, mat, sparse: bool) -> list:
 def _map_tables(params, used: set) -> list:
     lines = []
     for prefix, section in MAP_SECTIONS.items():
-        if not any(_MAP_FUNCS[n][0] == prefix for n in used):
+        if not any(_MAP_FUNCS[n][0] == prefix for n in used & set(_MAP_FUNCS)):
             continue
         cmap = getattr(params, section).correction
         if cmap is None:  # pragma: no cover - specialise() removes absent maps
@@ -204,9 +209,10 @@ def _helpers(used: set) -> list:
 def check_expressible(params) -> None:
     """Refuse a parameter set whose model the FMU cannot carry, naming what is missing.
 
-    Every numeric value of every active effect must be a parameter of the symbolic model
-    (an effect applied outside the equations, such as ``sensor_delay``, cannot be
-    exported: a Model-Exchange FMU has no delay buffer).
+    Every numeric parameter of the set must be a parameter of the symbolic model (or belong
+    to a section that does not enter the dynamics, :data:`NOT_DYNAMIC`): an effect or a
+    limit applied outside the equations, such as ``sensor_delay``, cannot be exported (a
+    Model-Exchange FMU has no delay buffer).
 
     Examples
     --------
@@ -220,6 +226,15 @@ def check_expressible(params) -> None:
     """
     sym = model.specialise(*model.signature(params))
     used = set(sym.parameter_keys)
+    for key, value in params.to_dict().items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        section = key.split(".")[0]
+        if key in used or section == "effects" or section in NOT_DYNAMIC:
+            continue
+        raise ExportError(
+            f"parameter '{key}' is not part of the model equations, so the FMU cannot carry it"
+        )
     for eff in params.effects:
         for name, value in eff.values.items():
             if not isinstance(value, (int, float)):
@@ -232,8 +247,9 @@ def check_expressible(params) -> None:
                 )
 
 
-def _config(params, code, start, sym) -> list:
-    """Defaults, the reference steady state for the start-up continuation, and nominals."""
+def _config(params, code, start, sym) -> tuple:
+    """(state nominals, C lines): defaults, the reference steady state for the start-up
+    continuation, and the nominals."""
     from ..simulation import state_scale
     from ..steady import steady_state
 
@@ -251,7 +267,7 @@ def _config(params, code, start, sym) -> list:
         return f"static const double {name}[{len(vals)}] = {{{', '.join(map(repr, vals))}}};"
 
     p = [float(v) for v in codegen.bind(params).p]
-    return [
+    return nom, [
         arr("ifmdh_p_default", p or [0.0]),
         arr("ifmdh_u_default", [float(v) for v in start]),
         arr("ifmdh_z_ref", z0),
@@ -333,7 +349,6 @@ def generate(params, start=None) -> GeneratedModel:
     outs = [sym.outputs[n] for n in output_names()]
     everything = list(sym.rhs) + outs + list(residual) + list(back.values())
     _check_functions(everything)
-    used = _function_names(everything)
     printer = _Printer(_user_functions())
     nx, nu, nz = len(sym.states), len(sym.inputs), len(unknowns)
     head = [
@@ -352,10 +367,11 @@ def generate(params, start=None) -> GeneratedModel:
         body = _functions(code, sym, printer)
     except sp.printing.codeprinter.PrintMethodNotImplementedError as exc:
         raise ExportError(f"the model holds a term the C printer cannot express: {exc}") from None
-    src = "\n".join(
-        head + _config(params, code, start, sym) + _helpers(used) + _map_tables(params, used)
-        + [""] + body
-    )  # fmt: skip
+    text = "\n".join(body)
+    used = {n for n in HELPERS if f"ifmdh_{n}(" in text}
+    used |= {n for n in _MAP_FUNCS if f"ifmdh_map_{n}(" in text}
+    nominal, config = _config(params, code, start, sym)
+    src = "\n".join(head + config + _helpers(used) + _map_tables(params, used) + [""] + body)
     flat = [float(v) for v in codegen.bind(params).p]
     return GeneratedModel(
         source=src + "\n",
@@ -367,4 +383,5 @@ def generate(params, start=None) -> GeneratedModel:
         nu=nu,
         nz=nz,
         start=(float(start[0]), float(start[1])),
+        x_nominal=tuple(nominal),
     )
