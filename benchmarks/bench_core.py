@@ -43,7 +43,7 @@ def best(fn, repeat=5):
 
 
 def hand_written_rhs(p):
-    """MODEL.md §2 typed by hand (nominal model, no maps): the baseline a user would write."""
+    """The model equations (docs/model.md) typed by hand (nominal model, no maps): the baseline a user would write."""
     m, pp, hp, ld = p.motor, p.pump, p.hydraulic_motor, p.load
     K_p, K_m, i_d, r, eta = (
         p.coupling_pump.K,
@@ -102,7 +102,7 @@ def bench_simulation(p, quick):
     f, T = rec["f_s_Hz"].to_numpy(), rec["T_l_Nm"].to_numpy()
     rtol = 1e-6
     x0 = ifmdh_tf.steady_state(p, f[0], T[0]).x
-    atol = rtol * ifmdh_tf.simulation.state_scale(x0, f.max(), p)
+    atol = rtol * ifmdh_tf.simulation.state_scale(p, x0, f.max())
     sig = InputSignal(t, f, T)
     rhs = hand_written_rhs(p)
 
@@ -140,7 +140,7 @@ def bench_simulation(p, quick):
         rows.append((f"ifmdh_tf.simulate jit=True (numba; compile {compile_s:.1f} s once)", tj,
                      err(resj.channels()), resj.stats["nfev"]))  # fmt: skip
     diag = ifmdh_tf.block_diagram(p)
-    xd, _ = ifmdh_tf.diagram_state(p, f[0], T[0], diag)
+    xd, _ = ifmdh_tf.diagram_state(p, f[0], T[0], diagram=diag)
     comp = diag.compiled()
     comp.simulate(t[:10], np.array([f[:10], T[:10]]), xd, rtol=rtol)  # warm the generated blocks
     td, (Xd, Yd) = best(lambda: comp.simulate(t, np.array([f, T]), xd, rtol=rtol), 3)

@@ -204,7 +204,7 @@ def toplevel_markdown() -> str:
 
 #: the public modules of the API reference, by group (a module not installed is left out)
 API_GROUPS = (
-    ("Parameters, presets, errors", ("params", "presets", "errors", "effects", "correction")),
+    ("Parameters, presets, errors", ("params", "presets", "errors", "plausibility", "effects", "correction")),
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant")),

@@ -1,7 +1,7 @@
 """The transfer-function blocks H11 … H53 of the paper's Figure 2, derived by sympy.
 
 Starting from the time-domain model (:func:`ifmdh_tf.model.frozen_model`, i.e.
-MODEL.md §2 with the motor torque T_e and the pressure link's time-varying
+:ref:`model-equations` with the motor torque T_e and the pressure link's time-varying
 parameters G_1, C_p, C_m frozen into symbols), this module
 
 1. Laplace-transforms every state equation with zero initial conditions
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 BLOCK_NAMES = ("H11", "H12", "H21", "H22", "H31", "H32", "H41", "H42", "H51", "H52", "H53")
-#: symbol names of the public H-block expressions (MODEL.md §9)
+#: symbol names of the public H-block expressions (:ref:`api-stable`)
 PUBLIC_SYMBOLS = ("s", "J_e", "B_e", "K_p", "J_p", "B_p", "D_p", "J_m", "B_m", "K_m", "D_m",
                   "J_T", "B_T", "G_1", "G_2", "C_wp", "C_pp", "C_wm", "C_pm")  # fmt: skip
 
@@ -164,14 +164,32 @@ def transfer_functions(*, general: bool = False) -> dict:
     return {k: _public(v) for k, v in H.items()}
 
 
-def numeric(name: str, params, *, P: float | None = None):
+def _params_first(params, name, fn: str):
+    """``(params, name)``; the old order ``(name, params)`` still works, with a warning."""
+    if isinstance(params, str) and params in BLOCK_NAMES:
+        import warnings
+
+        warnings.warn(
+            f"blocks.{fn}(name, params) is now blocks.{fn}(params, name) (params first)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        params, name = name, params
+    from .params import as_params
+
+    return as_params(params), name
+
+
+def numeric(params, name: str, *, P: float | None = None):
     """Numerator and denominator coefficients (descending powers of s) of one block.
 
     Parameters
     ----------
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params.as_params`).
     name : str
         ``"H11"`` … ``"H53"``.
-    params : Params
     P : float, optional
         Pressure [Pa] at which the time-varying G_1(P) is frozen (H51 only;
         default: ``pump.P_0``, where G_1 = 0).
@@ -180,10 +198,11 @@ def numeric(name: str, params, *, P: float | None = None):
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import blocks
-    >>> num, den = blocks.numeric("H42", ifmdh_tf.presets.paper())
+    >>> num, den = blocks.numeric(ifmdh_tf.presets.paper(), "H42")
     >>> len(num), len(den)
     (2, 3)
     """
+    params, name = _params_first(params, name, "numeric")
     if name not in BLOCK_NAMES:
         from .errors import ParameterError
 
@@ -214,19 +233,22 @@ def numeric(name: str, params, *, P: float | None = None):
     return [c / lead for c in num_c], [c / lead for c in den_c]
 
 
-def transfer_function(name: str, params, *, P: float | None = None):
+def transfer_function(params, name: str, *, P: float | None = None):
     """One block as a ``control.TransferFunction`` for the values of ``params``.
+
+    ``params`` as for :func:`numeric`; ``name`` is ``"H11"`` … ``"H53"``.
 
     Examples
     --------
     >>> import ifmdh_tf, control as ct
     >>> from ifmdh_tf import blocks
     >>> p = ifmdh_tf.presets.paper()
-    >>> H11 = blocks.transfer_function("H11", p)
+    >>> H11 = blocks.transfer_function(p, "H11")
     >>> round(float(ct.dcgain(H11)) * p.drive.i_d, 12)      # H11(0) = 1/i_d
     1.0
     """
     import control as ct
 
-    num, den = numeric(name, params, P=P)
+    params, name = _params_first(params, name, "transfer_function")
+    num, den = numeric(params, name, P=P)
     return ct.tf(num, den, name=name)

@@ -3,7 +3,7 @@
 The paper prints most parameters (Tables 1-3) but not the e-motor's equivalent
 circuit, the combiner-box ratio ``i_d`` and a few hydraulic details.  What it
 does report is the result of its Section 6.3.2 simulation at 27.74 Hz: the
-output speed drop against the ideal speed (MODEL.md §6, ``ω_ideal =
+output speed drop against the ideal speed (:ref:`model-stiffness`, ``ω_ideal =
 ω_sync·i_d·i_h·i_l``) is nearly 48 rpm at 0 N·m for both motors, and 262 rpm
 (E-motor1) / 243 rpm (E-motor2) at 200 N·m, with both motors having the same
 breakdown torque.
@@ -95,7 +95,8 @@ DEFAULT_FIT = {"shared": ("drive.i_d",), "e_motor1": ("motor.R_r",), "e_motor2":
 def speed_drop(params, f_s, T_l):
     """Output speed drop against the ideal speed, ω_ideal − ω_T [rpm] (vectorised over T_l).
 
-    ``ω_ideal = ω_sync·i_d·(D_p/D_m)/r`` (paper Eq. (21), MODEL.md §6).  NaN where there is
+    ``ω_ideal = ω_sync·i_d·(D_p/D_m)/r`` (paper Eq. (21), :ref:`model-stiffness`).
+    NaN where there is
     no steady state.
 
     Parameters
@@ -225,7 +226,7 @@ class CalibrationResult:
     {'drive.i_d': 0.8055, 'motor.R_r': 0.3481}
     >>> {k: round(v, 4) for k, v in res.fitted["e_motor2"].items()}   # i_d is shared
     {'drive.i_d': 0.8055, 'motor.R_r': 0.2744}
-    >>> fitted, shipped = res.params["e_motor2"], presets.e_motor2()
+    >>> fitted, shipped = res.calibrated["e_motor2"], presets.e_motor2()
     >>> bool(abs(fitted.motor.R_r / shipped.motor.R_r - 1) < 1e-6)   # what the presets ship
     True
     >>> res.targets["residual_rpm"].round(2).tolist()
@@ -234,7 +235,8 @@ class CalibrationResult:
     {'e_motor1': 564.0, 'e_motor2': 564.0}
     """
 
-    def __init__(self, fitted, start, targets, breakdown, success, message, nfev, params):
+    def __init__(self, fitted, start, targets, breakdown, success, message, nfev, calibrated,
+                 *, f_s: float = F_S):  # fmt: skip
         self.fitted = fitted
         self.start = start
         self.targets = targets
@@ -242,7 +244,17 @@ class CalibrationResult:
         self.success = success
         self.message = message
         self.nfev = nfev
-        self.params = params
+        self.calibrated = calibrated
+        self.f_s = float(f_s)
+
+    @property
+    def params(self) -> dict:
+        """Deprecated name of :attr:`calibrated` (a dict preset -> Params, not a Params)."""
+        import warnings
+
+        warnings.warn("CalibrationResult.params is renamed 'calibrated' (preset -> Params)",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.calibrated
 
     @property
     def max_abs_residual(self) -> float:
@@ -278,7 +290,7 @@ class CalibrationResult:
                          for r in rows.itertuples()]  # fmt: skip
                 scope = "shared by both motors; " if shared else ""
                 note = (f"{scope}fitted by ifmdh_tf.calibrate to the Section 6.3.2 output drop "
-                        f"against ideal at {F_S:g} Hz - " + "; ".join(parts))  # fmt: skip
+                        f"against ideal at {self.f_s:g} Hz - " + "; ".join(parts))  # fmt: skip
                 entries[key] = (float(val), "calibrated", note)
             out[preset] = entries
         return out
@@ -299,21 +311,24 @@ class CalibrationResult:
         lines.append("}  # fmt: skip")
         return "\n".join(lines)
 
-    def plot(self):
-        """Drop against load for each calibrated preset, with the targets."""
+    def plot(self, *, ax=None):
+        """Drop against load for each calibrated preset, with the targets, at :attr:`f_s`.
+
+        ``ax``: draw into these axes instead of a new pyplot figure; returns the Figure.
+        """
         from .plotting import new_figure
 
-        fig, axes = new_figure(1, 1)
+        fig, axes = new_figure(1, 1, ax=ax)
         ax = axes[0, 0]
         T = np.linspace(0.0, 220.0, 45)
-        for k, (name, p) in enumerate(self.params.items()):
+        for k, (name, p) in enumerate(self.calibrated.items()):
             c = f"C{k}"
-            ax.plot(T, speed_drop(p, F_S, T), color=c, label=f"{name} (calibrated)")
+            ax.plot(T, speed_drop(p, self.f_s, T), color=c, label=f"{name} (calibrated)")
             sel = self.targets[self.targets["preset"] == name]
             ax.errorbar(sel["T_l_Nm"], sel["target_rpm"], yerr=TOLERANCE_RPM, fmt="o", color=c,
                         capsize=4, label=f"{name}: paper")  # fmt: skip
         ax.set_xlabel("load torque T_l [N·m]")
-        ax.set_ylabel(f"output drop against ideal at {F_S:g} Hz [rpm]")
+        ax.set_ylabel(f"output drop against ideal at {self.f_s:g} Hz [rpm]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
         return fig
@@ -429,7 +444,7 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
     breakdown = {n: float(motor.breakdown(ps[n], f_s)[1]) for n in names}
     ok = bool(sol.success and table["within_tolerance"].all())
     return CalibrationResult(fitted, start, table, breakdown, ok, str(sol.message),
-                             int(sol.nfev), ps)  # fmt: skip
+                             int(sol.nfev), ps, f_s=f_s)  # fmt: skip
 
 
 if __name__ == "__main__":  # pragma: no cover - regenerate the presets' overrides

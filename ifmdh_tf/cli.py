@@ -1,4 +1,4 @@
-"""The ``ifmdh`` command line (MODEL.md §8), a thin layer over the library.
+"""The ``ifmdh`` command line (:ref:`cli`), a thin layer over the library.
 
 ::
 
@@ -55,7 +55,7 @@ def _float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``ifmdh`` (all MODEL.md §8 commands).
+    """The argument parser of ``ifmdh`` (all :ref:`cli` commands).
 
     Examples
     --------
@@ -180,8 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     """
     ap = build_parser()
     args = ap.parse_args(argv)
+    from .plotting import detached
+
     try:
-        return int(_COMMANDS[args.command](args) or 0)
+        with detached():  # figures go to files: none is registered with pyplot
+            return int(_COMMANDS[args.command](args) or 0)
     except IfmdhError as exc:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)

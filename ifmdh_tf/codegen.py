@@ -441,7 +441,9 @@ def bind(params) -> Bound:
     >>> bool(max(abs(v) for v in b.rhs(0.0, list(op.x), list(op.u), b.p)) < 1e-6)
     True
     """
-    return _bind_cached(params)
+    from .params import as_params
+
+    return _bind_cached(as_params(params))
 
 
 @lru_cache(maxsize=256)

@@ -1,4 +1,4 @@
-"""Flow-correction maps C_p(ω_p, P) and C_m(ω_m, P) (paper Section 4, MODEL.md §2).
+"""Flow-correction maps C_p(ω_p, P) and C_m(ω_m, P) (paper Section 4, :ref:`model-equations`).
 
 A map is a table over (speed, pressure), interpolated bilinearly and clamped
 at the edges (constant beyond the last grid line), zero when absent.  These are

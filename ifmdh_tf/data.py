@@ -1,4 +1,4 @@
-"""Data files: measured and simulated records in one CSV format (MODEL.md §5).
+"""Data files: measured and simulated records in one CSV format (:ref:`data-files`).
 
 One header row; columns named ``symbol_unit``; ``time_s`` strictly increasing.
 Inputs ``f_s_Hz``, ``T_l_Nm``; outputs (any subset) ``n_e_rpm``, ``n_p_rpm``,

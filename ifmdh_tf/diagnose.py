@@ -1,5 +1,5 @@
 """The discrepancy workflow: find where model and measurement disagree, name the missing
-effect, add it and show the gap shrink (MODEL.md §7-8).
+effect, add it and show the gap shrink (:ref:`model-effects`, :ref:`json-diagnose`).
 
 :func:`diagnose` takes a measured record and the nominal parameter set and returns a
 :class:`DiagnosisReport`.  The steps, and the statistic behind each decision:
@@ -65,7 +65,7 @@ effect, add it and show the gap shrink (MODEL.md §7-8).
    ``effect`` is null; when the best candidate improves it but leaves a residual above
    the noise, it is named with ``explained: false``.
 
-The report's :meth:`~DiagnosisReport.to_dict` has exactly the MODEL.md §8 fields; ranking
+The report's :meth:`~DiagnosisReport.to_dict` has exactly the :ref:`json-diagnose` fields; ranking
 entries carry, besides ``effect``, ``score`` and ``parameters``, the score-test
 ``statistic`` (LM, χ²₁), whether they were ``refitted`` and which candidates they are
 ``collinear_with``.
@@ -293,7 +293,7 @@ class DiagnosisReport:
     Examples
     --------
     A short record of the nominal model itself (1 s at 100 Hz, two channels): nothing is
-    significant, and the report says so in the MODEL.md §8 form:
+    significant, and the report says so in the :ref:`json-diagnose` form:
 
     >>> import ifmdh_tf
     >>> from ifmdh_tf import synthetic
@@ -319,7 +319,7 @@ class DiagnosisReport:
         self.__dict__.update(kw)
 
     def to_dict(self) -> dict:
-        """The ``diagnose --json`` object, exactly the MODEL.md §8 fields."""
+        """The ``diagnose --json`` object, exactly the :ref:`json-diagnose` fields."""
         return _clean(
             {
                 "significant": self.significant,
@@ -366,7 +366,7 @@ class DiagnosisReport:
 
         return save_params(self.params_augmented, path)
 
-    def plot(self, channels=None):
+    def plot(self, channels=None, *, ax=None):
         """Measured, nominal and augmented traces per channel, the regions shaded.
 
         Returns
@@ -382,7 +382,7 @@ class DiagnosisReport:
             else ("recalibrated" if self.recalibrated else "augmented (= nominal)")
         )
         recs = {"measured": self.data, "nominal": self.nominal, label: self.augmented}
-        fig = plot_records(recs, channels, regions=self.regions)
+        fig = plot_records(recs, channels, regions=self.regions, ax=ax)
         verdict = ("no significant discrepancy" if not self.significant else
                    f"effect: {self.effect or 'none found'}, "
                    f"{'explained' if self.explained else 'NOT explained'}")  # fmt: skip
@@ -463,7 +463,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         The nominal model (a preset name or parameter file also accepted).  Effects already
         active in it are part of the nominal model and are not candidates.
     effects : sequence of str, optional
-        Candidate effects (default: the whole catalogue, MODEL.md §7).
+        Candidate effects (default: the whole catalogue, :ref:`model-effects`).
     recalibrate : sequence of str
         Declared nominal parameters (dotted keys) that may be re-fitted so a mis-calibrated
         value is not mistaken for a missing effect; keep it small and physically motivated.
@@ -844,7 +844,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
 def cli_diagnose(args) -> int:
     """``ifmdh diagnose DATA.csv --params P [--json OUT] [--save-model OUT] [--plot OUT]``.
 
-    Prints the report's ``repr`` to stdout and notes to stderr; writes the MODEL.md §8
+    Prints the report's ``repr`` to stdout and notes to stderr; writes the :ref:`json-diagnose`
     JSON, the augmented parameter file and the figure when asked.
 
     Parameters

@@ -169,7 +169,7 @@ class FigureTwoSystem(ct.InterconnectedSystem):
     >>> import control as ct, ifmdh_tf
     >>> p = ifmdh_tf.presets.paper()
     >>> diag = ifmdh_tf.block_diagram(p)
-    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diag)
+    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diagram=diag)
     >>> ct.linearize(diag, x, u).nstates
     17
     """
@@ -216,7 +216,7 @@ class FigureTwoSystem(ct.InterconnectedSystem):
 
         _refuse_params(params, inside=False)
         if isinstance(x0, SteadyState):  # the 7-state point -> the diagram's 17 states
-            x0, u0 = diagram_state(self.ifmdh_params, x0.f_s, x0.T_l, self)
+            x0, u0 = diagram_state(self.ifmdh_params, x0.f_s, x0.T_l, diagram=self)
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = _close(self, self._block_matrices(float(t), x0, u0))
         return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
@@ -290,7 +290,8 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     Parameters
     ----------
     params : Params, str or Mapping
-        A parameter set (or preset name, path, dotted overrides) without effects (the effects of the catalogue are not part of
+        A parameter set (or preset name, path, dotted overrides) without effects
+        (the effects of the catalogue are not part of
         the paper's diagram; use :func:`ifmdh_tf.plant` for them).
 
     Returns
@@ -321,7 +322,7 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
         )
     subsystems = []
     for blk, inp, junction in _LTI:
-        tf = blocks.transfer_function(blk, params)
+        tf = blocks.transfer_function(params, blk)
         ss = ct.tf2ss(tf, inputs=[inp], outputs=[f"{junction}_{blk[1:]}"], name=blk)
         subsystems.append(ss)
     for junction in ("omega_e", "omega_p", "omega_m", "omega_T"):
@@ -342,7 +343,7 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     return diag
 
 
-def diagram_state(params, f_s: float, T_l: float, diagram: FigureTwoSystem | None = None):
+def diagram_state(params, f_s: float, T_l: float, *, diagram: FigureTwoSystem | None = None):
     """State and input of the Figure-2 diagram consistent with a physical operating point.
 
     Every linear block sits at its own steady state for the value its input signal
@@ -398,7 +399,7 @@ class CompiledDiagram:
     >>> import numpy as np, ifmdh_tf
     >>> p = ifmdh_tf.presets.paper()
     >>> diag = ifmdh_tf.block_diagram(p)
-    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diag)
+    >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diagram=diag)
     >>> bool(np.allclose(diag.compiled().rhs(0.0, x, u), diag._rhs(0.0, x, u)))
     True
     """

@@ -1,7 +1,7 @@
 """The effect catalogue: physical effects the nominal model leaves out.
 
 Each effect is switched on by an ``[effects.NAME]`` table in a parameter file
-and changes one part of the model (MODEL.md §7).  This module holds the
+and changes one part of the model (:ref:`model-effects`).  This module holds the
 catalogue itself (names, parameters, units, rules); :mod:`ifmdh_tf.model`
 writes each term into the equation it changes, so an effect is a real change of
 the equations on every path (simulation, linearisation, steady state,

@@ -18,7 +18,7 @@ not their timing, so this module fixes a schedule and says so:
 
 Schedule of both cases: a 3 s plateau, a 6 s ramp, a 5 s plateau, a 6 s ramp
 back and a 4 s plateau (24 s), sampled at 100 Hz.  The inputs are linear
-between samples (MODEL.md §1), so the ramps are exact.
+between samples (:ref:`model-signals`), so the ramps are exact.
 
 :data:`CASES` is the one place the Table 4 end points live, and
 :func:`ramp_profile` the one place their hold-ramp-hold-ramp-hold shape is built.
@@ -335,7 +335,7 @@ class CaseResult:
         return {"case": self.case.number, "operation": self.case.operation,
                 "params": self.params.name, "trends": dict(self.trends)}  # fmt: skip
 
-    def plot(self, channels=None):
+    def plot(self, channels=None, *, ax=None):
         """Figure in the manner of the paper's Figures 7/8: simulation and quasi-static reference.
 
         Returns
@@ -347,7 +347,7 @@ class CaseResult:
         if channels is None:
             channels = ("f_s_Hz", "T_l_Nm", "n_e_rpm", "n_T_rpm", "p_MPa", "q_m_Lmin", "T_e_Nm")
         qs = self.quasi_static
-        fig = plot_records({"simulation": self.record, "quasi-static": qs}, channels)
+        fig = plot_records({"simulation": self.record, "quasi-static": qs}, channels, ax=ax)
         c = self.case
         fig.suptitle(f"Case {c.number}: {c.operation.lower()} ('{self.params.name}')")
         return fig

@@ -129,7 +129,7 @@ def noise_level(x) -> float:
 
 
 def nrmse(y, yhat) -> float:
-    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (MODEL.md §8).
+    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (:ref:`json-diagnose`).
 
     0 for a perfect model, 1 for a model that only gets the mean right; ``inf`` for a
     constant channel that the model misses (0 if it matches it).
@@ -579,7 +579,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     eff = params.effect("sensor_delay")
     delay = eff["delay"] if eff is not None else 0.0
     t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = simulation.state_scale(x0, float(np.max(f)), params)
+    scale = simulation.state_scale(params, x0, float(np.max(f)))
     if atol is None:
         atol = rtol * scale
     atol = np.broadcast_to(np.asarray(atol, float), (7,))
@@ -794,7 +794,7 @@ class FitResult:
             index=pd.Index(self.keys, name="key"),
         )
 
-    def plot(self, channels=None):
+    def plot(self, channels=None, *, ax=None):
         """Measured record against the initial and the fitted simulation; returns the Figure."""
         from .plotting import plot_records
 
@@ -802,6 +802,7 @@ class FitResult:
         return plot_records(
             {"measured": self.data, "initial": self.initial_simulated, "fitted": self.simulated},
             channels,
+            ax=ax,
         )
 
     def __repr__(self):

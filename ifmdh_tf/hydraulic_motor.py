@@ -1,4 +1,4 @@
-"""Hydraulic motor: shaft balance Eq. (4) and inlet flow Eq. (7) (MODEL.md §2).
+"""Hydraulic motor: shaft balance Eq. (4) and inlet flow Eq. (7) (:ref:`model-equations`).
 
     J_m·ω̇_m = D_m·P − B_m·ω_m − K_m·θ_2/(r·η) [− T_c·tanh(ω_m/ω_s)]        (4)
     Q_m     = (D_m + C_wm)·ω_m + C_pm·P + C_m(ω_m, P)                       (7)

@@ -12,8 +12,8 @@ data - and keeps what the plane does not explain as the flow correction ``C_p(ω
   sensitivities ``∂Q/∂C`` (for the pump ``−ω_p`` and ``−P``; for the motor ``ω_m`` and
   ``P``) and ordinary least squares gives the estimate, its standard errors
   (``σ̂²(XᵀX)⁻¹`` with ``σ̂² = RSS/(n − 2)``) and Student-t confidence intervals.
-* Results come in this toolbox's loss form (SI, positive = flow lost, MODEL.md §2) and in
-  the paper's signed, per-revolution Table-1 form (MODEL.md §4):
+* Results come in this toolbox's loss form (SI, positive = flow lost, :ref:`model-equations`) and in
+  the paper's signed, per-revolution Table-1 form (:ref:`model-table1`):
   ``C_wp = −C_wp(T1)/(2π)``, ``C_pp = −C_pp(T1)``, ``C_wm = C_wm(T1)/(2π)``,
   ``C_pm = C_pm(T1)``.
 * The residual flow is put onto a (speed, pressure) grid as a
@@ -22,7 +22,7 @@ data - and keeps what the plane does not explain as the flow correction ``C_p(ω
   penalty that only matters for nodes without data - and written with the coefficients
   into a parameter file.
 
-Bench files (MODEL.md §5/§8) hold steady points, no time axis: ``n_p_rpm`` or ``n_m_rpm``,
+Bench files (:ref:`bench-files`) hold steady points, no time axis: ``n_p_rpm`` or ``n_m_rpm``,
 ``p_MPa``, ``q_p_Lmin`` or ``q_m_Lmin``.
 
 Examples
@@ -295,7 +295,7 @@ class IdentificationResult:
         self.__dict__.update(kw)
 
     def to_dict(self) -> dict:
-        """The ``identify --json`` object (MODEL.md §8)."""
+        """The ``identify --json`` object (:ref:`json-identify`)."""
         return {
             "component": self.component,
             "coefficients": {k: float(v) for k, v in self.coefficients.items()},
@@ -326,19 +326,23 @@ class IdentificationResult:
 
         return save_params(self.params, path)
 
-    def plot(self):
+    def plot(self, *, ax=None):
         """Figures 3-4 of the paper: (a) fitted plane and data, (b) flow correction.
+
+        Parameters
+        ----------
+        ax : sequence of two 3-D Axes, optional
+            Draw into these (``projection="3d"``); else a new pyplot figure.
 
         Returns
         -------
         matplotlib.figure.Figure
         """
-        from matplotlib.figure import Figure
+        from .plotting import new_figure
 
         spec = COMPONENTS[self.component]
-        fig = Figure(figsize=(11, 4.6), layout="constrained")
-        ax1 = fig.add_subplot(1, 2, 1, projection="3d")
-        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+        fig, axes = new_figure(1, 2, ax=ax, figsize=(11, 4.6), subplot_kw={"projection": "3d"})
+        ax1, ax2 = axes[0]
         n_rpm = self.speed * 30 / math.pi
         p_mpa = self.pressure * 1e-6
         gn = np.linspace(n_rpm.min(), n_rpm.max(), 25)
@@ -508,7 +512,7 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
 def cli_identify(args) -> int:
     """``ifmdh identify BENCH.csv --component pump|motor [--json] [--save-params F]``.
 
-    Prints the coefficients (a table, or the MODEL.md §8 JSON object with ``--json``) and
+    Prints the coefficients (a table, or the :ref:`json-identify` object with ``--json``) and
     optionally writes the fitted parameter file and the Figure 3/4 plot.
 
     Parameters

@@ -1,4 +1,4 @@
-"""The pressure line with compressible oil, Eqs. (8)–(9) (MODEL.md §2).
+"""The pressure line with compressible oil, Eqs. (8)–(9) (:ref:`model-equations`).
 
     G2·Ṗ = Q_p − Q_m [− Q_turbulent],      G2 = V/E_eff                     (8)
 

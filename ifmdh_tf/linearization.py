@@ -125,7 +125,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params.as_params`).
     f_s : float
         Supply frequency [Hz].
     T_l : float
@@ -136,7 +137,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     Returns
     -------
     LinearizedSystem
-        A :class:`control.StateSpace`: deviation model around the operating point (SI); the operating point is
+        A :class:`control.StateSpace`: deviation model around the operating point
+        (SI); the operating point is
         attached as ``sys.operating_point``.
 
     Raises
@@ -152,11 +154,9 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None):
     >>> bool(ct.dcgain(g) < 0)
     True
     """
-    import control as ct
-
-    from .steady import steady_state
 
     from .params import as_params
+    from .steady import steady_state
 
     params = as_params(params)
     op = steady_state(params, f_s, T_l)

@@ -1,4 +1,4 @@
-"""The driven load, Eq. (5) (MODEL.md §2).
+"""The driven load, Eq. (5) (:ref:`model-equations`).
 
 J_T·ω̇_T = K_m·θ_2 − B_T·ω_T − T_l                                        (5)
 """

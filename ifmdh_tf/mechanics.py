@@ -1,4 +1,4 @@
-"""Shafts and elastic couplings, paper Eqs. (2)–(5) (MODEL.md §2).
+"""Shafts and elastic couplings, paper Eqs. (2)–(5) (:ref:`model-equations`).
 
 The pump-side coupling (stiffness K_p, twist θ_1) sits behind the combiner box
 (ratio i_d: pump-side speed = i_d·ω_e, an ideal gear); the load-side coupling

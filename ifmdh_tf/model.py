@@ -1,4 +1,4 @@
-"""The symbolic model: MODEL.md §2 written once, in sympy.
+"""The symbolic model: :ref:`model-equations` written once, in sympy.
 
 Everything numeric in the toolbox is generated from the expressions built here:
 the 7-state right-hand side and its Jacobians (:mod:`.codegen`), the steady-state
@@ -326,7 +326,7 @@ def frozen_model() -> SymbolicModel:
 
 
 def _build(frozen: dict) -> SymbolicModel:
-    """Assemble MODEL.md §2 from the physics modules; ``frozen`` replaces named parts."""
+    """Assemble :ref:`model-equations` from the physics modules; ``frozen`` replaces named parts."""
     t = symbol("t")
     w_e, w_p, th1, w_m, w_T, th2, P = (symbol(n) for n in STATE_NAMES)
     f_s, T_l = (symbol(n) for n in INPUT_NAMES)

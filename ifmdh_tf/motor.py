@@ -1,4 +1,4 @@
-"""Induction motor under constant-V/f control, paper Eq. (1) (MODEL.md §2).
+"""Induction motor under constant-V/f control, paper Eq. (1) (:ref:`model-equations`).
 
     U_s = U_boost + (U_rated − U_boost)·f_s/f_rated        X = (X_ls + X_lr)·f_s/f_rated
     ω_sync = 2π·f_s/n_p        S = (ω_sync − ω_e)/ω_sync

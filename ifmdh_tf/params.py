@@ -442,7 +442,10 @@ class Params:
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: Mapping, *, name: str = "custom") -> Params:
-        """Build from the nested TOML structure of a parameter file (:ref:`params-file`; strict keys)."""
+        """Build from the nested TOML structure of a parameter file (strict keys).
+
+        See :ref:`params-file`.
+        """
         if not isinstance(data, Mapping):
             raise ParameterError("parameter data must be a table")
         unknown = sorted(set(data) - set(SECTIONS) - {"effects"})
@@ -706,9 +709,10 @@ def save_params(params: Params, path: str | Path) -> Path:
     """
     import tomli_w
 
+    params = as_params(params)
     p = Path(path)
     header = (
-        f"# ifmdh_tf parameter set '{params.name}' (SI units; see the parameter-file reference, docs/files.md)\n"
+        f"# ifmdh_tf parameter set '{params.name}' (SI units; format: docs/files.md)\n"
         "# Loss coefficients C_*: positive = flow lost.\n"
     )
     text = tomli_w.dumps(params.to_nested())
@@ -754,8 +758,10 @@ def as_params(obj) -> Params:
     if isinstance(obj, (str, os.PathLike)):
         return load_params(obj)
     if isinstance(obj, Mapping):
-        if obj and all(isinstance(v, Mapping) for v in obj.values()) and not any(
-            "." in str(k) for k in obj
+        if (
+            obj
+            and all(isinstance(v, Mapping) for v in obj.values())
+            and not any("." in str(k) for k in obj)
         ):
             return Params.from_dict(obj)
         changes = dict(obj)

@@ -70,8 +70,11 @@ def check_params(params) -> list[str]:
     return out
 
 
-def check_frequency(params, f_s, *, factor: float = 4.0) -> str | None:
+def check_frequency(params, f_s, *, factor: float = 3.0) -> str | None:
     """Warn when a supply frequency exceeds ``factor``·f_rated (likely rad/s or rpm as Hz).
+
+    Field weakening takes drives to about twice f_rated; 2π times a plausible frequency
+    (rad/s given as Hz) is beyond three times.
 
     Examples
     --------

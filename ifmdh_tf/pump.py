@@ -1,4 +1,4 @@
-"""Axial piston pump: shaft balance Eq. (3) and outlet flow Eq. (6) (MODEL.md §2).
+"""Axial piston pump: shaft balance Eq. (3) and outlet flow Eq. (6) (:ref:`model-equations`).
 
     J_p·ω̇_p = K_p·θ_1 − B_p·ω_p − D_p·P_pump [− T_c·tanh(ω_p/ω_s)]        (3)
     G1(P)   = z_p·V_dead·(1 − exp((P_0 − P)/E_oil))/(2π)                   compression loss

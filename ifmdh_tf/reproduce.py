@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import plotting
 from .errors import IfmdhError, ParameterError
 
 __all__ = ["reproduce", "cli_reproduce", "ReproduceReport", "Section", "SECTIONS"]
@@ -297,7 +298,7 @@ def _section_linear(ctx: _Context) -> None:
     ax[0, 0].set_ylabel("|K_s(jω)| [N·m/rpm]")
     ax[0, 0].grid(True, which="both", alpha=0.3)
     ctx.figure(fig, "dynamic_stiffness", "dynamic speed stiffness K_s(jω) = −1/G(jω), G: T_l → "
-               "ω_T (MODEL.md §6), output side")  # fmt: skip
+               "ω_T (docs/model.md), output side")  # fmt: skip
     dc = float(np.real(-1.0 / (complex(np.squeeze(ct.dcgain(sys_["omega_T", "T_l"]))) * rpm)))
     local = float(speed_stiffness(p, f0, T0, definition="local"))
     ctx.number("K_s_dynamic_dc_Nm_per_rpm", dc)
@@ -430,7 +431,7 @@ def _section_diagnose(ctx: _Context) -> None:
          "k [m³/(s·√Pa)]": float("nan") if found is None else found},
     ]), f"significant: {rep.significant}, explained: {rep.explained}")  # fmt: skip
     ctx.note(
-        "The truth is the 'paper' preset with turbulent leakage (MODEL.md §7) added; the record "
+        "The truth is the 'paper' preset with turbulent leakage (docs/model.md) added; the record "
         "is a randomised bench protocol (ifmdh_tf.synthetic.protocol, 8 s at 200 Hz) with the "
         "noise of Table-3-like sensors.  The workflow (ifmdh_tf.diagnose) sees only the record "
         "and the nominal parameter set: it estimates the noise, tests the residual, ranks every "
@@ -455,14 +456,14 @@ SECTIONS: dict[str, tuple[str, str, Callable]] = {
               _section_cases),
     "diagram": ("The block diagram of Figure 2", "Section 3, Eqs. (10)-(19), Figure 2",
                 _section_diagram),
-    "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; MODEL.md §6",
+    "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; docs/model.md",
                _section_linear),
     "identify": ("Identification of the pump and motor flow losses",
                  "Section 4, Eqs. (6)-(7), Figures 3-4, Table 1", _section_identify),
     "stiffness": ("Speed stiffness: Figures 9-12 and the claims table",
                   "Section 6, Eqs. (20)-(22), Figures 9-12, Section 8", _section_stiffness),
     "diagnose": ("The discrepancy workflow: a record with a hidden effect",
-                 "beyond the paper (MODEL.md §7-8); cf. Section 7 on health supervision",
+                 "beyond the paper (docs/cli.md); cf. Section 7 on health supervision",
                  _section_diagnose),
 }  # fmt: skip
 
@@ -524,11 +525,11 @@ class ReproduceReport:
                               "seconds": s.seconds, "figures": len(s.figures)}
                              for s in self.sections])  # fmt: skip
 
-    def plot(self):
-        """Bar chart of the time each section took (red: failed)."""
+    def plot(self, *, ax=None):
+        """Bar chart of the time each section took (red: failed), into ``ax`` if given."""
         from .plotting import new_figure
 
-        fig, ax = new_figure(1, 1)
+        fig, ax = new_figure(1, 1, ax=ax)
         names = [s.key for s in self.sections]
         ax[0, 0].barh(names, [s.seconds for s in self.sections],
                       color=["tab:blue" if s.ok else "tab:red" for s in self.sections])  # fmt: skip
@@ -696,7 +697,8 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
                leave=True)  # fmt: skip
     for key in bar:
         bar.set_postfix_str(key)
-        done.append(_run_section(key, fig_dir))
+        with plotting.detached():  # written to files, not shown: keep them out of pyplot
+            done.append(_run_section(key, fig_dir))
     bar.close()
     report = ReproduceReport(out, done, time.perf_counter() - t0)
     _write_html(report)

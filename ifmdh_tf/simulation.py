@@ -150,14 +150,18 @@ class SimulationResult:
         df.attrs["solver"] = dict(self.stats)
         return df
 
-    def plot(self, channels=("n_e_rpm", "n_T_rpm", "p_MPa", "T_sh_Nm"), *, measured=None):
-        """Figure with one axis per channel (optionally over a measured record)."""
+    def plot(self, channels=("n_e_rpm", "n_T_rpm", "p_MPa", "T_sh_Nm"), *, measured=None,
+             ax=None):  # fmt: skip
+        """Figure with one axis per channel (optionally over a measured record).
+
+        ``ax``: one Axes per channel to draw into; else a new pyplot figure.
+        """
         from .plotting import plot_records
 
         recs = {"simulation": self.to_dataframe()}
         if measured is not None:
             recs = {"measured": measured, **recs}
-        return plot_records(recs, channels)
+        return plot_records(recs, channels, ax=ax)
 
     def __repr__(self):
         return (
@@ -166,17 +170,28 @@ class SimulationResult:
         )
 
 
-def state_scale(x0, f_max, params):
+def state_scale(params, x0, f_max):
     """Typical magnitude of each state (SI) for absolute tolerances: abs(x0) or a floor.
+
+    ``params`` first; the old order ``(x0, f_max, params)`` still works, with a warning.
 
     Examples
     --------
     >>> import ifmdh_tf
     >>> p = ifmdh_tf.presets.paper()
     >>> x0 = ifmdh_tf.steady_state(p, 30.0, 50.0).x
-    >>> bool((state_scale(x0, 30.0, p) >= abs(x0)).all())
+    >>> bool((state_scale(p, x0, 30.0) >= abs(x0)).all())
     True
     """
+    from .params import Params, as_params
+
+    if isinstance(f_max, Params):
+        import warnings
+
+        warnings.warn("state_scale(x0, f_max, params) is now state_scale(params, x0, f_max)",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        params, x0, f_max = f_max, params, x0
+    params = as_params(params)
     w = 2 * math.pi * f_max / params.motor.pole_pairs
     w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
     sc = np.abs(np.asarray(x0, float))
@@ -193,7 +208,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params.as_params`).
     inputs : DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional
@@ -249,7 +265,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     t_eval = tr
     if delay > 0:
         t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = state_scale(x0, float(np.max(f)), params)
+    scale = state_scale(params, x0, float(np.max(f)))
     if atol is None:
         atol = rtol * scale
     rhs, jac = _functions(bound, jit)
@@ -299,9 +315,7 @@ def simulate(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=
     >>> len(out), bool(out["p_MPa"].iloc[-1] > out["p_MPa"].iloc[0])
     (51, True)
     """
-    return run(
-        params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit
-    ).to_dataframe()
+    return run(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit).to_dataframe()
 
 
 #: solver names :func:`run` accepts (odeint's LSODA first, then solve_ivp's methods)

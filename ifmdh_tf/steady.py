@@ -129,11 +129,14 @@ class SteadyState(Mapping):
 
         Examples
         --------
-        >>> import control as ct, ifmdh_tf
+        >>> import numpy as np, control as ct, ifmdh_tf
         >>> p = ifmdh_tf.presets.paper()
         >>> op = ifmdh_tf.steady_state(p, 30.0, 80.0)
-        >>> res = ct.input_output_response(ifmdh_tf.plant(p), [0, 0.1], op.u,
-        ...                                X0=op.to_control())
+        >>> cop = op.to_control()
+        >>> isinstance(cop, ct.OperatingPoint), cop.states.shape, cop.inputs.tolist()
+        (True, (7,), [30.0, 80.0])
+        >>> U = np.tile(cop.inputs[:, None], (1, 2))          # held at the point's inputs
+        >>> res = ct.input_output_response(ifmdh_tf.plant(p), [0, 0.1], U, X0=cop.states)
         >>> bool(abs(res.states[4, -1] - op.x[4]) < 1e-6 * op.x[4])
         True
         """
@@ -198,7 +201,8 @@ def steady_state(params, f_s, T_l, *, check_stability: bool | None = None) -> St
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params.as_params`).
     f_s : float or array_like
         Supply frequency [Hz], > 0.
     T_l : float or array_like

@@ -1,4 +1,6 @@
-"""Speed stiffness (paper Section 6, :ref:`model-stiffness`): definitions, studies, design sensitivities.
+"""Speed stiffness (paper Section 6): definitions, studies, design sensitivities.
+
+The definitions are stated in :ref:`model-stiffness`.
 
 Speed stiffness is the load torque it takes to pull the load speed down by one
 rpm.  Four definitions are offered, all reported in N·m/rpm:
@@ -410,13 +412,16 @@ class SpeedStiffness(NDArrayOperatorsMixin):
         d["reason"] = r if isinstance(r, str) else np.asarray(r, dtype=object).tolist()
         return d
 
-    def plot(self):
-        """K_s against load (or frequency); abs(K_s(jω)) and phase for ``dynamic``."""
+    def plot(self, *, ax=None):
+        """K_s against load (or frequency); abs(K_s(jω)) and phase for ``dynamic``.
+
+        ``ax``: the Axes (two for ``dynamic``) to draw into; returns the Figure.
+        """
         from .plotting import new_figure
 
         f, T = np.broadcast_arrays(np.asarray(self.f_s, float), np.asarray(self.T_l, float))
         if self.definition == "dynamic":
-            fig, axes = new_figure(2, 1, sharex=True)
+            fig, axes = new_figure(2, 1, sharex=True, ax=ax)
             v = np.asarray(self.value).reshape(f.size, -1)
             for k in range(f.size):
                 lab = f"f_s={f.ravel()[k]:g} Hz, T_l={T.ravel()[k]:g} N·m"
@@ -429,7 +434,7 @@ class SpeedStiffness(NDArrayOperatorsMixin):
             for ax in axes[:, 0]:
                 ax.grid(True, which="both", alpha=0.3)
             return fig
-        fig, axes = new_figure(1, 1)
+        fig, axes = new_figure(1, 1, ax=ax)
         ax = axes[0, 0]
         v = np.broadcast_to(np.asarray(self.value, float), f.shape)
         if f.ndim == 0 or np.unique(T).size >= np.unique(f).size:
@@ -459,7 +464,8 @@ def speed_stiffness(params, f_s, T_l, *, definition: str = "secant", side: str =
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params.as_params`).
     f_s : float or array_like
         Supply frequency [Hz].
     T_l : float or array_like
@@ -824,7 +830,7 @@ def _style_axes(ax, xlabel, ylabel):
     ax.grid(True, alpha=0.3)
 
 
-def plot_figure9(ds, definition: str = "secant"):
+def plot_figure9(ds, definition: str = "secant", *, ax=None):
     """Figure 9 from :func:`frequency_study`: (a) torque-speed curves, (b) speed drop, (c) K_s.
 
     Parameters
@@ -852,7 +858,7 @@ def plot_figure9(ds, definition: str = "secant"):
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
-    fig, axes = new_figure(1, 3, figsize=(12, 3.6))
+    fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for f in ds["f_s"].values:
         sel = ds.sel(f_s=f)
@@ -871,7 +877,7 @@ def plot_figure9(ds, definition: str = "secant"):
     return fig
 
 
-def plot_figure10(ds, definition: str = "secant"):
+def plot_figure10(ds, definition: str = "secant", *, ax=None):
     """Figure 10 from :func:`motor_study`: (a) motor curves, (b) speed drop, (c) K_s.
 
     Parameters
@@ -898,7 +904,7 @@ def plot_figure10(ds, definition: str = "secant"):
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
-    fig, axes = new_figure(1, 3, figsize=(12, 3.6))
+    fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for m in ds["motor"].values:
         sel = ds.sel(motor=m)
@@ -916,7 +922,7 @@ def plot_figure10(ds, definition: str = "secant"):
     return fig
 
 
-def plot_figures11_12(ds, definition: str = "secant"):
+def plot_figures11_12(ds, definition: str = "secant", *, ax=None):
     """Figures 11 (motor side) and 12 (output side) from :func:`ratio_study`.
 
     Parameters
@@ -945,7 +951,7 @@ def plot_figures11_12(ds, definition: str = "secant"):
     from .plotting import new_figure
 
     _check_choice("definition", definition, _DEFS3)
-    fig, axes = new_figure(2, 2, figsize=(10, 6.5))
+    fig, axes = new_figure(2, 2, figsize=(10, 6.5), ax=ax)
     for row, side, fig_no in ((0, "motor", 11), (1, "output", 12)):
         a, b = axes[row]
         for r in ds["ratio"].values:
@@ -962,7 +968,7 @@ def plot_figures11_12(ds, definition: str = "secant"):
     return fig
 
 
-def plot_study(ds, definition: str = "secant"):
+def plot_study(ds, definition: str = "secant", *, ax=None):
     """The figure of any of the three studies (dispatch on ``ds.attrs['study']``).
 
     Parameters
@@ -997,7 +1003,7 @@ def plot_study(ds, definition: str = "secant"):
           "figures11_12": plot_figures11_12}.get(ds.attrs.get("study"))  # fmt: skip
     if fn is None:
         raise ParameterError(f"not a stiffness study dataset (study = {ds.attrs.get('study')!r})")
-    return fn(ds, definition)
+    return fn(ds, definition, ax=ax)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1137,12 +1143,12 @@ class DesignSensitivities:
         """The ``n`` largest elasticities."""
         return self.table.head(n)
 
-    def plot(self, n: int = 15):
-        """Horizontal bar chart of the ``n`` largest elasticities."""
+    def plot(self, n: int = 15, *, ax=None):
+        """Horizontal bar chart of the ``n`` largest elasticities (into ``ax`` if given)."""
         from .plotting import new_figure
 
         t = self.table.head(n).iloc[::-1]
-        fig, axes = new_figure(1, 1, figsize=(7, 0.3 * len(t) + 1.2))
+        fig, axes = new_figure(1, 1, figsize=(7, 0.3 * len(t) + 1.2), ax=ax)
         ax = axes[0, 0]
         colors = ["tab:blue" if v > 0 else "tab:red" for v in t["elasticity"]]
         ax.barh(list(t.index), t["elasticity"], color=colors)
@@ -1160,7 +1166,7 @@ class DesignSensitivities:
                 f"{head}, ...>")  # fmt: skip
 
 
-def design_sensitivities(params, f_s: float, T_l: float, definition: str = "secant",
+def design_sensitivities(params, f_s: float, T_l: float, *, definition: str = "secant",
                          side: str = "output") -> DesignSensitivities:  # fmt: skip
     """Elasticity ∂ln K_s/∂ln θ of the speed stiffness for every model parameter, ranked.
 
@@ -1198,8 +1204,9 @@ def design_sensitivities(params, f_s: float, T_l: float, definition: str = "seca
     """
     import pandas as pd
 
-    from .params import field_info
+    from .params import as_params, field_info
 
+    params = as_params(params)
     _check_choice("definition", definition, _DEFS3)
     _check_choice("side", side, SIDES)
     f_s, T_l = float(f_s), float(T_l)
@@ -1429,7 +1436,7 @@ def claims_table():
         "nominal, 27.74 Hz, 100 N·m)", None, "secant", "output", k_worn / k_new, "< 1",
         k_worn < k_new)  # fmt: skip
     # --- Section 8: the reducer has the greatest effect ------------------------------------------
-    sens = design_sensitivities(p, f10, 100.0, "secant")
+    sens = design_sensitivities(p, f10, 100.0, definition="secant")
     tab = sens.table[sens.table["kind"] != "input"]
     top = tab.index[0]
     add("reducer_greatest", "8",
@@ -1510,7 +1517,9 @@ def _sensitivity_markdown(n: int = 12) -> list:
         "phases, pistons) are treated as continuous.",
         "",
     ]
-    tabs = {d: design_sensitivities(p, f, T, d).table for d in ("secant", "local", "paper")}
+    tabs = {
+        d: design_sensitivities(p, f, T, definition=d).table for d in ("secant", "local", "paper")
+    }
     out.append("| rank | secant | elasticity | local | elasticity | paper | elasticity |")
     out.append("|---|---|---|---|---|---|---|")
     for k in range(n):

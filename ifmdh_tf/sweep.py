@@ -1,4 +1,6 @@
-"""Batch sweeps over operating points and parameters, to netCDF (MODEL.md §8).
+"""Batch sweeps over operating points and parameters, to netCDF.
+
+Configuration and result formats: :ref:`sweep-config`, :ref:`sweep-netcdf`.
 
 A sweep configuration is a TOML file::
 

@@ -273,7 +273,7 @@ def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25
         Initial supply frequency [Hz] and load [N·m].
     steps : sequence of (time, f_s, T_l)
         At ``time`` [s] the inputs jump to the new values (``None`` keeps a value).  The
-        jump takes one sample period (inputs are linear between samples, MODEL.md §1).
+        jump takes one sample period (inputs are linear between samples, :ref:`model-signals`).
 
     Examples
     --------
@@ -342,7 +342,7 @@ def custom_inputs(time_s, f_s_Hz, T_l_Nm) -> pd.DataFrame:
     -------
     DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm``; between samples the inputs are linear
-        (MODEL.md §1).
+        (:ref:`model-signals`).
 
     Raises
     ------

@@ -78,7 +78,7 @@ NB01 = [
     md("""
     The same eleven blocks as printed in the paper, typed in here as an
     independent check (the loss coefficients in the toolbox's loss form,
-    MODEL.md §4):
+    {ref}`model-table1`):
     """),
     code("""
     (s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T,
@@ -132,7 +132,7 @@ NB01 = [
     }
     rows = []
     for name, (wn, gain) in closed_form.items():
-        tf = blocks.transfer_function(name, p)
+        tf = blocks.transfer_function(p, name)
         rows.append({"block": name, "ωn from poles [rad/s]": np.abs(tf.poles()).max(),
                      "ωn closed form [rad/s]": wn, "DC gain": float(ct.dcgain(tf)),
                      "speed ratio": gain})
@@ -483,7 +483,7 @@ NB02 = [
     md("""
     ## 3. The dynamic speed stiffness
 
-    MODEL.md §6 defines K_s(jω) = −1/G(jω) with G the linearised transfer
+    The model reference ({ref}`model-stiffness`) defines K_s(jω) = −1/G(jω) with G the linearised transfer
     function from load torque to load speed.  Reported in N·m/rpm it is the
     torque amplitude needed per rpm of speed swing at frequency ω.  At ω → 0 it
     is the local stiffness −dT_l/dω_l of the steady state, which a
@@ -508,7 +508,7 @@ NB02 = [
     K_dc = float(np.real(dynamic_stiffness(p, f0, T0, np.array([1e-6]))))
     print(f"K_s(j0) = {K_dc:.4f} N·m/rpm, local (finite difference) = {K_local:.4f} N·m/rpm")
     assert abs(K_dc - K_local) < 1e-3 * K_local
-    # the toolbox's own definitions (ifmdh_tf.speed_stiffness, MODEL.md §6) agree
+    # the toolbox's own definitions (ifmdh_tf.speed_stiffness, docs/model.md) agree
     K_tool = ifmdh_tf.speed_stiffness(p, f0, T0, definition="dynamic", omega=w)
     assert np.allclose(np.asarray(K_tool), K, rtol=1e-9)
     assert abs(float(ifmdh_tf.speed_stiffness(p, f0, T0, definition="local")) - K_dc) < 1e-9 * K_dc
@@ -703,7 +703,7 @@ NB04 = [
 
     Speed stiffness is the load torque it takes to pull the load speed down by
     one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
-    torque (Eqs. (21)–(22)); MODEL.md §6 adds three definitions a controls
+    torque (Eqs. (21)–(22)); the model reference ({ref}`model-stiffness`) adds three definitions a controls
     engineer would also use.  `ifmdh_tf.speed_stiffness` computes all four,
     in N·m/rpm, on the output side (load speed ω_T against T_l) or the motor
     side (ω_m against the torque the reducer passes on):
@@ -977,7 +977,7 @@ NB05 = [
     Table 1 prints signed, per-revolution regression coefficients in which the
     pump's speed term *adds* flow and its pressure coefficient is negative.
     The toolbox's model uses a loss form (positive = flow lost, per radian,
-    MODEL.md §4).  `identify.to_table1` / `from_table1` convert; the presets
+    {ref}`model-table1`).  `identify.to_table1` / `from_table1` convert; the presets
     hold Table 1 in the loss form:
     """),
     code("""
@@ -1120,9 +1120,9 @@ NB06 = [
     # 06 · The discrepancy workflow: a record with a hidden effect
 
     When a measured record and the model disagree, `ifmdh_tf.diagnose`
-    (MODEL.md §7–8; the statistics are explained in its module) finds
+    ({ref}`model-effects`, {ref}`json-diagnose`; the statistics are explained in its module) finds
     where, decides whether the difference is more than noise, ranks every
-    effect of the catalogue (MODEL.md §7) by how well it would explain the
+    effect of the catalogue ({ref}`model-effects`) by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the
     gap shrink.  This notebook runs it on a synthetic bench record whose truth
     has one effect the nominal model lacks — so we can check the answer:
@@ -1276,7 +1276,7 @@ NB06 = [
     The same protocol recorded from the nominal model itself (a different
     noise seed): nothing to find, and the workflow must say so.  Then the
     record with the hidden effect through `ifmdh diagnose`, whose `--json`
-    output has exactly the fields of MODEL.md §8.
+    output has exactly the fields of {ref}`json-diagnose`.
     """),
     code("""
     clean = synthetic.record(nominal, inputs, seed=6)

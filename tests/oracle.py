@@ -1,4 +1,5 @@
-"""An independent, hand-written implementation of MODEL.md §2 and §7.
+"""An independent, hand-written implementation of the model equations and the effect catalogue
+(the model reference, docs/model.md).
 
 Typed straight from the contract, on purpose: it is the test oracle the generated
 code is checked against (the package itself never retypes an equation).

@@ -65,11 +65,11 @@ def test_laplace_equations_are_eqs_10_to_14():
 def test_numeric_transfer_function(paper):
     i_d, r = paper.drive.i_d, paper.reducer.ratio
     for name, gain in (("H11", 1 / i_d), ("H21", i_d), ("H31", r), ("H41", 1 / r)):
-        assert float(ct.dcgain(blocks.transfer_function(name, paper))) == pytest.approx(gain)
-    H51 = blocks.transfer_function("H51", paper, P=2e7)
+        assert float(ct.dcgain(blocks.transfer_function(paper, name))) == pytest.approx(gain)
+    H51 = blocks.transfer_function(paper, "H51", P=2e7)
     C = paper.pump.C_pp + paper.hydraulic_motor.C_pm
     pp = paper.pump
     G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - 2e7) / pp.E_oil)) / (2 * np.pi)
     assert float(ct.dcgain(H51)) == pytest.approx((pp.D_p - G1 - pp.C_wp) / C, rel=1e-12)
     with pytest.raises(Exception, match="unknown block"):
-        blocks.transfer_function("H99", paper)
+        blocks.transfer_function(paper, "H99")

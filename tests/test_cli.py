@@ -1,4 +1,4 @@
-"""The ifmdh command line: MODEL.md §8 formats, one-line errors with exit code 2."""
+"""The ifmdh command line: the formats of docs/cli.md, one-line errors with exit code 2."""
 
 import json
 import subprocess

@@ -27,7 +27,7 @@ def test_structure(diag):
 
 def test_consistent_state_is_the_physical_equilibrium(paper, diag):
     for f, T in [(15.0, 40.0), (27.74, 200.0)]:
-        x, u = ifmdh_tf.diagram_state(paper, f, T, diag)
+        x, u = ifmdh_tf.diagram_state(paper, f, T, diagram=diag)
         assert np.max(np.abs(diag._rhs(0.0, x, u)) / (np.abs(x) + 1.0)) < 1e-10
         op = ifmdh_tf.steady_state(paper, f, T)
         want = [op.si[k] for k in diag.output_labels]
@@ -35,7 +35,7 @@ def test_consistent_state_is_the_physical_equilibrium(paper, diag):
 
 
 def test_analytic_linearisation_matches_finite_differences(paper, diag):
-    x, u = ifmdh_tf.diagram_state(paper, 27.74, 120.0, diag)
+    x, u = ifmdh_tf.diagram_state(paper, 27.74, 120.0, diagram=diag)
     lin = ct.linearize(diag, x, u)
     fd = np.zeros_like(lin.A)
     for i in range(x.size):  # central differences, step scaled to each state
@@ -50,7 +50,7 @@ def test_analytic_linearisation_matches_finite_differences(paper, diag):
 
 @pytest.mark.parametrize("f,T", [(12.0, 30.0), (27.74, 200.0), (50.0, 120.0)])
 def test_h_form_and_plant_have_the_same_transfer_function(paper, diag, f, T):
-    x, u = ifmdh_tf.diagram_state(paper, f, T, diag)
+    x, u = ifmdh_tf.diagram_state(paper, f, T, diagram=diag)
     g_h = ct.linearize(diag, x, u)["omega_T", "T_l"]
     g_p = ifmdh_tf.linearize(paper, f, T)["omega_T", "T_l"]
     w = np.logspace(-1, 3, 300)
@@ -59,7 +59,7 @@ def test_h_form_and_plant_have_the_same_transfer_function(paper, diag, f, T):
 
 
 def test_h_form_has_the_extra_modes_at_zero(paper, diag):
-    x, u = ifmdh_tf.diagram_state(paper, 27.74, 100.0, diag)
+    x, u = ifmdh_tf.diagram_state(paper, 27.74, 100.0, diagram=diag)
     poles = np.linalg.eigvals(ct.linearize(diag, x, u).A)
     plant_poles = ifmdh_tf.linearize(paper, 27.74, 100.0).poles()
     # every physical pole is a pole of the H-form ...
@@ -78,7 +78,7 @@ def _case1(T_end=10.0, rate=256):
 
 def test_ten_seconds_of_the_diagram_follow_the_plant(paper, diag):
     t, f, T = _case1()
-    x0, _ = ifmdh_tf.diagram_state(paper, f[0], T[0], diag)
+    x0, _ = ifmdh_tf.diagram_state(paper, f[0], T[0], diagram=diag)
     X, Y = diag.compiled().simulate(t, np.array([f, T]), x0, rtol=1e-9)
     inp = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": T})
     res = ifmdh_tf.simulation.run(paper, inp, rtol=1e-9)
@@ -87,7 +87,7 @@ def test_ten_seconds_of_the_diagram_follow_the_plant(paper, diag):
         assert np.max(np.abs(Y[i] - res.y[k])) * rpm < 0.01, k
     assert np.max(np.abs(Y[4] - res.y["P"])) * 1e-6 < 0.001
     # no drift of the s = 0 modes: the end state is still consistent with the physics
-    x_end, _ = ifmdh_tf.diagram_state(paper, f[-1], T[-1], diag)
+    x_end, _ = ifmdh_tf.diagram_state(paper, f[-1], T[-1], diagram=diag)
     assert abs(Y[3, -1] - res.y["omega_T"][-1]) * rpm < 0.01
 
 
@@ -95,7 +95,7 @@ def test_compiled_path_equals_python_control_path(paper, diag):
     t = np.linspace(0, 0.4, 201)
     f = 20 + 10 * t
     T = 60 + 100 * t
-    x0, _ = ifmdh_tf.diagram_state(paper, f[0], T[0], diag)
+    x0, _ = ifmdh_tf.diagram_state(paper, f[0], T[0], diagram=diag)
     atol = 1e-10 * np.maximum(np.abs(x0), 1.0)
     ref = ct.input_output_response(diag, t, [f, T], x0, solve_ivp_method="LSODA",
                                    solve_ivp_kwargs={"rtol": 1e-10, "atol": atol})  # fmt: skip
@@ -105,7 +105,7 @@ def test_compiled_path_equals_python_control_path(paper, diag):
 
 
 def test_find_operating_point_works_on_the_diagram(paper, diag):
-    x, u = ifmdh_tf.diagram_state(paper, 30.0, 90.0, diag)
+    x, u = ifmdh_tf.diagram_state(paper, 30.0, 90.0, diagram=diag)
     xeq, ueq = ct.find_operating_point(diag, x * (1 + 1e-6), u)
     assert np.max(np.abs(diag._rhs(0.0, xeq, ueq))) < 1e-6 * np.max(np.abs(x))
 

@@ -24,7 +24,7 @@ def _truth(paper):
 
 
 def test_table1_mapping_reproduces_the_preset_and_round_trips(paper):
-    """MODEL.md §4: the paper's signed per-revolution Table 1 -> loss form (SI)."""
+    """docs/model.md (Table 1): the paper's signed per-revolution Table 1 -> loss form (SI)."""
     pump = identify.from_table1("pump", identify.TABLE1_PAPER["pump"])
     motor = identify.from_table1("motor", identify.TABLE1_PAPER["motor"])
     assert pump["C_wp"] == pytest.approx(paper.pump.C_wp, rel=1e-15)

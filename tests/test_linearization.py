@@ -72,7 +72,7 @@ def test_pressure_link_first_order_closed_form(paper):
 
 def test_h42_step_response_closed_form(paper):
     """H42 = s/(J_T s² + B_T s + K_m): impulse-like response of a damped oscillator."""
-    H = blocks.transfer_function("H42", paper)
+    H = blocks.transfer_function(paper, "H42")
     J, B, K = paper.load.J_T, paper.load.B_T, paper.coupling_load.K
     wn, z = np.sqrt(K / J), B / (2 * np.sqrt(K * J))
     wd = wn * np.sqrt(1 - z**2)

@@ -1,5 +1,5 @@
 """Parameter sets: validation names the parameter and the rule, files round-trip, presets keep
-the paper's values (Table 1 re-signed per MODEL.md §4)."""
+the paper's values (Table 1 re-signed as docs/model.md states it)."""
 
 import math
 
@@ -15,7 +15,7 @@ from ifmdh_tf.params import CorrectionMap, Params, field_info, load_params, save
 
 
 def test_table1_sign_mapping(paper):
-    # MODEL.md §4: loss form of the paper's Table 1
+    # docs/model.md, Table 1: loss form of the paper's Table 1
     assert paper.pump.C_wp == pytest.approx(-4.236e-7 / (2 * math.pi), rel=1e-15)
     assert paper.pump.C_pp == pytest.approx(3.392e-12, rel=1e-15)
     assert paper.hydraulic_motor.C_wm == pytest.approx(3.121e-6 / (2 * math.pi), rel=1e-15)

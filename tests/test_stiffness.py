@@ -252,8 +252,10 @@ _ZERO_EFFECT = ("motor.J_e", "pump.J_p", "hydraulic_motor.J_m", "load.J_T", "lin
 def test_sensitivities_match_finite_differences(geared, definition):
     side = "motor" if definition == "local" else "output"
     f, T = 31.0, 90.0
-    s = S.design_sensitivities(geared, f, T, definition, side)
-    assert s.K_s == pytest.approx(float(S.speed_stiffness(geared, f, T, definition=definition, side=side)))
+    s = S.design_sensitivities(geared, f, T, definition=definition, side=side)
+    assert s.K_s == pytest.approx(
+        float(S.speed_stiffness(geared, f, T, definition=definition, side=side))
+    )
     flat = geared.to_dict()
     h = 1e-5
     checked = 0
@@ -265,7 +267,9 @@ def test_sensitivities_match_finite_differences(geared, definition):
         for sign in (1, -1):
             x = v * (1 + sign * h)
             if key == "f_s":
-                vals.append(float(S.speed_stiffness(geared, x, T, definition=definition, side=side)))
+                vals.append(
+                    float(S.speed_stiffness(geared, x, T, definition=definition, side=side))
+                )
             else:
                 q = geared.replace({key: x})
                 vals.append(float(S.speed_stiffness(q, f, T, definition=definition, side=side)))
@@ -299,17 +303,17 @@ def test_sensitivities_need_second_derivatives_for_local(paper):
 
     cmap = CorrectionMap([0.0, 200.0], [0.0, 4e7], [[0.0, 1e-6], [1e-6, 2e-6]])
     p = paper.replace({"pump.correction": cmap})
-    s = S.design_sensitivities(p, 30.0, 80.0, "secant")
+    s = S.design_sensitivities(p, 30.0, 80.0, definition="secant")
     assert np.isfinite(s.K_s)
     with pytest.raises(ParameterError, match="second derivatives"):
-        S.design_sensitivities(p, 30.0, 80.0, "local")
+        S.design_sensitivities(p, 30.0, 80.0, definition="local")
 
 
 def test_sensitivities_scalar_errors(paper):
     with pytest.raises(OperatingPointError):
         S.design_sensitivities(paper, 20.0, 900.0)
     with pytest.raises(ParameterError):
-        S.design_sensitivities(paper, 30.0, 50.0, "dynamic")
+        S.design_sensitivities(paper, 30.0, 50.0, definition="dynamic")
 
 
 # --- claims --------------------------------------------------------------------------------------

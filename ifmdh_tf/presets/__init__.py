@@ -11,7 +11,7 @@ Every value is tagged with where it comes from (:func:`provenance`):
 
 * ``table2`` / ``table3`` - printed in the paper's Table 2 / Table 3 (converted to SI);
 * ``table1`` - the paper's Table 1 identification, re-signed into this toolbox's
-  loss form (MODEL.md §4);
+  loss form (:ref:`model-table1`);
 * ``assumed`` - left open by the paper; a plausible value for this size of machine,
   with the reason;
 * ``calibrated`` - left open by the paper and fitted, with :mod:`ifmdh_tf.calibrate`,

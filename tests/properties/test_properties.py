@@ -41,7 +41,7 @@ DIAG = ifmdh_tf.block_diagram(PAPER)
 
 @given(freqs, loads)
 def test_h_form_equals_plant_transfer_function(f, T):
-    x, u = ifmdh_tf.diagram_state(PAPER, f, T, DIAG)
+    x, u = ifmdh_tf.diagram_state(PAPER, f, T, diagram=DIAG)
     a = ct.linearize(DIAG, x, u)["omega_T", "T_l"]
     b = ifmdh_tf.linearize(PAPER, f, T)["omega_T", "T_l"]
     w = np.logspace(-1, 3, 60)
