@@ -10,6 +10,11 @@ the H-blocks (``ifmdh_tf.blocks.transfer_functions``), the command-line help
 (``ifmdh_tf.cli.build_parser``) and the table of top-level names.  They are
 written to ``docs/_generated/`` and included by the hand-written pages.
 
+Cross-references are checked: ``nitpicky = True`` and ``-W`` make a reference that does not
+resolve an error.  References into python-control, numpy, scipy, pandas, xarray, matplotlib
+and the standard library resolve through intersphinx against inventories written offline from
+the installed packages (``docs/_inventories.py``; the build machines have no internet access).
+
 Notebooks (``docs/notebooks`` → ``../notebooks``) are rendered by myst-nb in
 ``cache`` mode: a notebook whose code cells match an entry of
 ``docs/_build/.jupyter_cache`` is shown with the cached outputs, any other is
@@ -30,6 +35,7 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
 from _gen import generate_all  # noqa: E402
+from _inventories import ensure_all  # noqa: E402
 
 import ifmdh_tf  # noqa: E402
 
@@ -43,6 +49,7 @@ extensions = [
     "myst_nb",  # Markdown (MyST) pages and notebooks; includes myst_parser
     "numpydoc",
     "sphinx.ext.autodoc",
+    "sphinx.ext.intersphinx",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
 ]
@@ -58,6 +65,10 @@ exclude_patterns = [
     "notebooks/_build.py",
     "**/.ipynb_checkpoints",
 ]
+
+# -- cross-references ----------------------------------------------------------------------------
+nitpicky = True
+intersphinx_mapping = ensure_all()  # offline inventories, see docs/_inventories.py
 
 # -- MyST / myst-nb ---------------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
@@ -94,5 +105,47 @@ def _generate(app):
     generate_all(HERE / "_generated")
 
 
+def _public_bases(app, name, obj, options, bases):
+    """Show public bases only: a private base (``_Section``) is replaced by its own bases.
+
+    The private classes are not documented, so a "Bases:" line naming them would be a
+    reference to nothing.
+    """
+    out = []
+    todo = list(bases)
+    while todo:
+        b = todo.pop(0)
+        if getattr(b, "__name__", "").startswith("_"):
+            todo[:0] = [c for c in b.__bases__ if c is not object or not out]
+        elif b not in out:
+            out.append(b)
+    bases[:] = out
+
+
+def _toplevel_alias(app, env, node, contnode):
+    """Resolve ``ifmdh_tf.NAME`` (a top-level re-export) to where NAME is documented.
+
+    ``import ifmdh_tf`` exports e.g. ``steady_state`` from :mod:`ifmdh_tf.steady`; the API
+    reference documents it there.  Only names that ``ifmdh_tf`` really exports are mapped;
+    anything else stays unresolved and fails the build.
+    """
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    head, _, name = target.rpartition(".")
+    if head != "ifmdh_tf" or name not in getattr(ifmdh_tf, "__all__", ()):
+        return None
+    obj = getattr(ifmdh_tf, name)
+    module = getattr(obj, "__module__", None)
+    if not module or module == "ifmdh_tf":
+        return None
+    node["reftarget"] = f"{module}.{getattr(obj, '__qualname__', name)}"
+    domain = env.get_domain("py")
+    return domain.resolve_xref(env, node.get("refdoc"), app.builder, node["reftype"],
+                               node["reftarget"], node, contnode)  # fmt: skip
+
+
 def setup(app):
     app.connect("builder-inited", _generate)
+    app.connect("autodoc-process-bases", _public_bases)
+    app.connect("missing-reference", _toplevel_alias)

@@ -82,6 +82,7 @@ class Target:
     source: str = "Section 6.3.2 / Figure 10b"
 
 
+#: the output-speed drops of Section 6.3.2 the presets are calibrated to
 TARGETS = (
     Target("e_motor1", 0.0, 48.0),
     Target("e_motor1", 200.0, 262.0),
@@ -249,7 +250,7 @@ class CalibrationResult:
 
     @property
     def params(self) -> dict:
-        """Deprecated name of :attr:`calibrated` (a dict preset -> Params, not a Params)."""
+        """Deprecated name of ``calibrated`` (a dict preset -> Params, not a Params)."""
         import warnings
 
         warnings.warn("CalibrationResult.params is renamed 'calibrated' (preset -> Params)",
@@ -312,7 +313,7 @@ class CalibrationResult:
         return "\n".join(lines)
 
     def plot(self, *, ax=None):
-        """Drop against load for each calibrated preset, with the targets, at :attr:`f_s`.
+        """Drop against load for each calibrated preset, with the targets, at ``f_s``.
 
         ``ax``: draw into these axes instead of a new pyplot figure; returns the Figure.
         """

@@ -27,7 +27,7 @@ import sympy as sp
 
 from . import correction, model
 
-__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify"]
+__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "PREGENERATED"]
 
 
 def _scalar_ssqrt(x):
@@ -174,7 +174,7 @@ class Compiled:
     """Generated functions of one specialisation ``(effects, maps)`` (parameter-free).
 
     Every ODE function takes ``(t, x, u, p)``: time [s], state (7), input (2) and the
-    parameter vector ordered as :attr:`param_keys`; the steady-state functions take
+    parameter vector ordered as ``param_keys``; the steady-state functions take
     ``(z, u, p)`` with ``z = (ω_e, ω_m, P)``.  Functions come from the pre-generated
     module for the common specialisations (:data:`PREGENERATED`, kept current by a test)
     and are generated on first use otherwise.
@@ -210,7 +210,7 @@ class Compiled:
         return sp.Matrix([self.model.outputs[k] for k in model.OUTPUT_NAMES])
 
     def function(self, name: str):
-        """The generated function ``name`` (see :func:`_spec_table`)."""
+        """The generated function ``name`` (see ``_spec_table``)."""
         fn = self._fns.get(name)
         if fn is None:
             vec, _build = _SPECS[name]

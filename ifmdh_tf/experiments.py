@@ -103,6 +103,7 @@ class Case:
     T_l_Nm: tuple[float, float]
 
 
+#: the two experiments of Table 4 (number -> :class:`Case`)
 CASES = {
     1: Case(
         1,

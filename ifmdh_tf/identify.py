@@ -321,7 +321,7 @@ class IdentificationResult:
         )
 
     def save_params(self, path) -> object:
-        """Write :attr:`params` (coefficients and correction map) as a TOML file."""
+        """Write ``params`` (coefficients and correction map) as a TOML file."""
         from .params import save_params
 
         return save_params(self.params, path)
@@ -389,7 +389,7 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     grid : (speeds_rpm, pressures_MPa), optional
         Grid lines of the correction map; default the set-point levels of the data.
     level : float
-        Confidence level of :attr:`IdentificationResult.conf_int`.
+        Confidence level of ``IdentificationResult.conf_int``.
 
     Returns
     -------

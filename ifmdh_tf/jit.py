@@ -138,7 +138,7 @@ def functions(bound):
     """Compiled ``(rhs, jac)`` with odeint's signature ``f(y, t, *args)``, or None.
 
     ``args`` are ``(tb, fb, sf, Tb, sT, p)``: the input breakpoints, values and slopes
-    and the parameter vector (see :func:`odeint_args`).  None when numba is missing or
+    and the parameter vector (see ``odeint_args``).  None when numba is missing or
     the specialisation has correction maps.
 
     Examples

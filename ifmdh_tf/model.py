@@ -44,8 +44,11 @@ __all__ = [
     "specialise",
     "symbol",
     "key_of",
+    "frozen_model",
+    "steady_equations",
 ]
 
+#: the 7 states of the plant, in this order (SI: rad/s, rad, Pa)
 STATE_NAMES = ("omega_e", "omega_p", "theta_1", "omega_m", "omega_T", "theta_2", "P")
 INPUT_NAMES = ("f_s", "T_l")
 #: SI outputs of the plant (the Figure-2 outputs first).

@@ -78,7 +78,8 @@ CHANNEL_LABELS = {
 }
 
 
-def new_figure(nrows=1, ncols=1, *, ax=None, figsize=None, sharex=False, subplot_kw=None):
+def new_figure(nrows=1, ncols=1, *, ax=None, figsize=None, sharex=False, sharey=False,
+               subplot_kw=None):  # fmt: skip
     """A Figure and a (nrows, ncols) array of axes: the given ``ax``, or a new figure.
 
     A new figure is made with pyplot unless :func:`detached` (see the module docstring).
@@ -106,7 +107,9 @@ def new_figure(nrows=1, ncols=1, *, ax=None, figsize=None, sharex=False, subplot
         from matplotlib.figure import Figure
 
         fig = Figure(layout="constrained", figsize=figsize)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex, subplot_kw=subplot_kw)
+    axes = fig.subplots(
+        nrows, ncols, squeeze=False, sharex=sharex, sharey=sharey, subplot_kw=subplot_kw
+    )
     return fig, axes
 
 

@@ -56,7 +56,7 @@ class SteadyState(Mapping):
     :func:`~ifmdh_tf.block_diagram`) also takes a ``SteadyState`` directly.
 
     Scalar requests give floats, array requests arrays of the broadcast shape
-    (NaN where no steady state exists, with the reason in :attr:`reason`).
+    (NaN where no steady state exists, with the reason in ``reason``).
 
     Attributes
     ----------

@@ -274,7 +274,7 @@ def _core(params, f, T, *, sides=SIDES, op=None, want_df=False):
 class SpeedStiffness(NDArrayOperatorsMixin):
     """Speed stiffness at one or more operating points.
 
-    Behaves like its :attr:`value` in arithmetic (``float(ks)``, ``np.asarray(ks)``,
+    Behaves like its ``value`` in arithmetic (``float(ks)``, ``np.asarray(ks)``,
     ``ks * 2``, ``ks > 0``).
 
     Attributes

@@ -66,6 +66,7 @@ __all__ = [
     "draw_effect",
     "record",
     "bench_points",
+    "BENCH_NOISE",
 ]
 
 #: Standard deviation of the white sensor noise per channel (file units).

@@ -239,14 +239,12 @@ NB01 = [
                    "f_s → n_e [rpm/Hz]": rpm * lin7["omega_e", "f_s"]}
     fig = plotting.bode(speed_paths, omega=w)
     fig.suptitle("speed paths")
-    fig
     """),
     code("""
     pressure_paths = {"f_s → p [MPa/Hz]": 1e-6 * lin7["P", "f_s"],
                       "T_l → p [MPa/(N·m)]": 1e-6 * lin7["P", "T_l"]}
     fig = plotting.bode(pressure_paths, omega=w)
     fig.suptitle("pressure paths")
-    fig
     """),
     md("""
     The static gains of these paths are the slopes of the steady state: a
@@ -299,7 +297,6 @@ NB01 = [
     ax[1, 0].set_ylabel("pressure [MPa]")
     ax[1, 0].set_xlabel("time [s]")
     ax[1, 0].legend(fontsize="small")
-    fig
     """),
     md("""
     And a 1 Hz step of the supply frequency (linear model): the load speed
@@ -318,7 +315,6 @@ NB01 = [
     ax[0, 0].set_xlabel("time [s]")
     ax[0, 0].set_ylabel("Δn_T per Hz [rpm]")
     ax[0, 0].grid(True, alpha=0.3)
-    fig
     """),
 ]
 
@@ -434,7 +430,6 @@ NB02 = [
     ax[0, 0].legend(fontsize="small")
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-    fig
     """),
     md("""
     What the sweep shows (and the cell below checks):
@@ -478,7 +473,6 @@ NB02 = [
     ax[0, 0].set_xlabel("Re s [1/s]")
     ax[0, 0].set_ylabel("Im s [rad/s]")
     ax[0, 0].grid(True, alpha=0.3)
-    fig
     """),
     md("""
     ## 3. The dynamic speed stiffness
@@ -529,7 +523,6 @@ NB02 = [
     ax[0, 0].legend(fontsize="small")
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-    fig
     """),
     md("""
     At a fixed load the curves for the three supply frequencies nearly
@@ -619,7 +612,7 @@ NB03 = [
     case1
     """),
     code("""
-    case1.plot()
+    case1.plot();
     """),
     md("""
     The paper: *"When the system accelerates from 280 rpm to 1000 rpm, the
@@ -658,7 +651,7 @@ NB03 = [
     """),
     code("""
     case2 = experiments.run_case(2, p)
-    case2.plot()
+    case2.plot();
     """),
     md("""
     The paper: *"As the system load was increased from a 50 Nm ramp to 170 Nm,
@@ -756,10 +749,10 @@ NB04 = [
     """),
     code("""
     ds9 = stiffness.frequency_study(p)
-    stiffness.plot_figure9(ds9, definition="secant")
+    stiffness.plot_figure9(ds9, definition="secant");
     """),
     code("""
-    stiffness.plot_figure9(ds9, definition="paper")
+    stiffness.plot_figure9(ds9, definition="paper");
     """),
     md("""
     The drop against the ideal speed grows with the frequency at every load
@@ -799,7 +792,6 @@ NB04 = [
     drops10 = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
     paper10 = pd.DataFrame({0.0: [48.0, 48.0], 200.0: [262.0, 243.0]}, index=drops10.index)
     assert (np.abs(drops10 - paper10) < 5.0).all().all()
-    fig10
     """),
     code("""
     pd.concat({"model [rpm]": drops10, "paper [rpm]": paper10}, axis=1).round(1)
@@ -819,7 +811,7 @@ NB04 = [
     """),
     code("""
     ds11 = stiffness.ratio_study(p)
-    stiffness.plot_figures11_12(ds11, definition="secant")
+    stiffness.plot_figures11_12(ds11, definition="secant");
     """),
     md("""
     The paper: ratios 2 and 4 raise the output speed stiffness "by nearly 4
@@ -859,7 +851,7 @@ NB04 = [
     sens = stiffness.design_sensitivities(p, f0, T0, definition="secant")
     params_only = sens.table[sens.table["kind"] != "input"]
     assert params_only.index[0] == "reducer.ratio"
-    sens.plot(n=12)
+    sens.plot(n=12);
     """),
     md("""
     ## A batch sweep, written to netCDF and loaded back
@@ -930,7 +922,6 @@ NB04 = [
         a.set_title(f"r = {r:g}")
         a.set_xlabel("T_l [N·m]")
     ax[0, 0].set_ylabel("f_s [Hz]")
-    fig
     """),
 ]
 
@@ -1007,7 +998,7 @@ NB05 = [
     pump
     """),
     code("""
-    pump.plot()
+    pump.plot();
     """),
     code("""
     truth = {"C_wp": p.pump.C_wp, "C_pp": p.pump.C_pp}
@@ -1048,7 +1039,7 @@ NB05 = [
     truth_dl = p.with_effect("displacement_loss", k=2e-9)
     bench_dl = synthetic.bench_points(truth_dl, "pump", seed=2, repeats=4)
     pump_dl = identify.identify(bench_dl, "pump", params=p)
-    pump_dl.plot()
+    pump_dl.plot();
     """),
     md("""
     How close is the identified model to the truth at the set points —
@@ -1087,7 +1078,6 @@ NB05 = [
         identified = ifmdh_tf.load_params(path)
     print(identified)
     print("correction map:", identified.hydraulic_motor.correction)
-    fig
     """),
     md("""
     The identified set predicts the drive's steady load speed within what the
@@ -1192,7 +1182,6 @@ NB06 = [
         residual[f"with {report.effect}"][c] = report.data[c] - report.augmented[c]
     fig = plotting.plot_records(residual, channels, regions=report.regions)
     fig.suptitle("residual y − ŷ (shaded: regions beyond the noise band)", fontsize="medium")
-    fig
     """),
     code("""
     regions = pd.DataFrame(report.regions)
@@ -1248,7 +1237,7 @@ NB06 = [
     gap.round(4)
     """),
     code("""
-    report.plot()
+    report.plot();
     """),
     md("""
     The augmented model is an ordinary parameter set with an

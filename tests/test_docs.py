@@ -8,6 +8,7 @@ build renders their outputs without executing them again.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -19,8 +20,22 @@ import ifmdh_tf
 import nbrunner
 
 ROOT = nbrunner.ROOT
-PAGES = ("index", "getting_started", "cli", "model", "hblocks", "claims", "benchmarks", "api",
-         "stiffness", "diagnose")  # fmt: skip
+PAGES = ("index", "getting_started", "cli", "files", "model", "hblocks", "claims", "benchmarks",
+         "api", "stiffness", "diagnose")  # fmt: skip
+
+#: the stable anchors docstrings, notebooks and messages point to (page -> labels)
+ANCHORS = {
+    "model": ("model-reference", "model-signals", "model-equations", "model-motor",
+              "model-shafts", "model-flows", "model-relief-valve", "model-inverter",
+              "model-hblocks", "model-stiffness", "model-table1", "model-effects"),
+    "files": ("params-file", "params-sections", "params-correction", "params-inverter",
+              "params-relief-valve", "params-limits", "params-effects", "data-files",
+              "bench-files", "controller-file", "sweep-config", "sweep-netcdf"),
+    "cli": ("cli", "cli-steady", "cli-simulate", "cli-stiffness", "cli-sweep", "cli-identify",
+            "cli-diagnose", "cli-linearize", "cli-export-fmu", "cli-reproduce", "cli-strict",
+            "json-steady", "json-identify", "json-diagnose", "json-linearize"),
+    "api": ("api-stable", "api-conventions"),
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -86,3 +101,67 @@ def test_cli_help_is_generated(site):
     text = _text(site, "cli")
     for cmd in ("steady", "simulate", "stiffness", "sweep", "identify", "diagnose", "reproduce"):
         assert f"ifmdh {cmd} --help" in text, cmd
+
+
+def test_stable_anchors_exist(site):
+    for page, labels in ANCHORS.items():
+        html = (site / f"{page}.html").read_text(encoding="utf-8")
+        for label in labels:
+            assert f'id="{label}"' in html, (page, label)
+
+
+def test_no_page_mentions_a_file_outside_the_project(site):
+    for path in site.rglob("*.html"):
+        assert "MODEL.md" not in path.read_text(encoding="utf-8"), path
+
+
+def _mini_build(tmp_path, text):
+    """Build one page with the docs' own conf.py (nitpicky, offline intersphinx, -W)."""
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "index.md").write_text(f"# Test\n\n{text}\n", encoding="utf-8")
+    cmd = [sys.executable, "-m", "sphinx", "-W", "-b", "html", "-c", str(ROOT / "docs"),
+           str(src), str(tmp_path / "out"), "-d", str(tmp_path / "dt"), "-q"]  # fmt: skip
+    env = dict(os.environ, IFMDH_NB_EXECUTION="off")
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
+    return res, tmp_path / "out" / "index.html"
+
+
+def test_a_broken_reference_fails_the_build(tmp_path):
+    res, _ = _mini_build(tmp_path, "See {py:func}`control.no_such_function`.")
+    assert res.returncode != 0
+    assert "control.no_such_function" in res.stderr
+
+
+def test_external_references_resolve_offline(tmp_path):
+    text = ("{py:class}`control.StateSpace`, {py:func}`numpy.linspace`, "
+            "{py:func}`scipy.integrate.solve_ivp`, {py:class}`pandas.DataFrame`, "
+            "{py:class}`xarray.Dataset`, {py:class}`matplotlib.figure.Figure`, "
+            "{py:exc}`ValueError`")  # fmt: skip
+    res, html = _mini_build(tmp_path, text)
+    assert res.returncode == 0, res.stderr
+    page = html.read_text(encoding="utf-8")
+    for url in ("https://python-control.readthedocs.io/en/0.10.2/generated/control.StateSpace.html",
+                "https://numpy.org/doc/stable/reference/generated/numpy.linspace.html",
+                "https://docs.scipy.org/doc/scipy/reference/generated/scipy.integrate.solve_ivp",
+                "https://pandas.pydata.org/docs/reference/api/pandas.DataFrame.html",
+                "https://docs.xarray.dev/en/stable/generated/xarray.Dataset.html",
+                "https://matplotlib.org/stable/api/figure_api.html#matplotlib.figure.Figure",
+                "https://docs.python.org/3/library/exceptions.html#ValueError"):  # fmt: skip
+        assert url in page, url
+
+
+def test_inventories_match_the_installed_packages():
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import _inventories
+    finally:
+        sys.path.pop(0)
+    import importlib
+
+    for name, spec in _inventories.PROJECTS.items():
+        if spec["package"] is None:
+            continue
+        path = _inventories.INV_DIR / f"{name}.inv"
+        want = importlib.import_module(spec["package"]).__version__
+        assert _inventories.recorded_version(path) == want, (name, "run docs/_inventories.py")

@@ -46,6 +46,7 @@ __all__ = [
     "NAMES", "get", "base", "base_source", "paper", "e_motor1", "e_motor2", "provenance", "table",
 ]  # fmt: skip
 
+#: the names of the presets
 NAMES = ("paper", "e_motor1", "e_motor2")
 _TWO_PI = 2 * math.pi
 
