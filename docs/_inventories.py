@@ -66,6 +66,8 @@ PROJECTS = {
 
 _PY_TYPES = {"dict", "list", "tuple", "set", "frozenset", "str", "bytes", "int", "float",
              "complex", "bool", "range", "memoryview", "bytearray", "object", "type"}  # fmt: skip
+#: builtin types that the Python docs describe among the built-in functions
+_PY_FUNCTIONS = {"int", "float", "str", "bool", "object", "type", "complex"}
 
 
 def _public(mod):
@@ -102,9 +104,8 @@ def _python_entries():
             if modname == "builtins":
                 if role == "exception":
                     uri = f"library/exceptions.html#{n}"
-                elif n in _PY_TYPES:
-                    uri = f"library/stdtypes.html#{n}" if n not in ("int", "float", "str",
-                          "bool", "object", "type", "complex") else f"library/functions.html#{n}"  # fmt: skip
+                elif n in _PY_TYPES - _PY_FUNCTIONS:
+                    uri = f"library/stdtypes.html#{n}"
                 else:
                     uri = f"library/functions.html#{n}"
                 out.append((n, role, uri))

@@ -71,7 +71,8 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     for c in cols:
         if not _NAME.match(c):
             raise DataError(
-                f"{where}: column '{c}' is not named symbol_unit (e.g. time_s, n_T_rpm, p_MPa)"
+                f"{where}: column '{c}' is not named symbol_unit (e.g. time_s, n_T_rpm, p_MPa; "
+                "the columns are listed in docs/files.md, 'Data files')"
             )
     df = df.copy()
     df.columns = cols
@@ -103,7 +104,10 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     if need_inputs:
         for c in INPUT_COLUMNS:
             if c not in df:
-                raise DataError(f"{where}: missing input column '{c}'")
+                raise DataError(
+                    f"{where}: missing input column '{c}' (inputs: time_s, f_s_Hz, T_l_Nm; "
+                    "docs/files.md, 'Data files')"
+                )
         f = df["f_s_Hz"].to_numpy()
         if np.any(f <= 0):
             i = int(np.flatnonzero(f <= 0)[0])

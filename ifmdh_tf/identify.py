@@ -294,6 +294,31 @@ class IdentificationResult:
     def __init__(self, **kw):
         self.__dict__.update(kw)
 
+    def conf_interval(self, level: float = 0.95) -> dict:
+        """Confidence intervals of the coefficients at ``level`` (Student t, n − 2 dof).
+
+            The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`;
+            ``conf_int`` holds the intervals at the ``level`` given to :func:`identify`.
+
+            Examples
+            --------
+            >>> from ifmdh_tf import identify, synthetic
+            >>> import ifmdh_tf
+        >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", seed=1)
+        >>> res = identify.identify(bench, "pump")
+            >>> lo, hi = res.conf_interval(0.99)["C_pp"]
+            >>> lo95, hi95 = res.conf_interval(0.95)["C_pp"]
+            >>> bool(lo < lo95 < hi95 < hi)
+            True
+        """
+        from scipy import stats
+
+        if not 0 < level < 1:
+            raise ParameterError(f"level = {level!r} must be in (0, 1)")
+        tq = float(stats.t.ppf(0.5 + level / 2, self.n - 2))
+        return {k: (v - tq * self.stderr[k], v + tq * self.stderr[k])
+                for k, v in self.coefficients.items()}  # fmt: skip
+
     def to_dict(self) -> dict:
         """The ``identify --json`` object (:ref:`json-identify`)."""
         return {

@@ -451,7 +451,8 @@ class Params:
         unknown = sorted(set(data) - set(SECTIONS) - {"effects"})
         if unknown:
             raise ParameterError(
-                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, effects"
+                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, effects "
+                "(docs/files.md, 'Parameter files')"
             )
         kwargs: dict[str, Any] = {}
         for section, (klass, _rename) in SECTIONS.items():

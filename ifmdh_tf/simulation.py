@@ -361,7 +361,9 @@ def _functions(bound, jit):
 
 
 def solver_failure(message, t_last, x_last):
-    """Raise the :class:`~ifmdh_tf.errors.SimulationError` of a failed integration, naming time and state.
+    """Raise the :class:`~ifmdh_tf.errors.SimulationError` of a failed integration.
+
+    The message names the time and the state.
 
     Examples
     --------
