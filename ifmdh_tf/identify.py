@@ -297,19 +297,19 @@ class IdentificationResult:
     def conf_interval(self, level: float = 0.95) -> dict:
         """Confidence intervals of the coefficients at ``level`` (Student t, n − 2 dof).
 
-            The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`;
-            ``conf_int`` holds the intervals at the ``level`` given to :func:`identify`.
+        The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`;
+        ``conf_int`` holds the intervals at the ``level`` given to :func:`identify`.
 
-            Examples
-            --------
-            >>> from ifmdh_tf import identify, synthetic
-            >>> import ifmdh_tf
+        Examples
+        --------
+        >>> import ifmdh_tf
+        >>> from ifmdh_tf import identify, synthetic
         >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", seed=1)
         >>> res = identify.identify(bench, "pump")
-            >>> lo, hi = res.conf_interval(0.99)["C_pp"]
-            >>> lo95, hi95 = res.conf_interval(0.95)["C_pp"]
-            >>> bool(lo < lo95 < hi95 < hi)
-            True
+        >>> lo, hi = res.conf_interval(0.99)["C_pp"]
+        >>> lo95, hi95 = res.conf_interval(0.95)["C_pp"]
+        >>> bool(lo < lo95 < hi95 < hi)
+        True
         """
         from scipy import stats
 
