@@ -1,4 +1,4 @@
-"""The ``ifmdh`` command line (MODEL.md §8), a thin layer over the library.
+"""The ``ifmdh`` command line (:ref:`cli`), a thin layer over the library.
 
 ::
 
@@ -63,7 +63,7 @@ def _float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``ifmdh`` (all MODEL.md §8 commands).
+    """The argument parser of ``ifmdh`` (all :ref:`cli` commands).
 
     Examples
     --------
@@ -297,9 +297,11 @@ def main(argv: list[str] | None = None) -> int:
     """
     ap = build_parser()
     args = ap.parse_args(argv)
+    from .plotting import detached
+
     try:
         _check_outputs(args)
-        with warnings.catch_warnings(record=True) as caught:
+        with detached(), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", IfmdhWarning)
             try:
                 return int(_COMMANDS[args.command](args) or 0)

@@ -12,8 +12,8 @@ data - and keeps what the plane does not explain as the flow correction ``C_p(ω
   sensitivities ``∂Q/∂C`` (for the pump ``−ω_p`` and ``−P``; for the motor ``ω_m`` and
   ``P``) and ordinary least squares gives the estimate, its standard errors
   (``σ̂²(XᵀX)⁻¹`` with ``σ̂² = RSS/(n − 2)``) and Student-t confidence intervals.
-* Results come in this toolbox's loss form (SI, positive = flow lost, MODEL.md §2) and in
-  the paper's signed, per-revolution Table-1 form (MODEL.md §4):
+* Results come in this toolbox's loss form (SI, positive = flow lost, :ref:`model-equations`) and in
+  the paper's signed, per-revolution Table-1 form (:ref:`model-table1`):
   ``C_wp = −C_wp(T1)/(2π)``, ``C_pp = −C_pp(T1)``, ``C_wm = C_wm(T1)/(2π)``,
   ``C_pm = C_pm(T1)``.
 * The residual flow is put onto a (speed, pressure) grid as a
@@ -22,7 +22,7 @@ data - and keeps what the plane does not explain as the flow correction ``C_p(ω
   penalty that only matters for nodes without data - and written with the coefficients
   into a parameter file.
 
-Bench files (MODEL.md §5/§8) hold steady points, no time axis: ``n_p_rpm`` or ``n_m_rpm``,
+Bench files (:ref:`bench-files`) hold steady points, no time axis: ``n_p_rpm`` or ``n_m_rpm``,
 ``p_MPa``, ``q_p_Lmin`` or ``q_m_Lmin``.
 
 Examples
@@ -294,8 +294,33 @@ class IdentificationResult:
     def __init__(self, **kw):
         self.__dict__.update(kw)
 
+    def conf_interval(self, level: float = 0.95) -> dict:
+        """Confidence intervals of the coefficients at ``level`` (Student t, n − 2 dof).
+
+        The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`;
+        ``conf_int`` holds the intervals at the ``level`` given to :func:`identify`.
+
+        Examples
+        --------
+        >>> import ifmdh_tf
+        >>> from ifmdh_tf import identify, synthetic
+        >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", seed=1)
+        >>> res = identify.identify(bench, "pump")
+        >>> lo, hi = res.conf_interval(0.99)["C_pp"]
+        >>> lo95, hi95 = res.conf_interval(0.95)["C_pp"]
+        >>> bool(lo < lo95 < hi95 < hi)
+        True
+        """
+        from scipy import stats
+
+        if not 0 < level < 1:
+            raise ParameterError(f"level = {level!r} must be in (0, 1)")
+        tq = float(stats.t.ppf(0.5 + level / 2, self.n - 2))
+        return {k: (v - tq * self.stderr[k], v + tq * self.stderr[k])
+                for k, v in self.coefficients.items()}  # fmt: skip
+
     def to_dict(self) -> dict:
-        """The ``identify --json`` object (MODEL.md §8)."""
+        """The ``identify --json`` object (:ref:`json-identify`)."""
         return {
             "component": self.component,
             "coefficients": {k: float(v) for k, v in self.coefficients.items()},
@@ -326,19 +351,23 @@ class IdentificationResult:
 
         return save_params(self.params, path)
 
-    def plot(self):
+    def plot(self, *, ax=None):
         """Figures 3-4 of the paper: (a) fitted plane and data, (b) flow correction.
+
+        Parameters
+        ----------
+        ax : sequence of two 3-D Axes, optional
+            Draw into these (``projection="3d"``); else a new pyplot figure.
 
         Returns
         -------
         matplotlib.figure.Figure
         """
-        from matplotlib.figure import Figure
+        from .plotting import new_figure
 
         spec = COMPONENTS[self.component]
-        fig = Figure(figsize=(11, 4.6), layout="constrained")
-        ax1 = fig.add_subplot(1, 2, 1, projection="3d")
-        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+        fig, axes = new_figure(1, 2, ax=ax, figsize=(11, 4.6), subplot_kw={"projection": "3d"})
+        ax1, ax2 = axes[0]
         n_rpm = self.speed * 30 / math.pi
         p_mpa = self.pressure * 1e-6
         gn = np.linspace(n_rpm.min(), n_rpm.max(), 25)
@@ -385,7 +414,7 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     grid : (speeds_rpm, pressures_MPa), optional
         Grid lines of the correction map; default the set-point levels of the data.
     level : float
-        Confidence level of :attr:`IdentificationResult.conf_int`.
+        Confidence level of ``IdentificationResult.conf_int``.
 
     Returns
     -------
@@ -525,7 +554,7 @@ def _residual_map(w, P, map_vals, grid):
 def cli_identify(args) -> int:
     """``ifmdh identify BENCH.csv --component pump|motor [--json] [--save-params F]``.
 
-    Prints the coefficients (a table, or the MODEL.md §8 JSON object with ``--json``) and
+    Prints the coefficients (a table, or the :ref:`json-identify` object with ``--json``) and
     optionally writes the fitted parameter file and the Figure 3/4 plot.
 
     Parameters

@@ -92,7 +92,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None, units:
     Returns
     -------
     LinearizedSystem
-        A :class:`control.StateSpace`: deviation model around the operating point (SI); the operating point is
+        A :class:`control.StateSpace`: deviation model around the operating point
+        (SI); the operating point is
         attached as ``sys.operating_point``.
 
     Raises

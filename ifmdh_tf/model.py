@@ -1,4 +1,4 @@
-"""The symbolic model: MODEL.md §2 written once, in sympy.
+"""The symbolic model: :ref:`model-equations` written once, in sympy.
 
 Everything numeric in the toolbox is generated from the expressions built here:
 the 7-state right-hand side and its Jacobians (:mod:`.codegen`), the steady-state
@@ -44,8 +44,11 @@ __all__ = [
     "specialise",
     "symbol",
     "key_of",
+    "frozen_model",
+    "steady_equations",
 ]
 
+#: the 7 states of the plant, in this order (SI: rad/s, rad, Pa)
 STATE_NAMES = ("omega_e", "omega_p", "theta_1", "omega_m", "omega_T", "theta_2", "P")
 INPUT_NAMES = ("f_s", "T_l")
 #: SI outputs of the plant (the Figure-2 outputs first).
@@ -329,7 +332,7 @@ def frozen_model() -> SymbolicModel:
 
 
 def _build(frozen: dict) -> SymbolicModel:
-    """Assemble MODEL.md §2 from the physics modules; ``frozen`` replaces named parts."""
+    """Assemble :ref:`model-equations` from the physics modules; ``frozen`` replaces named parts."""
     t = symbol("t")
     w_e, w_p, th1, w_m, w_T, th2, P = (symbol(n) for n in STATE_NAMES)
     f_s, T_l = (symbol(n) for n in INPUT_NAMES)

@@ -1,4 +1,4 @@
-"""Induction motor under constant-V/f control, paper Eq. (1) (MODEL.md §2).
+"""Induction motor under constant-V/f control, paper Eq. (1) (:ref:`model-equations`).
 
     U_s = min(U_boost + (U_rated − U_boost)·|f_s|/f_rated, U_rated)   (field weakening)
     X = (X_ls + X_lr)·f_s/f_rated

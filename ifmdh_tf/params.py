@@ -126,14 +126,17 @@ class Params:
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: Mapping, *, name: str = "custom") -> Params:
-        """Build from the nested TOML structure of a parameter file (:ref:`params-file`; strict keys)."""
+        """Build from the nested TOML structure of a parameter file (strict keys).
+
+        See :ref:`params-file`.
+        """
         if not isinstance(data, Mapping):
             raise ParameterError("parameter data must be a table")
         unknown = sorted(set(data) - set(SECTIONS) - set(OPTIONAL_TABLES) - {"effects"})
         if unknown:
             raise ParameterError(
                 f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, "
-                f"{', '.join(OPTIONAL_TABLES)}, effects"
+                f"{', '.join(OPTIONAL_TABLES)}, effects (docs/files.md, 'Parameter files')"
             )
         kwargs: dict[str, Any] = {}
         for section, (klass, _rename) in SECTIONS.items():

@@ -175,7 +175,7 @@ def _core(params, f, T, *, sides=SIDES, op=None, want_df=False):
 class SpeedStiffness(NDArrayOperatorsMixin):
     """Speed stiffness at one or more operating points.
 
-    Behaves like its :attr:`value` in arithmetic (``float(ks)``, ``np.asarray(ks)``,
+    Behaves like its ``value`` in arithmetic (``float(ks)``, ``np.asarray(ks)``,
     ``ks * 2``, ``ks > 0``).
 
     Attributes
@@ -313,13 +313,16 @@ class SpeedStiffness(NDArrayOperatorsMixin):
         d["reason"] = r if isinstance(r, str) else np.asarray(r, dtype=object).tolist()
         return d
 
-    def plot(self):
-        """K_s against load (or frequency); abs(K_s(jω)) and phase for ``dynamic``."""
+    def plot(self, *, ax=None):
+        """K_s against load (or frequency); abs(K_s(jω)) and phase for ``dynamic``.
+
+        ``ax``: the Axes (two for ``dynamic``) to draw into; returns the Figure.
+        """
         from .plotting import new_figure
 
         f, T = np.broadcast_arrays(np.asarray(self.f_s, float), np.asarray(self.T_l, float))
         if self.definition == "dynamic":
-            fig, axes = new_figure(2, 1, sharex=True)
+            fig, axes = new_figure(2, 1, sharex=True, ax=ax)
             v = np.asarray(self.value).reshape(f.size, -1)
             for k in range(f.size):
                 lab = f"f_s={f.ravel()[k]:g} Hz, T_l={T.ravel()[k]:g} N·m"
@@ -332,7 +335,7 @@ class SpeedStiffness(NDArrayOperatorsMixin):
             for ax in axes[:, 0]:
                 ax.grid(True, which="both", alpha=0.3)
             return fig
-        fig, axes = new_figure(1, 1)
+        fig, axes = new_figure(1, 1, ax=ax)
         ax = axes[0, 0]
         v = np.broadcast_to(np.asarray(self.value, float), f.shape)
         if f.ndim == 0 or np.unique(T).size >= np.unique(f).size:

@@ -164,12 +164,12 @@ class DesignSensitivities:
         """The ``n`` largest elasticities."""
         return self.table.head(n)
 
-    def plot(self, n: int = 15):
-        """Horizontal bar chart of the ``n`` largest elasticities."""
+    def plot(self, n: int = 15, *, ax=None):
+        """Horizontal bar chart of the ``n`` largest elasticities (into ``ax`` if given)."""
         from .plotting import new_figure
 
         t = self.table.head(n).iloc[::-1]
-        fig, axes = new_figure(1, 1, figsize=(7, 0.3 * len(t) + 1.2))
+        fig, axes = new_figure(1, 1, figsize=(7, 0.3 * len(t) + 1.2), ax=ax)
         ax = axes[0, 0]
         colors = ["tab:blue" if v > 0 else "tab:red" for v in t["elasticity"]]
         ax.barh(list(t.index), t["elasticity"], color=colors)
@@ -187,7 +187,7 @@ class DesignSensitivities:
                 f"{head}, ...>")  # fmt: skip
 
 
-def design_sensitivities(params, f_s: float, T_l: float, definition: str = "secant",
+def design_sensitivities(params, f_s: float, T_l: float, *, definition: str = "secant",
                          side: str = "output") -> DesignSensitivities:  # fmt: skip
     """Elasticity ∂ln K_s/∂ln θ of the speed stiffness for every model parameter, ranked.
 
@@ -225,8 +225,9 @@ def design_sensitivities(params, f_s: float, T_l: float, definition: str = "seca
     """
     import pandas as pd
 
-    from .params import field_info
+    from .params import as_params, field_info
 
+    params = as_params(params)
     _check_choice("definition", definition, STATIC_DEFINITIONS)
     _check_choice("side", side, SIDES)
     f_s, T_l = float(f_s), float(T_l)

@@ -1,4 +1,6 @@
-"""Batch sweeps over operating points and parameters, to netCDF (MODEL.md §8).
+"""Batch sweeps over operating points and parameters, to netCDF.
+
+Configuration and result formats: :ref:`sweep-config`, :ref:`sweep-netcdf`.
 
 The configuration (a TOML file: ``params``, ``compute``, ``[grid]``, ``[fixed]``)
 is read and checked by :mod:`ifmdh_tf.sweep_config` before any work starts.

@@ -78,7 +78,7 @@ NB01 = [
     md("""
     The same eleven blocks as printed in the paper, typed in here as an
     independent check (the loss coefficients in the toolbox's loss form,
-    MODEL.md §4):
+    {ref}`model-table1`):
     """),
     code("""
     (s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T,
@@ -132,7 +132,7 @@ NB01 = [
     }
     rows = []
     for name, (wn, gain) in closed_form.items():
-        tf = blocks.transfer_function(name, p)
+        tf = blocks.transfer_function(p, name)
         rows.append({"block": name, "ωn from poles [rad/s]": np.abs(tf.poles()).max(),
                      "ωn closed form [rad/s]": wn, "DC gain": float(ct.dcgain(tf)),
                      "speed ratio": gain})
@@ -239,14 +239,12 @@ NB01 = [
                    "f_s → n_e [rpm/Hz]": rpm * lin7["omega_e", "f_s"]}
     fig = plotting.bode(speed_paths, omega=w)
     fig.suptitle("speed paths")
-    fig
     """),
     code("""
     pressure_paths = {"f_s → p [MPa/Hz]": 1e-6 * lin7["P", "f_s"],
                       "T_l → p [MPa/(N·m)]": 1e-6 * lin7["P", "T_l"]}
     fig = plotting.bode(pressure_paths, omega=w)
     fig.suptitle("pressure paths")
-    fig
     """),
     md("""
     The static gains of these paths are the slopes of the steady state: a
@@ -299,7 +297,6 @@ NB01 = [
     ax[1, 0].set_ylabel("pressure [MPa]")
     ax[1, 0].set_xlabel("time [s]")
     ax[1, 0].legend(fontsize="small")
-    fig
     """),
     md("""
     And a 1 Hz step of the supply frequency (linear model): the load speed
@@ -318,7 +315,6 @@ NB01 = [
     ax[0, 0].set_xlabel("time [s]")
     ax[0, 0].set_ylabel("Δn_T per Hz [rpm]")
     ax[0, 0].grid(True, alpha=0.3)
-    fig
     """),
 ]
 
@@ -434,7 +430,6 @@ NB02 = [
     ax[0, 0].legend(fontsize="small")
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-    fig
     """),
     md("""
     What the sweep shows (and the cell below checks):
@@ -478,12 +473,11 @@ NB02 = [
     ax[0, 0].set_xlabel("Re s [1/s]")
     ax[0, 0].set_ylabel("Im s [rad/s]")
     ax[0, 0].grid(True, alpha=0.3)
-    fig
     """),
     md("""
     ## 3. The dynamic speed stiffness
 
-    MODEL.md §6 defines K_s(jω) = −1/G(jω) with G the linearised transfer
+    The model reference ({ref}`model-stiffness`) defines K_s(jω) = −1/G(jω) with G the linearised transfer
     function from load torque to load speed.  Reported in N·m/rpm it is the
     torque amplitude needed per rpm of speed swing at frequency ω.  At ω → 0 it
     is the local stiffness −dT_l/dω_l of the steady state, which a
@@ -508,7 +502,7 @@ NB02 = [
     K_dc = float(np.real(dynamic_stiffness(p, f0, T0, np.array([1e-6]))))
     print(f"K_s(j0) = {K_dc:.4f} N·m/rpm, local (finite difference) = {K_local:.4f} N·m/rpm")
     assert abs(K_dc - K_local) < 1e-3 * K_local
-    # the toolbox's own definitions (ifmdh_tf.speed_stiffness, MODEL.md §6) agree
+    # the toolbox's own definitions (ifmdh_tf.speed_stiffness, docs/model.md) agree
     K_tool = ifmdh_tf.speed_stiffness(p, f0, T0, definition="dynamic", omega=w)
     assert np.allclose(np.asarray(K_tool), K, rtol=1e-9)
     assert abs(float(ifmdh_tf.speed_stiffness(p, f0, T0, definition="local")) - K_dc) < 1e-9 * K_dc
@@ -529,7 +523,6 @@ NB02 = [
     ax[0, 0].legend(fontsize="small")
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-    fig
     """),
     md("""
     At a fixed load the curves for the three supply frequencies nearly
@@ -620,7 +613,7 @@ NB03 = [
     case1
     """),
     code("""
-    case1.plot()
+    case1.plot();
     """),
     md("""
     The paper: *"When the system accelerates from 280 rpm to 1000 rpm, the
@@ -659,7 +652,7 @@ NB03 = [
     """),
     code("""
     case2 = experiments.run_case(2, p)
-    case2.plot()
+    case2.plot();
     """),
     md("""
     The paper: *"As the system load was increased from a 50 Nm ramp to 170 Nm,
@@ -704,7 +697,7 @@ NB04 = [
 
     Speed stiffness is the load torque it takes to pull the load speed down by
     one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
-    torque (Eqs. (21)–(22)); MODEL.md §6 adds three definitions a controls
+    torque (Eqs. (21)–(22)); the model reference ({ref}`model-stiffness`) adds three definitions a controls
     engineer would also use.  `ifmdh_tf.speed_stiffness` computes all four,
     in N·m/rpm, on the output side (load speed ω_T against T_l) or the motor
     side (ω_m against the torque the reducer passes on):
@@ -758,10 +751,10 @@ NB04 = [
     """),
     code("""
     ds9 = studies.frequency_study(p)
-    studies.plot_figure9(ds9, definition="secant")
+    studies.plot_figure9(ds9, definition="secant");
     """),
     code("""
-    studies.plot_figure9(ds9, definition="paper")
+    studies.plot_figure9(ds9, definition="paper");
     """),
     md("""
     The drop against the ideal speed grows with the frequency at every load
@@ -801,7 +794,6 @@ NB04 = [
     drops10 = ds10["drop_ideal_rpm"].sel(T_l=[0.0, 200.0]).to_pandas()
     paper10 = pd.DataFrame({0.0: [48.0, 48.0], 200.0: [262.0, 243.0]}, index=drops10.index)
     assert (np.abs(drops10 - paper10) < 5.0).all().all()
-    fig10
     """),
     code("""
     pd.concat({"model [rpm]": drops10, "paper [rpm]": paper10}, axis=1).round(1)
@@ -821,7 +813,7 @@ NB04 = [
     """),
     code("""
     ds11 = studies.ratio_study(p)
-    studies.plot_figures11_12(ds11, definition="secant")
+    studies.plot_figures11_12(ds11, definition="secant");
     """),
     md("""
     The paper: ratios 2 and 4 raise the output speed stiffness "by nearly 4
@@ -861,7 +853,7 @@ NB04 = [
     sens = design_sensitivities(p, f0, T0, definition="secant")
     params_only = sens.table[sens.table["kind"] != "input"]
     assert params_only.index[0] == "reducer.ratio"
-    sens.plot(n=12)
+    sens.plot(n=12);
     """),
     md("""
     ## A batch sweep, written to netCDF and loaded back
@@ -932,7 +924,6 @@ NB04 = [
         a.set_title(f"r = {r:g}")
         a.set_xlabel("T_l [N·m]")
     ax[0, 0].set_ylabel("f_s [Hz]")
-    fig
     """),
 ]
 
@@ -979,7 +970,7 @@ NB05 = [
     Table 1 prints signed, per-revolution regression coefficients in which the
     pump's speed term *adds* flow and its pressure coefficient is negative.
     The toolbox's model uses a loss form (positive = flow lost, per radian,
-    MODEL.md §4).  `identify.to_table1` / `from_table1` convert; the presets
+    {ref}`model-table1`).  `identify.to_table1` / `from_table1` convert; the presets
     hold Table 1 in the loss form:
     """),
     code("""
@@ -1009,7 +1000,7 @@ NB05 = [
     pump
     """),
     code("""
-    pump.plot()
+    pump.plot();
     """),
     code("""
     truth = {"C_wp": p.pump.C_wp, "C_pp": p.pump.C_pp}
@@ -1050,7 +1041,7 @@ NB05 = [
     truth_dl = p.with_effect("displacement_loss", k=2e-9)
     bench_dl = synthetic.bench_points(truth_dl, "pump", seed=2, repeats=4)
     pump_dl = identify.identify(bench_dl, "pump", params=p)
-    pump_dl.plot()
+    pump_dl.plot();
     """),
     md("""
     How close is the identified model to the truth at the set points —
@@ -1089,7 +1080,6 @@ NB05 = [
         identified = ifmdh_tf.load_params(path)
     print(identified)
     print("correction map:", identified.hydraulic_motor.correction)
-    fig
     """),
     md("""
     The identified set predicts the drive's steady load speed within what the
@@ -1122,9 +1112,9 @@ NB06 = [
     # 06 · The discrepancy workflow: a record with a hidden effect
 
     When a measured record and the model disagree, `ifmdh_tf.diagnose`
-    (MODEL.md §7–8; the statistics are explained in its module) finds
+    ({ref}`model-effects`, {ref}`json-diagnose`; the statistics are explained in its module) finds
     where, decides whether the difference is more than noise, ranks every
-    effect of the catalogue (MODEL.md §7) by how well it would explain the
+    effect of the catalogue ({ref}`model-effects`) by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the
     gap shrink.  This notebook runs it on a synthetic bench record whose truth
     has one effect the nominal model lacks — so we can check the answer:
@@ -1194,7 +1184,6 @@ NB06 = [
         residual[f"with {report.effect}"][c] = report.data[c] - report.augmented[c]
     fig = plotting.plot_records(residual, channels, regions=report.regions)
     fig.suptitle("residual y − ŷ (shaded: regions beyond the noise band)", fontsize="medium")
-    fig
     """),
     code("""
     regions = pd.DataFrame(report.regions)
@@ -1250,7 +1239,7 @@ NB06 = [
     gap.round(4)
     """),
     code("""
-    report.plot()
+    report.plot();
     """),
     md("""
     The augmented model is an ordinary parameter set with an
@@ -1278,7 +1267,7 @@ NB06 = [
     The same protocol recorded from the nominal model itself (a different
     noise seed): nothing to find, and the workflow must say so.  Then the
     record with the hidden effect through `ifmdh diagnose`, whose `--json`
-    output has exactly the fields of MODEL.md §8.
+    output has exactly the fields of {ref}`json-diagnose`.
     """),
     code("""
     clean = synthetic.record(nominal, inputs, seed=6)

@@ -203,7 +203,7 @@ def _claims_design(add, p):
         "nominal, 27.74 Hz, 100 N·m)", None, "secant", "output", k_worn / k_new, "< 1",
         k_worn < k_new)  # fmt: skip
     # --- Section 8: the reducer has the greatest effect ------------------------------------------
-    sens = design_sensitivities(p, f10, 100.0, "secant")
+    sens = design_sensitivities(p, f10, 100.0, definition="secant")
     tab = sens.table[sens.table["kind"] != "input"]
     top = tab.index[0]
     add("reducer_greatest", "8",
@@ -284,7 +284,9 @@ def _sensitivity_markdown(n: int = 12) -> list:
         "phases, pistons) are treated as continuous.",
         "",
     ]
-    tabs = {d: design_sensitivities(p, f, T, d).table for d in ("secant", "local", "paper")}
+    tabs = {
+        d: design_sensitivities(p, f, T, definition=d).table for d in ("secant", "local", "paper")
+    }
     out.append("| rank | secant | elasticity | local | elasticity | paper | elasticity |")
     out.append("|---|---|---|---|---|---|---|")
     for k in range(n):

@@ -172,11 +172,11 @@ class ReproduceReport:
                               "seconds": s.seconds, "figures": len(s.figures)}
                              for s in self.sections])  # fmt: skip
 
-    def plot(self):
-        """Bar chart of the time each section took (red: failed)."""
+    def plot(self, *, ax=None):
+        """Bar chart of the time each section took (red: failed), into ``ax`` if given."""
         from ..plotting import new_figure
 
-        fig, ax = new_figure(1, 1)
+        fig, ax = new_figure(1, 1, ax=ax)
         names = [s.key for s in self.sections]
         ax[0, 0].barh(names, [s.seconds for s in self.sections],
                       color=["tab:blue" if s.ok else "tab:red" for s in self.sections])  # fmt: skip

@@ -37,6 +37,7 @@ import time
 import traceback
 from pathlib import Path
 
+from .. import plotting
 from ..errors import IfmdhError, ParameterError
 from ..fileio import write_text
 from .report import FIG_DIR, Context, ReproduceReport, Section, write_html
@@ -118,7 +119,8 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
                leave=True)  # fmt: skip
     for key in bar:
         bar.set_postfix_str(key)
-        done.append(_run_section(key, fig_dir))
+        with plotting.detached():  # written to files, not shown: keep them out of pyplot
+            done.append(_run_section(key, fig_dir))
     bar.close()
     report = ReproduceReport(out, done, time.perf_counter() - t0)
     write_html(report)

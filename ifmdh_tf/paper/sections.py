@@ -177,7 +177,7 @@ def _section_linear(ctx: Context) -> None:
     ax[0, 0].set_ylabel("|K_s(jω)| [N·m/rpm]")
     ax[0, 0].grid(True, which="both", alpha=0.3)
     ctx.figure(fig, "dynamic_stiffness", "dynamic speed stiffness K_s(jω) = −1/G(jω), G: T_l → "
-               "ω_T (MODEL.md §6), output side")  # fmt: skip
+               "ω_T (docs/model.md), output side")  # fmt: skip
     dc = float(np.real(-1.0 / (complex(np.squeeze(ct.dcgain(sys_["omega_T", "T_l"]))) * rpm)))
     local = float(speed_stiffness(p, f0, T0, definition="local"))
     ctx.number("K_s_dynamic_dc_Nm_per_rpm", dc)
@@ -319,7 +319,7 @@ def _section_diagnose(ctx: Context) -> None:
          "k [m³/(s·√Pa)]": float("nan") if found is None else found},
     ]), f"significant: {rep.significant}, explained: {rep.explained}")  # fmt: skip
     ctx.note(
-        "The truth is the 'paper' preset with turbulent leakage (MODEL.md §7) added; the record "
+        "The truth is the 'paper' preset with turbulent leakage (docs/model.md) added; the record "
         "is a randomised bench protocol (ifmdh_tf.synthetic.protocol, 8 s at 200 Hz) with the "
         "noise of Table-3-like sensors.  The workflow (ifmdh_tf.diagnose) sees only the record "
         "and the nominal parameter set: it estimates the noise, tests the residual, ranks every "
@@ -340,13 +340,13 @@ SECTIONS: dict[str, tuple[str, str, Callable]] = {
               _section_cases),
     "diagram": ("The block diagram of Figure 2", "Section 3, Eqs. (10)-(19), Figure 2",
                 _section_diagram),
-    "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; MODEL.md §6",
+    "linear": ("Linear analysis: Bode plots and modes", "Eqs. (15)-(19) linearised; docs/model.md",
                _section_linear),
     "identify": ("Identification of the pump and motor flow losses",
                  "Section 4, Eqs. (6)-(7), Figures 3-4, Table 1", _section_identify),
     "stiffness": ("Speed stiffness: Figures 9-12 and the claims table",
                   "Section 6, Eqs. (20)-(22), Figures 9-12, Section 8", _section_stiffness),
     "diagnose": ("The discrepancy workflow: a record with a hidden effect",
-                 "beyond the paper (MODEL.md §7-8); cf. Section 7 on health supervision",
+                 "beyond the paper (docs/cli.md); cf. Section 7 on health supervision",
                  _section_diagnose),
 }  # fmt: skip

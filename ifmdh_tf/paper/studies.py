@@ -283,7 +283,7 @@ def _style_axes(ax, xlabel, ylabel):
     ax.grid(True, alpha=0.3)
 
 
-def plot_figure9(ds, definition: str = "secant"):
+def plot_figure9(ds, definition: str = "secant", *, ax=None):
     """Figure 9 from :func:`frequency_study`: (a) torque-speed curves, (b) speed drop, (c) K_s.
 
     Parameters
@@ -311,7 +311,7 @@ def plot_figure9(ds, definition: str = "secant"):
     from ..plotting import new_figure
 
     _check_choice("definition", definition, STATIC_DEFINITIONS)
-    fig, axes = new_figure(1, 3, figsize=(12, 3.6))
+    fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for f in ds["f_s"].values:
         sel = ds.sel(f_s=f)
@@ -330,7 +330,7 @@ def plot_figure9(ds, definition: str = "secant"):
     return fig
 
 
-def plot_figure10(ds, definition: str = "secant"):
+def plot_figure10(ds, definition: str = "secant", *, ax=None):
     """Figure 10 from :func:`motor_study`: (a) motor curves, (b) speed drop, (c) K_s.
 
     Parameters
@@ -357,7 +357,7 @@ def plot_figure10(ds, definition: str = "secant"):
     from ..plotting import new_figure
 
     _check_choice("definition", definition, STATIC_DEFINITIONS)
-    fig, axes = new_figure(1, 3, figsize=(12, 3.6))
+    fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for m in ds["motor"].values:
         sel = ds.sel(motor=m)
@@ -375,7 +375,7 @@ def plot_figure10(ds, definition: str = "secant"):
     return fig
 
 
-def plot_figures11_12(ds, definition: str = "secant"):
+def plot_figures11_12(ds, definition: str = "secant", *, ax=None):
     """Figures 11 (motor side) and 12 (output side) from :func:`ratio_study`.
 
     Parameters
@@ -404,7 +404,7 @@ def plot_figures11_12(ds, definition: str = "secant"):
     from ..plotting import new_figure
 
     _check_choice("definition", definition, STATIC_DEFINITIONS)
-    fig, axes = new_figure(2, 2, figsize=(10, 6.5))
+    fig, axes = new_figure(2, 2, figsize=(10, 6.5), ax=ax)
     for row, side, fig_no in ((0, "motor", 11), (1, "output", 12)):
         a, b = axes[row]
         for r in ds["ratio"].values:
@@ -421,7 +421,7 @@ def plot_figures11_12(ds, definition: str = "secant"):
     return fig
 
 
-def plot_study(ds, definition: str = "secant"):
+def plot_study(ds, definition: str = "secant", *, ax=None):
     """The figure of any of the three studies (dispatch on ``ds.attrs['study']``).
 
     Parameters
@@ -456,4 +456,4 @@ def plot_study(ds, definition: str = "secant"):
           "figures11_12": plot_figures11_12}.get(ds.attrs.get("study"))  # fmt: skip
     if fn is None:
         raise ParameterError(f"not a stiffness study dataset (study = {ds.attrs.get('study')!r})")
-    return fn(ds, definition)
+    return fn(ds, definition, ax=ax)

@@ -12,7 +12,7 @@ Every value is tagged with where it comes from (:func:`provenance`):
 * ``table2`` / ``table3`` - printed in the paper's Table 2 / Table 3 (converted to SI;
   the ``[limits]`` envelope keeps the file units rpm and L/min);
 * ``table1`` - the paper's Table 1 identification, re-signed into this toolbox's
-  loss form (MODEL.md §4);
+  loss form (:ref:`model-table1`);
 * ``assumed`` - left open by the paper; a plausible value for this size of machine,
   with the reason;
 * ``calibrated`` - left open by the paper and fitted, with :mod:`ifmdh_tf.paper.calibrate`,
@@ -47,6 +47,7 @@ __all__ = [
     "NAMES", "get", "base", "base_source", "paper", "e_motor1", "e_motor2", "provenance", "table",
 ]  # fmt: skip
 
+#: the names of the presets
 NAMES = ("paper", "e_motor1", "e_motor2")
 _TWO_PI = 2 * math.pi
 
