@@ -31,6 +31,6 @@ __all__ += ["block_diagram", "diagram_state"]
 from .stiffness import speed_stiffness  # noqa: E402
 
 __all__ += ["speed_stiffness"]
-from .diagnose import diagnose  # noqa: E402
+from .diagnosis import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]

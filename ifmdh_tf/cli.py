@@ -9,7 +9,8 @@
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
     ifmdh identify  BENCH.csv --component pump|motor [--params P.toml] [--json]
                     [--save-params OUT.toml]
-    ifmdh diagnose  DATA.csv --params P.toml [--json OUT.json] [--save-model OUT.toml]
+    ifmdh diagnose  DATA.csv --params P.toml [--recalibrate K,...] [--validate OTHER.csv]
+                    [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
     ifmdh reproduce [--out DIR]
 
@@ -114,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY[,KEY...]",
         help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm",
     )
+    p.add_argument("--validate", default=None, metavar="OTHER.csv",
+                   help="held-out record for the validation (default: the last 30 %%)")
 
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", help="output directory")
@@ -164,7 +167,7 @@ _COMMANDS = {
     "stiffness": _lazy("stiffness", "cli_stiffness"),
     "sweep": _lazy("sweep", "cli_sweep"),
     "identify": _lazy("identify", "cli_identify"),
-    "diagnose": _lazy("diagnose", "cli_diagnose"),
+    "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),
     "reproduce": _lazy("reproduce", "cli_reproduce"),
 }
 

@@ -843,7 +843,8 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         bounds: dict | None = None, channels=None, noise: dict | None = None,
         jac: str = "sensitivity", rtol: float | None = None, jac_rtol: float | None = None,
         diff_step: float | None = None, max_nfev: int = 40, x0=None, xtol: float = 1e-6,
-        ftol: float = 1e-8, warn: bool = True) -> FitResult:  # fmt: skip
+        ftol: float = 1e-8, warn: bool = True, whiten: dict | None = None,
+        ) -> FitResult:  # fmt: skip
     """Fit model parameters to a time-series record by simulation (output error).
 
     Parameters
@@ -885,6 +886,11 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         (in units of each parameter's scale) and on the relative change of the cost.
     warn : bool
         Issue :class:`~ifmdh_tf.errors.IfmdhWarning` for identifiability problems.
+    whiten : dict, optional
+        ``channel -> callable``: a linear whitening filter of coloured noise applied to the
+        σ-weighted residual and Jacobian of that channel (along axis 0), e.g. the
+        :meth:`~ifmdh_tf.diagnosis.noise.ChannelNoise.whiten` of a fitted noise model; the
+        chi-square is then that of the whitened residual.
 
     Returns
     -------
@@ -1023,7 +1029,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
                 failed.append(f"{dict(zip(keys, (z * scales).tolist(), strict=True))}: {exc}")
                 return np.full(y_meas.size, 1e6)
             cache.clear()
-            cache[key] = ((y_meas - ys) * w).ravel()
+            cache[key] = _whitened((y_meas - ys) * w, channels, whiten).ravel()
             cache_first.append(True)
         return cache[key]
 
@@ -1031,8 +1037,10 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
 
     def jacobian(z):
         s = sensitivities(params_at(z * scales), df, keys, x0=x0, rtol=jac_rtol)
-        cols = [s.channel(c)[1] for c in channels]  # (n, k) each
-        Jm = -np.concatenate([c * w[i, 0] for i, c in enumerate(cols)], axis=0)
+        cols = [s.channel(c)[1] * w[i, 0] for i, c in enumerate(channels)]  # (n, k) each
+        if whiten:
+            cols = [whiten[c](col) if c in whiten else col for c, col in zip(channels, cols, strict=True)]
+        Jm = -np.concatenate(cols, axis=0)
         return Jm * scales[None, :]
 
     z0 = th0 / scales
@@ -1075,7 +1083,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     if warn:
         for msg in notes:
             warnings.warn(msg, IfmdhWarning, stacklevel=2)
-    y_fit = y_meas - r.reshape(len(channels), n_s) / w
+    y_fit = _simulate_channels(fitted, df, channels, rtol, x0) if whiten else (
+        y_meas - r.reshape(len(channels), n_s) / w
+    )
     if y_init is None:
         y_init = _simulate_channels(base, df, channels, rtol, x0)
     at_bound = {kk: bool(np.isclose(z[i], zl[i]) or np.isclose(z[i], zh[i]))
@@ -1109,6 +1119,13 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         failed_trials=failed,
         jacobian=Jz,
     )
+
+
+def _whitened(rw: np.ndarray, channels, whiten) -> np.ndarray:
+    """Apply each channel's whitening filter to its row of the weighted residual."""
+    if not whiten:
+        return rw
+    return np.array([whiten[c](rw[i]) if c in whiten else rw[i] for i, c in enumerate(channels)])
 
 
 def _rule(key: str) -> str:

@@ -402,7 +402,7 @@ def _section_identify(ctx: _Context) -> None:
 
 def _section_diagnose(ctx: _Context) -> None:
     from . import presets, synthetic
-    from .diagnose import diagnose
+    from .diagnosis import diagnose
 
     nominal = presets.paper()
     effect, k = "turbulent_leakage", 2e-9

@@ -65,6 +65,9 @@ __all__ = [
     "EFFECT_RANGES",
     "draw_effect",
     "record",
+    "coloured",
+    "misset",
+    "hidden_many",
     "bench_points",
 ]
 
@@ -488,9 +491,69 @@ def _noise_levels(noise, channels) -> dict:
     )
 
 
+def coloured(rng, n: int, sigma: float, dt: float, tau: float, share: float) -> np.ndarray:
+    """White plus AR(1) noise of total standard deviation ``sigma``.
+
+    A fraction ``share`` of the variance is an AR(1) process of correlation time ``tau``
+    [s] (a sensor filter, vibration), the rest white.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf import synthetic
+    >>> x = synthetic.coloured(np.random.default_rng(0), 200000, 0.1, 1e-3, 0.02, 0.5)
+    >>> round(float(np.std(x)), 2), round(float(np.corrcoef(x[:-1], x[1:])[0, 1]), 2)
+    (0.1, 0.47)
+    """
+    from scipy.signal import lfilter
+
+    if not (0.0 <= share <= 1.0) or not tau > 0:
+        raise ParameterError(f"coloured noise needs tau > 0 and 0 <= share <= 1, got "
+                             f"tau={tau!r}, share={share!r}")  # fmt: skip
+    phi = math.exp(-dt / tau)
+    # started in its stationary state
+    ar = lfilter([1.0], [1.0, -phi], np.r_[rng.normal(0.0, 1.0 / math.sqrt(1 - phi**2)),
+                                           rng.normal(0.0, 1.0, n - 1)])  # fmt: skip
+    ar *= math.sqrt(1.0 - phi**2)
+    return sigma * (math.sqrt(share) * ar + math.sqrt(1.0 - share) * rng.normal(0.0, 1.0, n))
+
+
+def misset(params, changes: dict):
+    """``params`` with declared parameters off by relative amounts: ``{key: +0.05, ...}``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> round(synthetic.misset(p, {"motor.R_r": 0.05}).motor.R_r / p.motor.R_r, 6)
+    1.05
+    """
+    flat = params.to_dict()
+    return params.replace({k: float(flat[k]) * (1.0 + float(v)) for k, v in changes.items()})
+
+
+def hidden_many(effects: dict, params=None):
+    """The truth with several effects: ``{name: {param: value}, ...}``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> synthetic.hidden_many({"coulomb_friction_pump": {"T_c": 3.0},
+    ...                        "sensor_delay": {"delay": 0.01}}).effect_names
+    ('coulomb_friction_pump', 'sensor_delay')
+    """
+    from . import presets
+
+    p = presets.paper() if params is None else params
+    for name, values in effects.items():
+        p = p.with_effect(name, **values)
+    return p
+
+
 def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
-           rate: float | None = None, seed: int | None = None,
-           rtol: float = 1e-8) -> pd.DataFrame:  # fmt: skip
+           rate: float | None = None, seed: int | None = None, rtol: float = 1e-8,
+           noise_tau: float | None = None, noise_share: float = 0.5) -> pd.DataFrame:  # fmt: skip
     """A synthetic measured record: ``truth`` simulated on ``inputs`` plus sensor noise.
 
     Parameters
@@ -510,6 +573,11 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
         Seed of the noise generator (:func:`numpy.random.default_rng`).
     rtol : float
         Solver tolerance of the truth simulation.
+    noise_tau : float, optional
+        Make the noise coloured: a share ``noise_share`` of its variance is AR(1) with this
+        correlation time [s] (:func:`coloured`); default white.
+    noise_share : float
+        Share of the noise variance in the AR(1) part.
 
     Returns
     -------
@@ -555,9 +623,15 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     rng = np.random.default_rng(seed)
     out = {"time_s": sim["time_s"].to_numpy(), "f_s_Hz": sim["f_s_Hz"].to_numpy(),
            "T_l_Nm": sim["T_l_Nm"].to_numpy()}  # fmt: skip
+    dt = float(np.mean(np.diff(out["time_s"]))) if len(sim) > 1 else 1.0
     for c in channels:
         y = sim[c].to_numpy()
-        out[c] = y + rng.normal(0.0, sig[c], y.size) if sig[c] > 0 else y.copy()
+        if sig[c] <= 0:
+            out[c] = y.copy()
+        elif noise_tau is None:
+            out[c] = y + rng.normal(0.0, sig[c], y.size)
+        else:
+            out[c] = y + coloured(rng, y.size, sig[c], dt, noise_tau, noise_share)
     return pd.DataFrame(out)
 
 

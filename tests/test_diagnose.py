@@ -1,4 +1,4 @@
-"""The discrepancy workflow on records with hidden effects (ifmdh_tf.diagnose).
+"""The discrepancy workflow on records with hidden effects (ifmdh_tf.diagnosis).
 
 Every record here is new to the workflow: its thresholds were chosen on protocol/noise
 seeds below 1000 and on other effect sizes; these tests use seeds 1100-1399 and sizes
@@ -15,13 +15,14 @@ import pytest
 
 import ifmdh_tf
 from ifmdh_tf import cli, data, synthetic
-from ifmdh_tf.diagnose import DiagnosisReport, fitted_parameters
+from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters
 from ifmdh_tf.effects import CATALOGUE
 from ifmdh_tf.errors import DataError, ParameterError
 
 DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
-                "nrmse_after", "ranking", "regions", "recalibrated"]  # fmt: skip
+                "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
+                "validation", "location", "notes"]  # fmt: skip
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},

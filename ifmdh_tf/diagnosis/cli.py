@@ -1,0 +1,71 @@
+"""``ifmdh diagnose``: the command-line face of :func:`ifmdh_tf.diagnose`."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from .. import data
+from .pipeline import diagnose
+
+__all__ = ["cli_diagnose"]
+
+
+def cli_diagnose(args) -> int:
+    """``ifmdh diagnose DATA.csv --params P [--recalibrate K,…] [--validate OTHER.csv]
+    [--json OUT] [--save-model OUT] [--plot OUT]``.
+
+    Prints the report's ``repr`` to stdout and notes to stderr; writes the JSON report,
+    the diagnosed parameter file and the figure when asked.  User errors raise
+    :class:`~ifmdh_tf.errors.IfmdhError`, which :func:`ifmdh_tf.cli.main` turns into one
+    line on stderr and exit code 2.
+
+    Examples
+    --------
+    >>> import contextlib, io, json, pathlib, tempfile
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import cli, data, synthetic
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, rate=100.0),
+    ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
+    >>> _ = data.write_csv(rec, d / "record.csv")
+    >>> out = io.StringIO()
+    >>> with contextlib.redirect_stdout(out):
+    ...     rc = cli.main(["diagnose", str(d / "record.csv"), "--params", "paper",
+    ...                    "--json", str(d / "report.json"), "--save-model", str(d / "m.toml")])
+    >>> rc, out.getvalue().splitlines()[0]  # doctest: +NORMALIZE_WHITESPACE
+    (0, "<DiagnosisReport: significant=True, effect='coulomb_friction_pump', explained=True,
+    verdict='effects'")
+    >>> report = json.loads((d / "report.json").read_text())
+    >>> report["verdict"], report["effect"], round(report["parameters"]["T_c"])
+    ('effects', 'coulomb_friction_pump', 5)
+    >>> ifmdh_tf.load_params(d / "m.toml").effect_names
+    ('coulomb_friction_pump',)
+    """
+    from ..params import load_params
+
+    params = load_params(args.params)
+    rec = data.read_csv(args.data, need_inputs=True)
+    recal = getattr(args, "recalibrate", None) or ()
+    if isinstance(recal, str):
+        recal = tuple(k.strip() for k in recal.split(",") if k.strip())
+    other = getattr(args, "validate", None)
+    other = data.read_csv(other, need_inputs=True) if other else None
+    rep = diagnose(rec, params, recalibrate=recal, validate=other)
+    print(repr(rep))
+    for note in rep.notes:
+        print(f"note: {note}", file=sys.stderr)
+    if args.json_out:
+        with open(args.json_out, "w", encoding="utf-8") as fh:
+            json.dump(rep.to_dict(), fh, indent=2)
+        print(f"wrote {args.json_out}", file=sys.stderr)
+    if args.save_model:
+        rep.save_model(args.save_model)
+        names = ", ".join(e["effect"] for e in rep.effects) or "no effect"
+        print(f"wrote {args.save_model} ({names}"
+              f"{', recalibrated' if rep.recalibrated else ''})", file=sys.stderr)  # fmt: skip
+    if args.plot:
+        rep.plot().savefig(args.plot, dpi=120)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    return 0

@@ -1,0 +1,119 @@
+"""Detection stage: is there more in a residual than its noise, and where?
+
+The statistic is a *penalised smooth correction* on the whitened residual: with the noise
+model of :mod:`~ifmdh_tf.diagnosis.noise`, the whitened DCT coefficients ``u_k`` of pure
+noise are independent N(0, 1).  The leading ``K`` of them (frequencies up to
+``f_c = 2 Hz``) hold the best smooth correction of the record; its improvement
+``Σ_{k<k'} u_k²`` for k' = 1, 2, 4, …, K must beat both the BIC penalty ``k'·ln n`` and the
+Bonferroni χ²_{k'} quantile at ``alpha`` over the orders tried.  On noise of the model's
+spectrum - white or coloured - it fires with probability at most ``alpha``.
+
+``regions`` are the time windows where the low-pass residual leaves its ±4σ band, σ the
+standard deviation of the low-passed noise (from the same spectrum).
+
+Examples
+--------
+>>> import numpy as np
+>>> from ifmdh_tf.diagnosis.noise import ChannelNoise
+>>> from ifmdh_tf.diagnosis.detect import smooth_test
+>>> rng = np.random.default_rng(1)
+>>> nm = ChannelNoise(white=0.1, ar=0.0, phi=0.0, dt=0.01)
+>>> smooth_test(rng.normal(0, 0.1, 2000), nm, 40, 0.01).flag
+False
+>>> smooth_test(rng.normal(0, 0.1, 2000) + 0.02, nm, 40, 0.01).flag   # a 0.2σ offset
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .noise import ChannelNoise, NoiseModel, dct, idct
+
+__all__ = ["F_SMOOTH", "smooth_order", "SmoothTest", "smooth_test", "Detection", "detect",
+           "regions"]  # fmt: skip
+
+#: cut-off frequency of the smooth residual model and of the regions [Hz]
+F_SMOOTH = 2.0
+
+
+def smooth_order(n: int, duration: float) -> int:
+    """Number ``K`` of DCT coefficients up to :data:`F_SMOOTH` (at least 4, at most n/4)."""
+    return int(min(max(round(2 * F_SMOOTH * duration), 4), max(n // 4, 1), 400))
+
+
+@dataclass(frozen=True)
+class SmoothTest:
+    """Smooth-correction statistic of one channel: best ΔBIC, excess over the bound, flag."""
+
+    dbic: float
+    excess: float
+    flag: bool
+
+    def to_dict(self) -> dict:
+        return {"smooth_dbic": self.dbic, "excess": self.excess, "flag": self.flag}
+
+
+def smooth_test(r, noise: ChannelNoise, K: int, alpha: float) -> SmoothTest:
+    """The penalised smooth correction of residual ``r`` under ``noise`` at level ``alpha``."""
+    from scipy import stats
+
+    r = np.asarray(r, float)
+    n = r.size
+    u = noise.whiten(r / noise.sigma)
+    K = int(min(max(K, 1), n))
+    cum = np.cumsum(u[:K] ** 2)
+    ks = sorted({min(2**j, K) for j in range(0, int(math.log2(K)) + 2)})
+    dbic = max(float(cum[k - 1]) - k * math.log(n) for k in ks)
+    a_k = alpha / len(ks)
+    excess = max(float(cum[k - 1]) - max(k * math.log(n), float(stats.chi2.isf(a_k, k)))
+                 for k in ks)  # fmt: skip
+    return SmoothTest(dbic=dbic, excess=excess, flag=bool(excess > 0))
+
+
+@dataclass(frozen=True)
+class Detection:
+    """Result of :func:`detect`: per channel statistics and whether any channel fires."""
+
+    tests: dict
+    flag: bool
+
+    def to_dict(self) -> dict:
+        return {c: t.to_dict() for c, t in self.tests.items()}
+
+
+def detect(resid: dict, noise: NoiseModel, alpha: float) -> Detection:
+    """Smooth test on every channel at ``alpha`` split over the channels."""
+    a_c = alpha / max(len(resid), 1)
+    tests = {c: smooth_test(r, noise.channels[c], noise.smooth_order, a_c)
+             for c, r in resid.items()}  # fmt: skip
+    return Detection(tests=tests, flag=any(t.flag for t in tests.values()))
+
+
+def _lowpass(r: np.ndarray, noise: ChannelNoise, K: int):
+    d = dct(r)
+    d[K:] = 0.0
+    sd = math.sqrt(float(np.sum(noise.psd(r.size)[:K])) / r.size)
+    return idct(d), sd
+
+
+def regions(t, resid: dict, noise: NoiseModel, z_band: float = 4.0) -> list:
+    """Windows ``{channel, t_start, t_end}`` where the low-passed residual is beyond noise."""
+    out = []
+    K = noise.smooth_order
+    for ch, r in resid.items():
+        lp, sd = _lowpass(np.asarray(r, float), noise.channels[ch], K)
+        idx = np.flatnonzero(np.abs(lp) > z_band * sd)
+        if not idx.size:
+            continue
+        gap = max(int(r.size / max(K, 1)), 1)
+        breaks = np.flatnonzero(np.diff(idx) > gap)
+        starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+        ends = np.concatenate([idx[breaks], [idx[-1]]])
+        for a, b in zip(starts, ends, strict=True):
+            out.append({"channel": ch, "t_start": float(t[a]), "t_end": float(t[b])})
+    out.sort(key=lambda d: (d["t_start"], d["channel"]))
+    return out

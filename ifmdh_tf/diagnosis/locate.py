@@ -1,0 +1,5 @@
+"""Location stage (placeholder until implemented)."""
+
+
+def locate(su, final, resid, noise, opts):
+    return []

@@ -1,0 +1,229 @@
+"""Noise stage: a coloured-noise model of each channel, estimated from the residual.
+
+A bench sensor's noise is rarely white: anti-aliasing filters, vibration and pump ripple
+correlate neighbouring samples.  Each channel's noise is modelled as white noise plus a
+first-order autoregressive (AR(1)) component,
+
+    S(ω) = σ_w² + σ_a² / (1 − 2φ·cos ω + φ²),      ω = π·k/n  (DCT-II index k of n),
+
+the spectrum seen by the orthonormal DCT-II coefficients ``d_k`` of the residual (for a
+stationary process they are nearly independent with variance ``S(ω_k)``).  The three
+numbers are fitted by Whittle's likelihood ``Σ ln S_k + d_k²/S_k`` over the coefficients
+*above* the smooth band (``k ≥ K``, frequencies above the 2 Hz of the smooth residual model),
+where slowly varying model errors do not reach, and the AR part is kept only when it
+lowers the BIC of that fit.  The correlation time is capped at ``1/(2π·f_c)`` (80 ms for
+f_c = 2 Hz): noise that stays correlated for longer cannot be told from a model error
+on one record.  The model then extrapolates the noise into the smooth band, where the
+detection and the information criterion look for model errors.
+
+Whitening divides each DCT coefficient by ``√S_k``: a σ-weighted residual becomes
+independent unit-variance numbers, so the χ², the score tests and the BIC of the later
+stages are those of the coloured noise.
+
+Examples
+--------
+>>> import numpy as np
+>>> from ifmdh_tf.diagnosis.noise import estimate_channel
+>>> rng = np.random.default_rng(0)
+>>> n, dt, tau = 8000, 1e-3, 0.02
+>>> phi = np.exp(-dt / tau)
+>>> e = rng.normal(0, 0.05, n)
+>>> ar = np.zeros(n)
+>>> for i in range(1, n):
+...     ar[i] = phi * ar[i - 1] + e[i]
+>>> nm = estimate_channel(ar + rng.normal(0, 0.2, n), smooth_order=32, dt=dt)
+>>> round(nm.tau, 2), round(nm.white, 2)         # correlation time [s], white part
+(0.02, 0.2)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ChannelNoise", "NoiseModel", "estimate_channel", "estimate_noise", "dct", "idct"]
+
+#: the AR coefficient is kept below this (an AR(1) with φ → 1 is a random walk)
+_PHI_MAX = 0.9995
+
+
+def dct(x: np.ndarray) -> np.ndarray:
+    """Orthonormal DCT-II along axis 0."""
+    from scipy import fft
+
+    return fft.dct(np.asarray(x, float), type=2, norm="ortho", axis=0)
+
+
+def idct(d: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`dct`."""
+    from scipy import fft
+
+    return fft.idct(np.asarray(d, float), type=2, norm="ortho", axis=0)
+
+
+@dataclass(frozen=True)
+class ChannelNoise:
+    """White-plus-AR(1) noise of one channel (file units).
+
+    Attributes
+    ----------
+    white : float
+        Standard deviation of the white part.
+    ar : float
+        Standard deviation of the AR(1) innovation (0: white noise).
+    phi : float
+        AR(1) coefficient per sample.
+    dt : float
+        Sample period [s].
+    """
+
+    white: float
+    ar: float
+    phi: float
+    dt: float
+
+    @property
+    def sigma(self) -> float:
+        """Total standard deviation of the noise."""
+        return math.sqrt(self.white**2 + self.ar**2 / (1.0 - self.phi**2))
+
+    @property
+    def tau(self) -> float:
+        """Correlation time of the AR part [s] (0 for white noise)."""
+        if self.ar == 0 or self.phi <= 0:
+            return 0.0
+        return -self.dt / math.log(self.phi)
+
+    def psd(self, n: int) -> np.ndarray:
+        """Variance of each of the ``n`` DCT-II coefficients of a noise record."""
+        w = math.pi * np.arange(n) / n
+        return self.white**2 + self.ar**2 / (1.0 - 2.0 * self.phi * np.cos(w) + self.phi**2)
+
+    def whiten(self, x: np.ndarray) -> np.ndarray:
+        """Whitened DCT coefficients of a σ-weighted signal ``x`` (along axis 0).
+
+        ``x`` is a residual or sensitivity divided by :attr:`sigma`; the result has unit
+        variance per coefficient when ``x·sigma`` is this noise.
+        """
+        x = np.asarray(x, float)
+        s = np.sqrt(self.psd(x.shape[0])) / self.sigma
+        d = dct(x)
+        return d / (s[:, None] if d.ndim == 2 else s)
+
+    def to_dict(self) -> dict:
+        return {"sigma": self.sigma, "white": self.white, "ar": self.ar, "phi": self.phi,
+                "tau_s": self.tau}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The noise stage's result: one :class:`ChannelNoise` per channel.
+
+    Attributes
+    ----------
+    channels : dict
+        Channel -> :class:`ChannelNoise`.
+    smooth_order : int
+        ``K``: DCT coefficients below it form the smooth band (excluded from the fit).
+    """
+
+    channels: dict
+    smooth_order: int
+
+    @property
+    def sigma(self) -> dict:
+        """Total σ per channel."""
+        return {c: m.sigma for c, m in self.channels.items()}
+
+    @property
+    def whiten(self) -> dict:
+        """Channel -> whitening callable (for :func:`ifmdh_tf.fit.fit`)."""
+        return {c: m.whiten for c, m in self.channels.items()}
+
+    def weighted(self, resid: dict) -> np.ndarray:
+        """All channels' whitened residuals, stacked."""
+        return np.concatenate([m.whiten(resid[c] / m.sigma) for c, m in self.channels.items()])
+
+    def to_dict(self) -> dict:
+        return {c: m.to_dict() for c, m in self.channels.items()}
+
+
+def _profile(d2: np.ndarray, w: np.ndarray, phis, fracs):
+    """Whittle cost on a grid of (φ, AR share); the scale is profiled out in closed form."""
+    best = (math.inf, 0.0, 0.0, 0.0)
+    m = d2.size
+    for phi in phis:
+        g = (1.0 - phi) ** 2 / (1.0 - 2.0 * phi * np.cos(w) + phi**2)  # 1 at ω = π·0
+        for f in fracs:
+            h = (1.0 - f) + f * g
+            c = float(np.mean(d2 / h))
+            cost = m * math.log(c) + float(np.sum(np.log(h))) + m
+            if cost < best[0]:
+                best = (cost, float(phi), float(f), c)
+    return best
+
+
+def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = None):
+    """Fit the white-plus-AR(1) model to one residual's coefficients ``k ≥ smooth_order``.
+
+    Whittle's likelihood is minimised on a grid of the AR coefficient (log-spaced
+    correlation times from a third of a sample to the cap) and of the AR part's share,
+    refined once around the best point; the overall scale is profiled out exactly.
+
+    Parameters
+    ----------
+    r : array_like
+        Residual (file units), uniformly sampled.
+    smooth_order : int
+        First DCT index of the fitted band.
+    dt : float
+        Sample period [s].
+    phi_max : float, optional
+        Largest AR coefficient allowed (default: a corner frequency at the top of the
+        smooth band).
+
+    Returns
+    -------
+    ChannelNoise
+    """
+    r = np.asarray(r, float)
+    n = r.size
+    K = int(min(max(smooth_order, 1), n // 2))
+    d2 = dct(r)[K:] ** 2
+    w = math.pi * np.arange(K, n) / n
+    m = d2.size
+    s0 = max(float(np.mean(d2)), 1e-300)
+    white_cost = m * math.log(s0) + m
+    if phi_max is None:
+        phi_max = math.exp(-math.pi * K / n)
+    phi_max = min(phi_max, _PHI_MAX)
+    if phi_max <= 0.05:
+        return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
+    taus = np.geomspace(1.0 / 3.0, -1.0 / math.log(phi_max), 24)  # in samples
+    cost, phi, f, c = _profile(d2, w, np.exp(-1.0 / taus), np.linspace(0.05, 1.0, 20))
+    lt = math.log(-1.0 / math.log(phi))
+    step = math.log(taus[1] / taus[0])
+    fine = np.exp(-1.0 / np.exp(np.clip(lt + np.linspace(-step, step, 9), None,
+                                        math.log(taus[-1]))))  # fmt: skip
+    cost, phi, f, c = _profile(d2, w, fine, np.clip(f + np.linspace(-0.05, 0.05, 11), 0.0, 1.0))
+    if white_cost - cost < 2 * math.log(m) or f <= 0:
+        return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
+    # S = c·((1 − f) + f·(1 − φ)²/(1 − 2φ cos ω + φ²)): white² = c(1 − f), ar² = c·f·(1 − φ)²
+    return ChannelNoise(white=math.sqrt(c * (1.0 - f)), ar=math.sqrt(c * f) * (1.0 - phi),
+                        phi=phi, dt=float(dt))  # fmt: skip
+
+
+def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None = None):
+    """The noise stage: a :class:`NoiseModel` of every channel's residual.
+
+    ``given`` (channel -> σ, file units) replaces the estimate by known white noise.
+    """
+    out = {}
+    for c, r in resid.items():
+        if given is not None:
+            out[c] = ChannelNoise(white=float(given[c]), ar=0.0, phi=0.0, dt=float(dt))
+        else:
+            out[c] = estimate_channel(r, smooth_order, dt)
+    return NoiseModel(channels=out, smooth_order=int(smooth_order))

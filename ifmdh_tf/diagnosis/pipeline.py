@@ -1,0 +1,444 @@
+"""The diagnosis pipeline: noise → detection → stories ranked → refits → naming →
+validation → location, each stage a function with its own result (see
+:mod:`ifmdh_tf.diagnosis`)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .. import data, model
+from ..effects import CATALOGUE
+from ..errors import DataError, IfmdhError, ParameterError
+from ..fit import nrmse
+from .detect import detect, regions, smooth_order
+from .noise import NoiseModel, estimate_noise
+from .refit import effect_start, pinned, refit
+from .report import DiagnosisReport
+from .stories import SCREEN, fitted_parameters, score_stories, signatures
+from .validate import check_channels, split, validate
+
+__all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
+
+#: forward selection adds at most this many effects
+MAX_EFFECTS = 3
+#: a simpler story within this ΔBIC of the best effect "explains the gap as well"
+AMBIGUOUS_DBIC = 10.0
+#: screened single parameters refitted in full (the best by score test, plus mimicked ones)
+SCREEN_REFITS = 1
+
+
+@dataclass
+class Setup:
+    """Checked inputs: the record, its fit part, the held-out data, the candidates."""
+
+    params: object
+    df: pd.DataFrame
+    fit_df: pd.DataFrame
+    val_df: pd.DataFrame
+    val_start: int
+    val_source: str
+    channels: list
+    recalibrate: tuple
+    candidates: tuple
+    duration: float
+    dt: float
+    noise_given: dict | None = None
+    notes: list = field(default_factory=list)
+
+
+def _check_record(df, channels):
+    present = data.output_columns(df)
+    channels = list(present if channels is None else channels)
+    if not channels:
+        raise DataError("record: no output channel to compare (e.g. n_T_rpm, p_MPa)")
+    for c in channels:
+        if c not in model.CHANNELS:
+            raise DataError(f"unknown channel '{c}'; channels: {', '.join(model.CHANNELS)}")
+        if c not in df:
+            raise DataError(f"record: channel '{c}' is missing (it has: {', '.join(present)})")
+    t = df["time_s"].to_numpy(float)
+    if t.size < 50:
+        raise DataError(f"record: {t.size} samples; a diagnosis needs at least 50")
+    dt = np.diff(t)
+    if np.max(dt) > 1.5 * np.min(dt):
+        raise DataError("record: the samples must be (nearly) uniformly spaced in time "
+                        "(the noise estimate and the residual spectrum assume it)")  # fmt: skip
+    return channels
+
+
+def _check_keys(recalibrate, effects, params):
+    from ..fit import _check_key
+
+    recalibrate = tuple([recalibrate] if isinstance(recalibrate, str) else recalibrate)
+    for k in recalibrate:
+        _check_key(k)
+        if k.startswith("effects."):
+            raise ParameterError(
+                f"recalibrate takes nominal parameters; '{k}' is an effect parameter"
+            )
+    if len(set(recalibrate)) != len(recalibrate):
+        raise ParameterError(f"recalibration key listed twice in {list(recalibrate)}")
+    effects = tuple(CATALOGUE) if effects is None else effects
+    effects = tuple([effects] if isinstance(effects, str) else effects)
+    for e in effects:
+        if e not in CATALOGUE:
+            raise ParameterError(f"unknown effect '{e}'; the catalogue has: {', '.join(CATALOGUE)}")
+    candidates = tuple(e for e in CATALOGUE if e in effects and params.effect(e) is None)
+    skipped = [e for e in effects if params.effect(e) is not None]
+    return recalibrate, candidates, skipped
+
+
+def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha) -> Setup:
+    """Stage 0: check everything and split off the held-out data."""
+    from ..params import Params, load_params
+
+    if not isinstance(params, Params):
+        params = load_params(params)
+    if not (0 < alpha < 0.5):
+        raise ParameterError(f"alpha must be in (0, 0.5), got {alpha!r}")
+    df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
+    channels = _check_record(df, channels)
+    recalibrate, candidates, skipped = _check_keys(recalibrate, effects, params)
+    if validate_df is None:
+        start = split(df)
+        fit_df, val_df, source = df.iloc[:start].reset_index(drop=True), df, "holdout"
+    else:
+        val_df = data.validate(validate_df, need_time=True, need_inputs=True,
+                               where="validation record")  # fmt: skip
+        check_channels(val_df, channels)
+        fit_df, start, source = df, 0, "validate"
+    t = fit_df["time_s"].to_numpy(float)
+    notes = ([f"already in the nominal model, not candidates: {', '.join(skipped)}"]
+             if skipped else [])  # fmt: skip
+    return Setup(params=params, df=df, fit_df=fit_df, val_df=val_df, val_start=start,
+                 val_source=source, channels=channels, recalibrate=recalibrate,
+                 candidates=candidates, duration=float(t[-1] - t[0]),
+                 dt=float(np.mean(np.diff(t))), notes=notes)  # fmt: skip
+
+
+class _Model:
+    """Simulations of the fit part, cached per parameter set."""
+
+    def __init__(self, su: Setup, rtol: float):
+        self.su, self.rtol = su, rtol
+        self.y = {c: su.fit_df[c].to_numpy(float) for c in su.channels}
+
+    def resid(self, p) -> dict:
+        from ..simulation import simulate
+
+        sim = simulate(p, self.su.fit_df, rtol=self.rtol)
+        return {c: self.y[c] - sim[c].to_numpy(float) for c in self.su.channels}
+
+
+def _noise(su, resid, noise):
+    K = smooth_order(len(su.fit_df), su.duration)
+    return estimate_noise(resid, K, su.dt, given=noise)
+
+
+def _chi2(noise, resid) -> float:
+    rw = noise.weighted(resid)
+    return float(rw @ rw)
+
+
+def _recalibrate(su, m, noise, sig, opts):
+    """The "parameters" story: the declared keys re-fitted alone (or None)."""
+    for k, size in sig.fixed_size.items():
+        if not size > 1e-6:
+            raise ParameterError(f"recalibrate: the record carries no information on '{k}' "
+                                 "(zero sensitivity); drop it from --recalibrate")  # fmt: skip
+    st = refit("parameters", su.fit_df, su.params, su.recalibrate, noise,
+               chi2_before=_chi2(noise, m.resid(su.params)), **opts)  # fmt: skip
+    if st is None:
+        su.notes.append("recalibration failed; the nominal model is the null model")
+    return st
+
+
+def _try_effects(su, current, scores, noise, chi2_now, opts, top):
+    """Refit the top candidates (and their collinear partners) on top of ``current``."""
+    chosen = [r["effect"] for r in scores.ranking[:top]]
+    for r in scores.ranking[:top]:
+        chosen += [o for o in r["collinear_with"] if o not in chosen]
+    stories = {}
+    base_keys = current.keys if current is not None else ()
+    start = current.params if current is not None else su.params
+    base_init = dict(current.fit.values) if current is not None else {}
+    for e in chosen[: top + 2]:
+        entry = next(r for r in scores.ranking if r["effect"] == e)
+        init, bnds = effect_start(e, entry, su.params, su.duration)
+        keys = tuple(base_keys) + tuple(init)
+        st = refit(e, su.fit_df, start, keys, noise, chi2_before=chi2_now,
+                   init={**base_init, **init}, bounds=bnds, k_new=len(init), **opts)  # fmt: skip
+        if st is None:
+            su.notes.append(f"refit of {e} failed")
+            continue
+        stories[e] = st
+        entry["refitted"] = True
+        entry["score"] = st.dbic
+        eff = st.params.effect(e)
+        entry["parameters"] = dict(eff.values) if eff is not None else entry["parameters"]
+    scores.ranking.sort(key=lambda r: (not r["refitted"], -r["score"]))
+    return stories
+
+
+@dataclass
+class Selection:
+    """Result of the forward selection: the stories added, the first round's scores."""
+
+    null: object  # Story of the declared parameters, or None
+    added: list
+    scores0: object
+    noise0: object
+    chi2_nominal: float
+    significant: bool
+    first_round: dict = field(default_factory=dict)
+
+
+def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
+    """Stages 2-4: rank the stories, refit the best, add it, look again (forward selection)."""
+    screen = () if su.recalibrate else tuple(k for k in SCREEN if k not in su.recalibrate)
+    sig = signatures(su.params, su.fit_df, noise0, candidates=su.candidates,
+                     fixed=su.recalibrate, screen=screen, duration=su.duration,
+                     sens_rtol=sens_rtol)  # fmt: skip
+    chi2_nom = _chi2(noise0, r0)
+    null = _recalibrate(su, m, noise0, sig, opts) if su.recalibrate else None
+    resid = m.resid(null.params) if null is not None else r0
+    scores0 = score_stories(sig, resid, noise0, alpha=alpha)
+    from scipy import stats
+
+    recal_flag = bool(null is not None and null.dbic > 0
+                      and scores0.lm_fixed > float(stats.chi2.isf(alpha, len(su.recalibrate))))  # fmt: skip
+    generic = detect(r0, noise0, alpha).flag
+    sel = Selection(null=null, added=[], scores0=scores0, noise0=noise0, chi2_nominal=chi2_nom,
+                    significant=generic or recal_flag)  # fmt: skip
+    if not (generic or scores0.flag or recal_flag) or not su.candidates:
+        return sel
+    current, scores, noise = null, scores0, noise0
+    for rnd in range(MAX_EFFECTS):
+        chi2_now = _chi2(noise, resid)
+        stories = _try_effects(su, current, scores, noise, chi2_now, opts, top)
+        if rnd == 0:
+            sel.first_round = stories
+        if not stories:
+            break
+        best = max(stories.values(), key=lambda s: s.dbic)
+        if best.dbic <= 0:
+            break
+        sel.added.append(best)
+        sel.significant = sel.significant or scores.flag or generic
+        current = best
+        resid = m.resid(best.params)
+        noise = _noise(su, resid, su.noise_given)
+        remaining = tuple(e for e in su.candidates if all(e != s.name for s in sel.added))
+        if not detect(resid, noise, alpha).flag or not remaining or rnd + 1 == MAX_EFFECTS:
+            break
+        sig = signatures(best.params, su.fit_df, noise, candidates=remaining,
+                         fixed=best.keys, duration=su.duration, sens_rtol=sens_rtol)  # fmt: skip
+        scores = score_stories(sig, resid, noise, alpha=alpha)
+        if not scores.flag:
+            break
+    return sel
+
+
+def _doubts(su, sel, opts) -> list:
+    """Stage 5 (naming): what casts doubt on the first effect - a pinned shape parameter,
+    or a single nominal parameter that explains the gap as well (screened without
+    ``--recalibrate``).  Returns the notes; empty means no doubt."""
+    if not sel.added:
+        return []
+    first = sel.added[0]
+    notes = []
+    mimicked = []
+    for s in sel.added:
+        eff = s.params.effect(s.name)
+        for key, side, mimic in pinned(s.name, eff.values, su.duration):
+            notes.append(f"{s.name}: {key.split('.')[-1]} = {eff[key.split('.')[-1]]:.4g} is at "
+                         f"the {'lower' if side == 'low' else 'upper'} end of its range"
+                         + (f"; it then mimics a change of {mimic}" if mimic else ""))  # fmt: skip
+            if mimic:
+                mimicked.append(mimic)
+    if su.recalibrate:
+        return notes
+    # a parameter whose score statistic is far below the effect's ΔBIC cannot match it
+    logN = math.log(sum(len(su.fit_df) for _ in su.channels))
+    keys = [d["key"] for d in sel.scores0.parameters[:SCREEN_REFITS]
+            if d["statistic"] - logN > first.dbic - 5 * AMBIGUOUS_DBIC]  # fmt: skip
+    keys += [k for k in mimicked if k not in keys]
+    for key in keys:
+        st = refit(f"parameter:{key}", su.fit_df, su.params, (key,), sel.noise0,
+                   chi2_before=sel.chi2_nominal, **opts)  # fmt: skip
+        if st is None or st.dbic < first.dbic - AMBIGUOUS_DBIC:
+            continue
+        v0 = float(su.params.to_dict()[key])
+        v1 = st.fit.values[key]
+        rel = f" ({(v1 / v0 - 1) * 100:+.1f} %)" if v0 else ""
+        notes.append(f"a change of {key} alone, to {v1:.4g}{rel}, explains the gap as well as "
+                     f"{first.name} (ΔBIC {st.dbic:.1f} vs {first.dbic:.1f}); re-run with "
+                     f"--recalibrate {key} to compare them jointly")  # fmt: skip
+    return notes
+
+
+def _ambiguity(sel) -> list:
+    if not sel.added:
+        return []
+    first = sel.added[0]
+    return [f"{first.name} and {o} explain the record about equally well (ΔBIC "
+            f"{first.dbic:.1f} vs {st.dbic:.1f}); the naming is not decisive"
+            for o, st in sel.first_round.items()
+            if o != first.name and abs(first.dbic - st.dbic) < AMBIGUOUS_DBIC]  # fmt: skip
+
+
+def _verdict(significant, sel, explained) -> str:
+    if not significant:
+        return "consistent"
+    if explained:
+        return "effects" if sel.added else "parameters"
+    return "unexplained"
+
+
+def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), channels=None,
+             validate=None, noise: dict | None = None, top: int = 3, alpha: float = 0.01,
+             rtol: float = 1e-6, sens_rtol: float = 1e-5, max_nfev: int = 15,
+             locate_gap: bool = True) -> DiagnosisReport:  # fmt: skip
+    """Find where the nominal model and a record disagree, and which story explains it.
+
+    Parameters
+    ----------
+    data_df : DataFrame
+        Measured record (``time_s``, ``f_s_Hz``, ``T_l_Nm`` and output channels),
+        uniformly sampled.
+    params : Params or str
+        The nominal model (a preset name or parameter file also accepted).  Effects already
+        in it are part of the nominal model, not candidates.
+    effects : sequence of str, optional
+        Candidate effects (default the whole catalogue).
+    recalibrate : sequence of str
+        Declared nominal parameters (dotted keys) that may be a few per cent off: re-fitted
+        alone (the "parameters" story) and jointly with every candidate effect.
+    channels : sequence of str, optional
+        Channels to use (default every output channel of the record).
+    validate : DataFrame, optional
+        A second record for the held-out check (default: the record's last 30 %, which
+        the fits then never see).
+    noise : dict, optional
+        Known white noise σ per channel (file units); default a white-plus-AR(1) model
+        estimated from the residual.
+    top : int
+        Best-ranked candidates refitted in full per selection round.
+    alpha : float
+        Family-wise false-alarm level of each test.
+    rtol, sens_rtol : float
+        Solver tolerances of the simulations and of the sensitivity integrations.
+    max_nfev : int
+        Evaluation limit of each refit.
+    locate_gap : bool
+        For an unexplained record, estimate where the gap sits (location stage).
+
+    Returns
+    -------
+    DiagnosisReport
+
+    Examples
+    --------
+    A pump with 5 N·m of Coulomb friction that the nominal model lacks (Case 2 inputs,
+    2 s at 100 Hz, pressure and shaft torque):
+
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, rate=100.0),
+    ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
+    >>> rep = ifmdh_tf.diagnose(rec, p)
+    >>> rep.verdict, rep.effect, rep.explained
+    ('effects', 'coulomb_friction_pump', True)
+    >>> round(rep.parameters["T_c"])                   # N·m
+    5
+    """
+    t0 = time.perf_counter()
+    if not isinstance(top, int) or top < 1:
+        raise ParameterError(f"top must be a positive integer, got {top!r}")
+    su = setup(data_df, params, effects=effects, recalibrate=recalibrate, channels=channels,
+               validate_df=validate, alpha=alpha)  # fmt: skip
+    if noise is not None:
+        miss = [c for c in su.channels if c not in noise]
+        if miss:
+            raise ParameterError(f"noise level for channel '{miss[0]}' not given")
+        if not all(math.isfinite(float(noise[c])) and float(noise[c]) > 0 for c in su.channels):
+            raise ParameterError("noise levels must be positive and finite")
+        su.noise_given = {c: float(noise[c]) for c in su.channels}
+    m = _Model(su, rtol)
+    r0 = m.resid(su.params)
+    noise0 = _noise(su, r0, su.noise_given)
+    opts = {"rtol": rtol, "sens_rtol": sens_rtol, "max_nfev": max_nfev}
+    sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
+    return _assemble(su, m, sel, alpha, opts, locate_gap, t0)
+
+
+def _final_params(su, sel):
+    if sel.added:
+        return sel.added[-1].params
+    if sel.null is not None and sel.null.dbic > 0:
+        return sel.null.params
+    return su.params
+
+
+def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
+    """Stages 5-7: naming, validation, location; the report."""
+    from ..simulation import simulate
+
+    significant = bool(sel.significant or sel.added)
+    final = _final_params(su, sel) if significant else su.params
+    resid = m.resid(final) if final is not su.params else m.resid(su.params)
+    noise = _noise(su, resid, su.noise_given)
+    consistent = not detect(resid, noise, alpha).flag
+    doubts = _doubts(su, sel, opts) if significant else []
+    val = validate(su.val_df, su.val_start, su.params, final, noise, alpha=alpha,
+                   rtol=opts["rtol"], source=su.val_source)  # fmt: skip
+    explained = (not significant) or bool(consistent and val.agrees and not doubts)
+    verdict = _verdict(significant, sel, explained)
+    notes = su.notes + doubts + _ambiguity(sel)
+    if significant and not consistent:
+        notes.append("what is left on the fit part is beyond the noise")
+    if significant and not val.agrees:
+        notes.append(f"held-out check ({val.source}): the gap does not close "
+                     f"{'(residual beyond noise)' if not val.consistent else '(a channel got worse)'}")  # fmt: skip
+    location = []
+    if verdict == "unexplained" and locate_gap:
+        from .locate import locate
+
+        location = locate(su, final, resid, noise, opts)
+    sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
+    sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
+    y = {c: su.df[c].to_numpy(float) for c in su.channels}
+    r_full = {c: y[c] - sim0[c].to_numpy(float) for c in su.channels}
+    n = len(su.df)
+    floor = {c: noise.channels[c].sigma * math.sqrt(n)
+             / max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}  # fmt: skip
+    added = [{"effect": s.name, "parameters": dict(s.params.effect(s.name).values)}
+             for s in sel.added] if significant else []  # fmt: skip
+    recal = {}
+    if significant and sel.null is not None and final is not su.params:
+        recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
+    t_full = su.df["time_s"].to_numpy(float)
+    noise_full = NoiseModel(channels=sel.noise0.channels,
+                            smooth_order=smooth_order(n, float(t_full[-1] - t_full[0])))
+    return DiagnosisReport(
+        significant=significant, effect=added[0]["effect"] if added else None,
+        explained=bool(explained), parameters=added[0]["parameters"] if added else {},
+        nrmse_before={c: nrmse(y[c], sim0[c].to_numpy(float)) for c in su.channels},
+        nrmse_after={c: nrmse(y[c], sim1[c].to_numpy(float)) for c in su.channels},
+        ranking=sel.scores0.ranking,
+        regions=regions(t_full, r_full, noise_full) if significant else [],
+        recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
+        location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,
+        statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,
+                    "lm_crit": sel.scores0.lm_crit, "validation_consistent": val.consistent,
+                    "consistent": consistent, "parameter_scores": sel.scores0.parameters},
+        channels=su.channels, params_nominal=su.params, params_augmented=final, data=su.df,
+        nominal=sim0, augmented=sim1, timing={"total": time.perf_counter() - t0},
+    )  # fmt: skip

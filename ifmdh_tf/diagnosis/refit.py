@@ -1,0 +1,117 @@
+"""Refit stage: a story fitted in full by output-error trajectory fitting, and judged.
+
+Each story (the declared parameters alone, a catalogue effect jointly with what the model
+already holds, or a single nominal parameter) is refitted with :func:`ifmdh_tf.fit.fit`
+on the whitened residual (the coloured-noise model of the noise stage) from the score
+test's one-step estimate, and scored by its ΔBIC against the model it extends
+(``χ²_before − χ²_after − k·ln N``, χ² of the whitened residual).  BIC rather than AIC:
+with 10⁴-10⁵ residuals AIC's penalty of 2 per parameter picks spurious extras.
+
+A fitted effect parameter at or near a bound of its range (a rotor-heating time constant
+at its floor, an air-compliance pressure scale at its ceiling) is *pinned*: the story is
+then no longer the effect but whatever it degenerates into, and :func:`pinned` names it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+from ..effects import CATALOGUE
+from ..errors import IfmdhError, IfmdhWarning
+from ..fit import parameter_bounds, parameter_scale
+from .stories import MIMICS, fitted_parameters, shape_bounds
+
+__all__ = ["Story", "refit", "effect_start", "pinned", "PIN_MARGIN"]
+
+#: a shape parameter within this factor of a bound of its range is "at the bound"
+PIN_MARGIN = 1.5
+
+
+@dataclass
+class Story:
+    """A refitted story.
+
+    Attributes
+    ----------
+    name : str
+        ``"parameters"``, an effect name, or ``"parameter:KEY"``.
+    keys : tuple of str
+        Every key fitted (the null model's own keys included).
+    fit : FitResult
+    dbic : float
+        ΔBIC against the model it extends (> 0: the story is worth its parameters).
+    notes : list of str
+    """
+
+    name: str
+    keys: tuple
+    fit: object
+    dbic: float
+    notes: list = field(default_factory=list)
+
+    @property
+    def chi2(self) -> float:
+        return float(self.fit.chi2)
+
+    @property
+    def params(self):
+        return self.fit.params
+
+
+def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, rtol,
+          sens_rtol, max_nfev, k_new=None) -> Story | None:  # fmt: skip
+    """Fit ``keys`` from ``start`` on the whitened record; None (and no error) on failure."""
+    from ..fit import fit
+
+    channels = list(noise.channels)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IfmdhWarning)
+            fr = fit(df, start, tuple(keys), initial=init or None, bounds=bounds or None,
+                     channels=channels, noise=noise.sigma, whiten=noise.whiten, rtol=rtol,
+                     jac_rtol=sens_rtol, max_nfev=max_nfev, xtol=1e-4, ftol=1e-6,
+                     warn=False)  # fmt: skip
+    except IfmdhError:
+        return None
+    k = len(keys) if k_new is None else k_new
+    dbic = chi2_before - float(fr.chi2) - k * math.log(fr.n)
+    return Story(name=name, keys=tuple(keys), fit=fr, dbic=dbic, notes=list(fr.warnings))
+
+
+def effect_start(effect, entry, params, duration) -> tuple[dict, dict]:
+    """Starting values and bounds of an effect's fitted keys from its ranking entry."""
+    spec = CATALOGUE[effect]
+    sb = shape_bounds(duration)
+    init, bnds = {}, {}
+    for pname in fitted_parameters(effect):
+        key = f"effects.{effect}.{pname}"
+        v = float(entry["parameters"][pname])
+        lo, hi = sb.get(key, parameter_bounds(key))
+        if pname == spec.main:
+            typ = parameter_scale(params, key)
+            hi, lo = min(hi, 1e3 * typ), max(lo, -1e3 * typ)
+            if not math.isfinite(v) or v <= lo or v >= hi:
+                v = 0.1 * typ if lo < 0.1 * typ < hi else 0.5 * (lo + hi)
+        init[key] = min(max(v, lo + 1e-6 * (hi - lo)), hi - 1e-6 * (hi - lo))
+        bnds[key] = (lo, hi)
+    return init, bnds
+
+
+def pinned(effect, values: dict, duration: float) -> list:
+    """Shape parameters of ``effect`` at a bound: ``[(key, side, mimicked key or None)]``."""
+    out = []
+    sb = shape_bounds(duration)
+    for pname in fitted_parameters(effect)[1:]:
+        key = f"effects.{effect}.{pname}"
+        lo, hi = sb.get(key, parameter_bounds(key))
+        v = float(values[pname])
+        side = None
+        if lo > 0 and v <= lo * PIN_MARGIN:
+            side = "low"
+        elif math.isfinite(hi) and v >= hi / PIN_MARGIN:
+            side = "high"
+        if side:
+            out.append((key, side, MIMICS.get((effect, pname, side))))
+    return out

@@ -1,0 +1,149 @@
+"""The diagnosis report: the ``diagnose --json`` object and its table, figure and repr."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["DiagnosisReport", "FIELDS"]
+
+#: the keys of :meth:`DiagnosisReport.to_dict`, in order
+FIELDS = ("significant", "effect", "explained", "parameters", "nrmse_before", "nrmse_after",
+          "ranking", "regions", "recalibrated", "verdict", "effects", "validation",
+          "location", "notes")  # fmt: skip
+
+
+def _clean(v):
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+
+
+class DiagnosisReport:
+    """Result of :func:`ifmdh_tf.diagnose`.
+
+    Attributes
+    ----------
+    significant : bool
+        The nominal model disagrees with the data beyond its noise.
+    verdict : str
+        ``"consistent"`` (nothing to explain), ``"parameters"`` (the declared parameters
+        re-fitted alone explain it), ``"effects"`` (added effects explain it) or
+        ``"unexplained"``.
+    effect : str or None
+        The first effect added (or None).
+    effects : list of dict
+        Every effect added, in order: ``effect``, ``parameters``.
+    explained : bool
+        What is left is consistent with noise, on the fit part and on the held-out data,
+        and no simpler story (a nominal parameter) or pinned parameter casts doubt on it.
+    parameters : dict
+        Parameters of ``effect``.
+    nrmse_before, nrmse_after : dict
+        Per channel, nominal and diagnosed model on the whole record.
+    ranking : list of dict
+        Every candidate of the first selection round, best first: ``effect``, ``score``
+        (ΔBIC: exact for ``refitted`` ones, the score-test approximation otherwise),
+        ``parameters``, ``statistic``, ``refitted``, ``collinear_with``.
+    regions : list of dict
+        ``channel``, ``t_start``, ``t_end`` where the nominal residual is beyond its noise.
+    recalibrated : dict
+        Re-fitted declared parameters.
+    validation : dict
+        ``t_start``, ``t_end``, ``nrmse_before``, ``nrmse_after`` on the held-out data.
+    location : list of dict
+        ``equation`` (a balance equation or ``sensor:CHANNEL``) and ``share`` of what is
+        left unexplained, largest first (empty unless the verdict is ``unexplained``).
+    notes : list of str
+    noise : dict
+        Noise model per channel (σ, white, AR part, correlation time).
+    params_nominal, params_augmented : Params
+    data, nominal, augmented : DataFrame
+    """
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def to_dict(self) -> dict:
+        """The ``diagnose --json`` object (the report fields of docs/diagnose.md)."""
+        return _clean({k: getattr(self, k) for k in FIELDS})
+
+    def details(self) -> dict:
+        """:meth:`to_dict` plus the noise model, the statistics and the timing."""
+        out = self.to_dict()
+        out.update(_clean({"noise": self.noise, "noise_floor": self.noise_floor,
+                           "statistics": self.statistics, "timing_s": self.timing}))  # fmt: skip
+        return out
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Per channel: σ, noise floor, nrmse before/after, held-out nrmse before/after."""
+        rows = {}
+        for c in self.channels:
+            rows[c] = {
+                "sigma": self.noise[c]["sigma"],
+                "noise_tau_s": self.noise[c]["tau_s"],
+                "noise_floor": self.noise_floor[c],
+                "nrmse_before": self.nrmse_before[c],
+                "nrmse_after": self.nrmse_after[c],
+                "holdout_before": self.validation["nrmse_before"][c],
+                "holdout_after": self.validation["nrmse_after"][c],
+            }
+        return pd.DataFrame.from_dict(rows, orient="index").rename_axis("channel")
+
+    def save_model(self, path):
+        """Write the diagnosed model (with its ``[effects.*]`` tables) as a parameter file."""
+        from ..params import save_params
+
+        return save_params(self.params_augmented, path)
+
+    def plot(self, channels=None):
+        """Measured, nominal and diagnosed traces per channel; shaded where the nominal
+        residual is beyond the noise.  Returns the Figure."""
+        from ..plotting import plot_records
+
+        channels = list(channels or self.channels)
+        names = [e["effect"] for e in self.effects]
+        label = ("with " + " + ".join(names) if names else
+                 ("recalibrated" if self.recalibrated else "diagnosed (= nominal)"))  # fmt: skip
+        recs = {"measured": self.data, "nominal": self.nominal, label: self.augmented}
+        fig = plot_records(recs, channels, regions=self.regions)
+        fig.suptitle(f"diagnosis: {self.verdict}"
+                     f"{' (' + ', '.join(names) + ')' if names else ''}", fontsize="medium")  # fmt: skip
+        return fig
+
+    def __repr__(self):
+        lines = [f"<DiagnosisReport: significant={self.significant}, effect={self.effect!r}, "
+                 f"explained={self.explained}, verdict={self.verdict!r}"]  # fmt: skip
+        for e in self.effects:
+            lines.append(f"  {e['effect']}: " + ", ".join(f"{k}={v:.4g}" for k, v in
+                                                         e["parameters"].items()))  # fmt: skip
+        if self.recalibrated:
+            lines.append("  recalibrated: " + ", ".join(f"{k}={v:.4g}" for k, v in
+                                                        self.recalibrated.items()))  # fmt: skip
+        lines.append("  channel      nrmse before -> after   (noise floor)   held out")
+        v = self.validation
+        for c in self.channels:
+            lines.append(f"  {c:11s}  {self.nrmse_before[c]:10.4f} -> {self.nrmse_after[c]:8.4f}"
+                         f"   ({self.noise_floor[c]:.4f})   {v['nrmse_before'][c]:.4f} -> "
+                         f"{v['nrmse_after'][c]:.4f}")  # fmt: skip
+        lines.append("  ranking: " + ", ".join(
+            f"{r['effect']} ({r['score']:.1f}{'*' if r['refitted'] else ''})"
+            for r in self.ranking[:5]))  # fmt: skip
+        if self.location:
+            lines.append("  location: " + ", ".join(f"{d['equation']} ({d['share']:.2f})"
+                                                    for d in self.location))  # fmt: skip
+        if self.regions:
+            lines.append(f"  {len(self.regions)} region(s), e.g. " + ", ".join(
+                f"{r['channel']} {r['t_start']:.2f}-{r['t_end']:.2f} s"
+                for r in self.regions[:3]))  # fmt: skip
+        return "\n".join(lines) + ">"

@@ -1,0 +1,260 @@
+"""Ranking stage: every story scored cheaply by a score (Lagrange-multiplier) test.
+
+A *story* is one explanation of the gap: a catalogue effect (fitted jointly with what
+the null model already holds) or a single nominal parameter that is a few per cent off.
+The output sensitivities ``s = ∂y/∂θ`` of every candidate - each effect active at its
+neutral size, each screened nominal parameter at its value - come from one forward
+sensitivity integration of the symbolic model.  Whitened with the noise model and
+projected off the null model's own fitted parameters, they give
+
+    LM = (sᵀr)² / (sᵀs)   (χ²₁ under "not this story"),    est = sᵀr / (sᵀs),
+
+``LM − k·ln N`` approximating the story's ΔBIC.  Effects whose size cannot be negative are
+tested one-sided; effects with a shape parameter (air compliance ``P_air``, rotor heating
+``tau``) on a grid of it (sup-score, :func:`shape_grids`).  Signatures with
+``|corr| > 0.95`` are flagged ``collinear_with`` each other.
+
+Examples
+--------
+>>> from ifmdh_tf.diagnosis.stories import fitted_parameters, shape_grids
+>>> fitted_parameters("rotor_heating"), fitted_parameters("coulomb_friction_pump")
+(('gain', 'tau'), ('T_c',))
+>>> [round(v, 2) for v in shape_grids(20.0)["effects.rotor_heating.tau"]]   # s
+[0.67, 2.0, 5.0, 13.33, 40.0]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..effects import CATALOGUE
+
+__all__ = ["COLLINEAR", "SCREEN", "MIMICS", "fitted_parameters", "shape_grids", "shape_bounds",
+           "with_neutral", "Scores", "Signatures", "signatures", "score_stories"]  # fmt: skip
+
+#: abs(corr) above which two candidates are reported as collinear
+COLLINEAR = 0.95
+#: nominal parameters screened as single-parameter stories when none is declared
+SCREEN = ("motor.R_r", "pump.C_pp", "line.E_eff", "hydraulic_motor.B_m",
+          "hydraulic_motor.C_pm", "load.B_T")  # fmt: skip
+#: (effect, shape parameter, side of its range) -> the nominal parameter it then mimics
+MIMICS = {
+    ("rotor_heating", "tau", "low"): "motor.R_r",
+    ("air_compliance", "P_air", "high"): "line.E_eff",
+}
+
+
+def fitted_parameters(name: str) -> tuple[str, ...]:
+    """Parameters of effect ``name`` that the workflow fits (main + those without default)."""
+    spec = CATALOGUE[name]
+    return (spec.main,) + tuple(
+        p.name for p in spec.params if p.name != spec.main and p.default is None
+    )
+
+
+def shape_grids(duration: float) -> dict:
+    """Grids of the shape parameters for the sup-score test (dotted key -> SI values).
+
+    Air compliance at fixed ``P_air`` levels of the bench's pressure range; the rotor
+    heating time constant scales with the record.
+    """
+    T = float(duration)
+    return {
+        "effects.air_compliance.P_air": [0.5e6, 1.0e6, 2.0e6, 4.0e6, 8.0e6],
+        "effects.rotor_heating.tau": [T / 30, T / 10, T / 4, T / 1.5, 2 * T],
+    }
+
+
+def shape_bounds(duration: float) -> dict:
+    """Fit bounds of the shape parameters and of the sensor delay (dotted key -> (lo, hi))."""
+    T = float(duration)
+    return {
+        "effects.air_compliance.P_air": (5e4, 5e7),
+        "effects.rotor_heating.tau": (T / 300, 50 * T),
+        "effects.sensor_delay.delay": (0.0, max(T / 4, 1e-3)),
+    }
+
+
+def with_neutral(params, names, shape_values=None):
+    """``params`` with every effect of ``names`` active at its neutral size."""
+    shape_values = shape_values or {}
+    changes = {}
+    for name in names:
+        spec = CATALOGUE[name]
+        for p in spec.params:
+            key = f"effects.{name}.{p.name}"
+            if p.name == spec.main:
+                changes[key] = float(p.neutral)
+            elif key in shape_values:
+                changes[key] = float(shape_values[key])
+            elif p.default is None:
+                changes[key] = float(p.typical)
+    return params.replace(changes) if changes else params
+
+
+@dataclass
+class Scores:
+    """Result of :func:`score_stories`.
+
+    ``ranking``: one entry per effect (``effect``, ``score``, ``parameters``, ``statistic``,
+    ``refitted``, ``collinear_with``), best first; ``parameters``: single nominal
+    parameter stories ``{key, statistic, estimate}``, best first; ``lm_crit`` the
+    Bonferroni bound; ``lm_fixed`` the score statistic of the fixed (projected) keys.
+    """
+
+    ranking: list
+    parameters: list
+    lm_crit: float
+    lm_fixed: float = 0.0
+    columns: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def flag(self) -> bool:
+        return any(r["statistic"] > self.lm_crit for r in self.ranking)
+
+
+def _weighted(sens, channels, noise) -> np.ndarray:
+    """Whitened sensitivity columns of ``channels`` stacked -> (N, k)."""
+    cols = []
+    for c in channels:
+        m = noise.channels[c]
+        cols.append(m.whiten(sens.channel(c)[1] / m.sigma))
+    return np.concatenate(cols, axis=0)
+
+
+def _projector(S):
+    if S is None or S.shape[1] == 0:
+        return lambda v: v
+    Q, _ = np.linalg.qr(S)
+    return lambda v: v - Q @ (Q.T @ v)
+
+
+def _lm(col, rw, one_sided: bool):
+    ss = float(col @ col)
+    if ss <= 0 or not math.isfinite(ss):
+        return 0.0, 0.0
+    g = float(col @ rw)
+    est, lm = g / ss, g * g / ss
+    return (0.0 if one_sided and est < 0 else lm), est
+
+
+def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
+    from ..fit import sensitivities
+
+    grids = shape_grids(duration)
+    first = {k: v[0] for k, v in grids.items()}
+    probe = with_neutral(null_params, candidates, first)
+    mains = [f"effects.{e}.{CATALOGUE[e].main}" for e in candidates]
+    var_specs = [(e, f"effects.{e}.{CATALOGUE[e].main}", sk, v)
+                 for sk, vals in grids.items() if (e := sk.split(".")[1]) in candidates
+                 for v in vals[1:]]  # fmt: skip
+    keys = tuple(fixed) + tuple(screen) + tuple(mains)
+    sens = sensitivities(probe, df, keys, variants=[(mk, {sk: v}) for _e, mk, sk, v in var_specs],
+                         rtol=sens_rtol)  # fmt: skip
+    variants = []
+    for j, e in enumerate(candidates):
+        sk = next((k for k in grids if k.startswith(f"effects.{e}.")), None)
+        variants.append((e, {sk: first[sk]} if sk else {}, len(fixed) + len(screen) + j))
+    base = len(keys)
+    variants += [(e, {sk: v}, base + j) for j, (e, _mk, sk, v) in enumerate(var_specs)]
+    return sens, variants
+
+
+@dataclass
+class Signatures:
+    """Whitened output sensitivities of the fixed keys, screened parameters and candidates."""
+
+    S: np.ndarray
+    variants: list
+    fixed: tuple
+    screen: tuple
+    candidates: tuple
+    fixed_size: dict
+
+
+def signatures(null_params, df, noise, *, candidates, fixed=(), screen=(), duration,
+               sens_rtol) -> Signatures:  # fmt: skip
+    """One sensitivity integration for every story, whitened with ``noise``.
+
+    ``fixed_size`` is, per fixed key, the whitened output change (in noise units) that a
+    100 % change of it would give to first order: 0 means the record cannot inform it.
+    """
+    from ..fit import parameter_scale
+
+    channels = list(noise.channels)
+    sens, variants = _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol)
+    S = _weighted(sens, channels, noise)
+    size = {k: float(np.linalg.norm(S[:, i])) * parameter_scale(null_params, k)
+            for i, k in enumerate(fixed)}  # fmt: skip
+    return Signatures(S=S, variants=variants, fixed=tuple(fixed), screen=tuple(screen),
+                      candidates=tuple(candidates), fixed_size=size)  # fmt: skip
+
+
+def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
+    """Score-test every candidate effect and every screened parameter against the null model.
+
+    Parameters
+    ----------
+    sig : Signatures
+        From :func:`signatures` at the null model (nominal, or with the effects added so
+        far); its ``fixed`` keys are projected out of every signature.
+    resid : dict
+        The null model's residual per channel (the fit part of the record).
+    noise : NoiseModel
+    alpha : float
+        Family-wise level of the score tests.
+    """
+    from scipy import stats
+
+    S = sig.S
+    rw = noise.weighted(resid)
+    k_f = len(sig.fixed)
+    proj = _projector(S[:, :k_f] if k_f else None)
+    lm_fixed = 0.0
+    if k_f:
+        Q, _ = np.linalg.qr(S[:, :k_f])
+        lm_fixed = float(np.sum((Q.T @ rw) ** 2))
+    logN = math.log(rw.size)
+    pars = []
+    for i, key in enumerate(sig.screen):
+        lm, est = _lm(proj(S[:, k_f + i]), rw, False)
+        pars.append({"key": key, "statistic": lm, "estimate": est})
+    pars.sort(key=lambda d: -d["statistic"])
+    best: dict = {}
+    for e, shape, j in sig.variants:
+        col = proj(S[:, j])
+        one_sided = CATALOGUE[e].param(CATALOGUE[e].main).rule == "nonnegative"
+        lm, est = _lm(col, rw, one_sided)
+        if e not in best or lm > best[e]["lm"]:
+            best[e] = {"lm": lm, "est": est, "shape": shape, "col": col}
+    ranking = [_entry(e, best[e], logN) for e in sig.candidates]
+    _collinear(ranking, {e: best[e]["col"] for e in sig.candidates})
+    ranking.sort(key=lambda r: -r["score"])
+    lm_crit = float(stats.chi2.isf(alpha / max(len(sig.variants), 1), 1))
+    return Scores(ranking=ranking, parameters=pars, lm_crit=lm_crit, lm_fixed=lm_fixed,
+                  columns={e: best[e]["col"] for e in sig.candidates})  # fmt: skip
+
+
+def _entry(e, b, logN) -> dict:
+    spec = CATALOGUE[e]
+    pars = {p.name: (p.default if p.default is not None else p.typical) for p in spec.params}
+    pars[spec.main] = b["est"]
+    for key, v in b["shape"].items():
+        pars[key.split(".")[-1]] = v
+    return {"effect": e, "score": b["lm"] - len(fitted_parameters(e)) * logN,
+            "parameters": pars, "statistic": b["lm"], "refitted": False,
+            "collinear_with": []}  # fmt: skip
+
+
+def _collinear(ranking, cols) -> None:
+    norms = {e: float(np.linalg.norm(v)) for e, v in cols.items()}
+    for a in ranking:
+        for b in ranking:
+            ea, eb = a["effect"], b["effect"]
+            if ea == eb or norms[ea] == 0 or norms[eb] == 0:
+                continue
+            if abs(float(cols[ea] @ cols[eb])) / (norms[ea] * norms[eb]) > COLLINEAR:
+                a["collinear_with"].append(eb)

@@ -1,0 +1,83 @@
+"""The discrepancy workflow on bench-like records: mis-set nominal parameters, coloured
+noise, held-out validation and bad input (ifmdh_tf.diagnosis).  Short, low-rate records
+keep the file fast; the accuracy over many fresh records is benchmarks/accuracy_diagnose.py.
+"""
+
+import json
+
+import pytest
+
+import ifmdh_tf
+from ifmdh_tf import cli, data, synthetic
+from ifmdh_tf.diagnosis import FIELDS
+
+DURATION, RATE = 6.0, 100.0
+
+
+def _rec(truth, seed, **kw):
+    return synthetic.record(truth, synthetic.protocol(1500 + seed, duration=DURATION, rate=RATE),
+                            seed=1600 + seed, **kw)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def rr_record(paper):
+    return _rec(synthetic.misset(paper, {"motor.R_r": 0.05}), 1)
+
+
+def test_rotor_resistance_5_percent_high_is_not_explained_by_an_effect(paper, rr_record):
+    """The issue's failure: R_r 5 % high, nothing hidden.  Without --recalibrate no effect
+    may be 'explained'; a note names the nominal parameter that explains the gap."""
+    rep = ifmdh_tf.diagnose(rr_record, paper)
+    assert rep.significant
+    assert not rep.explained and rep.verdict == "unexplained"
+    assert any("motor.R_r" in n and "as well as" in n for n in rep.notes), rep.notes
+
+
+def test_declared_parameter_is_the_parameters_story(paper, rr_record):
+    rep = ifmdh_tf.diagnose(rr_record, paper, recalibrate=["motor.R_r"])
+    assert rep.verdict == "parameters" and rep.explained and rep.effects == []
+    assert rep.recalibrated["motor.R_r"] == pytest.approx(1.05 * paper.motor.R_r, rel=0.01)
+    d = rep.to_dict()
+    assert list(d) == list(FIELDS)
+    v = d["validation"]
+    assert v["t_start"] == pytest.approx(0.7 * DURATION, abs=0.02) and v["t_end"] == DURATION
+    assert all(v["nrmse_after"][c] < v["nrmse_before"][c] for c in ("n_m_rpm", "n_p_rpm"))
+
+
+@pytest.mark.parametrize("rate, tau", [(100.0, 0.03), (400.0, 0.03)])
+def test_coloured_noise_alone_stays_consistent(paper, rate, tau):
+    inp = synthetic.protocol(1520, duration=4.0, rate=rate)
+    rec = synthetic.record(paper, inp, seed=1621, noise_tau=tau, noise_share=0.7)
+    rep = ifmdh_tf.diagnose(rec, paper)
+    assert rep.verdict == "consistent" and not rep.significant, rep
+    taus = sorted(m["tau_s"] for m in rep.noise.values())
+    assert taus[len(taus) // 2] == pytest.approx(tau, rel=0.5)  # median over the channels
+
+
+def test_bad_input_through_the_cli(paper, tmp_path, capsys):
+    steady = synthetic.record(paper, synthetic.step_inputs(2.0, RATE), seed=3)
+    csv, other = tmp_path / "r.csv", tmp_path / "o.csv"
+    data.write_csv(steady, csv)
+    data.write_csv(steady.drop(columns=["p_MPa"]), other)
+    for extra, what in (
+        (["--recalibrate", "motor.R_x"], "motor.R_x"),
+        (["--recalibrate", "load.J_T"], "zero sensitivity"),
+        (["--validate", str(other)], "validation record: channel 'p_MPa'"),
+    ):
+        assert cli.main(["diagnose", str(csv), "--params", "paper", *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and what in err[0], err
+
+
+def test_validate_record_is_used(paper, tmp_path):
+    truth = paper.with_effect("coulomb_friction_pump", T_c=4.0)
+    rec, other = _rec(truth, 3), _rec(truth, 4)
+    csv, oth, out = tmp_path / "r.csv", tmp_path / "o.csv", tmp_path / "d.json"
+    data.write_csv(rec, csv)
+    data.write_csv(other, oth)
+    assert cli.main(["diagnose", str(csv), "--params", "paper", "--validate", str(oth),
+                     "--json", str(out)]) == 0  # fmt: skip
+    d = json.loads(out.read_text())
+    assert d["verdict"] == "effects" and d["effect"] == "coulomb_friction_pump"
+    assert d["validation"]["t_start"] == 0.0
+    assert d["effects"] == [{"effect": "coulomb_friction_pump", "parameters": d["parameters"]}]
