@@ -1177,7 +1177,7 @@ NB06 = [
 
     The residual of the nominal model, y − ŷ, per channel.  The shaded
     regions are where its low-pass part leaves the ±4σ band of the noise
-    (σ estimated from the data themselves, from second differences).  The
+    (the noise model - white plus AR(1) - estimated from the data themselves).  The
     leakage takes flow from the line before it reaches the hydraulic motor,
     so the motor runs slower than the nominal model says — by more, the
     higher the pressure — while the pressure itself, set by the load, hardly
@@ -1202,10 +1202,10 @@ NB06 = [
     md("""
     ## 2. Is the disagreement more than noise?
 
-    Per channel: the noise σ estimated from the data, the nrmse that pure
-    noise of that σ would give (the noise floor), and the two generic
-    statistics — the noise-floor ratio as a z-score and the ΔBIC of the best
-    smooth correction — before and after adding the effect.
+    Per channel: the noise σ and its correlation time estimated from the
+    data, the nrmse that pure noise of that σ would give (the noise floor),
+    and the nrmse before and after adding the effect, on the whole record and
+    on the held-out last 30 % that no fit saw.
     """),
     code("""
     stats = report.to_dataframe()
@@ -1276,7 +1276,7 @@ NB06 = [
     The same protocol recorded from the nominal model itself (a different
     noise seed): nothing to find, and the workflow must say so.  Then the
     record with the hidden effect through `ifmdh diagnose`, whose `--json`
-    output has exactly the fields of MODEL.md §8.
+    output has exactly the report fields (docs/diagnose.md).
     """),
     code("""
     clean = synthetic.record(nominal, inputs, seed=6)
@@ -1293,9 +1293,7 @@ NB06 = [
                              capture_output=True, text=True, check=True)
         result = json.loads(out.read_text())
     print(run.stdout.strip())
-    assert sorted(result) == sorted(["significant", "effect", "explained", "parameters",
-                                     "nrmse_before", "nrmse_after", "ranking", "regions",
-                                     "recalibrated"])
+    assert list(result) == list(ifmdh_tf.diagnosis.FIELDS)
     assert result["effect"] == hidden["effect"]
     {k: result[k] for k in ("significant", "effect", "explained", "parameters")}
     """),

@@ -16,8 +16,12 @@ import pytest
 import ifmdh_tf
 from ifmdh_tf import cli, data, synthetic
 from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters
+from ifmdh_tf.diagnosis.validate import split
 from ifmdh_tf.effects import CATALOGUE
 from ifmdh_tf.errors import DataError, ParameterError
+
+#: each diagnosis here takes tens of seconds on a shared 2-core machine
+pytestmark = pytest.mark.slow
 
 DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
@@ -189,7 +193,7 @@ def test_score_statistic_predicts_the_refit_for_a_small_effect(paper):
     rep = ifmdh_tf.diagnose(rec, paper)
     top = rep.ranking[0]
     assert top["effect"] == "displacement_loss"
-    N = len(rec) * len(rep.channels)
+    N = split(rec) * len(rep.channels)  # the fit part: the record less its held-out 30 %
     approx = top["statistic"] - len(fitted_parameters("displacement_loss")) * math.log(N)
     assert top["score"] == pytest.approx(approx, rel=0.05)
 
@@ -215,7 +219,7 @@ def test_report_json_cli_save_model_and_plot(paper, tmp_path, capsys):
     printed = capsys.readouterr()
     assert "DiagnosisReport" in printed.out
     d = json.loads(out.read_text())
-    assert list(d) == MODEL_FIELDS
+    assert list(d) == MODEL_FIELDS == list(FIELDS)
     assert d["effect"] == "rotor_heating" and d["significant"] is True
     assert isinstance(d["explained"], bool)
     for r in d["ranking"]:

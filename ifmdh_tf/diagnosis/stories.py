@@ -26,7 +26,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -142,6 +142,12 @@ def _lm(col, rw, one_sided: bool):
 
 
 def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
+    """Sensitivity columns ``fixed + screen + candidate mains + shape variants``.
+
+    Two integrations (declared and screened parameters; candidates with their shape grid):
+    the augmented system's cost grows with the cube of its size, so two of half the size are
+    cheaper than one.
+    """
     from ..fit import sensitivities
 
     grids = shape_grids(duration)
@@ -151,14 +157,21 @@ def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
     var_specs = [(e, f"effects.{e}.{CATALOGUE[e].main}", sk, v)
                  for sk, vals in grids.items() if (e := sk.split(".")[1]) in candidates
                  for v in vals[1:]]  # fmt: skip
-    keys = tuple(fixed) + tuple(screen) + tuple(mains)
-    sens = sensitivities(probe, df, keys, variants=[(mk, {sk: v}) for _e, mk, sk, v in var_specs],
-                         rtol=sens_rtol)  # fmt: skip
+    parts = []
+    if fixed or screen:
+        parts.append(sensitivities(probe, df, tuple(fixed) + tuple(screen), rtol=sens_rtol))
+    if mains:
+        parts.append(sensitivities(probe, df, tuple(mains), rtol=sens_rtol,
+                                   variants=[(mk, {sk: v}) for _e, mk, sk, v in var_specs]))  # fmt: skip
+    sens = parts[0]
+    if len(parts) == 2:
+        sens = replace(parts[0], keys=parts[0].keys + parts[1].keys,
+                       dy=np.concatenate([parts[0].dy, parts[1].dy], axis=2))  # fmt: skip
     variants = []
     for j, e in enumerate(candidates):
         sk = next((k for k in grids if k.startswith(f"effects.{e}.")), None)
         variants.append((e, {sk: first[sk]} if sk else {}, len(fixed) + len(screen) + j))
-    base = len(keys)
+    base = len(fixed) + len(screen) + len(mains)
     variants += [(e, {sk: v}, base + j) for j, (e, _mk, sk, v) in enumerate(var_specs)]
     return sens, variants
 
