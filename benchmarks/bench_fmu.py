@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import ifmdh_tf
-from ifmdh_tf import experiments
+from ifmdh_tf.paper import experiments
 from ifmdh_tf.fmu import ccode
 
 EFFECTS = {

@@ -32,21 +32,10 @@ __all__ += ["block_diagram", "diagram_state"]
 from .stiffness import speed_stiffness  # noqa: E402
 
 __all__ += ["speed_stiffness"]
-from .diagnose import diagnose  # noqa: E402
+from .diagnosis import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
 
-# Transitional (remove when branch i9's rewrite of diagnose.py, fit.py and synthetic.py is
-# merged): synthetic.py still imports ``ifmdh_tf.experiments``, now ``ifmdh_tf.paper.experiments``,
-# and diagnose.py ``load_params``/``save_params`` from ``params``, now in ``params_io``.
-import sys as _sys  # noqa: E402
-
-from . import params as _params  # noqa: E402
-from .paper import experiments as _experiments  # noqa: E402
-
-_sys.modules.setdefault(f"{__name__}.experiments", _experiments)
-_params.load_params, _params.save_params = load_params, save_params
-del _sys, _experiments, _params
 from . import controller, inverter, loop  # noqa: E402
 from .controller import load_controller  # noqa: E402
 

@@ -10,7 +10,8 @@
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
     ifmdh identify  BENCH.csv --component pump|motor [--params P.toml] [--json]
                     [--save-params OUT.toml]
-    ifmdh diagnose  DATA.csv --params P.toml [--json OUT.json] [--save-model OUT.toml]
+    ifmdh diagnose  DATA.csv --params P.toml [--recalibrate K,...] [--validate OTHER.csv]
+                    [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
                     [--plot BODE.png]
@@ -164,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="nominal parameters that may be re-fitted (dotted keys, SI), "
         "e.g. hydraulic_motor.C_pm",
     )
+    p.add_argument("--validate", default=None, metavar="OTHER.csv",
+                   help="held-out record for the validation (default: the last 30 %%)")
 
     p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
@@ -279,7 +282,7 @@ _COMMANDS = {
     "stiffness": _lazy("stiffness", "cli_stiffness"),
     "sweep": _lazy("sweep", "cli_sweep"),
     "identify": _lazy("identify", "cli_identify"),
-    "diagnose": _lazy("diagnose", "cli_diagnose"),
+    "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
     "linearize": _lazy("design", "cli_linearize"),
     "export-fmu": _cmd_export_fmu,

@@ -245,7 +245,7 @@ def dynamic_stiffness(params, f_s: float, T_l: float, omega, controller=None) ->
 def cli_linearize(a) -> int:
     """``ifmdh linearize``: poles (damping, states), DC gains and loop margins."""
     from .linearization import linearize, modes
-    from .params import load_params
+    from .params_io import load_params
 
     params = load_params(a.params)
     lin = linearize(params, a.f_s, a.T_l, units="engineering")

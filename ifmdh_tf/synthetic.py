@@ -49,7 +49,7 @@ import pandas as pd
 
 from . import data, model
 from .errors import DataError, ParameterError
-from .experiments import CASES, frequency_for_speed, ramp_profile
+from .paper.experiments import CASES, frequency_for_speed, ramp_profile
 
 __all__ = [
     "NOISE",
@@ -65,6 +65,9 @@ __all__ = [
     "EFFECT_RANGES",
     "draw_effect",
     "record",
+    "coloured",
+    "misset",
+    "hidden_many",
     "bench_points",
     "BENCH_NOISE",
 ]
@@ -141,8 +144,8 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     The supply frequency holds the frequency of ``n_low``, ramps to that of ``n_high``,
     holds, ramps back and holds (fractions of ``duration`` in ``shape``: first hold, ramp
     up, top hold, ramp down; the rest is the final hold) - the Table 4 case of
-    :data:`ifmdh_tf.experiments.CASES` with the shape of
-    :func:`ifmdh_tf.experiments.ramp_profile`.
+    :data:`ifmdh_tf.paper.experiments.CASES` with the shape of
+    :func:`ifmdh_tf.paper.experiments.ramp_profile`.
 
     Parameters
     ----------
@@ -163,12 +166,12 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     params : Params, optional
         If given, the plateau frequencies are those at which the steady e-motor speed
         under ``T_l`` is ``n_low`` and ``n_high``
-        (:func:`ifmdh_tf.experiments.frequency_for_speed`), as in
-        :func:`ifmdh_tf.experiments.case_inputs`.
+        (:func:`ifmdh_tf.paper.experiments.frequency_for_speed`), as in
+        :func:`ifmdh_tf.paper.experiments.case_inputs`.
 
     Notes
     -----
-    The defaults differ on purpose from :func:`ifmdh_tf.experiments.case_inputs`, which
+    The defaults differ on purpose from :func:`ifmdh_tf.paper.experiments.case_inputs`, which
     fixes the paper's experiment for Figures 7-8 (24 s at 100 Hz, 170 N·m, loaded
     plateau speeds).  These records serve the fitting and diagnosis tests, doctests and
     benchmarks: ``duration`` and ``shape`` scale together so a 2-8 s record keeps the
@@ -188,10 +191,10 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     >>> round(float(df["f_s_Hz"].min()), 3), round(float(df["f_s_Hz"].max()), 3)
     (9.333, 33.333)
 
-    The paper's Case 1 as :mod:`ifmdh_tf.experiments` defines it:
+    The paper's Case 1 as :mod:`ifmdh_tf.paper.experiments` defines it:
 
     >>> import numpy as np, ifmdh_tf
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> p = ifmdh_tf.presets.paper()
     >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
     >>> a = synthetic.case1_inputs(24.0, 100.0, T_l=170.0, shape=shape, params=p)
@@ -221,8 +224,8 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     """Case 2 of the paper: varying load at constant supply frequency.
 
     The load holds ``T_low``, ramps to ``T_high``, holds, ramps back and holds - the
-    Table 4 case of :data:`ifmdh_tf.experiments.CASES` with the shape of
-    :func:`ifmdh_tf.experiments.ramp_profile`.
+    Table 4 case of :data:`ifmdh_tf.paper.experiments.CASES` with the shape of
+    :func:`ifmdh_tf.paper.experiments.ramp_profile`.
 
     Parameters
     ----------
@@ -238,7 +241,7 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     Notes
     -----
     The paper does not print Case 2's inverter frequency.
-    :func:`ifmdh_tf.experiments.case_inputs` assumes 27.74 Hz (the one frequency
+    :func:`ifmdh_tf.paper.experiments.case_inputs` assumes 27.74 Hz (the one frequency
     Section 6.3.2 names) for the paper's figures; these test records keep 25 Hz
     (750 rpm synchronous), against which the existing tests and benchmarks were written.
     Duration, rate and shape differ for the reasons given in :func:`case1_inputs`.
@@ -250,10 +253,10 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     >>> float(df["T_l_Nm"].min()), float(df["T_l_Nm"].max()), df["f_s_Hz"].unique().tolist()
     (50.0, 170.0, [25.0])
 
-    The paper's Case 2 as :mod:`ifmdh_tf.experiments` defines it:
+    The paper's Case 2 as :mod:`ifmdh_tf.paper.experiments` defines it:
 
     >>> import numpy as np
-    >>> from ifmdh_tf import experiments
+    >>> from ifmdh_tf.paper import experiments
     >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
     >>> a = synthetic.case2_inputs(24.0, 100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
     >>> bool(np.allclose(a.to_numpy(), experiments.case_inputs(2).to_numpy(), atol=1e-9))
@@ -489,9 +492,69 @@ def _noise_levels(noise, channels) -> dict:
     )
 
 
+def coloured(rng, n: int, sigma: float, dt: float, tau: float, share: float) -> np.ndarray:
+    """White plus AR(1) noise of total standard deviation ``sigma``.
+
+    A fraction ``share`` of the variance is an AR(1) process of correlation time ``tau``
+    [s] (a sensor filter, vibration), the rest white.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf import synthetic
+    >>> x = synthetic.coloured(np.random.default_rng(0), 200000, 0.1, 1e-3, 0.02, 0.5)
+    >>> round(float(np.std(x)), 2), round(float(np.corrcoef(x[:-1], x[1:])[0, 1]), 2)
+    (0.1, 0.47)
+    """
+    from scipy.signal import lfilter
+
+    if not (0.0 <= share <= 1.0) or not tau > 0:
+        raise ParameterError(f"coloured noise needs tau > 0 and 0 <= share <= 1, got "
+                             f"tau={tau!r}, share={share!r}")  # fmt: skip
+    phi = math.exp(-dt / tau)
+    # started in its stationary state
+    ar = lfilter([1.0], [1.0, -phi], np.r_[rng.normal(0.0, 1.0 / math.sqrt(1 - phi**2)),
+                                           rng.normal(0.0, 1.0, n - 1)])  # fmt: skip
+    ar *= math.sqrt(1.0 - phi**2)
+    return sigma * (math.sqrt(share) * ar + math.sqrt(1.0 - share) * rng.normal(0.0, 1.0, n))
+
+
+def misset(params, changes: dict):
+    """``params`` with declared parameters off by relative amounts: ``{key: +0.05, ...}``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import synthetic
+    >>> p = ifmdh_tf.presets.paper()
+    >>> round(synthetic.misset(p, {"motor.R_r": 0.05}).motor.R_r / p.motor.R_r, 6)
+    1.05
+    """
+    flat = params.to_dict()
+    return params.replace({k: float(flat[k]) * (1.0 + float(v)) for k, v in changes.items()})
+
+
+def hidden_many(effects: dict, params=None):
+    """The truth with several effects: ``{name: {param: value}, ...}``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import synthetic
+    >>> synthetic.hidden_many({"coulomb_friction_pump": {"T_c": 3.0},
+    ...                        "sensor_delay": {"delay": 0.01}}).effect_names
+    ('coulomb_friction_pump', 'sensor_delay')
+    """
+    from . import presets
+
+    p = presets.paper() if params is None else params
+    for name, values in effects.items():
+        p = p.with_effect(name, **values)
+    return p
+
+
 def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
-           rate: float | None = None, seed: int | None = None,
-           rtol: float = 1e-8) -> pd.DataFrame:  # fmt: skip
+           rate: float | None = None, seed: int | None = None, rtol: float = 1e-8,
+           noise_tau: float | None = None, noise_share: float = 0.5) -> pd.DataFrame:  # fmt: skip
     """A synthetic measured record: ``truth`` simulated on ``inputs`` plus sensor noise.
 
     Parameters
@@ -511,6 +574,11 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
         Seed of the noise generator (:func:`numpy.random.default_rng`).
     rtol : float
         Solver tolerance of the truth simulation.
+    noise_tau : float, optional
+        Make the noise coloured: a share ``noise_share`` of its variance is AR(1) with this
+        correlation time [s] (:func:`coloured`); default white.
+    noise_share : float
+        Share of the noise variance in the AR(1) part.
 
     Returns
     -------
@@ -556,9 +624,15 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     rng = np.random.default_rng(seed)
     out = {"time_s": sim["time_s"].to_numpy(), "f_s_Hz": sim["f_s_Hz"].to_numpy(),
            "T_l_Nm": sim["T_l_Nm"].to_numpy()}  # fmt: skip
+    dt = float(np.mean(np.diff(out["time_s"]))) if len(sim) > 1 else 1.0
     for c in channels:
         y = sim[c].to_numpy()
-        out[c] = y + rng.normal(0.0, sig[c], y.size) if sig[c] > 0 else y.copy()
+        if sig[c] <= 0:
+            out[c] = y.copy()
+        elif noise_tau is None:
+            out[c] = y + rng.normal(0.0, sig[c], y.size)
+        else:
+            out[c] = y + coloured(rng, y.size, sig[c], dt, noise_tau, noise_share)
     return pd.DataFrame(out)
 
 

@@ -229,7 +229,7 @@ def test_results_name_their_inputs_f_s_and_T_l():
 
 
 def test_calibration_result_uses_the_vocabulary():
-    from ifmdh_tf import calibrate
+    from ifmdh_tf.paper import calibrate
 
     res = calibrate.calibrate(targets=[calibrate.Target("e_motor2", 200.0, 243.0)],
                               fit={"e_motor2": ("motor.R_r",)}, f_s=30.0)  # fmt: skip

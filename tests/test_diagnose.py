@@ -1,4 +1,4 @@
-"""The discrepancy workflow on records with hidden effects (ifmdh_tf.diagnose).
+"""The discrepancy workflow on records with hidden effects (ifmdh_tf.diagnosis).
 
 Every record here is new to the workflow: its thresholds were chosen on protocol/noise
 seeds below 1000 and on other effect sizes; these tests use seeds 1100-1399 and sizes
@@ -15,13 +15,18 @@ import pytest
 
 import ifmdh_tf
 from ifmdh_tf import cli, data, synthetic
-from ifmdh_tf.diagnose import DiagnosisReport, fitted_parameters
+from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters
+from ifmdh_tf.diagnosis.validate import split
 from ifmdh_tf.effects import CATALOGUE
 from ifmdh_tf.errors import DataError, ParameterError
 
+#: each diagnosis here takes tens of seconds on a shared 2-core machine
+pytestmark = pytest.mark.slow
+
 DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
-                "nrmse_after", "ranking", "regions", "recalibrated"]  # fmt: skip
+                "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
+                "validation", "location", "notes"]  # fmt: skip
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},
@@ -188,7 +193,7 @@ def test_score_statistic_predicts_the_refit_for_a_small_effect(paper):
     rep = ifmdh_tf.diagnose(rec, paper)
     top = rep.ranking[0]
     assert top["effect"] == "displacement_loss"
-    N = len(rec) * len(rep.channels)
+    N = split(rec) * len(rep.channels)  # the fit part: the record less its held-out 30 %
     approx = top["statistic"] - len(fitted_parameters("displacement_loss")) * math.log(N)
     assert top["score"] == pytest.approx(approx, rel=0.05)
 
@@ -214,7 +219,7 @@ def test_report_json_cli_save_model_and_plot(paper, tmp_path, capsys):
     printed = capsys.readouterr()
     assert "DiagnosisReport" in printed.out
     d = json.loads(out.read_text())
-    assert list(d) == MODEL_FIELDS
+    assert list(d) == MODEL_FIELDS == list(FIELDS)
     assert d["effect"] == "rotor_heating" and d["significant"] is True
     assert isinstance(d["explained"], bool)
     for r in d["ranking"]:

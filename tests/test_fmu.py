@@ -24,7 +24,8 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import ifmdh_tf
-from ifmdh_tf import codegen, experiments, model
+from ifmdh_tf import codegen, model
+from ifmdh_tf.paper import experiments
 from ifmdh_tf.cli import main
 from ifmdh_tf.fmu import ExportError, ccode
 from ifmdh_tf.fmu.xml import output_variable_names

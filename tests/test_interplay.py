@@ -196,7 +196,7 @@ def test_detached_figures_are_not_registered():
 
 def test_calibration_plot_draws_at_the_given_frequency():
     # the issue: CalibrationResult.plot() drew at 27.74 Hz whatever calibrate(f_s=...) was
-    from ifmdh_tf import calibrate
+    from ifmdh_tf.paper import calibrate
 
     res = calibrate.calibrate(targets=[calibrate.Target("e_motor2", 200.0, 243.0)],
                               fit={"e_motor2": ("motor.R_r",)}, f_s=35.0)  # fmt: skip
