@@ -45,5 +45,5 @@ from . import params as _params  # noqa: E402
 from .paper import experiments as _experiments  # noqa: E402
 
 _sys.modules.setdefault(f"{__name__}.experiments", _experiments)
-_params.load_params, _params.save_params = load_params, save_params
+_params.load_params, _params.save_params = load_params, save_params  # type: ignore[attr-defined]
 del _sys, _experiments, _params
