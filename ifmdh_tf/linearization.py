@@ -166,8 +166,10 @@ def modes(params, f_s: float, T_l: float):
     -------
     pandas.DataFrame
         One row per pole (complex pairs once): ``pole``, ``wn_rad_s``, ``f_Hz``,
-        ``zeta``, and ``dominant`` (the state with the largest share of the
-        eigenvector, after scaling states to their operating magnitudes).
+        ``zeta``, ``dominant`` (the state with the largest participation factor,
+        abs(v_i·w_i) of the right and left eigenvectors: scale-free), ``mode`` (the
+        mode named after that state, :data:`MODE_NAMES`) and ``participation`` (the
+        states with a share of at least 10 %).
 
     Examples
     --------
@@ -175,28 +177,48 @@ def modes(params, f_s: float, T_l: float):
     >>> df = ifmdh_tf.linearization.modes(ifmdh_tf.presets.paper(), 27.74, 100.0)
     >>> bool((df["zeta"] > 0).all())
     True
+    >>> df["mode"].tolist()
+    ['hydraulic (oil column)', 'e-motor', 'pump coupling', 'load coupling']
     """
     import pandas as pd
 
     sys = linearize(params, f_s, T_l)
     A = sys.A
     w, V = np.linalg.eig(A)
-    x0 = np.abs(np.asarray(sys.operating_point.x, float))
-    scale = np.where(x0 > 0, x0, 1.0)
+    part = np.abs(V * np.linalg.inv(V).T)  # participation factors, column k: mode k
     rows = []
     for k in np.argsort(np.abs(w)):
         lam = w[k]
         if lam.imag < -1e-9:
             continue
-        v = np.abs(V[:, k]) / scale
+        share = part[:, k] / part[:, k].sum()
         wn = abs(lam)
+        dom = model.STATE_NAMES[int(np.argmax(share))]
         rows.append(
             {
                 "pole": lam,
                 "wn_rad_s": wn,
                 "f_Hz": wn / (2 * np.pi),
                 "zeta": -lam.real / wn if wn > 0 else 1.0,
-                "dominant": model.STATE_NAMES[int(np.argmax(v))],
+                "dominant": dom,
+                "mode": MODE_NAMES[dom],
+                "participation": ", ".join(
+                    f"{model.STATE_NAMES[i]} {share[i]:.0%}"
+                    for i in np.argsort(-share)
+                    if share[i] >= 0.1
+                ),
             }
         )
     return pd.DataFrame(rows)
+
+
+#: mode name by the state that participates most in it
+MODE_NAMES = {
+    "omega_e": "e-motor",
+    "omega_p": "pump coupling",
+    "theta_1": "pump coupling",
+    "omega_m": "hydraulic motor",
+    "omega_T": "load",
+    "theta_2": "load coupling",
+    "P": "hydraulic (oil column)",
+}

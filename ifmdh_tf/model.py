@@ -204,10 +204,17 @@ class ssqrt(sp.Function):
         return ssqrt_d(self.args[0])
 
 
-class step(_NoSecond):
-    """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0)."""
+class step(sp.Function):
+    """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0).
+
+    Its own derivative is 0 (everywhere but at the kink, where none exists), so second
+    derivatives of max(·, 0) terms - the relief valve's, say - are available.
+    """
 
     nargs = 1
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
 
 
 class pospart(sp.Function):

@@ -183,11 +183,12 @@ def _section_cases(ctx: _Context) -> None:
     t1, t2 = c1.trends, c2.trends
     rows = [
         ("Case 1", "accelerating, the powertrain outputs additional torque",
-         f"T_e excess {t1['T_e_excess_up_Nm']:+.2f} N·m", t1["T_e_excess_up_Nm"] > 0),
+         f"T_e excess {_signed(t1['T_e_excess_up_Nm'], 2)} N·m", t1["T_e_excess_up_Nm"] > 0),
         ("Case 1", "decelerating, the torque is smaller",
-         f"T_e excess {t1['T_e_excess_down_Nm']:+.2f} N·m", t1["T_e_excess_down_Nm"] < 0),
+         f"T_e excess {_signed(t1['T_e_excess_down_Nm'], 2)} N·m", t1["T_e_excess_down_Nm"] < 0),
         ("Case 1", "pressure shows steps at the start and end of the ramp",
-         f"p excess {t1['p_excess_up_MPa']:+.3f} / {t1['p_excess_down_MPa']:+.3f} MPa",
+         f"p excess {_signed(t1['p_excess_up_MPa'], 3)} / {_signed(t1['p_excess_down_MPa'], 3)} "
+         "MPa",
          t1["p_excess_up_MPa"] > 0 > t1["p_excess_down_MPa"]),
         ("Case 2", "loading 50 → 170 N·m, speeds and flows decrease (\"slightly\")",
          f"n_T −{t2['n_T_drop_rpm']:.1f} rpm "
@@ -198,7 +199,8 @@ def _section_cases(ctx: _Context) -> None:
          f"e-motor slip {t2['n_e_drop_rpm']:.1f} rpm, the rest leakage",
          0 < t2["n_e_drop_rpm"] < t2["n_T_drop_rpm"]),
         ("Case 2", "unloading, the speed recovers",
-         f"n_T end − start {t2['n_T_recovery_rpm']:+.3f} rpm", abs(t2["n_T_recovery_rpm"]) < 0.1),
+         f"n_T end − start {_signed(t2['n_T_recovery_rpm'], 3)} rpm",
+         abs(t2["n_T_recovery_rpm"]) < 0.1),
     ]  # fmt: skip
     ctx.table(pd.DataFrame(rows, columns=["case", "the paper (Section 5)", "the model", "holds"]),
               "the trends of Figures 7-8")  # fmt: skip
@@ -288,9 +290,12 @@ def _section_linear(ctx: _Context) -> None:
     fig.suptitle(f"pressure and torque paths at {f0:g} Hz, {T0:g} N·m")
     ctx.figure(fig, "bode_pressure", "Bode plots of the pressure and torque paths")
     modes = linearization.modes(p, f0, T0)
+    modes_note = _modes_note(modes)
     modes["pole"] = [f"{z.real:.4g} {'+' if z.imag >= 0 else '−'} {abs(z.imag):.4g}j"
                      for z in modes["pole"]]  # fmt: skip
-    ctx.table(modes, f"poles of the linearisation at {f0:g} Hz, {T0:g} N·m")
+    ctx.table(modes[["mode", "pole", "wn_rad_s", "f_Hz", "zeta", "participation"]],
+              f"poles of the linearisation at {f0:g} Hz, {T0:g} N·m (each mode named after "
+              "the state with the largest participation factor)")  # fmt: skip
     K = np.asarray(speed_stiffness(p, f0, T0, definition="dynamic", omega=w))
     fig, ax = plotting.new_figure(1, 1)
     ax[0, 0].loglog(w, np.abs(K))
@@ -307,10 +312,8 @@ def _section_linear(ctx: _Context) -> None:
         raise _CheckFailed(f"K_s(j0) = {dc:.6g} differs from the local stiffness {local:.6g}")
     ctx.number("poles", [[float(z.real), float(z.imag)] for z in sys_.poles()])
     ctx.note(
-        "The hydraulic mode (the output inertia on the oil column's compliance) near 23 rad/s and "
-        "the two coupling modes dominate the paths; the real pole is the e-motor's slip.  The "
-        "dynamic stiffness equals the local static stiffness at ω → 0 and dips at the lightly "
-        "damped modes."
+        f"{modes_note}  The dynamic stiffness at ω → 0, {dc:.4g} N·m/rpm, equals the local "
+        f"static stiffness, {local:.4g} N·m/rpm."
     )
 
 
@@ -346,12 +349,12 @@ def _section_stiffness(ctx: _Context) -> None:
               "nearly 4 and 16")  # fmt: skip
     claims = stiffness.claims_table()
     cols = ["id", "section", "claim", "paper", "definition", "side", "computed", "criterion",
-            "holds"]  # fmt: skip
+            "holds", "how"]  # fmt: skip
     ctx.table(claims[cols], "the claims table: every quantitative or trend claim of Sections 6 "
               "and 8, recomputed")  # fmt: skip
     held = int(claims["holds"].sum())
     ctx.note(
-        f"{held} of {len(claims)} claims hold.  Where a claim holds for some definitions of the "
+        f"{_claims_note(claims)}  Where a claim holds for some definitions of the "
         "stiffness and not for others the table shows it row by row; Eq. (20) as printed behaves "
         "differently from the secant and local stiffness (it counts the whole drop from the "
         "ideal speed, including the no-load drop)."
@@ -387,15 +390,15 @@ def _section_identify(ctx: _Context) -> None:
     table = pd.DataFrame(rows)
     ctx.table(table, "Table 1 recovered from synthetic bench data of the 'paper' preset (whose "
               "coefficients are Table 1's, in the loss form)")  # fmt: skip
+    worst = float(table["(estimate − truth)/stderr"].abs().max())
     ctx.note(
         "The paper's bench data are not public.  The bench here is synthetic "
         "(ifmdh_tf.synthetic.bench_points): a 6 × 6 grid of speeds 300-1050 rpm and pressures "
         "2-22 MPa with the noise of an averaged steady reading on speed, pressure and flow, "
         "generated from the 'paper' preset.  Identification (ifmdh_tf.identify, ordinary least "
-        "squares on Eqs. (6)-(7)) recovers the coefficients within their standard errors; the "
-        "residual map is the flow correction C_p / C_m of Figures 3b / 4b."
+        f"squares on Eqs. (6)-(7)) {_identify_note(worst, len(table))}  The residual map is the "
+        "flow correction C_p / C_m of Figures 3b / 4b."
     )
-    worst = float(table["(estimate − truth)/stderr"].abs().max())
     ctx.number("worst_z", worst)
     if worst > 4.0:
         raise _CheckFailed(f"identified coefficients are {worst:.2f} standard errors off the truth")
@@ -447,6 +450,81 @@ def _section_diagnose(ctx: _Context) -> None:
 
 class _CheckFailed(IfmdhError):
     """A reproduction check did not hold (reported in the section)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# result sentences, computed from the numbers they stand beside
+# ---------------------------------------------------------------------------------------------
+def _signed(x: float, digits: int) -> str:
+    """``x`` with its sign and ``digits`` decimals; a value that rounds to zero has no sign.
+
+    Examples
+    --------
+    >>> _signed(-0.00004, 3), _signed(0.25, 2), _signed(-1.5, 1)
+    ('0.000', '+0.25', '-1.5')
+    """
+    s = f"{float(x):+.{digits}f}"
+    return s[1:] if float(s) == 0 else s
+
+
+_COUNT = {1: "one", 2: "two", 3: "three", 4: "four"}
+
+
+def _identify_note(worst_z: float, n: int) -> str:
+    """The sentence on how well identification recovers the truth, from the worst abs(z).
+
+    Examples
+    --------
+    >>> _identify_note(0.8, 4)
+    'recovers all 4 coefficients within one standard error (largest abs(z) = 0.80).'
+    >>> _identify_note(2.42, 4)
+    'recovers all 4 coefficients within three standard errors (largest abs(z) = 2.42).'
+    """
+    k = max(1, math.ceil(worst_z))
+    word = _COUNT.get(k, str(k))
+    unit = "standard error" if k == 1 else "standard errors"
+    return f"recovers all {n} coefficients within {word} {unit} (largest abs(z) = {worst_z:.2f})."
+
+
+def _modes_note(modes: pd.DataFrame) -> str:
+    """The sentence naming the modes (names and numbers from the modes table).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"mode": ["e-motor", "pump coupling"], "pole": [-28.8 + 0j,
+    ...                    -1.35 + 168.1j], "wn_rad_s": [28.8, 168.1], "zeta": [1.0, 0.008]})
+    >>> _modes_note(df)
+    'Modes, slowest first: e-motor (real, 28.8 rad/s), pump coupling (168.1 rad/s, ζ = 0.008).'
+    """
+    parts = []
+    for _, r in modes.iterrows():
+        z = complex(r["pole"])
+        if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
+            parts.append(f"{r['mode']} (real, {r['wn_rad_s']:.4g} rad/s)")
+        else:
+            parts.append(f"{r['mode']} ({r['wn_rad_s']:.4g} rad/s, ζ = {r['zeta']:.2g})")
+    return "Modes, slowest first: " + ", ".join(parts) + "."
+
+
+def _claims_note(claims: pd.DataFrame) -> str:
+    """How many claims hold, and how (tested, by calibration, by construction).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"holds": [True, True, False, True],
+    ...                    "how": ["tested", "by calibration", "tested", "by construction"]})
+    >>> _claims_note(df)
+    '3 of 4 claims hold (1 tested, 1 by calibration, 1 by construction); 1 does not.'
+    """
+    held = claims[claims["holds"].astype(bool)]
+    counts = held["how"].value_counts()
+    how = ", ".join(f"{int(counts.get(k, 0))} {k}"
+                    for k in ("tested", "by calibration", "by construction"))  # fmt: skip
+    failed = int((~claims["holds"].astype(bool)).sum())
+    tail = f"; {failed} {'does' if failed == 1 else 'do'} not" if failed else ""
+    return f"{len(held)} of {len(claims)} claims hold ({how}){tail}."
 
 
 #: key -> (title, the part of the paper, function); the order of the report
@@ -551,7 +629,7 @@ def _html_table(df: pd.DataFrame) -> str:
         if isinstance(v, bool | np.bool_):
             return "✔" if v else "✘"
         if isinstance(v, float | np.floating):
-            return f"{v:.6g}" if math.isfinite(v) else "–"
+            return f"{v + 0.0:.6g}" if math.isfinite(v) else "–"  # + 0.0: no "-0"
         return str(v)
 
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)

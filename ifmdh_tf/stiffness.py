@@ -1278,6 +1278,23 @@ def _k(params, f_s, T, definition, side="output"):
     return (res[side][f"K_{definition}"] / RPM).reshape(f.shape)
 
 
+#: claims that hold by calibration or by construction (every other row is tested)
+CLAIM_HOW = {
+    # the four targets the calibration of drive.i_d and motor.R_r fits (ifmdh_tf.calibrate)
+    "drop0_E1": "by calibration",
+    "drop0_E2": "by calibration",
+    "drop200_E1": "by calibration",
+    "drop200_E2": "by calibration",
+    # follows from the fitted targets: (262 - 243) - (48 - 48) > 0
+    "drop_diff_grows": "by calibration",
+    # the presets differ only in R_r, and Eq. (1)'s breakdown torque does not depend on it
+    "breakdown_equal": "by construction",
+    # output-side K_s = r²·η·motor-side K_s at the same point (kinematics of the reducer)
+    "output_beats_motor_secant": "by construction",
+    "output_beats_motor_local": "by construction",
+}
+
+
 def claims_table():
     """Every quantitative or trend claim of Sections 6 and 8, recomputed with the presets.
 
@@ -1286,7 +1303,8 @@ def claims_table():
     pandas.DataFrame
         One row per claim: ``id``, ``section``, ``claim`` (the paper's statement),
         ``paper`` (its number, if any), ``definition``, ``side``, ``computed`` (the
-        toolbox's number), ``criterion`` (how "holds" is decided) and ``holds``.
+        toolbox's number), ``criterion`` (how "holds" is decided), ``holds`` and ``how``
+        (:data:`CLAIM_HOW`: ``tested``, ``by calibration`` or ``by construction``).
 
     Examples
     --------
@@ -1306,7 +1324,8 @@ def claims_table():
     def add(cid, section, claim, paper, definition, side, computed, criterion, holds):
         rows.append({"id": cid, "section": section, "claim": claim, "paper": paper,
                      "definition": definition, "side": side, "computed": float(computed),
-                     "criterion": criterion, "holds": bool(holds)})  # fmt: skip
+                     "criterion": criterion, "holds": bool(holds),
+                     "how": CLAIM_HOW.get(cid, "tested")})  # fmt: skip
 
     # --- Section 6.3.2: speed drops against the ideal speed at 27.74 Hz --------------------
     d1 = _drop_ideal(e1, f10, [0.0, 200.0])
@@ -1455,8 +1474,8 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
     >>> md.splitlines()[0]
     '# Claims of Sections 6 and 8, recomputed'
     >>> row = md.splitlines()[-1]
-    >>> row.split(" | ")[0], row.split(" | ")[-1]
-    ('| breakdown_equal', 'yes |')
+    >>> row.split(" | ")[0], row.split(" | ")[-2:]
+    ('| breakdown_equal', ['yes', 'by construction |'])
     """
     t = claims_table() if table is None else table
 
@@ -1472,14 +1491,18 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
         "`e_motor2`); do not edit by hand.  `tests/test_stiffness.py` fails when a value changes.",
         "Stiffness values are N·m/rpm; speed drops are rpm; `paper` is Eqs. (20)-(22) as printed.",
         "",
-        "| id | section | claim | paper | definition | side | computed | criterion | holds |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "`how`: `tested` (the model could have failed it), `by calibration` (a target the",
+        "calibration fits, or what follows from those targets) or `by construction` (true for",
+        "any parameter values: an identity of the model or of how the presets are built).",
+        "",
+        "| id | section | claim | paper | definition | side | computed | criterion | holds | how |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in t.iterrows():
         lines.append(
             f"| {r['id']} | {r['section']} | {r['claim']} | {fmt(r['paper'])} | {r['definition']} "
             f"| {r['side']} | {fmt(r['computed'])} | {r['criterion']} | "
-            f"{'yes' if r['holds'] else '**no**'} |"
+            f"{'yes' if r['holds'] else '**no**'} | {r.get('how', 'tested')} |"
         )
     lines.append("")
     if sensitivities:

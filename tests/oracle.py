@@ -57,6 +57,57 @@ def flows(params, x, t=0.0):
     return Q_p, Q_m
 
 
+def relief_flow(params, P):
+    """Q_r = K·max(P − P_crack, 0) of the [relief_valve] (0 without one)."""
+    rv = params.relief_valve
+    return 0.0 if rv is None else rv.K * max(P - rv.P_crack, 0.0)
+
+
+def steady_brentq(params, f_s, T_l):
+    """The nominal steady state by nested brentq on the stable motor branch (SI states).
+
+    Independent of the package's vectorised Newton: for a pressure P the hydraulic-motor
+    balance gives ω_m, the e-motor balance (brentq between breakdown and synchronous speed)
+    gives ω_e, and the outer brentq finds the P at which the line's flows balance.
+    """
+    from scipy.optimize import brentq
+
+    mp, pp, hp, ld = params.motor, params.pump, params.hydraulic_motor, params.load
+    i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    w_sync = 2 * math.pi * f_s / mp.pole_pairs
+    X = (mp.X_ls + mp.X_lr) * f_s / mp.f_rated
+    s_max = mp.R_r / math.sqrt(mp.R_s**2 + X**2)
+
+    def w_m_of(P):
+        return (hp.D_m * P - T_l / (r * eta)) / (hp.B_m + ld.B_T / (r * r * eta))
+
+    def w_e_of(P):
+        def g(w_e):
+            return (
+                motor_torque(params, f_s, w_e)
+                - mp.B_e * w_e
+                - i_d * (pp.B_p * i_d * w_e + pp.D_p * P)
+            )
+
+        return brentq(g, w_sync * (1 - 0.999999 * s_max), w_sync, xtol=1e-13, rtol=1e-15)
+
+    def state(P):
+        w_e, w_m = w_e_of(P), w_m_of(P)
+        w_p, w_T = i_d * w_e, w_m / r
+        th1 = (pp.B_p * w_p + pp.D_p * P) / params.coupling_pump.K
+        th2 = (ld.B_T * w_T + T_l) / params.coupling_load.K
+        return [w_e, w_p, th1, w_m, w_T, th2, P]
+
+    def line(P):
+        x = state(P)
+        Q_p, Q_m = flows(params, x)
+        return Q_p - Q_m - relief_flow(params, P)
+
+    P0 = T_l / (r * eta * hp.D_m)
+    P = brentq(line, 0.5 * P0, P0 + 3e6, xtol=1e-6, rtol=1e-15)  # T_l >= 0: P > 0
+    return np.array(state(P))
+
+
 def rhs(params, t, x, u):
     w_e, w_p, th1, w_m, w_T, th2, P = x
     f_s, T_l = u
@@ -84,7 +135,8 @@ def rhs(params, t, x, u):
             / hp.J_m,
             (K_m * th2 - ld.B_T * w_T - T_l) / ld.J_T,
             w_m / r - w_T,
-            (Q_p - Q_m - k_turb * math.copysign(math.sqrt(abs(P)), P)) / G2,
+            (Q_p - Q_m - relief_flow(params, P) - k_turb * math.copysign(math.sqrt(abs(P)), P))
+            / G2,
         ]
     )
 
