@@ -48,7 +48,8 @@ def claims_table():
     pandas.DataFrame
         One row per claim: ``id``, ``section``, ``claim`` (the paper's statement),
         ``paper`` (its number, if any), ``definition``, ``side``, ``computed`` (the
-        toolbox's number), ``criterion`` (how "holds" is decided) and ``holds``.
+        toolbox's number), ``criterion`` (how "holds" is decided), ``holds`` and ``how``
+        (:data:`CLAIM_HOW`: ``tested``, ``by calibration`` or ``by construction``).
 
     Examples
     --------
@@ -67,7 +68,8 @@ def claims_table():
     def add(cid, section, claim, paper, definition, side, computed, criterion, holds):
         rows.append({"id": cid, "section": section, "claim": claim, "paper": paper,
                      "definition": definition, "side": side, "computed": float(computed),
-                     "criterion": criterion, "holds": bool(holds)})  # fmt: skip
+                     "criterion": criterion, "holds": bool(holds),
+                     "how": CLAIM_HOW.get(cid, "tested")})  # fmt: skip
 
     _claims_motors(add, e1, e2)
     _claims_trends(add, p)
@@ -237,8 +239,8 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
     >>> md.splitlines()[0]
     '# Claims of Sections 6 and 8, recomputed'
     >>> row = md.splitlines()[-1]
-    >>> row.split(" | ")[0], row.split(" | ")[-1]
-    ('| breakdown_equal', 'yes |')
+    >>> row.split(" | ")[0], row.split(" | ")[-2:]
+    ('| breakdown_equal', ['yes', 'by construction |'])
     """
     t = claims_table() if table is None else table
 
@@ -255,14 +257,18 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
         "changes.",
         "Stiffness values are N·m/rpm; speed drops are rpm; `paper` is Eqs. (20)-(22) as printed.",
         "",
-        "| id | section | claim | paper | definition | side | computed | criterion | holds |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "`how`: `tested` (the model could have failed it), `by calibration` (a target the",
+        "calibration fits, or what follows from those targets) or `by construction` (true for",
+        "any parameter values: an identity of the model or of how the presets are built).",
+        "",
+        "| id | section | claim | paper | definition | side | computed | criterion | holds | how |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in t.iterrows():
         lines.append(
             f"| {r['id']} | {r['section']} | {r['claim']} | {fmt(r['paper'])} | {r['definition']} "
             f"| {r['side']} | {fmt(r['computed'])} | {r['criterion']} | "
-            f"{'yes' if r['holds'] else '**no**'} |"
+            f"{'yes' if r['holds'] else '**no**'} | {r.get('how', 'tested')} |"
         )
     lines.append("")
     if sensitivities:

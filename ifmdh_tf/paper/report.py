@@ -198,7 +198,7 @@ def _html_table(df: pd.DataFrame) -> str:
         if isinstance(v, bool | np.bool_):
             return "✔" if v else "✘"
         if isinstance(v, float | np.floating):
-            return f"{v:.6g}" if math.isfinite(v) else "–"
+            return f"{v + 0.0:.6g}" if math.isfinite(v) else "–"  # + 0.0: no "-0"
         return str(v)
 
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
