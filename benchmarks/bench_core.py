@@ -226,10 +226,10 @@ def bench_linearize():
 
 
 def bench_closed_loop(p, quick):
+    import control as ct
+
     from ifmdh_tf import loop
     from ifmdh_tf.controller import Controller
-
-    import control as ct
 
     q = p.replace({"inverter.f_min": 5.0, "inverter.f_max": 45.0, "inverter.ramp": 50.0})
     ctrl = Controller(K_p=0.003, K_i=0.08, anti_windup="back_calculation", T_t=1.0)

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 import ifmdh_tf
-from ifmdh_tf.paper import experiments
 from ifmdh_tf.fmu import ccode
+from ifmdh_tf.paper import experiments
 
 EFFECTS = {
     "coulomb_friction_pump": {"T_c": 4.0},

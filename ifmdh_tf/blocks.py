@@ -175,7 +175,7 @@ def _params_first(params, name, fn: str):
             stacklevel=3,
         )
         params, name = name, params
-    from .params import as_params
+    from .params_io import as_params
 
     return as_params(params), name
 

@@ -444,7 +444,7 @@ def bind(params) -> Bound:
     >>> bool(max(abs(v) for v in b.rhs(0.0, list(op.x), list(op.u), b.p)) < 1e-6)
     True
     """
-    from .params import as_params
+    from .params_io import as_params
 
     return _bind_cached(as_params(params))
 

@@ -112,7 +112,6 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None, units:
     >>> round(float(ct.dcgain(eng["n_T_rpm", "T_l"])) / float(ct.dcgain(g)), 4)   # rpm per rad/s
     9.5493
     """
-    import control as ct
 
     from .errors import ParameterError
     from .params_io import as_params

@@ -37,8 +37,16 @@ import pandas as pd
 import sympy as sp
 
 from . import codegen, inverter, model
-from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
-from .controller import steady_frequency
+from .controller import (
+    F_FF,
+    N_REF,
+    OMEGA_T,
+    X_I,
+    Controller,
+    load_controller,
+    pi_equations,
+    steady_frequency,
+)
 from .errors import DataError
 from .simulation import InputSignal, SimulationResult, state_scale
 

@@ -190,7 +190,8 @@ def state_scale(params, x0, f_max):
     >>> bool((state_scale(p, x0, 30.0) >= abs(x0)).all())
     True
     """
-    from .params import Params, as_params
+    from .params import Params
+    from .params_io import as_params
 
     if isinstance(f_max, Params):
         import warnings

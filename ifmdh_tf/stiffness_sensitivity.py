@@ -225,7 +225,8 @@ def design_sensitivities(params, f_s: float, T_l: float, *, definition: str = "s
     """
     import pandas as pd
 
-    from .params import as_params, field_info
+    from .params import field_info
+    from .params_io import as_params
 
     params = as_params(params)
     _check_choice("definition", definition, STATIC_DEFINITIONS)

@@ -25,10 +25,10 @@ from fmpy.validation import validate_fmu
 
 import ifmdh_tf
 from ifmdh_tf import codegen, model
-from ifmdh_tf.paper import experiments
 from ifmdh_tf.cli import main
 from ifmdh_tf.fmu import ExportError, ccode
 from ifmdh_tf.fmu.xml import output_variable_names
+from ifmdh_tf.paper import experiments
 
 from conftest import EFFECT_EXAMPLES
 

@@ -13,13 +13,13 @@ import pandas as pd
 
 from .. import data, model
 from ..effects import CATALOGUE
-from ..errors import DataError, IfmdhError, ParameterError
+from ..errors import DataError, ParameterError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel, estimate_noise
 from .refit import effect_start, pinned, refit
 from .report import DiagnosisReport
-from .stories import SCREEN, fitted_parameters, score_stories, signatures
+from .stories import SCREEN, score_stories, signatures
 from .validate import check_channels, split, validate
 
 __all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]

@@ -28,6 +28,22 @@ from .studies import F_MOTOR_STUDY, ratio_study
 __all__ = ["claims_table", "claims_markdown", "write_claims"]
 
 
+#: claims that hold by calibration or by construction (every other row is tested)
+CLAIM_HOW = {
+    # the four targets the calibration of drive.i_d and motor.R_r fits (ifmdh_tf.paper.calibrate)
+    "drop0_E1": "by calibration",
+    "drop0_E2": "by calibration",
+    "drop200_E1": "by calibration",
+    "drop200_E2": "by calibration",
+    # follows from the fitted targets: (262 - 243) - (48 - 48) > 0
+    "drop_diff_grows": "by calibration",
+    # the presets differ only in R_r, and Eq. (1)'s breakdown torque does not depend on it
+    "breakdown_equal": "by construction",
+    # output-side K_s = r²·η·motor-side K_s at the same point (kinematics of the reducer)
+    "output_beats_motor_secant": "by construction",
+    "output_beats_motor_local": "by construction",
+}
+
 def _drop_ideal(params, f_s, T):
     res = _core(params, np.full(np.shape(T), f_s, float), np.asarray(T, float), sides=("output",))
     q = res["output"]
