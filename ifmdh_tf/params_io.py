@@ -67,7 +67,7 @@ def as_params(obj) -> Params:
     >>> as_params(3.0)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ifmdh_tf.errors.ParameterError: cannot make a parameter set from a float (3.0); give a ...
+    ifmdh_tf.errors.ParameterError: cannot make a parameter set from 3.0 (got float); give a ...
     """
     if isinstance(obj, Params):
         return obj
@@ -82,7 +82,7 @@ def as_params(obj) -> Params:
         base = changes.pop("base", "paper")
         return as_params(base).replace(changes)
     raise ParameterError(
-        f"cannot make a parameter set from a {type(obj).__name__} ({obj!r:.60}); give a "
+        f"cannot make a parameter set from {obj!r:.60} (got {type(obj).__name__}); give a "
         f"Params, a preset name ({', '.join(presets.NAMES)}), a .toml file or a mapping of "
         "dotted keys"
     )
@@ -109,6 +109,8 @@ def load_params(path: str | Path) -> Params:
     """
     if isinstance(path, str) and path in presets.NAMES:
         return presets.get(path)
+    if not isinstance(path, str | Path):
+        return as_params(path)  # a Params or a mapping of overrides: the one resolver
     p = Path(path)
     if p.is_dir():
         raise ParameterError(f"parameter file '{p}' is a directory, not a file")
@@ -141,6 +143,7 @@ def save_params(params: Params, path: str | Path) -> Path:
     """
     import tomli_w
 
+    params = as_params(params)
     p = Path(path)
     header = (
         f"# ifmdh_tf parameter set '{params.name}' (SI units; see the parameter-file reference, docs/files.md)\n"

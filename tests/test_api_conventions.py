@@ -20,8 +20,10 @@ import ifmdh_tf
 from ifmdh_tf.errors import ParameterError
 
 #: modules whose public functions follow the convention in full
-CONVENTION_MODULES = ("params", "steady", "simulation", "linearization", "plant", "diagram",
-                      "blocks", "stiffness", "plotting", "plausibility", "codegen", "data")  # fmt: skip
+CONVENTION_MODULES = ("params", "params_io", "steady", "simulation", "linearization",
+                      "plant_system", "diagram", "blocks", "stiffness", "stiffness_sensitivity",
+                      "plotting", "plausibility", "codegen", "data", "controller", "design",
+                      "loop")  # fmt: skip
 
 #: functions that take measured data first and ``params`` second (the stable form
 #: ``diagnose(data_df, params)``); any other position of ``params`` is an error
@@ -30,23 +32,12 @@ DATA_FIRST = {"diagnose", "fit", "identify"}
 #: known exceptions, each with its reason; the list may only shrink
 EXCEPTIONS = {
     # python-control's own call form (t, x, u, params) and method signatures
-    "ifmdh_tf.linearization.named_statespace": "passes python-control's StateSpace keywords",
-    # the Section-6 studies of the paper: (ds, definition) is the published call form of the
-    # figure functions; they move to ifmdh_tf.paper (structure branch) and keep it
-    "ifmdh_tf.stiffness.plot_figure9": "paper figure, definition positional",
-    "ifmdh_tf.stiffness.plot_figure10": "paper figure, definition positional",
-    "ifmdh_tf.stiffness.plot_figures11_12": "paper figure, definition positional",
-    "ifmdh_tf.stiffness.plot_study": "paper figure, definition positional",
-    "ifmdh_tf.stiffness.frequency_study": "paper study: (params, frequencies, loads) as published",
-    "ifmdh_tf.stiffness.motor_study": "paper study: (motors, f_s, loads) as published",
-    "ifmdh_tf.stiffness.ratio_study": "paper study: (params, ratios, efficiency) as published",
-    "ifmdh_tf.stiffness.claims_markdown": "report helper of the claims page",
-    "ifmdh_tf.stiffness.write_claims": "report helper of the claims page",
+    "ifmdh_tf.plant_system.named_statespace": "passes python-control's StateSpace keywords",
     "ifmdh_tf.plotting.bode": "plot helper: (systems, omega) as python-control's bode_plot",
     "ifmdh_tf.data.input_arrays": "data helper: where= is a message label",
     "ifmdh_tf.plotting.new_figure": "(nrows, ncols) as matplotlib's subplots",
     "ifmdh_tf.linearization.linear_matrices": "t positional as in python-control's (t, x, u)",
-    "ifmdh_tf.linearization.poles_at": "t positional as in python-control's (t, x, u)",
+    "ifmdh_tf.steady.poles_at": "t positional as in python-control's (t, x, u)",
 }
 
 
@@ -131,7 +122,7 @@ STABLE_CALLS = {
     "block_diagram": lambda p: ifmdh_tf.block_diagram(p).nstates,
     "diagram_state": lambda p: float(ifmdh_tf.diagram_state(p, 27.74, 100.0)[0][0]),
     "speed_stiffness": lambda p: float(ifmdh_tf.speed_stiffness(p, 27.74, 100.0)),
-    "load_params": lambda p: ifmdh_tf.params.as_params(p).name,
+    "load_params": lambda p: ifmdh_tf.params_io.as_params(p).name,
     "transfer_function": lambda p: float(ifmdh_tf.blocks.transfer_function(p, "H42").dcgain()),
 }
 
@@ -168,14 +159,14 @@ def test_a_bad_params_type_is_a_clear_error():
 
 
 def test_overrides_may_name_a_base():
-    p = ifmdh_tf.params.as_params({"base": "e_motor2", "reducer.ratio": 2.0})
+    p = ifmdh_tf.params_io.as_params({"base": "e_motor2", "reducer.ratio": 2.0})
     assert p.reducer.ratio == 2.0
     assert p.motor == ifmdh_tf.presets.e_motor2().motor
 
 
 def test_nested_mapping_is_a_parameter_file_structure():
     nested = ifmdh_tf.presets.paper().to_nested()
-    assert ifmdh_tf.params.as_params(nested) == ifmdh_tf.presets.paper()
+    assert ifmdh_tf.params_io.as_params(nested) == ifmdh_tf.presets.paper()
 
 
 # -- signatures of the cases ------------------------------------------------------------
