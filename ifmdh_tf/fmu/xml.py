@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 from xml.sax.saxutils import quoteattr
 
-from .. import __version__, model
+from .. import model
+from .._version import __version__
 from ..params import field_info
 from .errors import ExportError
 
