@@ -83,9 +83,10 @@ def find_compiler(cc: str | None = None) -> list[str]:
         cc, source = os.environ["CC"], "CC"
     if cc is not None:
         cmd = shlex.split(cc)
-        if not cmd or shutil.which(cmd[0]) is None:
+        exe = shutil.which(cmd[0]) if cmd else None
+        if exe is None:
             raise ExportError(f"C compiler {cc!r} (from {source}) not found")
-        return [shutil.which(cmd[0])] + cmd[1:]
+        return [exe] + cmd[1:]
     for name in ("cc", "gcc"):
         found = shutil.which(name)
         if found:

@@ -150,7 +150,7 @@ def _body(printer, subs: dict, targets: list) -> list:
     return lines
 
 
-def _function(printer, signature: str, subs: dict, targets: list, zero: list = ()) -> str:
+def _function(printer, signature: str, subs: dict, targets: list, zero=()) -> str:
     lines = [f"{signature}", "{"]
     lines += [f"    memset({name}, 0, sizeof(double) * {n});" for name, n in zero]
     lines += _body(printer, subs, targets)
