@@ -378,13 +378,13 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
         raise ParameterError("nothing to fit")
     for _, key in slots:
         _check_open(key)
-    x0 = []
+    starts: list[float] = []
     for owner, key in slots:
         v = base[names[0] if owner == "shared" else owner].to_dict()[key]
         if not v > 0:
             raise ParameterError(f"start value of '{key}' = {v!r} must be > 0 (log fit)")
-        x0.append(math.log(v))
-    x0 = np.array(x0)
+        starts.append(math.log(v))
+    x0 = np.array(starts)
 
     def build(x):
         out = {}

@@ -90,6 +90,7 @@ import math
 import sys
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -314,6 +315,23 @@ class DiagnosisReport:
     >>> all(0.5 < d["nrmse_before"][c] / rep.noise_floor[c] < 1.5 for c in rep.channels)
     True
     """
+
+    # set by diagnose() through __init__(**kw); declared for the type checker
+    significant: Any
+    effect: Any
+    explained: Any
+    parameters: Any
+    nrmse_before: Any
+    nrmse_after: Any
+    noise: Any
+    noise_floor: Any
+    channels: Any
+    ranking: Any
+    regions: Any
+    recalibrated: Any
+    statistics: Any
+    timing: Any
+    notes: Any
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
@@ -635,7 +653,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     lm_recal = 0.0
     dbic_recal = -math.inf
     if k_psi:
-        Q, _ = np.linalg.qr(S_psi)
+        Q, _ = np.linalg.qr(np.asarray(S_psi))
         lm_recal = float(np.sum((Q.T @ rw0) ** 2))
         try:
             fr = fit(df, params, recalibrate, channels=channels, noise=sigma, rtol=rtol,

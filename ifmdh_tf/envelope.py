@@ -137,7 +137,7 @@ def _first(mask: np.ndarray, time) -> float | None:
 
 def _limit_masks(params, ch: Mapping) -> dict:
     """kind -> (channel, values, mask, limit in channel unit, unit, doc) for each [limits] key."""
-    out = {}
+    out: dict = {}
     lim = getattr(params, "limits", None)
     if lim is None:
         return out

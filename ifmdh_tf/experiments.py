@@ -280,6 +280,7 @@ def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFram
         f_hi = frequency_for_speed(params, c.n_e_rpm[1], c.T_l_Nm[0])
         f = ramp_profile(t, _knots(), f_lo, f_hi)
     else:
+        assert c.f_s_Hz is not None  # a case has either n_e_rpm or f_s_Hz
         f = np.full(n, float(c.f_s_Hz))
     T = ramp_profile(t, _knots(), *c.T_l_Nm)
     df = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": T})

@@ -103,11 +103,11 @@ def check_output_dir(path, *, what: str = "output directory") -> Path:
     >>> fileio.check_output_dir(f)
     Traceback (most recent call last):
     ...
-    ifmdh_tf.errors.DataError: output directory '...a.txt' is a file, not a directory
+    ifmdh_tf.errors.DataError: output directory '...a.txt' exists and is not a directory
     """
     p = Path(path)
     if p.exists() and not p.is_dir():
-        raise DataError(f"{what} '{p}' is a file, not a directory")
+        raise DataError(f"{what} '{p}' exists and is not a directory")
     probe = p
     while not probe.exists():
         probe = probe.parent

@@ -51,6 +51,7 @@ import math
 import warnings
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -725,6 +726,27 @@ class FitResult:
     >>> res.to_dataframe().columns.tolist()
     ['value', 'stderr', 'ci95_low', 'ci95_high', 'initial', 'at_bound']
     """
+
+    # set by fit() through __init__(**kw); declared for the type checker
+    keys: Any
+    values: Any
+    stderr: Any
+    initial: Any
+    at_bound: Any
+    correlation: Any
+    params: Any
+    chi2: Any
+    redchi: Any
+    aic: Any
+    bic: Any
+    n: Any
+    nfev: Any
+    noise: Any
+    nrmse_before: Any
+    nrmse_after: Any
+    success: Any
+    message: Any
+    warnings: Any
 
     def __init__(self, **kw):
         self.__dict__.update(kw)

@@ -43,6 +43,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -290,6 +291,19 @@ class IdentificationResult:
     >>> res.params.pump.C_pp == res.coefficients["C_pp"]
     True
     """
+
+    component: str
+    coefficients: dict
+    stderr: dict
+    table1: dict
+    table1_stderr: dict
+    conf_int: dict
+    correlation: float
+    rmse_Lmin: float
+    n: int
+    correction: Any
+    params: Any
+    residuals: Any
 
     def __init__(self, **kw):
         self.__dict__.update(kw)

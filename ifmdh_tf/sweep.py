@@ -70,6 +70,7 @@ import numpy as np
 
 from . import model
 from .errors import IfmdhError, ParameterError
+from .params import Params
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
            "sweep_summary", "POINT_ERRORS"]  # fmt: skip
@@ -132,7 +133,7 @@ class SweepConfig:
     False
     """
 
-    params: object
+    params: Params
     params_source: str
     grid: dict
     fixed: dict
@@ -630,8 +631,9 @@ class _Partial:
         path = self.dir / f"task_{index:07d}.npz"
         tmp = self.dir / f".task_{index:07d}.tmp"
         with open(tmp, "wb") as fh:
-            np.savez(fh, **{k: np.asarray(v) if k not in ("reason", "limits")
-                            else np.asarray(v, dtype=str) for k, v in arrays.items()})  # fmt: skip
+            arrs = {k: np.asarray(v) if k not in ("reason", "limits")
+                    else np.asarray(v, dtype=str) for k, v in arrays.items()}  # fmt: skip
+            np.savez(fh, **arrs)  # type: ignore[arg-type]  # numpy's stub types **kwds as bool
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -798,7 +800,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
                     store(index, res)
                     bar.update(by_index[index].stop - by_index[index].start)
         finally:
-            if own:
+            if own and ex is not None:
                 ex.shutdown(cancel_futures=True)
             if client is not None:
                 client.close()
@@ -808,7 +810,8 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     ds = _dataset(cfg, arrays, reason, engine, limits)
     if out_path is not None:
         _write_netcdf(ds, out_path)  # atomic: temporary file, then rename
-        partial.remove()
+        if partial is not None:
+            partial.remove()
     return ds
 
 
@@ -870,7 +873,7 @@ def _dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
         "[limits] keys, stalled, reversed, negative_pressure; ifmdh_tf.envelope)"
     )
     data["limits"] = (cfg.dims, shaped(np.asarray(limits, dtype=object)), {"long_name": long_lim})
-    coords = {}
+    coords: dict[str, tuple] = {}
     for k in cfg.dims:
         unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
         long = {"f_s": "supply frequency", "T_l": "load torque"}.get(k) or field_info(k)["doc"]

@@ -129,6 +129,7 @@ def _shape_knots(shape, duration: float) -> np.ndarray:
 
 
 _CASE1, _CASE2 = CASES[1], CASES[2]
+assert _CASE1.n_e_rpm is not None  # Case 1 is given by e-motor speeds
 
 
 def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
@@ -399,7 +400,8 @@ def protocol(seed: int | None = None, duration: float = 20.0, rate: float = 1000
     T3 = rng.uniform(140.0, 180.0)  # high
     ramp = 0.02 * D / 10  # a short ramp in place of a step (0.02 s for a 10 s record)
     c = cuts
-    tk = [0.0, c[0], c[0] + ramp, c[1], c[1] + ramp, c[2], c[3], c[4], c[5], c[5] + ramp, c[6], D]
+    tk: list | np.ndarray = [0.0, c[0], c[0] + ramp, c[1], c[1] + ramp, c[2], c[3], c[4], c[5],
+                             c[5] + ramp, c[6], D]  # fmt: skip
     nk = [n_mid, n_mid, n_mid, n_mid, n_mid, n_lo, n_hi, n_hi, n_hi, n_mid, n_mid, n_mid]
     Tk = [T0, T0, T1, T1, T2, T2, T2, T3, T3, T3, T2, T2]
     tk = np.maximum.accumulate(np.asarray(tk))
