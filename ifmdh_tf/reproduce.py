@@ -38,6 +38,7 @@ import math
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +46,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import IfmdhError, ParameterError
+from .errors import IfmdhError, IfmdhWarning, ParameterError
 from .fileio import save_figure, write_text
 
 __all__ = ["reproduce", "cli_reproduce", "ReproduceReport", "Section", "SECTIONS"]
@@ -707,15 +708,25 @@ def _run_section(key: str, fig_dir: Path) -> Section:
     sec = Section(key, title, paper)
     ctx = _Context(sec, fig_dir)
     t0 = time.perf_counter()
-    try:
-        fn(ctx)
-    except IfmdhError as exc:
-        sec.ok = False
-        sec.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    except Exception as exc:  # a bug: keep the other sections, show the traceback
-        sec.ok = False
-        sec.error = f"internal error {type(exc).__name__}: {' '.join(str(exc).split())}"
-        sec.detail = traceback.format_exc()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", IfmdhWarning)
+        try:
+            fn(ctx)
+        except IfmdhError as exc:
+            sec.ok = False
+            sec.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        except Exception as exc:  # a bug: keep the other sections, show the traceback
+            sec.ok = False
+            sec.error = f"internal error {type(exc).__name__}: {' '.join(str(exc).split())}"
+            sec.detail = traceback.format_exc()
+    # excursions beyond the operating envelope (and other toolbox warnings) stay visible
+    found = list(dict.fromkeys(str(w.message) for w in caught if w.category is IfmdhWarning))
+    sec.numbers["warnings"] = found
+    for msg in found:
+        sec.notes.append(f"Warning: {' '.join(msg.split())}")
+    for w in caught:
+        if w.category is not IfmdhWarning:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     sec.seconds = time.perf_counter() - t0
     return sec
 

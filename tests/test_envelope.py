@@ -124,3 +124,20 @@ def test_cli_simulate_step_to_5000_Nm(tmp_path, capsys):
     code, _, err = _run([*args, "--strict"], capsys)
     assert code == 2 and not out.exists()  # nothing written
     assert len(err.strip().splitlines()) == 1
+
+
+def test_every_cli_option_has_help_with_its_unit():
+    import argparse
+
+    ap = cli.build_parser()
+    subs = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sp in subs.choices.items():
+        for act in sp._actions:
+            if isinstance(act, argparse._HelpAction):
+                continue
+            where = f"{name} {'/'.join(act.option_strings) or act.dest}"
+            assert act.help and act.help.strip(), where
+            if act.type is not None and act.type is not str:  # numbers: a unit in brackets
+                assert "[" in act.help or "(count)" in act.help, where
+            if act.metavar == "DIR":
+                assert "directory" in act.help, where

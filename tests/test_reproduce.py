@@ -213,3 +213,26 @@ def test_report_sentences_match_its_numbers(run):
     assert "the real pole is the e-motor's slip" not in page
     held = sec["stiffness"]["numbers"]["claims_held"]
     assert f"{held} of {sec['stiffness']['numbers']['claims_total']} claims hold (" in page
+
+
+def _outside_the_envelope(ctx):
+    import ifmdh_tf
+
+    op = ifmdh_tf.steady_state(ifmdh_tf.presets.paper(), 30.0, 330.0)  # 42.4 MPa > 42 MPa
+    ctx.number("p_MPa", op["p_MPa"])
+
+
+def test_excursions_are_reported_in_the_section(tmp_path, monkeypatch):
+    monkeypatch.setitem(
+        reproduce.SECTIONS, "over", ("Above the rating", "-", _outside_the_envelope)
+    )
+    rep = reproduce.reproduce(tmp_path, sections=["over"], progress=False)
+    (sec,) = rep.sections
+    assert sec.ok
+    assert (
+        len(sec.numbers["warnings"]) == 1 and "limits.P_max = 42 MPa" in sec.numbers["warnings"][0]
+    )
+    page = html.unescape((tmp_path / "report.html").read_text(encoding="utf-8"))
+    assert "Warning: f_s = 30 Hz, T_l = 330 N·m: p_MPa = 42.4 MPa is above limits.P_max" in page
+    data = json.loads((tmp_path / "report.json").read_text())
+    assert data["sections"][0]["numbers"]["warnings"] == sec.numbers["warnings"]
