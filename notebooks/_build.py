@@ -416,7 +416,7 @@ NB02 = [
     """),
     code("""
     f_grid = np.arange(6.0, 51.0, 4.0)
-    T_grid = np.arange(0.0, 351.0, 25.0)
+    T_grid = np.arange(0.0, 301.0, 25.0)  # the relief valve opens at 42 MPa, near 325 N·m
     by_f = pd.concat({f: named_modes(p, f, T0) for f in f_grid}, names=["f_s_Hz"]).reset_index()
     by_T = pd.concat({T: named_modes(p, f0, T) for T in T_grid}, names=["T_l_Nm"]).reset_index()
 
