@@ -280,8 +280,9 @@ class _Partial:
         path = self.dir / f"task_{index:07d}.npz"
         tmp = self.dir / f".task_{index:07d}.tmp"
         with open(tmp, "wb") as fh:
-            np.savez(fh, **{k: np.asarray(v) if k not in ("reason", "limits")
-                            else np.asarray(v, dtype=str) for k, v in arrays.items()})  # fmt: skip
+            arrs = {k: np.asarray(v) if k not in ("reason", "limits")
+                    else np.asarray(v, dtype=str) for k, v in arrays.items()}  # fmt: skip
+            np.savez(fh, **arrs)  # type: ignore[arg-type]  # numpy's stub types **kwds as bool
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -384,7 +385,8 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     ds = dataset(cfg, results.arrays, results.reason, engine, results.limits)
     if out_path is not None:
         write_netcdf(ds, out_path)  # atomic: temporary file, then rename
-        partial.remove()
+        if partial is not None:
+            partial.remove()
     return ds
 
 

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ParameterError
+from .params import Params
 
 __all__ = ["COMPUTE", "INPUTS", "SweepConfig", "load_config", "parse_config"]
 
@@ -102,7 +103,7 @@ class SweepConfig:
     False
     """
 
-    params: object
+    params: Params
     params_source: str
     grid: dict
     fixed: dict

@@ -93,7 +93,7 @@ def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
         "[limits] keys, stalled, reversed, negative_pressure; ifmdh_tf.envelope)"
     )
     data["limits"] = (cfg.dims, shaped(np.asarray(limits, dtype=object)), {"long_name": long_lim})
-    coords = {}
+    coords: dict[str, tuple] = {}
     for k in cfg.dims:
         unit = {"f_s": "Hz", "T_l": "N·m"}.get(k) or field_info(k)["unit"]
         long = {"f_s": "supply frequency", "T_l": "load torque"}.get(k) or field_info(k)["doc"]

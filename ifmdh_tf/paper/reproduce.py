@@ -38,7 +38,8 @@ import traceback
 from pathlib import Path
 
 from .. import plotting
-from ..errors import IfmdhError, ParameterError
+import warnings
+from ..errors import IfmdhError, IfmdhWarning, ParameterError
 from ..fileio import write_text
 from .report import FIG_DIR, Context, ReproduceReport, Section, write_html
 from .sections import SECTIONS
@@ -51,15 +52,25 @@ def _run_section(key: str, fig_dir: Path) -> Section:
     sec = Section(key, title, paper)
     ctx = Context(sec, fig_dir)
     t0 = time.perf_counter()
-    try:
-        fn(ctx)
-    except IfmdhError as exc:
-        sec.ok = False
-        sec.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    except Exception as exc:  # a bug: keep the other sections, show the traceback
-        sec.ok = False
-        sec.error = f"internal error {type(exc).__name__}: {' '.join(str(exc).split())}"
-        sec.detail = traceback.format_exc()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", IfmdhWarning)
+        try:
+            fn(ctx)
+        except IfmdhError as exc:
+            sec.ok = False
+            sec.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        except Exception as exc:  # a bug: keep the other sections, show the traceback
+            sec.ok = False
+            sec.error = f"internal error {type(exc).__name__}: {' '.join(str(exc).split())}"
+            sec.detail = traceback.format_exc()
+    # excursions beyond the operating envelope (and other toolbox warnings) stay visible
+    found = list(dict.fromkeys(str(w.message) for w in caught if w.category is IfmdhWarning))
+    sec.numbers["warnings"] = found
+    for msg in found:
+        sec.notes.append(f"Warning: {' '.join(msg.split())}")
+    for w in caught:
+        if w.category is not IfmdhWarning:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     sec.seconds = time.perf_counter() - t0
     return sec
 
