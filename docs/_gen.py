@@ -108,8 +108,8 @@ def params_keys_markdown() -> str:
         for key, f in P._section_keys(section).items():
             md = f.metadata
             default = "required" if f.default is P._MISSING else _cell(f.default)
-            lines.append(f"| `[{section}]` | `{key}` | {_cell(md.get('unit', ''))} | "
-                         f"{_cell(md.get('doc', ''))} | {_cell(md.get('rule', ''))} | {default} |")  # fmt: skip
+            unit, doc, rule = (_cell(md.get(k, "")) for k in ("unit", "doc", "rule"))
+            lines.append(f"| `[{section}]` | `{key}` | {unit} | {doc} | {rule} | {default} |")
     return "\n".join(lines) + "\n"
 
 
@@ -204,7 +204,8 @@ def toplevel_markdown() -> str:
 
 #: the public modules of the API reference, by group (a module not installed is left out)
 API_GROUPS = (
-    ("Parameters, presets, errors", ("params", "presets", "errors", "plausibility", "effects", "correction")),
+    ("Parameters, presets, errors", ("params", "presets", "errors", "plausibility", "effects",
+                                     "correction")),
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant")),

@@ -21,6 +21,8 @@ True
 
 from __future__ import annotations
 
+from typing import Any
+
 import control as ct
 import numpy as np
 
@@ -185,7 +187,7 @@ class LinearizedSystem(ct.StateSpace):
     True
     """
 
-    operating_point = None
+    operating_point: Any = None
 
     def __getitem__(self, key):
         sub = super().__getitem__(key)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -657,7 +658,7 @@ def field_info(key: str) -> dict:
     raise ParameterError(f"unknown key '{key}'")
 
 
-def load_params(path: str | Path) -> Params:
+def load_params(path: str | os.PathLike) -> Params:
     """Read a parameter file (TOML, :ref:`params-file`), or a preset name.
 
     Parameters
@@ -752,8 +753,6 @@ def as_params(obj) -> Params:
     >>> as_params(p) is p
     True
     """
-    import os
-
     if isinstance(obj, Params):
         return obj
     if isinstance(obj, (str, os.PathLike)):

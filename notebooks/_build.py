@@ -477,10 +477,11 @@ NB02 = [
     md("""
     ## 3. The dynamic speed stiffness
 
-    The model reference ({ref}`model-stiffness`) defines K_s(jω) = −1/G(jω) with G the linearised transfer
-    function from load torque to load speed.  Reported in N·m/rpm it is the
-    torque amplitude needed per rpm of speed swing at frequency ω.  At ω → 0 it
-    is the local stiffness −dT_l/dω_l of the steady state, which a
+    The model reference ({ref}`model-stiffness`) defines K_s(jω) = −1/G(jω)
+    with G the linearised transfer function from load torque to load speed.
+    Reported in N·m/rpm it is the torque amplitude needed per rpm of speed
+    swing at frequency ω.  At ω → 0 it is the local stiffness −dT_l/dω_l of
+    the steady state, which a
     finite difference on `steady_state` checks independently.
     """),
     code("""
@@ -696,10 +697,11 @@ NB04 = [
 
     Speed stiffness is the load torque it takes to pull the load speed down by
     one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
-    torque (Eqs. (21)–(22)); the model reference ({ref}`model-stiffness`) adds three definitions a controls
-    engineer would also use.  `ifmdh_tf.speed_stiffness` computes all four,
-    in N·m/rpm, on the output side (load speed ω_T against T_l) or the motor
-    side (ω_m against the torque the reducer passes on):
+    torque (Eqs. (21)–(22)); the model reference ({ref}`model-stiffness`)
+    adds three definitions a controls engineer would also use.
+    `ifmdh_tf.speed_stiffness` computes all four, in N·m/rpm, on the output
+    side (load speed ω_T against T_l) or the motor side (ω_m against the
+    torque the reducer passes on):
 
     | definition | K_s |
     |---|---|
