@@ -108,8 +108,8 @@ def params_keys_markdown() -> str:
         for key, f in P._section_keys(section).items():
             md = f.metadata
             default = "required" if f.default is P._MISSING else _cell(f.default)
-            lines.append(f"| `[{section}]` | `{key}` | {_cell(md.get('unit', ''))} | "
-                         f"{_cell(md.get('doc', ''))} | {_cell(md.get('rule', ''))} | {default} |")  # fmt: skip
+            unit, doc, rule = (_cell(md.get(k, "")) for k in ("unit", "doc", "rule"))
+            lines.append(f"| `[{section}]` | `{key}` | {unit} | {doc} | {rule} | {default} |")
     return "\n".join(lines) + "\n"
 
 
