@@ -4,8 +4,9 @@
 
     ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json]
     ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--controller CTRL.toml]
-    ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…] --definition paper|secant|local
-                    [--side output|motor] [--json]
+    ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…]
+                    --definition paper|secant|local|dynamic [--side output|motor] [--json]
+                    [--omega W,W…] [--controller CTRL.toml]
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
     ifmdh identify  BENCH.csv --component pump|motor [--params P.toml] [--json]
                     [--save-params OUT.toml]
@@ -96,9 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", required=True)
     p.add_argument("--f-s", dest="f_s", type=_float, required=True)
     p.add_argument("--T-l", dest="T_l", type=_floats, required=True, help="load torque(s) [N·m]")
-    p.add_argument("--definition", required=True, choices=["paper", "secant", "local"])
+    p.add_argument("--definition", required=True,
+                   choices=["paper", "secant", "local", "dynamic"])  # fmt: skip
     p.add_argument("--side", default="output", choices=["output", "motor"])
     p.add_argument("--json", action="store_true")
+    p.add_argument("--omega", type=_floats, default=[0.1, 1.0, 10.0, 100.0],
+                   help="angular frequencies of 'dynamic' [rad/s]")  # fmt: skip
+    p.add_argument("--controller", default=None,
+                   help="'dynamic' in closed loop with this controller file (output side)")
 
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
     p.add_argument("config", help="sweep configuration (TOML)")

@@ -15,8 +15,10 @@ its value at the inverter limits ``u = clamp(v, f_min, f_max)`` (the PI's output
 the commanded f_s [Hz]); the integrator state ``x_i`` [Hz] obeys
 
 * ``none``: ``ẋ_i = K_i·e``;
-* ``clamp`` (conditional integration): ``ẋ_i = K_i·e`` except while ``v`` is beyond a
-  limit and ``e`` drives it further out, where ``ẋ_i = 0``;
+* ``clamp`` (integrator clamping): ``ẋ_i = K_i·e`` except while the integral part
+  ``x_i + f_ff`` is at or beyond a limit and ``e`` drives it further out, where
+  ``ẋ_i = 0`` (tested on the integral part rather than on ``v``, so the switch does not
+  chatter as ``K_p·e`` moves);
 * ``back_calculation``: ``ẋ_i = K_i·e + (u − v)/T_t``.
 
 Without an ``[inverter]`` section there are no limits and the three coincide.
@@ -193,7 +195,8 @@ def pi_equations(ctrl: Controller, inv) -> tuple:
     lo, hi = sp.Float(inv.f_min), sp.Float(inv.f_max)
     u = inverter.clamp(v, lo, hi)
     if ctrl.anti_windup == "clamp":
-        stop = model.step(v - hi) * model.step(e) + model.step(lo - v) * model.step(-e)
+        x = X_I + (F_FF if ctrl.feedforward else 0)
+        stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
     elif ctrl.anti_windup == "back_calculation":
         dx = Ki * e + (u - v) / sp.Float(ctrl.T_t)

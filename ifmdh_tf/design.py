@@ -43,6 +43,8 @@ __all__ = [
     "tune_pi",
     "closed_loop_load",
     "dynamic_stiffness",
+    "DisturbanceResponse",
+    "disturbance_response",
 ]
 
 
@@ -288,6 +290,42 @@ def cli_linearize(a) -> int:
     return 0
 
 
+def cli_dynamic_stiffness(a) -> int:
+    """``ifmdh stiffness --definition dynamic``: abs(K_s(jω)) and phase, open or closed loop."""
+    from .params import load_params
+    from .stiffness import speed_stiffness
+
+    params = load_params(a.params)
+    ctrl = load_controller(a.controller) if getattr(a, "controller", None) else None
+    if ctrl is not None and a.side != "output":
+        raise ParameterError("the closed-loop dynamic stiffness is computed on the output side")
+    w = np.asarray(a.omega, float)
+    if np.any(w <= 0):
+        raise ParameterError("--omega values must be > 0 rad/s")
+    rows = []
+    for T in a.T_l:
+        if ctrl is None:
+            k = np.atleast_1d(speed_stiffness(params, a.f_s, T, "dynamic", a.side, omega=w).value)
+        else:
+            k = dynamic_stiffness(params, a.f_s, T, w, ctrl)
+        rows.append(np.asarray(k, complex).ravel())
+    out = {"definition": "dynamic", "side": a.side, "unit": "N·m/rpm", "f_s": a.f_s,
+           "T_l": list(a.T_l), "omega_rad_s": w.tolist(), "closed_loop": ctrl is not None,
+           "abs": [np.abs(r).tolist() for r in rows],
+           "phase_deg": [np.degrees(np.angle(r)).tolist() for r in rows]}  # fmt: skip
+    if a.json:
+        print(json.dumps(out))
+        return 0
+    loop = "closed loop" if ctrl is not None else "open loop"
+    print(f"# dynamic stiffness ({loop}, {a.side} side) of '{params.name}' at f_s = {a.f_s:g} Hz "
+          "[N·m/rpm]")  # fmt: skip
+    print(f"{'T_l_Nm':>10s} {'omega_rad_s':>12s} {'abs_K_s':>14s} {'phase_deg':>10s}")
+    for T, r in zip(a.T_l, rows, strict=True):
+        for x, k in zip(w, r, strict=True):
+            print(f"{T:10.4g} {x:12.4g} {abs(k):14.6g} {np.degrees(np.angle(k)):10.3f}")
+    return 0
+
+
 def _participating(lin, pole, share: float = 0.1) -> list:
     """States whose share of the eigenvector exceeds ``share`` (each state relative to its
     operating-point magnitude, as in :func:`ifmdh_tf.linearization.modes`)."""
@@ -300,3 +338,83 @@ def _participating(lin, pole, share: float = 0.1) -> list:
     v = v / v.sum()
     order = np.argsort(-v)
     return [lin.state_labels[i] for i in order if v[i] >= share]
+
+
+@dataclass(frozen=True)
+class DisturbanceResponse:
+    """Speed dip and recovery after a load disturbance (output side, rpm and s).
+
+    Attributes
+    ----------
+    dip_rpm : float
+        Largest drop of n_T below the set point after the disturbance starts.
+    t_dip_s : float
+        When it occurs [s].
+    recovery_s : float
+        Time from the disturbance's start until n_T stays within ``band_rpm`` of the set
+        point to the end of the record (NaN if it never does).
+    offset_rpm : float
+        Set point minus n_T at the end of the record (the static droop in open loop).
+    f_s_max_Hz : float
+        Highest supply frequency fed to the motor.
+    """
+
+    dip_rpm: float
+    t_dip_s: float
+    recovery_s: float
+    offset_rpm: float
+    f_s_max_Hz: float
+    band_rpm: float
+
+    def to_dict(self) -> dict:
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def disturbance_response(params, load: "pd.DataFrame", n_T_ref: float, controller=None, *,
+                         band_rpm: float = 2.0) -> DisturbanceResponse:  # fmt: skip
+    """Speed dip and recovery for the load record ``load`` (``time_s``, ``T_l_Nm``).
+
+    Open loop (``controller`` None): the supply frequency stays at the value whose
+    steady speed is ``n_T_ref`` at the first load (clamped and rate-limited by the
+    ``[inverter]``, as always); closed loop: the controller holds ``n_T_ref``.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf import design
+    >>> from ifmdh_tf.controller import Controller
+    >>> p = ifmdh_tf.presets.paper()
+    >>> t = np.linspace(0.0, 8.0, 801)
+    >>> load = pd.DataFrame({"time_s": t, "T_l_Nm": np.where(t < 1.0, 50.0, 70.0)})
+    >>> op = design.disturbance_response(p, load, 700.0)
+    >>> cl = design.disturbance_response(p, load, 700.0, Controller(K_p=0.003, K_i=0.08))
+    >>> round(op.offset_rpm, 0), bool(abs(cl.offset_rpm) < 2.0 and cl.dip_rpm < op.dip_rpm)
+    (21.0, True)
+    """
+    import pandas as pd
+
+    from .controller import steady_frequency
+    from .simulation import simulate
+
+    t = np.asarray(load["time_s"], float)
+    T = np.asarray(load["T_l_Nm"], float)
+    if controller is None:
+        f0 = steady_frequency(params, n_T_ref, float(T[0]))
+        out = simulate(params, pd.DataFrame({"time_s": t, "f_s_Hz": f0, "T_l_Nm": T}))
+    else:
+        rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": n_T_ref, "T_l_Nm": T})
+        out = simulate(params, rec, controller=controller)
+    changed = np.flatnonzero(np.abs(T - T[0]) > 1e-9 * max(1.0, abs(T[0])))
+    t0 = t[changed[0]] if changed.size else t[0]
+    after = t >= t0
+    err = n_T_ref - out["n_T_rpm"].to_numpy()
+    k = int(np.argmax(np.where(after, err, -np.inf)))
+    outside = np.flatnonzero(after & (np.abs(err) > band_rpm))
+    if outside.size == 0:
+        rec_s = 0.0
+    elif outside[-1] == t.size - 1:
+        rec_s = math.nan
+    else:
+        rec_s = float(t[outside[-1] + 1] - t0)
+    return DisturbanceResponse(float(err[k]), float(t[k]), rec_s, float(err[-1]),
+                               float(out["f_s_Hz"].max()), float(band_rpm))  # fmt: skip

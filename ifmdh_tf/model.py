@@ -202,10 +202,17 @@ class ssqrt(sp.Function):
         return ssqrt_d(self.args[0])
 
 
-class step(_NoSecond):
-    """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0)."""
+class step(sp.Function):
+    """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0).
+
+    Its own derivative is taken as 0 (true everywhere but at x = 0), so expressions
+    that switch on a condition (the inverter clamp, anti-windup) have exact Jacobians.
+    """
 
     nargs = 1
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
 
 
 class pospart(sp.Function):

@@ -1606,6 +1606,10 @@ def cli_stiffness(args) -> int:
 
     from .params import load_params
 
+    if args.definition == "dynamic":
+        from .design import cli_dynamic_stiffness
+
+        return cli_dynamic_stiffness(args)
     params = load_params(args.params)
     T = np.asarray(args.T_l, float)
     ks = speed_stiffness(params, args.f_s, T, definition=args.definition, side=args.side)

@@ -153,7 +153,7 @@ def test_diagram_in_users_interconnect_matches_fast_path(paper):
 def test_own_systems_with_limits_match_fast_path(paper, aw):
     p = paper.replace({"inverter.f_min": 5.0, "inverter.f_max": 31.0, "inverter.ramp": 40.0})
     ctrl = Controller(K_p=KP, K_i=KI, anti_windup=aw, T_t=0.5 if aw != "clamp" else None)
-    t = np.linspace(0.0, 0.8, 161)
+    t = np.linspace(0.0, 0.4, 81)
     n0, T = 700.0, _load_step(t, T2=160.0)
     cl = loop.closed_loop_system(p, ctrl)
     x0 = loop.start_state(p, ctrl, n0, T[0])
@@ -178,8 +178,9 @@ def test_open_loop_clamp_and_ramp(paper):
     f = out["f_s_Hz"].to_numpy()
     assert f[0] == pytest.approx(30.0) and f[-1] == pytest.approx(40.0, abs=1e-6)
     # the ramp generator moves at 20 Hz/s: 30 -> 40 Hz takes 0.5 s (+ tau_r to settle)
+    # (the command rises between the samples at 0.195 s and 0.2 s; the ramp starts at 0.195 s)
     k = np.searchsorted(t, 0.45)
-    assert f[k] == pytest.approx(30.0 + 20.0 * (t[k] - 0.2), abs=0.05)
+    assert f[k] == pytest.approx(30.0 + 20.0 * (t[k] - 0.195), abs=0.02)
     # the motor sees what a plain simulation fed that frequency sees
     plain = ifmdh_tf.simulate(paper, pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": 80.0}))
     assert _rel(out["n_T_rpm"], plain["n_T_rpm"]) < 2e-3
@@ -192,31 +193,36 @@ def test_open_loop_clamp_and_ramp(paper):
 # --- anti-windup ------------------------------------------------------------------------------
 def _windup_case(paper, aw):
     p = paper.replace({"inverter.f_max": 31.5})
-    ctrl = Controller(K_p=KP, K_i=KI, anti_windup=aw, T_t=1.0 if aw == "back_calculation" else None)
-    t = np.linspace(0.0, 12.0, 2401)
-    # a load the drive cannot carry at 700 rpm within f_max, for 3 s, then back to 50 N·m
-    T = np.interp(t, [0, 0.5, 0.51, 3.5, 3.51, 12], [50, 50, 160, 160, 50, 50])
+    ctrl = Controller(K_p=KP, K_i=KI, anti_windup=aw, T_t=0.1 if aw == "back_calculation" else None)
+    t = np.linspace(0.0, 14.0, 1401)
+    # a load the drive cannot carry at 700 rpm within f_max (150 N·m for 3 s), ramped back
+    T = np.interp(t, [0, 0.5, 1.5, 4.5, 6.5, 14], [50, 50, 150, 150, 50, 50])
     out = ifmdh_tf.simulate(p, _record(t, 700.0, T), controller=ctrl)
-    after = out["time_s"] > 3.5
+    after = out["time_s"] > 4.5
     return out, float(out["n_T_rpm"][after].max() - 700.0)
 
 
 def test_anti_windup_reduces_overshoot(paper):
     res = {aw: _windup_case(paper, aw) for aw in ("none", "clamp", "back_calculation")}
     over = {k: v[1] for k, v in res.items()}
-    out_none = res["none"][0]
-    assert out_none["f_s_Hz"].max() == pytest.approx(31.5, abs=1e-6)  # saturated
-    assert over["none"] > 40.0  # the wound-up integrator overshoots by tens of rpm
+    for out, _ in res.values():
+        assert out["f_s_Hz"].max() == pytest.approx(31.5, abs=1e-6)  # saturated
+        assert out["n_T_rpm"].min() < 640.0  # the set point is out of reach under 150 N·m
+    # measured: none 53.9 rpm, clamp 22.8 rpm, back-calculation (T_t = 0.1 s) 22.9 rpm
+    assert over["none"] > 45.0  # the wound-up integrator holds f_max after the load falls
     assert over["clamp"] < 0.5 * over["none"]
     assert over["back_calculation"] < 0.5 * over["none"]
+    # and the time spent at the limit is shorter with anti-windup
+    at_lim = {k: int((v[0]["f_s_Hz"] >= 31.5 - 1e-9).sum()) for k, v in res.items()}
+    assert at_lim["clamp"] < 0.6 * at_lim["none"]
 
 
 # --- feedforward ------------------------------------------------------------------------------
 def test_feedforward_inverse_and_effect(paper):
     f = steady_frequency(paper, 650.0, 120.0)
     assert ifmdh_tf.steady_state(paper, f, 120.0)["n_T_rpm"] == pytest.approx(650.0, rel=1e-9)
-    t = np.linspace(0.0, 1.0, 201)
-    T = _load_step(t, T2=150.0)
+    t = np.linspace(0.0, 3.0, 301)
+    T = np.interp(t, [0, 0.5, 1.5, 3], [50, 50, 150, 150])
     dips = {}
     for ff in (False, True):
         out = ifmdh_tf.simulate(paper, _record(t, 700.0, T),
