@@ -1301,6 +1301,149 @@ NB06 = [
     """),
 ]
 
+# ---------------------------------------------------------------------------------------------
+# 07 - speed control
+# ---------------------------------------------------------------------------------------------
+NB07 = [
+    md("""
+    # 07 · Speed control: a PI around the nonlinear drive
+
+    The paper weighs open-loop stiffness against feedback.  This notebook closes the
+    loop: a PI speed controller on the output speed, acting through the inverter's
+    limits (`[inverter]`: `f_min`, `f_max`, ramp).  It
+
+    1. designs the PI from the linearisation (crossover and phase margin → K_p, K_i),
+    2. checks the margins of that one PI over the operating range (a sweep),
+    3. runs the closed loop on the nonlinear plant (the fast path) against the linear
+       prediction,
+    4. drives the frequency into its limit with a load the drive cannot carry, with
+       and without anti-windup,
+    5. compares the dynamic stiffness open and closed loop, and the speed dip of the
+       paper's Case-2 load ramp.
+    """),
+    code("""
+    %matplotlib inline
+    import tempfile, pathlib
+    import numpy as np
+    import pandas as pd
+    import control as ct
+    import matplotlib.pyplot as plt
+    import tomli_w
+
+    import ifmdh_tf
+    from ifmdh_tf import design, experiments
+    from ifmdh_tf.controller import Controller, steady_frequency
+    from ifmdh_tf.sweep import run_sweep
+
+    p = ifmdh_tf.presets.paper()
+    n_ref, T0 = 650.0, 100.0
+    f0 = steady_frequency(p, n_ref, T0)    # the supply frequency that holds 650 rpm at 100 N·m
+    f0
+    """),
+    md("""
+    ## 1 · PI design on the linearisation
+
+    `design.plant_speed` gives `n_T/f_s` and `n_T/T_l` in rpm per Hz and rpm per N·m
+    (`linearize(..., units="engineering")`).  `design.tune_pi` places the gain crossover
+    at 5 rad/s with 80° phase margin — well below the lightly damped load mode at
+    ≈ 24 rad/s.
+    """),
+    code("""
+    pi = design.tune_pi(p, f0, T0, crossover=5.0, phase_margin=80.0)
+    m = design.margins(p, pi, f0, T0)
+    assert abs(m.phase_margin_deg - 80.0) < 1e-6 and abs(m.crossover_rad_s - 5.0) < 1e-6
+    assert m.stable and m.gain_margin > 1.5
+    L = design.loop_transfer(p, pi, f0, T0)
+    ct.bode_plot(L, omega=np.logspace(-1, 3, 400), display_margins=True)
+    pi, m
+    """),
+    md("""
+    ## 2 · One PI across the operating range
+
+    A sweep with `compute = ["margins"]` and the controller file gives the margins
+    of that fixed PI at every operating point.  The gain margin is smallest at light
+    load and low frequency, where the load mode is least damped.
+    """),
+    code("""
+    d = pathlib.Path(tempfile.mkdtemp())
+    (d / "pi.toml").write_text(tomli_w.dumps({"controller": pi.to_dict()}))
+    ds = run_sweep({"params": "paper", "compute": ["margins"], "controller": str(d / "pi.toml"),
+                    "grid": {"f_s": [10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
+                             "T_l": [0.0, 100.0, 200.0]}})
+    assert bool((ds["loop_stable"] == 1).all())
+    assert float(ds["phase_margin_deg"].min()) > 60.0
+    ds["gain_margin_dB"].to_pandas().round(2)
+    """),
+    md("""
+    ## 3 · Closed loop on the nonlinear plant against the linear prediction
+
+    `simulate(params, inputs, controller=pi)` runs plant, PI and inverter on the fast
+    path (generated right-hand side, analytic Jacobian, LSODA).  A 5 N·m load step is
+    small enough for the linearisation to predict it.
+    """),
+    code("""
+    t = np.linspace(0.0, 6.0, 601)
+    T = np.where(t < 0.5, T0, T0 + 5.0)
+    out = ifmdh_tf.simulate(p, pd.DataFrame({"time_s": t, "n_T_ref_rpm": n_ref, "T_l_Nm": T}),
+                            controller=pi)
+    lin = ct.forced_response(design.closed_loop_load(p, pi, f0, T0), t, T - T0).outputs + n_ref
+    rel = np.max(np.abs(out["n_T_rpm"] - lin)) / np.max(np.abs(lin - n_ref))
+    assert rel < 0.03 and abs(out["n_T_rpm"].iloc[-1] - n_ref) < 1.0
+    plt.figure(); plt.plot(t, out["n_T_rpm"], label="nonlinear"); plt.plot(t, lin, "--", label="linear")
+    plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend(); rel
+    """),
+    md("""
+    ## 4 · A load the drive cannot carry: anti-windup
+
+    With `f_max = 31.5 Hz` a 150 N·m load cannot be carried at 700 rpm.  Without
+    anti-windup the integrator winds up while the frequency sits at its limit, and
+    after the load falls the drive stays at `f_max` and overshoots; clamping and
+    back-calculation stop that.
+    """),
+    code("""
+    q = p.replace({"inverter.f_max": 31.5})
+    t = np.linspace(0.0, 14.0, 1401)
+    T = np.interp(t, [0, 0.5, 1.5, 4.5, 6.5, 14], [50, 50, 150, 150, 50, 50])
+    over = {}
+    plt.figure()
+    for aw, T_t in (("none", None), ("clamp", None), ("back_calculation", 0.1)):
+        c = Controller(K_p=0.003, K_i=0.08, anti_windup=aw, T_t=T_t)
+        o = ifmdh_tf.simulate(q, pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": T}),
+                              controller=c)
+        over[aw] = float(o["n_T_rpm"][t > 4.5].max() - 700.0)
+        plt.plot(t, o["n_T_rpm"], label=aw)
+    plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend()
+    assert over["clamp"] < 0.5 * over["none"] and over["back_calculation"] < 0.5 * over["none"]
+    over
+    """),
+    md("""
+    ## 5 · Dynamic stiffness, and the Case-2 load ramp
+
+    `K_s(jω) = −1/G(jω)` of the load-to-speed path: open loop it is the local
+    stiffness at low frequency; the PI's integrator makes it grow as 1/ω there.
+    Above the crossover both coincide — feedback cannot stiffen what it is too slow
+    to see.
+    """),
+    code("""
+    w = np.logspace(-2, 3, 300)
+    k_open = design.dynamic_stiffness(p, f0, T0, w)
+    k_pi = design.dynamic_stiffness(p, f0, T0, w, pi)
+    assert abs(k_pi[0]) > 100 * abs(k_open[0])
+    assert abs(abs(k_pi[-1]) / abs(k_open[-1]) - 1) < 0.01
+    plt.figure(); plt.loglog(w, abs(k_open), label="open loop"); plt.loglog(w, abs(k_pi), label="PI")
+    plt.xlabel("ω [rad/s]"); plt.ylabel("abs(K_s) [N·m/rpm]"); plt.legend()
+
+    load = experiments.case_inputs(2)[["time_s", "T_l_Nm"]]
+    n2 = ifmdh_tf.steady_state(p, 27.74, 50.0)["n_T_rpm"]
+    cases = {"open loop": (p, None), "PI": (p, pi),
+             "PI, f_max 29 Hz, 5 Hz/s": (p.replace({"inverter.f_max": 29.0, "inverter.ramp": 5.0}), pi)}
+    table = pd.DataFrame({k: design.disturbance_response(prm, load, n2, c).to_dict()
+                          for k, (prm, c) in cases.items()}).T
+    assert table.loc["PI", "dip_rpm"] < 0.1 * table.loc["open loop", "dip_rpm"]
+    table
+    """),
+]
+
 NOTEBOOKS = {
     "01_block_diagram": NB01,
     "02_linearisation": NB02,
@@ -1308,6 +1451,7 @@ NOTEBOOKS = {
     "04_stiffness": NB04,
     "05_identification": NB05,
     "06_diagnose": NB06,
+    "07_speed_control": NB07,
 }
 
 
