@@ -226,10 +226,10 @@ def bench_linearize():
 
 
 def bench_closed_loop(p, quick):
+    import control as ct
+
     from ifmdh_tf import loop
     from ifmdh_tf.controller import Controller
-
-    import control as ct
 
     q = p.replace({"inverter.f_min": 5.0, "inverter.f_max": 45.0, "inverter.ramp": 50.0})
     ctrl = Controller(K_p=0.003, K_i=0.08, anti_windup="back_calculation", T_t=1.0)
@@ -253,11 +253,17 @@ def bench_closed_loop(p, quick):
     err = np.max(np.abs(r.outputs[i_T] * 30 / math.pi - out["n_T_rpm"][:n_pc])) / np.max(
         np.abs(out["n_T_rpm"][:n_pc])
     )
-    print(f"\n4. closed loop, {t[-1]:.0f} s, {t.size} samples (PI + back-calculation, inverter limits)")
+    print(
+        f"\n4. closed loop, {t[-1]:.0f} s, {t.size} samples (PI + back-calculation, inverter limits)"
+    )
     print(f"   simulate(..., controller=):      {t_cl * 1e3:8.1f} ms")
-    print(f"   open-loop simulate, same record: {t_ol * 1e3:8.1f} ms   ratio {t_cl / t_ol:5.2f} (target <= 2)")
+    print(
+        f"   open-loop simulate, same record: {t_ol * 1e3:8.1f} ms   ratio {t_cl / t_ol:5.2f} (target <= 2)"
+    )
     how = "extrapolated from the first 2 s" if quick else "full run"
-    print(f"   python-control ({how}): {t_pc:8.2f} s    ratio {t_pc / t_cl:7.0f}x slower (target >= 50)")
+    print(
+        f"   python-control ({how}): {t_pc:8.2f} s    ratio {t_pc / t_cl:7.0f}x slower (target >= 50)"
+    )
     print(f"   max relative n_T difference fast path vs python-control: {err:.1e}")
     return t_cl, t_ol, t_pc
 

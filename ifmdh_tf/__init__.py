@@ -34,7 +34,7 @@ __all__ += ["speed_stiffness"]
 from .diagnose import diagnose  # noqa: E402
 
 __all__ += ["diagnose"]
-from . import controller, inverter, loop  # noqa: E402
+from . import controller, inverter, loop  # noqa: E402, F401
 from .controller import load_controller  # noqa: E402
 
 __all__ += ["load_controller"]

@@ -82,8 +82,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", required=True)
     p.add_argument("--inputs", required=True, help="CSV with time_s, f_s_Hz, T_l_Nm")
     p.add_argument("--out", required=True, help="output CSV (data-file format)")
-    p.add_argument("--controller", default=None,
-                   help="controller file (TOML): closed loop, inputs n_T_ref_rpm, T_l_Nm")
+    p.add_argument(
+        "--controller",
+        default=None,
+        help="controller file (TOML): closed loop, inputs n_T_ref_rpm, T_l_Nm",
+    )
 
     p = sub.add_parser("linearize", help="poles, DC gains and (with a controller) loop margins")
     p.add_argument("--params", required=True)
@@ -103,8 +106,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--omega", type=_floats, default=[0.1, 1.0, 10.0, 100.0],
                    help="angular frequencies of 'dynamic' [rad/s]")  # fmt: skip
-    p.add_argument("--controller", default=None,
-                   help="'dynamic' in closed loop with this controller file (output side)")
+    p.add_argument(
+        "--controller",
+        default=None,
+        help="'dynamic' in closed loop with this controller file (output side)",
+    )
 
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
     p.add_argument("config", help="sweep configuration (TOML)")

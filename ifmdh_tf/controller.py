@@ -119,9 +119,13 @@ class Controller:
                 raise ParameterError(f"controller 'T_t' = {T_t!r} must be > 0 (s)")
             object.__setattr__(self, "T_t", float(T_t))
         elif self.T_t is not None:
-            raise ParameterError("controller 'T_t' is only used with anti_windup = 'back_calculation'")
+            raise ParameterError(
+                "controller 'T_t' is only used with anti_windup = 'back_calculation'"
+            )
         if not isinstance(self.feedforward, bool):
-            raise ParameterError(f"controller 'feedforward' = {self.feedforward!r} must be true/false")
+            raise ParameterError(
+                f"controller 'feedforward' = {self.feedforward!r} must be true/false"
+            )
 
     @classmethod
     def from_dict(cls, data) -> Controller:
@@ -136,7 +140,9 @@ class Controller:
         return cls(**dict(data))
 
     def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        return {
+            f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
+        }
 
 
 def load_controller(path) -> Controller:

@@ -26,9 +26,13 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import control as ct
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 from . import inverter
 from .controller import Controller, load_controller
@@ -133,7 +137,8 @@ class LoopMargins:
                 for k, v in asdict(self).items()}  # fmt: skip
 
     def __repr__(self):
-        return (f"<LoopMargins at {self.f_s:g} Hz, {self.T_l:g} N·m: GM {self.gain_margin_dB:.3g} dB"
+        return (f"<LoopMargins at {self.f_s:g} Hz, {self.T_l:g} N·m: "
+                f"GM {self.gain_margin_dB:.3g} dB"
                 f", PM {self.phase_margin_deg:.3g}° at {self.crossover_rad_s:.4g} rad/s, "
                 f"{'stable' if self.stable else 'UNSTABLE'}>")  # fmt: skip
 
@@ -270,7 +275,9 @@ def cli_linearize(a) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        ct.bode_plot(sys_plot, omega=np.logspace(-1, 4, 400), display_margins=a.controller is not None)
+        ct.bode_plot(
+            sys_plot, omega=np.logspace(-1, 4, 400), display_margins=a.controller is not None
+        )
         plt.gcf().savefig(a.plot, dpi=120)
         plt.close("all")
     if a.json:
@@ -370,7 +377,7 @@ class DisturbanceResponse:
         return {k: float(v) for k, v in asdict(self).items()}
 
 
-def disturbance_response(params, load: "pd.DataFrame", n_T_ref: float, controller=None, *,
+def disturbance_response(params, load: pd.DataFrame, n_T_ref: float, controller=None, *,
                          band_rpm: float = 2.0) -> DisturbanceResponse:  # fmt: skip
     """Speed dip and recovery for the load record ``load`` (``time_s``, ``T_l_Nm``).
 

@@ -5,7 +5,8 @@ commanded frequency ``f_cmd`` [Hz]; the open-loop simulation, the closed loop's
 fast path, the python-control systems (:func:`inverter_system`) and any code
 generator (an FMU exporter) take them from :func:`equations`:
 
-* clamp:  ``f_c = clamp(f_cmd, f_min, f_max) = f_min + max(f_cmd − f_min, 0) − max(f_cmd − f_max, 0)``
+* clamp:  ``f_c = clamp(f_cmd, f_min, f_max)``
+  ``= f_min + max(f_cmd − f_min, 0) − max(f_cmd − f_max, 0)``
 * ``ramp = 0``: no state, the motor is fed ``f_s = f_c``;
 * ``ramp > 0``: a ramp generator with one state ``f_r`` [Hz] (the output frequency),
   ``ḟ_r = clamp((f_c − f_r)/τ_r, −ramp, ramp)``, ``f_s = f_r``, with the tracking time

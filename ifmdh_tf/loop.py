@@ -18,7 +18,8 @@ Examples
 >>> import numpy as np, pandas as pd, ifmdh_tf
 >>> p = ifmdh_tf.presets.paper()
 >>> t = np.linspace(0.0, 4.0, 401)
->>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": np.where(t < 0.3, 50.0, 100.0)})
+>>> T_l = np.where(t < 0.3, 50.0, 100.0)
+>>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": T_l})
 >>> c = ifmdh_tf.controller.Controller(K_p=0.003, K_i=0.08)
 >>> out = ifmdh_tf.simulate(p, rec, controller=c)
 >>> late = out["time_s"] >= 2.0
@@ -37,8 +38,16 @@ import pandas as pd
 import sympy as sp
 
 from . import codegen, inverter, model
-from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
-from .controller import steady_frequency
+from .controller import (
+    F_FF,
+    N_REF,
+    OMEGA_T,
+    X_I,
+    Controller,
+    load_controller,
+    pi_equations,
+    steady_frequency,
+)
 from .errors import DataError
 from .simulation import InputSignal, SimulationResult, state_scale
 
@@ -209,7 +218,9 @@ def run_loop(params, inputs: pd.DataFrame, controller=None, *, rtol: float = 1e-
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
     bound = codegen.bind(params)
     rhs, jac, signals = _functions(bound, g, jac_d, k, sig, ff)
-    f_top = float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
+    f_top = (
+        float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
+    )
     sc = np.concatenate([state_scale(x0, max(f_top, 1.0), params), np.full(k, max(f_top, 1.0))])
     atol = rtol * sc if atol is None else atol
     kw = {"tcrit": sig.kinks} if 0 < sig.kinks.size < 20000 else {}

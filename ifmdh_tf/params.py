@@ -547,7 +547,9 @@ class Params:
                 tbl["correction"] = corr.to_dict()
             out[section] = tbl
         if self.inverter is not None:
-            out["inverter"] = {f.name: getattr(self.inverter, f.name) for f in fields(self.inverter)}
+            out["inverter"] = {
+                f.name: getattr(self.inverter, f.name) for f in fields(self.inverter)
+            }
         if self.effects:
             out["effects"] = {e.name: e.values for e in self.effects}
         return out

@@ -320,7 +320,9 @@ def simulate(params, inputs: pd.DataFrame, controller=None, **kwargs) -> pd.Data
         if set(kwargs) - {"rtol", "atol"}:
             from .errors import ParameterError
 
-            raise ParameterError(f"closed-loop simulate takes only rtol, atol; got {sorted(kwargs)}")
+            raise ParameterError(
+                f"closed-loop simulate takes only rtol, atol; got {sorted(kwargs)}"
+            )
         return run_loop(params, inputs, controller, **kwargs).to_dataframe()
     return run(params, inputs, **kwargs).to_dataframe()
 

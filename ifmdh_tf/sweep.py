@@ -28,7 +28,8 @@ variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
 :mod:`ifmdh_tf.stiffness`), ``pole_re``/``pole_im`` (rad/s, extra dimension
 ``pole``, sorted by magnitude), ``gain_margin_dB``, ``phase_margin_deg``,
 ``crossover_rad_s``, ``loop_stable`` (``margins``: the speed loop of the
-configuration's controller, :func:`ifmdh_tf.design.margins`) and ``reason`` (empty, or why a point has no
+configuration's controller, :func:`ifmdh_tf.design.margins`) and ``reason``
+(empty, or why a point has no
 values: NaN there, and the sweep goes on).  Units are in each variable's
 ``units`` attribute; the configuration, the parameter set and the toolbox
 version are in the global attributes.

@@ -26,8 +26,10 @@ def motor_torque(params, f_s, w_e, t=0.0):
     if abs(w_sync) < 8.0:  # near standstill of the field: the regularised slip-speed form
         w0 = 1.0
         sw = w_sync - w_e
-        den = (m.R_s * sw + R_r * w_sync) ** 2 + X**2 * sw**2 + (R_r * w0) ** 2 * math.exp(
-            -((w_sync / w0) ** 2)
+        den = (
+            (m.R_s * sw + R_r * w_sync) ** 2
+            + X**2 * sw**2
+            + (R_r * w0) ** 2 * math.exp(-((w_sync / w0) ** 2))
         )
         return m.phases * U**2 * R_r * sw / den
     S = (w_sync - w_e) / w_sync

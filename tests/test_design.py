@@ -99,7 +99,7 @@ def test_engineering_units(paper):
 
 
 def test_sweep_margins(tmp_path, paper):
-    (tmp_path / "pi.toml").write_text('[controller]\nK_p = 0.003\nK_i = 0.08\n')
+    (tmp_path / "pi.toml").write_text("[controller]\nK_p = 0.003\nK_i = 0.08\n")
     ds = run_sweep({"params": "paper", "compute": ["margins"],
                                    "controller": str(tmp_path / "pi.toml"),
                                    "grid": {"f_s": [20.0, 40.0], "T_l": [50.0, 5000.0]}})  # fmt: skip

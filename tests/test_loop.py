@@ -77,8 +77,11 @@ def test_field_weakening_breakdown_closed_form(paper):
     m = paper.motor
     for f in (55.0, 63.0, 80.0):
         X = (m.X_ls + m.X_lr) * f / m.f_rated
-        closed = m.phases * m.pole_pairs * m.U_rated**2 / (
-            4 * math.pi * f * (m.R_s + math.hypot(m.R_s, X))
+        closed = (
+            m.phases
+            * m.pole_pairs
+            * m.U_rated**2
+            / (4 * math.pi * f * (m.R_s + math.hypot(m.R_s, X)))
         )
         assert float(motor.breakdown(paper, f)[1]) == pytest.approx(closed, rel=1e-12)
     assert motor.vf_voltage(63.0, m.U_rated, m.f_rated) == m.U_rated
