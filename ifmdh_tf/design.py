@@ -7,8 +7,8 @@ The plant is linearised at the steady state of ``(f_s, T_l)`` in engineering uni
 generator ``1/(τ_r·s + 1)`` of :mod:`ifmdh_tf.inverter` (inside its linear band;
 the clamp is inactive at an interior operating point).  The loop transfer
 function is ``L = C·R·G_f``; the closed loop from load to speed is
-``G_T/(1 + L)``, whose ``−1/G`` is the closed-loop dynamic stiffness (MODEL.md §6
-``dynamic``) in N·m/rpm.
+``G_T/(1 + L)``, whose ``−1/G`` is the closed-loop dynamic stiffness (the
+``dynamic`` definition of the model reference, docs/model.md) in N·m/rpm.
 
 Examples
 --------
@@ -286,7 +286,7 @@ def cli_linearize(a) -> int:
     print(f"# linearisation of '{params.name}' at f_s = {a.f_s:g} Hz, T_l = {a.T_l:g} N·m")
     for p in poles:
         print(f"pole {p['real']:12.5g} {p['imag']:+12.5g}j  wn {p['wn_rad_s']:10.4g} rad/s  "
-              f"zeta {p['zeta']:7.4f}  {', '.join(p['states'])}")  # fmt: skip
+              f"zeta {p['zeta']:7.4f}  {', '.join(map(str, p['states']))}")  # type: ignore[call-overload]  # fmt: skip
     for k, v in dc.items():
         print(f"dc {k:14s} {v:14.6g}")
     if "margins" in out:

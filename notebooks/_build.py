@@ -1389,7 +1389,9 @@ NB07 = [
     lin = ct.forced_response(design.closed_loop_load(p, pi, f0, T0), t, T - T0).outputs + n_ref
     rel = np.max(np.abs(out["n_T_rpm"] - lin)) / np.max(np.abs(lin - n_ref))
     assert rel < 0.03 and abs(out["n_T_rpm"].iloc[-1] - n_ref) < 1.0
-    plt.figure(); plt.plot(t, out["n_T_rpm"], label="nonlinear"); plt.plot(t, lin, "--", label="linear")
+    plt.figure()
+    plt.plot(t, out["n_T_rpm"], label="nonlinear")
+    plt.plot(t, lin, "--", label="linear")
     plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend(); rel
     """),
     md("""
@@ -1430,13 +1432,16 @@ NB07 = [
     k_pi = design.dynamic_stiffness(p, f0, T0, w, pi)
     assert abs(k_pi[0]) > 100 * abs(k_open[0])
     assert abs(abs(k_pi[-1]) / abs(k_open[-1]) - 1) < 0.01
-    plt.figure(); plt.loglog(w, abs(k_open), label="open loop"); plt.loglog(w, abs(k_pi), label="PI")
+    plt.figure()
+    plt.loglog(w, abs(k_open), label="open loop")
+    plt.loglog(w, abs(k_pi), label="PI")
     plt.xlabel("ω [rad/s]"); plt.ylabel("abs(K_s) [N·m/rpm]"); plt.legend()
 
     load = experiments.case_inputs(2)[["time_s", "T_l_Nm"]]
     n2 = ifmdh_tf.steady_state(p, 27.74, 50.0)["n_T_rpm"]
     cases = {"open loop": (p, None), "PI": (p, pi),
-             "PI, f_max 29 Hz, 5 Hz/s": (p.replace({"inverter.f_max": 29.0, "inverter.ramp": 5.0}), pi)}
+             "PI, f_max 29 Hz, 5 Hz/s": (p.replace({"inverter.f_max": 29.0,
+                                                     "inverter.ramp": 5.0}), pi)}
     table = pd.DataFrame({k: design.disturbance_response(prm, load, n2, c).to_dict()
                           for k, (prm, c) in cases.items()}).T
     assert table.loc["PI", "dip_rpm"] < 0.1 * table.loc["open loop", "dip_rpm"]

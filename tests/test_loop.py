@@ -143,7 +143,7 @@ def test_diagram_in_users_interconnect_matches_fast_path(paper):
     xd, _u = ifmdh_tf.diagram_state(paper, f0, T[0], diag)
     cl = _user_loop(diag)
     x_guess = np.concatenate([xd, [f0 / KI]])
-    # the diagram has modes at s = 0 (MODEL.md §3): start from diagram_state, no search
+    # the diagram has modes at s = 0 (docs/model.md): start from diagram_state, no search
     r = ct.input_output_response(cl, t, np.array([np.full_like(t, n0), T]), x_guess,
                                  solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
     out = ifmdh_tf.simulate(paper, _record(t, n0, T), controller=Controller(K_p=KP, K_i=KI),
