@@ -175,7 +175,7 @@ def tune_pi(params, f_s: float, T_l: float, *, crossover: float, phase_margin: f
     """PI gains for a gain crossover ``crossover`` [rad/s] with ``phase_margin`` [deg].
 
     At ``ω_c`` the plant (with the ramp generator) has ``G(jω_c) = g·e^{jθ}``; the PI must
-    supply ``|C| = 1/g`` and ``∠C = −180° + φ_m − θ``, which a PI can for
+    supply ``abs(C) = 1/g`` and ``∠C = −180° + φ_m − θ``, which a PI can for
     ``−90° < ∠C ≤ 0``: ``K_p = cos∠C/g``, ``K_i = −ω_c·sin∠C/g``.
 
     Raises

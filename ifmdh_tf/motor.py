@@ -1,13 +1,13 @@
 """Induction motor under constant-V/f control, paper Eq. (1) (MODEL.md §2).
 
-    U_s = min(U_boost + (U_rated − U_boost)·|f_s|/f_rated, U_rated)   (field weakening)
+    U_s = min(U_boost + (U_rated − U_boost)·abs(f_s)/f_rated, U_rated)   (field weakening)
     X = (X_ls + X_lr)·f_s/f_rated
     ω_sync = 2π·f_s/n_p        S = (ω_sync − ω_e)/ω_sync
     T_e = m·n_p·U_s²·(R_r/S) / (2π·f_s·[(R_s + R_r/S)² + X²])
 
 Above ``f_rated`` the inverter holds the voltage at ``U_rated`` (field weakening:
 the flux, and with it the breakdown torque, falls as 1/f_s²).  A negative ``f_s``
-reverses the phase sequence: the voltage follows |f_s| and the torque is odd in
+reverses the phase sequence: the voltage follows abs(f_s) and the torque is odd in
 (f_s, ω_e).
 
 The torque is written in the slip speed s_ω = ω_sync − ω_e (numerator and
@@ -22,7 +22,7 @@ at standstill of the supply field: Eq. (1) has no magnetising branch, so at
 grows like 1/f_s, and with a boost voltage the DC stator current would brake
 with a torque ∝ 1/ω_e).  The floor (R_r·ω_0)², ω_0 = :data:`OMEGA_0` = 1 rad/s, is
 switched on by a Gaussian in ω_sync only within a few ω_0 of f_s = 0 (below
-|ω_sync| ≈ 6·ω_0 it changes nothing in double precision), so T_e is a smooth,
+abs(ω_sync) ≈ 6·ω_0 it changes nothing in double precision), so T_e is a smooth,
 bounded function of (f_s, ω_e) everywhere.  At f_s = 0 it gives a DC-braking-like
 torque T_e = −m·U_boost²·R_r·ω_e / (R_s²·ω_e² + (R_r·ω_0)²) (zero without boost).
 The breakdown formulas below are those of Eq. (1) (valid wherever the floor is off).
@@ -57,7 +57,7 @@ def _is_number(*vals) -> bool:
 def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
     """Stator phase voltage of the V/f law with field weakening above f_rated [V].
 
-    ``U_boost + (U_rated − U_boost)·|f_s|/f_rated``, held at ``U_rated`` above
+    ``U_boost + (U_rated − U_boost)·abs(f_s)/f_rated``, held at ``U_rated`` above
     ``f_rated``.  Plain numbers give a float, sympy expressions a ``Piecewise``.
 
     Examples

@@ -824,14 +824,18 @@ NB04 = [
     md("""
     The paper: ratios 2 and 4 raise the output speed stiffness "by nearly 4
     and 16 times" — the square of the ratio.  The reducer scales the speed
-    drop seen at the output by 1/r and the torque at the motor by 1/(r·η):
+    drop seen at the output by 1/r and the torque at the motor by 1/(r·η).
+    Ratio 2 runs at ≈ 32 Hz and gives ×3.8; ratio 4 needs ≈ 63 Hz for 400 rpm,
+    above the motor's rated 50 Hz, where the V/f law holds the voltage at its
+    rating (field weakening): the motor is softer there and the gain is ≈ ×12:
     """),
     code("""
     gains = ds11[[f"gain_{d}" for d in ("paper", "secant", "local")]].sel(side="output")
     gains = gains.mean("T_l").to_dataframe().drop(columns=["side", "efficiency"], errors="ignore")
     print(gains.round(2))
-    for r in (2.0, 4.0):
-        assert abs(float(gains.loc[r, "gain_secant"]) / r**2 - 1) < 0.1
+    assert abs(float(gains.loc[2.0, "gain_secant"]) / 2.0**2 - 1) < 0.1
+    assert 11.0 < float(gains.loc[4.0, "gain_secant"]) < 13.5      # field weakening at ~63 Hz
+    print("supply frequency at ratio 4:", float(ds11["f_s_Hz"].sel(ratio=4.0).mean()), "Hz")
     """),
     md("""
     ## The claims table
