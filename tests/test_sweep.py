@@ -164,13 +164,13 @@ def test_failed_points_are_nan_with_reason(embedded):
 def test_an_exception_fails_only_its_point(monkeypatch):
     real = sweep._evaluate
 
-    def flaky(params, f, T, compute):
+    def flaky(params, f, T, compute, controller=None):
         if np.any(f == 35.0) and np.any(T == 120.0) and params.reducer.ratio == 3.0:
             if f.size == 1 and T[0] == 120.0 and f[0] == 35.0:
                 raise RuntimeError("solver exploded")
             if f.size > 1:
                 raise RuntimeError("solver exploded")
-        return real(params, f, T, compute)
+        return real(params, f, T, compute, controller)
 
     monkeypatch.setattr(sweep, "_evaluate", flaky)
     ds = run_sweep(parse_config(_cfg()), progress=False)
