@@ -5,8 +5,9 @@
     ifmdh steady    --params P.toml --f-s HZ --T-l NM [--json] [--strict]
     ifmdh simulate  --params P.toml --inputs IN.csv --out OUT.csv [--controller CTRL.toml]
                     [--strict]
-    ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…] --definition paper|secant|local
-                    [--side output|motor] [--json]
+    ifmdh stiffness --params P.toml --f-s HZ --T-l NM[,NM…]
+                    --definition paper|secant|local|dynamic [--side output|motor] [--json]
+                    [--omega W,W…] [--controller CTRL.toml]
     ifmdh sweep     CONFIG.toml --out RESULT.nc [--workers N] [--scheduler ADDRESS]
     ifmdh identify  BENCH.csv --component pump|motor [--params P.toml] [--json]
                     [--save-params OUT.toml]
@@ -122,11 +123,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="supply frequency [Hz]")  # fmt: skip
     p.add_argument("--T-l", dest="T_l", type=_floats, required=True, metavar="NM[,NM...]",
                    help="load torque(s) [N·m], comma-separated")  # fmt: skip
-    p.add_argument("--definition", required=True, choices=["paper", "secant", "local"],
+    p.add_argument("--definition", required=True, choices=["paper", "secant", "local", "dynamic"],
                    help="stiffness definition (result in N·m/rpm)")  # fmt: skip
     p.add_argument("--side", default="output", choices=["output", "motor"],
                    help="speed and torque at the load (output) or the hydraulic motor")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON (K_s in N·m/rpm)")
+    p.add_argument("--omega", type=_floats, default=[0.1, 1.0, 10.0, 100.0], metavar="W[,W...]",
+                   help="angular frequencies of 'dynamic' [rad/s], comma-separated")  # fmt: skip
+    p.add_argument("--controller", default=None, metavar="CTRL.toml",
+                   help="'dynamic' in closed loop with this controller file (output side)")  # fmt: skip
 
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
     p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")

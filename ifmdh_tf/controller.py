@@ -15,8 +15,10 @@ its value at the inverter limits ``u = clamp(v, f_min, f_max)`` (the PI's output
 the commanded f_s [Hz]); the integrator state ``x_i`` [Hz] obeys
 
 * ``none``: ``ẋ_i = K_i·e``;
-* ``clamp`` (conditional integration): ``ẋ_i = K_i·e`` except while ``v`` is beyond a
-  limit and ``e`` drives it further out, where ``ẋ_i = 0``;
+* ``clamp`` (integrator clamping): ``ẋ_i = K_i·e`` except while the integral part
+  ``x_i + f_ff`` is at or beyond a limit and ``e`` drives it further out, where
+  ``ẋ_i = 0`` (tested on the integral part rather than on ``v``, so the switch does not
+  chatter as ``K_p·e`` moves);
 * ``back_calculation``: ``ẋ_i = K_i·e + (u − v)/T_t``.
 
 Without an ``[inverter]`` section there are no limits and the three coincide.
@@ -117,9 +119,13 @@ class Controller:
                 raise ParameterError(f"controller 'T_t' = {T_t!r} must be > 0 (s)")
             object.__setattr__(self, "T_t", float(T_t))
         elif self.T_t is not None:
-            raise ParameterError("controller 'T_t' is only used with anti_windup = 'back_calculation'")
+            raise ParameterError(
+                "controller 'T_t' is only used with anti_windup = 'back_calculation'"
+            )
         if not isinstance(self.feedforward, bool):
-            raise ParameterError(f"controller 'feedforward' = {self.feedforward!r} must be true/false")
+            raise ParameterError(
+                f"controller 'feedforward' = {self.feedforward!r} must be true/false"
+            )
 
     @classmethod
     def from_dict(cls, data) -> Controller:
@@ -134,7 +140,9 @@ class Controller:
         return cls(**dict(data))
 
     def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        return {
+            f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
+        }
 
 
 def load_controller(path) -> Controller:
@@ -193,7 +201,8 @@ def pi_equations(ctrl: Controller, inv) -> tuple:
     lo, hi = sp.Float(inv.f_min), sp.Float(inv.f_max)
     u = inverter.clamp(v, lo, hi)
     if ctrl.anti_windup == "clamp":
-        stop = model.step(v - hi) * model.step(e) + model.step(lo - v) * model.step(-e)
+        x = X_I + (F_FF if ctrl.feedforward else 0)
+        stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
     elif ctrl.anti_windup == "back_calculation":
         dx = Ki * e + (u - v) / sp.Float(ctrl.T_t)

@@ -210,8 +210,9 @@ class ssqrt(sp.Function):
 class step(sp.Function):
     """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0).
 
-    Its own derivative is 0 (everywhere but at the kink, where none exists), so second
-    derivatives of max(·, 0) terms - the relief valve's, say - are available.
+    Its own derivative is taken as 0 (true everywhere but at x = 0), so second derivatives
+    of max(·, 0) terms (the relief valve's) exist and expressions that switch on a
+    condition (the inverter clamp, anti-windup) have exact Jacobians.
     """
 
     nargs = 1

@@ -261,7 +261,9 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     params = as_params(params)
     _check_method(method)
     if params.inverter is not None:
-        return _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method)
+        res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method)
+        _envelope(res, strict)
+        return res
     t, f, T = data.input_arrays(inputs)
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
@@ -378,10 +380,14 @@ def simulate(
 
         if x0 is not None or method != "LSODA" or jit:
             raise ParameterError("closed-loop simulate takes only rtol and atol among the options")
-        return run_loop(as_params(params), inputs, controller, rtol=rtol, atol=atol).to_dataframe()
+        res = run_loop(as_params(params), inputs, controller, rtol=rtol, atol=atol)
+        _envelope(res, strict)
+        return res.to_dataframe()
     return run(
         params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit, strict=strict
     ).to_dataframe()
+
+
 #: solver names :func:`run` accepts (odeint's LSODA first, then solve_ivp's methods)
 METHODS = ("LSODA", "LSODA-ivp", "BDF", "Radau", "RK45", "RK23", "DOP853")
 
