@@ -553,7 +553,8 @@ def hidden_many(effects: dict, params=None):
 
 def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
            rate: float | None = None, seed: int | None = None, rtol: float = 1e-8,
-           noise_tau: float | None = None, noise_share: float = 0.5) -> pd.DataFrame:  # fmt: skip
+           noise_tau: float | None = None, noise_share: float = 0.5,
+           true_inputs: pd.DataFrame | None = None) -> pd.DataFrame:  # fmt: skip
     """A synthetic measured record: ``truth`` simulated on ``inputs`` plus sensor noise.
 
     Parameters
@@ -578,6 +579,9 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
         correlation time [s] (:func:`coloured`); default white.
     noise_share : float
         Share of the noise variance in the AR(1) part.
+    true_inputs : DataFrame, optional
+        What really drives the system (same times as ``inputs``), while the record shows
+        ``inputs``: an out-of-catalogue disturbance, e.g. an unmeasured extra load torque.
 
     Returns
     -------
@@ -618,7 +622,14 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
         t = t[t <= t1 + 1e-12]
         inputs = _frame(t, np.interp(t, inputs["time_s"], inputs["f_s_Hz"]),
                         np.interp(t, inputs["time_s"], inputs["T_l_Nm"]))  # fmt: skip
-    sim = simulate(truth, inputs, rtol=rtol)
+    if true_inputs is not None:
+        true_inputs = data.validate(true_inputs, need_time=True, need_inputs=True,
+                                    where="true inputs")  # fmt: skip
+        if len(true_inputs) != len(inputs) or not np.allclose(true_inputs["time_s"],
+                                                              inputs["time_s"]):  # fmt: skip
+            raise DataError("true_inputs must have the same sample times as inputs")
+    sim = simulate(truth, inputs if true_inputs is None else true_inputs, rtol=rtol)
+    sim["f_s_Hz"], sim["T_l_Nm"] = inputs["f_s_Hz"].to_numpy(), inputs["T_l_Nm"].to_numpy()
     sig = _noise_levels(noise, channels)
     rng = np.random.default_rng(seed)
     out = {"time_s": sim["time_s"].to_numpy(), "f_s_Hz": sim["f_s_Hz"].to_numpy(),

@@ -24,6 +24,7 @@ def rr_record(paper):
     return _rec(synthetic.misset(paper, {"motor.R_r": 0.05}), 1)
 
 
+@pytest.mark.slow
 def test_rotor_resistance_5_percent_high_is_not_explained_by_an_effect(paper, rr_record):
     """The issue's failure: R_r 5 % high, nothing hidden.  Without --recalibrate no effect
     may be 'explained'; a note names the nominal parameter that explains the gap."""
@@ -33,6 +34,7 @@ def test_rotor_resistance_5_percent_high_is_not_explained_by_an_effect(paper, rr
     assert any("motor.R_r" in n and "as well as" in n for n in rep.notes), rep.notes
 
 
+@pytest.mark.slow
 def test_declared_parameter_is_the_parameters_story(paper, rr_record):
     rep = ifmdh_tf.diagnose(rr_record, paper, recalibrate=["motor.R_r"])
     assert rep.verdict == "parameters" and rep.explained and rep.effects == []
@@ -69,6 +71,7 @@ def test_bad_input_through_the_cli(paper, tmp_path, capsys):
         assert len(err) == 1 and what in err[0], err
 
 
+@pytest.mark.slow
 def test_validate_record_is_used(paper, tmp_path):
     truth = paper.with_effect("coulomb_friction_pump", T_c=4.0)
     rec, other = _rec(truth, 3), _rec(truth, 4)
@@ -81,3 +84,27 @@ def test_validate_record_is_used(paper, tmp_path):
     assert d["verdict"] == "effects" and d["effect"] == "coulomb_friction_pump"
     assert d["validation"]["t_start"] == 0.0
     assert d["effects"] == [{"effect": "coulomb_friction_pump", "parameters": d["parameters"]}]
+
+
+@pytest.mark.slow
+def test_out_of_catalogue_sensor_gain_is_located_on_its_sensor(paper):
+    rec = _rec(paper, 5)
+    rec["q_p_Lmin"] *= 1.03
+    rep = ifmdh_tf.diagnose(rec, paper)
+    assert rep.verdict == "unexplained" and not rep.explained
+    assert rep.location and rep.location[0]["equation"] == "sensor:q_p_Lmin", rep.location
+
+
+@pytest.mark.slow
+def test_unmeasured_load_torque_is_located_in_the_load_side(paper):
+    """The load really is T_l + 6·sin(2π·0.4·t) N·m while the record shows T_l: out of the
+    catalogue, and carried by the load (or, through the stiff coupling, the motor) balance."""
+    import numpy as np
+
+    inp = synthetic.protocol(1530, duration=DURATION, rate=RATE)
+    true = inp.copy()
+    true["T_l_Nm"] = true["T_l_Nm"] + 6.0 * np.sin(2 * np.pi * 0.4 * true["time_s"])
+    rec = synthetic.record(paper, inp, seed=1630, true_inputs=true)
+    rep = ifmdh_tf.diagnose(rec, paper)
+    assert rep.verdict == "unexplained" and not rep.explained
+    assert rep.location[0]["equation"] in ("load", "hydraulic_motor"), rep.location
