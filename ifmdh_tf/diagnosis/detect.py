@@ -8,8 +8,8 @@ noise are independent N(0, 1).  The leading ``K`` of them (frequencies up to
 Bonferroni χ²_{k'} quantile at ``alpha`` over the orders tried.  On noise of the model's
 spectrum - white or coloured - it fires with probability at most ``alpha``.
 
-``regions`` are the time windows where the low-pass residual leaves its ±4σ band, σ the
-standard deviation of the low-passed noise (from the same spectrum).
+``regions`` are the windows where the whitened residual's sum of squares exceeds its χ²
+quantile (:func:`regions`).
 
 Examples
 --------
@@ -93,27 +93,37 @@ def detect(resid: dict, noise: NoiseModel, alpha: float) -> Detection:
     return Detection(tests=tests, flag=any(t.flag for t in tests.values()))
 
 
-def _lowpass(r: np.ndarray, noise: ChannelNoise, K: int):
-    d = dct(r)
-    d[K:] = 0.0
-    sd = math.sqrt(float(np.sum(noise.psd(r.size)[:K])) / r.size)
-    return idct(d), sd
+def regions(t, resid: dict, noise: NoiseModel, alpha: float = 0.01, window: float = 0.2) -> list:
+    """Windows ``{channel, t_start, t_end}`` where the residual is beyond its noise.
 
+    The whitened residual (back in the time domain) is independent N(0, 1) under the noise
+    model; over each window of ``window`` seconds its sum of squares is χ² with as many
+    degrees of freedom as samples, and a window is flagged beyond the χ² quantile at
+    ``alpha`` over all windows and channels (Bonferroni).  Adjacent flagged windows merge.
+    """
+    from scipy import stats
 
-def regions(t, resid: dict, noise: NoiseModel, z_band: float = 4.0) -> list:
-    """Windows ``{channel, t_start, t_end}`` where the low-passed residual is beyond noise."""
+    t = np.asarray(t, float)
+    n = t.size
+    L = int(max(5, round(window / max(float(np.mean(np.diff(t))), 1e-12))))
+    n_w = max(n // L, 1)
+    crit = float(stats.chi2.isf(alpha / (n_w * max(len(resid), 1)), L))
     out = []
-    K = noise.smooth_order
     for ch, r in resid.items():
-        lp, sd = _lowpass(np.asarray(r, float), noise.channels[ch], K)
-        idx = np.flatnonzero(np.abs(lp) > z_band * sd)
-        if not idx.size:
-            continue
-        gap = max(int(r.size / max(K, 1)), 1)
-        breaks = np.flatnonzero(np.diff(idx) > gap)
-        starts = np.concatenate([[idx[0]], idx[breaks + 1]])
-        ends = np.concatenate([idx[breaks], [idx[-1]]])
-        for a, b in zip(starts, ends, strict=True):
-            out.append({"channel": ch, "t_start": float(t[a]), "t_end": float(t[b])})
+        m = noise.channels[ch]
+        u = idct(m.whiten(np.asarray(r, float) / m.sigma))
+        q = np.add.reduceat(u[: n_w * L] ** 2, np.arange(0, n_w * L, L))
+        flag = q > crit
+        i = 0
+        while i < n_w:
+            if not flag[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < n_w and flag[j + 1]:
+                j += 1
+            out.append({"channel": ch, "t_start": float(t[i * L]),
+                        "t_end": float(t[min((j + 1) * L, n) - 1])})  # fmt: skip
+            i = j + 1
     out.sort(key=lambda d: (d["t_start"], d["channel"]))
     return out
