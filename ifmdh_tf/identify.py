@@ -133,7 +133,7 @@ def from_table1(component: str, table1: dict) -> dict:
 
 def _flow_model(params, component: str):
     """Vectorised (Q0, X): flow at zero loss coefficients and its exact sensitivities."""
-    from .fit import _generated, _stack
+    from .fit.jacobian import _generated, _stack
 
     spec = _component(component)
     sec = spec["section"]

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .noise import ChannelNoise, NoiseModel, dct, idct
+from .noise import ChannelNoise, NoiseModel, idct
 
 __all__ = ["F_SMOOTH", "smooth_order", "SmoothTest", "smooth_test", "Detection", "detect",
            "regions"]  # fmt: skip

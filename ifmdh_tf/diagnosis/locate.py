@@ -27,7 +27,6 @@ import math
 import numpy as np
 
 from .. import model
-from .noise import dct
 
 __all__ = ["EQUATIONS", "locate", "responses"]
 
@@ -48,8 +47,9 @@ def _basis(n: int, B: int) -> np.ndarray:
 
 def responses(params, df, B: int) -> dict:
     """Output responses (9 SI outputs × n × B) to a unit smooth input in each equation."""
-    from .. import codegen, simulation
     from scipy.linalg import expm
+
+    from .. import codegen, simulation
 
     run = simulation.run(params, df)
     bound = codegen.bind(params)
@@ -78,7 +78,7 @@ def responses(params, df, B: int) -> dict:
 
 
 def locate(su, final, resid: dict, noise, opts) -> list:
-    """``[{"equation", "share"}, ...]`` for the diagnosed model's residual, largest first."""
+    """``[{"equation", "share"}, ...]`` for the residual of model ``final``, largest first."""
     channels = list(resid)
     n = len(su.fit_df)
     B = int(min(MAX_BASIS, max(noise.smooth_order, 4), n // 4))

@@ -13,13 +13,13 @@ import pandas as pd
 
 from .. import data, model
 from ..effects import CATALOGUE
-from ..errors import DataError, IfmdhError, ParameterError
+from ..errors import DataError, ParameterError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel, estimate_noise
 from .refit import effect_start, pinned, refit
 from .report import DiagnosisReport
-from .stories import SCREEN, fitted_parameters, score_stories, signatures
+from .stories import SCREEN, score_stories, signatures
 from .validate import check_channels, split, validate
 
 __all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
@@ -72,7 +72,7 @@ def _check_record(df, channels):
 
 
 def _check_keys(recalibrate, effects, params):
-    from ..fit import _check_key
+    from ..fit.problem import _check_key
 
     recalibrate = tuple([recalibrate] if isinstance(recalibrate, str) else recalibrate)
     for k in recalibrate:
@@ -210,8 +210,8 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     scores0 = score_stories(sig, resid, noise0, alpha=alpha)
     from scipy import stats
 
-    recal_flag = bool(null is not None and null.dbic > 0
-                      and scores0.lm_fixed > float(stats.chi2.isf(alpha, len(su.recalibrate))))  # fmt: skip
+    lm_bound = float(stats.chi2.isf(alpha, max(len(su.recalibrate), 1)))
+    recal_flag = bool(null is not None and null.dbic > 0 and scores0.lm_fixed > lm_bound)
     generic = detect(r0, noise0, alpha).flag
     sel = Selection(null=null, added=[], scores0=scores0, noise0=noise0, chi2_nominal=chi2_nom,
                     significant=generic or recal_flag)  # fmt: skip
@@ -405,28 +405,33 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     if significant and not consistent:
         notes.append("what is left on the fit part is beyond the noise")
     if significant and not val.agrees:
-        notes.append(f"held-out check ({val.source}): the gap does not close "
-                     f"{'(residual beyond noise)' if not val.consistent else '(a channel got worse)'}")  # fmt: skip
+        why = "residual beyond noise" if not val.consistent else "a channel got worse"
+        notes.append(f"held-out check ({val.source}): the gap does not close ({why})")
     location = []
     if verdict == "unexplained" and locate_gap:
         from .locate import locate
 
-        location = locate(su, final, resid, noise, opts)
+        # on the null model's residual: effects added on the way did not explain the record,
+        # and they may have absorbed part of what is missing (a pressure offset looks like
+        # motor friction on the pressure channel alone)
+        base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
+        location = locate(su, base, m.resid(base), sel.noise0, opts)
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
     r_full = {c: y[c] - sim0[c].to_numpy(float) for c in su.channels}
     n = len(su.df)
-    floor = {c: noise.channels[c].sigma * math.sqrt(n)
-             / max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}  # fmt: skip
+    spread = {c: max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}
+    floor = {c: noise.channels[c].sigma * math.sqrt(n) / spread[c] for c in su.channels}
     added = [{"effect": s.name, "parameters": dict(s.params.effect(s.name).values)}
              for s in sel.added] if significant else []  # fmt: skip
     recal = {}
     if significant and sel.null is not None and final is not su.params:
         recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
     t_full = su.df["time_s"].to_numpy(float)
-    noise_full = NoiseModel(channels=sel.noise0.channels,
-                            smooth_order=smooth_order(n, float(t_full[-1] - t_full[0])))
+    noise_full = NoiseModel(
+        channels=sel.noise0.channels, smooth_order=smooth_order(n, float(t_full[-1] - t_full[0]))
+    )
     return DiagnosisReport(
         significant=significant, effect=added[0]["effect"] if added else None,
         explained=bool(explained), parameters=added[0]["parameters"] if added else {},

@@ -117,8 +117,8 @@ class DiagnosisReport:
                  ("recalibrated" if self.recalibrated else "diagnosed (= nominal)"))  # fmt: skip
         recs = {"measured": self.data, "nominal": self.nominal, label: self.augmented}
         fig = plot_records(recs, channels, regions=self.regions)
-        fig.suptitle(f"diagnosis: {self.verdict}"
-                     f"{' (' + ', '.join(names) + ')' if names else ''}", fontsize="medium")  # fmt: skip
+        which = f" ({', '.join(names)})" if names else ""
+        fig.suptitle(f"diagnosis: {self.verdict}{which}", fontsize="medium")
         return fig
 
     def __repr__(self):

@@ -161,8 +161,8 @@ def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
     if fixed or screen:
         parts.append(sensitivities(probe, df, tuple(fixed) + tuple(screen), rtol=sens_rtol))
     if mains:
-        parts.append(sensitivities(probe, df, tuple(mains), rtol=sens_rtol,
-                                   variants=[(mk, {sk: v}) for _e, mk, sk, v in var_specs]))  # fmt: skip
+        variants = [(mk, {sk: v}) for _e, mk, sk, v in var_specs]
+        parts.append(sensitivities(probe, df, tuple(mains), rtol=sens_rtol, variants=variants))
     sens = parts[0]
     if len(parts) == 2:
         sens = replace(parts[0], keys=parts[0].keys + parts[1].keys,

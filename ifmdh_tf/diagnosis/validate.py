@@ -37,7 +37,8 @@ class Validation:
 
     def to_dict(self) -> dict:
         return {"t_start": self.t_start, "t_end": self.t_end,
-                "nrmse_before": dict(self.nrmse_before), "nrmse_after": dict(self.nrmse_after)}  # fmt: skip
+                "nrmse_before": dict(self.nrmse_before),
+                "nrmse_after": dict(self.nrmse_after)}  # fmt: skip
 
 
 def split(df, frac: float = HOLDOUT) -> int:
@@ -45,8 +46,8 @@ def split(df, frac: float = HOLDOUT) -> int:
     n = len(df)
     i = int(round(n * (1.0 - frac)))
     if i < 50 or n - i < 20:
-        raise DataError(f"record: {n} samples are too few to hold out its last {frac:.0%} "
-                        "for validation (give --validate OTHER.csv or a longer record)")  # fmt: skip
+        raise DataError(f"record: {n} samples are too few to hold out its last {frac:.0%} for "
+                        "validation (give --validate OTHER.csv or a longer record)")  # fmt: skip
     return i
 
 

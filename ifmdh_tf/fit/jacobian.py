@@ -1,0 +1,390 @@
+"""Forward sensitivities of the symbolic model along a record: the fit's Jacobian.
+
+    ẋ = f(t, x, u, θ),     Ṡ = ∂f/∂x · S + ∂f/∂θ,     S(0) = −(∂f/∂x)⁻¹ ∂f/∂θ,
+
+with the output sensitivities ``∂y/∂θ = ∂h/∂x · S + ∂h/∂θ``; a sensor delay's is
+``−ẏ(t − delay)``.  Generated from the symbolic model (:mod:`ifmdh_tf.codegen`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from .. import codegen, data, model
+from ..errors import DataError, ParameterError
+from .problem import DELAY_KEY, _check_key, _effect_of
+
+
+@lru_cache(maxsize=64)
+def _generated(effects: tuple, maps: tuple, keys: tuple):
+    """Generated ∂f/∂θ (scalar), ∂h/∂θ, ∂h/∂x, ∂h/∂u, ∂h/∂t (vectorised) for ``keys``."""
+    import sympy as sp
+
+    code = codegen.compiled(effects, maps)
+    m = code.model
+    syms = [model.symbol(k) for k in keys]
+    extra = tuple(k for k, s in zip(keys, syms, strict=True) if s not in code.param_syms)
+    args = [m.t, list(m.states), list(m.inputs),
+            list(code.param_syms) + [model.symbol(k) for k in extra]]  # fmt: skip
+    H = code.output_exprs
+
+    def lam(a, e, vec):
+        return codegen.lambdify(a, e, vectorised=vec)
+
+    zero7 = sp.zeros(7, 0)
+    fth = lam(args, (m.rhs.jacobian(syms) if syms else zero7).tolist(), False)
+    hth = lam(args, (H.jacobian(syms) if syms else sp.zeros(9, 0)).tolist(), True)
+    hx = lam(args, H.jacobian(list(m.states)).tolist(), True)
+    hu = lam(args, H.jacobian(list(m.inputs)).tolist(), True)
+    ht = lam(args, list(H.diff(m.t)), True)
+    return code, extra, fth, hth, hx, hu, ht
+
+
+@lru_cache(maxsize=64)
+def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
+    """One generated scalar function for the augmented right-hand side.
+
+    ``g(t, x, u, q, S) -> [f (7), f_x·S + f_θ (7·k, row-major)]`` where ``q`` is the
+    parameter vector followed by the values of ``extra`` keys and of the variant overrides
+    (``vspecs``: ``(main_key, override_keys)`` per variant column).  Sharing the common
+    subexpressions of f, f_x and f_θ in one function is several times faster than calling
+    them separately.
+    """
+    import sympy as sp
+
+    code = codegen.compiled(effects, maps)
+    m = code.model
+    states = list(m.states)
+    syms = [model.symbol(k) for k in keys]
+    extra = tuple(k for k, s in zip(keys, syms, strict=True) if s not in code.param_syms)
+    cols = [m.rhs.diff(s) for s in syms]
+    vsyms = []
+    for j, (vkey, okeys) in enumerate(vspecs):
+        subs = {}
+        for ok in okeys:
+            v = sp.Symbol(f"_variant_{j}_{ok.split('.')[-1]}", real=True)
+            subs[model.symbol(ok)] = v
+            vsyms.append(v)
+        cols.append(m.rhs.diff(model.symbol(vkey)).subs(subs))
+    k = len(cols)
+    S = sp.Matrix(7, k, lambda i, j: sp.Symbol(f"_S_{i}_{j}", real=True))
+    rhs = list(m.rhs)
+    if k:
+        rhs += list(m.rhs.jacobian(states) * S + sp.Matrix.hstack(*cols))
+    args = [m.t, states, list(m.inputs),
+            list(code.param_syms) + [model.symbol(e) for e in extra] + vsyms, list(S)]  # fmt: skip
+    return codegen.lambdify(args, rhs, vectorised=False), extra
+
+
+def _stack(nested, shape) -> np.ndarray:
+    """Nested lists of scalars/arrays from a vectorised lambdify -> one float array."""
+    rows = [np.broadcast_to(np.asarray(v, float), shape[-1:]) for row in nested for v in row]
+    return np.array(rows, dtype=float).reshape(shape)
+
+
+def _input_slopes(sig, t):
+    """du/dt of the piecewise-linear inputs at times ``t`` (right-hand slopes)."""
+    t = np.asarray(t, float)
+    if sig.n < 2:
+        return np.zeros((2, t.size))
+    k = np.searchsorted(np.asarray(sig.t), t, side="right") - 1
+    inside = (k >= 0) & (k < sig.n - 1)
+    kc = np.clip(k, 0, sig.n - 2)
+    sf = np.where(inside, np.asarray(sig.sf)[kc], 0.0)
+    sT = np.where(inside, np.asarray(sig.sT)[kc], 0.0)
+    return np.array([sf, sT])
+
+
+@dataclass
+class Sensitivities:
+    """Simulated outputs and their parameter sensitivities along one record.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times of the record [s].
+    keys : tuple of str
+        Parameters, in column order.
+    y : ndarray, shape (9, n)
+        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`) as the sensors read them.
+    dy : ndarray, shape (9, n, k)
+        ``∂y/∂θ`` per SI unit of each parameter.
+    x : ndarray, shape (7, n)
+        States.
+    dx : ndarray, shape (7, n, k)
+        State sensitivities (not delayed).
+    stats : dict
+        Solver statistics.
+
+    Examples
+    --------
+    At constant inputs the record stays at its steady state, so the sensitivity must
+    equal the slope of the steady state, here against a finite difference:
+
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf.fit import sensitivities
+    >>> p = ifmdh_tf.presets.paper()
+    >>> inp = pd.DataFrame({"time_s": np.linspace(0, 1, 11), "f_s_Hz": 30.0, "T_l_Nm": 100.0})
+    >>> s = sensitivities(p, inp, ["hydraulic_motor.C_pm"])
+    >>> s.keys, s.y.shape, s.dy.shape
+    (('hydraulic_motor.C_pm',), (9, 11), (9, 11, 1))
+    >>> y, dy = s.channel("n_T_rpm")                     # rpm per m³/(s·Pa)
+    >>> round(float(dy[-1, 0]) * 1e-13, 2)               # 1e-13 more leakage costs 1.55 rpm
+    -1.55
+    >>> h = 1e-2 * p.hydraulic_motor.C_pm
+    >>> q = p.replace({"hydraulic_motor.C_pm": p.hydraulic_motor.C_pm + h})
+    >>> fd = (ifmdh_tf.steady_state(q, 30.0, 100.0)["n_T_rpm"]
+    ...       - ifmdh_tf.steady_state(p, 30.0, 100.0)["n_T_rpm"]) / h
+    >>> round(float(dy[-1, 0]) / fd, 3)
+    1.0
+    """
+
+    t: np.ndarray
+    keys: tuple
+    y: np.ndarray
+    dy: np.ndarray
+    x: np.ndarray
+    dx: np.ndarray
+    stats: dict
+
+    def channel(self, ch: str):
+        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k)."""
+        if ch not in model.CHANNELS:
+            raise DataError(f"unknown channel '{ch}'; channels: {', '.join(model.CHANNELS)}")
+        name, fac = model.CHANNELS[ch]
+        i = model.OUTPUT_NAMES.index(name)
+        return self.y[i] * fac, self.dy[i] * fac
+
+
+def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
+                  rtol: float = 1e-6, atol=None) -> Sensitivities:  # fmt: skip
+    """Outputs of a simulated record and their forward sensitivities to ``keys``.
+
+    Parameters
+    ----------
+    params : Params
+        The model; every effect parameter in ``keys`` must belong to an active effect
+        (activate one at its neutral value with ``params.with_effect(name, main=0.0)`` to
+        get the sensitivity *at* θ = 0).
+    inputs : DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm``.
+    keys : sequence of str
+        Dotted parameter keys.
+    variants : sequence of (key, dict)
+        Extra columns along the same trajectory: the sensitivity to the main parameter
+        ``key`` of an effect that is at its neutral value, with that effect's other
+        parameters set as in the dict (e.g. ``("effects.rotor_heating.gain",
+        {"effects.rotor_heating.tau": 3.0})``).  At the neutral value the trajectory does
+        not depend on them, so one integration serves a whole grid of shape values (the
+        score test of :mod:`ifmdh_tf.diagnose`).
+    x0 : array_like, optional
+        Initial state; default the steady state of the first sample (whose sensitivity
+        ``−f_x⁻¹ f_θ`` is then the initial sensitivity).
+    rtol : float
+        Relative tolerance of the augmented integration (the sensitivities are part of the
+        error control; 1e-6 gives them to about 1e-4 relative).
+    atol : array_like, optional
+        Absolute tolerance per state (also used for the sensitivity of that state).
+
+    Returns
+    -------
+    Sensitivities
+        Columns: ``keys`` then ``variants``.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf.fit import sensitivities
+    >>> p = ifmdh_tf.presets.paper().with_effect("coulomb_friction_pump", T_c=0.0)
+    >>> t = np.linspace(0, 2, 201)
+    >>> inp = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 100.0})
+    >>> s = sensitivities(p, inp, ["effects.coulomb_friction_pump.T_c"])
+    >>> y, dy = s.channel("T_sh_Nm")      # a Coulomb torque T_c adds ~T_c to the shaft torque
+    >>> round(float(dy[-1, 0]), 2)
+    0.99
+    """
+    from scipy.integrate import odeint
+
+    from .. import simulation
+    from ..steady import steady_state
+
+    keys = tuple(keys)
+    for k in keys:
+        _check_key(k)
+        spec, _ = _effect_of(k)
+        if spec is not None and params.effect(spec.name) is None:
+            raise ParameterError(
+                f"effect '{spec.name}' is not active in the parameter set, so '{k}' has no "
+                f"sensitivity; activate it (e.g. params.with_effect('{spec.name}', "
+                f"{spec.main}=0.0)) to differentiate at its neutral value"
+            )
+    if len(set(keys)) != len(keys):
+        raise ParameterError(f"parameter listed twice in {list(keys)}")
+    t, f, T = data.input_arrays(inputs)
+    tr = t - t[0]
+    sig = simulation.InputSignal(tr, f, T)
+    bound = codegen.bind(params)
+    flat = params.to_dict()
+    ode_keys = tuple(k for k in keys if k != DELAY_KEY)
+    code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
+        bound.code.effects, bound.code.maps, ode_keys
+    )
+    p = list(bound.p)
+    pe = p + [float(flat[k]) if k in flat else 0.0 for k in extra]
+    hth, hx, hu, ht = (bound.bind_function(g, vectorised=True) for g in (hth_g, hx_g, hu_g, ht_g))
+    J = bound.jac_x
+
+    # variant columns: (override keys, vectorised ∂h/∂θ, parameter vector for ∂h/∂θ)
+    var_cols = []
+    vspecs = []
+    q_over: list = []
+    for item in variants:
+        try:
+            vkey, over = item
+            over = dict(over)
+        except (TypeError, ValueError):
+            raise ParameterError(f"a variant must be (key, {{key: value}}), got {item!r}") from None
+        spec, ep = _effect_of(vkey)
+        if spec is None or ep.name != spec.main:
+            raise ParameterError(f"variant '{vkey}' must be the main parameter of an effect")
+        eff = params.effect(spec.name)
+        if eff is None or eff[spec.main] != ep.neutral:
+            raise ParameterError(
+                f"variant '{vkey}' needs effect '{spec.name}' active at its neutral value"
+            )
+        if vkey == DELAY_KEY:
+            raise ParameterError("sensor_delay has no shape parameter to vary")
+        _, vextra, _vfth, vhth, *_ = _generated(bound.code.effects, bound.code.maps, (vkey,))
+        pv = list(p) + [0.0] * len(vextra)
+        okeys = tuple(sorted(over))
+        for ok in okeys:
+            s2, _ = _effect_of(ok)
+            if s2 is None or s2.name != spec.name or ok not in code.param_keys:
+                raise ParameterError(
+                    f"variant override '{ok}' must be a parameter of effect '{spec.name}'"
+                )
+            pv[code.param_keys.index(ok)] = float(over[ok])
+            q_over.append(float(over[ok]))
+        vspecs.append((vkey, okeys))
+        var_cols.append((bound.bind_function(vhth, vectorised=True), pv))
+    k = len(ode_keys)
+    kv = len(var_cols)
+    kt = k + kv
+    fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
+    fused = bound.bind_function(fused, vectorised=False)
+    q = pe + q_over
+
+    steady_start = x0 is None
+    if steady_start:
+        x0 = np.asarray(steady_state(params, float(f[0]), float(T[0])).x, float)
+    else:
+        x0 = np.asarray(x0, float).ravel()
+        if x0.shape != (7,) or not np.all(np.isfinite(x0)):
+            raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
+    u0 = sig(0.0)
+    zeros = [0.0] * (7 * kt)
+
+    if steady_start and kt:
+        fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
+        f0 = np.array(fused(0.0, x0.tolist(), u0, q, zeros)[7:], float).reshape(7, kt)
+        S0 = -np.linalg.solve(fx0, f0)
+    else:
+        S0 = np.zeros((7, kt))
+
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
+    scale = simulation.state_scale(x0, float(np.max(f)), params)
+    if atol is None:
+        atol = rtol * scale
+    atol = np.broadcast_to(np.asarray(atol, float), (7,))
+    n_aug = 7 * (kt + 1)
+    eye_k = np.eye(kt)
+
+    def func(z, tt):
+        zl = z.tolist()
+        return fused(tt, zl[:7], sig(tt), q, zl[7:])
+
+    def dfun(z, tt):
+        # block-diagonal iteration matrix (the ∂(f_x S)/∂x coupling only affects how fast
+        # the corrector converges, not what it converges to)
+        fx = np.array(J(tt, z[:7].tolist(), sig(tt), p))
+        M = np.zeros((n_aug, n_aug))
+        M[:7, :7] = fx
+        if kt:
+            M[7:, 7:] = np.kron(fx, eye_k)
+        return M
+
+    z0 = np.concatenate([x0, S0.ravel()])
+    at = np.concatenate([atol, np.repeat(atol, kt)])
+    kw = {}
+    if sig.kinks.size and sig.kinks.size < 20000:
+        kw["tcrit"] = sig.kinks
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            try:
+                Z, info = odeint(func, z0, t_eval, Dfun=dfun, rtol=rtol, atol=at,
+                                 full_output=True, mxstep=200000, **kw)  # fmt: skip
+            except (OverflowError, ZeroDivisionError, ValueError) as exc:
+                why = f"sensitivity integration: the model is not finite ({exc})"
+                simulation.solver_failure(why, float("nan"), x0)
+    if info["message"] != "Integration successful." or not np.all(np.isfinite(Z)):
+        reached = np.asarray(info["tcur"], float)
+        t_last = float(np.max(reached)) if reached.size else 0.0
+        last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
+        simulation.solver_failure("sensitivity integration: " + info["message"].strip(), t_last,
+                         Z[last, :7])  # fmt: skip
+    m = t_eval.size
+    X = Z[:, :7].T.copy()
+    S = Z[:, 7:].reshape(m, 7, kt).transpose(1, 0, 2)  # (7, m, kt)
+    U = sig.vector(t_eval)
+    tl, xl, ul = t_eval, list(X), list(U)
+    Y = bound.outputs(tl, X, U)
+    Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
+    dY = np.einsum("oim,imk->omk", Hx, S)
+    if k:
+        dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+    for j, (vh, pv) in enumerate(var_cols):
+        dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
+    stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
+
+    idx_now = np.searchsorted(t_eval, tr)
+    idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
+    cols = []
+    for key in keys:
+        if key == DELAY_KEY:
+            # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
+            Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
+            Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
+            Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
+            ydot = (
+                np.einsum("oim,im->om", Hx, Fv)
+                + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl))
+                + Ht
+            )
+            col = -ydot[:, idx_del]
+            col[:, tr - delay <= 0] = 0.0
+            cols.append(col)
+        else:
+            cols.append(dY[:, idx_del, ode_keys.index(key)])
+    for j in range(kv):
+        cols.append(dY[:, idx_del, k + j])
+    dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
+    labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
+                                              dict(ov).items()) for vk, ov in variants)  # fmt: skip
+    return Sensitivities(
+        t=t,
+        keys=labels,
+        y=Y[:, idx_del],
+        dy=dy,
+        x=X[:, idx_now],
+        dx=S[:, idx_now, :],
+        stats=stats,
+    )
