@@ -1,12 +1,13 @@
-"""Benchmark of the discrepancy workflow: a 20 s record at 1 kHz, every catalogue effect ranked.
+"""Benchmark of the discrepancy workflow: 10 s at 1 kHz, 7 channels, 4 recalibrated parameters.
 
 Run on demand (not a test):  python benchmarks/bench_diagnose.py [--repeat 1] [--effect NAME]
 
-The record is a randomised bench protocol (:func:`ifmdh_tf.synthetic.protocol`) of 20 s
-sampled at 1 kHz on the five default bench channels (100 000 residuals), with one effect
-hidden (default ``turbulent_leakage``) and Table-3-like sensor noise.  The target of the
-issue is <= 60 s for the whole diagnosis (score test of all nine catalogue effects, full
-refits of the top candidates, the final re-simulation).  Printed: the wall time of each
+The record is a randomised bench protocol (:func:`ifmdh_tf.synthetic.protocol`) of 10 s
+sampled at 1 kHz on seven channels (70 000 residuals), with the four declared parameters
+R_r, C_pp, C_pm and B_T mis-set by a few per cent and declared with ``recalibrate``, one
+effect hidden (default ``turbulent_leakage``) and Table-3-like sensor noise.  The target of
+issue 9 is <= 60 s for the whole diagnosis (all catalogue candidates ranked, refits,
+validation).  Printed: the wall time of each
 stage, the total and its ratio to the target, and - as a machine-load baseline measured in
 the same process - the time of one plain simulation of the same record, so the figure can
 be read as "so many simulations' worth".
@@ -25,6 +26,8 @@ import ifmdh_tf
 from ifmdh_tf import synthetic
 
 TARGET_S = 60.0
+CHANNELS = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
+RECAL = ("motor.R_r", "pump.C_pp", "hydraulic_motor.C_pm", "load.B_T")
 
 
 def main(argv=None):
@@ -33,14 +36,16 @@ def main(argv=None):
     ap.add_argument("--effect", default="turbulent_leakage")
     a = ap.parse_args(argv)
     p = ifmdh_tf.presets.paper()
-    inputs = synthetic.protocol(2024, duration=20.0, rate=1000.0)
-    values = synthetic.draw_effect(a.effect, __import__("numpy").random.default_rng(7), 20.0)
-    truth = p.with_effect(a.effect, **values)
-    rec = synthetic.record(truth, inputs, seed=8)
-    null = synthetic.record(p, inputs, seed=9)
-    print(f"# bench_diagnose: {len(rec)} samples x {len(synthetic.DEFAULT_CHANNELS)} channels "
-          f"(20 s at 1 kHz), hidden {a.effect} {values}; python {platform.python_version()}, "
-          f"{platform.machine()}")  # fmt: skip
+    inputs = synthetic.protocol(2024, duration=10.0, rate=1000.0)
+    values = synthetic.draw_effect(a.effect, __import__("numpy").random.default_rng(7), 10.0)
+    misset = synthetic.misset(p, {"motor.R_r": 0.05, "pump.C_pp": -0.1,
+                                  "hydraulic_motor.C_pm": 0.15, "load.B_T": 0.1})  # fmt: skip
+    truth = misset.with_effect(a.effect, **values)
+    rec = synthetic.record(truth, inputs, seed=8, channels=CHANNELS)
+    null = synthetic.record(misset, inputs, seed=9, channels=CHANNELS)
+    print(f"# bench_diagnose: {len(rec)} samples x {len(CHANNELS)} channels "
+          f"(10 s at 1 kHz), {len(RECAL)} recalibrated, hidden {a.effect} {values}; "
+          f"python {platform.python_version()}, {platform.machine()}")  # fmt: skip
     t0 = time.perf_counter()
     ifmdh_tf.simulate(p, inputs)  # warm-up (code generation for the nominal model)
     t_sim = min(_timed(lambda: ifmdh_tf.simulate(p, inputs))[0] for _ in range(3))
@@ -49,18 +54,17 @@ def main(argv=None):
         f"(first-call code generation {time.perf_counter() - t0 - 3 * t_sim:.2f} s)"
     )
     for k in range(a.repeat):
-        el, rep = _timed(lambda: ifmdh_tf.diagnose(rec, p))
-        stages = ", ".join(f"{s} {v:.2f}" for s, v in rep.timing.items() if s != "total")
+        el, rep = _timed(lambda: ifmdh_tf.diagnose(rec, p, recalibrate=RECAL))
         label = "first call (includes code generation)" if k == 0 else "warm"
         print(f"diagnose [{label}]: {el:.1f} s = {el / TARGET_S:.2f} x target {TARGET_S:.0f} s; "
-              f"{el / t_sim:.0f} simulations' worth; stages [s]: {stages}")  # fmt: skip
-        print(f"  -> significant={rep.significant}, effect={rep.effect}, "
+              f"{el / t_sim:.0f} simulations' worth")  # fmt: skip
+        print(f"  -> verdict={rep.verdict}, effects={[e['effect'] for e in rep.effects]}, "
               f"explained={rep.explained}, parameters={rep.parameters}, "
               f"{sum(r['refitted'] for r in rep.ranking)} of {len(rep.ranking)} candidates "
               "refitted")  # fmt: skip
-    el, rep = _timed(lambda: ifmdh_tf.diagnose(null, p))
-    print(f"diagnose [null record]: {el:.1f} s = {el / TARGET_S:.2f} x target; "
-          f"significant={rep.significant}")  # fmt: skip
+    el, rep = _timed(lambda: ifmdh_tf.diagnose(null, p, recalibrate=RECAL))
+    print(f"diagnose [mis-set parameters only]: {el:.1f} s = {el / TARGET_S:.2f} x target; "
+          f"verdict={rep.verdict}")  # fmt: skip
 
 
 def _timed(fn):
