@@ -195,7 +195,7 @@ API_GROUPS = (
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant")),
     ("Analysis", ("steady", "simulation", "jit", "linearization", "experiments", "stiffness",
-                  "calibrate", "sweep", "identify", "fit", "synthetic", "diagnose")),
+                  "calibrate", "sweep", "identify", "fit", "synthetic", "diagnosis")),
     ("Data, plots, command line, report", ("data", "plotting", "cli", "reproduce")),
 )  # fmt: skip
 

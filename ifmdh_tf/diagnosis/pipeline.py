@@ -151,8 +151,11 @@ def _recalibrate(su, m, noise, sig, opts):
         if not size > 1e-6:
             raise ParameterError(f"recalibrate: the record carries no information on '{k}' "
                                  "(zero sensitivity); drop it from --recalibrate")  # fmt: skip
+    # converged tightly: a loosely converged null model would let every effect story "improve"
+    # on it by finishing the declared parameters' fit
+    tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}
     st = refit("parameters", su.fit_df, su.params, su.recalibrate, noise,
-               chi2_before=_chi2(noise, m.resid(su.params)), **opts)  # fmt: skip
+               chi2_before=_chi2(noise, m.resid(su.params)), **tight)  # fmt: skip
     if st is None:
         su.notes.append("recalibration failed; the nominal model is the null model")
     return st

@@ -61,7 +61,7 @@ class Story:
 
 
 def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, rtol,
-          sens_rtol, max_nfev, k_new=None) -> Story | None:  # fmt: skip
+          sens_rtol, max_nfev, k_new=None, ftol=1e-6) -> Story | None:  # fmt: skip
     """Fit ``keys`` from ``start`` on the whitened record; None (and no error) on failure."""
     from ..fit import fit
 
@@ -71,7 +71,7 @@ def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, 
             warnings.simplefilter("ignore", IfmdhWarning)
             fr = fit(df, start, tuple(keys), initial=init or None, bounds=bounds or None,
                      channels=channels, noise=noise.sigma, whiten=noise.whiten, rtol=rtol,
-                     jac_rtol=sens_rtol, max_nfev=max_nfev, xtol=1e-4, ftol=1e-6,
+                     jac_rtol=sens_rtol, max_nfev=max_nfev, xtol=1e-4, ftol=ftol,
                      warn=False)  # fmt: skip
     except IfmdhError:
         return None
