@@ -208,23 +208,11 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     >>> round(float(dy[-1, 0]), 2)
     0.99
     """
-    from scipy.integrate import odeint
 
     from .. import simulation
-    from ..steady import steady_state
 
     keys = tuple(keys)
-    for k in keys:
-        _check_key(k)
-        spec, _ = _effect_of(k)
-        if spec is not None and params.effect(spec.name) is None:
-            raise ParameterError(
-                f"effect '{spec.name}' is not active in the parameter set, so '{k}' has no "
-                f"sensitivity; activate it (e.g. params.with_effect('{spec.name}', "
-                f"{spec.main}=0.0)) to differentiate at its neutral value"
-            )
-    if len(set(keys)) != len(keys):
-        raise ParameterError(f"parameter listed twice in {list(keys)}")
+    _check_active(params, keys)
     t, f, T = data.input_arrays(inputs)
     tr = t - t[0]
     sig = simulation.InputSignal(tr, f, T)
@@ -239,7 +227,91 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     hth, hx, hu, ht = (bound.bind_function(g, vectorised=True) for g in (hth_g, hx_g, hu_g, ht_g))
     J = bound.jac_x
 
-    # variant columns: (override keys, vectorised ∂h/∂θ, parameter vector for ∂h/∂θ)
+    var_cols, vspecs, q_over = _variant_columns(params, bound, code, p, variants)
+    k = len(ode_keys)
+    kv = len(var_cols)
+    kt = k + kv
+    fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
+    fused = bound.bind_function(fused, vectorised=False)
+    q = pe + q_over
+
+    x0, steady_start = _start_state(params, x0, f, T)
+    u0 = sig(0.0)
+    zeros = [0.0] * (7 * kt)
+
+    if steady_start and kt:
+        fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
+        f0 = np.array(fused(0.0, x0.tolist(), u0, q, zeros)[7:], float).reshape(7, kt)
+        S0 = -np.linalg.solve(fx0, f0)
+    else:
+        S0 = np.zeros((7, kt))
+
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
+    scale = simulation.state_scale(x0, float(np.max(f)), params)
+    if atol is None:
+        atol = rtol * scale
+    atol = np.broadcast_to(np.asarray(atol, float), (7,))
+    Z, info, n_aug = _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt)
+    m = t_eval.size
+    X = Z[:, :7].T.copy()
+    S = Z[:, 7:].reshape(m, 7, kt).transpose(1, 0, 2)  # (7, m, kt)
+    U = sig.vector(t_eval)
+    tl, xl, ul = t_eval, list(X), list(U)
+    Y = bound.outputs(tl, X, U)
+    Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
+    dY = np.einsum("oim,imk->omk", Hx, S)
+    if k:
+        dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+    for j, (vh, pv) in enumerate(var_cols):
+        dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
+    stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
+
+    idx_now = np.searchsorted(t_eval, tr)
+    idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
+    cols = []
+    for key in keys:
+        if key == DELAY_KEY:
+            cols.append(
+                _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay)
+            )
+        else:
+            cols.append(dY[:, idx_del, ode_keys.index(key)])
+    for j in range(kv):
+        cols.append(dY[:, idx_del, k + j])
+    dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
+    labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
+                                              dict(ov).items()) for vk, ov in variants)  # fmt: skip
+    return Sensitivities(
+        t=t,
+        keys=labels,
+        y=Y[:, idx_del],
+        dy=dy,
+        x=X[:, idx_now],
+        dx=S[:, idx_now, :],
+        stats=stats,
+    )
+
+
+def _check_active(params, keys) -> None:
+    """Every key is a model parameter, listed once; effect keys belong to active effects."""
+    for k in keys:
+        _check_key(k)
+        spec, _ = _effect_of(k)
+        if spec is not None and params.effect(spec.name) is None:
+            raise ParameterError(
+                f"effect '{spec.name}' is not active in the parameter set, so '{k}' has no "
+                f"sensitivity; activate it (e.g. params.with_effect('{spec.name}', "
+                f"{spec.main}=0.0)) to differentiate at its neutral value"
+            )
+    if len(set(keys)) != len(keys):
+        raise ParameterError(f"parameter listed twice in {list(keys)}")
+
+
+def _variant_columns(params, bound, code, p, variants):
+    """Variant columns: (vectorised ∂h/∂θ, its parameter vector), their specs, overrides."""
     var_cols = []
     vspecs = []
     q_over: list = []
@@ -272,12 +344,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
             q_over.append(float(over[ok]))
         vspecs.append((vkey, okeys))
         var_cols.append((bound.bind_function(vhth, vectorised=True), pv))
-    k = len(ode_keys)
-    kv = len(var_cols)
-    kt = k + kv
-    fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
-    fused = bound.bind_function(fused, vectorised=False)
-    q = pe + q_over
+    return var_cols, vspecs, q_over
+
+
+def _start_state(params, x0, f, T):
+    """The initial state (default the steady state of the first sample) and whether so."""
+    from ..steady import steady_state
 
     steady_start = x0 is None
     if steady_start:
@@ -286,23 +358,15 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         x0 = np.asarray(x0, float).ravel()
         if x0.shape != (7,) or not np.all(np.isfinite(x0)):
             raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
-    u0 = sig(0.0)
-    zeros = [0.0] * (7 * kt)
+    return x0, steady_start
 
-    if steady_start and kt:
-        fx0 = np.array(J(0.0, x0.tolist(), u0, p), float)
-        f0 = np.array(fused(0.0, x0.tolist(), u0, q, zeros)[7:], float).reshape(7, kt)
-        S0 = -np.linalg.solve(fx0, f0)
-    else:
-        S0 = np.zeros((7, kt))
 
-    eff = params.effect("sensor_delay")
-    delay = eff["delay"] if eff is not None else 0.0
-    t_eval = tr if delay <= 0 else np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = simulation.state_scale(x0, float(np.max(f)), params)
-    if atol is None:
-        atol = rtol * scale
-    atol = np.broadcast_to(np.asarray(atol, float), (7,))
+def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
+    """Integrate state and sensitivities together (LSODA, block-diagonal iteration matrix)."""
+    from scipy.integrate import odeint
+
+    from .. import simulation
+
     n_aug = 7 * (kt + 1)
     eye_k = np.eye(kt)
 
@@ -340,51 +404,19 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
         simulation.solver_failure("sensitivity integration: " + info["message"].strip(), t_last,
                          Z[last, :7])  # fmt: skip
-    m = t_eval.size
-    X = Z[:, :7].T.copy()
-    S = Z[:, 7:].reshape(m, 7, kt).transpose(1, 0, 2)  # (7, m, kt)
-    U = sig.vector(t_eval)
-    tl, xl, ul = t_eval, list(X), list(U)
-    Y = bound.outputs(tl, X, U)
-    Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
-    dY = np.einsum("oim,imk->omk", Hx, S)
-    if k:
-        dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
-    for j, (vh, pv) in enumerate(var_cols):
-        dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
-    stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
-             "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
+    return Z, info, n_aug
 
-    idx_now = np.searchsorted(t_eval, tr)
-    idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
-    cols = []
-    for key in keys:
-        if key == DELAY_KEY:
-            # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
-            Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
-            Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
-            Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
-            ydot = (
-                np.einsum("oim,im->om", Hx, Fv)
-                + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl))
-                + Ht
-            )
-            col = -ydot[:, idx_del]
-            col[:, tr - delay <= 0] = 0.0
-            cols.append(col)
-        else:
-            cols.append(dY[:, idx_del, ode_keys.index(key)])
-    for j in range(kv):
-        cols.append(dY[:, idx_del, k + j])
-    dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
-    labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
-                                              dict(ov).items()) for vk, ov in variants)  # fmt: skip
-    return Sensitivities(
-        t=t,
-        keys=labels,
-        y=Y[:, idx_del],
-        dy=dy,
-        x=X[:, idx_now],
-        dx=S[:, idx_now, :],
-        stats=stats,
+
+def _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay):
+    """Sensitivity to the sensor delay."""
+    m = len(tl)
+    # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
+    Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
+    Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
+    Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
+    ydot = (
+        np.einsum("oim,im->om", Hx, Fv) + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl)) + Ht
     )
+    col = -ydot[:, idx_del]
+    col[:, tr - delay <= 0] = 0.0
+    return col
