@@ -77,8 +77,12 @@ def responses(params, df, B: int) -> dict:
     return {name: out[j] for j, name in enumerate(EQUATIONS)}, phi
 
 
-def locate(su, final, resid: dict, noise, opts) -> list:
-    """``[{"equation", "share"}, ...]`` for the residual of model ``final``, largest first."""
+def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None) -> list:
+    """``[{"equation", "share"}, ...]`` for the residual of model ``final``, largest first.
+
+    ``inputs``, when given, receives the estimated unknown input ``d(t)`` of every listed
+    balance equation (SI units of that state derivative).
+    """
     channels = list(resid)
     n = len(su.fit_df)
     B = int(min(MAX_BASIS, max(noise.smooth_order, 4), n // 4))
@@ -106,5 +110,7 @@ def locate(su, final, resid: dict, noise, opts) -> list:
         gain = float(rw @ rw - np.sum((rw - X @ coef) ** 2))
         if gain - B * math.log(N) > 0:
             out.append({"equation": name, "share": min(gain / excess, 1.0)})
+            if inputs is not None and name in EQUATIONS:
+                inputs[name] = phi @ coef
     out.sort(key=lambda d: -d["share"])
     return out

@@ -418,7 +418,16 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         # and they may have absorbed part of what is missing (a pressure offset looks like
         # motor friction on the pressure channel alone)
         base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
-        location = locate(su, base, m.resid(base), sel.noise0, opts)
+        found: dict = {}
+        location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
+        if location and location[0]["equation"] in found:
+            from .propose import propose
+
+            eq = location[0]["equation"]
+            term = propose(base, su.fit_df, eq, found[eq])
+            if term:
+                notes.append(f"proposed term for the {eq} balance (sparse regression on the "
+                             f"diagnosed trajectory, not yet in the model): {term}")  # fmt: skip
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
