@@ -28,6 +28,9 @@ __all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
 MAX_EFFECTS = 3
 #: a simpler story within this ΔBIC of the best effect "explains the gap as well"
 AMBIGUOUS_DBIC = 10.0
+#: a declared key whose doubling moves the whitened record by less than this (in noise σ, summed
+#: in quadrature over the record) cannot be informed by it
+UNINFORMED = 0.1
 #: screened single parameters refitted in full (the best by score test, plus mimicked ones)
 SCREEN_REFITS = 1
 
@@ -148,9 +151,12 @@ def _chi2(noise, resid) -> float:
 def _recalibrate(su, m, noise, sig, opts):
     """The "parameters" story: the declared keys re-fitted alone (or None)."""
     for k, size in sig.fixed_size.items():
-        if not size > 1e-6:
-            raise ParameterError(f"recalibrate: the record carries no information on '{k}' "
-                                 "(zero sensitivity); drop it from --recalibrate")  # fmt: skip
+        if not size > UNINFORMED:
+            raise ParameterError(
+                f"recalibrate: the record carries no information on '{k}' (zero sensitivity: "
+                f"doubling it moves the record by {size:.2g} noise standard deviations); "
+                "drop it from --recalibrate"
+            )
     # converged tightly: a loosely converged null model would let every effect story "improve"
     # on it by finishing the declared parameters' fit
     tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}

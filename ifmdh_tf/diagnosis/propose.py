@@ -57,8 +57,9 @@ def stlsq(X: np.ndarray, y: np.ndarray, threshold: float = 0.1, iterations: int 
 def _library(t, X, d, dt, row):
     w = X[row]
     P = X[6]
-    spec = np.abs(np.fft.rfft(d - d.mean()))
-    f = np.fft.rfftfreq(d.size, dt)
+    pad = 16 * d.size  # zero-padded: the peak to a sixteenth of the record's resolution
+    spec = np.abs(np.fft.rfft(d - d.mean(), n=pad))
+    f = np.fft.rfftfreq(pad, dt)
     f_dom = float(f[1 + int(np.argmax(spec[1:]))]) if d.size > 4 else 0.0
     lib = {
         "1": np.ones_like(w), "ω": w, "ω·abs(ω)": w * np.abs(w), "tanh(ω)": np.tanh(w),
