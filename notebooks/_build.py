@@ -1120,9 +1120,10 @@ NB06 = [
     # 06 · The discrepancy workflow: a record with a hidden effect
 
     When a measured record and the model disagree, `ifmdh_tf.diagnose`
-    (MODEL.md §7–8; the statistics are explained in its module) finds
+    (package `ifmdh_tf.diagnosis`, whose stages are explained in
+    docs/diagnose.md) finds
     where, decides whether the difference is more than noise, ranks every
-    effect of the catalogue (MODEL.md §7) by how well it would explain the
+    effect of the catalogue (docs/model.md) by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the
     gap shrink.  This notebook runs it on a synthetic bench record whose truth
     has one effect the nominal model lacks — so we can check the answer:

@@ -30,7 +30,7 @@ from .. import model
 
 __all__ = ["EQUATIONS", "locate", "responses"]
 
-#: balance equation -> row of the state equations it is (MODEL.md §2)
+#: balance equation -> row of the state equations it is (docs/model.md)
 EQUATIONS = {"e_motor": 0, "pump": 1, "line": 6, "hydraulic_motor": 3, "load": 4}
 #: most basis functions per location
 MAX_BASIS = 24

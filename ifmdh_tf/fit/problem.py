@@ -74,7 +74,7 @@ def noise_level(x) -> float:
 
 
 def nrmse(y, yhat) -> float:
-    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (MODEL.md §8).
+    """``‖y − ŷ‖₂ / ‖y − mean(y)‖₂`` (the model reference, docs/model.md).
 
     0 for a perfect model, 1 for a model that only gets the mean right; ``inf`` for a
     constant channel that the model misses (0 if it matches it).
