@@ -115,8 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY[,KEY...]",
         help="nominal parameters that may be re-fitted, e.g. hydraulic_motor.C_pm",
     )
-    p.add_argument("--validate", default=None, metavar="OTHER.csv",
-                   help="held-out record for the validation (default: the last 30 %%)")
+    p.add_argument(
+        "--validate",
+        default=None,
+        metavar="OTHER.csv",
+        help="held-out record for the validation (default: the last 30 %%)",
+    )
 
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", help="output directory")
