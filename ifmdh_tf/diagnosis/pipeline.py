@@ -224,7 +224,9 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     generic = detect(r0, noise0, alpha).flag
     sel = Selection(null=null, added=[], scores0=scores0, noise0=noise0, chi2_nominal=chi2_nom,
                     significant=generic or recal_flag)  # fmt: skip
-    if not (generic or scores0.flag or recal_flag) or not su.candidates:
+    # with declared parameters, what the effects must explain is the recalibrated residual
+    left = detect(resid, noise0, alpha).flag if null is not None else generic
+    if not (left or scores0.flag) or not su.candidates:
         return sel
     current, scores, noise = null, scores0, noise0
     for rnd in range(MAX_EFFECTS):
