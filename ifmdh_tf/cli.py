@@ -170,8 +170,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="nominal parameters that may be re-fitted (dotted keys, SI), "
         "e.g. hydraulic_motor.C_pm",
     )
-    p.add_argument("--validate", default=None, metavar="OTHER.csv",
-                   help="held-out record for the validation (default: the last 30 %%)")
+    p.add_argument(
+        "--validate",
+        default=None,
+        metavar="OTHER.csv",
+        help="held-out record for the validation (default: the last 30 %%)",
+    )
 
     p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)

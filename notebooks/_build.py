@@ -1118,7 +1118,8 @@ NB06 = [
     # 06 · The discrepancy workflow: a record with a hidden effect
 
     When a measured record and the model disagree, `ifmdh_tf.diagnose`
-    ({ref}`model-effects`, {ref}`json-diagnose`; the statistics are explained in its module) finds
+    (package `ifmdh_tf.diagnosis`, whose stages are explained in
+    the diagnosis page of the docs) finds
     where, decides whether the difference is more than noise, ranks every
     effect of the catalogue ({ref}`model-effects`) by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the

@@ -28,6 +28,9 @@ __all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
 MAX_EFFECTS = 3
 #: a simpler story within this ΔBIC of the best effect "explains the gap as well"
 AMBIGUOUS_DBIC = 10.0
+#: a declared key whose doubling moves the whitened record by less than this (in noise σ, summed
+#: in quadrature over the record) cannot be informed by it
+UNINFORMED = 0.1
 #: screened single parameters refitted in full (the best by score test, plus mimicked ones)
 SCREEN_REFITS = 1
 
@@ -72,7 +75,7 @@ def _check_record(df, channels):
 
 
 def _check_keys(recalibrate, effects, params):
-    from ..fit import _check_key
+    from ..fit.problem import _check_key
 
     recalibrate = tuple([recalibrate] if isinstance(recalibrate, str) else recalibrate)
     for k in recalibrate:
@@ -147,11 +150,17 @@ def _chi2(noise, resid) -> float:
 def _recalibrate(su, m, noise, sig, opts):
     """The "parameters" story: the declared keys re-fitted alone (or None)."""
     for k, size in sig.fixed_size.items():
-        if not size > 1e-6:
-            raise ParameterError(f"recalibrate: the record carries no information on '{k}' "
-                                 "(zero sensitivity); drop it from --recalibrate")  # fmt: skip
+        if not size > UNINFORMED:
+            raise ParameterError(
+                f"recalibrate: the record carries no information on '{k}' (zero sensitivity: "
+                f"doubling it moves the record by {size:.2g} noise standard deviations); "
+                "drop it from --recalibrate"
+            )
+    # converged tightly: a loosely converged null model would let every effect story "improve"
+    # on it by finishing the declared parameters' fit
+    tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}
     st = refit("parameters", su.fit_df, su.params, su.recalibrate, noise,
-               chi2_before=_chi2(noise, m.resid(su.params)), **opts)  # fmt: skip
+               chi2_before=_chi2(noise, m.resid(su.params)), **tight)  # fmt: skip
     if st is None:
         su.notes.append("recalibration failed; the nominal model is the null model")
     return st
@@ -209,12 +218,14 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     scores0 = score_stories(sig, resid, noise0, alpha=alpha)
     from scipy import stats
 
-    recal_flag = bool(null is not None and null.dbic > 0
-                      and scores0.lm_fixed > float(stats.chi2.isf(alpha, len(su.recalibrate))))  # fmt: skip
+    lm_bound = float(stats.chi2.isf(alpha, max(len(su.recalibrate), 1)))
+    recal_flag = bool(null is not None and null.dbic > 0 and scores0.lm_fixed > lm_bound)
     generic = detect(r0, noise0, alpha).flag
     sel = Selection(null=null, added=[], scores0=scores0, noise0=noise0, chi2_nominal=chi2_nom,
                     significant=generic or recal_flag)  # fmt: skip
-    if not (generic or scores0.flag or recal_flag) or not su.candidates:
+    # with declared parameters, what the effects must explain is the recalibrated residual
+    left = detect(resid, noise0, alpha).flag if null is not None else generic
+    if not (left or scores0.flag) or not su.candidates:
         return sel
     current, scores, noise = null, scores0, noise0
     for rnd in range(MAX_EFFECTS):
@@ -404,28 +415,42 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     if significant and not consistent:
         notes.append("what is left on the fit part is beyond the noise")
     if significant and not val.agrees:
-        notes.append(f"held-out check ({val.source}): the gap does not close "
-                     f"{'(residual beyond noise)' if not val.consistent else '(a channel got worse)'}")  # fmt: skip
+        why = "residual beyond noise" if not val.consistent else "a channel got worse"
+        notes.append(f"held-out check ({val.source}): the gap does not close ({why})")
     location = []
     if verdict == "unexplained" and locate_gap:
         from .locate import locate
 
-        location = locate(su, final, resid, noise, opts)
+        # on the null model's residual: effects added on the way did not explain the record,
+        # and they may have absorbed part of what is missing (a pressure offset looks like
+        # motor friction on the pressure channel alone)
+        base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
+        found: dict = {}
+        location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
+        if location and location[0]["equation"] in found:
+            from .propose import propose
+
+            eq = location[0]["equation"]
+            term = propose(base, su.fit_df, eq, found[eq])
+            if term:
+                notes.append(f"proposed term for the {eq} balance (sparse regression on the "
+                             f"diagnosed trajectory, not yet in the model): {term}")  # fmt: skip
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
     r_full = {c: y[c] - sim0[c].to_numpy(float) for c in su.channels}
     n = len(su.df)
-    floor = {c: noise.channels[c].sigma * math.sqrt(n)
-             / max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}  # fmt: skip
+    spread = {c: max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}
+    floor = {c: noise.channels[c].sigma * math.sqrt(n) / spread[c] for c in su.channels}
     added = [{"effect": s.name, "parameters": dict(s.params.effect(s.name).values)}
              for s in sel.added] if significant else []  # fmt: skip
     recal = {}
     if significant and sel.null is not None and final is not su.params:
         recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
     t_full = su.df["time_s"].to_numpy(float)
-    noise_full = NoiseModel(channels=sel.noise0.channels,
-                            smooth_order=smooth_order(n, float(t_full[-1] - t_full[0])))
+    noise_full = NoiseModel(
+        channels=sel.noise0.channels, smooth_order=smooth_order(n, float(t_full[-1] - t_full[0]))
+    )
     return DiagnosisReport(
         significant=significant, effect=added[0]["effect"] if added else None,
         explained=bool(explained), parameters=added[0]["parameters"] if added else {},
