@@ -113,7 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", default=None, metavar="CTRL.toml",
                    help="controller file (TOML): adds the loop margins")  # fmt: skip
     p.add_argument("--json", action="store_true",
-                   help="print JSON: poles [rad/s] with damping, DC gains, margins [dB, deg]")  # fmt: skip
+                   help="print JSON: poles [rad/s] with damping, DC gains, "
+                        "margins [dB, deg]")  # fmt: skip
     p.add_argument("--plot", default=None, metavar="BODE.png",
                    help="Bode plot of the loop (or the plant) to this image file")  # fmt: skip
 
@@ -131,7 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--omega", type=_floats, default=[0.1, 1.0, 10.0, 100.0], metavar="W[,W...]",
                    help="angular frequencies of 'dynamic' [rad/s], comma-separated")  # fmt: skip
     p.add_argument("--controller", default=None, metavar="CTRL.toml",
-                   help="'dynamic' in closed loop with this controller file (output side)")  # fmt: skip
+                   help="'dynamic' in closed loop with this controller file "
+                        "(output side)")  # fmt: skip
 
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
     p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")

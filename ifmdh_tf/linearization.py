@@ -78,7 +78,8 @@ def linearize(params, f_s: float, T_l: float, *, name: str | None = None, units:
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params_io.as_params`).
     f_s : float
         Supply frequency [Hz].
     T_l : float

@@ -74,8 +74,10 @@ def as_params(obj) -> Params:
     if isinstance(obj, str | Path):
         return load_params(obj)
     if isinstance(obj, Mapping):
-        if obj and not any("." in str(k) for k in obj) and all(
-            isinstance(v, Mapping) for v in obj.values()
+        if (
+            obj
+            and not any("." in str(k) for k in obj)
+            and all(isinstance(v, Mapping) for v in obj.values())
         ):  # the nested sections of a parameter file
             return Params.from_dict(obj)
         changes = dict(obj)
@@ -146,7 +148,7 @@ def save_params(params: Params, path: str | Path) -> Path:
     params = as_params(params)
     p = Path(path)
     header = (
-        f"# ifmdh_tf parameter set '{params.name}' (SI units; see the parameter-file reference, docs/files.md)\n"
+        f"# ifmdh_tf parameter set '{params.name}' (SI units; format: docs/files.md)\n"
         "# Loss coefficients C_*: positive = flow lost.\n"
     )
     from .fileio import write_text

@@ -217,7 +217,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params_io.as_params`).
     inputs : DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional

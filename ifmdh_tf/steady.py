@@ -219,7 +219,8 @@ def steady_state(
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params_io.as_params`).
     f_s : float or array_like
         Supply frequency [Hz], > 0.
     T_l : float or array_like

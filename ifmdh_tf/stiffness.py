@@ -365,7 +365,8 @@ def speed_stiffness(params, f_s, T_l, *, definition: str = "secant", side: str =
     Parameters
     ----------
     params : Params, str or Mapping
-        Parameter set, preset name, path or dotted overrides (:func:`~ifmdh_tf.params_io.as_params`).
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.params_io.as_params`).
     f_s : float or array_like
         Supply frequency [Hz].
     T_l : float or array_like
@@ -557,5 +558,3 @@ def cli_stiffness(args) -> int:
         print("note: at T_l = 0 the secant stiffness is its limit, the local stiffness",
               file=sys.stderr)  # fmt: skip
     return 0
-
-

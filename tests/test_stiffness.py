@@ -208,4 +208,3 @@ def test_cli_stiffness_error_is_one_line(capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "T_l = 900" in err[0] and "breakdown" in err[0]
-

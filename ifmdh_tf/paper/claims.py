@@ -44,6 +44,7 @@ CLAIM_HOW = {
     "output_beats_motor_local": "by construction",
 }
 
+
 def _drop_ideal(params, f_s, T):
     res = _core(params, np.full(np.shape(T), f_s, float), np.asarray(T, float), sides=("output",))
     q = res["output"]

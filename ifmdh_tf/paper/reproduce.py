@@ -35,10 +35,10 @@ import json
 import sys
 import time
 import traceback
+import warnings
 from pathlib import Path
 
 from .. import plotting
-import warnings
 from ..errors import IfmdhError, IfmdhWarning, ParameterError
 from ..fileio import write_text
 from .report import FIG_DIR, Context, ReproduceReport, Section, write_html
