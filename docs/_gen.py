@@ -206,11 +206,11 @@ def toplevel_markdown() -> str:
 API_GROUPS = (
     ("Parameters, presets, errors", ("params", "params_sections", "params_io", "presets",
                                      "plausibility",
-                                     "errors", "effects", "correction")),
+                                     "errors", "effects", "correction", "residual_map")),
     ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
                                         "hydraulic_motor", "load", "codegen", "blocks",
                                         "diagram", "plant_system")),
-    ("Analysis", ("steady", "simulation", "jit", "linearization", "stiffness", "stiffness_symbolic",
+    ("Analysis", ("steady", "records", "simulation", "jit", "linearization", "stiffness", "stiffness_symbolic",
                   "stiffness_sensitivity", "sweep", "sweep_config", "sweep_output",
                   "identify", "fit", "synthetic", "diagnosis")),
     ("Control", ("inverter", "controller", "loop", "design")),

@@ -64,6 +64,11 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
+_PARAMS = "parameter file (TOML, SI units) or preset name: paper, e_motor1, e_motor2"
+_STRICT = ("turn every excursion beyond [limits], a stalled or reversed hydraulic motor "
+           "and negative gauge pressure into an error (exit 2)")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ifmdh`` (all :ref:`cli` commands).
 
@@ -79,10 +84,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"ifmdh_tf {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    _PARAMS = "parameter file (TOML, SI units) or preset name: paper, e_motor1, e_motor2"
-    _STRICT = ("turn every excursion beyond [limits], a stalled or reversed hydraulic motor "
-               "and negative gauge pressure into an error (exit 2)")  # fmt: skip
+    _add_model_commands(sub)
+    _add_batch_commands(sub)
+    return ap
 
+
+def _add_model_commands(sub) -> None:
+    """steady, simulate, linearize, stiffness: one operating point or one record."""
     p = sub.add_parser("steady", help="steady operating point")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
     p.add_argument("--f-s", dest="f_s", type=_float, required=True, metavar="HZ",
@@ -135,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="'dynamic' in closed loop with this controller file "
                         "(output side)")  # fmt: skip
 
+
+def _add_batch_commands(sub) -> None:
+    """sweep, identify, diagnose, export-fmu, reproduce: files in, files out."""
     p = sub.add_parser("sweep", help="batch sweep to netCDF")
     p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")
     p.add_argument("--out", required=True, metavar="RESULT.nc", help="result file (netCDF)")
@@ -186,7 +197,6 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", metavar="DIR",
                    help="output directory (created): figures, report.html/json")  # fmt: skip
-    return ap
 
 
 # -- commands ---------------------------------------------------------------------------------
@@ -278,6 +288,17 @@ def _cmd_export_fmu(a) -> int:
     return 0
 
 
+def _cmd_stiffness(a) -> int:
+    """``ifmdh stiffness``: the static definitions, or ``dynamic`` (open or closed loop)."""
+    if a.definition == "dynamic":
+        from .design import cli_dynamic_stiffness
+
+        return cli_dynamic_stiffness(a)
+    from .stiffness import cli_stiffness
+
+    return cli_stiffness(a)
+
+
 def _lazy(module: str, func: str):
     def run(a):
         import importlib
@@ -290,7 +311,7 @@ def _lazy(module: str, func: str):
 _COMMANDS = {
     "steady": _cmd_steady,
     "simulate": _cmd_simulate,
-    "stiffness": _lazy("stiffness", "cli_stiffness"),
+    "stiffness": _cmd_stiffness,
     "sweep": _lazy("sweep", "cli_sweep"),
     "identify": _lazy("identify", "cli_identify"),
     "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),

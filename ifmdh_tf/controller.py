@@ -211,7 +211,7 @@ def pi_equations(ctrl: Controller, inv) -> tuple:
     return dx, u
 
 
-def pi_system(ctrl, params, *, name: str = "pi") -> ct.NonlinearIOSystem:
+def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     """The PI (with its anti-windup at the ``[inverter]`` limits) as a python-control system.
 
     Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward);
@@ -221,11 +221,14 @@ def pi_system(ctrl, params, *, name: str = "pi") -> ct.NonlinearIOSystem:
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import controller
-    >>> pi = controller.pi_system(controller.Controller(K_p=0.003, K_i=0.08),
-    ...                           ifmdh_tf.presets.paper())
+    >>> pi = controller.pi_system(ifmdh_tf.presets.paper(),
+    ...                           controller.Controller(K_p=0.003, K_i=0.08))
     >>> pi.input_labels, pi.state_labels, pi.output_labels
     (['n_T_ref', 'omega_T'], ['x_i'], ['f_cmd'])
     """
+    from .params_io import as_params
+
+    params = as_params(params)
     ctrl = load_controller(ctrl)
     dx, u = pi_equations(ctrl, params.inverter)
     args = [[X_I], [N_REF, OMEGA_T, F_FF]]

@@ -69,7 +69,7 @@ def plant_speed(params, f_s: float, T_l: float):
     return lin["n_T_rpm", "f_s"], lin["n_T_rpm", "T_l"]
 
 
-def controller_tf(ctrl, params) -> ct.TransferFunction:
+def controller_tf(params, ctrl) -> ct.TransferFunction:
     """Small-signal controller ``C(s)·R(s)`` [Hz/rpm] (PI and ramp generator).
 
     Examples
@@ -77,7 +77,7 @@ def controller_tf(ctrl, params) -> ct.TransferFunction:
     >>> import ifmdh_tf
     >>> from ifmdh_tf import design
     >>> from ifmdh_tf.controller import Controller
-    >>> design.controller_tf(Controller(K_p=0.003, K_i=0.08), ifmdh_tf.presets.paper()).num
+    >>> design.controller_tf(ifmdh_tf.presets.paper(), Controller(K_p=0.003, K_i=0.08)).num
     [[array([0.003, 0.08 ])]]
     """
     ctrl = load_controller(ctrl)
@@ -102,7 +102,7 @@ def loop_transfer(params, ctrl, f_s: float, T_l: float):
     8
     """
     G_f, _ = plant_speed(params, f_s, T_l)
-    return ct.series(ct.ss(controller_tf(ctrl, params)), G_f)
+    return ct.series(ct.ss(controller_tf(params, ctrl)), G_f)
 
 
 @dataclass(frozen=True)
@@ -222,13 +222,13 @@ def closed_loop_load(params, ctrl, f_s: float, T_l: float):
     if ctrl is None:
         return P[0, 1]
     # f_s = −C·R·n_T on the two-input plant (both inputs share its states)
-    Cs = ct.ss(controller_tf(ctrl, params))
+    Cs = ct.ss(controller_tf(params, ctrl))
     K = ct.ss(Cs.A, Cs.B, np.vstack([Cs.C, np.zeros((1, Cs.nstates))]),
               np.vstack([Cs.D, [[0.0]]]))  # fmt: skip
     return ct.feedback(P, K, sign=-1)[0, 1]
 
 
-def dynamic_stiffness(params, f_s: float, T_l: float, omega, controller=None) -> np.ndarray:
+def dynamic_stiffness(params, f_s: float, T_l: float, omega, *, controller=None) -> np.ndarray:
     """Dynamic stiffness ``K_s(jω) = −1/G(jω)`` [N·m/rpm], load side, open or closed loop.
 
     Examples
@@ -239,7 +239,8 @@ def dynamic_stiffness(params, f_s: float, T_l: float, omega, controller=None) ->
     >>> p = ifmdh_tf.presets.paper()
     >>> w = np.array([0.01, 1.0])
     >>> k_open = design.dynamic_stiffness(p, 30.0, 100.0, w)
-    >>> k_pi = design.dynamic_stiffness(p, 30.0, 100.0, w, Controller(K_p=0.003, K_i=0.08))
+    >>> pi = Controller(K_p=0.003, K_i=0.08)
+    >>> k_pi = design.dynamic_stiffness(p, 30.0, 100.0, w, controller=pi)
     >>> bool(abs(k_pi[0]) > 50 * abs(k_open[0]))   # integral action: stiff at low frequency
     True
     """
@@ -299,7 +300,7 @@ def cli_linearize(a) -> int:
 
 def cli_dynamic_stiffness(a) -> int:
     """``ifmdh stiffness --definition dynamic``: abs(K_s(jω)) and phase, open or closed loop."""
-    from .params import load_params
+    from .params_io import load_params
     from .stiffness import speed_stiffness
 
     params = load_params(a.params)
@@ -312,9 +313,10 @@ def cli_dynamic_stiffness(a) -> int:
     rows = []
     for T in a.T_l:
         if ctrl is None:
-            k = np.atleast_1d(speed_stiffness(params, a.f_s, T, "dynamic", a.side, omega=w).value)
+            ks = speed_stiffness(params, a.f_s, T, definition="dynamic", side=a.side, omega=w)
+            k = np.atleast_1d(ks.value)
         else:
-            k = dynamic_stiffness(params, a.f_s, T, w, ctrl)
+            k = dynamic_stiffness(params, a.f_s, T, w, controller=ctrl)
         rows.append(np.asarray(k, complex).ravel())
     out = {"definition": "dynamic", "side": a.side, "unit": "N·m/rpm", "f_s": a.f_s,
            "T_l": list(a.T_l), "omega_rad_s": w.tolist(), "closed_loop": ctrl is not None,
@@ -377,7 +379,7 @@ class DisturbanceResponse:
         return {k: float(v) for k, v in asdict(self).items()}
 
 
-def disturbance_response(params, load: pd.DataFrame, n_T_ref: float, controller=None, *,
+def disturbance_response(params, load: pd.DataFrame, n_T_ref: float, *, controller=None,
                          band_rpm: float = 2.0) -> DisturbanceResponse:  # fmt: skip
     """Speed dip and recovery for the load record ``load`` (``time_s``, ``T_l_Nm``).
 
@@ -394,7 +396,7 @@ def disturbance_response(params, load: pd.DataFrame, n_T_ref: float, controller=
     >>> t = np.linspace(0.0, 8.0, 801)
     >>> load = pd.DataFrame({"time_s": t, "T_l_Nm": np.where(t < 1.0, 50.0, 70.0)})
     >>> op = design.disturbance_response(p, load, 700.0)
-    >>> cl = design.disturbance_response(p, load, 700.0, Controller(K_p=0.003, K_i=0.08))
+    >>> cl = design.disturbance_response(p, load, 700.0, controller=Controller(K_p=0.003, K_i=0.08))
     >>> round(op.offset_rpm, 0), bool(abs(cl.offset_rpm) < 2.0 and cl.dip_rpm < op.dip_rpm)
     (21.0, True)
     """

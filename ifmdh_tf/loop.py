@@ -49,7 +49,7 @@ from .controller import (
     steady_frequency,
 )
 from .errors import DataError
-from .simulation import InputSignal, SimulationResult, state_scale
+from .records import InputSignal, SimulationResult, state_scale
 
 __all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
 
@@ -185,7 +185,7 @@ def _functions(bound, g, jac_d, k, sig, ff):
     return rhs, jac, signals
 
 
-def run_loop(params, inputs: pd.DataFrame, controller=None, *, rtol: float = 1e-6,
+def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-6,
              atol=None) -> LoopResult:  # fmt: skip
     """Simulate the drive with its inverter limits, in open loop or under a controller.
 
@@ -205,7 +205,7 @@ def run_loop(params, inputs: pd.DataFrame, controller=None, *, rtol: float = 1e-
     """
     from scipy.integrate import odeint
 
-    from .simulation import _check_odeint
+    from .records import _check_odeint
 
     ctrl = load_controller(controller) if controller is not None else None
     t, ref, T = _inputs(inputs, ctrl is not None)
@@ -264,10 +264,10 @@ def closed_loop_system(params, controller, *, name: str = "closed_loop"):
     import control as ct
 
     from .controller import feedforward_system, pi_system
-    from .plant import plant
+    from .plant_system import plant
 
     ctrl = load_controller(controller)
-    parts = [plant(params), pi_system(ctrl, params), inverter.inverter_system(params)]
+    parts = [plant(params), pi_system(params, ctrl), inverter.inverter_system(params)]
     if ctrl.feedforward:
         parts.append(feedforward_system(params))
     outputs = [*model.OUTPUT_NAMES, "f_s"]

@@ -23,190 +23,21 @@ True
 
 from __future__ import annotations
 
-import math
 import warnings
-from bisect import bisect_right
 
 import numpy as np
 import pandas as pd
 
 from . import codegen, data, model
-from .errors import SimulationError
+from .records import (
+    InputSignal,
+    SimulationResult,
+    _check_odeint,
+    solver_failure,
+    state_scale,
+)
 
 __all__ = ["simulate", "run", "SimulationResult", "InputSignal", "state_scale", "solver_failure"]
-
-
-class InputSignal:
-    """Piecewise-linear inputs (f_s, T_l) of a record, fast to evaluate at a scalar time.
-
-    Collinear samples are dropped (exactly, to rounding), so a ramp sampled at
-    2560 Hz is four breakpoints; ``kinks`` are the remaining breakpoints.
-
-    Examples
-    --------
-    >>> sig = InputSignal([0.0, 1.0, 2.0], [10.0, 20.0, 30.0], [5.0, 5.0, 5.0])
-    >>> sig.n, sig(0.5)
-    (2, [15.0, 5.0])
-    """
-
-    def __init__(self, t, f_s, T_l):
-        t = np.asarray(t, float)
-        f = np.asarray(f_s, float)
-        T = np.asarray(T_l, float)
-        keep = _breakpoints(t, [f, T])
-        self.t = t[keep].tolist()
-        self.f = f[keep].tolist()
-        self.T = T[keep].tolist()
-        n = len(self.t)
-        if n == 1:
-            self.sf = [0.0]
-            self.sT = [0.0]
-        else:
-            self.sf = [
-                (self.f[k + 1] - self.f[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)
-            ]
-            self.sT = [
-                (self.T[k + 1] - self.T[k]) / (self.t[k + 1] - self.t[k]) for k in range(n - 1)
-            ]
-        self.n = n
-
-    @property
-    def kinks(self) -> np.ndarray:
-        return np.asarray(self.t[1:-1])
-
-    def __call__(self, t: float) -> list:
-        k = bisect_right(self.t, t) - 1
-        if k < 0:
-            return [self.f[0], self.T[0]]
-        if k >= self.n - 1:
-            return [self.f[-1], self.T[-1]]
-        dt = t - self.t[k]
-        return [self.f[k] + self.sf[k] * dt, self.T[k] + self.sT[k] * dt]
-
-    def vector(self, t) -> np.ndarray:
-        t = np.asarray(t, float)
-        return np.array([np.interp(t, self.t, self.f), np.interp(t, self.t, self.T)])
-
-
-def _breakpoints(t, ys) -> np.ndarray:
-    """Indices of the samples where some input's slope changes (ends always kept)."""
-    n = t.size
-    if n <= 2:
-        return np.arange(n)
-    keep = np.zeros(n, bool)
-    keep[0] = keep[-1] = True
-    dt = np.diff(t)
-    for y in ys:
-        s = np.diff(y) / dt
-        scale = np.max(np.abs(s)) + 1e-300
-        keep[1:-1] |= np.abs(np.diff(s)) > 1e-9 * scale
-    return np.flatnonzero(keep)
-
-
-class SimulationResult:
-    """A simulated record.
-
-    Attributes
-    ----------
-    t : ndarray
-        Times [s] as given in the input table.
-    x : ndarray, shape (7, n)
-        States (SI).
-    u : ndarray, shape (2, n)
-        Inputs (f_s [Hz], T_l [N·m]).
-    y : dict
-        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`) as seen by the sensors
-        (``sensor_delay`` applied).
-    stats : dict
-        Solver statistics (right-hand-side and Jacobian calls, steps).
-    excursions : list of Excursion
-        Where the record leaves the operating envelope (:mod:`ifmdh_tf.envelope`).
-    warnings : list of str
-        The excursions as messages (also ``to_dataframe().attrs["warnings"]``).
-
-    Examples
-    --------
-    >>> import numpy as np, pandas as pd, ifmdh_tf
-    >>> rec = pd.DataFrame({"time_s": [0.0, 0.1], "f_s_Hz": 25.0, "T_l_Nm": 60.0})
-    >>> res = ifmdh_tf.simulation.run(ifmdh_tf.presets.paper(), rec)
-    >>> sorted(res.channels())[:2]
-    ['T_e_Nm', 'T_sh_Nm']
-    """
-
-    def __init__(self, params, t, x, u, y, stats):
-        self.params = params
-        self.t = t
-        self.x = x
-        self.u = u
-        self.y = y
-        self.stats = stats
-        self.excursions: list = []  # beyond the operating envelope (ifmdh_tf.envelope)
-        self.warnings: list[str] = []
-
-    def channels(self) -> dict:
-        """Data-file channels (rpm, MPa, L/min, N·m)."""
-        return {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
-
-    def to_dataframe(self) -> pd.DataFrame:
-        """The record in the data-file format (:ref:`data-files`)."""
-        cols = {"time_s": self.t, "f_s_Hz": self.u[0], "T_l_Nm": self.u[1]}
-        cols.update(self.channels())
-        df = pd.DataFrame(cols)
-        df.attrs["params"] = self.params.name
-        df.attrs["solver"] = dict(self.stats)
-        df.attrs["warnings"] = list(self.warnings)
-        return df
-
-    def plot(self, channels=("n_e_rpm", "n_T_rpm", "p_MPa", "T_sh_Nm"), *, measured=None,
-             ax=None):  # fmt: skip
-        """Figure with one axis per channel (optionally over a measured record).
-
-        ``ax``: one Axes per channel to draw into; else a new pyplot figure.
-        """
-        from .plotting import plot_records
-
-        recs = {"simulation": self.to_dataframe()}
-        if measured is not None:
-            recs = {"measured": measured, **recs}
-        return plot_records(recs, channels, ax=ax)
-
-    def __repr__(self):
-        return (
-            f"<SimulationResult '{self.params.name}': {self.t.size} samples, "
-            f"{self.t[0]:g}..{self.t[-1]:g} s, {self.stats.get('nfev', '?')} RHS calls>"
-        )
-
-
-def state_scale(params, x0, f_max):
-    """Typical magnitude of each state (SI) for absolute tolerances: abs(x0) or a floor.
-
-    ``params`` first; the old order ``(x0, f_max, params)`` still works, with a warning.
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> p = ifmdh_tf.presets.paper()
-    >>> x0 = ifmdh_tf.steady_state(p, 30.0, 50.0).x
-    >>> bool((state_scale(p, x0, 30.0) >= abs(x0)).all())
-    True
-    """
-    from .params import Params
-    from .params_io import as_params
-
-    if isinstance(f_max, Params):
-        import warnings
-
-        warnings.warn("state_scale(x0, f_max, params) is now state_scale(params, x0, f_max)",
-                      DeprecationWarning, stacklevel=2)  # fmt: skip
-        params, x0, f_max = f_max, params, x0
-    params = as_params(params)
-    w = 2 * math.pi * f_max / params.motor.pole_pairs
-    w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
-    sc = np.abs(np.asarray(x0, float))
-    floor = np.array(
-        [w, w * params.drive.i_d, 1e-2, w_out, w_out / params.reducer.ratio, 1e-2, 1e6]
-    )
-    return np.maximum(sc, floor)
 
 
 def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
@@ -338,7 +169,7 @@ def _with_inverter(params, inputs, *, x0, rtol, atol, method):
         raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
     if params.effect("sensor_delay") is not None:
         raise ParameterError("sensor_delay is not supported together with [inverter] limits")
-    return run_loop(params, inputs, None, rtol=rtol, atol=atol)
+    return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol)
 
 
 def simulate(
@@ -381,7 +212,7 @@ def simulate(
 
         if x0 is not None or method != "LSODA" or jit:
             raise ParameterError("closed-loop simulate takes only rtol and atol among the options")
-        res = run_loop(as_params(params), inputs, controller, rtol=rtol, atol=atol)
+        res = run_loop(as_params(params), inputs, controller=controller, rtol=rtol, atol=atol)
         _envelope(res, strict)
         return res.to_dataframe()
     return run(
@@ -431,25 +262,6 @@ def _functions(bound, jit):
     return _guard(lambda t, x, u: f(t, x, u, p)), _guard(lambda t, x, u: J(t, x, u, p))
 
 
-def solver_failure(message, t_last, x_last):
-    """Raise the :class:`~ifmdh_tf.errors.SimulationError` of a failed integration.
-
-    The message names the time and the state.
-
-    Examples
-    --------
-    >>> try:
-    ...     solver_failure("step size too small", 1.5, [0.0] * 7)
-    ... except Exception as exc:
-    ...     print(type(exc).__name__, exc.t)
-    SimulationError 1.5
-    """
-    state = {n: float(v) for n, v in zip(model.STATE_NAMES, x_last, strict=True)}
-    st = ", ".join(f"{k}={v:.6g}" for k, v in state.items())
-    raise SimulationError(f"solver failed at t = {t_last:.6g} s ({message}); state: {st}",
-                          t=float(t_last), state=state)  # fmt: skip
-
-
 def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
     from scipy.integrate import odeint
 
@@ -492,16 +304,6 @@ def _odeint_jit(fns, sig, p, x0, t_eval, rtol, atol):
     stats = {"method": "LSODA (odeint, numba)", "nfev": int(info["nfe"][-1]),
              "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
     return X.T.copy(), stats
-
-
-def _check_odeint(X, info, t_eval):
-    if info["message"] != "Integration successful." or not np.all(np.isfinite(X)):
-        reached = np.asarray(info["tcur"], float)
-        t_last = float(np.max(reached)) if reached.size else float(t_eval[0])
-        last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
-        while last > 0 and not np.all(np.isfinite(X[last])):
-            last -= 1
-        solver_failure(info["message"].strip(), t_last, X[last])
 
 
 def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):

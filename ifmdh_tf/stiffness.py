@@ -522,10 +522,6 @@ def cli_stiffness(args) -> int:
 
     from .params_io import load_params
 
-    if args.definition == "dynamic":
-        from .design import cli_dynamic_stiffness
-
-        return cli_dynamic_stiffness(args)
     params = load_params(args.params)
     T = np.asarray(args.T_l, float)
     ks = speed_stiffness(params, args.f_s, T, definition=args.definition, side=args.side)

@@ -1425,7 +1425,7 @@ NB07 = [
     code("""
     w = np.logspace(-2, 3, 300)
     k_open = design.dynamic_stiffness(p, f0, T0, w)
-    k_pi = design.dynamic_stiffness(p, f0, T0, w, pi)
+    k_pi = design.dynamic_stiffness(p, f0, T0, w, controller=pi)
     assert abs(k_pi[0]) > 100 * abs(k_open[0])
     assert abs(abs(k_pi[-1]) / abs(k_open[-1]) - 1) < 0.01
     plt.figure()
@@ -1438,7 +1438,7 @@ NB07 = [
     cases = {"open loop": (p, None), "PI": (p, pi),
              "PI, f_max 29 Hz, 5 Hz/s": (p.replace({"inverter.f_max": 29.0,
                                                      "inverter.ramp": 5.0}), pi)}
-    table = pd.DataFrame({k: design.disturbance_response(prm, load, n2, c).to_dict()
+    table = pd.DataFrame({k: design.disturbance_response(prm, load, n2, controller=c).to_dict()
                           for k, (prm, c) in cases.items()}).T
     assert table.loc["PI", "dip_rpm"] < 0.1 * table.loc["open loop", "dip_rpm"]
     table

@@ -29,23 +29,20 @@ MAX_FUNCTION_LINES = 80
 
 #: module -> reason it may be longer than MAX_MODULE_LINES
 ALLOW_LONG_MODULES = {
-    "ifmdh_tf.diagnose": "split into a package of stages on branch i9 (issue 9)",
-    "ifmdh_tf.fit": "split into set-up, Jacobian, solver and result on branch i9 (issue 9)",
-    "ifmdh_tf.synthetic": "restructured on branch i9 (issue 9)",
+    "ifmdh_tf.synthetic": "record builders (inputs, noise models, faults, hidden effects) grew "
+    "with the bench conditions of the discrepancy workflow; to be split by concept",
 }
 #: module.function -> reason it may be longer than MAX_FUNCTION_LINES
 ALLOW_LONG_FUNCTIONS = {
-    "ifmdh_tf.diagnose.diagnose": "split into stages on branch i9 (issue 9)",
-    "ifmdh_tf.fit.fit": "split on branch i9 (issue 9)",
-    "ifmdh_tf.fit.sensitivities": "split on branch i9 (issue 9)",
-    "ifmdh_tf.model._build": "assembles the physics modules' equations (85 lines); branches "
-    "i9, i11 and i13 add outputs and effects to it this round: split once they are merged",
+    "ifmdh_tf.model._build": "assembles the physics modules' equations in one place (the "
+    "single symbolic source): splitting it would scatter the model over functions",
+    "ifmdh_tf.fit.jacobian.sensitivities": "forward-sensitivity set-up and integration as one "
+    "documented sequence (87 lines); its parts are already helpers",
+    "ifmdh_tf.fit.solver.fit": "the least-squares driver with its bounded-step guards (86 lines)",
+    "ifmdh_tf.sweep_output.dataset": "one netCDF variable block per result kind (84 lines)",
 }
 #: top-level name -> reason it may share its name with a submodule
-ALLOW_SHADOWING = {
-    "diagnose": "the module is renamed on branch i9 (issue 9); ifmdh_tf.diagnose stays the "
-    "function",
-}
+ALLOW_SHADOWING: dict[str, str] = {}
 
 
 # -- the walker ------------------------------------------------------------------------------

@@ -60,7 +60,7 @@ def test_dynamic_stiffness_open_equals_library_and_closed_is_stiffer(paper):
     np.testing.assert_allclose(k_open, np.ravel(ref), rtol=1e-8)
     local = float(ifmdh_tf.speed_stiffness(paper, 30.0, 100.0, "local").value)
     assert abs(k_open[0]) == pytest.approx(local, rel=1e-4)
-    k_cl = design.dynamic_stiffness(paper, 30.0, 100.0, w, PI)
+    k_cl = design.dynamic_stiffness(paper, 30.0, 100.0, w, controller=PI)
     # the integrator: K(jω) → K_i·G_f(0)/(ω·abs(G_T(0))) at low frequency
     G_f, G_T = design.plant_speed(paper, 30.0, 100.0)
     expect = PI.K_i * float(ct.dcgain(G_f)) / (w[0] * abs(float(ct.dcgain(G_T))))
@@ -72,13 +72,13 @@ def test_disturbance_response_open_vs_closed(paper):
     t = np.linspace(0.0, 10.0, 1001)
     load = pd.DataFrame({"time_s": t, "T_l_Nm": np.where(t < 1.0, 50.0, 80.0)})
     op = design.disturbance_response(paper, load, 700.0)
-    cl = design.disturbance_response(paper, load, 700.0, PI)
+    cl = design.disturbance_response(paper, load, 700.0, controller=PI)
     local = float(ifmdh_tf.speed_stiffness(paper, op.f_s_max_Hz, 65.0, "local").value)
     assert op.offset_rpm == pytest.approx(30.0 / local, rel=0.05)  # static droop
     assert math.isnan(op.recovery_s)  # open loop never comes back
     assert abs(cl.offset_rpm) < cl.band_rpm and 0 < cl.recovery_s < 9.0
     lim = paper.replace({"inverter.f_max": 30.0})
-    cl_lim = design.disturbance_response(lim, load, 700.0, PI)
+    cl_lim = design.disturbance_response(lim, load, 700.0, controller=PI)
     assert cl_lim.f_s_max_Hz == pytest.approx(30.0) and cl_lim.offset_rpm > 5.0
 
 

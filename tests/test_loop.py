@@ -140,7 +140,7 @@ def test_diagram_in_users_interconnect_matches_fast_path(paper):
     n0, T = 700.0, _load_step(t)
     f0 = steady_frequency(paper, n0, T[0])
     diag = ifmdh_tf.block_diagram(paper)
-    xd, _u = ifmdh_tf.diagram_state(paper, f0, T[0], diag)
+    xd, _u = ifmdh_tf.diagram_state(paper, f0, T[0], diagram=diag)
     cl = _user_loop(diag)
     x_guess = np.concatenate([xd, [f0 / KI]])
     # the diagram has modes at s = 0 (docs/model.md): start from diagram_state, no search
@@ -162,7 +162,7 @@ def test_own_systems_with_limits_match_fast_path(paper, aw):
     x0 = loop.start_state(p, ctrl, n0, T[0])
     r = ct.input_output_response(cl, t, np.array([np.full_like(t, n0), T]), x0,
                                  solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
-    res = loop.run_loop(p, _record(t, n0, T), ctrl, rtol=1e-9)
+    res = loop.run_loop(p, _record(t, n0, T), controller=ctrl, rtol=1e-9)
     out = res.to_dataframe()
     i_T, i_f = cl.output_labels.index("omega_T"), cl.output_labels.index("f_s")
     assert _rel(out["n_T_rpm"], r.outputs[i_T] * RPM) < 1e-4
