@@ -472,7 +472,7 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
             for fut in cf.as_completed(futures):
                 finished(*fut.result())
     finally:
-        if own:
+        if own and ex is not None:
             ex.shutdown(cancel_futures=True)
         if client is not None:
             client.close()

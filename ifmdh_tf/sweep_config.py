@@ -41,6 +41,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -112,7 +113,7 @@ class SweepConfig:
     description: str = ""
     text: str = ""
     where: str = field(default="sweep config", compare=False)
-    controller: object = None
+    controller: Any = None  # a Controller (compute 'margins')
 
     @property
     def dims(self) -> tuple:

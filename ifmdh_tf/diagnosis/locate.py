@@ -45,7 +45,7 @@ def _basis(n: int, B: int) -> np.ndarray:
     return phi
 
 
-def responses(params, df, B: int) -> dict:
+def responses(params, df, B: int) -> tuple[dict, np.ndarray]:
     """Output responses (9 SI outputs × n × B) to a unit smooth input in each equation."""
     from scipy.linalg import expm
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..effects import CATALOGUE
 from ..errors import IfmdhError, IfmdhWarning
@@ -47,7 +48,7 @@ class Story:
 
     name: str
     keys: tuple
-    fit: object
+    fit: Any  # a FitResult
     dbic: float
     notes: list = field(default_factory=list)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -70,6 +71,32 @@ class DiagnosisReport:
     params_nominal, params_augmented : Params
     data, nominal, augmented : DataFrame
     """
+
+    # set by the pipeline through __init__(**kw); declared for the type checker
+    significant: Any
+    effect: Any
+    explained: Any
+    parameters: Any
+    nrmse_before: Any
+    nrmse_after: Any
+    ranking: Any
+    regions: Any
+    recalibrated: Any
+    verdict: Any
+    effects: Any
+    validation: Any
+    location: Any
+    notes: Any
+    noise: Any
+    noise_floor: Any
+    statistics: Any
+    channels: Any
+    params_nominal: Any
+    params_augmented: Any
+    data: Any
+    nominal: Any
+    augmented: Any
+    timing: Any
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
