@@ -272,6 +272,10 @@ def _check_outputs(a) -> None:
         seen[key] = opt
 
 
+def _ours(w) -> bool:
+    return issubclass(w.category, IfmdhWarning)
+
+
 def _warning_lines(command: str, caught) -> None:
     """The summary of the run's IfmdhWarnings on stderr, one line each."""
     for w in caught:
@@ -334,18 +338,21 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     from .plotting import detached
 
+    caught: list = []
     try:
         _check_outputs(args)
-        with detached(), warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", IfmdhWarning)
-            try:
+        try:
+            with detached(), warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", IfmdhWarning)
                 return int(_COMMANDS[args.command](args) or 0)
-            finally:
-                ours = [w for w in caught if issubclass(w.category, IfmdhWarning)]
-                for w in caught:
-                    if not issubclass(w.category, IfmdhWarning):
-                        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-                _warning_lines(args.command, ours)
+        finally:
+            # after the recording context: the package's warnings become stderr lines, any
+            # other warning goes on to the caller's filters (re-emitting it inside the
+            # context would append it to the list being read, without end)
+            _warning_lines(args.command, [w for w in caught if _ours(w)])
+            for w in caught:
+                if not _ours(w):
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     except IfmdhError as exc:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)

@@ -90,3 +90,27 @@ def test_params_file_accepted(tmp_path, capsys, paper):
     assert json.loads(out)["n_T_rpm"] == pytest.approx(
         ifmdh_tf.steady_state(paper.replace({"reducer.ratio": 2.0}), 30.0, 50.0)["n_T_rpm"]
     )
+
+
+def test_a_foreign_warning_reaches_the_caller_once(monkeypatch, capsys):
+    """A warning that is not the package's passes on to the caller's filters, once; the
+    package's own become one stderr line each (re-emitting inside the recording context
+    used to append to the list being read, without end)."""
+    import warnings
+
+    from ifmdh_tf import cli
+    from ifmdh_tf.errors import IfmdhWarning
+
+    def noisy(a):
+        warnings.warn("from a library", UserWarning, stacklevel=1)
+        warnings.warn("outside the envelope", IfmdhWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setitem(cli._COMMANDS, "steady", noisy)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        rc = cli.main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"])
+    assert rc == 0
+    assert [str(w.message) for w in seen] == ["from a library"]
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["ifmdh steady: warning: outside the envelope"]

@@ -56,9 +56,9 @@ def test_linear_prediction_matches_nonlinear_closed_loop(paper):
 def test_dynamic_stiffness_open_equals_library_and_closed_is_stiffer(paper):
     w = np.array([1e-3, 0.5, 5.0, 50.0])
     k_open = design.dynamic_stiffness(paper, 30.0, 100.0, w)
-    ref = ifmdh_tf.speed_stiffness(paper, 30.0, 100.0, "dynamic", omega=w).value
+    ref = ifmdh_tf.speed_stiffness(paper, 30.0, 100.0, definition="dynamic", omega=w).value
     np.testing.assert_allclose(k_open, np.ravel(ref), rtol=1e-8)
-    local = float(ifmdh_tf.speed_stiffness(paper, 30.0, 100.0, "local").value)
+    local = float(ifmdh_tf.speed_stiffness(paper, 30.0, 100.0, definition="local").value)
     assert abs(k_open[0]) == pytest.approx(local, rel=1e-4)
     k_cl = design.dynamic_stiffness(paper, 30.0, 100.0, w, controller=PI)
     # the integrator: K(jω) → K_i·G_f(0)/(ω·abs(G_T(0))) at low frequency
@@ -73,7 +73,7 @@ def test_disturbance_response_open_vs_closed(paper):
     load = pd.DataFrame({"time_s": t, "T_l_Nm": np.where(t < 1.0, 50.0, 80.0)})
     op = design.disturbance_response(paper, load, 700.0)
     cl = design.disturbance_response(paper, load, 700.0, controller=PI)
-    local = float(ifmdh_tf.speed_stiffness(paper, op.f_s_max_Hz, 65.0, "local").value)
+    local = float(ifmdh_tf.speed_stiffness(paper, op.f_s_max_Hz, 65.0, definition="local").value)
     assert op.offset_rpm == pytest.approx(30.0 / local, rel=0.05)  # static droop
     assert math.isnan(op.recovery_s)  # open loop never comes back
     assert abs(cl.offset_rpm) < cl.band_rpm and 0 < cl.recovery_s < 9.0
@@ -187,7 +187,9 @@ def test_cli_stiffness_dynamic(capsys, tmp_path):
                "--definition", "dynamic", "--omega", "0.01,1"])  # fmt: skip
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
-    local = float(ifmdh_tf.speed_stiffness(ifmdh_tf.presets.paper(), 30.0, 100.0, "local").value)
+    local = float(
+        ifmdh_tf.speed_stiffness(ifmdh_tf.presets.paper(), 30.0, 100.0, definition="local").value
+    )
     assert d["abs"][0][0] == pytest.approx(local, rel=1e-3)
     rc = main(["stiffness", "--params", "paper", "--f-s", "30", "--T-l", "100", "--json",
                "--definition", "dynamic", "--omega", "0.01", "--controller",

@@ -19,7 +19,7 @@ def test_frequency_study(paper):
     assert np.all(np.abs(ds["curve_T_e_Nm"].isel(slip=0).values) < 1e-9)
     assert np.all(ds["curve_T_e_Nm"].max("slip") <= ds["breakdown_torque_Nm"] * (1 + 1e-9))
     # same numbers as the direct function
-    k = float(S.speed_stiffness(paper, 35.0, 100.0, "paper"))
+    k = float(S.speed_stiffness(paper, 35.0, 100.0, definition="paper"))
     assert float(ds["K_s_paper"].sel(f_s=35.0, T_l=100.0)) == pytest.approx(k, rel=1e-12)
     assert np.all(ds["drop_noload_rpm"].sel(T_l=0.0) == 0)
     assert isinstance(studies.plot_figure9(ds), matplotlib.figure.Figure)
@@ -35,7 +35,7 @@ def test_motor_study(e_motor1, e_motor2):
     n = ds["n_e_rpm"].sel(T_l=200.0).values
     assert n[1] > n[0]
     assert float(ds["drop_ideal_rpm"].sel(motor="E-motor1", T_l=200.0)) == pytest.approx(
-        float(S.speed_stiffness(e_motor1, 27.74, 200.0, "paper").drop_rpm), rel=1e-12
+        float(S.speed_stiffness(e_motor1, 27.74, 200.0, definition="paper").drop_rpm), rel=1e-12
     )
     assert isinstance(studies.plot_figure10(ds, "local"), matplotlib.figure.Figure)
 
@@ -52,7 +52,7 @@ def test_ratio_study(paper):
     # at the solved frequency a direct evaluation agrees
     f = float(ds["f_s_Hz"].sel(ratio=4.0, T_l=100.0))
     p4 = paper.replace({"reducer.ratio": 4.0, "reducer.efficiency": 0.96})
-    k = float(S.speed_stiffness(p4, f, 100.0, "secant"))
+    k = float(S.speed_stiffness(p4, f, 100.0, definition="secant"))
     assert float(ds["K_s_secant"].sel(ratio=4.0, T_l=100.0, side="output")) == pytest.approx(k)
     np.testing.assert_allclose(ds["gain_secant"].sel(ratio=1.0), 1.0)
     assert isinstance(studies.plot_figures11_12(ds), matplotlib.figure.Figure)
