@@ -409,12 +409,12 @@ class Bound:
 def _neutral(key: str) -> float:
     # a parameter of an inactive effect that survived specialisation (never the main one),
     # or of an absent relief valve (K = 0: no relief flow)
-    from .effects import CATALOGUE
+    from .effects import spec_of
 
     if key.startswith("relief_valve."):
         return 0.0
-    _, name, par = key.split(".")
-    spec = CATALOGUE[name].param(par)
+    ekey, par = key.split(".", 1)[1].rsplit(".", 1)
+    spec = spec_of(ekey).param(par)
     return float(spec.default if spec.default is not None else spec.typical)
 
 

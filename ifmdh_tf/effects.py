@@ -19,9 +19,17 @@ air_compliance             ratio [-], P_air [Pa]    G2 → G2·(1 + ratio·exp(�
 rotor_heating              gain [-], tau [s]        R_r → R_r·(1 + gain·(1 − exp(−t/tau)))
 line_pressure_drop         k [Pa·s²/m⁶]             pump and pressure sensor see P + k·Q_p·abs(Q_p)
 sensor_delay               delay [s]                every output reads y(t − delay)
+sensor_offset              channel, offset          that channel reads y + offset (its file unit)
+sensor_gain                channel, gain [-]        that channel reads (1 + gain)·y
 =========================  =======================  =============================================
 
 ``t`` counts from the first sample of a record; steady states are taken at t = 0.
+
+The sensor faults are *per channel*: a parameter set holds at most one of each per
+data-file channel (:data:`CHANNEL_NAMES`).  Such an effect is identified by its *key*
+``NAME.CHANNEL`` (e.g. ``sensor_offset.p_MPa``) and its parameters by the dotted keys
+``effects.NAME.CHANNEL.PARAM``; every other effect's key is its name.  With both on one
+channel it reads ``(1 + gain)·y + offset``.
 """
 
 from __future__ import annotations
@@ -29,7 +37,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["CATALOGUE", "EffectSpec", "EffectParam", "Effect", "effect_names"]
+__all__ = ["CATALOGUE", "CHANNEL_NAMES", "EffectSpec", "EffectParam", "Effect", "effect_names",
+           "effect_keys", "spec_of", "split_key"]
+
+#: the data-file output channels a per-channel effect may name (the model's CHANNELS, in order)
+CHANNEL_NAMES = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "q_m_Lmin",
+                 "T_e_Nm", "T_sh_Nm")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -87,6 +100,7 @@ class EffectSpec:
     main: str  # the parameter whose neutral value switches the effect off
     changes: str
     time_varying: bool = False  # depends on t explicitly
+    per_channel: bool = False  # one instance per data-file channel (sensor faults)
 
     def param(self, name: str) -> EffectParam:
         for p in self.params:
@@ -99,8 +113,8 @@ class EffectSpec:
         return tuple(p.name for p in self.params)
 
 
-def _spec(name, main, changes, *params, time_varying=False):
-    return EffectSpec(name, tuple(params), main, changes, time_varying)
+def _spec(name, main, changes, *params, time_varying=False, per_channel=False):
+    return EffectSpec(name, tuple(params), main, changes, time_varying, per_channel)
 
 
 CATALOGUE: dict[str, EffectSpec] = {
@@ -206,6 +220,24 @@ CATALOGUE: dict[str, EffectSpec] = {
                 "delay", "s", "common delay of all measured channels", "nonnegative", typical=0.01
             ),
         ),
+        _spec(
+            "sensor_offset",
+            "offset",
+            "that channel reads y + offset",
+            EffectParam(
+                "offset", "channel unit", "offset of the channel's reading", "finite", typical=1.0
+            ),
+            per_channel=True,
+        ),
+        _spec(
+            "sensor_gain",
+            "gain",
+            "that channel reads (1 + gain)*y",
+            EffectParam(
+                "gain", "-", "relative gain error of the channel", "gt_minus_one", typical=0.02
+            ),
+            per_channel=True,
+        ),
     )
 }
 
@@ -217,9 +249,46 @@ def effect_names() -> tuple[str, ...]:
     --------
     >>> from ifmdh_tf.effects import effect_names
     >>> len(effect_names())
-    9
+    11
     """
     return tuple(CATALOGUE)
+
+
+def effect_keys() -> tuple[str, ...]:
+    """Every effect key: a name, or ``NAME.CHANNEL`` for each channel of a per-channel effect.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.effects import effect_keys
+    >>> effect_keys()[8:11]
+    ('sensor_delay', 'sensor_offset.n_e_rpm', 'sensor_offset.n_p_rpm')
+    """
+    out = []
+    for name, spec in CATALOGUE.items():
+        out += [f"{name}.{c}" for c in CHANNEL_NAMES] if spec.per_channel else [name]
+    return tuple(out)
+
+
+def split_key(key: str) -> tuple[str, str | None]:
+    """``(name, channel)`` of an effect key (channel None for an effect that is not per channel).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.effects import split_key
+    >>> split_key("sensor_gain.n_T_rpm"), split_key("rotor_heating")
+    (('sensor_gain', 'n_T_rpm'), ('rotor_heating', None))
+    """
+    name, _, channel = str(key).partition(".")
+    return name, (channel or None)
+
+
+def spec_of(key: str) -> EffectSpec:
+    """The catalogue entry of an effect key (``KeyError`` for an unknown one)."""
+    name, channel = split_key(key)
+    spec = CATALOGUE[name]
+    if spec.per_channel != (channel is not None) or (channel and channel not in CHANNEL_NAMES):
+        raise KeyError(key)
+    return spec
 
 
 @dataclass(frozen=True)
@@ -235,10 +304,21 @@ class Effect:
 
     name: str
     items: tuple[tuple[str, float], ...] = field(default=())
+    channel: str | None = None  # the data-file channel of a per-channel effect
 
     @property
     def spec(self) -> EffectSpec:
         return CATALOGUE[self.name]
+
+    @property
+    def key(self) -> str:
+        """``NAME`` or, for a per-channel effect, ``NAME.CHANNEL``."""
+        return self.name if self.channel is None else f"{self.name}.{self.channel}"
+
+    @property
+    def table(self) -> dict:
+        """The effect's parameter-file table (``channel`` first for a per-channel effect)."""
+        return ({"channel": self.channel} if self.channel is not None else {}) | self.values
 
     @property
     def values(self) -> dict[str, float]:
@@ -259,11 +339,14 @@ class Effect:
         spec = CATALOGUE[name]
         if not isinstance(values, dict):
             raise ParameterError(f"'effects.{name}' must be a table of parameters")
+        values = dict(values)
+        channel = _channel(name, spec, values.pop("channel", None))
+        where = f"effects.{name}" if channel is None else f"effects.{name}.{channel}"
+        takes = (("channel",) if spec.per_channel else ()) + spec.param_names
         unknown = sorted(set(values) - set(spec.param_names))
         if unknown:
             raise ParameterError(
-                f"unknown key 'effects.{name}.{unknown[0]}'; "
-                f"effect '{name}' takes: {', '.join(spec.param_names)}"
+                f"unknown key '{where}.{unknown[0]}'; effect '{name}' takes: {', '.join(takes)}"
             )
         out = []
         for p in spec.params:
@@ -272,9 +355,27 @@ class Effect:
             elif p.default is not None:
                 v = p.default
             else:
-                raise ParameterError(f"missing key 'effects.{name}.{p.name}' ({p.doc}, {p.unit})")
+                raise ParameterError(f"missing key '{where}.{p.name}' ({p.doc}, {p.unit})")
             why = check_rule(p.rule, v)
             if why:
-                raise ParameterError(f"parameter 'effects.{name}.{p.name}' = {v!r} {why}")
+                raise ParameterError(f"parameter '{where}.{p.name}' = {v!r} {why}")
             out.append((p.name, float(v)))
-        return cls(name, tuple(out))
+        return cls(name, tuple(out), channel)
+
+
+def _channel(name: str, spec: EffectSpec, channel) -> str | None:
+    """The checked ``channel`` of a per-channel effect (None for the others)."""
+    from .errors import ParameterError
+
+    if not spec.per_channel:
+        if channel is not None:
+            raise ParameterError(f"unknown key 'effects.{name}.channel'; effect '{name}' acts "
+                                 "on every channel and takes no channel")  # fmt: skip
+        return None
+    if channel is None:
+        raise ParameterError(f"missing key 'effects.{name}.channel' (the data-file output "
+                             f"channel it acts on: {', '.join(CHANNEL_NAMES)})")  # fmt: skip
+    if channel not in CHANNEL_NAMES:
+        raise ParameterError(f"'effects.{name}.channel' = {channel!r} is not an output channel; "
+                             f"channels: {', '.join(CHANNEL_NAMES)}")  # fmt: skip
+    return channel

@@ -31,7 +31,7 @@ from functools import cache, lru_cache
 import sympy as sp
 
 from . import hydraulic_motor, line, load, mechanics, motor, pump
-from .effects import CATALOGUE
+from .effects import CHANNEL_NAMES, effect_keys, spec_of
 
 __all__ = [
     "STATE_NAMES",
@@ -110,8 +110,11 @@ _POSITIVE = {
     "V", "E_eff", "D_m", "J_m", "r", "eta", "K_m", "J_T",
 }  # fmt: skip
 
+assert tuple(CHANNELS) == CHANNEL_NAMES  # the per-channel effects name these channels
 _EFFECT_KEYS = {
-    f"effects.{e}.{p.name}": f"{e}__{p.name}" for e, s in CATALOGUE.items() for p in s.params
+    f"effects.{e}.{p.name}": f"{e.replace('.', '__')}__{p.name}"
+    for e in effect_keys()
+    for p in spec_of(e).params
 }
 #: every scalar parameter key the symbolic model knows, physical first
 PARAM_KEYS = tuple(_PHYSICAL) + tuple(_EFFECT_KEYS)
@@ -412,6 +415,10 @@ def _build(frozen: dict) -> SymbolicModel:
         "Q_m": Q_m,
         "T_sh": mechanics.shaft_torque(th1, K_p=_p("K_p")),
     }
+    # --- sensor faults: the channel reads (1 + gain)·y + offset (offset in the file unit) --------
+    for ch, (si, factor) in CHANNELS.items():
+        g, off = eff(f"sensor_gain.{ch}", "gain"), eff(f"sensor_offset.{ch}", "offset")
+        outputs[si] = (1 + g) * outputs[si] + off / sp.Float(factor)
     parts = {
         "T_e": T_e, "Q_p": Q_p, "Q_m": Q_m, "G1": G1, "G2": G2, "P_pump": P_pump,
         "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm, "Q_r": Q_r,
@@ -423,16 +430,16 @@ def _build(frozen: dict) -> SymbolicModel:
         rhs=rhs,
         outputs=outputs,
         parts=parts,
-        effects=tuple(CATALOGUE),
+        effects=effect_keys(),
         maps=(True, True),
     )
 
 
 def _neutral_subs(active: tuple) -> dict:
     subs = {}
-    for name, spec in CATALOGUE.items():
-        if name not in active:
-            subs[symbol(f"effects.{name}.{spec.main}")] = 0
+    for key in effect_keys():
+        if key not in active:
+            subs[symbol(f"effects.{key}.{spec_of(key).main}")] = 0
     return subs
 
 
@@ -443,14 +450,15 @@ def specialise(effects: tuple = (), maps: tuple = (False, False)) -> SymbolicMod
     Parameters
     ----------
     effects : tuple of str
-        Active catalogue effects (any order; ``sensor_delay`` changes no equation).
+        Active effect keys (any order; ``sensor_delay`` changes no equation; a per-channel
+        effect as ``NAME.CHANNEL``, e.g. ``sensor_offset.p_MPa``).
     maps : (bool, bool)
         Whether the pump and motor correction maps are present.
     """
-    unknown = set(effects) - set(CATALOGUE)
+    unknown = set(effects) - set(effect_keys())
     if unknown:
         raise ValueError(f"unknown effects {sorted(unknown)}")
-    effects = tuple(e for e in CATALOGUE if e in effects)
+    effects = tuple(e for e in effect_keys() if e in effects)
     full = full_model()
     subs = _neutral_subs(effects)
 
@@ -476,7 +484,7 @@ def specialise(effects: tuple = (), maps: tuple = (False, False)) -> SymbolicMod
 
 def signature(params) -> tuple:
     """``(effects, maps)`` key of :func:`specialise` for a :class:`~ifmdh_tf.params.Params`."""
-    eff = tuple(n for n in params.effect_names if n != "sensor_delay")
+    eff = tuple(e.key for e in params.effects if e.name != "sensor_delay")
     maps = (params.pump.correction is not None, params.hydraulic_motor.correction is not None)
     return eff, maps
 

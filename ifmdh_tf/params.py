@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from . import plausibility
-from .effects import CATALOGUE, Effect
+from .effects import CATALOGUE, Effect, effect_keys, spec_of
 from .errors import ParameterError
 from .params_sections import (
     OPTIONAL_SECTIONS,
@@ -114,13 +114,14 @@ class Params:
                 f"total pressure loss pump.C_pp + hydraulic_motor.C_pm = {total:.6g} m³/(s·Pa) "
                 "is negative (the line would generate flow with pressure)"
             )
-        names = [e.name for e in self.effects]
-        if len(set(names)) != len(names):
-            raise ParameterError(f"effect listed twice in {names}")
-        # keep catalogue order so equal sets compare equal
-        order = list(CATALOGUE)
+        keys = [e.key for e in self.effects]
+        twice = sorted({k for k in keys if keys.count(k) > 1})
+        if twice:
+            raise ParameterError(f"effect 'effects.{twice[0]}' listed twice")
+        # keep catalogue (and channel) order so equal sets compare equal
+        order = effect_keys()
         object.__setattr__(
-            self, "effects", tuple(sorted(self.effects, key=lambda e: order.index(e.name)))
+            self, "effects", tuple(sorted(self.effects, key=lambda e: order.index(e.key)))
         )
 
     # -- construction ---------------------------------------------------------------
@@ -186,7 +187,7 @@ class Params:
         eff = data.get("effects", {}) or {}
         if not isinstance(eff, Mapping):
             raise ParameterError("'[effects]' must be a table of effect tables")
-        kwargs["effects"] = tuple(Effect.create(n, dict(v)) for n, v in eff.items())
+        kwargs["effects"] = _effects_from(eff)
         for section, klass in OPTIONAL_TABLES.items():
             kwargs[section] = _optional_table(section, klass, data.get(section))
         out = cls(**kwargs, name=name)
@@ -207,7 +208,14 @@ class Params:
                 tbl["correction"] = corr.to_dict()
             out[section] = tbl
         if self.effects:
-            out["effects"] = {e.name: e.values for e in self.effects}
+            eff: dict[str, Any] = {}
+            for e in self.effects:
+                if e.channel is None:
+                    eff[e.name] = e.values
+                else:  # one channel: a table; several: an array of tables
+                    prev = eff.get(e.name)
+                    eff[e.name] = e.table if prev is None else [*_as_list(prev), e.table]
+            out["effects"] = eff
         for section in OPTIONAL_TABLES:
             obj = getattr(self, section)
             if obj is not None:
@@ -235,7 +243,11 @@ class Params:
                 else:
                     flat[key] = v
 
-        walk("", self.to_nested())
+        nested = self.to_nested()
+        nested.pop("effects", None)
+        walk("", nested)
+        for e in self.effects:  # effects.NAME.PARAM, or effects.NAME.CHANNEL.PARAM
+            flat.update({f"effects.{e.key}.{k}": v for k, v in e.values.items()})
         return flat
 
     def replace(self, changes: Mapping[str, Any]) -> Params:
@@ -243,7 +255,12 @@ class Params:
 
         ``"effects.NAME.param": value`` adds the effect when absent (other
         parameters at their defaults); ``"effects.NAME": None`` removes it;
-        ``"pump.correction": None`` removes a correction map.
+        ``"pump.correction": None`` removes a correction map.  A per-channel effect
+        (``sensor_offset``, ``sensor_gain``) is addressed per channel:
+        ``"effects.sensor_offset.p_MPa.offset": 0.1``, ``"effects.sensor_offset.p_MPa":
+        None`` (that channel) or ``"effects.sensor_offset": None`` (every channel); a table
+        ``"effects.sensor_offset": {"channel": "p_MPa", "offset": 0.1}`` adds or replaces
+        that channel's, a list of tables replaces them all.
 
         Raises
         ------
@@ -254,18 +271,7 @@ class Params:
         for key, value in changes.items():
             parts = str(key).split(".")
             if parts[0] == "effects":
-                eff = nested.setdefault("effects", {})
-                if len(parts) == 2:
-                    if value is None:
-                        eff.pop(parts[1], None)
-                    else:
-                        eff[parts[1]] = dict(value)
-                elif len(parts) == 3:
-                    if parts[1] not in CATALOGUE:
-                        raise ParameterError(f"unknown key '{key}': no effect '{parts[1]}'")
-                    eff.setdefault(parts[1], {})[parts[2]] = value
-                else:
-                    raise ParameterError(f"unknown key '{key}'")
+                _replace_effect(nested.setdefault("effects", {}), parts, str(key), value)
                 continue
             if parts[0] in OPTIONAL_TABLES:
                 _replace_optional(nested, parts, key, value)
@@ -308,15 +314,17 @@ class Params:
         return dataclasses.replace(self, effects=())
 
     def effect(self, name: str) -> Effect | None:
-        """The active effect ``name``, or None."""
+        """The active effect of key ``name`` (``NAME``, or ``NAME.CHANNEL`` for a
+        per-channel one), or None."""
         for e in self.effects:
-            if e.name == name:
+            if e.key == name:
                 return e
         return None
 
     @property
     def effect_names(self) -> tuple[str, ...]:
-        return tuple(e.name for e in self.effects)
+        """Keys of the active effects (``NAME``, per-channel ones as ``NAME.CHANNEL``)."""
+        return tuple(e.key for e in self.effects)
 
     def __repr__(self):
         eff = f", effects={list(self.effect_names)}" if self.effects else ""
@@ -327,6 +335,70 @@ class Params:
             f"D_m={self.hydraulic_motor.D_m * 2 * math.pi * 1e6:.4g} mL/rev, "
             f"i_d={self.drive.i_d:g}, r={self.reducer.ratio:g}{eff}>"
         )
+
+
+def _as_list(v) -> list:
+    return list(v) if isinstance(v, list | tuple) else [v]
+
+
+def _effects_from(eff: Mapping) -> tuple:
+    """The effects of an ``[effects]`` table (a per-channel one: a table or an array of them)."""
+    out = []
+    for name, v in eff.items():
+        spec = CATALOGUE.get(name)
+        tables = _as_list(v) if spec is not None and spec.per_channel else [v]
+        for tbl in tables:
+            if not isinstance(tbl, Mapping):
+                raise ParameterError(f"'effects.{name}' must be a table of parameters")
+            out.append(Effect.create(name, dict(tbl)))
+    return tuple(out)
+
+
+def _replace_effect(eff: dict, parts: list, key: str, value) -> None:
+    """Apply one ``effects.*`` change of :meth:`Params.replace` to the nested tables."""
+    name = parts[1] if len(parts) > 1 else ""
+    if name not in CATALOGUE:
+        raise ParameterError(f"unknown effect 'effects.{name}' (key '{key}'); the catalogue "
+                             f"has: {', '.join(CATALOGUE)}")  # fmt: skip
+    if not CATALOGUE[name].per_channel:
+        if len(parts) == 2:
+            if value is None:
+                eff.pop(name, None)
+            else:
+                eff[name] = dict(value)
+        elif len(parts) == 3:
+            eff.setdefault(name, {})[parts[2]] = value
+        else:
+            raise ParameterError(f"unknown key '{key}'")
+        return
+    # per channel: keep them as {channel: table} while editing
+    tables = {t.get("channel"): dict(t) for t in _as_list(eff.get(name, [])) if t}
+    if len(parts) == 2:
+        if value is None:
+            tables = {}
+        elif isinstance(value, Mapping):
+            tables[value.get("channel")] = dict(value)
+        else:  # a list replaces them all (a channel listed twice is refused on building)
+            eff[name] = [dict(t) for t in _as_list(value)]
+            return
+    elif len(parts) in (3, 4):
+        ch = parts[2]
+        try:
+            spec_of(f"{name}.{ch}")
+        except KeyError:
+            raise ParameterError(f"unknown key '{key}': '{ch}' is not an output channel") from None
+        if len(parts) == 3:
+            if value is None:
+                tables.pop(ch, None)
+            else:
+                tables[ch] = {"channel": ch, **dict(value)}
+        else:
+            tables.setdefault(ch, {"channel": ch})[parts[3]] = value
+    else:
+        raise ParameterError(f"unknown key '{key}'")
+    eff[name] = list(tables.values())
+    if not tables:
+        eff.pop(name)
 
 
 def _optional_table(section: str, klass: type, raw):
@@ -382,8 +454,11 @@ def scalar_keys() -> tuple[str, ...]:
 def field_info(key: str) -> dict:
     """Unit, description and rule of a dotted scalar key (effects included)."""
     parts = key.split(".")
-    if parts[0] == "effects" and len(parts) == 3 and parts[1] in CATALOGUE:
-        p = CATALOGUE[parts[1]].param(parts[2])
+    if parts[0] == "effects" and len(parts) in (3, 4):
+        try:
+            p = spec_of(".".join(parts[1:-1])).param(parts[-1])
+        except KeyError:
+            raise ParameterError(f"unknown key '{key}'") from None
         return {"unit": p.unit, "doc": p.doc, "rule": p.rule}
     if parts[0] in OPTIONAL_TABLES and len(parts) == 2:
         for f in fields(OPTIONAL_TABLES[parts[0]]):

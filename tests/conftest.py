@@ -50,4 +50,6 @@ EFFECT_EXAMPLES = {
     "rotor_heating": {"gain": 0.3, "tau": 5.0},
     "line_pressure_drop": {"k": 2e12},
     "sensor_delay": {"delay": 0.02},
+    "sensor_offset": {"channel": "p_MPa", "offset": 0.15},
+    "sensor_gain": {"channel": "n_T_rpm", "gain": 0.03},
 }

@@ -157,7 +157,15 @@ def outputs(params, t, x, u):
     w_e, w_p, th1, w_m, w_T, th2, P = x
     Q_p, Q_m = flows(params, x, t)
     P_read = P + _eff(params, "line_pressure_drop", "k") * Q_p * abs(Q_p)
-    return np.array(
+    y = np.array(
         [w_e, w_p, w_m, w_T, P_read, motor_torque(params, u[0], w_e, t), Q_p, Q_m,
          params.coupling_pump.K * th1]
     )  # fmt: skip
+    # sensor faults, per channel: reads (1 + gain)·y + offset, the offset in the file unit
+    to_file = [30 / math.pi] * 4 + [1e-6, 6e4, 6e4, 1.0, 1.0]
+    names = ["n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "q_m_Lmin",
+             "T_e_Nm", "T_sh_Nm"]  # fmt: skip
+    for i, ch in enumerate(names):
+        gain = _eff(params, f"sensor_gain.{ch}", "gain")
+        y[i] = (1 + gain) * y[i] + _eff(params, f"sensor_offset.{ch}", "offset") / to_file[i]
+    return y

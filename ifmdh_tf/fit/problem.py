@@ -107,16 +107,29 @@ def nrmse(y, yhat) -> float:
 
 
 def _effect_of(key: str):
+    """``(spec, param)`` of an effect-parameter key, else ``(None, None)``.
+
+    ``spec.name`` is the effect *key* (``NAME.CHANNEL`` for a per-channel effect).
+    """
+    import dataclasses
+
     parts = key.split(".")
-    if parts[0] == "effects" and len(parts) == 3:
+    if parts[0] == "effects" and len(parts) in (3, 4):
         if parts[1] not in CATALOGUE:
             raise ParameterError(f"unknown key '{key}': no effect '{parts[1]}' in the catalogue")
         spec = CATALOGUE[parts[1]]
-        if parts[2] not in spec.param_names:
+        if spec.per_channel != (len(parts) == 4):
+            form = "effects.NAME.CHANNEL.PARAM" if spec.per_channel else "effects.NAME.PARAM"
+            raise ParameterError(f"unknown key '{key}'; effect '{parts[1]}' takes {form}")
+        if len(parts) == 4:
+            if parts[2] not in model.CHANNELS:
+                raise ParameterError(f"unknown key '{key}': '{parts[2]}' is not an output channel")
+            spec = dataclasses.replace(spec, name=f"{parts[1]}.{parts[2]}")
+        if parts[-1] not in spec.param_names:
             raise ParameterError(
                 f"unknown key '{key}'; effect '{parts[1]}' takes: {', '.join(spec.param_names)}"
             )
-        return spec, spec.param(parts[2])
+        return spec, spec.param(parts[-1])
     return None, None
 
 
