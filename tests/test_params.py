@@ -178,3 +178,94 @@ def test_replace_roundtrips_through_to_dict(key, factor):
     others = {k: v for k, v in q.to_dict().items() if k != key}
     assert others == {k: v for k, v in p.to_dict().items() if k != key}
     assert np.isfinite(value)
+
+
+# --- sensor faults: one sensor_offset / sensor_gain per channel --------------------------------
+SENSOR_FILE = """
+[[effects.sensor_offset]]
+channel = "p_MPa"
+offset = 0.15
+
+[[effects.sensor_offset]]
+channel = "T_sh_Nm"
+offset = -2.5
+
+[effects.sensor_gain]
+channel = "n_T_rpm"
+gain = 0.04
+"""
+
+
+def _with_sensor_tables(tmp_path, paper, text):
+    base = tmp_path / "base.toml"
+    save_params(paper, base)
+    path = tmp_path / "sensors.toml"
+    path.write_text(base.read_text() + text)
+    return path
+
+
+def test_sensor_faults_parse_array_and_single_table(tmp_path, paper):
+    p = load_params(_with_sensor_tables(tmp_path, paper, SENSOR_FILE))
+    assert p.effect_names == ("sensor_offset.p_MPa", "sensor_offset.T_sh_Nm",
+                              "sensor_gain.n_T_rpm")  # fmt: skip
+    assert p.effect("sensor_offset.T_sh_Nm").values == {"offset": -2.5}
+    assert p.effect("sensor_gain.n_T_rpm").channel == "n_T_rpm"
+    flat = p.to_dict()
+    assert flat["effects.sensor_offset.p_MPa.offset"] == 0.15
+    assert flat["effects.sensor_gain.n_T_rpm.gain"] == 0.04
+    assert all(isinstance(v, (int, float, str)) for v in flat.values())  # flat, dotted
+    # save/load, replace(to_dict) and from_dict(to_nested) are exact
+    assert load_params(save_params(p, tmp_path / "again.toml")) == p
+    assert paper.replace({k: v for k, v in flat.items() if k.startswith("effects.")}) == p
+    assert Params.from_dict(p.to_nested()) == p
+    text = (tmp_path / "again.toml").read_text()
+    assert 'channel = "T_sh_Nm"' in text and "[effects.sensor_gain]" in text
+
+
+def test_sensor_fault_replace_per_channel(paper):
+    p = paper.replace({"effects.sensor_offset.p_MPa.offset": 0.1,
+                       "effects.sensor_offset.q_m_Lmin.offset": 0.5})  # fmt: skip
+    assert p.effect_names == ("sensor_offset.p_MPa", "sensor_offset.q_m_Lmin")
+    q = p.replace({"effects.sensor_offset.p_MPa": None})
+    assert q.effect_names == ("sensor_offset.q_m_Lmin",)
+    assert p.replace({"effects.sensor_offset": None}) == paper
+    r = p.with_effect("sensor_offset", channel="p_MPa", offset=0.3)  # replaces that channel
+    assert r.effect("sensor_offset.p_MPa")["offset"] == 0.3 and len(r.effects) == 2
+    assert p.replace({"effects.sensor_offset.p_MPa.offset": 0.1}) == p
+
+
+@pytest.mark.parametrize("text, match", [
+    ('[effects.sensor_offset]\nchannel = "p_bar"\noffset = 0.1\n',
+     r"'effects\.sensor_offset\.channel' = 'p_bar' is not an output channel"),
+    ('[[effects.sensor_gain]]\nchannel = "n_T_rpm"\ngain = 0.1\n'
+     '[[effects.sensor_gain]]\nchannel = "n_T_rpm"\ngain = 0.2\n',
+     r"effect 'effects\.sensor_gain\.n_T_rpm' listed twice"),
+    ('[effects.sensor_offset]\nchannel = "p_MPa"\noffset = nan\n',
+     r"'effects\.sensor_offset\.p_MPa\.offset' = nan must be finite"),
+    ('[effects.sensor_gain]\nchannel = "p_MPa"\ngain = inf\n',
+     r"'effects\.sensor_gain\.p_MPa\.gain' = inf must be finite"),
+    ('[effects.sensor_offset]\noffset = 0.1\n', r"missing key 'effects\.sensor_offset\.channel'"),
+    ('[effects.sensor_offset]\nchannel = "p_MPa"\n',
+     r"missing key 'effects\.sensor_offset\.p_MPa\.offset'"),
+    ('[effects.sensor_offset]\nchannel = "p_MPa"\nofset = 1.0\n',
+     r"unknown key 'effects\.sensor_offset\.p_MPa\.ofset'"),
+    ('[effects.sensor_delay]\nchannel = "p_MPa"\ndelay = 0.01\n',
+     r"unknown key 'effects\.sensor_delay\.channel'"),
+])  # fmt: skip
+def test_sensor_fault_errors_name_the_key(tmp_path, paper, text, match):
+    with pytest.raises(ParameterError, match=match) as exc:
+        load_params(_with_sensor_tables(tmp_path, paper, text))
+    assert "\n" not in str(exc.value)
+
+
+def test_sensor_fault_replace_errors(paper):
+    with pytest.raises(ParameterError, match=r"'effects\.sensor_offset\.p_bar\.offset'.*not an "):
+        paper.replace({"effects.sensor_offset.p_bar.offset": 0.1})
+    with pytest.raises(ParameterError, match=r"'effects\.sensor_gain\.p_MPa\.gain' = nan"):
+        paper.replace({"effects.sensor_gain.p_MPa.gain": math.nan})
+    with pytest.raises(ParameterError, match=r"'effects\.sensor_offset\.p_MPa' listed twice"):
+        paper.replace({"effects.sensor_offset": [{"channel": "p_MPa", "offset": 0.1},
+                                                 {"channel": "p_MPa", "offset": 0.2}]})  # fmt: skip
+    assert field_info("effects.sensor_offset.p_MPa.offset")["rule"] == "finite"
+    with pytest.raises(ParameterError, match="unknown key"):
+        field_info("effects.sensor_offset.offset")
