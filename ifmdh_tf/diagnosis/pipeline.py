@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .. import data, model
-from ..effects import CATALOGUE
+from ..effects import CATALOGUE, effect_keys, spec_of, split_key
 from ..errors import DataError, ParameterError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
@@ -74,7 +74,31 @@ def _check_record(df, channels):
     return channels
 
 
-def _check_keys(recalibrate, effects, params):
+def _candidate_keys(effects, channels) -> tuple:
+    """Effect keys of the candidates: a per-channel effect once per measured channel."""
+    effects = tuple(CATALOGUE) if effects is None else effects
+    effects = tuple([effects] if isinstance(effects, str) else effects)
+    keys = set()
+    for e in effects:
+        if e in CATALOGUE and CATALOGUE[e].per_channel:
+            keys |= {f"{e}.{c}" for c in channels}
+            continue
+        try:
+            spec_of(e)
+        except KeyError:
+            raise ParameterError(f"unknown effect '{e}'; the catalogue has: "
+                                 f"{', '.join(CATALOGUE)}") from None  # fmt: skip
+        keys.add(e)
+    return tuple(k for k in effect_keys() if k in keys)
+
+
+def public_entry(entry: dict) -> dict:
+    """A ranking entry as reported: ``effect`` the catalogue name (a per-channel effect's
+    ``channel`` is then among its ``parameters``)."""
+    return {**entry, "effect": split_key(entry["effect"])[0]}
+
+
+def _check_keys(recalibrate, effects, params, channels):
     from ..fit.problem import _check_key
 
     recalibrate = tuple([recalibrate] if isinstance(recalibrate, str) else recalibrate)
@@ -86,12 +110,8 @@ def _check_keys(recalibrate, effects, params):
             )
     if len(set(recalibrate)) != len(recalibrate):
         raise ParameterError(f"recalibration key listed twice in {list(recalibrate)}")
-    effects = tuple(CATALOGUE) if effects is None else effects
-    effects = tuple([effects] if isinstance(effects, str) else effects)
-    for e in effects:
-        if e not in CATALOGUE:
-            raise ParameterError(f"unknown effect '{e}'; the catalogue has: {', '.join(CATALOGUE)}")
-    candidates = tuple(e for e in CATALOGUE if e in effects and params.effect(e) is None)
+    effects = _candidate_keys(effects, channels)
+    candidates = tuple(e for e in effects if params.effect(e) is None)
     skipped = [e for e in effects if params.effect(e) is not None]
     return recalibrate, candidates, skipped
 
@@ -105,7 +125,7 @@ def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha
         raise ParameterError(f"alpha must be in (0, 0.5), got {alpha!r}")
     df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
     channels = _check_record(df, channels)
-    recalibrate, candidates, skipped = _check_keys(recalibrate, effects, params)
+    recalibrate, candidates, skipped = _check_keys(recalibrate, effects, params, channels)
     if validate_df is None:
         start = split(df)
         fit_df, val_df, source = df.iloc[:start].reset_index(drop=True), df, "holdout"
@@ -188,7 +208,7 @@ def _try_effects(su, current, scores, noise, chi2_now, opts, top):
         entry["refitted"] = True
         entry["score"] = st.dbic
         eff = st.params.effect(e)
-        entry["parameters"] = dict(eff.values) if eff is not None else entry["parameters"]
+        entry["parameters"] = eff.table if eff is not None else entry["parameters"]
     scores.ranking.sort(key=lambda r: (not r["refitted"], -r["score"]))
     return stories
 
@@ -442,7 +462,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     n = len(su.df)
     spread = {c: max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}
     floor = {c: noise.channels[c].sigma * math.sqrt(n) / spread[c] for c in su.channels}
-    added = [{"effect": s.name, "parameters": dict(s.params.effect(s.name).values)}
+    added = [{"effect": split_key(s.name)[0], "parameters": s.params.effect(s.name).table}
              for s in sel.added] if significant else []  # fmt: skip
     recal = {}
     if significant and sel.null is not None and final is not su.params:
@@ -456,7 +476,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         explained=bool(explained), parameters=added[0]["parameters"] if added else {},
         nrmse_before={c: nrmse(y[c], sim0[c].to_numpy(float)) for c in su.channels},
         nrmse_after={c: nrmse(y[c], sim1[c].to_numpy(float)) for c in su.channels},
-        ranking=sel.scores0.ranking,
+        ranking=[public_entry(r) for r in sel.scores0.ranking],
         regions=regions(t_full, r_full, noise_full) if significant else [],
         recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
         location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,

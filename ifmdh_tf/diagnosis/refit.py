@@ -18,7 +18,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
-from ..effects import CATALOGUE
+from ..effects import spec_of
 from ..errors import IfmdhError, IfmdhWarning
 from ..fit import parameter_bounds, parameter_scale
 from .stories import MIMICS, fitted_parameters, shape_bounds
@@ -82,7 +82,7 @@ def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, 
 
 def effect_start(effect, entry, params, duration) -> tuple[dict, dict]:
     """Starting values and bounds of an effect's fitted keys from its ranking entry."""
-    spec = CATALOGUE[effect]
+    spec = spec_of(effect)
     sb = shape_bounds(duration)
     init, bnds = {}, {}
     for pname in fitted_parameters(effect):

@@ -125,8 +125,9 @@ class DiagnosisReport:
         lines = [f"<DiagnosisReport: significant={self.significant}, effect={self.effect!r}, "
                  f"explained={self.explained}, verdict={self.verdict!r}"]  # fmt: skip
         for e in self.effects:
-            lines.append(f"  {e['effect']}: " + ", ".join(f"{k}={v:.4g}" for k, v in
-                                                         e["parameters"].items()))  # fmt: skip
+            lines.append(f"  {e['effect']}: " + ", ".join(
+                f"{k}={v}" if isinstance(v, str) else f"{k}={v:.4g}"
+                for k, v in e["parameters"].items()))  # fmt: skip
         if self.recalibrated:
             lines.append("  recalibrated: " + ", ".join(f"{k}={v:.4g}" for k, v in
                                                         self.recalibrated.items()))  # fmt: skip

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..effects import CATALOGUE
+from ..effects import spec_of, split_key
 
 __all__ = ["COLLINEAR", "SCREEN", "MIMICS", "fitted_parameters", "shape_grids", "shape_bounds",
            "with_neutral", "Scores", "Signatures", "signatures", "score_stories"]  # fmt: skip
@@ -48,8 +48,9 @@ MIMICS = {
 
 
 def fitted_parameters(name: str) -> tuple[str, ...]:
-    """Parameters of effect ``name`` that the workflow fits (main + those without default)."""
-    spec = CATALOGUE[name]
+    """Parameters of effect ``name`` (an effect key) that the workflow fits (main + those
+    without default)."""
+    spec = spec_of(name)
     return (spec.main,) + tuple(
         p.name for p in spec.params if p.name != spec.main and p.default is None
     )
@@ -83,7 +84,7 @@ def with_neutral(params, names, shape_values=None):
     shape_values = shape_values or {}
     changes = {}
     for name in names:
-        spec = CATALOGUE[name]
+        spec = spec_of(name)
         for p in spec.params:
             key = f"effects.{name}.{p.name}"
             if p.name == spec.main:
@@ -153,8 +154,8 @@ def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
     grids = shape_grids(duration)
     first = {k: v[0] for k, v in grids.items()}
     probe = with_neutral(null_params, candidates, first)
-    mains = [f"effects.{e}.{CATALOGUE[e].main}" for e in candidates]
-    var_specs = [(e, f"effects.{e}.{CATALOGUE[e].main}", sk, v)
+    mains = [f"effects.{e}.{spec_of(e).main}" for e in candidates]
+    var_specs = [(e, f"effects.{e}.{spec_of(e).main}", sk, v)
                  for sk, vals in grids.items() if (e := sk.split(".")[1]) in candidates
                  for v in vals[1:]]  # fmt: skip
     parts = []
@@ -239,7 +240,7 @@ def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
     best: dict = {}
     for e, shape, j in sig.variants:
         col = proj(S[:, j])
-        one_sided = CATALOGUE[e].param(CATALOGUE[e].main).rule == "nonnegative"
+        one_sided = spec_of(e).param(spec_of(e).main).rule == "nonnegative"
         lm, est = _lm(col, rw, one_sided)
         if e not in best or lm > best[e]["lm"]:
             best[e] = {"lm": lm, "est": est, "shape": shape, "col": col}
@@ -252,8 +253,10 @@ def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
 
 
 def _entry(e, b, logN) -> dict:
-    spec = CATALOGUE[e]
-    pars = {p.name: (p.default if p.default is not None else p.typical) for p in spec.params}
+    spec = spec_of(e)
+    channel = split_key(e)[1]
+    pars = {"channel": channel} if channel else {}
+    pars |= {p.name: (p.default if p.default is not None else p.typical) for p in spec.params}
     pars[spec.main] = b["est"]
     for key, v in b["shape"].items():
         pars[key.split(".")[-1]] = v

@@ -46,6 +46,13 @@ def _generated(effects: tuple, maps: tuple, keys: tuple):
 
 
 @lru_cache(maxsize=64)
+def _rhs_symbols(effects: tuple, maps: tuple) -> frozenset:
+    """Symbols the right-hand side of a specialisation uses."""
+    m = codegen.compiled(effects, maps).model
+    return frozenset().union(*(e.free_symbols for e in m.rhs))
+
+
+@lru_cache(maxsize=64)
 def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
     """One generated scalar function for the augmented right-hand side.
 
@@ -219,6 +226,11 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     bound = codegen.bind(params)
     flat = params.to_dict()
     ode_keys = tuple(k for k in keys if k != DELAY_KEY)
+    # output-only parameters (sensor offsets and gains): ∂f/∂θ = 0, so S = 0 and ∂y/∂θ = ∂h/∂θ;
+    # they stay out of the augmented system (whose cost grows with the cube of its size)
+    dyn = _rhs_symbols(bound.code.effects, bound.code.maps)
+    static_keys = tuple(k for k in ode_keys if model.symbol(k) not in dyn)
+    ode_keys = tuple(k for k in ode_keys if k not in static_keys)
     code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
         bound.code.effects, bound.code.maps, ode_keys
     )
@@ -266,6 +278,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
     for j, (vh, pv) in enumerate(var_cols):
         dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
+    dYs = _static_columns(bound, flat, static_keys, tl, xl, ul, p)
     stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
              "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
 
@@ -277,6 +290,8 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
             cols.append(
                 _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay)
             )
+        elif key in static_keys:
+            cols.append(dYs[:, idx_del, static_keys.index(key)])
         else:
             cols.append(dY[:, idx_del, ode_keys.index(key)])
     for j in range(kv):
@@ -293,6 +308,17 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         dx=S[:, idx_now, :],
         stats=stats,
     )
+
+
+def _static_columns(bound, flat, keys, tl, xl, ul, p) -> np.ndarray:
+    """∂h/∂θ of output-only parameters ``keys`` along the trajectory, shape (9, m, k)."""
+    m = len(tl)
+    if not keys:
+        return np.zeros((9, m, 0))
+    _c, extra, _f, hth, *_ = _generated(bound.code.effects, bound.code.maps, tuple(keys))
+    pe = list(p) + [float(flat[k]) if k in flat else 0.0 for k in extra]
+    hth = bound.bind_function(hth, vectorised=True)
+    return _stack(hth(tl, xl, ul, pe), (9, len(keys), m)).transpose(0, 2, 1)
 
 
 def _check_active(params, keys) -> None:
