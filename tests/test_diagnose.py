@@ -54,8 +54,10 @@ def _true_floor(rec, channels):
             for c in channels}  # fmt: skip
 
 
-def test_catalogue_has_the_nine_contract_effects():
-    assert set(HIDDEN) == set(CATALOGUE) and len(CATALOGUE) == 9
+def test_catalogue_has_the_eleven_contract_effects():
+    # the per-channel sensor faults are tested in tests/test_diagnosis_bench.py
+    assert set(HIDDEN) | {"sensor_offset", "sensor_gain"} == set(CATALOGUE)
+    assert len(CATALOGUE) == 11
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +107,12 @@ def test_nothing_hidden_is_not_significant(paper, i, inputs):
     assert not rep.significant
     assert rep.effect is None and rep.parameters == {} and rep.regions == []
     assert rep.nrmse_after == rep.nrmse_before
-    assert sorted(r["effect"] for r in rep.ranking) == sorted(CATALOGUE)
+    # every effect once, the sensor faults once per measured channel
+    assert {r["effect"] for r in rep.ranking} == set(CATALOGUE)
+    assert len(rep.ranking) == len(CATALOGUE) - 2 + 2 * len(rep.channels)
+    for name in ("sensor_offset", "sensor_gain"):
+        assert sorted(r["parameters"]["channel"] for r in rep.ranking
+                      if r["effect"] == name) == sorted(rep.channels)  # fmt: skip
     assert not any(r["refitted"] for r in rep.ranking)
 
 
@@ -114,15 +121,16 @@ def _at_noise_floor(rep, rec):
     return all(rep.nrmse_after[c] <= 1.5 * floor[c] for c in rep.channels)
 
 
-def test_sensor_gain_error_is_not_claimed_as_explained(paper):
-    """Out of the catalogue: the flow sensor reads 3 % high; no effect changes q_p alone."""
+def test_flow_sensor_reading_high_is_named_a_sensor_gain(paper):
+    """The flow sensor reads 3 % high: the catalogue's sensor_gain on q_p_Lmin, nothing else."""
     rec = _record(paper, 30)
     rec["q_p_Lmin"] *= 1.03
     rep = ifmdh_tf.diagnose(rec, paper)
-    assert rep.significant
-    assert not rep.explained or _at_noise_floor(rep, rec)
-    assert not _at_noise_floor(rep, rec)  # ... and indeed nothing in the catalogue gets there
-    assert not rep.explained
+    assert rep.significant and rep.effect == "sensor_gain", rep
+    assert rep.parameters["channel"] == "q_p_Lmin"
+    assert rep.parameters["gain"] == pytest.approx(0.03, rel=0.3)
+    assert [e["effect"] for e in rep.effects] == ["sensor_gain"]
+    assert _at_noise_floor(rep, rec)
     assert any(r["channel"] == "q_p_Lmin" for r in rep.regions)
 
 

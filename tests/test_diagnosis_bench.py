@@ -87,12 +87,64 @@ def test_validate_record_is_used(paper, tmp_path):
 
 
 @pytest.mark.slow
-def test_out_of_catalogue_sensor_gain_is_located_on_its_sensor(paper):
+def test_out_of_catalogue_sensor_error_is_located_on_its_sensor(paper):
+    """The flow sensor reads a slow zero-mean error (neither an offset nor a gain)."""
+    import numpy as np
+
     rec = _rec(paper, 5)
-    rec["q_p_Lmin"] *= 1.03
+    t = rec["time_s"].to_numpy()
+    rec["q_p_Lmin"] += 1.5 * np.sin(2 * np.pi * t / DURATION)
     rep = ifmdh_tf.diagnose(rec, paper)
     assert rep.verdict == "unexplained" and not rep.explained
     assert rep.location and rep.location[0]["equation"] == "sensor:q_p_Lmin", rep.location
+
+
+# --- sensor faults in the catalogue --------------------------------------------------------
+def _short(truth, seed):
+    """4 s at 100 Hz: enough for the sensor-fault tests, and a few seconds each."""
+    inp = synthetic.protocol(1700 + seed, duration=4.0, rate=100.0)
+    return synthetic.record(truth, inp, seed=1800 + seed)
+
+
+def _names(rep):
+    return [(e["effect"], e["parameters"].get("channel")) for e in rep.effects]
+
+
+@pytest.mark.slow
+def test_pressure_sensor_offset_is_told_from_motor_coulomb_friction(paper):
+    """Both raise the pressure reading; only the friction moves torque, flow and speed."""
+    rep = ifmdh_tf.diagnose(_short(paper.with_effect("sensor_offset", channel="p_MPa",
+                                                     offset=0.3), 1), paper)  # fmt: skip
+    assert rep.verdict == "effects" and rep.explained, rep
+    assert _names(rep) == [("sensor_offset", "p_MPa")]
+    assert rep.parameters["offset"] == pytest.approx(0.3, rel=0.15)
+    # the offset changed nothing but the pressure reading
+    for c in rep.channels:
+        if c != "p_MPa":
+            assert rep.nrmse_after[c] == pytest.approx(rep.nrmse_before[c], rel=1e-6)
+    fric = ifmdh_tf.diagnose(_short(paper.with_effect("coulomb_friction_motor", T_c=3.5), 2),
+                             paper)  # fmt: skip
+    assert fric.verdict == "effects" and fric.explained, fric
+    assert _names(fric) == [("coulomb_friction_motor", None)]
+    assert fric.parameters["T_c"] == pytest.approx(3.5, rel=0.15)
+    # ... and the friction's record was off on the torque and speed channels too
+    assert fric.nrmse_before["T_sh_Nm"] > 2 * fric.nrmse_after["T_sh_Nm"]
+    off = next(r for r in fric.ranking if r["effect"] == "sensor_offset"
+               and r["parameters"]["channel"] == "p_MPa")  # fmt: skip
+    assert off["score"] < fric.ranking[0]["score"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("channel, gain, seed", [("n_m_rpm", 0.025, 3), ("q_p_Lmin", 0.03, 4)])
+def test_hidden_sensor_gain_is_named_and_its_gain_recovered(paper, channel, gain, seed):
+    rep = ifmdh_tf.diagnose(_short(paper.with_effect("sensor_gain", channel=channel,
+                                                     gain=gain), seed), paper)  # fmt: skip
+    assert rep.significant and rep.effect == "sensor_gain", rep
+    assert rep.parameters["channel"] == channel
+    assert rep.parameters["gain"] == pytest.approx(gain, rel=0.3)
+    assert rep.explained and rep.verdict == "effects", rep
+    learned = rep.params_augmented
+    assert learned.effect(f"sensor_gain.{channel}")["gain"] == rep.parameters["gain"]
 
 
 @pytest.mark.slow

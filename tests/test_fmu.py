@@ -196,6 +196,31 @@ def test_effects_maps_and_start_time(tmp_path, paper):
 
 
 @needs_cc
+def test_sensor_offsets_and_gain_are_exported(tmp_path, paper):
+    """Sensor faults are model outputs like every effect: the FMU reads what simulate reads,
+    and each offset is a tunable FMU parameter (changing it moves its channel by exactly it)."""
+    p = paper.replace({"effects.sensor_offset.p_MPa.offset": 0.15,
+                       "effects.sensor_offset.T_sh_Nm.offset": -2.0,
+                       "effects.sensor_gain.n_m_rpm.gain": 0.02})  # fmt: skip
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "sensors.fmu")
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    assert float(start["effects.sensor_offset.p_MPa.offset"]) == 0.15
+    assert float(start["effects.sensor_gain.n_m_rpm.gain"]) == 0.02
+    df = experiments.case_inputs(2)
+    sig, ref_df = _held(df)
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": sig["f_s"][0], "T_l": sig["T_l"][0]})
+    _compare(res, ref_df, p)
+    moved = _run_fmu(tmp_path, fmu, sig, {"f_s": sig["f_s"][0], "T_l": sig["T_l"][0],
+                                          "effects.sensor_offset.p_MPa.offset": 0.4})  # fmt: skip
+    P = output_variable_names()["p_MPa"]
+    np.testing.assert_allclose((moved[P] - res[P]) * 1e-6, 0.25, rtol=1e-9)
+    T = output_variable_names()["T_e_Nm"]
+    np.testing.assert_allclose(moved[T], res[T], rtol=1e-12)
+
+
+@needs_cc
 def test_directional_derivative_is_the_analytic_jacobian(tmp_path, paper_fmu, paper):
     start = {"f_s": 35.0, "T_l": 120.0, "reducer.ratio": 1.5}
     out = tmp_path / "jac.npz"

@@ -239,10 +239,10 @@ def check_expressible(params) -> None:
         for name, value in eff.values.items():
             if not isinstance(value, (int, float)):
                 continue
-            key = f"effects.{eff.name}.{name}"
+            key = f"effects.{eff.key}.{name}"
             if key not in used:
                 raise ExportError(
-                    f"effect '{eff.name}' cannot be exported: its parameter '{key}' is not part "
+                    f"effect '{eff.key}' cannot be exported: its parameter '{key}' is not part "
                     "of the model equations (it is applied outside them)"
                 )
 
