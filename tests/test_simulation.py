@@ -147,3 +147,28 @@ def test_result_object(paper):
     fig = res.plot()
     assert len(fig.axes) == 4
     assert res.stats["nfev"] > 0
+
+
+def test_cli_simulate_with_sensor_offsets_on_two_channels(tmp_path, capsys, paper):
+    """A params file with ``[[effects.sensor_offset]]`` for two channels: only those channels
+    move, each by its offset in its own unit; the states are untouched."""
+    from ifmdh_tf import cli, data
+    from ifmdh_tf.params_io import save_params
+
+    base = save_params(paper, tmp_path / "base.toml").read_text()
+    sensors = tmp_path / "sensors.toml"
+    sensors.write_text(base + '\n[[effects.sensor_offset]]\nchannel = "p_MPa"\noffset = 0.15\n'
+                       '\n[[effects.sensor_offset]]\nchannel = "n_T_rpm"\noffset = -3.0\n')
+    t = np.linspace(0, 2, 101)
+    inp = tmp_path / "in.csv"
+    data.write_csv(pd.DataFrame({"time_s": t, "f_s_Hz": 25 + 5 * t, "T_l_Nm": 70.0}), inp)
+    outs = {}
+    for name, params in (("plain", "paper"), ("offset", str(sensors))):
+        outs[name] = tmp_path / f"{name}.csv"
+        rc = cli.main(["simulate", "--params", params, "--inputs", str(inp), "--out",
+                       str(outs[name])])  # fmt: skip
+        assert rc == 0, capsys.readouterr().err
+    a, b = (data.read_csv(outs[k]) for k in ("plain", "offset"))
+    for c in data.OUTPUT_COLUMNS:
+        shift = {"p_MPa": 0.15, "n_T_rpm": -3.0}.get(c, 0.0)
+        np.testing.assert_allclose(b[c] - a[c], shift, atol=1e-9 * (1 + np.abs(a[c]).max()))
