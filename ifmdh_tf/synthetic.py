@@ -445,11 +445,17 @@ EFFECT_RANGES: dict[str, dict] = {
     "rotor_heating": {"gain": (0.15, 0.5), "tau": ("T*", 0.1, 0.3)},
     "line_pressure_drop": {"k": (2e11, 1e12)},  # Pa·s²/m⁶: 0.14-0.7 MPa at 50 L/min
     "sensor_delay": {"delay": (0.004, 0.025)},  # s
+    # per channel: the offset in multiples of that channel's noise σ (NOISE), in its file unit
+    "sensor_offset": {"offset": ("sigma*", 1.0, 4.0)},
+    "sensor_gain": {"gain": (0.01, 0.04)},  # 1-4 % of the reading
 }
 
 
-def draw_effect(effect: str, rng, duration: float) -> dict:
+def draw_effect(effect: str, rng, duration: float, channel: str | None = None) -> dict:
     """Random parameters of ``effect`` from :data:`EFFECT_RANGES` (log-uniform).
+
+    A per-channel effect (``sensor_offset``, ``sensor_gain``) acts on ``channel``, by
+    default one of :data:`DEFAULT_CHANNELS` drawn at random; its table then has ``channel``.
 
     Examples
     --------
@@ -458,13 +464,25 @@ def draw_effect(effect: str, rng, duration: float) -> dict:
     >>> v = synthetic.draw_effect("rotor_heating", np.random.default_rng(0), 20.0)
     >>> 0.15 <= v["gain"] <= 0.5 and 2.0 <= v["tau"] <= 6.0
     True
+    >>> v = synthetic.draw_effect("sensor_offset", np.random.default_rng(0), 20.0, "p_MPa")
+    >>> v["channel"], 0.1 <= v["offset"] <= 0.4          # 1-4 σ of the pressure noise, MPa
+    ('p_MPa', True)
     """
+    from .effects import CATALOGUE
+
     if effect not in EFFECT_RANGES:
         raise ParameterError(f"no range for effect {effect!r}; known: {', '.join(EFFECT_RANGES)}")
     out = {}
+    if CATALOGUE[effect].per_channel:
+        channel = str(rng.choice(DEFAULT_CHANNELS)) if channel is None else channel
+        if channel not in model.CHANNELS:
+            raise DataError(f"unknown channel '{channel}'; channels: {', '.join(model.CHANNELS)}")
+        out["channel"] = channel
     for name, rng_spec in EFFECT_RANGES[effect].items():
         if rng_spec[0] == "T*":
             lo, hi = rng_spec[1] * duration, rng_spec[2] * duration
+        elif rng_spec[0] == "sigma*":
+            lo, hi = rng_spec[1] * NOISE[channel], rng_spec[2] * NOISE[channel]
         else:
             lo, hi = rng_spec
         out[name] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))

@@ -128,7 +128,11 @@ def test_draw_effect_stays_in_the_declared_ranges():
         for _ in range(20):
             v = synthetic.draw_effect(name, rng, 10.0)
             for par, spec in ranges.items():
-                lo, hi = (spec[1] * 10.0, spec[2] * 10.0) if spec[0] == "T*" else spec
+                if spec[0] == "sigma*":  # per channel, in multiples of its noise
+                    assert v["channel"] in synthetic.DEFAULT_CHANNELS
+                    lo, hi = (spec[k] * synthetic.NOISE[v["channel"]] for k in (1, 2))
+                else:
+                    lo, hi = (spec[1] * 10.0, spec[2] * 10.0) if spec[0] == "T*" else spec
                 assert lo <= v[par] <= hi
     assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.effects.CATALOGUE)
 
