@@ -164,7 +164,8 @@ def effects_markdown() -> str:
 
     lines = ["| effect | parameters | what it changes |", "|---|---|---|"]
     for name, spec in CATALOGUE.items():
-        ps = ", ".join(f"`{p.name}` [{p.unit}]" for p in spec.params)
+        ps = ", ".join((["`channel`"] if spec.per_channel else [])
+                       + [f"`{p.name}` [{p.unit}]" for p in spec.params])  # fmt: skip
         lines.append(f"| `{name}` | {ps} | {_cell(spec.changes)} |")
     return "\n".join(lines) + "\n"
 
