@@ -37,8 +37,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["CATALOGUE", "CHANNEL_NAMES", "EffectSpec", "EffectParam", "Effect", "effect_names",
-           "effect_keys", "spec_of", "split_key"]
+__all__ = [
+    "CATALOGUE",
+    "CHANNEL_NAMES",
+    "EffectSpec",
+    "EffectParam",
+    "Effect",
+    "effect_names",
+    "effect_keys",
+    "spec_of",
+    "split_key",
+]
 
 #: the data-file output channels a per-channel effect may name (the model's CHANNELS, in order)
 CHANNEL_NAMES = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "q_m_Lmin",

@@ -157,8 +157,10 @@ def test_cli_simulate_with_sensor_offsets_on_two_channels(tmp_path, capsys, pape
 
     base = save_params(paper, tmp_path / "base.toml").read_text()
     sensors = tmp_path / "sensors.toml"
-    sensors.write_text(base + '\n[[effects.sensor_offset]]\nchannel = "p_MPa"\noffset = 0.15\n'
-                       '\n[[effects.sensor_offset]]\nchannel = "n_T_rpm"\noffset = -3.0\n')
+    sensors.write_text(
+        base + '\n[[effects.sensor_offset]]\nchannel = "p_MPa"\noffset = 0.15\n'
+        '\n[[effects.sensor_offset]]\nchannel = "n_T_rpm"\noffset = -3.0\n'
+    )
     t = np.linspace(0, 2, 101)
     inp = tmp_path / "in.csv"
     data.write_csv(pd.DataFrame({"time_s": t, "f_s_Hz": 25 + 5 * t, "T_l_Nm": 70.0}), inp)
