@@ -226,11 +226,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     bound = codegen.bind(params)
     flat = params.to_dict()
     ode_keys = tuple(k for k in keys if k != DELAY_KEY)
-    # output-only parameters (sensor offsets and gains): ∂f/∂θ = 0, so S = 0 and ∂y/∂θ = ∂h/∂θ;
-    # they stay out of the augmented system (whose cost grows with the cube of its size)
-    dyn = _rhs_symbols(bound.code.effects, bound.code.maps)
-    static_keys = tuple(k for k in ode_keys if model.symbol(k) not in dyn)
-    ode_keys = tuple(k for k in ode_keys if k not in static_keys)
+    static_keys, ode_keys = _output_only(bound, ode_keys)
     code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
         bound.code.effects, bound.code.maps, ode_keys
     )
@@ -308,6 +304,14 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         dx=S[:, idx_now, :],
         stats=stats,
     )
+
+
+def _output_only(bound, keys) -> tuple[tuple, tuple]:
+    """``(output-only keys, the others)``: a sensor offset or gain has ∂f/∂θ = 0, so S = 0 and
+    ∂y/∂θ = ∂h/∂θ; it stays out of the augmented system (whose cost grows with its size cubed)."""
+    dyn = _rhs_symbols(bound.code.effects, bound.code.maps)
+    static = tuple(k for k in keys if model.symbol(k) not in dyn)
+    return static, tuple(k for k in keys if k not in static)
 
 
 def _static_columns(bound, flat, keys, tl, xl, ul, p) -> np.ndarray:
