@@ -309,7 +309,7 @@ def test_cli_no_compiler(tmp_path, capsys, monkeypatch):
 def test_cli_unwritable_path(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
     _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out",
-                              str(tmp_path / "file" / "a.fmu")], "cannot write FMU")  # fmt: skip
+                              str(tmp_path / "file" / "a.fmu")], "is not a directory")  # fmt: skip
     _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out", str(tmp_path)],
                      "is a directory")  # fmt: skip
 
