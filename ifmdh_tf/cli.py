@@ -269,6 +269,20 @@ def _warning_lines(command: str, caught) -> None:
         print(f"ifmdh {command}: warning: {msg}", file=sys.stderr)
 
 
+def _rewarn(command: str, caught: list) -> None:
+    """After the recording context is left: the IfmdhWarnings as ``warning:`` lines, every
+    other warning handed back to the caller's filters (shown, ignored or raised by them).
+
+    Re-showing them inside ``catch_warnings(record=True)`` would append each one to the very
+    list being iterated (the recorder is the display hook there): an endless loop as soon as a
+    filter lets a foreign warning through, as pytest's ``always`` for DeprecationWarning does.
+    """
+    _warning_lines(command, [w for w in caught if issubclass(w.category, IfmdhWarning)])
+    for w in caught:
+        if not issubclass(w.category, IfmdhWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+
+
 def _cmd_export_fmu(a) -> int:
     from .fmu import export_fmu
     from .params_io import load_params
@@ -315,16 +329,13 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         _check_outputs(args)
-        with detached(), warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", IfmdhWarning)
-            try:
+        caught: list = []
+        try:
+            with detached(), warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", IfmdhWarning)
                 return int(_COMMANDS[args.command](args) or 0)
-            finally:
-                ours = [w for w in caught if issubclass(w.category, IfmdhWarning)]
-                for w in caught:
-                    if not issubclass(w.category, IfmdhWarning):
-                        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-                _warning_lines(args.command, ours)
+        finally:
+            _rewarn(args.command, caught)
     except IfmdhError as exc:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)

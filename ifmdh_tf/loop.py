@@ -221,7 +221,7 @@ def run_loop(params, inputs: pd.DataFrame, controller=None, *, rtol: float = 1e-
     f_top = (
         float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
     )
-    sc = np.concatenate([state_scale(x0, max(f_top, 1.0), params), np.full(k, max(f_top, 1.0))])
+    sc = np.concatenate([state_scale(params, x0, max(f_top, 1.0)), np.full(k, max(f_top, 1.0))])
     atol = rtol * sc if atol is None else atol
     kw = {"tcrit": sig.kinks} if 0 < sig.kinks.size < 20000 else {}
     with warnings.catch_warnings():

@@ -90,3 +90,43 @@ def test_params_file_accepted(tmp_path, capsys, paper):
     assert json.loads(out)["n_T_rpm"] == pytest.approx(
         ifmdh_tf.steady_state(paper.replace({"reducer.ratio": 2.0}), 30.0, 50.0)["n_T_rpm"]
     )
+
+
+@pytest.mark.parametrize("category", [DeprecationWarning, UserWarning, RuntimeWarning])
+def test_foreign_warnings_are_handed_back_once(monkeypatch, capsys, category):
+    """A warning that is not an IfmdhWarning goes back to the caller's filters, once.
+
+    Regression: re-showing it inside the recording context appended it to the list being
+    iterated, an endless loop that ate all memory under pytest (whose filters let a
+    DeprecationWarning of ``export-fmu`` through)."""
+    import warnings
+
+    from ifmdh_tf.errors import IfmdhWarning
+
+    def command(a):
+        warnings.warn("foreign", category, stacklevel=1)
+        warnings.warn("ours", IfmdhWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setitem(cli._COMMANDS, "steady", command)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        assert cli.main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"]) == 0
+    assert [(w.category, str(w.message)) for w in seen] == [(category, "foreign")]
+    err = capsys.readouterr().err
+    assert err.count("ifmdh steady: warning: ours") == 1 and "foreign" not in err
+
+
+def test_foreign_warning_as_error_reaches_the_caller(monkeypatch):
+    """A caller's ``error`` filter for a foreign warning still raises it (no silent loss)."""
+    import warnings
+
+    def command(a):
+        warnings.warn("foreign", UserWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setitem(cli._COMMANDS, "steady", command)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        with pytest.raises(UserWarning, match="foreign"):
+            cli.main(["steady", "--params", "paper", "--f-s", "30", "--T-l", "50"])

@@ -261,7 +261,7 @@ def _config(params, code, start, sym) -> tuple:
         raise ExportError(f"no steady state at the start inputs {tuple(start)}: {exc}") from None
     x0 = [float(v) for v in op.x]
     z0 = [x0[i] for i in idx]
-    nom = [float(v) for v in state_scale(x0, float(start[0]), params)]
+    nom = [float(v) for v in state_scale(params, x0, float(start[0]))]
 
     def arr(name, vals):
         return f"static const double {name}[{len(vals)}] = {{{', '.join(map(repr, vals))}}};"
