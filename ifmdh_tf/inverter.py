@@ -80,8 +80,17 @@ class InverterEquations:
     output: sp.Expr
 
 
+def _value(v):
+    """A limit as a sympy number, or unchanged when it is already symbolic."""
+    return v if isinstance(v, sp.Basic) else sp.Float(v)
+
+
 def equations(inv, f_cmd=F_CMD) -> InverterEquations:
     """The inverter of an :class:`~ifmdh_tf.params.InverterParams` (None: no limits).
+
+    ``inv`` may also hold sympy symbols for ``f_min``, ``f_max`` and ``ramp`` (a ramp
+    symbol means a ramp limit, ``ramp = 0`` none), as the FMU exporter uses to keep the
+    limits tunable.
 
     Examples
     --------
@@ -91,10 +100,10 @@ def equations(inv, f_cmd=F_CMD) -> InverterEquations:
     """
     if inv is None:
         return InverterEquations((), (), f_cmd)
-    f_c = clamp(f_cmd, sp.Float(inv.f_min), sp.Float(inv.f_max))
+    f_c = clamp(f_cmd, _value(inv.f_min), _value(inv.f_max))
     if inv.ramp == 0:
         return InverterEquations((), (), f_c)
-    r = sp.Float(inv.ramp)
+    r = _value(inv.ramp)
     rate = clamp((f_c - F_R) / sp.Float(TAU_RAMP), -r, r)
     return InverterEquations((F_R,), (rate,), F_R)
 

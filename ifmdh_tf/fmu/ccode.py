@@ -38,7 +38,8 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from .. import codegen, model
+from .. import codegen, inverter, model
+from .compose import compose
 from .errors import ExportError
 
 __all__ = ["generate", "GeneratedModel", "HELPERS"]
@@ -72,13 +73,15 @@ class GeneratedModel:
     ----------
     source : str
         C code (a translation unit included by the FMI wrapper).
-    symbolic : SymbolicModel
+    symbolic : FmuModel
+        The plant composed with its inverter limits (:mod:`.compose`).
     param_keys : tuple of str
         Dotted parameter keys, in the order of the C parameter vector ``p``.
     param_values : tuple of float
         The parameter set's values of ``param_keys``.
     output_names : tuple of str
-        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES` names) in the order of ``ifmdh_outputs``.
+        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES` names, then ``f_s_fed`` with an
+        ``[inverter]``) in the order of ``ifmdh_outputs``.
     nx, nu, nz : int
         Number of states, inputs and steady-state unknowns.
     start : tuple of float
@@ -225,12 +228,14 @@ def check_expressible(params) -> None:
     ExportError
     """
     sym = model.specialise(*model.signature(params))
-    used = set(sym.parameter_keys)
+    used = set(sym.parameter_keys) | set(compose(params).inverter_keys)
     for key, value in params.to_dict().items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             continue
         section = key.split(".")[0]
         if key in used or section == "effects" or section in NOT_DYNAMIC:
+            continue
+        if key == "inverter.ramp":  # ramp = 0: no rate limit, nothing to carry
             continue
         raise ExportError(
             f"parameter '{key}' is not part of the model equations, so the FMU cannot carry it"
@@ -247,26 +252,30 @@ def check_expressible(params) -> None:
                 )
 
 
-def _config(params, code, start, sym) -> tuple:
+def _config(params, start, sym) -> tuple:
     """(state nominals, C lines): defaults, the reference steady state for the start-up
     continuation, and the nominals."""
     from ..simulation import state_scale
     from ..steady import steady_state
 
-    unknowns, _, _ = model.steady_equations(code.effects, code.maps)
+    unknowns = sym.steady[0]
     idx = [list(sym.states).index(z) for z in unknowns]
+    inv, f0 = params.inverter, float(start[0])
+    if inv is not None:  # the plant runs at rest on the clamped command
+        f0 = float(inverter.clamp(f0, inv.f_min, inv.f_max))
     try:
-        op = steady_state(params, float(start[0]), float(start[1]))
+        op = steady_state(params, f0, float(start[1]))
     except Exception as exc:  # IfmdhError: the start inputs have no steady state
         raise ExportError(f"no steady state at the start inputs {tuple(start)}: {exc}") from None
     x0 = [float(v) for v in op.x]
     z0 = [x0[i] for i in idx]
-    nom = [float(v) for v in state_scale(params, x0, float(start[0]))]
+    nom = [float(v) for v in state_scale(params, x0, max(f0, 1.0))]
+    nom += [max(abs(float(inv.f_max)), 1.0)] * (len(sym.states) - len(nom))
 
     def arr(name, vals):
         return f"static const double {name}[{len(vals)}] = {{{', '.join(map(repr, vals))}}};"
 
-    p = [float(v) for v in codegen.bind(params).p]
+    p = _values(params, sym)
     return nom, [
         arr("ifmdh_p_default", p or [0.0]),
         arr("ifmdh_u_default", [float(v) for v in start]),
@@ -277,18 +286,28 @@ def _config(params, code, start, sym) -> tuple:
     ]
 
 
+def _param_syms(code, sym) -> list:
+    return list(code.param_syms) + [model.symbol(k) for k in sym.inverter_keys]
+
+
+def _values(params, sym) -> list:
+    """The parameter vector ``p``: the plant's bound values, then the inverter limits."""
+    inv = [float(getattr(params.inverter, k.split(".")[1])) for k in sym.inverter_keys]
+    return [float(v) for v in codegen.bind(params).p] + inv
+
+
 def _functions(code, sym, printer) -> list:
     """The model functions as C text."""
     t = sym.t
     X = _vector_symbols("x", sym.states)
     U = _vector_symbols("u", sym.inputs)
-    P = _vector_symbols("p", code.param_syms)
+    P = _vector_symbols("p", _param_syms(code, sym))
     ode = {**X, **U, **P}
     nx, nu = len(sym.states), len(sym.inputs)
-    outs = sp.Matrix([sym.outputs[n] for n in output_names()])
+    outs = sp.Matrix([sym.outputs[n] for n in sym.output_order])
     ny = outs.shape[0]
     args = "double t, const double *x, const double *u, const double *p"
-    unknowns, residual, back = model.steady_equations(code.effects, code.maps)
+    unknowns, residual, back = sym.steady
     nz = len(unknowns)
     st = {**_vector_symbols("z", unknowns), **U, **P}
     jac = (
@@ -342,15 +361,16 @@ def generate(params, start=None) -> GeneratedModel:
     check_expressible(params)
     sig = model.signature(params)
     code = codegen.compiled(*sig)
-    sym = model.specialise(*sig)
+    sym = compose(params)
     if start is None:
         start = (params.motor.f_rated, 0.0)
-    unknowns, residual, back = model.steady_equations(*sig)
-    outs = [sym.outputs[n] for n in output_names()]
+    unknowns, residual, back = sym.steady
+    outs = [sym.outputs[n] for n in sym.output_order]
     everything = list(sym.rhs) + outs + list(residual) + list(back.values())
     _check_functions(everything)
     printer = _Printer(_user_functions())
     nx, nu, nz = len(sym.states), len(sym.inputs), len(unknowns)
+    keys = tuple(code.param_keys) + sym.inverter_keys
     head = [
         "/* GENERATED by ifmdh_tf.fmu.ccode from the symbolic model (ifmdh_tf.model) for the",
         f" * parameter set '{params.name}'; active effects: {', '.join(sig[0]) or 'none'}.",
@@ -358,10 +378,10 @@ def generate(params, start=None) -> GeneratedModel:
         f"#define IFMDH_NX {nx}",
         f"#define IFMDH_NU {nu}",
         f"#define IFMDH_NY {len(outs)}",
-        f"#define IFMDH_NP {len(code.param_keys)}",
+        f"#define IFMDH_NP {len(code.param_keys) + len(sym.inverter_keys)}",
         f"#define IFMDH_NZ {nz}",
         "/* parameter vector p: */",
-        *[f"/*   p[{i}] = {k} */" for i, k in enumerate(code.param_keys)],
+        *[f"/*   p[{i}] = {k} */" for i, k in enumerate(keys)],
     ]
     try:
         body = _functions(code, sym, printer)
@@ -370,15 +390,15 @@ def generate(params, start=None) -> GeneratedModel:
     text = "\n".join(body)
     used = {n for n in HELPERS if f"ifmdh_{n}(" in text}
     used |= {n for n in _MAP_FUNCS if f"ifmdh_map_{n}(" in text}
-    nominal, config = _config(params, code, start, sym)
+    nominal, config = _config(params, start, sym)
     src = "\n".join(head + config + _helpers(used) + _map_tables(params, used) + [""] + body)
-    flat = [float(v) for v in codegen.bind(params).p]
+    flat = _values(params, sym)
     return GeneratedModel(
         source=src + "\n",
         symbolic=sym,
-        param_keys=tuple(code.param_keys),
+        param_keys=keys,
         param_values=tuple(flat),
-        output_names=output_names(),
+        output_names=sym.output_order,
         nx=nx,
         nu=nu,
         nz=nz,

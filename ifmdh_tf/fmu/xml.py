@@ -26,6 +26,7 @@ from xml.sax.saxutils import quoteattr
 from .. import model
 from .._version import __version__
 from ..params import field_info
+from .compose import FED_OUTPUT
 from .errors import ExportError
 
 __all__ = ["model_description", "output_variable_names", "fmi_unit"]
@@ -37,8 +38,10 @@ _CHANNEL_UNITS = {
     "Lmin": ("m3/s", "L/min"),
     "Nm": ("N.m", None),
 }
-_STATE_UNITS = {"omega": ("rad/s", "rad/s2"), "theta": ("rad", "rad/s"), "P": ("Pa", "Pa/s")}
-_INPUT_UNITS = {"f_s": ("Hz", "supply frequency of the inverter"),
+_STATE_UNITS = {"omega": ("rad/s", "rad/s2"), "theta": ("rad", "rad/s"), "P": ("Pa", "Pa/s"),
+                "f_r": ("Hz", "Hz/s")}  # fmt: skip
+_INPUT_UNITS = {"f_s": ("Hz", "supply frequency of the inverter (with an [inverter] section: "
+                              "the command, which the inverter clamps and rate-limits)"),
                 "T_l": ("N.m", "load torque at the output shaft")}  # fmt: skip
 _SUPER = str.maketrans({"²": "2", "³": "3", "⁶": "6", "·": ".", "√": "sqrt_"})
 
@@ -117,6 +120,10 @@ def _variables(gen) -> list:
         out.append((names[ch], vr + k, {"causality": "output", "variability": "continuous",
                                         "initial": "calculated"}, ta,
                     f"{si} (SI); data-file column {ch}"))  # fmt: skip
+    if FED_OUTPUT[0] in gen.output_names:
+        name, unit, doc = FED_OUTPUT
+        out.append((name, vr + len(model.CHANNELS), {"causality": "output",
+                    "variability": "continuous", "initial": "calculated"}, {"unit": unit}, doc))
     return out
 
 
@@ -160,7 +167,7 @@ def _structure(gen, variables) -> str:
     index = {v[0]: i + 1 for i, v in enumerate(variables)}
     idx_of = {s: index[s.name] for s in list(sym.states) + list(sym.inputs)}
     pidx = {model.symbol(k): index[k] for k in gen.param_keys}
-    unknowns, residual, back = model.steady_equations(sym.effects, sym.maps)
+    unknowns, residual, back = sym.steady
     steady_syms = set().union(*(e.free_symbols for e in residual))
     init_state = {}
     for s in sym.states:
@@ -181,7 +188,7 @@ def _structure(gen, variables) -> str:
         return f'      <Unknown index="{i}" dependencies="{" ".join(map(str, deps))}"/>'
 
     outs = [sym.outputs[n] for n in gen.output_names]
-    onames = list(output_variable_names().values())
+    onames = list(output_variable_names().values()) + list(gen.output_names[len(model.CHANNELS):])
     lines = ["  <ModelStructure>", "    <Outputs>"]
     lines += [unknown(index[n], ct(e)) for n, e in zip(onames, outs, strict=True)]
     lines += ["    </Outputs>", "    <Derivatives>"]
