@@ -281,15 +281,88 @@ def test_cli_no_compiler(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "a.fmu").exists()
 
 
-def test_cli_unwritable_path(tmp_path, capsys):
+def test_cli_unwritable_path(tmp_path, capsys, paper):
+    """The command line refuses the path before any work (its output check); the library
+    function refuses it the same way on its own."""
     (tmp_path / "file").write_text("x")
     _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out",
-                              str(tmp_path / "file" / "a.fmu")], "cannot write FMU")  # fmt: skip
+                              str(tmp_path / "file" / "a.fmu")], "is not a directory")  # fmt: skip
     _one_line_exit_2(capsys, ["export-fmu", "--params", "paper", "--out", str(tmp_path)],
                      "is a directory")  # fmt: skip
+    for bad, match in [(tmp_path / "file" / "a.fmu", "does not exist"), (tmp_path, "directory")]:
+        with pytest.raises(ExportError, match=f"cannot write FMU .*{match}"):
+            ifmdh_tf.export_fmu(paper, bad)
 
 
 def test_cli_inexpressible_parameter_set(tmp_path, capsys, paper):
     path = ifmdh_tf.save_params(paper.with_effect("sensor_delay", delay=0.01), tmp_path / "d.toml")
     _one_line_exit_2(capsys, ["export-fmu", "--params", str(path), "--out",
                               str(tmp_path / "d.fmu")], "sensor_delay")  # fmt: skip
+
+
+# -- inverter limits and relief valve ------------------------------------------------------
+def _step_inputs(levels, T_l, t_end=3.0):
+    """A held command: (time [s], level) steps on a 0.01 s grid, constant load."""
+    t = np.round(np.arange(0.0, t_end + 1e-9, 0.01), 10)
+    f = np.full_like(t, levels[0][1])
+    for t0, v in levels[1:]:
+        f[t >= t0] = v
+    return pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": np.full_like(t, T_l)})
+
+
+@needs_cc
+def test_inverter_clamp_and_ramp(tmp_path, paper):
+    """The input is the command; the motor is fed its clamped, rate-limited value.  The
+    command starts above f_max (the ramp state starts at the clamp), steps down (a ramp at
+    the rate limit) and up beyond f_max again (a ramp to the clamp)."""
+    p = paper.replace({"inverter.f_min": 5.0, "inverter.f_max": 32.0, "inverter.ramp": 20.0})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "inv.fmu", start=(35.0, 50.0))
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    by = {v.name: v for v in md.modelVariables}
+    assert [d.variable.derivative.name for d in md.derivatives][-1] == "f_r"
+    assert {"inverter.f_min", "inverter.f_max", "inverter.ramp"} <= set(by)
+    assert by["inverter.f_max"].variability == "tunable" and by["f_s_fed"].unit == "Hz"
+    sig, ref_df = _held(_step_inputs([(0.0, 35.0), (0.5, 25.0), (1.5, 40.0)], 50.0))
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 35.0, "T_l": 50.0})
+    assert res["f_s_fed"][0] == pytest.approx(32.0, rel=1e-12)  # f_r starts at the clamp
+    worst = _compare(res, ref_df, p)
+    ref = ifmdh_tf.simulate(p, ref_df, rtol=1e-11).iloc[np.r_[0, 2 : len(ref_df) : 2]]
+    fed = ref["f_s_Hz"].to_numpy()
+    np.testing.assert_allclose(res["f_s_fed"], fed, rtol=1e-5)
+    # the limits acted: clamped at 32 Hz, and the ramp took (32 - 25) / 20 = 0.35 s
+    assert fed.max() == pytest.approx(32.0) and fed.min() == pytest.approx(25.0)
+    assert np.sum((fed > 25.0 + 1e-6) & (fed < 32.0 - 1e-6)) >= 60
+    assert max(worst.values()) < 1e-5
+
+
+@needs_cc
+def test_inverter_limits_are_tunable(tmp_path, paper):
+    """inverter.f_max set through start_values moves the clamp (and the start state)."""
+    p = paper.replace({"inverter.f_max": 32.0, "inverter.ramp": 20.0})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "inv.fmu", start=(30.0, 50.0))
+    sig, ref_df = _held(_step_inputs([(0.0, 30.0), (0.5, 40.0)], 50.0, t_end=1.5))
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 30.0, "T_l": 50.0, "inverter.f_max": 28.0,
+                                        "inverter.ramp": 10.0})  # fmt: skip
+    q = p.replace({"inverter.f_max": 28.0, "inverter.ramp": 10.0})
+    assert res["f_s_fed"][0] == pytest.approx(28.0, rel=1e-12)
+    _compare(res, ref_df, q)
+
+
+@needs_cc
+def test_relief_valve_opens(tmp_path, paper):
+    """A load step to 326 N·m at 30 Hz lifts the line pressure past the relief valve's
+    cracking pressure; the FMU follows simulate through the opening."""
+    assert paper.relief_valve is not None
+    fmu = ifmdh_tf.export_fmu(paper, tmp_path / "relief.fmu", start=(30.0, 300.0))
+    sig, ref_df = _held(_step_inputs([(0.0, 30.0)], 300.0, t_end=2.0).assign(
+        T_l_Nm=lambda d: np.where(d.time_s >= 0.5, 326.0, 300.0)))  # fmt: skip
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 30.0, "T_l": 300.0})
+    assert res["p"].max() > paper.relief_valve.P_crack  # the valve opened
+    # and it takes a quarter of the flow: the motor runs far slower than with it shut
+    shut = ifmdh_tf.steady_state(paper.replace({"relief_valve.P_crack": 6e7}), 30.0, 326.0,
+                                 warn=False)  # fmt: skip
+    assert res["n_m"][-1] * 30 / np.pi < 0.8 * shut["n_m_rpm"]
+    with pytest.warns(ifmdh_tf.errors.IfmdhWarning, match="above limits.P_max"):
+        worst = _compare(res, ref_df, paper)
+    assert max(worst.values()) < 1e-5

@@ -270,7 +270,8 @@ def _config(params, start, sym) -> tuple:
     x0 = [float(v) for v in op.x]
     z0 = [x0[i] for i in idx]
     nom = [float(v) for v in state_scale(params, x0, max(f0, 1.0))]
-    nom += [max(abs(float(inv.f_max)), 1.0)] * (len(sym.states) - len(nom))
+    if inv is not None:  # the ramp state: a frequency up to f_max
+        nom += [max(abs(float(inv.f_max)), 1.0)] * (len(sym.states) - len(nom))
 
     def arr(name, vals):
         return f"static const double {name}[{len(vals)}] = {{{', '.join(map(repr, vals))}}};"

@@ -122,8 +122,15 @@ def _variables(gen) -> list:
                     f"{si} (SI); data-file column {ch}"))  # fmt: skip
     if FED_OUTPUT[0] in gen.output_names:
         name, unit, doc = FED_OUTPUT
-        out.append((name, vr + len(model.CHANNELS), {"causality": "output",
-                    "variability": "continuous", "initial": "calculated"}, {"unit": unit}, doc))
+        out.append(
+            (
+                name,
+                vr + len(model.CHANNELS),
+                {"causality": "output", "variability": "continuous", "initial": "calculated"},
+                {"unit": unit},
+                doc,
+            )
+        )
     return out
 
 
@@ -188,7 +195,7 @@ def _structure(gen, variables) -> str:
         return f'      <Unknown index="{i}" dependencies="{" ".join(map(str, deps))}"/>'
 
     outs = [sym.outputs[n] for n in gen.output_names]
-    onames = list(output_variable_names().values()) + list(gen.output_names[len(model.CHANNELS):])
+    onames = list(output_variable_names().values()) + list(gen.output_names[len(model.CHANNELS) :])
     lines = ["  <ModelStructure>", "    <Outputs>"]
     lines += [unknown(index[n], ct(e)) for n, e in zip(onames, outs, strict=True)]
     lines += ["    </Outputs>", "    <Derivatives>"]
