@@ -323,6 +323,15 @@ def test_inverter_clamp_and_ramp(tmp_path, paper):
     assert [d.variable.derivative.name for d in md.derivatives][-1] == "f_r"
     assert {"inverter.f_min", "inverter.f_max", "inverter.ramp"} <= set(by)
     assert by["inverter.f_max"].variability == "tunable" and by["f_s_fed"].unit == "Hz"
+
+    def deps(unknowns, name):
+        (u,) = [u for u in unknowns if u.variable.name == name]
+        return sorted(d.name for d in u.dependencies)
+
+    # the motor sees f_r, not the command; the ramp state starts at the clamped command
+    assert deps(md.derivatives, "der(f_r)") == ["f_r", "f_s"]
+    assert deps(md.outputs, "T_e") == ["f_r", "omega_e"]
+    assert deps(md.initialUnknowns, "f_r") == ["f_s", "inverter.f_max", "inverter.f_min"]
     sig, ref_df = _held(_step_inputs([(0.0, 35.0), (0.5, 25.0), (1.5, 40.0)], 50.0))
     res = _run_fmu(tmp_path, fmu, sig, {"f_s": 35.0, "T_l": 50.0})
     assert res["f_s_fed"][0] == pytest.approx(32.0, rel=1e-12)  # f_r starts at the clamp
@@ -366,3 +375,32 @@ def test_relief_valve_opens(tmp_path, paper):
     with pytest.warns(ifmdh_tf.errors.IfmdhWarning, match="above limits.P_max"):
         worst = _compare(res, ref_df, paper)
     assert max(worst.values()) < 1e-5
+
+
+@needs_cc
+@pytest.mark.parametrize("command, inside", [(30.0, True), (35.0, False)])
+def test_inverter_directional_derivatives(tmp_path, paper, command, inside):
+    """The composed Jacobian: the plant's linearisation at the fed frequency, chained with
+    the ramp generator (-1/τ_r on f_r, +1/τ_r on the command inside the clamp, 0 beyond)."""
+    from ifmdh_tf.inverter import TAU_RAMP
+
+    p = paper.replace({"inverter.f_max": 32.0, "inverter.ramp": 20.0})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "inv.fmu", start=(30.0, 50.0))
+    out = tmp_path / "jac.npz"
+    start = {"f_s": command, "T_l": 80.0}
+    cmd = [sys.executable, str(WORKER), "jacobian", str(fmu), str(out), json.dumps(start)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    r = np.load(out)
+    fed = min(command, 32.0)
+    op = ifmdh_tf.steady_state(p, fed, 80.0)
+    np.testing.assert_allclose(r["x"], np.r_[op.x, fed], rtol=1e-10)
+    A, B, C, D = codegen.bind(p).linear_matrices(0.0, r["x"][:7], [fed, 80.0])
+    idx = [model.OUTPUT_NAMES.index(si) for si, _ in model.CHANNELS.values()]
+    g = 1.0 / TAU_RAMP if inside else 0.0
+    J = np.zeros((8 + len(idx) + 1, 10))
+    J[:7, :7], J[:7, 7], J[:7, 9] = A, B[:, 0], B[:, 1]
+    J[7, 7], J[7, 8] = -1.0 / TAU_RAMP, g
+    J[8:-1, :7], J[8:-1, 7], J[8:-1, 9] = C[idx], D[idx, 0], D[idx, 1]
+    J[-1, 7] = 1.0  # f_s_fed = f_r
+    np.testing.assert_allclose(r["J"], J, rtol=1e-12, atol=1e-12 * np.max(np.abs(J)))

@@ -178,7 +178,10 @@ def _structure(gen, variables) -> str:
     steady_syms = set().union(*(e.free_symbols for e in residual))
     init_state = {}
     for s in sym.states:
-        free = (steady_syms | back[s].free_symbols) - set(unknowns) - set(sym.states)
+        free = back[s].free_symbols  # the steady system enters through its unknowns only
+        if free & set(unknowns):
+            free = free | steady_syms
+        free = free - set(unknowns) - set(sym.states)
         init_state[s] = {x for x in free if x in pidx or x in sym.inputs}
 
     def ct(expr):  # continuous-time dependencies: states and inputs
