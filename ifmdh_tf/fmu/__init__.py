@@ -1,6 +1,7 @@
 """FMI 2.0 Model-Exchange export of the model (:func:`export_fmu`).
 
-:mod:`.ccode` prints the parameter set's symbolic model to C, :mod:`.xml` writes
+:mod:`.compose` joins the plant's symbolic model with the ``[inverter]`` limits,
+:mod:`.ccode` prints it to C, :mod:`.xml` writes
 ``modelDescription.xml``, :mod:`.build` compiles and zips the FMU; the FMI wrapper and
 the runtime helpers are C templates in ``templates/`` (package data).
 """
