@@ -272,15 +272,25 @@ def _check_outputs(a) -> None:
         seen[key] = opt
 
 
-def _ours(w) -> bool:
-    return issubclass(w.category, IfmdhWarning)
-
-
 def _warning_lines(command: str, caught) -> None:
     """The summary of the run's IfmdhWarnings on stderr, one line each."""
     for w in caught:
         msg = " ".join(str(w.message).split())
         print(f"ifmdh {command}: warning: {msg}", file=sys.stderr)
+
+
+def _rewarn(command: str, caught: list) -> None:
+    """After the recording context is left: the IfmdhWarnings as ``warning:`` lines, every
+    other warning handed back to the caller's filters (shown, ignored or raised by them).
+
+    Re-showing them inside ``catch_warnings(record=True)`` would append each one to the very
+    list being iterated (the recorder is the display hook there): an endless loop as soon as a
+    filter lets a foreign warning through, as pytest's ``always`` for DeprecationWarning does.
+    """
+    _warning_lines(command, [w for w in caught if issubclass(w.category, IfmdhWarning)])
+    for w in caught:
+        if not issubclass(w.category, IfmdhWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
 
 
 def _cmd_export_fmu(a) -> int:
@@ -346,13 +356,7 @@ def main(argv: list[str] | None = None) -> int:
                 warnings.simplefilter("always", IfmdhWarning)
                 return int(_COMMANDS[args.command](args) or 0)
         finally:
-            # after the recording context: the package's warnings become stderr lines, any
-            # other warning goes on to the caller's filters (re-emitting it inside the
-            # context would append it to the list being read, without end)
-            _warning_lines(args.command, [w for w in caught if _ours(w)])
-            for w in caught:
-                if not _ours(w):
-                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            _rewarn(args.command, caught)
     except IfmdhError as exc:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)
