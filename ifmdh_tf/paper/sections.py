@@ -306,7 +306,7 @@ def _section_diagnose(ctx: Context) -> None:
                "regions where the nominal residual leaves the noise band)")  # fmt: skip
     ctx.table(pd.DataFrame([{"effect": r["effect"], "score (ΔBIC)": r["score"],
                              "refitted": bool(r.get("refitted", False)),
-                             "parameters": ", ".join(f"{n}={v:.4g}"
+                             "parameters": ", ".join(_param_text(n, v)
                                                      for n, v in r["parameters"].items())}
                             for r in rep.ranking[:6]]),
               "ranking of the catalogue (best first)")  # fmt: skip
@@ -334,6 +334,17 @@ def _section_diagnose(ctx: Context) -> None:
     if rep.effect != effect or not rep.explained:
         raise CheckFailed(f"the workflow named {rep.effect!r} (explained: {rep.explained}) for "
                            f"a hidden {effect}")  # fmt: skip
+
+
+def _param_text(name: str, value) -> str:
+    """``name=value`` for a ranking row: numbers to 4 digits, a channel name as it is.
+
+    Examples
+    --------
+    >>> _param_text("k", 2.0e-9), _param_text("channel", "p_MPa")
+    ('k=2e-09', 'channel=p_MPa')
+    """
+    return f"{name}={value:.4g}" if isinstance(value, int | float) else f"{name}={value}"
 
 
 # ---------------------------------------------------------------------------------------------
