@@ -100,14 +100,24 @@ def table1_markdown() -> str:
 
 
 def params_keys_markdown() -> str:
-    """Every key of every section of a parameter file, with unit, rule and default."""
-    from ifmdh_tf import params as P
+    """Every key of every section of a parameter file (the optional tables included), with
+    unit, rule and default."""
+    import dataclasses
+
+    from ifmdh_tf import params_sections as PS
 
     lines = ["| section | key | unit | meaning | rule | default |", "|---|---|---|---|---|---|"]
-    for section in P.SECTIONS:
-        for key, f in P._section_keys(section).items():
+    tables = [(s, PS.section_keys(s)) for s in PS.SECTIONS]
+    tables += [
+        (s, {f.name: f for f in dataclasses.fields(k)}) for s, k in PS.OPTIONAL_TABLES.items()
+    ]
+    for section, keys in tables:
+        for key, f in keys.items():
             md = f.metadata
-            default = "required" if f.default is P._MISSING else _cell(f.default)
+            if f.default is dataclasses.MISSING:
+                default = "required"
+            else:
+                default = "not checked" if f.default is None else _cell(f.default)
             unit, doc, rule = (_cell(md.get(k, "")) for k in ("unit", "doc", "rule"))
             lines.append(f"| `[{section}]` | `{key}` | {unit} | {doc} | {rule} | {default} |")
     return "\n".join(lines) + "\n"
