@@ -11,7 +11,14 @@ variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file outputs, ``steady``),
 :mod:`ifmdh_tf.stiffness`), ``pole_re``/``pole_im`` (rad/s, extra dimension
 ``pole``, sorted by magnitude), ``gain_margin_dB``, ``phase_margin_deg``,
 ``crossover_rad_s``, ``loop_stable`` (``margins``: the speed loop of the
-configuration's controller, :func:`ifmdh_tf.design.margins`) and ``reason``
+configuration's controller, :func:`ifmdh_tf.design.margins`),
+``K_s_dynamic_abs`` (N·m/rpm) and ``K_s_dynamic_phase_deg`` (degree) with an
+extra dimension ``omega`` (rad/s, the configuration's ``omega = [...]``):
+``stiffness.dynamic``, the open-loop ``−1/G(jω)`` of the load path at the
+output side (:func:`ifmdh_tf.speed_stiffness` with ``definition="dynamic"``),
+and with ``controller = "CTRL.toml"`` also ``K_s_dynamic_cl_abs`` and
+``K_s_dynamic_cl_phase_deg``, the closed loop
+(:func:`ifmdh_tf.design.dynamic_stiffness`), and ``reason``
 (empty, or why a point has no
 values: NaN there, and the sweep goes on).  Units are in each variable's
 ``units`` attribute; the configuration, the parameter set and the toolbox
@@ -55,7 +62,7 @@ import numpy as np
 
 from . import model
 from .errors import IfmdhError, ParameterError
-from .sweep_config import COMPUTE, MARGINS, SweepConfig, load_config, parse_config
+from .sweep_config import COMPUTE, DYNAMIC, MARGINS, SweepConfig, load_config, parse_config
 from .sweep_output import dataset, sweep_summary, write_netcdf
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
@@ -102,7 +109,7 @@ def _variables(compute):
     if "steady" in compute:
         names += list(model.CHANNELS)
     for c in compute:
-        if c.startswith("stiffness."):
+        if c.startswith("stiffness.") and c != "stiffness.dynamic":
             names.append("K_s_" + c.split(".", 1)[1])
     if "margins" in compute:
         names += list(MARGINS)
@@ -156,14 +163,36 @@ def _margins(params, controller, f, T, reason):
     return out
 
 
-def _evaluate(params, f, T, compute, controller=None):
+def _dynamic(params, f, T, op, reason, omega, controller):
+    """Dynamic stiffness [N·m/rpm] and its phase [degree] at the points, shape (n, len(omega)):
+    open loop (:func:`ifmdh_tf.speed_stiffness`, ``definition="dynamic"``) and, with a
+    controller, closed loop (:func:`ifmdh_tf.design.dynamic_stiffness`)."""
+    from .stiffness import _dynamic as open_loop
+
+    K = open_loop(params, f, T, op, "output", omega)
+    K[reason != ""] = np.nan
+    out = {"K_s_dynamic_abs": np.abs(K), "K_s_dynamic_phase_deg": np.angle(K, deg=True)}
+    if controller is not None:
+        from .design import dynamic_stiffness
+
+        Kc = np.full_like(K, np.nan)
+        for k in np.flatnonzero(reason == ""):
+            Kc[k] = dynamic_stiffness(params, float(f[k]), float(T[k]), omega,
+                                      controller=controller)  # fmt: skip
+        out["K_s_dynamic_cl_abs"] = np.abs(Kc)
+        out["K_s_dynamic_cl_phase_deg"] = np.angle(Kc, deg=True)
+    return out
+
+
+def _evaluate(params, f, T, compute, controller=None, omega=None):
     """All requested quantities at flat points (one parameter set); dict of arrays."""
     from .steady import steady_state
     from .stiffness import RPM, _core
 
     out = {}
-    stiff = [c.split(".", 1)[1] for c in compute if c.startswith("stiffness.")]
-    if stiff:
+    stiff = [c.split(".", 1)[1] for c in compute
+             if c.startswith("stiffness.") and c != "stiffness.dynamic"]  # fmt: skip
+    if stiff or "stiffness.dynamic" in compute:
         res = _core(params, f, T, sides=("output",))
         op = res["op"]
         reason = res["reason"].astype(str)
@@ -182,6 +211,8 @@ def _evaluate(params, f, T, compute, controller=None):
         P[reason != ""] = np.nan
         out["pole_re"] = P.real.copy()
         out["pole_im"] = P.imag.copy()
+    if "stiffness.dynamic" in compute:
+        out.update(_dynamic(params, f, T, op, reason, omega, controller))
     if "margins" in compute:
         out.update(_margins(params, controller, f, T, reason))
     out["reason"] = reason
@@ -191,11 +222,8 @@ def _evaluate(params, f, T, compute, controller=None):
     return out
 
 
-def _empty(names, n, reason):
-    out = {k: np.full(n, np.nan) for k in names if not k.startswith("pole")}
-    if "pole_re" in names:
-        out["pole_re"] = np.full((n, _N_POLES), np.nan)
-        out["pole_im"] = np.full((n, _N_POLES), np.nan)
+def _empty(names: dict, n, reason):
+    out = {k: np.full((n, *extra), np.nan) for k, extra in names.items()}
     out["reason"] = np.full(n, reason, dtype=object)
     out["limits"] = np.full(n, "", dtype=object)
     return out
@@ -205,23 +233,24 @@ def _empty(names, n, reason):
 POINT_ERRORS = (IfmdhError, np.linalg.LinAlgError, ArithmeticError)
 
 
-def _run_task(base, task: _Task, compute, controller=None):
+def _run_task(base, task: _Task, compute, controller=None, omega=None):
     """Evaluate one task; a point that fails with one of :data:`POINT_ERRORS` (the toolbox's
     errors, a singular matrix, a floating-point failure) is NaN with a reason; any other
     exception is a bug and propagates with its traceback."""
-    names = _names(compute)
+    names = _names(compute, omega, controller is not None)
     n = task.stop - task.start
     try:
         params = base.replace(task.changes) if task.changes else base
     except IfmdhError as exc:
         return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
     try:
-        return task.index, _evaluate(params, task.f, task.T, compute, controller)
+        return task.index, _evaluate(params, task.f, task.T, compute, controller, omega)
     except POINT_ERRORS:  # isolate the failing point(s), keep the sweep going
         out = _empty(names, n, "")
         for k in range(n):
             try:
-                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute, controller)
+                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute, controller,
+                                omega)  # fmt: skip
             except POINT_ERRORS as exc:
                 msg = " ".join(str(exc).split()) or type(exc).__name__
                 out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
@@ -231,10 +260,15 @@ def _run_task(base, task: _Task, compute, controller=None):
         return task.index, out
 
 
-def _names(compute):
-    names = _variables(compute)
+def _names(compute, omega=None, closed: bool = False) -> dict:
+    """Variable name -> its trailing shape: () for one value per point, (pole,) for the
+    poles, (omega,) for the dynamic stiffness (closed loop too when ``closed``)."""
+    names: dict = {k: () for k in _variables(compute)}
     if "poles" in compute:
-        names += ["pole_re", "pole_im"]
+        names |= {"pole_re": (_N_POLES,), "pole_im": (_N_POLES,)}
+    if "stiffness.dynamic" in compute:
+        n_w = 0 if omega is None else len(omega)
+        names |= {k: (n_w,) for k in DYNAMIC if closed or "_cl_" not in k}
     return names
 
 
@@ -416,17 +450,15 @@ def _open_partial(out_path, cfg, n_tasks):
 
 
 class _Results:
-    """The sweep's arrays, (parameter combination, point of the (f_s, T_l) plane[, pole])."""
+    """The sweep's arrays, (parameter combination, point of the (f_s, T_l) plane[, pole or
+    omega])."""
 
     def __init__(self, cfg, tasks, n_plane):
-        names = _names(cfg.compute)
+        names = _names(cfg.compute, cfg.omega, cfg.controller is not None)
         n_combo = max(1, int(np.prod([len(cfg.grid[a]) for a in cfg.param_axes],
                                      dtype=np.int64)))  # fmt: skip
-        self.arrays = {k: np.full((n_combo, n_plane), np.nan)
-                       for k in names if not k.startswith("pole")}  # fmt: skip
-        if "pole_re" in names:
-            self.arrays["pole_re"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
-            self.arrays["pole_im"] = np.full((n_combo, n_plane, _N_POLES), np.nan)
+        self.arrays = {k: np.full((n_combo, n_plane, *extra), np.nan)
+                       for k, extra in names.items()}  # fmt: skip
         self.reason = np.full((n_combo, n_plane), "", dtype=object)
         self.limits = np.full((n_combo, n_plane), "", dtype=object)
         self.combo_shape = tuple(len(cfg.grid[a]) for a in cfg.param_axes)
@@ -465,9 +497,9 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
             engine = f"processes ({workers})"
         if ex is None:
             for t in todo:
-                finished(*_run_task(cfg.params, t, cfg.compute, cfg.controller))
+                finished(*_run_task(cfg.params, t, cfg.compute, cfg.controller, cfg.omega))
         else:
-            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute, cfg.controller)
+            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute, cfg.controller, cfg.omega)
                        for t in todo]  # fmt: skip
             for fut in cf.as_completed(futures):
                 finished(*fut.result())
@@ -547,7 +579,7 @@ def cli_sweep(args) -> int:
     out = Path(args.out)
     ds = run_sweep(cfg, out, workers=args.workers, scheduler=args.scheduler, progress=None)
     n_bad = int(ds.attrs["failed_points"])
-    dims = " x ".join(f"{k} {n}" for k, n in ds.sizes.items() if k != "pole")
+    dims = " x ".join(f"{k} {n}" for k, n in ds.sizes.items() if k not in ("pole", "omega"))
     print(f"wrote {out} ({dims} = {cfg.size} points, {n_bad} without values)")
     for line in sweep_summary(ds):
         print(line, file=sys.stderr)

@@ -8,7 +8,9 @@ A sweep configuration is a TOML file::
     chunk_size = 20000                     # optional: points per task (resume granularity)
     description = "..."                    # optional, copied into the file's attributes
     controller = "pi.toml"                 # needed by compute "margins" (relative to the
-                                           # configuration file)
+                                           # configuration file); with "stiffness.dynamic"
+                                           # it adds the closed-loop dynamic stiffness
+    omega = [0.1, 1.0, 10.0]               # needed by compute "stiffness.dynamic" [rad/s]
 
     [grid]                                 # one dimension per key, in this order
     f_s = {start = 10.0, stop = 50.0, num = 41}
@@ -48,10 +50,11 @@ import numpy as np
 from .errors import ParameterError
 from .params import Params
 
-__all__ = ["COMPUTE", "INPUTS", "SweepConfig", "load_config", "parse_config"]
+__all__ = ["COMPUTE", "DYNAMIC", "INPUTS", "MARGINS", "SweepConfig", "load_config", "parse_config"]
 
 #: what a sweep can compute
-COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles", "margins")
+COMPUTE = ("steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "stiffness.dynamic",
+           "poles", "margins")  # fmt: skip
 #: speed-loop margins (compute "margins", with ``controller = "CTRL.toml"``): name -> (unit, text)
 MARGINS = {
     "gain_margin_dB": ("dB", "gain margin of the speed loop"),
@@ -59,9 +62,18 @@ MARGINS = {
     "crossover_rad_s": ("rad/s", "gain-crossover frequency of the speed loop"),
     "loop_stable": ("1", "1 when the linearised closed loop is stable, else 0"),
 }
+#: dynamic stiffness (compute "stiffness.dynamic", extra dimension ``omega``): name -> (unit, text);
+#: the ``_cl_`` pair only with ``controller = "CTRL.toml"``
+DYNAMIC = {
+    "K_s_dynamic_abs": ("N·m/rpm", "magnitude of the open-loop dynamic stiffness -1/G(jω)"),
+    "K_s_dynamic_phase_deg": ("degree", "phase of the open-loop dynamic stiffness -1/G(jω)"),
+    "K_s_dynamic_cl_abs": ("N·m/rpm", "magnitude of the closed-loop dynamic stiffness"),
+    "K_s_dynamic_cl_phase_deg": ("degree", "phase of the closed-loop dynamic stiffness"),
+}
 #: the operating inputs a sweep grids or fixes
 INPUTS = ("f_s", "T_l")
-_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description", "controller")
+_TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description", "controller",
+             "omega")  # fmt: skip
 _DEFAULT_CHUNK = 20000
 
 
@@ -113,7 +125,8 @@ class SweepConfig:
     description: str = ""
     text: str = ""
     where: str = field(default="sweep config", compare=False)
-    controller: Any = None  # a Controller (compute 'margins')
+    controller: Any = None  # a Controller (compute 'margins'; closed-loop 'stiffness.dynamic')
+    omega: Any = None  # 1-D float array [rad/s] (compute 'stiffness.dynamic')
 
     @property
     def dims(self) -> tuple:
@@ -149,6 +162,7 @@ class SweepConfig:
                 "compute": list(self.compute),
                 "chunk_size": self.chunk_size,
                 "controller": self.controller.to_dict() if self.controller is not None else None,
+                "omega": None if self.omega is None else self.omega.tolist(),
                 "version": __version__,
             },
             sort_keys=True,
@@ -307,6 +321,7 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
         )
     params, source = _params_of(where, data, base_dir)
     compute = _compute_of(where, data)
+    omega = _omega_of(where, data, compute)
     controller = _controller(where, data.get("controller"), "margins" in compute, base_dir)
     chunk = data.get("chunk_size", _DEFAULT_CHUNK)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
@@ -322,7 +337,30 @@ def parse_config(data, *, base_dir=None, text: str | None = None,
                           default=str)  # fmt: skip
     return SweepConfig(params=params, params_source=source, grid=grid, fixed=fixed,
                        compute=compute, chunk_size=chunk, description=desc, text=text,
-                       where=where, controller=controller)  # fmt: skip
+                       where=where, controller=controller, omega=omega)  # fmt: skip
+
+
+def _omega_of(where, data, compute):
+    """The angular frequencies [rad/s] of ``stiffness.dynamic`` (``omega = [...]``), checked."""
+    raw = data.get("omega")
+    if raw is None:
+        if "stiffness.dynamic" in compute:
+            raise _err(where, "compute 'stiffness.dynamic' needs omega = [...] "
+                              "(angular frequencies, rad/s)")  # fmt: skip
+        return None
+    if "stiffness.dynamic" not in compute:
+        raise _err(where, "'omega' is only used with compute 'stiffness.dynamic'")
+    if not isinstance(raw, list) or not raw:
+        raise _err(where, f"'omega' must be a non-empty list of angular frequencies [rad/s], "
+                          f"got {raw!r}")  # fmt: skip
+    vals = np.array([_number(where, "omega", v) for v in raw], float)
+    if np.any(vals <= 0):
+        raise _err(where, f"'omega' values must be positive angular frequencies [rad/s], "
+                          f"got {vals[vals <= 0][0]:g}")  # fmt: skip
+    uniq, counts = np.unique(vals, return_counts=True)
+    if np.any(counts > 1):
+        raise _err(where, f"'omega' repeats the value {uniq[counts > 1][0]:g}")
+    return vals
 
 
 def _controller(where, src, needed: bool, base_dir):

@@ -2,7 +2,9 @@
 
 One dimension per grid key; variables ``n_e_rpm`` ... ``T_sh_Nm`` (the data-file
 outputs, ``steady``), ``K_s_paper``, ``K_s_secant``, ``K_s_local`` (N·m/rpm, output
-side), ``pole_re``/``pole_im`` (rad/s, dimension ``pole``) and ``reason``; units in
+side), ``pole_re``/``pole_im`` (rad/s, dimension ``pole``), ``K_s_dynamic_abs``/
+``K_s_dynamic_phase_deg`` (N·m/rpm, degree, dimension ``omega`` [rad/s]; ``_cl_`` for
+the closed loop), the margins and ``reason``; units in
 each variable's ``units`` attribute; the configuration, the parameter set and the
 toolbox version in the global attributes.  Used by :func:`ifmdh_tf.sweep.run_sweep`.
 """
@@ -15,7 +17,7 @@ import numpy as np
 
 from . import model
 from .errors import ParameterError
-from .sweep_config import INPUTS, MARGINS, SweepConfig, _jsonable
+from .sweep_config import DYNAMIC, INPUTS, MARGINS, SweepConfig, _jsonable
 
 __all__ = ["dataset", "write_netcdf", "netcdf_engine", "sweep_summary"]
 
@@ -74,6 +76,10 @@ def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
             data[name] = (cfg.dims + ("pole",), shaped(a, (_N_POLES,)),
                           {"units": "rad/s", "long_name": f"{part} part of the linearised "
                            "plant's poles, sorted by magnitude"})  # fmt: skip
+        elif name in DYNAMIC:
+            unit, long = DYNAMIC[name]
+            data[name] = (cfg.dims + ("omega",), shaped(a, (len(cfg.omega),)),
+                          {"units": unit, "long_name": long + ", output side"})  # fmt: skip
         elif name in MARGINS:
             unit, long = MARGINS[name]
             data[name] = (cfg.dims, shaped(a), {"units": unit, "long_name": long})
@@ -100,6 +106,10 @@ def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
         coords[k] = (k, cfg.grid[k], {"units": unit, "long_name": long})
     if "poles" in cfg.compute:
         coords["pole"] = ("pole", np.arange(_N_POLES))
+    if "stiffness.dynamic" in cfg.compute:
+        coords["omega"] = ("omega", np.asarray(cfg.omega, float),
+                           {"units": "rad/s", "long_name": "angular frequency of the dynamic "
+                            "stiffness"})  # fmt: skip
     n_bad = int(np.sum(np.asarray(reason, dtype=str) != ""))
     prov = ""
     if cfg.params_source in presets.NAMES:
@@ -127,7 +137,9 @@ def dataset(cfg: SweepConfig, arrays, reason, engine, limits=None):
         "stiffness_notes": (
             "K_s_paper: Eqs. (20)-(22) as printed; K_s_secant: T_l/(w_0 - w_T) with the no-load "
             "speed at the same f_s, its T_l -> 0 limit (the local value) where |T_l| < 1e-6 N·m; "
-            "K_s_local: -dT_l/dw_T (implicit-function theorem). N·m/rpm."
+            "K_s_local: -dT_l/dw_T (implicit-function theorem); K_s_dynamic_*: -1/G(jw), G the "
+            "linearised T_l -> n_T transfer function (open loop; _cl_ closed through the "
+            "configuration's controller), magnitude and phase per omega. N·m/rpm."
         ),
         "failed_points": n_bad,
         "envelope_points": int(np.sum(np.asarray(limits, dtype=str) != "")),

@@ -171,13 +171,13 @@ def test_failed_points_are_nan_with_reason(embedded):
 def test_a_solver_failure_fails_only_its_point(monkeypatch):
     real = sweep._evaluate
 
-    def flaky(params, f, T, compute, controller=None):
+    def flaky(params, f, T, compute, controller=None, omega=None):
         if np.any(f == 35.0) and np.any(T == 120.0) and params.reducer.ratio == 3.0:
             if f.size == 1 and T[0] == 120.0 and f[0] == 35.0:
                 raise SimulationError("solver exploded")
             if f.size > 1:
                 raise SimulationError("solver exploded")
-        return real(params, f, T, compute, controller)
+        return real(params, f, T, compute, controller, omega)
 
     monkeypatch.setattr(sweep, "_evaluate", flaky)
     ds = run_sweep(parse_config(_cfg()), progress=False)
@@ -192,7 +192,7 @@ def test_a_solver_failure_fails_only_its_point(monkeypatch):
 def test_any_other_exception_stops_the_sweep(monkeypatch, exc):
     """A bug is not a NaN point: it propagates with its traceback."""
 
-    def buggy(params, f, T, compute, controller=None):
+    def buggy(params, f, T, compute, controller=None, omega=None):
         raise exc
 
     monkeypatch.setattr(sweep, "_evaluate", buggy)
