@@ -412,3 +412,151 @@ def test_cli_sweep_workers(tmp_path, capsys):
         k = float(speed_stiffness(ifmdh_tf.presets.paper(), 40.0, 50.0, definition="local"))
         assert float(ds["K_s_local"].sel(f_s=40.0, T_l=50.0)) == pytest.approx(k, rel=1e-12)
     assert main(["sweep", str(cfg), "--out", str(out), "--workers", "0"]) == 2
+
+
+# --- dynamic stiffness (extra dimension omega) ------------------------------------------------
+W = [1e-6, 0.5, 20.0, 300.0]
+
+
+def _dyn_cfg(**over):
+    base = {
+        "params": "paper",
+        "compute": ["stiffness.dynamic", "stiffness.local"],
+        "omega": W,
+        "chunk_size": 2,
+        "grid": {"T_l": [0.0, 120.0, 5000.0], "f_s": [22.0, 35.0], "reducer.ratio": [1.0, 3.0]},
+    }
+    base.update(over)
+    return base
+
+
+@pytest.fixture(scope="module")
+def dynamic():
+    return run_sweep(parse_config(_dyn_cfg()), progress=False)
+
+
+def test_sweep_dynamic_stiffness_equals_the_library(dynamic):
+    ds = dynamic
+    assert ds["K_s_dynamic_abs"].dims == ("T_l", "f_s", "reducer.ratio", "omega")
+    assert ds["K_s_dynamic_abs"].attrs["units"] == "N·m/rpm"
+    assert ds["K_s_dynamic_phase_deg"].attrs["units"] == "degree"
+    assert ds["omega"].attrs["units"] == "rad/s" and ds["omega"].values.tolist() == W
+    assert "K_s_dynamic_cl_abs" not in ds  # no controller in the config
+    n_checked = 0
+    for r in (1.0, 3.0):
+        p = ifmdh_tf.presets.paper().replace({"reducer.ratio": r})
+        for f in (22.0, 35.0):
+            for T in (0.0, 120.0):
+                sel = ds.sel(T_l=T, f_s=f, **{"reducer.ratio": r})
+                assert str(sel["reason"].values) == ""
+                ref = np.ravel(speed_stiffness(p, f, T, definition="dynamic", omega=W).value)
+                np.testing.assert_allclose(sel["K_s_dynamic_abs"].values, np.abs(ref), rtol=1e-10)
+                np.testing.assert_allclose(sel["K_s_dynamic_phase_deg"].values,
+                                           np.angle(ref, deg=True), rtol=1e-10, atol=1e-12)  # fmt: skip
+                # K_s(j0) is the local stiffness, with no phase
+                assert float(sel["K_s_dynamic_abs"][0]) == pytest.approx(
+                    float(sel["K_s_local"]), rel=1e-5)  # fmt: skip
+                assert abs(float(sel["K_s_dynamic_phase_deg"][0])) < 1e-3
+                n_checked += 1
+    assert n_checked == 8
+    # K_s grows as r² at low frequency (the reducer multiplies torque by r, divides speed by r)
+    lo = ds["K_s_dynamic_abs"].sel(T_l=120.0, f_s=35.0, omega=1e-6)
+    assert float(lo.sel({"reducer.ratio": 3.0}) / lo.sel({"reducer.ratio": 1.0})) == pytest.approx(
+        9.0, rel=0.05)  # fmt: skip
+    bad = ds.sel(T_l=5000.0)
+    assert all("breakdown torque" in str(v) for v in np.ravel(bad["reason"].values))
+    assert np.all(np.isnan(bad["K_s_dynamic_abs"].values))
+    assert np.all(np.isnan(bad["K_s_dynamic_phase_deg"].values))
+
+
+def test_sweep_closed_loop_dynamic_stiffness(tmp_path):
+    from ifmdh_tf import design
+    from ifmdh_tf.controller import Controller
+
+    (tmp_path / "pi.toml").write_text("[controller]\nK_p = 0.003\nK_i = 0.08\n")
+    cfg = _dyn_cfg(controller=str(tmp_path / "pi.toml"), compute=["stiffness.dynamic"],
+                   grid={"f_s": [30.0], "T_l": [100.0, 5000.0]})  # fmt: skip
+    ds = run_sweep(parse_config(cfg), progress=False)
+    assert ds["K_s_dynamic_cl_abs"].dims == ("f_s", "T_l", "omega")
+    p = ifmdh_tf.presets.paper()
+    k_cl = design.dynamic_stiffness(p, 30.0, 100.0, W, controller=Controller(K_p=0.003, K_i=0.08))
+    sel = ds.sel(f_s=30.0, T_l=100.0)
+    np.testing.assert_allclose(sel["K_s_dynamic_cl_abs"].values, np.abs(k_cl), rtol=1e-10)
+    np.testing.assert_allclose(sel["K_s_dynamic_cl_phase_deg"].values, np.angle(k_cl, deg=True),
+                               rtol=1e-10)  # fmt: skip
+    # the integrator: far stiffer than the open loop at low frequency, phase near -90°
+    assert float(sel["K_s_dynamic_cl_abs"][0]) > 1e4 * float(sel["K_s_dynamic_abs"][0])
+    assert float(sel["K_s_dynamic_cl_phase_deg"][0]) == pytest.approx(-90.0, abs=0.1)
+    assert np.all(np.isnan(ds["K_s_dynamic_cl_abs"].sel(T_l=5000.0).values))
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"omega": None}, "'stiffness.dynamic' needs omega"),
+        ({"omega": []}, "'omega' must be a non-empty list"),
+        ({"omega": 3.0}, "'omega' must be a non-empty list"),
+        ({"omega": [1.0, -2.0]}, "'omega' values must be positive .* got -2"),
+        ({"omega": [1.0, 0.0]}, "'omega' values must be positive .* got 0"),
+        ({"omega": [1.0, "x"]}, "'omega' values must be numbers"),
+        ({"omega": [1.0, 1.0]}, "'omega' repeats the value 1"),
+        ({"compute": ["steady"]}, "'omega' is only used with compute 'stiffness.dynamic'"),
+    ],
+)
+def test_bad_omega_is_one_line_error(monkeypatch, change, match):
+    def no_work(*a):
+        raise AssertionError("work started")
+
+    monkeypatch.setattr(sweep, "_run_task", no_work)
+    cfg = _dyn_cfg(**change)
+    if cfg["omega"] is None:
+        del cfg["omega"]
+    with pytest.raises(ParameterError, match=match) as info:
+        run_sweep(cfg, progress=False)
+    assert "\n" not in str(info.value)
+
+
+def test_dynamic_sweep_resumes_and_fingerprints_omega(tmp_path, monkeypatch, capsys, dynamic):
+    out = tmp_path / "r.nc"
+    cfg = parse_config(_dyn_cfg())
+    assert cfg.fingerprint() != parse_config(_dyn_cfg(omega=W[:3])).fingerprint()
+    real = sweep._run_task
+    calls = []
+
+    def interrupted(*a):
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        calls.append(a[1].index)
+        return real(*a)
+
+    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(cfg, out, progress=False)
+    part = sorted((tmp_path / "r.nc.partial").glob("task_*.npz"))
+    assert len(part) == 3
+    with np.load(part[0]) as z:
+        assert z["K_s_dynamic_abs"].shape == (2, len(W))  # chunk of 2 points x omega
+    again = []
+
+    def counting(*a):
+        again.append(a[1].index)
+        return real(*a)
+
+    monkeypatch.setattr(sweep, "_run_task", counting)
+    ds = run_sweep(cfg, out, progress=False)
+    assert sorted(again + calls) == list(range(len(sweep._tasks(cfg)[0])))
+    _same(ds, dynamic)
+    with xr.open_dataset(out) as back:
+        _same(back, dynamic)
+        assert back["omega"].attrs["units"] == "rad/s"
+    # a different omega does not reuse the partial files of this one
+    calls.clear()
+    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(cfg, out, progress=False)
+    monkeypatch.setattr(sweep, "_run_task", real)
+    capsys.readouterr()
+    other = run_sweep(parse_config(_dyn_cfg(omega=W[:3])), out, progress=False)
+    assert "discarded 3 partial task files" in capsys.readouterr().err
+    np.testing.assert_array_equal(other["K_s_dynamic_abs"].values,
+                                  dynamic["K_s_dynamic_abs"].isel(omega=slice(0, 3)).values)  # fmt: skip
