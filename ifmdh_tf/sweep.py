@@ -44,6 +44,16 @@ Examples
 'N·m/rpm'
 >>> bool((ds["n_T_rpm"].sel(T_l=150.0) < ds["n_T_rpm"].sel(T_l=50.0)).all())
 True
+>>> dyn = run_sweep({"params": "paper", "compute": ["stiffness.dynamic"],
+...                  "omega": [0.1, 30.0, 1000.0], "grid": {"f_s": [30.0], "T_l": [100.0]}},
+...                 progress=False)
+>>> dyn["K_s_dynamic_abs"].dims, dyn["omega"].attrs["units"]
+(('f_s', 'T_l', 'omega'), 'rad/s')
+>>> k = dyn.sel(f_s=30.0, T_l=100.0)
+>>> bool(k["K_s_dynamic_abs"].sel(omega=30.0) < 0.5 * k["K_s_dynamic_abs"].sel(omega=0.1))
+True
+>>> round(float(k["K_s_dynamic_phase_deg"].sel(omega=1000.0)))   # inertia: K_s -> jωJ
+90
 """
 
 from __future__ import annotations
