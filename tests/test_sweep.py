@@ -560,3 +560,19 @@ def test_dynamic_sweep_resumes_and_fingerprints_omega(tmp_path, monkeypatch, cap
     assert "discarded 3 partial task files" in capsys.readouterr().err
     np.testing.assert_array_equal(other["K_s_dynamic_abs"].values,
                                   dynamic["K_s_dynamic_abs"].isel(omega=slice(0, 3)).values)  # fmt: skip
+
+
+def test_cli_dynamic_sweep(tmp_path, capsys):
+    conf = tmp_path / "s.toml"
+    conf.write_text('params = "paper"\ncompute = ["stiffness.dynamic"]\nomega = [0.5, 20.0]\n'
+                    "[grid]\nf_s = [30.0]\nT_l = [100.0, 5000.0]\n")  # fmt: skip
+    assert main(["sweep", str(conf), "--out", str(tmp_path / "r.nc")]) == 0
+    out = capsys.readouterr().out
+    assert "(f_s 1 x T_l 2 = 2 points, 1 without values)" in out  # omega is not a grid axis
+    with xr.open_dataset(tmp_path / "r.nc") as back:
+        assert back["K_s_dynamic_abs"].shape == (1, 2, 2)
+    conf.write_text('params = "paper"\ncompute = ["stiffness.dynamic"]\nomega = [-1.0]\n'
+                    "[grid]\nf_s = [30.0]\nT_l = [100.0]\n")  # fmt: skip
+    assert main(["sweep", str(conf), "--out", str(tmp_path / "r2.nc")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "'omega' values must be positive" in err
