@@ -1327,7 +1327,8 @@ NB07 = [
     import tomli_w
 
     import ifmdh_tf
-    from ifmdh_tf import design, experiments
+    from ifmdh_tf import design
+    from ifmdh_tf.paper import experiments
     from ifmdh_tf.controller import Controller, steady_frequency
     from ifmdh_tf.sweep import run_sweep
 
