@@ -224,14 +224,19 @@ API_GROUPS = (
     ("Analysis", ("steady", "records", "simulation", "jit", "linearization", "stiffness",
                   "stiffness_symbolic",
                   "stiffness_sensitivity", "sweep", "sweep_config", "sweep_output",
-                  "identify", "fit", "synthetic", "diagnosis")),
+                  "identify", "fit", "fit.problem", "fit.jacobian", "fit.solver", "fit.result",
+                  "synthetic")),
+    ("Diagnosis", ("diagnosis", "diagnosis.pipeline", "diagnosis.noise", "diagnosis.detect",
+                   "diagnosis.stories", "diagnosis.refit", "diagnosis.validate",
+                   "diagnosis.locate", "diagnosis.propose", "diagnosis.report",
+                   "diagnosis.cli")),
     ("Control", ("inverter", "controller", "loop", "design")),
     ("Envelope, files, data, plots, command line", ("envelope", "fileio", "data", "plotting",
                                                     "cli")),
     ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
                                   "paper.studies", "paper.claims", "paper.sections",
                                   "paper.report", "paper.reproduce")),
-    ("FMU export", ("fmu.build", "fmu.ccode", "fmu.xml", "fmu.errors")),
+    ("FMU export", ("fmu", "fmu.build", "fmu.compose", "fmu.ccode", "fmu.xml", "fmu.errors")),
 )  # fmt: skip
 
 

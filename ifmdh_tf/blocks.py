@@ -187,7 +187,7 @@ def numeric(params, name: str, *, P: float | None = None):
     ----------
     params : Params, str or Mapping
         Parameter set, preset name, path or dotted overrides
-        (:func:`~ifmdh_tf.params.as_params`).
+        (:func:`~ifmdh_tf.params_io.as_params`).
     name : str
         ``"H11"`` … ``"H53"``.
     P : float, optional

@@ -271,7 +271,7 @@ class IdentificationResult:
         )
 
     def save_params(self, path) -> object:
-        """Write :attr:`params` (coefficients and correction map) as a TOML file."""
+        """Write ``params`` (coefficients and correction map) as a TOML file."""
         from .params_io import save_params
 
         return save_params(self.params, path)

@@ -14,7 +14,7 @@ generator (an FMU exporter) take them from :func:`equations`:
   until it is within ``ramp·τ_r`` of the clamped command, then settles on it with
   time constant τ_r.  A run starts with ``f_r`` at the clamped first command.
 
-``max(·, 0)`` is the model's :class:`~ifmdh_tf.model.pospart` (its derivative is the
+``max(·, 0)`` is the model's ``pospart`` (:mod:`ifmdh_tf.model`) (its derivative is the
 step function), so the Jacobians are exact and piecewise constant.
 
 Examples
@@ -63,7 +63,7 @@ def clamp(v, lo, hi):
 
 @dataclass(frozen=True)
 class InverterEquations:
-    """The inverter as expressions of the commanded frequency :data:`F_CMD`.
+    """The inverter as expressions of the commanded frequency ``F_CMD``.
 
     Attributes
     ----------

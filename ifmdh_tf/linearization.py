@@ -172,7 +172,7 @@ def modes(params, f_s: float, T_l: float):
         One row per pole (complex pairs once): ``pole``, ``wn_rad_s``, ``f_Hz``,
         ``zeta``, ``dominant`` (the state with the largest participation factor,
         abs(v_i·w_i) of the right and left eigenvectors: scale-free), ``mode`` (the
-        mode named after that state, :data:`MODE_NAMES`) and ``participation`` (the
+        mode named after that state, ``MODE_NAMES``) and ``participation`` (the
         states with a share of at least 10 %).
 
     Examples

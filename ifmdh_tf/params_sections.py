@@ -2,7 +2,7 @@
 
 Every field carries its unit, description and rule in the dataclass metadata;
 construction checks every rule and raises :class:`~ifmdh_tf.errors.ParameterError`
-naming the parameter, the value and the rule.  :data:`SECTIONS` maps each TOML
+naming the parameter, the value and the rule.  ``SECTIONS`` maps each TOML
 section to its dataclass; :class:`CorrectionMap` is the tabulated flow correction a
 pump or motor section may carry.  The whole set is :class:`ifmdh_tf.params.Params`.
 

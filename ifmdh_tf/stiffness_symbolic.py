@@ -2,7 +2,7 @@
 
 For one specialisation of the symbolic model (its effects and correction maps),
 :class:`Symbolic` holds the steady-state equations ``R(z; u, θ) = 0`` and, for each
-side (:data:`SIDES`), the speed, the torque scale and the paper's ideal speed and
+side (``SIDES``), the speed, the torque scale and the paper's ideal speed and
 torque factor (Eqs. (21)-(22)) as sympy expressions, plus the generated numeric
 functions :mod:`ifmdh_tf.stiffness` and :mod:`ifmdh_tf.stiffness_sensitivity` need.
 Nothing is retyped: every expression comes from :func:`ifmdh_tf.model.steady_equations`.

@@ -188,7 +188,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         parameters set as in the dict (e.g. ``("effects.rotor_heating.gain",
         {"effects.rotor_heating.tau": 3.0})``).  At the neutral value the trajectory does
         not depend on them, so one integration serves a whole grid of shape values (the
-        score test of :mod:`ifmdh_tf.diagnose`).
+        score test of :mod:`ifmdh_tf.diagnosis`).
     x0 : array_like, optional
         Initial state; default the steady state of the first sample (whose sensitivity
         ``−f_x⁻¹ f_θ`` is then the initial sensitivity).

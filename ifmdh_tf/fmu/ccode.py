@@ -18,7 +18,7 @@ square, correction maps and their derivatives) are emitted as small C functions;
 correction maps become fixed tables with the bilinear, edge-clamped lookup of
 :mod:`ifmdh_tf.correction`.  Nothing about the equations is written here: a term added to
 the symbolic model appears in the C code without a change to this module.  A function the
-printer cannot express raises :class:`~ifmdh_tf.fmu.ExportError`.
+printer cannot express raises :class:`~ifmdh_tf.fmu.errors.ExportError`.
 
 Examples
 --------

@@ -1,6 +1,6 @@
 """What exists only to reproduce Geng et al., *Lubricants* 2024, 12, 64.
 
-The toolbox at the top of :mod:`ifmdh_tf` serves any IFMDH drive; this subpackage
+The toolbox at the top of ``ifmdh_tf`` serves any IFMDH drive; this subpackage
 holds the paper's own cases and numbers:
 
 :mod:`~ifmdh_tf.paper.experiments`

@@ -66,7 +66,7 @@ def claims_table():
         One row per claim: ``id``, ``section``, ``claim`` (the paper's statement),
         ``paper`` (its number, if any), ``definition``, ``side``, ``computed`` (the
         toolbox's number), ``criterion`` (how "holds" is decided), ``holds`` and ``how``
-        (:data:`CLAIM_HOW`: ``tested``, ``by calibration`` or ``by construction``).
+        (``CLAIM_HOW``: ``tested``, ``by calibration`` or ``by construction``).
 
     Examples
     --------
@@ -240,7 +240,7 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
     table : pandas.DataFrame, optional
         A :func:`claims_table` result, or any subset of its rows (default: computed).
     sensitivities : bool
-        Append the ranking of :func:`design_sensitivities` for the three definitions.
+        Append the ranking of :func:`~ifmdh_tf.stiffness_sensitivity.design_sensitivities` for the three definitions.
 
     Returns
     -------

@@ -83,7 +83,7 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
     out_dir : str or Path
         Output directory (created; files of an earlier run are overwritten).
     sections : list of str, optional
-        Keys of :data:`SECTIONS` to run (default: all, in report order).
+        Keys of ``SECTIONS`` to run (default: all, in report order).
     progress : bool
         Show a progress bar on stderr (tqdm).
 
@@ -142,7 +142,7 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
 def cli_reproduce(args) -> int:
     """``ifmdh reproduce [--out DIR]``: exit 0 when every section ran, 1 otherwise.
 
-    Runs every section of :data:`SECTIONS` into ``args.out``, prints where the figures
+    Runs every section of ``SECTIONS`` into ``args.out``, prints where the figures
     and ``report.html`` are (stdout) and one line per failed section (stderr).
 
     Parameters

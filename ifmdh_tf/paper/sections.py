@@ -2,7 +2,7 @@
 
 A section function takes a :class:`~ifmdh_tf.paper.report.Context` and writes
 figures, tables, notes and numbers into it; a reproduction that does not hold raises
-:class:`~ifmdh_tf.paper.report.CheckFailed`.  :data:`SECTIONS` lists them in the
+:class:`~ifmdh_tf.paper.report.CheckFailed`.  ``SECTIONS`` lists them in the
 order of the report.
 """
 
