@@ -1,4 +1,4 @@
-"""Sweep configurations: the TOML file of ``ifmdh sweep``, read and checked (MODEL.md §8).
+"""Sweep configurations: the TOML file of ``ifmdh sweep``, read and checked (:ref:`sweep-config`).
 
 A sweep configuration is a TOML file::
 

@@ -130,7 +130,7 @@ def test_a_load_the_valve_can_hold_stalls_the_motor_at_the_relief_pressure(paper
 
 
 def test_a_5000_Nm_step_leaves_the_envelope_and_says_so(paper):
-    """The model's load torque is an active one (MODEL.md's T_l is a signed input): 5000 N·m
+    """The model's load torque is an active one (the model's T_l is a signed input): 5000 N·m
     drives the motor backwards and it pumps into the line, so the pressure is set by the
     load, not by the valve - and the run reports exactly that."""
     with pytest.warns(IfmdhWarning) as rec:

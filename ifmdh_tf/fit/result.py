@@ -11,7 +11,7 @@ from ..errors import ParameterError
 
 
 class FitResult:
-    """Result of :func:`fit`.
+    """Result of :func:`~ifmdh_tf.fit.solver.fit`.
 
     Attributes
     ----------
