@@ -240,7 +240,9 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
     table : pandas.DataFrame, optional
         A :func:`claims_table` result, or any subset of its rows (default: computed).
     sensitivities : bool
-        Append the ranking of :func:`~ifmdh_tf.stiffness_sensitivity.design_sensitivities` for the three definitions.
+        Append the ranking of
+        :func:`~ifmdh_tf.stiffness_sensitivity.design_sensitivities` for the three
+        definitions.
 
     Returns
     -------
