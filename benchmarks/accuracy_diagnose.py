@@ -49,11 +49,11 @@ def one(job):
     pseed = int(rng.integers(1 << 30))
     if kind == "paper":  # the paper's Cases 1 and 2 in turn, levels jittered by the seed
         if idx % 2 == 0:
-            inp = synthetic.case1_inputs(duration, rate, T_l=float(rng.uniform(60, 140)))
+            inp = synthetic.case1_inputs(duration, sample_rate=rate, T_l=float(rng.uniform(60, 140)))
         else:
-            inp = synthetic.case2_inputs(duration, rate, f_s=float(rng.uniform(20, 32)))
+            inp = synthetic.case2_inputs(duration, sample_rate=rate, f_s=float(rng.uniform(20, 32)))
     else:
-        inp = synthetic.protocol(pseed, duration=duration, rate=rate)
+        inp = synthetic.protocol(pseed, duration=duration, sample_rate=rate)
     if effect is None:
         truth, true_pars = p, {}
     else:

@@ -66,7 +66,7 @@ def case(kind, i, seed, duration, rate):
     rng = np.random.default_rng(seed)
     p = presets.paper()
     r = rate if kind != "coloured" else float(rng.choice([100.0, 400.0, 1000.0]))
-    inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, rate=r)
+    inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, sample_rate=r)
     kw, exp = {}, {"verdict": "consistent", "effects": {}, "location": None}
     truth, true_inp, post = p, None, None
     if kind in ("misset", "misset+eff"):

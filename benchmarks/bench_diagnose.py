@@ -36,7 +36,7 @@ def main(argv=None):
     ap.add_argument("--effect", default="turbulent_leakage")
     a = ap.parse_args(argv)
     p = ifmdh_tf.presets.paper()
-    inputs = synthetic.protocol(2024, duration=10.0, rate=1000.0)
+    inputs = synthetic.protocol(2024, duration=10.0, sample_rate=1000.0)
     values = synthetic.draw_effect(a.effect, __import__("numpy").random.default_rng(7), 10.0)
     misset = synthetic.misset(p, {"motor.R_r": 0.05, "pump.C_pp": -0.1,
                                   "hydraulic_motor.C_pm": 0.15, "load.B_T": 0.1})  # fmt: skip

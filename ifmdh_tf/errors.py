@@ -7,6 +7,9 @@ processes of a sweep intact.
 
 from __future__ import annotations
 
+import functools
+import warnings
+
 __all__ = [
     "IfmdhError",
     "ParameterError",
@@ -14,6 +17,8 @@ __all__ = [
     "OperatingPointError",
     "SimulationError",
     "IfmdhWarning",
+    "renamed_keywords",
+    "deprecated_alias",
 ]
 
 
@@ -113,3 +118,81 @@ class IfmdhWarning(UserWarning):
     >>> issubclass(IfmdhWarning, UserWarning)
     True
     """
+
+
+def renamed_keywords(**renames: str):
+    """Decorator: keyword arguments renamed ``old=new`` keep working, with a DeprecationWarning.
+
+    The decorated function shows only the new names (:func:`inspect.signature` and
+    ``help()`` follow ``__wrapped__``); an old name is mapped to the new one and warned about,
+    and giving both is a :class:`TypeError`.  The mapping is kept in ``__renamed_keywords__``.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> @renamed_keywords(rate="sample_rate")
+    ... def grid(*, sample_rate=10.0):
+    ...     return sample_rate
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     grid(rate=5.0), str(w[0].message)
+    (5.0, 'grid(rate=...) is renamed grid(sample_rate=...)')
+    >>> grid(rate=5.0, sample_rate=5.0)
+    Traceback (most recent call last):
+        ...
+    TypeError: grid() got rate= and sample_rate=; rate is the old name of sample_rate
+    """
+
+    def decorate(fn):
+        name = fn.__name__
+
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            for old, new in renames.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise TypeError(f"{name}() got {old}= and {new}=; {old} is the old "
+                                        f"name of {new}")  # fmt: skip
+                    warnings.warn(f"{name}({old}=...) is renamed {name}({new}=...)",
+                                  DeprecationWarning, stacklevel=2)  # fmt: skip
+                    kwargs[new] = kwargs.pop(old)
+            return fn(*args, **kwargs)
+
+        wrapper.__renamed_keywords__ = dict(renames)  # type: ignore[attr-defined]
+        return wrapper
+
+    return decorate
+
+
+def deprecated_alias(new: str, *, note: str = ""):
+    """A read-only property that returns attribute ``new`` with a DeprecationWarning.
+
+    For a result attribute renamed to the package's vocabulary (docs/api.md, "One
+    vocabulary"): the old name keeps working and says what to use instead.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> class Result:
+    ...     values = {"k": 1.0}
+    ...     coefficients = deprecated_alias("values")
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     Result().coefficients, str(w[0].message)
+    ({'k': 1.0}, 'Result.coefficients is renamed Result.values')
+    """
+
+    class _Alias:
+        def __set_name__(self, owner, old):
+            self.old = old
+
+        def __get__(self, obj, owner=None):
+            if obj is None:
+                return self
+            warnings.warn(f"{type(obj).__name__}.{self.old} is renamed {type(obj).__name__}."
+                          f"{new}{note}", DeprecationWarning, stacklevel=2)  # fmt: skip
+            return getattr(obj, new)
+
+    alias = _Alias()
+    alias.__doc__ = f"Deprecated name of :attr:`{new}`{note}."
+    return alias

@@ -32,7 +32,7 @@ Examples
 >>> import ifmdh_tf
 >>> from ifmdh_tf import synthetic
 >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=4.0)
->>> rec = synthetic.record(truth, synthetic.case1_inputs(duration=5.0, rate=200.0), seed=0)
+>>> rec = synthetic.record(truth, synthetic.case1_inputs(duration=5.0, sample_rate=200.0), seed=0)
 >>> list(rec.columns)
 ['time_s', 'f_s_Hz', 'T_l_Nm', 'n_p_rpm', 'n_m_rpm', 'p_MPa', 'q_p_Lmin', 'T_sh_Nm']
 >>> len(rec)
@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from . import data, model
-from .errors import DataError, ParameterError
+from .errors import DataError, ParameterError, renamed_keywords
 from .paper.experiments import CASES, frequency_for_speed, ramp_profile
 
 __all__ = [
@@ -101,15 +101,16 @@ NOISE_SOURCES: dict[str, str] = {
 DEFAULT_CHANNELS = ("n_p_rpm", "n_m_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
 
 
-def _grid(duration: float, rate: float) -> np.ndarray:
+def _grid(duration: float, sample_rate: float) -> np.ndarray:
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise ParameterError(f"duration must be a positive number of seconds, got {duration!r}")
-    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
-        raise ParameterError(f"rate must be a positive sample rate [Hz], got {rate!r}")
-    n = int(round(duration * rate))
+    if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate)
+            and sample_rate > 0):  # fmt: skip
+        raise ParameterError(f"sample_rate must be a positive rate [Hz], got {sample_rate!r}")
+    n = int(round(duration * sample_rate))
     if n < 4:
-        raise ParameterError(f"duration*rate gives {n} samples; need at least 4")
-    return np.arange(n + 1) / float(rate)
+        raise ParameterError(f"duration*sample_rate gives {n} samples; need at least 4")
+    return np.arange(n + 1) / float(sample_rate)
 
 
 def _frame(t, f, T) -> pd.DataFrame:
@@ -136,26 +137,30 @@ _CASE1, _CASE2 = CASES[1], CASES[2]
 assert _CASE1.n_e_rpm is not None  # Case 1 is given by e-motor speeds
 
 
-def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
-                 n_low: float = _CASE1.n_e_rpm[0], n_high: float = _CASE1.n_e_rpm[1],
-                 T_l: float = 100.0, pole_pairs: int | None = None,
-                 shape=(0.1, 0.3, 0.2, 0.3), params=None) -> pd.DataFrame:  # fmt: skip
+@renamed_keywords(rate="sample_rate")
+def case1_inputs(duration: float = 20.0, *, sample_rate: float = 1000.0,
+                 n_sync_rpm=None, n_e_rpm=None, T_l: float = 100.0,
+                 pole_pairs: int | None = None, shape=(0.1, 0.3, 0.2, 0.3), params=None,
+                 n_low: float | None = None, n_high: float | None = None) -> pd.DataFrame:  # fmt: skip
     """Case 1 of the paper: varying speed at constant load.
 
-    The supply frequency holds the frequency of ``n_low``, ramps to that of ``n_high``,
-    holds, ramps back and holds (fractions of ``duration`` in ``shape``: first hold, ramp
+    The supply frequency holds the frequency of the low plateau speed, ramps to that of the
+    high one, holds, ramps back and holds (fractions of ``duration`` in ``shape``: first hold, ramp
     up, top hold, ramp down; the rest is the final hold) - the Table 4 case of
     :data:`ifmdh_tf.paper.experiments.CASES` with the shape of
     :func:`ifmdh_tf.paper.experiments.ramp_profile`.
 
     Parameters
     ----------
-    duration, rate : float
+    duration, sample_rate : float
         Record length [s] and sample rate [Hz].
-    n_low, n_high : float
-        Plateau speeds [rpm]; default Table 4's 280 and 1000 rpm.  Without ``params``
-        they are *synchronous* speeds (f = n·pole_pairs/60); with ``params``, steady
-        e-motor speeds under ``T_l``.
+    n_sync_rpm : (float, float), optional
+        Low and high plateau as *synchronous* speeds [rpm]: f = n·pole_pairs/60, whatever
+        the motor's slip.  The default without ``params`` (Table 4's 280 and 1000 rpm).
+    n_e_rpm : (float, float), optional
+        Low and high plateau as *loaded* steady e-motor speeds [rpm] under ``T_l`` (the
+        ``n_e_rpm`` of the data files and of :data:`ifmdh_tf.paper.experiments.CASES`);
+        needs ``params``, and is the default with it (Table 4's 280 and 1000 rpm).
     T_l : float
         Constant load torque [N·m].
     pole_pairs : int, optional
@@ -165,10 +170,18 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     shape : sequence of 4 float
         Fractions of ``duration``: first hold, ramp up, top hold, ramp down.
     params : Params, optional
-        If given, the plateau frequencies are those at which the steady e-motor speed
-        under ``T_l`` is ``n_low`` and ``n_high``
-        (:func:`ifmdh_tf.paper.experiments.frequency_for_speed`), as in
-        :func:`ifmdh_tf.paper.experiments.case_inputs`.
+        The parameter set whose steady e-motor speed under ``T_l`` is ``n_e_rpm`` at the
+        plateau frequencies (:func:`ifmdh_tf.paper.experiments.frequency_for_speed`), as
+        in :func:`ifmdh_tf.paper.experiments.case_inputs`.  Only with ``n_e_rpm``.
+    n_low, n_high : float, optional
+        Deprecated (DeprecationWarning): one plateau speed each whose meaning depended on
+        ``params`` - synchronous without it, loaded with it.  Use ``n_sync_rpm`` or
+        ``n_e_rpm``.
+
+    Raises
+    ------
+    ParameterError
+        For ``n_e_rpm`` without ``params``, ``n_sync_rpm`` with ``params`` or both given.
 
     Notes
     -----
@@ -188,9 +201,12 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     Examples
     --------
     >>> from ifmdh_tf import synthetic
-    >>> df = synthetic.case1_inputs(duration=10.0, rate=10.0)
+    >>> df = synthetic.case1_inputs(duration=10.0, sample_rate=10.0)
     >>> round(float(df["f_s_Hz"].min()), 3), round(float(df["f_s_Hz"].max()), 3)
     (9.333, 33.333)
+    >>> df = synthetic.case1_inputs(10.0, sample_rate=10.0, n_sync_rpm=(300.0, 900.0))
+    >>> float(df["f_s_Hz"].min()), float(df["f_s_Hz"].max())       # 4-pole: n/30
+    (10.0, 30.0)
 
     The paper's Case 1 as :mod:`ifmdh_tf.paper.experiments` defines it:
 
@@ -198,28 +214,65 @@ def case1_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     >>> from ifmdh_tf.paper import experiments
     >>> p = ifmdh_tf.presets.paper()
     >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
-    >>> a = synthetic.case1_inputs(24.0, 100.0, T_l=170.0, shape=shape, params=p)
+    >>> a = synthetic.case1_inputs(24.0, sample_rate=100.0, T_l=170.0, shape=shape, params=p,
+    ...                            n_e_rpm=experiments.CASES[1].n_e_rpm)
     >>> b = experiments.case_inputs(1, p)
     >>> bool(np.allclose(a.to_numpy(), b.to_numpy(), rtol=1e-12, atol=1e-9))
     True
     """
-    t = _grid(duration, rate)
+    t = _grid(duration, sample_rate)
     knots = _shape_knots(shape, duration)
+    n_sync_rpm, n_e_rpm = _case1_plateaus(n_sync_rpm, n_e_rpm, n_low, n_high, params)
     if params is None:
-        f_lo, f_hi = _rpm_to_hz([n_low, n_high], 2 if pole_pairs is None else pole_pairs)
+        f_lo, f_hi = _rpm_to_hz(n_sync_rpm, 2 if pole_pairs is None else pole_pairs)
     else:
         if pole_pairs is not None and pole_pairs != params.motor.pole_pairs:
             raise ParameterError(
                 f"pole_pairs = {pole_pairs!r} contradicts params '{params.name}' "
                 f"(motor.pole_pairs = {params.motor.pole_pairs}); leave it out with params"
             )
-        f_lo = frequency_for_speed(params, float(n_low), float(T_l))
-        f_hi = frequency_for_speed(params, float(n_high), float(T_l))
+        f_lo = frequency_for_speed(params, float(n_e_rpm[0]), float(T_l))
+        f_hi = frequency_for_speed(params, float(n_e_rpm[1]), float(T_l))
     f = ramp_profile(t, knots, f_lo, f_hi)
     return _frame(t, f, np.full_like(t, float(T_l)))
 
 
-def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
+def _case1_plateaus(n_sync_rpm, n_e_rpm, n_low, n_high, params):
+    """(n_sync_rpm, n_e_rpm) of :func:`case1_inputs`, one of them None; the deprecated
+    ``n_low``/``n_high`` mapped to the one they meant (synchronous without params)."""
+    import warnings
+
+    if n_low is not None or n_high is not None:
+        new = "n_sync_rpm" if params is None else "n_e_rpm"
+        warnings.warn(f"case1_inputs(n_low=, n_high=) is deprecated: give {new}=(low, high)",
+                      DeprecationWarning, stacklevel=3)  # fmt: skip
+        if n_sync_rpm is not None or n_e_rpm is not None:
+            raise ParameterError("give the plateau speeds once: n_sync_rpm or n_e_rpm, "
+                                 "not also n_low/n_high")  # fmt: skip
+        lo = _CASE1.n_e_rpm[0] if n_low is None else n_low
+        hi = _CASE1.n_e_rpm[1] if n_high is None else n_high
+        n_sync_rpm, n_e_rpm = ((lo, hi), None) if params is None else (None, (lo, hi))
+    if n_sync_rpm is not None and n_e_rpm is not None:
+        raise ParameterError("give n_sync_rpm (synchronous) or n_e_rpm (loaded), not both")
+    if n_e_rpm is not None and params is None:
+        raise ParameterError("n_e_rpm (loaded e-motor speeds) needs params; without params "
+                             "give synchronous speeds n_sync_rpm")  # fmt: skip
+    if n_sync_rpm is not None and params is not None:
+        raise ParameterError("n_sync_rpm is a synchronous speed and does not use params; "
+                             "with params give loaded speeds n_e_rpm, or drop params and "
+                             "give pole_pairs")  # fmt: skip
+    pair = n_sync_rpm if params is None else n_e_rpm
+    if pair is None:
+        pair = tuple(_CASE1.n_e_rpm)
+    try:
+        lo, hi = (float(v) for v in pair)
+    except (TypeError, ValueError):
+        raise ParameterError(f"plateau speeds must be (low, high) in rpm, got {pair!r}") from None
+    return ((lo, hi), None) if params is None else (None, (lo, hi))
+
+
+@renamed_keywords(rate="sample_rate")
+def case2_inputs(duration: float = 20.0, *, sample_rate: float = 1000.0,
                  T_low: float = _CASE2.T_l_Nm[0], T_high: float = _CASE2.T_l_Nm[1],
                  f_s: float = 25.0, shape=(0.1, 0.3, 0.2, 0.3)) -> pd.DataFrame:  # fmt: skip
     """Case 2 of the paper: varying load at constant supply frequency.
@@ -230,7 +283,7 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
 
     Parameters
     ----------
-    duration, rate : float
+    duration, sample_rate : float
         Record length [s] and sample rate [Hz].
     T_low, T_high : float
         Plateau loads [N·m]; default Table 4's 50 and 170 N·m (valve 0.4 V - 0.8 V).
@@ -245,12 +298,12 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     :func:`ifmdh_tf.paper.experiments.case_inputs` assumes 27.74 Hz (the one frequency
     Section 6.3.2 names) for the paper's figures; these test records keep 25 Hz
     (750 rpm synchronous), against which the existing tests and benchmarks were written.
-    Duration, rate and shape differ for the reasons given in :func:`case1_inputs`.
+    Duration, sample rate and shape differ for the reasons given in :func:`case1_inputs`.
 
     Examples
     --------
     >>> from ifmdh_tf import synthetic
-    >>> df = synthetic.case2_inputs(duration=10.0, rate=10.0)
+    >>> df = synthetic.case2_inputs(duration=10.0, sample_rate=10.0)
     >>> float(df["T_l_Nm"].min()), float(df["T_l_Nm"].max()), df["f_s_Hz"].unique().tolist()
     (50.0, 170.0, [25.0])
 
@@ -259,16 +312,17 @@ def case2_inputs(duration: float = 20.0, rate: float = 1000.0, *,
     >>> import numpy as np
     >>> from ifmdh_tf.paper import experiments
     >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
-    >>> a = synthetic.case2_inputs(24.0, 100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
+    >>> a = synthetic.case2_inputs(24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
     >>> bool(np.allclose(a.to_numpy(), experiments.case_inputs(2).to_numpy(), atol=1e-9))
     True
     """
-    t = _grid(duration, rate)
+    t = _grid(duration, sample_rate)
     T = ramp_profile(t, _shape_knots(shape, duration), T_low, T_high)
     return _frame(t, np.full_like(t, float(f_s)), T)
 
 
-def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25.0,
+@renamed_keywords(rate="sample_rate")
+def step_inputs(duration: float = 10.0, *, sample_rate: float = 1000.0, f_s: float = 25.0,
                 T_l: float = 100.0, steps=()) -> pd.DataFrame:  # fmt: skip
     """Piecewise-constant inputs with steps.
 
@@ -283,11 +337,11 @@ def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25
     Examples
     --------
     >>> from ifmdh_tf import synthetic
-    >>> df = synthetic.step_inputs(2.0, 10.0, T_l=50.0, steps=[(1.0, None, 120.0)])
+    >>> df = synthetic.step_inputs(2.0, sample_rate=10.0, T_l=50.0, steps=[(1.0, None, 120.0)])
     >>> df["T_l_Nm"].tolist()[8:13]
     [50.0, 50.0, 120.0, 120.0, 120.0]
     """
-    t = _grid(duration, rate)
+    t = _grid(duration, sample_rate)
     f = np.full_like(t, float(f_s))
     T = np.full_like(t, float(T_l))
     for st in steps:
@@ -303,13 +357,14 @@ def step_inputs(duration: float = 10.0, rate: float = 1000.0, *, f_s: float = 25
     return _frame(t, f, T)
 
 
-def slow_inputs(duration: float = 600.0, rate: float = 10.0, *, f_s: float = 30.0,
+@renamed_keywords(rate="sample_rate")
+def slow_inputs(duration: float = 600.0, *, sample_rate: float = 10.0, f_s: float = 30.0,
                 T_l: float = 120.0) -> pd.DataFrame:  # fmt: skip
     """A long record at one operating point (for slow effects: heating, drift).
 
     Parameters
     ----------
-    duration, rate : float
+    duration, sample_rate : float
         Record length [s] and sample rate [Hz] (a slow effect needs no fast sampling).
     f_s, T_l : float
         Supply frequency [Hz] and load torque [N·m].
@@ -320,7 +375,7 @@ def slow_inputs(duration: float = 600.0, rate: float = 10.0, *, f_s: float = 30.
     heating time constant:
 
     >>> from ifmdh_tf import synthetic
-    >>> inp = synthetic.slow_inputs(60.0, 2.0)
+    >>> inp = synthetic.slow_inputs(60.0, sample_rate=2.0)
     >>> len(inp), inp["f_s_Hz"].unique().tolist(), inp["T_l_Nm"].unique().tolist()
     (121, [30.0], [120.0])
     >>> truth = synthetic.hidden("rotor_heating", gain=0.3, tau=20.0)
@@ -329,7 +384,7 @@ def slow_inputs(duration: float = 600.0, rate: float = 10.0, *, f_s: float = 30.
     >>> round(float(n[0] - n[-1]), 1)                  # rpm lost after 3 time constants
     15.4
     """
-    t = _grid(duration, rate)
+    t = _grid(duration, sample_rate)
     return _frame(t, np.full_like(t, float(f_s)), np.full_like(t, float(T_l)))
 
 
@@ -371,8 +426,9 @@ def custom_inputs(time_s, f_s_Hz, T_l_Nm) -> pd.DataFrame:
     return _frame(t, f, T)
 
 
-def protocol(seed: int | None = None, duration: float = 20.0, rate: float = 1000.0,
-             *, pole_pairs: int = 2) -> pd.DataFrame:  # fmt: skip
+@renamed_keywords(rate="sample_rate")
+def protocol(seed: int | None = None, duration: float = 20.0, *, sample_rate: float = 1000.0,
+             pole_pairs: int = 2) -> pd.DataFrame:  # fmt: skip
     """A randomised bench protocol exercising speed, load, steps and low pressure.
 
     Segments (in random proportions and levels drawn from ``seed``): a hold at low load,
@@ -384,13 +440,13 @@ def protocol(seed: int | None = None, duration: float = 20.0, rate: float = 1000
     Examples
     --------
     >>> from ifmdh_tf import synthetic
-    >>> a = synthetic.protocol(1, duration=10.0, rate=50.0)
-    >>> b = synthetic.protocol(1, duration=10.0, rate=50.0)
+    >>> a = synthetic.protocol(1, duration=10.0, sample_rate=50.0)
+    >>> b = synthetic.protocol(1, duration=10.0, sample_rate=50.0)
     >>> bool((a == b).all().all()), float(a["T_l_Nm"].max()) > 130
     (True, True)
     """
     rng = np.random.default_rng(seed)
-    t = _grid(duration, rate)
+    t = _grid(duration, sample_rate)
     D = float(duration)
     # segment boundaries (fractions), jittered
     cuts = np.array([0.06, 0.16, 0.30, 0.44, 0.60, 0.72, 0.86]) + rng.uniform(-0.02, 0.02, 7)
@@ -554,8 +610,9 @@ def hidden_many(effects: dict, params=None):
     return p
 
 
+@renamed_keywords(rate="sample_rate")
 def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
-           rate: float | None = None, seed: int | None = None, rtol: float = 1e-8,
+           sample_rate: float | None = None, seed: int | None = None, rtol: float = 1e-8,
            noise_tau: float | None = None, noise_share: float = 0.5,
            true_inputs: pd.DataFrame | None = None) -> pd.DataFrame:  # fmt: skip
     """A synthetic measured record: ``truth`` simulated on ``inputs`` plus sensor noise.
@@ -571,7 +628,7 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     noise : float, dict or None
         Scale factor on :data:`NOISE` (1 = Table-3-like sensors), a dict ``channel -> σ``
         (missing channels use :data:`NOISE`), or None for noise-free data.
-    rate : float, optional
+    sample_rate : float, optional
         Resample the inputs to this rate [Hz] first (exact for piecewise-linear inputs).
     seed : int, optional
         Seed of the noise generator (:func:`numpy.random.default_rng`).
@@ -599,9 +656,9 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     >>> import numpy as np, ifmdh_tf
     >>> from ifmdh_tf import synthetic
     >>> p = ifmdh_tf.presets.paper()
-    >>> inp = synthetic.case2_inputs(duration=2.0, rate=500.0)
-    >>> clean = synthetic.record(p, inp, channels=["p_MPa"], noise=None, rate=100.0)
-    >>> noisy = synthetic.record(p, inp, channels=["p_MPa"], seed=0, rate=100.0)
+    >>> inp = synthetic.case2_inputs(duration=2.0, sample_rate=500.0)
+    >>> clean = synthetic.record(p, inp, channels=["p_MPa"], noise=None, sample_rate=100.0)
+    >>> noisy = synthetic.record(p, inp, channels=["p_MPa"], seed=0, sample_rate=100.0)
     >>> list(noisy.columns), len(noisy)                # resampled to 100 Hz
     (['time_s', 'f_s_Hz', 'T_l_Nm', 'p_MPa'], 201)
     >>> sim = ifmdh_tf.simulate(p, clean[["time_s", "f_s_Hz", "T_l_Nm"]], rtol=1e-8)
@@ -619,9 +676,9 @@ def record(truth, inputs: pd.DataFrame, *, channels=DEFAULT_CHANNELS, noise=1.0,
     for c in channels:
         if c not in model.CHANNELS:
             raise DataError(f"unknown channel '{c}'; channels: {', '.join(model.CHANNELS)}")
-    if rate is not None:
+    if sample_rate is not None:
         t0, t1 = float(inputs["time_s"].iloc[0]), float(inputs["time_s"].iloc[-1])
-        t = t0 + _grid(t1 - t0, rate)
+        t = t0 + _grid(t1 - t0, sample_rate)
         t = t[t <= t1 + 1e-12]
         inputs = _frame(t, np.interp(t, inputs["time_s"], inputs["f_s_Hz"]),
                         np.interp(t, inputs["time_s"], inputs["T_l_Nm"]))  # fmt: skip

@@ -1163,7 +1163,7 @@ NB06 = [
     code("""
     hidden = {"effect": "turbulent_leakage", "k": 2e-9}
     truth = synthetic.hidden(hidden["effect"], k=hidden["k"])
-    inputs = synthetic.protocol(11, duration=8.0, rate=200.0)
+    inputs = synthetic.protocol(11, duration=8.0, sample_rate=200.0)
     record = synthetic.record(truth, inputs, seed=5)
     record.head()
     """),

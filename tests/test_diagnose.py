@@ -43,7 +43,7 @@ HIDDEN = {
 
 def _record(truth, i, inputs=None, **kw):
     inputs = (
-        synthetic.protocol(1100 + i, duration=DURATION, rate=RATE) if inputs is None else inputs
+        synthetic.protocol(1100 + i, duration=DURATION, sample_rate=RATE) if inputs is None else inputs
     )
     return synthetic.record(truth, inputs, seed=1200 + i, **kw)
 
@@ -96,8 +96,8 @@ def test_correct_models_are_reported_explained(hidden_reports):
 
 @pytest.mark.parametrize("i, inputs", [
     (20, None),
-    (21, synthetic.case1_inputs(duration=DURATION, rate=RATE)),
-    (22, synthetic.case2_inputs(duration=DURATION, rate=RATE)),
+    (21, synthetic.case1_inputs(duration=DURATION, sample_rate=RATE)),
+    (22, synthetic.case2_inputs(duration=DURATION, sample_rate=RATE)),
 ])  # fmt: skip
 def test_nothing_hidden_is_not_significant(paper, i, inputs):
     rec = _record(paper, i, inputs)
@@ -176,7 +176,7 @@ def test_recalibration_is_not_mistaken_for_a_missing_effect(paper, tmp_path):
 def test_collinear_candidates_are_flagged_in_the_ranking(paper):
     """At constant speed a Coulomb torque on the motor and a quadratic line drop both look
     like a constant pressure offset: the ranking says so, and the refit decides."""
-    inp = synthetic.case2_inputs(duration=DURATION, rate=RATE, f_s=22.0)
+    inp = synthetic.case2_inputs(duration=DURATION, sample_rate=RATE, f_s=22.0)
     rec = _record(paper.with_effect("coulomb_friction_motor", T_c=3.5), 33, inp)
     rep = ifmdh_tf.diagnose(rec, paper)
     by = {r["effect"]: r for r in rep.ranking}

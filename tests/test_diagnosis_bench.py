@@ -15,7 +15,7 @@ DURATION, RATE = 6.0, 100.0
 
 
 def _rec(truth, seed, **kw):
-    return synthetic.record(truth, synthetic.protocol(1500 + seed, duration=DURATION, rate=RATE),
+    return synthetic.record(truth, synthetic.protocol(1500 + seed, duration=DURATION, sample_rate=RATE),
                             seed=1600 + seed, **kw)  # fmt: skip
 
 
@@ -48,7 +48,7 @@ def test_declared_parameter_is_the_parameters_story(paper, rr_record):
 
 @pytest.mark.parametrize("rate, tau", [(100.0, 0.03), (400.0, 0.03)])
 def test_coloured_noise_alone_stays_consistent(paper, rate, tau):
-    inp = synthetic.protocol(1520, duration=4.0, rate=rate)
+    inp = synthetic.protocol(1520, duration=4.0, sample_rate=rate)
     rec = synthetic.record(paper, inp, seed=1621, noise_tau=tau, noise_share=0.7)
     rep = ifmdh_tf.diagnose(rec, paper)
     assert rep.verdict == "consistent" and not rep.significant, rep
@@ -57,7 +57,7 @@ def test_coloured_noise_alone_stays_consistent(paper, rate, tau):
 
 
 def test_bad_input_through_the_cli(paper, tmp_path, capsys):
-    steady = synthetic.record(paper, synthetic.step_inputs(2.0, RATE), seed=3)
+    steady = synthetic.record(paper, synthetic.step_inputs(2.0, sample_rate=RATE), seed=3)
     csv, other = tmp_path / "r.csv", tmp_path / "o.csv"
     data.write_csv(steady, csv)
     data.write_csv(steady.drop(columns=["p_MPa"]), other)
@@ -101,7 +101,7 @@ def test_unmeasured_load_torque_is_located_in_the_load_side(paper):
     catalogue, and carried by the load (or, through the stiff coupling, the motor) balance."""
     import numpy as np
 
-    inp = synthetic.protocol(1530, duration=DURATION, rate=RATE)
+    inp = synthetic.protocol(1530, duration=DURATION, sample_rate=RATE)
     true = inp.copy()
     true["T_l_Nm"] = true["T_l_Nm"] + 6.0 * np.sin(2 * np.pi * 0.4 * true["time_s"])
     rec = synthetic.record(paper, inp, seed=1630, true_inputs=true)

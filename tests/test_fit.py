@@ -13,7 +13,7 @@ from ifmdh_tf.errors import DataError, IfmdhWarning, ParameterError
 
 @pytest.fixture(scope="module")
 def inputs():
-    return synthetic.protocol(1003, duration=6.0, rate=100.0)
+    return synthetic.protocol(1003, duration=6.0, sample_rate=100.0)
 
 
 def _fd(params, inputs, key, h, channels=("n_m_rpm", "p_MPa", "T_sh_Nm")):
@@ -138,7 +138,7 @@ def test_bounds_hold(paper, inputs):
 def test_unidentifiable_parameters_warn(paper):
     """On a constant-pressure record the pump and motor laminar leakages cannot be separated."""
     rec = synthetic.record(paper.replace({"hydraulic_motor.C_pm": 1.0e-12}),
-                           synthetic.case1_inputs(duration=4.0, rate=50.0), seed=1007)  # fmt: skip
+                           synthetic.case1_inputs(duration=4.0, sample_rate=50.0), seed=1007)  # fmt: skip
     with pytest.warns(IfmdhWarning, match="strongly correlated"):
         res = fit.fit(rec, paper, ["pump.C_pp", "hydraulic_motor.C_pm"])
     assert abs(res.correlation[0, 1]) > 0.95

@@ -29,7 +29,7 @@ Examples
 >>> import ifmdh_tf
 >>> from ifmdh_tf import synthetic
 >>> truth = synthetic.hidden("coulomb_friction_motor", T_c=4.0)
->>> rec = synthetic.record(truth, synthetic.protocol(7, duration=8.0, rate=200.0), seed=3)
+>>> rec = synthetic.record(truth, synthetic.protocol(7, duration=8.0, sample_rate=200.0), seed=3)
 >>> rep = ifmdh_tf.diagnose(rec, ifmdh_tf.presets.paper())
 >>> rep.verdict, rep.effect, rep.explained
 ('effects', 'coulomb_friction_motor', True)

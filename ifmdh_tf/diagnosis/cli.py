@@ -27,7 +27,7 @@ def cli_diagnose(args) -> int:
     >>> from ifmdh_tf import cli, data, synthetic
     >>> d = pathlib.Path(tempfile.mkdtemp())
     >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
-    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, rate=100.0),
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, sample_rate=100.0),
     ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
     >>> _ = data.write_csv(rec, d / "record.csv")
     >>> out = io.StringIO()

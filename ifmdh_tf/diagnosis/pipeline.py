@@ -361,7 +361,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     >>> from ifmdh_tf import synthetic
     >>> p = ifmdh_tf.presets.paper()
     >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
-    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, rate=100.0),
+    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, sample_rate=100.0),
     ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
     >>> rep = ifmdh_tf.diagnose(rec, p)
     >>> rep.verdict, rep.effect, rep.explained

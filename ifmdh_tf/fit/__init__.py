@@ -39,7 +39,7 @@ Examples
 >>> import numpy as np, pandas as pd, ifmdh_tf
 >>> from ifmdh_tf import fit, synthetic
 >>> truth = ifmdh_tf.presets.paper().replace({"hydraulic_motor.C_pm": 1.2e-12})
->>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=4.0, rate=100.0), seed=1)
+>>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=4.0, sample_rate=100.0), seed=1)
 >>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["hydraulic_motor.C_pm"])
 >>> abs(res.values["hydraulic_motor.C_pm"] / 1.2e-12 - 1) < 0.05
 True
