@@ -49,7 +49,9 @@ def one(job):
     pseed = int(rng.integers(1 << 30))
     if kind == "paper":  # the paper's Cases 1 and 2 in turn, levels jittered by the seed
         if idx % 2 == 0:
-            inp = synthetic.case1_inputs(duration, sample_rate=rate, T_l=float(rng.uniform(60, 140)))
+            inp = synthetic.case1_inputs(
+                duration, sample_rate=rate, T_l=float(rng.uniform(60, 140))
+            )
         else:
             inp = synthetic.case2_inputs(duration, sample_rate=rate, f_s=float(rng.uniform(20, 32)))
     else:

@@ -141,7 +141,8 @@ assert _CASE1.n_e_rpm is not None  # Case 1 is given by e-motor speeds
 def case1_inputs(duration: float = 20.0, *, sample_rate: float = 1000.0,
                  n_sync_rpm=None, n_e_rpm=None, T_l: float = 100.0,
                  pole_pairs: int | None = None, shape=(0.1, 0.3, 0.2, 0.3), params=None,
-                 n_low: float | None = None, n_high: float | None = None) -> pd.DataFrame:  # fmt: skip
+                 n_low: float | None = None,
+                 n_high: float | None = None) -> pd.DataFrame:  # fmt: skip
     """Case 1 of the paper: varying speed at constant load.
 
     The supply frequency holds the frequency of the low plateau speed, ramps to that of the
@@ -312,7 +313,8 @@ def case2_inputs(duration: float = 20.0, *, sample_rate: float = 1000.0,
     >>> import numpy as np
     >>> from ifmdh_tf.paper import experiments
     >>> shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
-    >>> a = synthetic.case2_inputs(24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
+    >>> a = synthetic.case2_inputs(24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz,
+    ...                            shape=shape)
     >>> bool(np.allclose(a.to_numpy(), experiments.case_inputs(2).to_numpy(), atol=1e-9))
     True
     """

@@ -43,7 +43,9 @@ HIDDEN = {
 
 def _record(truth, i, inputs=None, **kw):
     inputs = (
-        synthetic.protocol(1100 + i, duration=DURATION, sample_rate=RATE) if inputs is None else inputs
+        synthetic.protocol(1100 + i, duration=DURATION, sample_rate=RATE)
+        if inputs is None
+        else inputs
     )
     return synthetic.record(truth, inputs, seed=1200 + i, **kw)
 

@@ -36,7 +36,8 @@ def test_cases_are_the_table4_cases_of_experiments(paper):
     from ifmdh_tf.paper import experiments
 
     assert synthetic.case1_inputs(20.0, sample_rate=10.0).equals(
-        synthetic.case1_inputs(20.0, sample_rate=10.0, n_sync_rpm=experiments.CASES[1].n_e_rpm))
+        synthetic.case1_inputs(20.0, sample_rate=10.0, n_sync_rpm=experiments.CASES[1].n_e_rpm)
+    )
     lo, hi = experiments.CASES[2].T_l_Nm
     c2 = synthetic.case2_inputs(20.0, sample_rate=10.0)
     assert (c2["T_l_Nm"].min(), c2["T_l_Nm"].max()) == (lo, hi)
@@ -48,7 +49,9 @@ def test_cases_are_the_table4_cases_of_experiments(paper):
     op = ifmdh_tf.steady_state(paper, c1["f_s_Hz"].to_numpy()[[100, 1200]], 170.0)
     np.testing.assert_allclose(op["n_e_rpm"], [280.0, 1000.0], rtol=1e-9)
     assert c1["f_s_Hz"].iloc[0] > 280.0 * 2 / 60  # the motor slips below synchronous
-    c2 = synthetic.case2_inputs(24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
+    c2 = synthetic.case2_inputs(
+        24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape
+    )
     np.testing.assert_allclose(c2.to_numpy(), experiments.case_inputs(2).to_numpy(),
                                rtol=1e-12, atol=1e-9)  # fmt: skip
     with pytest.raises(ParameterError, match="pole_pairs = 3 contradicts"):
@@ -103,7 +106,9 @@ def test_record_seeds_channels_scale_and_rate(paper):
     assert len(a) == 101 and np.allclose(np.diff(a["time_s"]), 0.02)
     assert a.equals(b) and not a.equals(c)
     clean = synthetic.record(paper, inp, noise=None, channels=["p_MPa"], sample_rate=50.0)
-    d = synthetic.record(paper, inp, seed=3, noise={"p_MPa": 0.5}, channels=["p_MPa"], sample_rate=50.0)
+    d = synthetic.record(
+        paper, inp, seed=3, noise={"p_MPa": 0.5}, channels=["p_MPa"], sample_rate=50.0
+    )
     assert float(np.std(d["p_MPa"] - clean["p_MPa"])) > 0.3  # the dict overrides the table
     # noise-free record = the simulation itself
     sim = ifmdh_tf.simulate(paper, clean[["time_s", "f_s_Hz", "T_l_Nm"]], rtol=1e-8)

@@ -49,7 +49,8 @@ class FitResult:
     >>> from ifmdh_tf import fit, synthetic
     >>> p = ifmdh_tf.presets.paper()
     >>> truth = p.replace({"hydraulic_motor.C_pm": 1.2e-12})
-    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, sample_rate=50.0), seed=1)
+    >>> inputs = synthetic.case2_inputs(duration=2.0, sample_rate=50.0)
+    >>> rec = synthetic.record(truth, inputs, seed=1)
     >>> res = fit.fit(rec, p, ["hydraulic_motor.C_pm"])
     >>> res.success, res.keys, res.warnings
     (True, ('hydraulic_motor.C_pm',), [])

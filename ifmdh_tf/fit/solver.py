@@ -96,7 +96,8 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     >>> import ifmdh_tf
     >>> from ifmdh_tf import fit, synthetic
     >>> truth = ifmdh_tf.presets.paper().with_effect("coulomb_friction_pump", T_c=4.0)
-    >>> rec = synthetic.record(truth, synthetic.case1_inputs(duration=4.0, sample_rate=100.0), seed=2)
+    >>> inputs = synthetic.case1_inputs(duration=4.0, sample_rate=100.0)
+    >>> rec = synthetic.record(truth, inputs, seed=2)
     >>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["effects.coulomb_friction_pump.T_c"])
     >>> abs(res.values["effects.coulomb_friction_pump.T_c"] - 4.0) < 0.2
     True

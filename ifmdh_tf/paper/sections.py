@@ -299,7 +299,8 @@ def _section_diagnose(ctx: Context) -> None:
     nominal = presets.paper()
     effect, k = "turbulent_leakage", 2e-9
     truth = synthetic.hidden(effect, k=k)
-    record = synthetic.record(truth, synthetic.protocol(11, duration=8.0, sample_rate=200.0), seed=5)
+    inputs = synthetic.protocol(11, duration=8.0, sample_rate=200.0)
+    record = synthetic.record(truth, inputs, seed=5)
     rep = diagnose(record, nominal)
     ctx.figure(rep.plot(), "record", "a synthetic record with a hidden effect: measured, the "
                "nominal model and the model with the effect the workflow named (shaded: "
