@@ -31,7 +31,7 @@ Examples
 >>> from ifmdh_tf import identify, synthetic
 >>> bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "motor", seed=0)
 >>> res = identify.identify(bench, "motor")
->>> lo, hi = res.conf_int["C_pm"]            # the preset's C_pm lies inside its 95 % interval
+>>> lo, hi = res.conf_interval(0.95)["C_pm"]  # the preset's C_pm lies inside its 95 % interval
 >>> res.n, bool(lo < 8.214e-13 < hi), round(res.table1["C_wm"] / 3.121e-6, 1)
 (36, True, 1.0)
 >>> identify.to_table1("pump", {"C_wp": -4.236e-7 / (2 * 3.141592653589793), "C_pp": 3.392e-12})
@@ -49,7 +49,7 @@ import numpy as np
 import pandas as pd
 
 from . import codegen, data, model
-from .errors import DataError, ParameterError
+from .errors import DataError, ParameterError, deprecated_alias
 from .residual_map import correction_map
 
 __all__ = [
@@ -166,12 +166,12 @@ class IdentificationResult:
     Attributes
     ----------
     component : str
-    coefficients, stderr : dict
-        Loss-form coefficients and standard errors (SI).
+    values, stderr : dict
+        Fitted loss-form coefficients and their standard errors (SI), ``name -> value``
+        (the ``coefficients`` of the ``identify --json`` object).  Intervals at any level:
+        :meth:`conf_interval`.
     table1, table1_stderr : dict
         The same in the paper's Table-1 form.
-    conf_int : dict
-        95 % Student-t intervals (loss form), ``name -> (low, high)``.
     correlation : float
         Correlation of the two estimates.
     rmse_Lmin : float
@@ -196,19 +196,18 @@ class IdentificationResult:
     >>> df = res.to_dataframe()
     >>> df.index.tolist(), df.columns.tolist()[:4]
     (['C_wp', 'C_pp'], ['value', 'stderr', 'ci95_low', 'ci95_high'])
-    >>> lo, hi = res.conf_int["C_pp"]                  # the preset's value is inside
+    >>> lo, hi = res.conf_interval(0.95)["C_pp"]      # the preset's value is inside
     >>> bool(lo < p.pump.C_pp < hi), round(res.rmse_Lmin, 2)   # ~ the 0.15 L/min bench noise
     (True, 0.14)
-    >>> res.params.pump.C_pp == res.coefficients["C_pp"]
+    >>> res.params.pump.C_pp == res.values["C_pp"]
     True
     """
 
     component: str
-    coefficients: dict
+    values: dict
     stderr: dict
     table1: dict
     table1_stderr: dict
-    conf_int: dict
     correlation: float
     rmse_Lmin: float
     n: int
@@ -216,14 +215,26 @@ class IdentificationResult:
     params: Any
     residuals: Any
 
+    #: deprecated name of :attr:`values` (the JSON field stays ``coefficients``)
+    coefficients = deprecated_alias("values")
+
     def __init__(self, **kw):
         self.__dict__.update(kw)
 
-    def conf_interval(self, level: float = 0.95) -> dict:
-        """Confidence intervals of the coefficients at ``level`` (Student t, n − 2 dof).
+    @property
+    def conf_int(self) -> dict:
+        """Deprecated: the intervals at the ``level`` given to :func:`identify` (0.95 by
+        default); use :meth:`conf_interval` with the level wanted."""
+        import warnings
 
-        The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`;
-        ``conf_int`` holds the intervals at the ``level`` given to :func:`identify`.
+        warnings.warn("IdentificationResult.conf_int is deprecated: use conf_interval(level)",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.conf_interval(self.level)
+
+    def conf_interval(self, level: float = 0.95) -> dict:
+        """Confidence intervals ``name -> (low, high)`` at ``level`` (Student t, n − 2 dof).
+
+        The same name and form as :meth:`ifmdh_tf.fit.FitResult.conf_interval`.
 
         Examples
         --------
@@ -239,16 +250,16 @@ class IdentificationResult:
         from scipy import stats
 
         if not 0 < level < 1:
-            raise ParameterError(f"level = {level!r} must be in (0, 1)")
+            raise ParameterError(f"confidence level must be in (0, 1), got {level!r}")
         tq = float(stats.t.ppf(0.5 + level / 2, self.n - 2))
         return {k: (v - tq * self.stderr[k], v + tq * self.stderr[k])
-                for k, v in self.coefficients.items()}  # fmt: skip
+                for k, v in self.values.items()}  # fmt: skip
 
     def to_dict(self) -> dict:
         """The ``identify --json`` object (:ref:`json-identify`)."""
         return {
             "component": self.component,
-            "coefficients": {k: float(v) for k, v in self.coefficients.items()},
+            "coefficients": {k: float(v) for k, v in self.values.items()},
             "stderr": {k: float(v) for k, v in self.stderr.items()},
             "table1": {k: float(v) for k, v in self.table1.items()},
             "rmse_Lmin": float(self.rmse_Lmin),
@@ -257,13 +268,14 @@ class IdentificationResult:
 
     def to_dataframe(self) -> pd.DataFrame:
         """One row per coefficient: loss form, stderr, 95 % interval, Table-1 form."""
-        names = list(self.coefficients)
+        names = list(self.values)
+        ci = self.conf_interval(0.95)
         return pd.DataFrame(
             {
-                "value": [self.coefficients[k] for k in names],
+                "value": [self.values[k] for k in names],
                 "stderr": [self.stderr[k] for k in names],
-                "ci95_low": [self.conf_int[k][0] for k in names],
-                "ci95_high": [self.conf_int[k][1] for k in names],
+                "ci95_low": [ci[k][0] for k in names],
+                "ci95_high": [ci[k][1] for k in names],
                 "table1": [self.table1[k] for k in names],
                 "table1_stderr": [self.table1_stderr[k] for k in names],
             },
@@ -317,14 +329,14 @@ class IdentificationResult:
         return fig
 
     def __repr__(self):
-        c = ", ".join(f"{k}={v:.4g}±{self.stderr[k]:.2g}" for k, v in self.coefficients.items())
+        c = ", ".join(f"{k}={v:.4g}±{self.stderr[k]:.2g}" for k, v in self.values.items())
         t = ", ".join(f"{k}={v:.4g}" for k, v in self.table1.items())
         return (f"<IdentificationResult {self.component}: {c} (loss form, SI); Table 1: {t}; "
                 f"rmse={self.rmse_Lmin:.3g} L/min, n={self.n}>")  # fmt: skip
 
 
 def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
-             level: float = 0.95) -> IdentificationResult:  # fmt: skip
+             level: float | None = None) -> IdentificationResult:  # fmt: skip
     """Least-squares identification of a component's flow-loss coefficients (Section 4).
 
     Parameters
@@ -338,8 +350,10 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
         map are ignored (the map is what is being identified).
     grid : (speeds_rpm, pressures_MPa), optional
         Grid lines of the correction map; default the set-point levels of the data.
-    level : float
-        Confidence level of ``IdentificationResult.conf_int``.
+    level : float, optional
+        Deprecated (DeprecationWarning): the level of the deprecated
+        ``IdentificationResult.conf_int``.  Ask
+        :meth:`IdentificationResult.conf_interval` for intervals at any level.
 
     Returns
     -------
@@ -370,6 +384,12 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     spec = _component(component)
     if not isinstance(params, Params):
         params = load_params(params)
+    if level is not None:
+        import warnings
+
+        warnings.warn("identify(level=) is deprecated: ask the result's conf_interval(level)",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+    level = 0.95 if level is None else level
     if not 0 < level < 1:
         raise ParameterError(f"confidence level must be in (0, 1), got {level!r}")
     w, P, q = _bench_arrays(bench, component, spec)
@@ -377,7 +397,7 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     base, keys, evaluate = _flow_model(params, component)
     Q0, X = evaluate(w, P)
     y = q - Q0
-    theta, e, cov, se, tq = _least_squares(X, y, w, P, level)
+    theta, e, cov, se = _least_squares(X, y, w, P)
     names = spec["names"]
     coef = {nm: float(theta[i]) for i, nm in enumerate(names)}
     stderr = {nm: float(se[i]) for i, nm in enumerate(names)}
@@ -402,11 +422,10 @@ def identify(bench: pd.DataFrame, component: str, params="paper", *, grid=None,
     t1_se = {nm: abs(_T1_FACTOR[nm]) * stderr[nm] for nm in names}
     return IdentificationResult(
         component=component,
-        coefficients=coef,
+        values=coef,
         stderr=stderr,
         table1=t1,
         table1_stderr=t1_se,
-        conf_int={nm: (coef[nm] - tq * stderr[nm], coef[nm] + tq * stderr[nm]) for nm in names},
         correlation=float(cov[0, 1] / (se[0] * se[1])),
         rmse_Lmin=float(math.sqrt(float(e @ e) / n) * 6e4),
         n=int(n),
@@ -440,11 +459,9 @@ def _bench_arrays(bench, component, spec):
     return w, P, q
 
 
-def _least_squares(X, y, w, P, level):
-    """θ of y = X·θ, the residuals, cov(θ), standard errors and the t quantile of ``level``;
-    DataError when speed and pressure do not vary independently."""
-    from scipy import stats
-
+def _least_squares(X, y, w, P):
+    """θ of y = X·θ, the residuals, cov(θ) and the standard errors; DataError when speed and
+    pressure do not vary independently."""
     Xn = X / np.linalg.norm(X, axis=0)
     sv = np.linalg.svd(Xn, compute_uv=False)
     if sv[-1] < 1e-6 * sv[0] or np.ptp(w) == 0 or np.ptp(P) == 0:
@@ -459,8 +476,7 @@ def _least_squares(X, y, w, P, level):
     s2 = float(e @ e) / dof
     cov = s2 * np.linalg.inv(X.T @ X)
     se = np.sqrt(np.diag(cov))
-    tq = float(stats.t.ppf(0.5 + level / 2, dof))
-    return theta, e, cov, se, tq
+    return theta, e, cov, se
 
 
 def _residual_map(w, P, map_vals, grid):
@@ -525,9 +541,10 @@ def cli_identify(args) -> int:
               f"params '{params.name}', n = {res.n}, rmse = {res.rmse_Lmin:.4g} L/min")  # fmt: skip
         print(f"{'coef':6s} {'loss form (SI)':>16s} {'stderr':>11s} {'95% CI':>27s} "
               f"{'Table 1':>13s}")  # fmt: skip
-        for k in res.coefficients:
-            lo, hi = res.conf_int[k]
-            print(f"{k:6s} {res.coefficients[k]:16.6e} {res.stderr[k]:11.3e} "
+        ci = res.conf_interval(0.95)
+        for k in res.values:
+            lo, hi = ci[k]
+            print(f"{k:6s} {res.values[k]:16.6e} {res.stderr[k]:11.3e} "
                   f"[{lo:12.5e}, {hi:12.5e}] {res.table1[k]:13.5e}")  # fmt: skip
     save = getattr(args, "save_params", None)
     if save:

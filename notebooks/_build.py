@@ -1027,7 +1027,7 @@ NB05 = [
     for seed in range(n_runs):
         res = identify.identify(synthetic.bench_points(p, "motor", seed=1000 + seed), "motor")
         for k in hits:
-            lo, hi = res.conf_int[k]
+            lo, hi = res.conf_interval(0.95)[k]
             hits[k] += int(lo < getattr(p.hydraulic_motor, k) < hi)
     coverage = {k: v / n_runs for k, v in hits.items()}
     print("coverage of the 95 % intervals:", coverage)

@@ -230,3 +230,143 @@ def test_calibration_result_uses_the_vocabulary():
         warnings.simplefilter("always")
         assert res.params is res.calibrated
     assert any(issubclass(x.category, DeprecationWarning) for x in w)
+
+
+# -- one vocabulary: names of options and of fitted values, intervals with a level ------------
+#: parameter name -> the package's name for the concept; no public function may use the former
+RENAMED = {"rate": "sample_rate"}
+
+
+def _all_public_callables():
+    """(qualified name, function) of every public function and public method of a public
+    class, in every module of the package (its ``__all__``)."""
+    import pkgutil
+
+    for info in pkgutil.walk_packages(ifmdh_tf.__path__, "ifmdh_tf."):
+        mod = importlib.import_module(info.name)
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name, None)
+            if getattr(obj, "__module__", None) is None or not obj.__module__.startswith(
+                "ifmdh_tf"
+            ):
+                continue
+            if inspect.isfunction(obj):
+                yield f"{obj.__module__}.{name}", obj
+            elif inspect.isclass(obj):
+                for k, v in vars(obj).items():
+                    if inspect.isfunction(v) and not k.startswith("_"):
+                        yield f"{obj.__module__}.{name}.{k}", v
+
+
+ALL_CALLABLES = dict(_all_public_callables())
+RESULT_CLASSES_WITH_INTERVALS = ("ifmdh_tf.fit.FitResult",
+                                 "ifmdh_tf.identify.IdentificationResult")  # fmt: skip
+
+
+def test_the_vocabulary_walk_sees_the_synthetic_builders_and_the_results():
+    assert "ifmdh_tf.synthetic.record" in ALL_CALLABLES
+    assert "ifmdh_tf.identify.IdentificationResult.conf_interval" in ALL_CALLABLES
+    assert len(ALL_CALLABLES) > 150
+
+
+def test_no_public_parameter_uses_an_old_name():
+    bad = [f"{q}({p}=): say {RENAMED[p]}="
+           for q, fn in ALL_CALLABLES.items()
+           for p in inspect.signature(fn).parameters if p in RENAMED]  # fmt: skip
+    assert not bad, bad
+
+
+def test_renamed_keywords_still_work_and_name_the_new_one():
+    """Every function that kept an old keyword maps it to a parameter it has, with a
+    DeprecationWarning naming the new name."""
+    from ifmdh_tf import synthetic
+
+    renamed = {q: fn for q, fn in ALL_CALLABLES.items() if hasattr(fn, "__renamed_keywords__")}
+    assert {f"ifmdh_tf.synthetic.{n}" for n in ("case1_inputs", "case2_inputs", "step_inputs",
+            "slow_inputs", "protocol", "record")} <= set(renamed)  # fmt: skip
+    for q, fn in renamed.items():
+        params = inspect.signature(fn).parameters
+        for old, new in fn.__renamed_keywords__.items():
+            assert old not in params and params[new].kind is inspect.Parameter.KEYWORD_ONLY, q
+    with pytest.warns(DeprecationWarning, match=r"is renamed step_inputs\(sample_rate=...\)"):
+        old = synthetic.step_inputs(1.0, rate=20.0)
+    assert old.equals(synthetic.step_inputs(1.0, sample_rate=20.0))
+
+
+def _class(qualname):
+    modname, name = qualname.rsplit(".", 1)
+    return getattr(importlib.import_module(modname), name)
+
+
+def test_every_public_result_with_intervals_has_conf_interval_with_a_level():
+    """A public class that reports standard errors offers conf_interval(level) (as
+    python-control's neighbours scipy/statsmodels offer intervals at a chosen level)."""
+    with_stderr = set()
+    for info in __import__("pkgutil").walk_packages(ifmdh_tf.__path__, "ifmdh_tf."):
+        mod = importlib.import_module(info.name)
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name, None)
+            if inspect.isclass(obj) and "stderr" in getattr(obj, "__annotations__", {}):
+                with_stderr.add(f"{obj.__module__}.{obj.__name__}")
+    wanted = {q.replace("ifmdh_tf.fit.", "ifmdh_tf.fit.result.") for q in
+              RESULT_CLASSES_WITH_INTERVALS}  # fmt: skip
+    assert with_stderr == wanted, with_stderr
+    for q in RESULT_CLASSES_WITH_INTERVALS:
+        cls = _class(q)
+        sig = inspect.signature(cls.conf_interval)
+        assert list(sig.parameters) == ["self", "level"], (q, sig)
+        assert sig.parameters["level"].default == 0.95
+        assert "values" in cls.__annotations__, f"{q}: fitted values are named 'values'"
+
+
+@pytest.fixture(scope="module")
+def identified():
+    from ifmdh_tf import identify, synthetic
+
+    bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "motor", seed=3)
+    return identify.identify(bench, "motor")
+
+
+def test_identification_intervals_at_any_level_and_conf_int_deprecated(identified):
+    from scipy import stats
+
+    res = identified
+    ci90, ci95, ci99 = (res.conf_interval(lv) for lv in (0.90, 0.95, 0.99))
+    for k, v in res.values.items():
+        assert ci90[k][0] > ci95[k][0] > ci99[k][0] and ci90[k][1] < ci95[k][1] < ci99[k][1]
+        half = stats.t.ppf(0.995, res.n - 2) * res.stderr[k]
+        assert ci99[k] == pytest.approx((v - half, v + half), rel=1e-12)
+    with pytest.warns(DeprecationWarning, match=r"conf_interval\(level\)"):
+        assert res.conf_int == ci95
+    with pytest.warns(DeprecationWarning, match="renamed IdentificationResult.values"):
+        assert res.coefficients == res.values
+    assert res.to_dict()["coefficients"] == res.values  # the JSON field keeps its name
+    df = res.to_dataframe()
+    assert df.loc["C_pm", "ci95_low"] == ci95["C_pm"][0]
+    with pytest.raises(ParameterError, match="confidence level must be in"):
+        res.conf_interval(95)
+
+
+def test_identify_level_is_deprecated_and_sets_only_the_old_conf_int():
+    from ifmdh_tf import identify, synthetic
+
+    bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", seed=4)
+    with pytest.warns(DeprecationWarning, match="identify\\(level=\\) is deprecated"):
+        res = identify.identify(bench, "pump", level=0.9)
+    with pytest.warns(DeprecationWarning):
+        assert res.conf_int == res.conf_interval(0.9)
+    assert res.to_dataframe()["ci95_low"].tolist() == [
+        res.conf_interval(0.95)[k][0] for k in res.values
+    ]  # the column says 95 % and holds 95 %, whatever level= was
+
+
+def test_calibration_fitted_values_are_values():
+    from ifmdh_tf.paper import calibrate
+
+    res = calibrate.calibrate(targets=[calibrate.Target("e_motor2", 200.0, 243.0)],
+                              fit={"e_motor2": ("motor.R_r",)}, f_s=30.0)  # fmt: skip
+    assert set(res.values["e_motor2"]) == {"motor.R_r"}
+    assert res.calibrated["e_motor2"].motor.R_r == res.values["e_motor2"]["motor.R_r"]
+    with pytest.warns(DeprecationWarning, match="renamed CalibrationResult.values"):
+        assert res.fitted is res.values
+    assert res.to_dict()["values"] == res.values

@@ -60,8 +60,8 @@ def test_refit_reproduces_the_stored_values(result):
     assert result.success and result.max_abs_residual < 1.0
     for name in ("e_motor1", "e_motor2"):
         p = presets.get(name)
-        assert result.fitted[name]["drive.i_d"] == pytest.approx(p.drive.i_d, rel=1e-6)
-        assert result.fitted[name]["motor.R_r"] == pytest.approx(p.motor.R_r, rel=1e-6)
+        assert result.values[name]["drive.i_d"] == pytest.approx(p.drive.i_d, rel=1e-6)
+        assert result.values[name]["motor.R_r"] == pytest.approx(p.motor.R_r, rel=1e-6)
     # the residuals are those of the presets
     for row in result.targets.itertuples():
         got = _drop_by_hand(presets.get(row.preset), row.T_l_Nm)
@@ -122,7 +122,7 @@ def test_a_single_motor_fit(result):
     res = calibrate.calibrate(base, targets=[calibrate.Target("e_motor2", 200.0, 243.0)],
                               fit={"e_motor2": ("motor.R_r",)})  # fmt: skip
     assert res.success and res.max_abs_residual < 1e-6
-    assert res.fitted["e_motor2"]["motor.R_r"] == pytest.approx(presets.e_motor2().motor.R_r,
+    assert res.values["e_motor2"]["motor.R_r"] == pytest.approx(presets.e_motor2().motor.R_r,
                                                                 rel=2e-3)  # fmt: skip
 
 

@@ -50,7 +50,7 @@ def test_noise_free_points_give_the_coefficients_exactly(paper, component):
     bench = synthetic.bench_points(truth, component, noise=None)
     res = identify.identify(bench, component, paper)
     sec = "pump" if component == "pump" else "hydraulic_motor"
-    for name, v in res.coefficients.items():
+    for name, v in res.values.items():
         assert v == pytest.approx(truth.to_dict()[f"{sec}.{name}"], rel=1e-7)
     assert res.rmse_Lmin < 1e-9
 
@@ -62,7 +62,7 @@ def test_recovers_known_coefficients_within_their_confidence_intervals(paper, co
     true = {n: truth.to_dict()[f"{sec}.{n}"] for n in identify.COMPONENTS[component]["names"]}
     res = identify.identify(synthetic.bench_points(truth, component, seed=7), component, paper)
     for n, v in true.items():
-        lo, hi = res.conf_int[n]
+        lo, hi = res.conf_interval(0.95)[n]
         assert lo < v < hi
     # coverage of the stated 95 % intervals over many independent benches (binomial bound)
     hits = {n: 0 for n in true}
@@ -70,8 +70,9 @@ def test_recovers_known_coefficients_within_their_confidence_intervals(paper, co
     for seed in range(100, 100 + trials):
         r = identify.identify(synthetic.bench_points(truth, component, seed=seed), component,
                               paper)  # fmt: skip
+        ci_r = r.conf_interval(0.95)
         for n, v in true.items():
-            hits[n] += r.conf_int[n][0] < v < r.conf_int[n][1]
+            hits[n] += ci_r[n][0] < v < ci_r[n][1]
     lo_b, hi_b = stats.binom.ppf([0.0005, 0.9995], trials, 0.95) / trials
     for n in true:
         assert lo_b <= hits[n] / trials <= hi_b, (n, hits[n] / trials)
@@ -89,12 +90,12 @@ def test_standard_errors_agree_with_statsmodels_ols(paper):
     q = bench["q_p_Lmin"].to_numpy() / 6e4
     G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - P) / pp.E_oil)) / (2 * math.pi)
     ols = sm.OLS(q - (pp.D_p - G1) * w, np.column_stack([-w, -P])).fit()
-    assert [res.coefficients["C_wp"], res.coefficients["C_pp"]] == pytest.approx(
+    assert [res.values["C_wp"], res.values["C_pp"]] == pytest.approx(
         ols.params, rel=1e-9
     )
     assert [res.stderr["C_wp"], res.stderr["C_pp"]] == pytest.approx(ols.bse, rel=1e-9)
     ci = ols.conf_int(0.05)
-    assert res.conf_int["C_pp"] == pytest.approx(tuple(ci[1]), rel=1e-9)
+    assert res.conf_interval(0.95)["C_pp"] == pytest.approx(tuple(ci[1]), rel=1e-9)
     assert res.rmse_Lmin == pytest.approx(math.sqrt(np.mean(ols.resid**2)) * 6e4, rel=1e-9)
     assert res.table1_stderr["C_wp"] == pytest.approx(2 * math.pi * res.stderr["C_wp"])
 
@@ -110,7 +111,7 @@ def test_correction_map_captures_what_the_plane_cannot(paper, tmp_path):
     learned = ifmdh_tf.load_params(path)
     cmap = learned.pump.correction
     assert cmap is not None and cmap == res.correction
-    assert learned.pump.C_pp == pytest.approx(res.coefficients["C_pp"])
+    assert learned.pump.C_pp == pytest.approx(res.values["C_pp"])
     # the model with plane + map reproduces the bench flow to the measurement noise
     clean = synthetic.bench_points(truth, "pump", noise=None)
     model_q = synthetic.bench_points(learned, "pump", noise=None)["q_p_Lmin"]

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, deprecated_alias
 
 __all__ = ["Target", "TARGETS", "F_S", "TOLERANCE_RPM", "DEFAULT_FIT", "speed_drop",
            "uncalibrated", "calibrate", "CalibrationResult"]  # fmt: skip
@@ -199,8 +199,8 @@ class CalibrationResult:
 
     Attributes
     ----------
-    fitted : dict
-        Preset -> {key: calibrated value}.
+    values : dict
+        The fitted values: preset -> {key: calibrated value}.
     start : dict
         Preset -> {key: starting value}.
     targets : pandas.DataFrame
@@ -214,7 +214,7 @@ class CalibrationResult:
         The optimiser's message.
     nfev : int
         Number of model evaluations.
-    params : dict
+    calibrated : dict
         Preset -> calibrated Params.
 
     Examples
@@ -224,9 +224,9 @@ class CalibrationResult:
     >>> res = calibrate()                                   # the default fit (4 targets)
     >>> res.success, round(res.max_abs_residual, 2)         # rpm
     (True, 0.52)
-    >>> {k: round(v, 4) for k, v in res.fitted["e_motor1"].items()}
+    >>> {k: round(v, 4) for k, v in res.values["e_motor1"].items()}
     {'drive.i_d': 0.8055, 'motor.R_r': 0.3481}
-    >>> {k: round(v, 4) for k, v in res.fitted["e_motor2"].items()}   # i_d is shared
+    >>> {k: round(v, 4) for k, v in res.values["e_motor2"].items()}   # i_d is shared
     {'drive.i_d': 0.8055, 'motor.R_r': 0.2744}
     >>> fitted, shipped = res.calibrated["e_motor2"], presets.e_motor2()
     >>> bool(abs(fitted.motor.R_r / shipped.motor.R_r - 1) < 1e-6)   # what the presets ship
@@ -237,9 +237,9 @@ class CalibrationResult:
     {'e_motor1': 564.0, 'e_motor2': 564.0}
     """
 
-    def __init__(self, fitted, start, targets, breakdown, success, message, nfev, calibrated,
+    def __init__(self, values, start, targets, breakdown, success, message, nfev, calibrated,
                  *, f_s: float = F_S):  # fmt: skip
-        self.fitted = fitted
+        self.values = values
         self.start = start
         self.targets = targets
         self.breakdown_torque = breakdown
@@ -248,6 +248,9 @@ class CalibrationResult:
         self.nfev = nfev
         self.calibrated = calibrated
         self.f_s = float(f_s)
+
+    #: deprecated name of :attr:`values`
+    fitted = deprecated_alias("values")
 
     @property
     def params(self) -> dict:
@@ -268,7 +271,7 @@ class CalibrationResult:
 
     def to_dict(self) -> dict:
         return {
-            "fitted": self.fitted,
+            "values": self.values,
             "start": self.start,
             "targets": self.targets.to_dict(orient="records"),
             "breakdown_torque_Nm": self.breakdown_torque,
@@ -282,10 +285,10 @@ class CalibrationResult:
         """``presets._OVERRIDES`` entries: preset -> {key: (value, "calibrated", note)}."""
         out: dict = {}
         t = self.targets
-        for preset, values in self.fitted.items():
+        for preset, vals in self.values.items():
             entries = {}
-            for key, val in values.items():
-                shared = all(key in v and v[key] == val for v in self.fitted.values())
+            for key, val in vals.items():
+                shared = all(key in v and v[key] == val for v in self.values.values())
                 rows = t if shared else t[t["preset"] == preset]
                 parts = [f"{r.preset} {r.T_l_Nm:g} N·m: {r.target_rpm:g} rpm target, "
                          f"{r.computed_rpm:.2f} computed ({r.residual_rpm:+.2f})"
@@ -337,7 +340,7 @@ class CalibrationResult:
 
     def __repr__(self):
         vals = "; ".join(f"{p}: " + ", ".join(f"{k}={v:.6g}" for k, v in d.items())
-                         for p, d in self.fitted.items())  # fmt: skip
+                         for p, d in self.values.items())  # fmt: skip
         return (f"<CalibrationResult {'ok' if self.success else 'FAILED'}: {vals}; "
                 f"max |residual| {self.max_abs_residual:.3g} rpm>")  # fmt: skip
 

@@ -265,14 +265,14 @@ def _section_identify(ctx: Context) -> None:
                    "bench data - (a) fitted plane and data, (b) flow correction (residual "
                    "map)")  # fmt: skip
         section = p.pump if comp == "pump" else p.hydraulic_motor
-        for name in res.coefficients:
+        for name in res.values:
             truth = getattr(section, name)
             rows.append({"component": comp, "coefficient": name,
                          "Table 1 (paper)": identify.TABLE1_PAPER[comp][name],
                          "identified (Table 1 form)": res.table1[name],
                          "stderr (Table 1 form)": res.table1_stderr[name],
-                         "loss form, identified [SI]": res.coefficients[name],
-                         "(estimate − truth)/stderr": (res.coefficients[name] - truth)
+                         "loss form, identified [SI]": res.values[name],
+                         "(estimate − truth)/stderr": (res.values[name] - truth)
                          / res.stderr[name]})  # fmt: skip
         ctx.number(comp, res.to_dict())
     table = pd.DataFrame(rows)
