@@ -90,9 +90,7 @@ def test_standard_errors_agree_with_statsmodels_ols(paper):
     q = bench["q_p_Lmin"].to_numpy() / 6e4
     G1 = pp.z_p * pp.V_dead * (1 - np.exp((pp.P_0 - P) / pp.E_oil)) / (2 * math.pi)
     ols = sm.OLS(q - (pp.D_p - G1) * w, np.column_stack([-w, -P])).fit()
-    assert [res.values["C_wp"], res.values["C_pp"]] == pytest.approx(
-        ols.params, rel=1e-9
-    )
+    assert [res.values["C_wp"], res.values["C_pp"]] == pytest.approx(ols.params, rel=1e-9)
     assert [res.stderr["C_wp"], res.stderr["C_pp"]] == pytest.approx(ols.bse, rel=1e-9)
     ci = ols.conf_int(0.05)
     assert res.conf_interval(0.95)["C_pp"] == pytest.approx(tuple(ci[1]), rel=1e-9)
