@@ -49,7 +49,9 @@ class DiagnosisReport:
         What is left is consistent with noise, on the fit part and on the held-out data,
         and no simpler story (a nominal parameter) or pinned parameter casts doubt on it.
     parameters : dict
-        Parameters of ``effect``.
+        Fitted values of the parameters of ``effect``, ``name -> value``.  Named as its
+        field of the ``diagnose --json`` object (each attribute is one), where other results
+        say ``values`` (docs/api.md, "Vocabulary").
     nrmse_before, nrmse_after : dict
         Per channel, nominal and diagnosed model on the whole record.
     ranking : list of dict
