@@ -158,7 +158,7 @@ def renamed_keywords(**renames: str):
                     kwargs[new] = kwargs.pop(old)
             return fn(*args, **kwargs)
 
-        wrapper.__renamed_keywords__ = dict(renames)  # type: ignore[attr-defined]
+        wrapper.__renamed_keywords__ = dict(renames)
         return wrapper
 
     return decorate

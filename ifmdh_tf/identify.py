@@ -209,6 +209,7 @@ class IdentificationResult:
     table1: dict
     table1_stderr: dict
     correlation: float
+    level: float
     rmse_Lmin: float
     n: int
     correction: Any
