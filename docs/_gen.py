@@ -102,12 +102,13 @@ def table1_markdown() -> str:
 def params_keys_markdown() -> str:
     """Every key of every section of a parameter file, with unit, rule and default."""
     from ifmdh_tf import params as P
+    from ifmdh_tf import params_sections as S
 
     lines = ["| section | key | unit | meaning | rule | default |", "|---|---|---|---|---|---|"]
     for section in P.SECTIONS:
-        for key, f in P._section_keys(section).items():
+        for key, f in P.section_keys(section).items():
             md = f.metadata
-            default = "required" if f.default is P._MISSING else _cell(f.default)
+            default = "required" if f.default is S._MISSING else _cell(f.default)
             unit, doc, rule = (_cell(md.get(k, "")) for k in ("unit", "doc", "rule"))
             lines.append(f"| `[{section}]` | `{key}` | {unit} | {doc} | {rule} | {default} |")
     return "\n".join(lines) + "\n"
