@@ -1027,7 +1027,7 @@ NB05 = [
     for seed in range(n_runs):
         res = identify.identify(synthetic.bench_points(p, "motor", seed=1000 + seed), "motor")
         for k in hits:
-            lo, hi = res.conf_int[k]
+            lo, hi = res.conf_interval(0.95)[k]
             hits[k] += int(lo < getattr(p.hydraulic_motor, k) < hi)
     coverage = {k: v / n_runs for k, v in hits.items()}
     print("coverage of the 95 % intervals:", coverage)
@@ -1163,7 +1163,7 @@ NB06 = [
     code("""
     hidden = {"effect": "turbulent_leakage", "k": 2e-9}
     truth = synthetic.hidden(hidden["effect"], k=hidden["k"])
-    inputs = synthetic.protocol(11, duration=8.0, rate=200.0)
+    inputs = synthetic.protocol(11, duration=8.0, sample_rate=200.0)
     record = synthetic.record(truth, inputs, seed=5)
     record.head()
     """),

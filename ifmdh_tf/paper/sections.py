@@ -265,14 +265,14 @@ def _section_identify(ctx: Context) -> None:
                    "bench data - (a) fitted plane and data, (b) flow correction (residual "
                    "map)")  # fmt: skip
         section = p.pump if comp == "pump" else p.hydraulic_motor
-        for name in res.coefficients:
+        for name in res.values:
             truth = getattr(section, name)
             rows.append({"component": comp, "coefficient": name,
                          "Table 1 (paper)": identify.TABLE1_PAPER[comp][name],
                          "identified (Table 1 form)": res.table1[name],
                          "stderr (Table 1 form)": res.table1_stderr[name],
-                         "loss form, identified [SI]": res.coefficients[name],
-                         "(estimate − truth)/stderr": (res.coefficients[name] - truth)
+                         "loss form, identified [SI]": res.values[name],
+                         "(estimate − truth)/stderr": (res.values[name] - truth)
                          / res.stderr[name]})  # fmt: skip
         ctx.number(comp, res.to_dict())
     table = pd.DataFrame(rows)
@@ -299,7 +299,8 @@ def _section_diagnose(ctx: Context) -> None:
     nominal = presets.paper()
     effect, k = "turbulent_leakage", 2e-9
     truth = synthetic.hidden(effect, k=k)
-    record = synthetic.record(truth, synthetic.protocol(11, duration=8.0, rate=200.0), seed=5)
+    inputs = synthetic.protocol(11, duration=8.0, sample_rate=200.0)
+    record = synthetic.record(truth, inputs, seed=5)
     rep = diagnose(record, nominal)
     ctx.figure(rep.plot(), "record", "a synthetic record with a hidden effect: measured, the "
                "nominal model and the model with the effect the workflow named (shaded: "
