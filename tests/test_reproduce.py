@@ -18,7 +18,7 @@ import pytest
 
 from ifmdh_tf import cli
 from ifmdh_tf.errors import OperatingPointError, ParameterError
-from ifmdh_tf.paper import reproduce
+from ifmdh_tf.paper import reproduce, sections
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -166,40 +166,40 @@ def test_report_object(tmp_path):
 
 # --- result sentences are computed from the numbers beside them ------------------------------
 def test_identify_sentence_follows_the_largest_z():
-    assert "within one standard error" in reproduce._identify_note(0.9, 4)
-    assert "within three standard errors (largest abs(z) = 2.42)" in reproduce._identify_note(
+    assert "within one standard error" in sections._identify_note(0.9, 4)
+    assert "within three standard errors (largest abs(z) = 2.42)" in sections._identify_note(
         2.42, 4
     )
-    assert "within 5 standard errors" in reproduce._identify_note(4.3, 4)
+    assert "within 5 standard errors" in sections._identify_note(4.3, 4)
 
 
 def test_modes_sentence_follows_the_table(paper):
     from ifmdh_tf import linearization
 
     df = linearization.modes(paper, 27.74, 100.0)
-    text = reproduce._modes_note(df)
+    text = sections._modes_note(df)
     for name in df["mode"]:
         assert name in text
     assert "e-motor (real, 28.8 rad/s)" in text  # the real pole is named from its eigenvector
     changed = df.copy()
     changed.loc[0, "mode"], changed.loc[0, "wn_rad_s"] = "something else", 99.0
-    assert "something else (99 rad/s" in reproduce._modes_note(changed)
+    assert "something else (99 rad/s" in sections._modes_note(changed)
 
 
 def test_claims_sentence_counts_how_they_hold():
     import pandas as pd
 
     df = pd.DataFrame({"holds": [True, False, True], "how": ["tested", "tested", "by calibration"]})
-    assert reproduce._claims_note(df) == (
+    assert sections._claims_note(df) == (
         "2 of 3 claims hold (1 tested, 1 by calibration, 0 by construction); 1 does not."
     )
     df.loc[1, "holds"] = True
-    assert reproduce._claims_note(df).startswith("3 of 3 claims hold (2 tested")
+    assert sections._claims_note(df).startswith("3 of 3 claims hold (2 tested")
 
 
 def test_no_negative_zero():
-    assert reproduce._signed(-0.0004, 3) == "0.000"
-    assert reproduce._signed(-0.0006, 3) == "-0.001"
+    assert sections._signed(-0.0004, 3) == "0.000"
+    assert sections._signed(-0.0006, 3) == "-0.001"
 
 
 def test_report_sentences_match_its_numbers(run):
