@@ -530,7 +530,7 @@ def draw_effect(effect: str, rng, duration: float, channel: str | None = None) -
 
     if effect not in EFFECT_RANGES:
         raise ParameterError(f"no range for effect {effect!r}; known: {', '.join(EFFECT_RANGES)}")
-    out = {}
+    out: dict[str, str | float] = {}
     if CATALOGUE[effect].per_channel:
         channel = str(rng.choice(DEFAULT_CHANNELS)) if channel is None else channel
         if channel not in model.CHANNELS:
@@ -540,6 +540,8 @@ def draw_effect(effect: str, rng, duration: float, channel: str | None = None) -
         if rng_spec[0] == "T*":
             lo, hi = rng_spec[1] * duration, rng_spec[2] * duration
         elif rng_spec[0] == "sigma*":
+            if channel is None:
+                raise ParameterError(f"effect {effect!r} needs a channel for its noise scale")
             lo, hi = rng_spec[1] * NOISE[channel], rng_spec[2] * NOISE[channel]
         else:
             lo, hi = rng_spec

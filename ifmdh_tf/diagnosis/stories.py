@@ -255,7 +255,7 @@ def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
 def _entry(e, b, logN) -> dict:
     spec = spec_of(e)
     channel = split_key(e)[1]
-    pars = {"channel": channel} if channel else {}
+    pars: dict[str, str | float] = {"channel": channel} if channel else {}
     pars |= {p.name: (p.default if p.default is not None else p.typical) for p in spec.params}
     pars[spec.main] = b["est"]
     for key, v in b["shape"].items():
