@@ -123,7 +123,7 @@ class IfmdhWarning(UserWarning):
 def renamed_keywords(**renames: str):
     """Decorator: keyword arguments renamed ``old=new`` keep working, with a DeprecationWarning.
 
-    The decorated function shows only the new names (:func:`inspect.signature` and
+    The decorated function shows only the new names (``inspect.signature`` and
     ``help()`` follow ``__wrapped__``); an old name is mapped to the new one and warned about,
     and giving both is a :class:`TypeError`.  The mapping is kept in ``__renamed_keywords__``.
 
@@ -194,5 +194,5 @@ def deprecated_alias(new: str, *, note: str = ""):
             return getattr(obj, new)
 
     alias = _Alias()
-    alias.__doc__ = f"Deprecated name of :attr:`{new}`{note}."
+    alias.__doc__ = f"Deprecated name of ``{new}``{note}."
     return alias

@@ -216,7 +216,7 @@ class IdentificationResult:
     params: Any
     residuals: Any
 
-    #: deprecated name of :attr:`values` (the JSON field stays ``coefficients``)
+    #: deprecated name of ``values`` (the JSON field stays ``coefficients``)
     coefficients = deprecated_alias("values")
 
     def __init__(self, **kw):

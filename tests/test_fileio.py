@@ -68,9 +68,9 @@ def test_simulate_out_not_writable(inputs, tmp_path, capsys):
 def test_diagnose_json_checked_before_the_analysis(monkeypatch, inputs, tmp_path, capsys):
     import sys
 
-    import ifmdh_tf  # noqa: F401 - the module is shadowed by the function of the same name
+    import ifmdh_tf.diagnosis.cli  # noqa: F401 - the CLI calls diagnose from there
 
-    diag = sys.modules["ifmdh_tf.diagnose"]
+    diag = sys.modules["ifmdh_tf.diagnosis.cli"]
 
     def boom(*a, **k):  # pragma: no cover - must not run
         raise AssertionError("the analysis ran before the output path was checked")

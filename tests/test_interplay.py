@@ -151,19 +151,21 @@ def test_every_plot_method_takes_ax():
     calibrate, diagnose, experiments, fit, identify, reproduce, simulation, stiffness = (
         importlib.import_module(f"ifmdh_tf.{m}")
         for m in (
-            "calibrate",
-            "diagnose",
-            "experiments",
+            "paper.calibrate",
+            "diagnosis.report",
+            "paper.experiments",
             "fit",
             "identify",
-            "reproduce",
+            "paper.reproduce",
             "simulation",
             "stiffness",
         )
-    )  # fmt: skip  (ifmdh_tf.diagnose is also the name of a function)
+    )  # fmt: skip
+
+    from ifmdh_tf import stiffness_sensitivity
 
     classes = [simulation.SimulationResult, stiffness.SpeedStiffness,
-               stiffness.DesignSensitivities, calibrate.CalibrationResult,
+               stiffness_sensitivity.DesignSensitivities, calibrate.CalibrationResult,
                identify.IdentificationResult, experiments.CaseResult,
                diagnose.DiagnosisReport, fit.FitResult, reproduce.ReproduceReport]  # fmt: skip
     for cls in classes:

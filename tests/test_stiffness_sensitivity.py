@@ -27,7 +27,9 @@ def test_sensitivities_match_finite_differences(geared, definition):
     side = "motor" if definition == "local" else "output"
     f, T = 31.0, 90.0
     s = design_sensitivities(geared, f, T, definition=definition, side=side)
-    assert s.K_s == pytest.approx(float(S.speed_stiffness(geared, f, T, definition, side)))
+    assert s.K_s == pytest.approx(
+        float(S.speed_stiffness(geared, f, T, definition=definition, side=side))
+    )
     flat = geared.to_dict()
     h = 1e-5
     checked = 0
@@ -39,10 +41,12 @@ def test_sensitivities_match_finite_differences(geared, definition):
         for sign in (1, -1):
             x = v * (1 + sign * h)
             if key == "f_s":
-                vals.append(float(S.speed_stiffness(geared, x, T, definition, side)))
+                vals.append(
+                    float(S.speed_stiffness(geared, x, T, definition=definition, side=side))
+                )
             else:
                 q = geared.replace({key: x})
-                vals.append(float(S.speed_stiffness(q, f, T, definition, side)))
+                vals.append(float(S.speed_stiffness(q, f, T, definition=definition, side=side)))
         fd = (math.log(vals[0]) - math.log(vals[1])) / (2 * h)
         assert row["elasticity"] == pytest.approx(fd, abs=2e-7), key
         checked += 1

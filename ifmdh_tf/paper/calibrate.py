@@ -249,7 +249,7 @@ class CalibrationResult:
         self.calibrated = calibrated
         self.f_s = float(f_s)
 
-    #: deprecated name of :attr:`values`
+    #: deprecated name of ``values``
     fitted = deprecated_alias("values")
 
     @property
