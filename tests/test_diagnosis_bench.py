@@ -102,7 +102,7 @@ def test_out_of_catalogue_sensor_error_is_located_on_its_sensor(paper):
 # --- sensor faults in the catalogue --------------------------------------------------------
 def _short(truth, seed):
     """4 s at 100 Hz: enough for the sensor-fault tests, and a few seconds each."""
-    inp = synthetic.protocol(1700 + seed, duration=4.0, rate=100.0)
+    inp = synthetic.protocol(1700 + seed, duration=4.0, sample_rate=100.0)
     return synthetic.record(truth, inp, seed=1800 + seed)
 
 
