@@ -46,7 +46,9 @@ def test_declared_parameter_is_the_parameters_story(paper, rr_record):
     assert all(v["nrmse_after"][c] < v["nrmse_before"][c] for c in ("n_m_rpm", "n_p_rpm"))
 
 
-@pytest.mark.parametrize("rate, tau", [(100.0, 0.03), (400.0, 0.03)])
+@pytest.mark.parametrize(
+    "rate, tau", [(100.0, 0.03), (400.0, 0.03), (1000.0, 0.03), (2000.0, 0.02)]
+)
 def test_coloured_noise_alone_stays_consistent(paper, rate, tau):
     inp = synthetic.protocol(1520, duration=4.0, sample_rate=rate)
     rec = synthetic.record(paper, inp, seed=1621, noise_tau=tau, noise_share=0.7)

@@ -150,27 +150,55 @@ class NoiseModel:
         return {c: m.to_dict() for c, m in self.channels.items()}
 
 
-def _profile(d2: np.ndarray, w: np.ndarray, phis, fracs):
-    """Whittle cost on a grid of (φ, AR share); the scale is profiled out in closed form."""
-    best = (math.inf, 0.0, 0.0, 0.0)
+def _cost(d2: np.ndarray, cosw: np.ndarray, phi: float, rho: float):
+    """Whittle cost of one (φ, ρ) with the scale profiled out: ``(cost, c)``.
+
+    The spectrum is ``c·(ρ + g(ω))``, ``g = (1 − φ)²/(1 − 2φ·cos ω + φ²)`` (1 at ω = 0):
+    ``ρ`` is the white level relative to the AR part's level at zero frequency.
+    """
+    h = rho + (1.0 - phi) ** 2 / (1.0 - 2.0 * phi * cosw + phi**2)
     m = d2.size
-    for phi in phis:
-        g = (1.0 - phi) ** 2 / (1.0 - 2.0 * phi * np.cos(w) + phi**2)  # 1 at ω = π·0
-        for f in fracs:
-            h = (1.0 - f) + f * g
-            c = float(np.mean(d2 / h))
-            cost = m * math.log(c) + float(np.sum(np.log(h))) + m
-            if cost < best[0]:
-                best = (cost, float(phi), float(f), c)
-    return best
+    c = float(np.mean(d2 / h))
+    return m * math.log(max(c, 1e-300)) + float(np.sum(np.log(h))) + m, c
+
+
+def _fit_ar(d2: np.ndarray, cosw: np.ndarray, tau_max: float):
+    """Minimise the Whittle cost over log τ (samples) and log ρ: ``(cost, φ, ρ, c)``.
+
+    A coarse grid (correlation times from a third of a sample to ``tau_max``; white-to-AR
+    ratios over ten decades, since a strongly coloured channel has a white floor many
+    decades below its AR level at zero frequency) finds the basin, Nelder-Mead refines
+    it inside the same box.
+    """
+    from scipy.optimize import minimize
+
+    lt_lo, lt_hi = math.log(1.0 / 3.0), math.log(tau_max)
+    lr_lo, lr_hi = math.log(1e-7), math.log(1e3)
+
+    def cost(z):
+        lt = min(max(z[0], lt_lo), lt_hi)
+        lr = min(max(z[1], lr_lo), lr_hi)
+        return _cost(d2, cosw, math.exp(-1.0 / math.exp(lt)), math.exp(lr))[0]
+
+    grid = [(cost((lt, lr)), lt, lr) for lt in np.linspace(lt_lo, lt_hi, 16)
+            for lr in np.linspace(lr_lo, lr_hi, 21)]  # fmt: skip
+    _, lt, lr = min(grid)
+    res = minimize(cost, [lt, lr], method="Nelder-Mead",
+                   options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 400})  # fmt: skip
+    lt = min(max(float(res.x[0]), lt_lo), lt_hi)
+    lr = min(max(float(res.x[1]), lr_lo), lr_hi)
+    phi, rho = math.exp(-1.0 / math.exp(lt)), math.exp(lr)
+    val, c = _cost(d2, cosw, phi, rho)
+    return val, phi, rho, c
 
 
 def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = None):
     """Fit the white-plus-AR(1) model to one residual's coefficients ``k ≥ smooth_order``.
 
-    Whittle's likelihood is minimised on a grid of the AR coefficient (log-spaced
-    correlation times from a third of a sample to the cap) and of the AR part's share,
-    refined once around the best point; the overall scale is profiled out exactly.
+    Whittle's likelihood is minimised over the correlation time (from a third of a
+    sample to the cap) and the white-to-AR level ratio, on a log grid refined by
+    Nelder-Mead; the overall scale is profiled out exactly.  The AR part is kept only
+    when it lowers the BIC of the band's fit.
 
     Parameters
     ----------
@@ -192,7 +220,7 @@ def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = No
     n = r.size
     K = int(min(max(smooth_order, 1), n // 2))
     d2 = dct(r)[K:] ** 2
-    w = math.pi * np.arange(K, n) / n
+    cosw = np.cos(math.pi * np.arange(K, n) / n)
     m = d2.size
     s0 = max(float(np.mean(d2)), 1e-300)
     white_cost = m * math.log(s0) + m
@@ -201,18 +229,12 @@ def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = No
     phi_max = min(phi_max, _PHI_MAX)
     if phi_max <= 0.05:
         return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
-    taus = np.geomspace(1.0 / 3.0, -1.0 / math.log(phi_max), 24)  # in samples
-    cost, phi, f, c = _profile(d2, w, np.exp(-1.0 / taus), np.linspace(0.05, 1.0, 20))
-    lt = math.log(-1.0 / math.log(phi))
-    step = math.log(taus[1] / taus[0])
-    fine = np.exp(-1.0 / np.exp(np.clip(lt + np.linspace(-step, step, 9), None,
-                                        math.log(taus[-1]))))  # fmt: skip
-    cost, phi, f, c = _profile(d2, w, fine, np.clip(f + np.linspace(-0.05, 0.05, 11), 0.0, 1.0))
-    if white_cost - cost < 2 * math.log(m) or f <= 0:
+    cost, phi, rho, c = _fit_ar(d2, cosw, -1.0 / math.log(phi_max))
+    if white_cost - cost < 2 * math.log(m):
         return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
-    # S = c·((1 − f) + f·(1 − φ)²/(1 − 2φ cos ω + φ²)): white² = c(1 − f), ar² = c·f·(1 − φ)²
-    return ChannelNoise(white=math.sqrt(c * (1.0 - f)), ar=math.sqrt(c * f) * (1.0 - phi),
-                        phi=phi, dt=float(dt))  # fmt: skip
+    # S = c·(ρ + (1 − φ)²/(1 − 2φ cos ω + φ²)): white² = c·ρ, ar² = c·(1 − φ)²
+    return ChannelNoise(white=math.sqrt(c * rho), ar=math.sqrt(c) * (1.0 - phi), phi=phi,
+                        dt=float(dt))  # fmt: skip
 
 
 def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None = None):
