@@ -4,29 +4,42 @@ Run on demand (not a test):
 
     python benchmarks/accuracy_diagnose_bench.py [--n 4] [--duration 6] [--rate 100]
                                                  [--seed 20000] [--out results.csv]
+                                                 [--conditions misset,null,...]
+
+With ``--out`` every finished record is written at once, and a re-run with the same file
+skips the records already there (resume after an interruption).
 
 Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in development):
 
-``misset``     R_r off by 3-8 % (either sign), C_pm and B_T by up to 20 %; the three keys
-               declared with ``recalibrate`` -> right verdict ``parameters``
-``misset+eff`` the same plus one hidden catalogue effect -> ``effects`` with that effect
-``pair``       two hidden effects -> ``effects`` with both
-``coloured``   nothing hidden, white + AR(1) noise (70 % of the variance, τ 5-30 ms,
-               100-1000 Hz) -> ``consistent``
-``null``       nothing hidden, white noise -> ``consistent``
-``sensor``     a pressure-sensor offset (0.3-0.6 MPa) or a flow-sensor gain error (3-5 %):
-               out of the catalogue here -> ``unexplained``, located at ``sensor:CHANNEL``
-``load``       an unmeasured extra load torque 4-8 N·m at 0.3-0.6 Hz -> ``unexplained``,
-               located at ``load`` or ``hydraulic_motor``
+``misset``          R_r off by 3-8 % (either sign), C_pm and B_T by up to 20 %; the three
+                    keys declared with ``recalibrate`` -> right verdict ``parameters``
+``misset+eff``      the same plus one hidden catalogue effect -> ``effects`` with that effect
+``pair``            two hidden effects -> ``effects`` with both
+``coloured``        nothing hidden, white + AR(1) noise (70 % of the variance, τ 5-30 ms,
+                    100, 400, 1000 or 2000 Hz) -> ``consistent``
+``null``            nothing hidden, white noise -> ``consistent``
+``sensor``          a pressure-sensor offset (0.3-0.6 MPa) or a flow-sensor gain error
+                    (3-5 %), catalogue effects -> ``effects`` with that fault on its channel
+``sensor_drift``    the flow sensor reads a slow zero-mean error 1-2 L/min (one sine over
+                    the record; neither offset nor gain, out of the catalogue)
+                    -> ``unexplained``, located at ``sensor:q_p_Lmin``
+``load``            an unmeasured extra load torque 4-8 N·m at 0.3-0.6 Hz -> ``unexplained``,
+                    located at ``load`` or ``hydraulic_motor``
+``misset+coloured`` mis-set and declared as in ``misset``, coloured noise -> ``parameters``
+``misset+sensor``   mis-set and declared, plus a sensor fault as in ``sensor`` -> ``effects``
+``misset+load``     mis-set and declared, plus the unmeasured load -> ``unexplained``, located
 
-Printed per condition: right (verdict, effect set, main parameters within 30 %),
-confidently wrong (``explained: true`` with a wrong set), false alarms (null conditions
-not ``consistent``), located (first ``location`` right), median time.
+Printed per condition: right (verdict, effect set, main parameters within 30 %, and every
+recalibrated parameter with at least 70 % of its mis-setting removed - judged against a
+mis-setting of at least 5 %), confidently wrong (``explained: true`` with a wrong set),
+false alarms (null conditions not ``consistent``), located (first ``location`` right), the
+largest recalibration error left (relative to the truth), median time.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -49,6 +62,9 @@ SINGLE = [
     "sensor_delay",
 ]
 RECAL = ["motor.R_r", "hydraulic_motor.C_pm", "load.B_T"]
+RATES = [100.0, 400.0, 1000.0, 2000.0]
+CONDITIONS = ["misset", "misset+eff", "pair", "coloured", "null", "sensor", "sensor_drift",
+              "load", "misset+coloured", "misset+sensor", "misset+load"]  # fmt: skip
 
 
 def _misset(rng):
@@ -59,65 +75,96 @@ def _misset(rng):
     }
 
 
+def _sensor_fault(i, rng):
+    """A catalogue sensor fault: a pressure offset or a flow gain error."""
+    if i % 2 == 0:
+        return "sensor_offset", {"channel": "p_MPa", "offset": float(rng.uniform(0.3, 0.6))}
+    return "sensor_gain", {"channel": "q_p_Lmin", "gain": float(rng.uniform(0.03, 0.05))}
+
+
 def case(kind, i, seed, duration, rate):
     """One record: (record, diagnose kwargs, expectation)."""
     from ifmdh_tf import presets, synthetic
 
     rng = np.random.default_rng(seed)
     p = presets.paper()
-    r = rate if kind != "coloured" else float(rng.choice([100.0, 400.0, 1000.0]))
+    coloured = kind in ("coloured", "misset+coloured")
+    r = float(rng.choice(RATES)) if coloured else rate
     inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, sample_rate=r)
-    kw, exp = {}, {"verdict": "consistent", "effects": {}, "location": None}
-    truth, true_inp, post = p, None, None
-    if kind in ("misset", "misset+eff"):
-        truth = synthetic.misset(p, _misset(rng))
+    kw = {}
+    exp = {"verdict": "consistent", "effects": {}, "location": None, "recal": {}, "rate": r}
+    truth, true_inp = p, None
+    if kind.startswith("misset"):
+        changes = _misset(rng)
+        truth = synthetic.misset(p, changes)
         kw["recalibrate"] = RECAL
         exp["verdict"] = "parameters"
+        flat = truth.to_dict()
+        exp["recal"] = {k: (float(flat[k]), abs(v)) for k, v in changes.items()}
     if kind == "misset+eff":
         e = SINGLE[i % len(SINGLE)]
         exp["effects"] = {e: synthetic.draw_effect(e, rng, duration)}
     if kind == "pair":
         exp["effects"] = {e: synthetic.draw_effect(e, rng, duration) for e in PAIRS[i % 4]}
-    if exp["effects"]:
-        truth = synthetic.hidden_many(exp["effects"], truth)
+    if kind in ("sensor", "misset+sensor"):
+        e, v = _sensor_fault(i, rng)
+        exp["effects"] = {f"{e}.{v['channel']}": v}
+    for key, v in exp["effects"].items():
+        name = key.split(".")[0]
+        truth = truth.with_effect(name, **v)
         exp["verdict"] = "effects"
-    if kind == "sensor":
-        ch = "p_MPa" if i % 2 == 0 else "q_p_Lmin"
-        v = rng.uniform(0.3, 0.6) if ch == "p_MPa" else rng.uniform(0.03, 0.05)
-        post = (ch, v)
-        exp.update(verdict="unexplained", location={f"sensor:{ch}"})
-    if kind == "load":
+    if kind in ("load", "misset+load"):
         true_inp = inp.copy()
         a, f = rng.uniform(4, 8), rng.uniform(0.3, 0.6)
         true_inp["T_l_Nm"] = true_inp["T_l_Nm"] + a * np.sin(2 * np.pi * f * inp["time_s"])
         exp.update(verdict="unexplained", location={"load", "hydraulic_motor"})
     rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)), true_inputs=true_inp,
-                           noise_tau=float(rng.uniform(0.005, 0.03)) if kind == "coloured"
-                           else None, noise_share=0.7)  # fmt: skip
-    if post is not None:
-        ch, v = post
-        rec[ch] = rec[ch] + v if ch == "p_MPa" else rec[ch] * (1 + v)
+                           noise_tau=float(rng.uniform(0.005, 0.03)) if coloured else None,
+                           noise_share=0.7)  # fmt: skip
+    if kind == "sensor_drift":
+        t = rec["time_s"].to_numpy()
+        rec["q_p_Lmin"] += rng.uniform(1.0, 2.0) * np.sin(2 * np.pi * (t - t[0]) / duration)
+        exp.update(verdict="unexplained", location={"sensor:q_p_Lmin"})
     return rec, kw, exp
+
+
+def _key(e: dict) -> str:
+    ch = e["parameters"].get("channel")
+    return e["effect"] if ch is None else f"{e['effect']}.{ch}"
+
+
+def _recal_error(rep, exp) -> tuple[float, bool]:
+    """Largest relative recalibration error, and whether each removed >= 70 % of its error."""
+    worst, ok = 0.0, True
+    for k, (true, size) in exp["recal"].items():
+        got = rep.recalibrated.get(k)
+        if got is None:
+            return float("inf"), False
+        err = abs(float(got) / true - 1.0)
+        worst = max(worst, err)
+        ok = ok and err <= 0.3 * max(size, 0.05)
+    return worst, ok
 
 
 def judge(rep, exp) -> dict:
     from ifmdh_tf.effects import CATALOGUE
 
-    found = {e["effect"]: e["parameters"] for e in rep.effects}
+    found = {_key(e): e["parameters"] for e in rep.effects}
     same = set(found) == set(exp["effects"])
-    close = same and all(
-        abs(found[e][CATALOGUE[e].main] / v[CATALOGUE[e].main] - 1) <= 0.3
-        for e, v in exp["effects"].items()
-    )
-    right = rep.verdict == exp["verdict"] and close
+    main = {k: CATALOGUE[k.split(".")[0]].main for k in exp["effects"]}
+    close = same and all(abs(found[k][main[k]] / v[main[k]] - 1) <= 0.3
+                         for k, v in exp["effects"].items())  # fmt: skip
+    recal_err, recal_ok = _recal_error(rep, exp)
+    right = rep.verdict == exp["verdict"] and close and recal_ok
     if exp["location"] is not None:  # out of the catalogue: the verdict and the location count
         right = (rep.verdict == exp["verdict"] and bool(rep.location)
-                 and rep.location[0]["equation"] in exp["location"])  # fmt: skip
+                 and rep.location[0]["equation"] in exp["location"] and recal_ok)  # fmt: skip
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
             "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
             "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
             "located": None if exp["location"] is None else
-            bool(rep.location and rep.location[0]["equation"] in exp["location"])}  # fmt: skip
+            bool(rep.location and rep.location[0]["equation"] in exp["location"]),
+            "recal_err": recal_err if exp["recal"] else None, "rate": exp["rate"]}  # fmt: skip
 
 
 def main(argv=None):
@@ -128,12 +175,19 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=6.0)
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--seed", type=int, default=20000)
-    ap.add_argument("--conditions", default="misset,misset+eff,pair,coloured,null,sensor,load")
+    ap.add_argument("--conditions", default=",".join(CONDITIONS))
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rows = []
+    done = set()
+    if a.out and os.path.exists(a.out):  # resume: a long run never loses finished records
+        prev = pd.read_csv(a.out)
+        rows = prev.to_dict("records")
+        done = {(r["condition"], int(r["i"])) for r in rows}
     for c_i, kind in enumerate(a.conditions.split(",")):
         for i in range(a.n):
+            if (kind, i) in done:
+                continue
             rec, kw, exp = case(kind, i, a.seed + 1000 * c_i + i, a.duration, a.rate)
             t0 = time.perf_counter()
             rep = ifmdh_tf.diagnose(rec, ifmdh_tf.presets.paper(), **kw)
@@ -141,17 +195,19 @@ def main(argv=None):
                    "expected": exp["verdict"], **judge(rep, exp)}  # fmt: skip
             rows.append(row)
             print(row, flush=True)
+            if a.out:
+                pd.DataFrame(rows).to_csv(a.out, index=False)
     df = pd.DataFrame(rows)
-    if a.out:
-        df.to_csv(a.out, index=False)
     print(f"\n# {a.n} records per condition, {a.duration:g} s at {a.rate:g} Hz")
     for kind, g in df.groupby("condition", sort=False):
         loc = g["located"].dropna()
-        print(f"{kind:11s} right {g['right'].mean():5.0%}  confidently wrong "
+        rerr = g["recal_err"].dropna()
+        worst = f"  recal err max {rerr.max():.1%}" if len(rerr) else ""
+        print(f"{kind:15s} right {g['right'].mean():5.0%}  confidently wrong "
               f"{g['confidently_wrong'].mean():4.0%}  false alarms "
               f"{g['false_alarm'].mean() if g['expected'].eq('consistent').any() else float('nan'):4.0%}"
               f"  located {loc.mean() if len(loc) else float('nan'):4.0%}  median "
-              f"{statistics.median(g['time_s']):.0f} s")  # fmt: skip
+              f"{statistics.median(g['time_s']):.0f} s{worst}")  # fmt: skip
     print(
         f"overall right {df['right'].mean():.0%}, confidently wrong "
         f"{df['confidently_wrong'].mean():.0%}"

@@ -162,3 +162,33 @@ def test_unmeasured_load_torque_is_located_in_the_load_side(paper):
     rep = ifmdh_tf.diagnose(rec, paper)
     assert rep.verdict == "unexplained" and not rep.explained
     assert rep.location[0]["equation"] in ("load", "hydraulic_motor"), rep.location
+
+
+@pytest.mark.slow
+def test_issue_speed_case_four_declared_parameters_and_turbulent_leakage(paper):
+    """The speed benchmark's record (10 s at 1 kHz, seven channels, R_r, C_pp, C_pm, B_T
+    mis-set by 5-15 % and declared, turbulent leakage hidden).  The effect's refit weighted
+    by the nominal residual's noise model left a smooth p_MPa error (verdict `unexplained`);
+    refitted under its own residual's noise model the story is `effects`, explained."""
+    import numpy as np
+
+    channels = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
+    recal = ("motor.R_r", "pump.C_pp", "hydraulic_motor.C_pm", "load.B_T")
+    inputs = synthetic.protocol(2024, duration=10.0, sample_rate=1000.0)
+    k = synthetic.draw_effect("turbulent_leakage", np.random.default_rng(7), 10.0)["k"]
+    misset = synthetic.misset(paper, {"motor.R_r": 0.05, "pump.C_pp": -0.1,
+                                      "hydraulic_motor.C_pm": 0.15, "load.B_T": 0.1})  # fmt: skip
+    rec = synthetic.record(misset.with_effect("turbulent_leakage", k=k), inputs, seed=8,
+                           channels=channels)  # fmt: skip
+    rep = ifmdh_tf.diagnose(rec, paper, recalibrate=recal)
+    assert rep.verdict == "effects" and rep.explained, rep.notes
+    assert [e["effect"] for e in rep.effects] == ["turbulent_leakage"]
+    assert rep.parameters["k"] == pytest.approx(k, rel=0.03)
+    truth = misset.to_dict()
+    assert rep.recalibrated["motor.R_r"] == pytest.approx(truth["motor.R_r"], rel=0.005)
+    assert rep.recalibrated["load.B_T"] == pytest.approx(truth["load.B_T"], rel=0.02)
+    assert rep.recalibrated["pump.C_pp"] == pytest.approx(truth["pump.C_pp"], rel=0.03)
+    # C_pm, C_pp and k all carry flow proportional to (a power of) P: C_pm is the loosest
+    assert rep.recalibrated["hydraulic_motor.C_pm"] == pytest.approx(
+        truth["hydraulic_motor.C_pm"], rel=0.06
+    )

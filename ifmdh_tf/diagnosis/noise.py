@@ -11,10 +11,14 @@ stationary process they are nearly independent with variance ``S(ω_k)``).  The 
 numbers are fitted by Whittle's likelihood ``Σ ln S_k + d_k²/S_k`` over the coefficients
 *above* the smooth band (``k ≥ K``, frequencies above the 2 Hz of the smooth residual model),
 where slowly varying model errors do not reach, and the AR part is kept only when it
-lowers the BIC of that fit.  The correlation time is capped at ``1/(2π·f_c)`` (80 ms for
-f_c = 2 Hz): noise that stays correlated for longer cannot be told from a model error
-on one record.  The model then extrapolates the noise into the smooth band, where the
-detection and the information criterion look for model errors.
+lowers the BIC of that fit.  The white floor is searched on a log scale relative to the
+AR level at zero frequency: at 1-2 kHz a strongly coloured channel's floor sits four
+decades below that level, and a floor fitted too high makes the fit trade the correlation
+time against it and extrapolate the wrong level into the smooth band.  The correlation
+time is capped at ``1/(2π·f_c)`` (80 ms for f_c = 2 Hz): noise that stays correlated
+for longer cannot be told from a model error on one record.  The model then extrapolates
+the noise into the smooth band, where the detection and the information criterion look
+for model errors.
 
 Whitening divides each DCT coefficient by ``√S_k``: a σ-weighted residual becomes
 independent unit-variance numbers, so the χ², the score tests and the BIC of the later

@@ -4,6 +4,7 @@ validation → location, each stage a function with its own result (see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -186,6 +187,31 @@ def _recalibrate(su, m, noise, sig, opts):
     return st
 
 
+def _reweighted(su, m, st, opts):
+    """An accepted story refitted under the noise model of its own residual.
+
+    Each story is fitted with the noise model of the model it extends; once it is in,
+    the residual's noise model changes (the nominal residual's error had inflated some
+    channels' σ), and the fit weighted by the old model can leave a smooth error on a
+    channel that the new weights then see.  One more pass (iteratively reweighted least
+    squares) fits the story where its final check looks.  Returns ``(story, resid,
+    noise)``; the story keeps its ΔBIC (the selection's figure) and takes the new values.
+    """
+    resid = m.resid(st.params)
+    noise = _noise(su, resid, su.noise_given)
+    if su.noise_given is not None:
+        return st, resid, noise
+    before = _chi2(noise, resid)
+    again = refit(st.name, su.fit_df, st.params, st.keys, noise, chi2_before=before,
+                  init=dict(st.fit.values), bounds=st.bounds or None, **opts)  # fmt: skip
+    if again is None or not again.chi2 < before:
+        return st, resid, noise
+    new_notes = [n for n in again.notes if n not in st.notes]
+    st = dataclasses.replace(st, fit=again.fit, notes=st.notes + new_notes)
+    resid = m.resid(st.params)
+    return st, resid, _noise(su, resid, su.noise_given)
+
+
 def _try_effects(su, current, scores, noise, chi2_now, opts, top):
     """Refit the top candidates (and their collinear partners) on top of ``current``."""
     chosen = [r["effect"] for r in scores.ranking[:top]]
@@ -235,6 +261,9 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     chi2_nom = _chi2(noise0, r0)
     null = _recalibrate(su, m, noise0, sig, opts) if su.recalibrate else None
     resid = m.resid(null.params) if null is not None else r0
+    if null is not None and null.dbic > 0:
+        tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}
+        null, resid, _ = _reweighted(su, m, null, tight)
     scores0 = score_stories(sig, resid, noise0, alpha=alpha)
     from scipy import stats
 
@@ -258,11 +287,10 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
         best = max(stories.values(), key=lambda s: s.dbic)
         if best.dbic <= 0:
             break
+        best, resid, noise = _reweighted(su, m, best, opts)
         sel.added.append(best)
         sel.significant = sel.significant or scores.flag or generic
         current = best
-        resid = m.resid(best.params)
-        noise = _noise(su, resid, su.noise_given)
         remaining = tuple(e for e in su.candidates if all(e != s.name for s in sel.added))
         if not detect(resid, noise, alpha).flag or not remaining or rnd + 1 == MAX_EFFECTS:
             break

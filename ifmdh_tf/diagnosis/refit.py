@@ -44,6 +44,8 @@ class Story:
     dbic : float
         ΔBIC against the model it extends (> 0: the story is worth its parameters).
     notes : list of str
+    bounds : dict
+        The bounds the fit was given (key -> (lo, hi)), for a later refit.
     """
 
     name: str
@@ -51,6 +53,7 @@ class Story:
     fit: Any  # a FitResult
     dbic: float
     notes: list = field(default_factory=list)
+    bounds: dict = field(default_factory=dict)
 
     @property
     def chi2(self) -> float:
@@ -78,7 +81,8 @@ def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, 
         return None
     k = len(keys) if k_new is None else k_new
     dbic = chi2_before - float(fr.chi2) - k * math.log(fr.n)
-    return Story(name=name, keys=tuple(keys), fit=fr, dbic=dbic, notes=list(fr.warnings))
+    return Story(name=name, keys=tuple(keys), fit=fr, dbic=dbic, notes=list(fr.warnings),
+                 bounds=dict(bounds or {}))  # fmt: skip
 
 
 def effect_start(effect, entry, params, duration) -> tuple[dict, dict]:
