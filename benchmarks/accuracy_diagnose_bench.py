@@ -31,7 +31,7 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 
 Printed per condition: right (verdict, effect set, main parameters within 30 %, and every
 recalibrated parameter with at least 70 % of its mis-setting removed - judged against a
-mis-setting of at least 5 %), confidently wrong (``explained: true`` with a wrong set),
+mis-setting of at least 5 %, and only where the expected verdict claims the values), confidently wrong (``explained: true`` with a wrong set),
 false alarms (null conditions not ``consistent``), located (first ``location`` right), the
 largest recalibration error left (relative to the truth), median time.
 """
@@ -157,8 +157,9 @@ def judge(rep, exp) -> dict:
     recal_err, recal_ok = _recal_error(rep, exp)
     right = rep.verdict == exp["verdict"] and close and recal_ok
     if exp["location"] is not None:  # out of the catalogue: the verdict and the location count
+        # (the recalibrated values of an unexplained record are not claimed: not judged)
         right = (rep.verdict == exp["verdict"] and bool(rep.location)
-                 and rep.location[0]["equation"] in exp["location"] and recal_ok)  # fmt: skip
+                 and rep.location[0]["equation"] in exp["location"])  # fmt: skip
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
             "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
             "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
@@ -184,7 +185,10 @@ def main(argv=None):
         prev = pd.read_csv(a.out)
         rows = prev.to_dict("records")
         done = {(r["condition"], int(r["i"])) for r in rows}
-    for c_i, kind in enumerate(a.conditions.split(",")):
+    for kind in a.conditions.split(","):
+        if kind not in CONDITIONS:
+            raise SystemExit(f"unknown condition {kind!r}; known: {', '.join(CONDITIONS)}")
+        c_i = CONDITIONS.index(kind)  # a record's seed does not depend on the list given
         for i in range(a.n):
             if (kind, i) in done:
                 continue
