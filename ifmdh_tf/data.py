@@ -109,11 +109,11 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
                     "docs/files.md, 'Data files')"
                 )
         f = df["f_s_Hz"].to_numpy()
-        if np.any(f <= 0):
-            i = int(np.flatnonzero(f <= 0)[0])
+        if np.any(f < 0):
+            i = int(np.flatnonzero(f < 0)[0])
             raise DataError(
                 f"{where}: column 'f_s_Hz', data row {i + 1}: supply frequency {float(f[i])!r} "
-                "must be > 0 (Eq. (1) divides by f_s)"
+                "must be >= 0 (the drive turns one way; 0 Hz is standstill)"
             )
     return df
 

@@ -53,7 +53,8 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     inputs : DataFrame
         ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
     x0 : array_like, optional
-        Initial state (SI); default: the steady state of the first input sample.
+        Initial state (SI); default: the steady state of the first input sample
+        (standstill, all states zero, when the record starts at 0 Hz and 0 N·m).
     rtol : float
         Relative tolerance.
     atol : float or array_like, optional
@@ -88,7 +89,6 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     (7, 21)
     """
     from .params_io import as_params
-    from .steady import steady_state
 
     params = as_params(params)
     _check_method(method)
@@ -100,8 +100,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
     if x0 is None:
-        op = steady_state(params, float(f[0]), float(T[0]), warn=False)
-        x0 = np.asarray(op.x, float)
+        x0 = _start_state(params, float(f[0]), float(T[0]))
     else:
         x0 = np.asarray(x0, float).ravel()
         if x0.shape != (7,) or not np.all(np.isfinite(x0)):
@@ -148,6 +147,22 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     res = SimulationResult(params, t, X, np.array([f, T]), y, stats)
     _envelope(res, strict)
     return res
+
+
+def _start_state(params, f0: float, T0: float) -> np.ndarray:
+    """The steady state of the first sample; standstill for a record starting at 0 Hz, 0 N·m."""
+    from .errors import OperatingPointError
+    from .steady import steady_state
+
+    if f0 == 0.0:
+        if T0 == 0.0:
+            return np.zeros(7)
+        raise OperatingPointError(
+            f"the record starts at f_s = 0 Hz with T_l = {T0:g} N·m: no steady state to start "
+            "from (the load would turn the drive backwards); start from standstill with "
+            "T_l = 0, or pass x0"
+        )
+    return np.asarray(steady_state(params, f0, T0, warn=False).x, float)
 
 
 def _envelope(res: SimulationResult, strict: bool) -> None:

@@ -110,8 +110,10 @@ def test_bad_inputs(paper):
     rec = _record(n=11)
     with pytest.raises(DataError, match="strictly increasing"):
         ifmdh_tf.simulate(paper, rec.iloc[[0, 2, 1, 3]])
-    with pytest.raises(DataError, match="f_s_Hz.*must be > 0"):
-        ifmdh_tf.simulate(paper, rec.assign(f_s_Hz=0.0))
+    with pytest.raises(DataError, match=r"f_s_Hz', data row 1: .*-1.0 must be >= 0"):
+        ifmdh_tf.simulate(paper, rec.assign(f_s_Hz=-1.0))
+    with pytest.raises(ifmdh_tf.OperatingPointError, match="starts at f_s = 0 Hz with T_l = 60"):
+        ifmdh_tf.simulate(paper, rec.assign(f_s_Hz=0.0, T_l_Nm=60.0))
     with pytest.raises(DataError, match="missing input column 'T_l_Nm'"):
         ifmdh_tf.simulate(paper, rec.drop(columns="T_l_Nm"))
     with pytest.raises(ParameterError, match="x0"):
@@ -174,3 +176,40 @@ def test_cli_simulate_with_sensor_offsets_on_two_channels(tmp_path, capsys, pape
     for c in data.OUTPUT_COLUMNS:
         shift = {"p_MPa": 0.15, "n_T_rpm": -3.0}.get(c, 0.0)
         np.testing.assert_allclose(b[c] - a[c], shift, atol=1e-9 * (1 + np.abs(a[c]).max()))
+
+
+def test_start_from_standstill_reaches_the_steady_state(paper):
+    """A record from 0 Hz and 0 N·m starts at standstill (all states zero, an equilibrium of
+    the regularised motor law) and ends at the steady state of its last sample."""
+    t = np.linspace(0.0, 6.0, 601)
+    f = np.interp(t, [0.0, 0.5, 2.5, 6.0], [0.0, 0.0, 20.0, 20.0])
+    T = np.interp(t, [0.0, 3.0, 3.5, 6.0], [0.0, 0.0, 80.0, 80.0])
+    out = ifmdh_tf.simulate(paper, pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": T}))
+    assert np.all(out.iloc[0][["n_e_rpm", "n_T_rpm", "p_MPa"]].to_numpy() == 0.0)
+    still = out["time_s"] < 0.5  # nothing moves before the frequency does
+    assert np.max(np.abs(out.loc[still, ["n_e_rpm", "n_T_rpm", "p_MPa"]].to_numpy())) < 1e-9
+    end = ifmdh_tf.steady_state(paper, 20.0, 80.0)
+    assert out["n_T_rpm"].iloc[-1] == pytest.approx(end["n_T_rpm"], rel=2e-3)
+    assert out["p_MPa"].iloc[-1] == pytest.approx(end["p_MPa"], rel=5e-3)
+
+
+def test_through_zero_frequency_the_unloaded_drive_stops_and_restarts(paper):
+    """Down to 0 Hz and back, unloaded: the drive coasts (and is braked) to a stop while the
+    supply is at 0 Hz, then restarts to the same steady state."""
+    t = np.linspace(0.0, 8.0, 801)
+    f = np.interp(t, [0.0, 1.0, 2.0, 4.0, 5.0, 8.0], [20.0, 20.0, 0.0, 0.0, 20.0, 20.0])
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": 0.0})
+    # decelerating, the load's inertia drives the hydraulic motor as a pump: the line is
+    # sucked below zero gauge, and the envelope says so
+    with pytest.warns(ifmdh_tf.errors.IfmdhWarning, match="negative gauge pressure"):
+        out = ifmdh_tf.simulate(paper, rec)
+    assert np.all(np.isfinite(out.to_numpy()))
+    assert out["p_MPa"].min() < 0.0
+    n0 = ifmdh_tf.steady_state(paper, 20.0, 0.0)["n_T_rpm"]
+    def at(ts):
+        return out.loc[(out["time_s"] - ts).abs().idxmin()]
+
+    # at 0 Hz only the boost voltage's braking torque and friction act: a slow decay
+    assert abs(at(3.95)["n_e_rpm"]) < 0.05 * n0 and abs(at(3.95)["n_T_rpm"]) < 0.05 * n0
+    assert 0.0 < at(3.9)["n_e_rpm"] < at(3.0)["n_e_rpm"] < at(2.7)["n_e_rpm"]
+    assert out["n_T_rpm"].iloc[-1] == pytest.approx(n0, rel=2e-3)
