@@ -206,6 +206,7 @@ def test_through_zero_frequency_the_unloaded_drive_stops_and_restarts(paper):
     assert np.all(np.isfinite(out.to_numpy()))
     assert out["p_MPa"].min() < 0.0
     n0 = ifmdh_tf.steady_state(paper, 20.0, 0.0)["n_T_rpm"]
+
     def at(ts):
         return out.loc[(out["time_s"] - ts).abs().idxmin()]
 
