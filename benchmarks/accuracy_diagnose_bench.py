@@ -29,11 +29,13 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 ``misset+sensor``   mis-set and declared, plus a sensor fault as in ``sensor`` -> ``effects``
 ``misset+load``     mis-set and declared, plus the unmeasured load -> ``unexplained``, located
 
-Printed per condition: right (verdict, effect set, main parameters within 30 %, and every
-recalibrated parameter with at least 70 % of its mis-setting removed - judged against a
-mis-setting of at least 5 %, and only where the expected verdict claims the values), confidently wrong (``explained: true`` with a wrong set),
-false alarms (null conditions not ``consistent``), located (first ``location`` right), the
-largest recalibration error left (relative to the truth), median time.
+Printed per condition: right (verdict, effect set, main parameters within 30 %; out of the
+catalogue: verdict and first ``location``), confidently wrong (``explained: true`` with a
+wrong set), false alarms (null conditions not ``consistent``), located (first ``location``
+right), median time, and for mis-set records the recalibrated values: *ok* when every
+recalibrated parameter has at least 70 % of its mis-setting removed (judged against a
+mis-setting of at least 5 %; not judged for ``unexplained`` records, which claim no
+values), with the median and largest relative error left.
 """
 
 from __future__ import annotations
@@ -155,17 +157,19 @@ def judge(rep, exp) -> dict:
     close = same and all(abs(found[k][main[k]] / v[main[k]] - 1) <= 0.3
                          for k, v in exp["effects"].items())  # fmt: skip
     recal_err, recal_ok = _recal_error(rep, exp)
-    right = rep.verdict == exp["verdict"] and close and recal_ok
+    right = rep.verdict == exp["verdict"] and close
     if exp["location"] is not None:  # out of the catalogue: the verdict and the location count
-        # (the recalibrated values of an unexplained record are not claimed: not judged)
         right = (rep.verdict == exp["verdict"] and bool(rep.location)
                  and rep.location[0]["equation"] in exp["location"])  # fmt: skip
+    # the recalibrated values, judged separately (not claimed for an unexplained record)
+    recal = None if not exp["recal"] or exp["verdict"] == "unexplained" else recal_ok
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
             "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
             "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
             "located": None if exp["location"] is None else
             bool(rep.location and rep.location[0]["equation"] in exp["location"]),
-            "recal_err": recal_err if exp["recal"] else None, "rate": exp["rate"]}  # fmt: skip
+            "recal_err": recal_err if exp["recal"] else None, "recal_ok": recal,
+            "rate": exp["rate"]}  # fmt: skip
 
 
 def main(argv=None):
@@ -206,7 +210,9 @@ def main(argv=None):
     for kind, g in df.groupby("condition", sort=False):
         loc = g["located"].dropna()
         rerr = g["recal_err"].dropna()
-        worst = f"  recal err max {rerr.max():.1%}" if len(rerr) else ""
+        rok = g["recal_ok"].dropna().astype(bool) if "recal_ok" in g else rerr.iloc[:0]
+        worst = (f"  recalibrated ok {rok.sum()}/{len(rok)}, error median {rerr.median():.1%}"
+                 f" max {rerr.max():.1%}" if len(rerr) else "")  # fmt: skip
         print(f"{kind:15s} right {g['right'].mean():5.0%}  confidently wrong "
               f"{g['confidently_wrong'].mean():4.0%}  false alarms "
               f"{g['false_alarm'].mean() if g['expected'].eq('consistent').any() else float('nan'):4.0%}"
