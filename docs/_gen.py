@@ -174,7 +174,7 @@ def effects_markdown() -> str:
 
     lines = ["| effect | parameters | what it changes |", "|---|---|---|"]
     for name, spec in CATALOGUE.items():
-        ps = ", ".join((["`channel`"] if spec.per_channel else [])
+        ps = ", ".join(([f"`{spec.per}`"] if spec.per else [])
                        + [f"`{p.name}` [{p.unit}]" for p in spec.params])  # fmt: skip
         lines.append(f"| `{name}` | {ps} | {_cell(spec.changes)} |")
     return "\n".join(lines) + "\n"

@@ -21,6 +21,7 @@ line_pressure_drop         k [Pa·s²/m⁶]             pump and pressure sensor
 sensor_delay               delay [s]                every output reads y(t − delay)
 sensor_offset              channel, offset          that channel reads y + offset (its file unit)
 sensor_gain                channel, gain [-]        that channel reads (1 + gain)·y
+extra_term                 equation, c_* [U], ...   that balance equation: + Σ c_k·φ_k (below)
 =========================  =======================  =============================================
 
 ``t`` counts from the first sample of a record; steady states are taken at t = 0.
@@ -30,6 +31,19 @@ data-file channel (:data:`CHANNEL_NAMES`).  Such an effect is identified by its 
 ``NAME.CHANNEL`` (e.g. ``sensor_offset.p_MPa``) and its parameters by the dotted keys
 ``effects.NAME.CHANNEL.PARAM``; every other effect's key is its name.  With both on one
 channel it reads ``(1 + gain)·y + offset``.
+
+``extra_term`` is a *user term*, per balance equation (:data:`EQUATION_NAMES`, the names of
+the diagnosis' location stage) in the same way: key ``extra_term.EQUATION``, parameters
+``effects.extra_term.EQUATION.PARAM``, table ``[effects.extra_term] equation = "load"
+c_sin = -6.0 frequency = 0.4``.  It adds ``Σ c_k·φ_k`` to that equation's right-hand side -
+an added torque [N·m] in a torque balance, an added flow [m³/s] into the line (``U`` in the
+units stands for that unit) - over the fixed library :data:`EXTRA_TERM_FUNCTIONS` of the
+equation's speed state ω (e_motor ω_e, pump ω_p, line ω_p, hydraulic_motor ω_m, load ω_T),
+the line pressure P and t: 1, ω, ω·abs(ω), tanh(ω/1 rad/s), P, sign(P)·sqrt(abs(P)), ω·P,
+sin(2π·f·t), cos(2π·f·t) with ``f`` the ``frequency`` [Hz].  The coefficients are plain
+numbers (all 0 by default), so a file never holds an expression.  It is what the
+diagnosis' proposal stage (:mod:`ifmdh_tf.diagnosis.propose`) fits; it is not a candidate
+story of the diagnosis (:data:`CANDIDATES`).
 """
 
 from __future__ import annotations
@@ -39,7 +53,11 @@ from dataclasses import dataclass, field
 
 __all__ = [
     "CATALOGUE",
+    "CANDIDATES",
     "CHANNEL_NAMES",
+    "EQUATION_NAMES",
+    "EXTRA_TERM_FUNCTIONS",
+    "INSTANCES",
     "EffectSpec",
     "EffectParam",
     "Effect",
@@ -52,6 +70,27 @@ __all__ = [
 #: the data-file output channels a per-channel effect may name (the model's CHANNELS, in order)
 CHANNEL_NAMES = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "q_m_Lmin",
                  "T_e_Nm", "T_sh_Nm")  # fmt: skip
+#: the balance equations a per-equation effect may name (the diagnosis' location stage's names)
+EQUATION_NAMES = ("e_motor", "pump", "line", "hydraulic_motor", "load")
+#: instance kind of a per-instance effect (the key of its table that names the instance) ->
+#: the names an instance may take
+INSTANCES = {"channel": CHANNEL_NAMES, "equation": EQUATION_NAMES}
+#: the library of ``extra_term``: coefficient -> the function it multiplies (ω the equation's
+#: speed state, P the line pressure, f the term's frequency; the sympy expressions are
+#: :func:`ifmdh_tf.model.extra_term_basis`)
+EXTRA_TERM_FUNCTIONS = {
+    "c_const": "1", "c_omega": "ω", "c_omega_abs": "ω·abs(ω)", "c_tanh": "tanh(ω)",
+    "c_P": "P", "c_sqrtP": "sign(P)·sqrt(abs(P))", "c_omega_P": "ω·P",
+    "c_sin": "sin(2π·f·t)", "c_cos": "cos(2π·f·t)",
+}  # fmt: skip
+_EXTRA_UNITS = {"c_const": "U", "c_omega": "U·s/rad", "c_omega_abs": "U·s²/rad²",
+                "c_tanh": "U", "c_P": "U/Pa", "c_sqrtP": "U/√Pa", "c_omega_P": "U·s/(rad·Pa)",
+                "c_sin": "U", "c_cos": "U"}  # fmt: skip
+# typical sizes for a 1 N·m term at ω ~ 100 rad/s, P ~ 10 MPa (fits scale an active term's
+# coefficients by their values: the line's unit is m³/s, six decades below)
+_EXTRA_TYPICAL = {"c_const": 1.0, "c_omega": 1e-2, "c_omega_abs": 1e-4, "c_tanh": 1.0,
+                  "c_P": 1e-7, "c_sqrtP": 3e-4, "c_omega_P": 1e-9, "c_sin": 1.0,
+                  "c_cos": 1.0}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -109,7 +148,26 @@ class EffectSpec:
     main: str  # the parameter whose neutral value switches the effect off
     changes: str
     time_varying: bool = False  # depends on t explicitly
-    per_channel: bool = False  # one instance per data-file channel (sensor faults)
+    per: str | None = None  # per-instance effect: "channel" (sensor faults) or "equation"
+    user_term: bool = False  # not a diagnosis candidate; every coefficient sets its size
+
+    @property
+    def per_channel(self) -> bool:
+        """One instance per data-file channel (the sensor faults)."""
+        return self.per == "channel"
+
+    @property
+    def instances(self) -> tuple[str, ...]:
+        """The names an instance may take (empty for an effect that is not per instance)."""
+        return INSTANCES[self.per] if self.per else ()
+
+    @property
+    def sizes(self) -> tuple[str, ...]:
+        """The parameters that set the effect's size: at their neutral values it vanishes
+        (the main parameter; every coefficient of a user term)."""
+        if self.user_term:
+            return tuple(p.name for p in self.params if p.name in EXTRA_TERM_FUNCTIONS)
+        return (self.main,)
 
     def param(self, name: str) -> EffectParam:
         for p in self.params:
@@ -122,8 +180,19 @@ class EffectSpec:
         return tuple(p.name for p in self.params)
 
 
-def _spec(name, main, changes, *params, time_varying=False, per_channel=False):
-    return EffectSpec(name, tuple(params), main, changes, time_varying, per_channel)
+def _spec(name, main, changes, *params, time_varying=False, per=None, user_term=False):
+    return EffectSpec(name, tuple(params), main, changes, time_varying, per, user_term)
+
+
+def _extra_term() -> EffectSpec:
+    coeffs = [EffectParam(c, _EXTRA_UNITS[c], f"coefficient of {f}", "finite", 0.0,
+                          typical=_EXTRA_TYPICAL[c])
+              for c, f in EXTRA_TERM_FUNCTIONS.items()]  # fmt: skip
+    freq = EffectParam("frequency", "Hz", "frequency f of the sine and cosine", "nonnegative",
+                       0.0, typical=1.0)  # fmt: skip
+    return _spec("extra_term", "c_const", "that balance equation: + sum of c_k*phi_k(omega, "
+                 "P, t) (added torque, or flow into the line)", *coeffs, freq,
+                 time_varying=True, per="equation", user_term=True)  # fmt: skip
 
 
 CATALOGUE: dict[str, EffectSpec] = {
@@ -236,7 +305,7 @@ CATALOGUE: dict[str, EffectSpec] = {
             EffectParam(
                 "offset", "channel unit", "offset of the channel's reading", "finite", typical=1.0
             ),
-            per_channel=True,
+            per="channel",
         ),
         _spec(
             "sensor_gain",
@@ -245,10 +314,13 @@ CATALOGUE: dict[str, EffectSpec] = {
             EffectParam(
                 "gain", "-", "relative gain error of the channel", "gt_minus_one", typical=0.02
             ),
-            per_channel=True,
+            per="channel",
         ),
+        _extra_term(),
     )
 }
+#: the effects the diagnosis screens as candidate stories (every one but the user term)
+CANDIDATES = tuple(n for n, s in CATALOGUE.items() if not s.user_term)
 
 
 def effect_names() -> tuple[str, ...]:
@@ -258,13 +330,14 @@ def effect_names() -> tuple[str, ...]:
     --------
     >>> from ifmdh_tf.effects import effect_names
     >>> len(effect_names())
-    11
+    12
     """
     return tuple(CATALOGUE)
 
 
 def effect_keys() -> tuple[str, ...]:
-    """Every effect key: a name, or ``NAME.CHANNEL`` for each channel of a per-channel effect.
+    """Every effect key: a name, or ``NAME.INSTANCE`` for each channel (equation) of a
+    per-channel (per-equation) effect.
 
     Examples
     --------
@@ -274,28 +347,31 @@ def effect_keys() -> tuple[str, ...]:
     """
     out = []
     for name, spec in CATALOGUE.items():
-        out += [f"{name}.{c}" for c in CHANNEL_NAMES] if spec.per_channel else [name]
+        out += [f"{name}.{c}" for c in spec.instances] if spec.per else [name]
     return tuple(out)
 
 
 def split_key(key: str) -> tuple[str, str | None]:
-    """``(name, channel)`` of an effect key (channel None for an effect that is not per channel).
+    """``(name, instance)`` of an effect key: the instance is the channel (equation) of a
+    per-channel (per-equation) effect, None for an effect that is not per instance.
 
     Examples
     --------
     >>> from ifmdh_tf.effects import split_key
     >>> split_key("sensor_gain.n_T_rpm"), split_key("rotor_heating")
     (('sensor_gain', 'n_T_rpm'), ('rotor_heating', None))
+    >>> split_key("extra_term.load")
+    ('extra_term', 'load')
     """
-    name, _, channel = str(key).partition(".")
-    return name, (channel or None)
+    name, _, instance = str(key).partition(".")
+    return name, (instance or None)
 
 
 def spec_of(key: str) -> EffectSpec:
     """The catalogue entry of an effect key (``KeyError`` for an unknown one)."""
-    name, channel = split_key(key)
+    name, instance = split_key(key)
     spec = CATALOGUE[name]
-    if spec.per_channel != (channel is not None) or (channel and channel not in CHANNEL_NAMES):
+    if bool(spec.per) != (instance is not None) or (instance and instance not in spec.instances):
         raise KeyError(key)
     return spec
 
@@ -309,25 +385,42 @@ class Effect:
     >>> e = Effect.create("coulomb_friction_pump", {"T_c": 3.0})
     >>> e.values
     {'T_c': 3.0, 'omega_s': 1.0}
+    >>> x = Effect.create("extra_term", {"equation": "load", "c_sin": -6.0, "frequency": 0.4})
+    >>> x.key, x.equation, x["c_sin"], x["c_omega"]
+    ('extra_term.load', 'load', -6.0, 0.0)
     """
 
     name: str
     items: tuple[tuple[str, float], ...] = field(default=())
-    channel: str | None = None  # the data-file channel of a per-channel effect
+    instance: str | None = None  # the channel (equation) of a per-channel (per-equation) effect
 
     @property
     def spec(self) -> EffectSpec:
         return CATALOGUE[self.name]
 
     @property
+    def channel(self) -> str | None:
+        """The data-file channel of a per-channel effect (None for the others)."""
+        return self.instance if self.spec.per == "channel" else None
+
+    @property
+    def equation(self) -> str | None:
+        """The balance equation of a per-equation effect (None for the others)."""
+        return self.instance if self.spec.per == "equation" else None
+
+    @property
     def key(self) -> str:
-        """``NAME`` or, for a per-channel effect, ``NAME.CHANNEL``."""
-        return self.name if self.channel is None else f"{self.name}.{self.channel}"
+        """``NAME`` or, for a per-instance effect, ``NAME.CHANNEL`` / ``NAME.EQUATION``."""
+        return self.name if self.instance is None else f"{self.name}.{self.instance}"
 
     @property
     def table(self) -> dict:
-        """The effect's parameter-file table (``channel`` first for a per-channel effect)."""
-        return ({"channel": self.channel} if self.channel is not None else {}) | self.values
+        """The effect's parameter-file table (``channel`` / ``equation`` first for a
+        per-instance effect; a user term's coefficients only where they are not 0)."""
+        head = {self.spec.per: self.instance} if self.spec.per else {}
+        if self.spec.user_term:  # a user term lists what is not at its default (0)
+            return head | {k: v for k, v in self.items if v != self.spec.param(k).default}
+        return head | self.values
 
     @property
     def values(self) -> dict[str, float]:
@@ -349,9 +442,9 @@ class Effect:
         if not isinstance(values, dict):
             raise ParameterError(f"'effects.{name}' must be a table of parameters")
         values = dict(values)
-        channel = _channel(name, spec, values.pop("channel", None))
-        where = f"effects.{name}" if channel is None else f"effects.{name}.{channel}"
-        takes = (("channel",) if spec.per_channel else ()) + spec.param_names
+        instance = _instance(name, spec, values)
+        where = f"effects.{name}" if instance is None else f"effects.{name}.{instance}"
+        takes = ((spec.per,) if spec.per else ()) + spec.param_names
         unknown = sorted(set(values) - set(spec.param_names))
         if unknown:
             raise ParameterError(
@@ -369,22 +462,30 @@ class Effect:
             if why:
                 raise ParameterError(f"parameter '{where}.{p.name}' = {v!r} {why}")
             out.append((p.name, float(v)))
-        return cls(name, tuple(out), channel)
+        return cls(name, tuple(out), instance)
 
 
-def _channel(name: str, spec: EffectSpec, channel) -> str | None:
-    """The checked ``channel`` of a per-channel effect (None for the others)."""
+_WHAT = {"channel": ("data-file output channel", "an output channel", "channels"),
+         "equation": ("balance equation", "a balance equation", "equations")}  # fmt: skip
+
+
+def _instance(name: str, spec: EffectSpec, values: dict) -> str | None:
+    """Pop and check the ``channel`` / ``equation`` of a per-instance effect from ``values``
+    (None for an effect that is not per instance)."""
     from .errors import ParameterError
 
-    if not spec.per_channel:
-        if channel is not None:
+    if not spec.per:
+        if "channel" in values:
             raise ParameterError(f"unknown key 'effects.{name}.channel'; effect '{name}' acts "
                                  "on every channel and takes no channel")  # fmt: skip
         return None
-    if channel is None:
-        raise ParameterError(f"missing key 'effects.{name}.channel' (the data-file output "
-                             f"channel it acts on: {', '.join(CHANNEL_NAMES)})")  # fmt: skip
-    if channel not in CHANNEL_NAMES:
-        raise ParameterError(f"'effects.{name}.channel' = {channel!r} is not an output channel; "
-                             f"channels: {', '.join(CHANNEL_NAMES)}")  # fmt: skip
-    return channel
+    kind = spec.per
+    what, a_what, plural = _WHAT[kind]
+    instance = values.pop(kind, None)
+    if instance is None:
+        raise ParameterError(f"missing key 'effects.{name}.{kind}' (the {what} it acts on: "
+                             f"{', '.join(spec.instances)})")  # fmt: skip
+    if instance not in spec.instances:
+        raise ParameterError(f"'effects.{name}.{kind}' = {instance!r} is not {a_what}; "
+                             f"{plural}: {', '.join(spec.instances)}")  # fmt: skip
+    return instance

@@ -8,7 +8,7 @@ sensitivities used by identification and diagnosis.
 States ``x = (ω_e, ω_p, θ_1, ω_m, ω_T, θ_2, P)``, inputs ``u = (f_s, T_l)``,
 time ``t`` (seconds from the first sample; only the time-varying effects use
 it).  The model is built with every catalogue effect present; :func:`specialise`
-removes the inactive ones (their size parameter at its neutral value) and the
+removes the inactive ones (their size parameters at their neutral values) and the
 absent correction maps, so the generated code for a nominal model carries no
 dead terms.
 
@@ -31,7 +31,7 @@ from functools import cache, lru_cache
 import sympy as sp
 
 from . import hydraulic_motor, line, load, mechanics, motor, pump
-from .effects import CHANNEL_NAMES, effect_keys, spec_of
+from .effects import CHANNEL_NAMES, EQUATION_NAMES, EXTRA_TERM_FUNCTIONS, effect_keys, spec_of
 
 __all__ = [
     "STATE_NAMES",
@@ -46,6 +46,8 @@ __all__ = [
     "key_of",
     "frozen_model",
     "steady_equations",
+    "extra_term_basis",
+    "EQUATION_SPEED",
 ]
 
 #: the 7 states of the plant, in this order (SI: rad/s, rad, Pa)
@@ -251,6 +253,41 @@ class qabs(sp.Function):
 CUSTOM_FUNCTIONS = (C_p, C_m, C_p_dw, C_p_dP, C_m_dw, C_m_dP, ssqrt, ssqrt_d, pospart, step,
                     qabs, absd)  # fmt: skip
 
+#: balance equation -> its speed state, the ω of its ``extra_term`` (the line: the pump's)
+EQUATION_SPEED = {"e_motor": "omega_e", "pump": "omega_p", "line": "omega_p",
+                  "hydraulic_motor": "omega_m", "load": "omega_T"}  # fmt: skip
+
+
+def extra_term_basis(omega, P, t, frequency) -> dict:
+    """The library of the ``extra_term`` effect: coefficient name -> sympy function.
+
+    The one definition of the library: the model multiplies each by its coefficient, and
+    the diagnosis' term proposal (:mod:`ifmdh_tf.diagnosis.propose`) regresses on these
+    functions evaluated along a trajectory.  ``tanh(ω)`` is ``tanh(ω/1 rad/s)``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from ifmdh_tf import model
+    >>> w, P, t, f = sp.symbols("omega P t f", real=True)
+    >>> b = model.extra_term_basis(w, P, t, f)
+    >>> list(b)[:4], b["c_sin"]
+    (['c_const', 'c_omega', 'c_omega_abs', 'c_tanh'], sin(2*pi*f*t))
+    """
+    basis = {
+        "c_const": sp.Integer(1),
+        "c_omega": omega,
+        "c_omega_abs": qabs(omega),
+        "c_tanh": sp.tanh(omega),
+        "c_P": P,
+        "c_sqrtP": ssqrt(P),
+        "c_omega_P": omega * P,
+        "c_sin": sp.sin(2 * sp.pi * frequency * t),
+        "c_cos": sp.cos(2 * sp.pi * frequency * t),
+    }
+    assert tuple(basis) == tuple(EXTRA_TERM_FUNCTIONS)  # the catalogue names these
+    return basis
+
 
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
@@ -389,19 +426,29 @@ def _build(frozen: dict) -> SymbolicModel:
     T_fm = eff("coulomb_friction_motor", "T_c") * sp.tanh(
         w_m / eff("coulomb_friction_motor", "omega_s")
     )
+    # --- user terms: an added torque (N·m) per torque balance, an added flow (m³/s) into the line
+    speeds = {"omega_e": w_e, "omega_p": w_p, "omega_m": w_m, "omega_T": w_T}
+    X = {}
+    for eq in EQUATION_NAMES:
+        k = f"extra_term.{eq}"
+        basis = extra_term_basis(speeds[EQUATION_SPEED[eq]], P, t, eff(k, "frequency"))
+        X[eq] = sp.Add(*(eff(k, c) * phi for c, phi in basis.items()))
     rhs = sp.Matrix(
         [
-            mechanics.emotor_acceleration(T_e, w_e, th1, J_e=_p("J_e"), B_e=_p("B_e"),
-                                          K_p=_p("K_p"), i_d=_p("i_d")),
+            # the user terms enter as an added drive torque, a negative friction or load
+            # torque, a negative flow loss
+            mechanics.emotor_acceleration(T_e + X["e_motor"], w_e, th1, J_e=_p("J_e"),
+                                          B_e=_p("B_e"), K_p=_p("K_p"), i_d=_p("i_d")),
             pump.acceleration(th1, w_p, P_pump, K_p=_p("K_p"), J_p=_p("J_p"), B_p=_p("B_p"),
-                              D_p=_p("D_p"), T_friction=T_fp),
+                              D_p=_p("D_p"), T_friction=T_fp - X["pump"]),
             mechanics.pump_coupling_twist_rate(w_e, w_p, i_d=_p("i_d")),
             hydraulic_motor.acceleration(P, w_m, th2, D_m=_p("D_m"), J_m=_p("J_m"),
                                          B_m=_p("B_m"), K_m=_p("K_m"), r=_p("r"),
-                                         eta=_p("eta"), T_friction=T_fm),
-            load.acceleration(th2, w_T, T_l, K_m=_p("K_m"), J_T=_p("J_T"), B_T=_p("B_T")),
+                                         eta=_p("eta"), T_friction=T_fm - X["hydraulic_motor"]),
+            load.acceleration(th2, w_T, T_l - X["load"], K_m=_p("K_m"), J_T=_p("J_T"),
+                              B_T=_p("B_T")),
             mechanics.load_coupling_twist_rate(w_m, w_T, r=_p("r")),
-            line.pressure_rate(Q_p, Q_m, G2=G2, Q_extra=Q_turb + Q_r),
+            line.pressure_rate(Q_p, Q_m, G2=G2, Q_extra=Q_turb + Q_r - X["line"]),
         ]
     )  # fmt: skip
     outputs = {
@@ -422,6 +469,7 @@ def _build(frozen: dict) -> SymbolicModel:
     parts = {
         "T_e": T_e, "Q_p": Q_p, "Q_m": Q_m, "G1": G1, "G2": G2, "P_pump": P_pump,
         "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm, "Q_r": Q_r,
+        **{f"extra_term.{eq}": X[eq] for eq in EQUATION_NAMES},
     }  # fmt: skip
     return SymbolicModel(
         states=(w_e, w_p, th1, w_m, w_T, th2, P),
@@ -439,7 +487,8 @@ def _neutral_subs(active: tuple) -> dict:
     subs = {}
     for key in effect_keys():
         if key not in active:
-            subs[symbol(f"effects.{key}.{spec_of(key).main}")] = 0
+            for size in spec_of(key).sizes:
+                subs[symbol(f"effects.{key}.{size}")] = 0
     return subs
 
 
@@ -451,7 +500,8 @@ def specialise(effects: tuple = (), maps: tuple = (False, False)) -> SymbolicMod
     ----------
     effects : tuple of str
         Active effect keys (any order; ``sensor_delay`` changes no equation; a per-channel
-        effect as ``NAME.CHANNEL``, e.g. ``sensor_offset.p_MPa``).
+        effect as ``NAME.CHANNEL``, e.g. ``sensor_offset.p_MPa``, a per-equation one as
+        ``NAME.EQUATION``, e.g. ``extra_term.load``).
     maps : (bool, bool)
         Whether the pump and motor correction maps are present.
     """
@@ -463,7 +513,7 @@ def specialise(effects: tuple = (), maps: tuple = (False, False)) -> SymbolicMod
     subs = _neutral_subs(effects)
 
     def fix(e):
-        e = e.subs(subs)
+        e = e.xreplace(subs)  # the same expressions as subs() here, in a thousandth of the time
         if not maps[0]:
             e = e.replace(C_p, lambda *a: sp.Integer(0))
         if not maps[1]:

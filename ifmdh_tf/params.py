@@ -210,9 +210,9 @@ class Params:
         if self.effects:
             eff: dict[str, Any] = {}
             for e in self.effects:
-                if e.channel is None:
+                if e.instance is None:
                     eff[e.name] = e.values
-                else:  # one channel: a table; several: an array of tables
+                else:  # one channel (equation): a table; several: an array of tables
                     prev = eff.get(e.name)
                     eff[e.name] = e.table if prev is None else [*_as_list(prev), e.table]
             out["effects"] = eff
@@ -246,7 +246,7 @@ class Params:
         nested = self.to_nested()
         nested.pop("effects", None)
         walk("", nested)
-        for e in self.effects:  # effects.NAME.PARAM, or effects.NAME.CHANNEL.PARAM
+        for e in self.effects:  # effects.NAME.PARAM, or effects.NAME.INSTANCE.PARAM
             flat.update({f"effects.{e.key}.{k}": v for k, v in e.values.items()})
         return flat
 
@@ -260,7 +260,9 @@ class Params:
         ``"effects.sensor_offset.p_MPa.offset": 0.1``, ``"effects.sensor_offset.p_MPa":
         None`` (that channel) or ``"effects.sensor_offset": None`` (every channel); a table
         ``"effects.sensor_offset": {"channel": "p_MPa", "offset": 0.1}`` adds or replaces
-        that channel's, a list of tables replaces them all.
+        that channel's, a list of tables replaces them all.  A per-equation effect
+        (``extra_term``) is addressed the same way through its equation:
+        ``"effects.extra_term.load.c_sin": -6.0``.
 
         Raises
         ------
@@ -342,11 +344,11 @@ def _as_list(v) -> list:
 
 
 def _effects_from(eff: Mapping) -> tuple:
-    """The effects of an ``[effects]`` table (a per-channel one: a table or an array of them)."""
+    """The effects of an ``[effects]`` table (a per-instance one: a table or an array of them)."""
     out = []
     for name, v in eff.items():
         spec = CATALOGUE.get(name)
-        tables = _as_list(v) if spec is not None and spec.per_channel else [v]
+        tables = _as_list(v) if spec is not None and spec.per else [v]
         for tbl in tables:
             if not isinstance(tbl, Mapping):
                 raise ParameterError(f"'effects.{name}' must be a table of parameters")
@@ -360,7 +362,8 @@ def _replace_effect(eff: dict, parts: list, key: str, value) -> None:
     if name not in CATALOGUE:
         raise ParameterError(f"unknown effect 'effects.{name}' (key '{key}'); the catalogue "
                              f"has: {', '.join(CATALOGUE)}")  # fmt: skip
-    if not CATALOGUE[name].per_channel:
+    spec = CATALOGUE[name]
+    if not spec.per:
         if len(parts) == 2:
             if value is None:
                 eff.pop(name, None)
@@ -371,29 +374,29 @@ def _replace_effect(eff: dict, parts: list, key: str, value) -> None:
         else:
             raise ParameterError(f"unknown key '{key}'")
         return
-    # per channel: keep them as {channel: table} while editing
-    tables = {t.get("channel"): dict(t) for t in _as_list(eff.get(name, [])) if t}
+    # per instance (channel or equation): keep them as {instance: table} while editing
+    kind = spec.per
+    tables = {t.get(kind): dict(t) for t in _as_list(eff.get(name, [])) if t}
     if len(parts) == 2:
         if value is None:
             tables = {}
         elif isinstance(value, Mapping):
-            tables[value.get("channel")] = dict(value)
-        else:  # a list replaces them all (a channel listed twice is refused on building)
+            tables[value.get(kind)] = dict(value)
+        else:  # a list replaces them all (an instance listed twice is refused on building)
             eff[name] = [dict(t) for t in _as_list(value)]
             return
     elif len(parts) in (3, 4):
-        ch = parts[2]
-        try:
-            spec_of(f"{name}.{ch}")
-        except KeyError:
-            raise ParameterError(f"unknown key '{key}': '{ch}' is not an output channel") from None
+        inst = parts[2]
+        if inst not in spec.instances:
+            what = "an output channel" if kind == "channel" else "a balance equation"
+            raise ParameterError(f"unknown key '{key}': '{inst}' is not {what}")
         if len(parts) == 3:
             if value is None:
-                tables.pop(ch, None)
+                tables.pop(inst, None)
             else:
-                tables[ch] = {"channel": ch, **dict(value)}
+                tables[inst] = {kind: inst, **dict(value)}
         else:
-            tables.setdefault(ch, {"channel": ch})[parts[3]] = value
+            tables.setdefault(inst, {kind: inst})[parts[3]] = value
     else:
         raise ParameterError(f"unknown key '{key}'")
     eff[name] = list(tables.values())

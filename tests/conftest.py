@@ -52,4 +52,18 @@ EFFECT_EXAMPLES = {
     "sensor_delay": {"delay": 0.02},
     "sensor_offset": {"channel": "p_MPa", "offset": 0.15},
     "sensor_gain": {"channel": "n_T_rpm", "gain": 0.03},
+    # a user term: every kind of library function, on the hydraulic-motor balance
+    "extra_term": {
+        "equation": "hydraulic_motor",
+        "c_const": 1.5,
+        "c_omega": -0.01,
+        "c_omega_abs": -1e-4,
+        "c_tanh": 0.5,
+        "c_P": 2e-8,
+        "c_sqrtP": -1e-4,
+        "c_omega_P": 1e-9,
+        "c_sin": 3.0,
+        "c_cos": -1.0,
+        "frequency": 0.7,
+    },
 }

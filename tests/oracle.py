@@ -119,6 +119,22 @@ def steady_brentq(params, f_s, T_l):
     return np.array(state(P))
 
 
+def extra_term(params, equation, t, x):
+    """The user term of ``equation`` (N·m, or m³/s for the line; 0 when absent), typed from
+    the catalogue's library: c·(1, ω, ω·abs(ω), tanh ω, P, sign(P)·sqrt(abs(P)), ω·P,
+    sin 2πft, cos 2πft), ω the equation's speed state."""
+    e = params.effect(f"extra_term.{equation}")
+    if e is None:
+        return 0.0
+    w = x[{"e_motor": 0, "pump": 1, "line": 1, "hydraulic_motor": 3, "load": 4}[equation]]
+    P = x[6]
+    arg = 2 * math.pi * e["frequency"] * t
+    return (e["c_const"] + e["c_omega"] * w + e["c_omega_abs"] * w * abs(w)
+            + e["c_tanh"] * math.tanh(w) + e["c_P"] * P
+            + e["c_sqrtP"] * math.copysign(math.sqrt(abs(P)), P) + e["c_omega_P"] * w * P
+            + e["c_sin"] * math.sin(arg) + e["c_cos"] * math.cos(arg))  # fmt: skip
+
+
 def rhs(params, t, x, u):
     w_e, w_p, th1, w_m, w_T, th2, P = x
     f_s, T_l = u
@@ -137,19 +153,22 @@ def rhs(params, t, x, u):
     P_air = _eff(params, "air_compliance", "P_air", 1.0)
     G2 = params.line.V / params.line.E_eff * (1 + ratio * math.exp(-max(P, 0.0) / P_air))
     T_e = motor_torque(params, f_s, w_e, t)
+    X = {eq: extra_term(params, eq, t, x)
+         for eq in ("e_motor", "pump", "line", "hydraulic_motor", "load")}  # fmt: skip
     return np.array(
         [
-            (T_e - mp.B_e * w_e - i_d * K_p * th1) / mp.J_e,
-            (K_p * th1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)) / pp.J_p,
+            (T_e - mp.B_e * w_e - i_d * K_p * th1 + X["e_motor"]) / mp.J_e,
+            (K_p * th1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)
+             + X["pump"]) / pp.J_p,
             i_d * w_e - w_p,
-            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm))
-            / hp.J_m,
-            (K_m * th2 - ld.B_T * w_T - T_l) / ld.J_T,
+            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm)
+             + X["hydraulic_motor"]) / hp.J_m,
+            (K_m * th2 - ld.B_T * w_T - T_l + X["load"]) / ld.J_T,
             w_m / r - w_T,
-            (Q_p - Q_m - relief_flow(params, P) - k_turb * math.copysign(math.sqrt(abs(P)), P))
-            / G2,
+            (Q_p - Q_m - relief_flow(params, P) - k_turb * math.copysign(math.sqrt(abs(P)), P)
+             + X["line"]) / G2,
         ]
-    )
+    )  # fmt: skip
 
 
 def outputs(params, t, x, u):

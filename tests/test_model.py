@@ -100,7 +100,7 @@ def test_inactive_effects_leave_no_terms():
 def test_effect_at_neutral_value_is_the_nominal_model(paper, effect):
     spec = ifmdh_tf.effects.CATALOGUE[effect]
     vals = dict(EFFECT_EXAMPLES[effect])
-    vals[spec.main] = 0.0
+    vals.update(dict.fromkeys(spec.sizes, 0.0))  # the main parameter (a user term: every c)
     p0 = paper.with_effect(effect, **vals)
     b0, bn = codegen.bind(p0), codegen.bind(paper)
     rng = np.random.default_rng(4)

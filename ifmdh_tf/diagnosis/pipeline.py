@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .. import data, model
-from ..effects import CATALOGUE, effect_keys, spec_of, split_key
+from ..effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..errors import DataError, ParameterError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
@@ -76,10 +76,13 @@ def _check_record(df, channels):
 
 def _candidate_keys(effects, channels) -> tuple:
     """Effect keys of the candidates: a per-channel effect once per measured channel."""
-    effects = tuple(CATALOGUE) if effects is None else effects
+    effects = CANDIDATES if effects is None else effects
     effects = tuple([effects] if isinstance(effects, str) else effects)
     keys = set()
     for e in effects:
+        if split_key(e)[0] in CATALOGUE and CATALOGUE[split_key(e)[0]].user_term:
+            raise ParameterError(f"'{e}' is a user term, not a candidate story; the diagnosis "
+                                 "proposes one itself for an unexplained record")  # fmt: skip
         if e in CATALOGUE and CATALOGUE[e].per_channel:
             keys |= {f"{e}.{c}" for c in channels}
             continue
@@ -87,7 +90,7 @@ def _candidate_keys(effects, channels) -> tuple:
             spec_of(e)
         except KeyError:
             raise ParameterError(f"unknown effect '{e}'; the catalogue has: "
-                                 f"{', '.join(CATALOGUE)}") from None  # fmt: skip
+                                 f"{', '.join(CANDIDATES)}") from None  # fmt: skip
         keys.add(e)
     return tuple(k for k in effect_keys() if k in keys)
 

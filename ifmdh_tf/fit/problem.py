@@ -109,7 +109,8 @@ def nrmse(y, yhat) -> float:
 def _effect_of(key: str):
     """``(spec, param)`` of an effect-parameter key, else ``(None, None)``.
 
-    ``spec.name`` is the effect *key* (``NAME.CHANNEL`` for a per-channel effect).
+    ``spec.name`` is the effect *key* (``NAME.CHANNEL`` for a per-channel effect,
+    ``NAME.EQUATION`` for a per-equation one).
     """
     import dataclasses
 
@@ -118,12 +119,13 @@ def _effect_of(key: str):
         if parts[1] not in CATALOGUE:
             raise ParameterError(f"unknown key '{key}': no effect '{parts[1]}' in the catalogue")
         spec = CATALOGUE[parts[1]]
-        if spec.per_channel != (len(parts) == 4):
-            form = "effects.NAME.CHANNEL.PARAM" if spec.per_channel else "effects.NAME.PARAM"
+        if bool(spec.per) != (len(parts) == 4):
+            form = f"effects.NAME.{spec.per.upper()}.PARAM" if spec.per else "effects.NAME.PARAM"
             raise ParameterError(f"unknown key '{key}'; effect '{parts[1]}' takes {form}")
         if len(parts) == 4:
-            if parts[2] not in model.CHANNELS:
-                raise ParameterError(f"unknown key '{key}': '{parts[2]}' is not an output channel")
+            if parts[2] not in spec.instances:
+                what = "an output channel" if spec.per == "channel" else "a balance equation"
+                raise ParameterError(f"unknown key '{key}': '{parts[2]}' is not {what}")
             spec = dataclasses.replace(spec, name=f"{parts[1]}.{parts[2]}")
         if parts[-1] not in spec.param_names:
             raise ParameterError(
@@ -150,7 +152,9 @@ def _check_key(key: str) -> None:
 def parameter_scale(params, key: str) -> float:
     """Typical magnitude of a parameter, used to scale fits and sensitivities.
 
-    Effect parameters use the catalogue's ``typical`` value; physical parameters their
+    Effect parameters use the catalogue's ``typical`` value, except a user term's
+    (``extra_term``), whose coefficients' sizes depend on the equation (N·m or m³/s): its
+    magnitude in ``params`` when it is active and not zero; physical parameters their
     magnitude in ``params`` (1 when it is zero).
 
     Parameters
@@ -178,7 +182,8 @@ def parameter_scale(params, key: str) -> float:
     """
     spec, ep = _effect_of(key)
     if spec is not None:
-        return float(ep.typical)
+        v = _current_value(params, key) if spec.user_term else None
+        return abs(v) if v else float(ep.typical)
     v = abs(float(params.to_dict()[key]))
     return v if v > 0 else 1.0
 
