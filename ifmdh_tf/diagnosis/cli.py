@@ -63,7 +63,7 @@ def cli_diagnose(args) -> int:
         print(f"wrote {args.json_out}", file=sys.stderr)
     if args.save_model:
         rep.save_model(args.save_model)
-        names = ", ".join(e["effect"] for e in rep.effects) or "no effect"
+        names = ", ".join(rep.params_saved.effect_names) or "no effect"
         print(f"wrote {args.save_model} ({names}"
               f"{', recalibrated' if rep.recalibrated else ''})", file=sys.stderr)  # fmt: skip
     if args.plot:

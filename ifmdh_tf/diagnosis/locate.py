@@ -27,11 +27,13 @@ import math
 import numpy as np
 
 from .. import model
+from ..effects import EQUATION_NAMES
 
 __all__ = ["EQUATIONS", "locate", "responses"]
 
 #: balance equation -> row of the state equations it is (docs/model.md)
 EQUATIONS = {"e_motor": 0, "pump": 1, "line": 6, "hydraulic_motor": 3, "load": 4}
+assert tuple(EQUATIONS) == EQUATION_NAMES  # the per-equation effects name these
 #: most basis functions per location
 MAX_BASIS = 24
 

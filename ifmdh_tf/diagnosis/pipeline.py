@@ -440,24 +440,10 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     if significant and not val.agrees:
         why = "residual beyond noise" if not val.consistent else "a channel got worse"
         notes.append(f"held-out check ({val.source}): the gap does not close ({why})")
-    location = []
+    location, proposal = [], None
     if verdict == "unexplained" and locate_gap:
-        from .locate import locate
-
-        # on the null model's residual: effects added on the way did not explain the record,
-        # and they may have absorbed part of what is missing (a pressure offset looks like
-        # motor friction on the pressure channel alone)
-        base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
-        found: dict = {}
-        location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
-        if location and location[0]["equation"] in found:
-            from .propose import propose
-
-            eq = location[0]["equation"]
-            term = propose(base, su.fit_df, eq, found[eq])
-            if term:
-                notes.append(f"proposed term for the {eq} balance (sparse regression on the "
-                             f"diagnosed trajectory, not yet in the model): {term}")  # fmt: skip
+        location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts)
+        notes += more
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
@@ -483,9 +469,86 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         regions=regions(t_full, r_full, noise_full) if significant else [],
         recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
         location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,
+        proposal=proposal.to_dict() if proposal is not None else None,
+        params_proposed=proposal.params if proposal is not None else None,
         statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,
                     "lm_crit": sel.scores0.lm_crit, "validation_consistent": val.consistent,
                     "consistent": consistent, "parameter_scores": sel.scores0.parameters},
         channels=su.channels, params_nominal=su.params, params_augmented=final, data=su.df,
         nominal=sim0, augmented=sim1, timing={"total": time.perf_counter() - t0},
     )  # fmt: skip
+
+
+def _locate_and_propose(su, m, sel, alpha, opts):
+    """Stages 8-9 (location, proposal): where the gap sits and, for a balance equation,
+    a term for it added to the model, refitted and validated.  Returns
+    ``(location, Proposal or None, notes)``."""
+    from .locate import locate
+
+    # on the null model's residual: effects added on the way did not explain the record,
+    # and they may have absorbed part of what is missing (a pressure offset looks like
+    # motor friction on the pressure channel alone)
+    base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
+    found: dict = {}
+    location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
+    if not location or location[0]["equation"] not in found:
+        return location, None, []
+    eq = location[0]["equation"]
+    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts)
+    return location, prop, notes
+
+
+def _proposal(su, m, sel, base, eq, d, alpha, opts):
+    """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the 1-, 2-, ...
+    term regressions refitted by output error on the fit part (coefficients, and the
+    frequency of a sine) until one more term does not pay its BIC penalty; then the
+    held-out check of the validation stage."""
+    import dataclasses
+
+    from .propose import MAX_TERMS, propose
+
+    chi2_base = _chi2(sel.noise0, m.resid(base))
+    best = None
+    for k in range(1, MAX_TERMS + 1):
+        prop = propose(base, su.fit_df, eq, d, terms=k)
+        if prop is None or len(prop.coefficients) < k:
+            break
+        cand = _refit_term(su, base, prop, sel.noise0, chi2_base, opts)
+        if best is not None and (cand.dbic is None or cand.dbic <= best.dbic):
+            break
+        best = cand
+    if best is None:
+        return None, []
+    notes = (
+        []
+        if best.dbic is not None
+        else [f"refit of the proposed {best.effect} failed; its regression values kept"]
+    )
+    noise = _noise(su, m.resid(best.params), su.noise_given)
+    val = validate(su.val_df, su.val_start, su.params, best.params, noise, alpha=alpha,
+                   rtol=opts["rtol"], source=su.val_source)  # fmt: skip
+    best = dataclasses.replace(best, validation=val)
+    shrink = ", ".join(f"{c} {val.nrmse_before[c]:.3g} → {val.nrmse_after[c]:.3g}"
+                       for c in su.channels)  # fmt: skip
+    notes.append(f"proposed term for the {eq} balance, added to the model as "
+                 f"[effects.extra_term] and refitted on the fit part: {best.text} (the "
+                 f"regression's R² = {best.r2:.2f} of the estimated input); held-out nrmse "
+                 f"({val.source}) before → after: {shrink}; a proposal, not a catalogue "
+                 "effect, so the verdict stays unexplained")  # fmt: skip
+    return best, notes
+
+
+def _refit_term(su, base, prop, noise, chi2_base, opts):
+    """``prop`` added to ``base`` and refitted (its regression values if the refit fails)."""
+    import dataclasses
+
+    start = prop.apply(base)
+    bounds = {}
+    if prop.periodic:  # the spectral peak is good to about one resolution bin, 1/T
+        f, df_ = prop.frequency, 1.0 / su.duration
+        bounds[f"effects.{prop.effect}.frequency"] = (max(f - df_, 0.0), f + df_)
+    st = refit(f"proposal:{prop.effect}", su.fit_df, start, prop.keys, noise,
+               chi2_before=chi2_base, bounds=bounds, **opts)  # fmt: skip
+    return (
+        dataclasses.replace(prop, params=start) if st is None else prop.refitted(st.params, st.dbic)
+    )

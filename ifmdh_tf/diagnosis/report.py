@@ -13,7 +13,7 @@ __all__ = ["DiagnosisReport", "FIELDS"]
 #: the keys of :meth:`DiagnosisReport.to_dict`, in order
 FIELDS = ("significant", "effect", "explained", "parameters", "nrmse_before", "nrmse_after",
           "ranking", "regions", "recalibrated", "verdict", "effects", "validation",
-          "location", "notes")  # fmt: skip
+          "location", "notes", "proposal")  # fmt: skip
 
 
 def _clean(v):
@@ -68,9 +68,20 @@ class DiagnosisReport:
         ``equation`` (a balance equation or ``sensor:CHANNEL``) and ``share`` of what is
         left unexplained, largest first (empty unless the verdict is ``unexplained``).
     notes : list of str
+    proposal : dict or None
+        For an ``unexplained`` record located at a balance equation: the term proposed for
+        it, added to the model as ``[effects.extra_term]`` and refitted on the fit part -
+        ``effect`` (``"extra_term"``), ``parameters`` (its table: ``equation``, the non-zero
+        coefficients, ``frequency``), ``regression`` (the sparse regression's coefficients,
+        before the refit), ``r2`` (of that regression on the estimated unknown input),
+        ``formula``, ``dbic`` (of the refit) and ``validation`` (``t_start``, ``t_end``,
+        ``nrmse_before`` of the nominal model, ``nrmse_after`` with the term, on the
+        held-out data).  None otherwise.
     noise : dict
         Noise model per channel (σ, white, AR part, correlation time).
     params_nominal, params_augmented : Params
+    params_proposed : Params or None
+        The null model (nominal or recalibrated) with the proposed term.
     data, nominal, augmented : DataFrame
     """
 
@@ -89,6 +100,8 @@ class DiagnosisReport:
     validation: Any
     location: Any
     notes: Any
+    proposal: Any
+    params_proposed: Any
     noise: Any
     noise_floor: Any
     statistics: Any
@@ -129,11 +142,19 @@ class DiagnosisReport:
             }
         return pd.DataFrame.from_dict(rows, orient="index").rename_axis("channel")
 
+    @property
+    def params_saved(self):
+        """What :meth:`save_model` writes: the model with the proposed term when there is
+        one, else the diagnosed model."""
+        return self.params_proposed if self.params_proposed is not None else self.params_augmented
+
     def save_model(self, path):
-        """Write the diagnosed model (with its ``[effects.*]`` tables) as a parameter file."""
+        """Write the diagnosed model (with its ``[effects.*]`` tables) as a parameter file;
+        for a record with a proposed term, the null model with that term
+        (``[effects.extra_term]``), which ``ifmdh simulate --params`` then reproduces."""
         from ..params_io import save_params
 
-        return save_params(self.params_augmented, path)
+        return save_params(self.params_saved, path)
 
     def plot(self, channels=None, *, ax=None):
         """Measured, nominal and diagnosed traces per channel; shaded where the nominal
@@ -172,6 +193,14 @@ class DiagnosisReport:
         if self.location:
             lines.append("  location: " + ", ".join(f"{d['equation']} ({d['share']:.2f})"
                                                     for d in self.location))  # fmt: skip
+        if self.proposal:
+            pv = self.proposal.get("validation", {})
+            held = ", ".join(f"{c} {pv['nrmse_before'][c]:.3g} -> {pv['nrmse_after'][c]:.3g}"
+                             for c in self.channels) if pv else ""  # fmt: skip
+            lines.append(
+                f"  proposal ({self.proposal['parameters']['equation']}): "
+                f"{self.proposal['formula']}" + (f"; held out {held}" if held else "")
+            )
         if self.regions:
             lines.append(f"  {len(self.regions)} region(s), e.g. " + ", ".join(
                 f"{r['channel']} {r['t_start']:.2f}-{r['t_end']:.2f} s"
