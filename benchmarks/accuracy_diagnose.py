@@ -101,11 +101,11 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="write the per-record results as CSV")
     a = ap.parse_args(argv)
 
-    from ifmdh_tf.effects import CATALOGUE
+    from ifmdh_tf.effects import CANDIDATES
 
     jobs = []
     s = a.seed
-    for e in CATALOGUE:
+    for e in CANDIDATES:
         for i in range(a.trials):
             jobs.append((e, i, s, a.duration, a.rate, a.noise, a.inputs))
             s += 1

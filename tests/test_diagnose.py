@@ -17,7 +17,7 @@ import ifmdh_tf
 from ifmdh_tf import cli, data, synthetic
 from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters
 from ifmdh_tf.diagnosis.validate import split
-from ifmdh_tf.effects import CATALOGUE
+from ifmdh_tf.effects import CANDIDATES, CATALOGUE
 from ifmdh_tf.errors import DataError, ParameterError
 
 #: each diagnosis here takes tens of seconds on a shared 2-core machine
@@ -27,6 +27,8 @@ DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
                 "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
                 "validation", "location", "notes"]  # fmt: skip
+#: the report's fields: those of the contract, then the proposed term (docs/diagnose.md)
+REPORT_FIELDS = [*MODEL_FIELDS, "proposal"]
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},
@@ -57,9 +59,10 @@ def _true_floor(rec, channels):
 
 
 def test_catalogue_has_the_eleven_contract_effects():
-    # the per-channel sensor faults are tested in tests/test_diagnosis_bench.py
-    assert set(HIDDEN) | {"sensor_offset", "sensor_gain"} == set(CATALOGUE)
-    assert len(CATALOGUE) == 11
+    # the per-channel sensor faults are tested in tests/test_diagnosis_bench.py; the user
+    # term is not a candidate (tests/test_effects.py)
+    assert set(HIDDEN) | {"sensor_offset", "sensor_gain"} == set(CANDIDATES)
+    assert len(CANDIDATES) == 11 and set(CATALOGUE) - set(CANDIDATES) == {"extra_term"}
 
 
 @pytest.fixture(scope="module")
@@ -110,8 +113,8 @@ def test_nothing_hidden_is_not_significant(paper, i, inputs):
     assert rep.effect is None and rep.parameters == {} and rep.regions == []
     assert rep.nrmse_after == rep.nrmse_before
     # every effect once, the sensor faults once per measured channel
-    assert {r["effect"] for r in rep.ranking} == set(CATALOGUE)
-    assert len(rep.ranking) == len(CATALOGUE) - 2 + 2 * len(rep.channels)
+    assert {r["effect"] for r in rep.ranking} == set(CANDIDATES)
+    assert len(rep.ranking) == len(CANDIDATES) - 2 + 2 * len(rep.channels)
     for name in ("sensor_offset", "sensor_gain"):
         assert sorted(r["parameters"]["channel"] for r in rep.ranking
                       if r["effect"] == name) == sorted(rep.channels)  # fmt: skip
@@ -229,7 +232,9 @@ def test_report_json_cli_save_model_and_plot(paper, tmp_path, capsys):
     printed = capsys.readouterr()
     assert "DiagnosisReport" in printed.out
     d = json.loads(out.read_text())
-    assert list(d) == MODEL_FIELDS == list(FIELDS)
+    assert list(d) == REPORT_FIELDS == list(FIELDS)
+    if d["verdict"] != "unexplained":  # a term is proposed only for an unexplained record
+        assert d["proposal"] is None
     assert d["effect"] == "rotor_heating" and d["significant"] is True
     assert isinstance(d["explained"], bool)
     for r in d["ranking"]:
@@ -271,6 +276,8 @@ def test_bad_input_is_a_clear_error(paper, tmp_path, capsys):
         ifmdh_tf.diagnose(rec[["time_s", "f_s_Hz", "T_l_Nm"]], paper)
     with pytest.raises(ParameterError, match="unknown effect 'stiction'"):
         ifmdh_tf.diagnose(rec, paper, effects=["stiction"])
+    with pytest.raises(ParameterError, match="'extra_term' is a user term, not a candidate"):
+        ifmdh_tf.diagnose(rec, paper, effects=["extra_term"])
     with pytest.raises(ParameterError, match="effect parameter"):
         ifmdh_tf.diagnose(rec, paper, recalibrate=["effects.sensor_delay.delay"])
     with pytest.raises(DataError, match="uniformly spaced"):

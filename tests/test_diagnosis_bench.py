@@ -10,6 +10,7 @@ import pytest
 import ifmdh_tf
 from ifmdh_tf import cli, data, synthetic
 from ifmdh_tf.diagnosis import FIELDS
+from ifmdh_tf.diagnosis.validate import split
 
 DURATION, RATE = 6.0, 100.0
 
@@ -147,16 +148,93 @@ def test_hidden_sensor_gain_is_named_and_its_gain_recovered(paper, channel, gain
     assert learned.effect(f"sensor_gain.{channel}")["gain"] == rep.parameters["gain"]
 
 
+def _load_side(rep, paper):
+    """Located on the load side; a load torque T seen by the hydraulic-motor balance is
+    T/(r·η) at speed ω_m = r·ω_T (the stiff coupling): the factors to the load's term."""
+    eq = rep.location[0]["equation"]
+    assert eq in ("load", "hydraulic_motor"), rep.location
+    r, eta = paper.reducer.ratio, paper.reducer.efficiency
+    return eq, (1.0 if eq == "load" else 1.0 / (r * eta))
+
+
+def _heldout_floor(rec, channel):
+    """nrmse of the true sensor noise alone on the held-out part (the last 30 %)."""
+    import numpy as np
+
+    y = rec[channel].to_numpy()[split(rec) :]
+    return synthetic.NOISE[channel] * np.sqrt(y.size) / float(np.linalg.norm(y - y.mean()))
+
+
 @pytest.mark.slow
-def test_unmeasured_load_torque_is_located_in_the_load_side(paper):
+def test_unmeasured_load_torque_is_located_and_proposed_as_a_sine(paper, tmp_path):
     """The load really is T_l + 6·sin(2π·0.4·t) N·m while the record shows T_l: out of the
-    catalogue, and carried by the load (or, through the stiff coupling, the motor) balance."""
+    catalogue, and carried by the load (or, through the stiff coupling, the motor) balance.
+    The proposed term is that sine (an added torque of -6·sin on the load); added to the
+    model and refitted on the fit part, it closes the held-out gap to the sensor noise."""
     import numpy as np
 
     inp = synthetic.protocol(1530, duration=DURATION, sample_rate=RATE)
     true = inp.copy()
     true["T_l_Nm"] = true["T_l_Nm"] + 6.0 * np.sin(2 * np.pi * 0.4 * true["time_s"])
-    rec = synthetic.record(paper, inp, seed=1630, true_inputs=true)
+    rec = synthetic.record(paper, inp, seed=1630, true_inputs=true,
+                           channels=[*synthetic.DEFAULT_CHANNELS, "n_T_rpm"])  # fmt: skip
     rep = ifmdh_tf.diagnose(rec, paper)
-    assert rep.verdict == "unexplained" and not rep.explained
-    assert rep.location[0]["equation"] in ("load", "hydraulic_motor"), rep.location
+    assert rep.verdict == "unexplained" and not rep.explained  # a proposal explains nothing
+    eq, factor = _load_side(rep, paper)
+    prop = rep.proposal
+    assert prop["effect"] == "extra_term" and prop["parameters"]["equation"] == eq
+    par = prop["parameters"]
+    assert set(par) == {"equation", "c_sin", "frequency"}, par  # one term: the sine
+    assert par["frequency"] == pytest.approx(0.4, abs=0.01)
+    assert par["c_sin"] == pytest.approx(-6.0 * factor, rel=0.05)
+    assert prop["regression"]["c_sin"] == pytest.approx(-6.0 * factor, rel=0.15)
+    assert prop["r2"] > 0.95 and prop["dbic"] > 0
+    # the held-out gap: from 2.7 times the noise alone (measured 0.094 against 0.034) down
+    # to it (measured 0.032); the part above the noise shrinks to a small fraction
+    v = prop["validation"]
+    assert v["nrmse_before"] == rep.validation["nrmse_before"]
+    floor = _heldout_floor(rec, "n_T_rpm")
+    before, after = v["nrmse_before"]["n_T_rpm"], v["nrmse_after"]["n_T_rpm"]
+    assert before > 2.5 * floor and after < 1.2 * floor and after < 0.4 * before
+    assert np.sqrt(max(after**2 - floor**2, 0.0) / (before**2 - floor**2)) < 0.3
+    assert all(v["nrmse_after"][c] < v["nrmse_before"][c] for c in rep.channels)
+    assert any("proposed term for the" in n and "held-out nrmse" in n for n in rep.notes)
+    assert rep.to_dict()["proposal"] == prop and list(rep.to_dict()) == list(FIELDS)
+    json.dumps(rep.to_dict())
+    # --save-model writes the model with the term; `ifmdh simulate` reproduces its prediction
+    path = rep.save_model(tmp_path / "proposed.toml")
+    saved = ifmdh_tf.load_params(path)
+    assert saved == rep.params_proposed
+    assert saved.effect(f"extra_term.{eq}").table == par
+    data.write_csv(rec[["time_s", "f_s_Hz", "T_l_Nm"]], tmp_path / "in.csv")
+    assert cli.main(["simulate", "--params", str(path), "--inputs", str(tmp_path / "in.csv"),
+                     "--out", str(tmp_path / "sim.csv")]) == 0  # fmt: skip
+    sim = data.read_csv(tmp_path / "sim.csv")
+    i = split(rec)
+    from ifmdh_tf.fit import nrmse
+
+    got = nrmse(rec["n_T_rpm"].to_numpy()[i:], sim["n_T_rpm"].to_numpy()[i:])
+    assert got == pytest.approx(after, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_unmodelled_quadratic_drag_is_proposed_as_omega_abs_omega(paper):
+    """A load with an unmodelled quadratic drag, torque -4e-4·ω_T·abs(ω_T) N·m (4 N·m at
+    100 rad/s), made with the user term itself: the proposal picks ω·abs(ω), negative, of
+    the right size."""
+    c = -4e-4
+    truth = paper.with_effect("extra_term", equation="load", c_omega_abs=c)
+    inp = synthetic.protocol(1531, duration=DURATION, sample_rate=RATE)
+    rec = synthetic.record(truth, inp, seed=1631,
+                           channels=[*synthetic.DEFAULT_CHANNELS, "n_T_rpm"])  # fmt: skip
+    rep = ifmdh_tf.diagnose(rec, paper)
+    assert rep.verdict == "unexplained"
+    eq, factor = _load_side(rep, paper)
+    r = paper.reducer.ratio
+    want = c * factor / (r * r if eq == "hydraulic_motor" else 1.0)  # ω_T = ω_m/r
+    par = rep.proposal["parameters"]
+    assert set(par) == {"equation", "c_omega_abs"}, par
+    assert par["c_omega_abs"] == pytest.approx(want, rel=0.3)
+    v = rep.proposal["validation"]
+    assert v["nrmse_after"]["n_T_rpm"] < v["nrmse_before"]["n_T_rpm"]
+    assert v["nrmse_after"]["n_T_rpm"] < 1.2 * _heldout_floor(rec, "n_T_rpm")

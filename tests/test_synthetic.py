@@ -138,7 +138,7 @@ def test_draw_effect_stays_in_the_declared_ranges():
                 else:
                     lo, hi = (spec[1] * 10.0, spec[2] * 10.0) if spec[0] == "T*" else spec
                 assert lo <= v[par] <= hi
-    assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.effects.CATALOGUE)
+    assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.effects.CANDIDATES)
 
 
 def test_bench_points_follow_eq6_and_eq7(paper):
