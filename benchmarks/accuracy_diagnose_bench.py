@@ -17,11 +17,17 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 ``sensor``     a pressure-sensor offset (0.3-0.6 MPa) or a flow-sensor gain error (3-5 %):
                out of the catalogue here -> ``unexplained``, located at ``sensor:CHANNEL``
 ``load``       an unmeasured extra load torque 4-8 N·m at 0.3-0.6 Hz -> ``unexplained``,
-               located at ``load`` or ``hydraulic_motor``
+               located at ``load`` or ``hydraulic_motor``, proposed: a sine at that
+               frequency (within 0.02 Hz) and amplitude (within 15 %)
+``drag``       an unmodelled quadratic load drag -c·ω_T·abs(ω_T), c = 2-6e-4 N·m·s²/rad²
+               (the user term ``extra_term``) -> ``unexplained``, located at ``load`` or
+               ``hydraulic_motor``, proposed: ω·abs(ω) alone, within 30 %
 
 Printed per condition: right (verdict, effect set, main parameters within 30 %),
 confidently wrong (``explained: true`` with a wrong set), false alarms (null conditions
-not ``consistent``), located (first ``location`` right), median time.
+not ``consistent``), located (first ``location`` right), proposed (the proposed term right,
+for ``load`` and ``drag``), the held-out nrmse with the proposed term over that without
+(median over the channels), median time.
 """
 
 from __future__ import annotations
@@ -90,7 +96,13 @@ def case(kind, i, seed, duration, rate):
         true_inp = inp.copy()
         a, f = rng.uniform(4, 8), rng.uniform(0.3, 0.6)
         true_inp["T_l_Nm"] = true_inp["T_l_Nm"] + a * np.sin(2 * np.pi * f * inp["time_s"])
-        exp.update(verdict="unexplained", location={"load", "hydraulic_motor"})
+        exp.update(verdict="unexplained", location={"load", "hydraulic_motor"},
+                   term={"c_sin": -a, "frequency": f})  # fmt: skip
+    if kind == "drag":
+        c = -rng.uniform(2e-4, 6e-4)
+        truth = truth.with_effect("extra_term", equation="load", c_omega_abs=c)
+        exp.update(verdict="unexplained", location={"load", "hydraulic_motor"},
+                   term={"c_omega_abs": c})  # fmt: skip
     rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)), true_inputs=true_inp,
                            noise_tau=float(rng.uniform(0.005, 0.03)) if kind == "coloured"
                            else None, noise_share=0.7)  # fmt: skip
@@ -114,10 +126,44 @@ def judge(rep, exp) -> dict:
         right = (rep.verdict == exp["verdict"] and bool(rep.location)
                  and rep.location[0]["equation"] in exp["location"])  # fmt: skip
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
+            **_judge_proposal(rep, exp),
             "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
             "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
             "located": None if exp["location"] is None else
             bool(rep.location and rep.location[0]["equation"] in exp["location"])}  # fmt: skip
+
+
+def _judge_proposal(rep, exp) -> dict:
+    """Is the proposed term the hidden one (load-side coefficients mapped to the motor side
+    through the reducer when it is located there)?  And the held-out nrmse ratio."""
+    if "term" not in exp:
+        return {"proposed": None, "holdout_ratio": None}
+    prop = rep.proposal
+    if prop is None:
+        return {"proposed": False, "holdout_ratio": None, "term_true": str(exp["term"])}
+    par = prop["parameters"]
+    p = rep.params_nominal
+    r, eta = p.reducer.ratio, p.reducer.efficiency
+    motor = par["equation"] == "hydraulic_motor"
+    want = exp["term"]
+    if "c_sin" in want:
+        amp = float(np.hypot(par.get("c_sin", 0.0), par.get("c_cos", 0.0)))
+        ok = (
+            set(par) <= {"equation", "c_sin", "c_cos", "frequency"}
+            and abs(par.get("frequency", 0.0) - want["frequency"]) <= 0.02
+            and abs(amp / (abs(want["c_sin"]) / (r * eta if motor else 1.0)) - 1) <= 0.15
+        )
+    else:
+        c = want["c_omega_abs"] / (r**3 * eta if motor else 1.0)
+        ok = set(par) == {"equation", "c_omega_abs"} and abs(par["c_omega_abs"] / c - 1) <= 0.3
+    v = prop["validation"]
+    ratio = statistics.median(v["nrmse_after"][c] / v["nrmse_before"][c] for c in rep.channels)
+    return {
+        "proposed": bool(ok),
+        "holdout_ratio": ratio,
+        "term_true": str(exp["term"]),
+        "term_found": f"{par['equation']}: {prop['formula']}",
+    }
 
 
 def main(argv=None):
@@ -128,7 +174,7 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=6.0)
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--seed", type=int, default=20000)
-    ap.add_argument("--conditions", default="misset,misset+eff,pair,coloured,null,sensor,load")
+    ap.add_argument("--conditions", default="misset,misset+eff,pair,coloured,null,sensor,load,drag")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rows = []
@@ -150,8 +196,11 @@ def main(argv=None):
         print(f"{kind:11s} right {g['right'].mean():5.0%}  confidently wrong "
               f"{g['confidently_wrong'].mean():4.0%}  false alarms "
               f"{g['false_alarm'].mean() if g['expected'].eq('consistent').any() else float('nan'):4.0%}"
-              f"  located {loc.mean() if len(loc) else float('nan'):4.0%}  median "
-              f"{statistics.median(g['time_s']):.0f} s")  # fmt: skip
+              f"  located {loc.mean() if len(loc) else float('nan'):4.0%}"
+              + (f"  proposed {g['proposed'].dropna().mean():4.0%}  held-out ratio "
+                 f"{g['holdout_ratio'].dropna().median():.2f}"
+                 if g["proposed"].notna().any() else "")
+              + f"  median {statistics.median(g['time_s']):.0f} s")  # fmt: skip
     print(
         f"overall right {df['right'].mean():.0%}, confidently wrong "
         f"{df['confidently_wrong'].mean():.0%}"

@@ -23,6 +23,9 @@
 7. **Validation** (:mod:`.validate`): the held-out data must agree.
 8. **Location** (:mod:`.locate`): for an unexplained record, which balance equation or
    sensor carries the gap.
+9. **Proposal** (:mod:`.propose`): for a balance equation, a term of the effect
+   ``extra_term``'s library for the gap, added to the model, refitted by output error and
+   checked on the held-out data; the verdict stays ``unexplained``.
 
 Examples
 --------

@@ -499,42 +499,43 @@ def _locate_and_propose(su, m, sel, alpha, opts):
 
 
 def _proposal(su, m, sel, base, eq, d, alpha, opts):
-    """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the 1-, 2-, ...
-    term regressions refitted by output error on the fit part (coefficients, and the
-    frequency of a sine) until one more term does not pay its BIC penalty; then the
-    held-out check of the validation stage."""
+    """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the best two 1-,
+    2-, ... term regressions refitted by output error on the fit part (coefficients, and the
+    frequency of a sine), the better kept, until one more term does not pay its BIC
+    penalty; then the held-out check of the validation stage."""
     import dataclasses
 
-    from .propose import MAX_TERMS, propose
+    from .propose import ALTERNATIVES, MAX_TERMS, propose
 
     chi2_base = _chi2(sel.noise0, m.resid(base))
     best = None
     for k in range(1, MAX_TERMS + 1):
-        prop = propose(base, su.fit_df, eq, d, terms=k)
-        if prop is None or len(prop.coefficients) < k:
+        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r) for r in range(ALTERNATIVES)]
+        props = [p for p in props if p is not None and len(p.coefficients) == k]
+        cands = [_refit_term(su, base, p, sel.noise0, chi2_base, opts) for p in props]
+        fitted = [c for c in cands if c.dbic is not None]
+        if not fitted:  # no subset of this size, or every refit failed
+            best = best or (cands[0] if cands else None)
             break
-        cand = _refit_term(su, base, prop, sel.noise0, chi2_base, opts)
-        if best is not None and (cand.dbic is None or cand.dbic <= best.dbic):
+        cand = max(fitted, key=lambda c: c.dbic)
+        if best is not None and cand.dbic <= best.dbic:
             break
         best = cand
     if best is None:
         return None, []
-    notes = (
-        []
-        if best.dbic is not None
-        else [f"refit of the proposed {best.effect} failed; its regression values kept"]
-    )
     noise = _noise(su, m.resid(best.params), su.noise_given)
     val = validate(su.val_df, su.val_start, su.params, best.params, noise, alpha=alpha,
                    rtol=opts["rtol"], source=su.val_source)  # fmt: skip
     best = dataclasses.replace(best, validation=val)
     shrink = ", ".join(f"{c} {val.nrmse_before[c]:.3g} → {val.nrmse_after[c]:.3g}"
                        for c in su.channels)  # fmt: skip
-    notes.append(f"proposed term for the {eq} balance, added to the model as "
-                 f"[effects.extra_term] and refitted on the fit part: {best.text} (the "
-                 f"regression's R² = {best.r2:.2f} of the estimated input); held-out nrmse "
-                 f"({val.source}) before → after: {shrink}; a proposal, not a catalogue "
-                 "effect, so the verdict stays unexplained")  # fmt: skip
+    how = ("refitted on the fit part" if best.dbic is not None
+           else "with its regression values (the refit failed)")  # fmt: skip
+    notes = [f"proposed term for the {eq} balance, added to the model as "
+             f"[effects.extra_term] {how}: {best.text} (the regression's R² = {best.r2:.2f} "
+             f"of the estimated input); held-out nrmse ({val.source}) before → after: "
+             f"{shrink}; a proposal, not a catalogue effect, so the verdict stays "
+             "unexplained"]  # fmt: skip
     return best, notes
 
 

@@ -10,10 +10,11 @@ frequency of d, evaluated along the diagnosed trajectory - by best-subset least 
 for a given number of terms, every subset of the library is fitted and the least residual
 wins.  A library column that the trajectory makes indistinguishable from an earlier one
 (tanh ω is 1 while ω stays far from 0) is left out, so the two do not share one effect.
-How many terms a proposal keeps is not decided here: the estimated input is a smooth fit
+Which terms a proposal keeps is not decided here: the estimated input is a smooth fit
 through the linearised model, and its small systematic error is always "explained" by one
-more correlated column, so the pipeline refits the 1-, 2-, ... term proposals by output
-error and stops when a term no longer pays its BIC penalty.  A dozen fixed columns need
+more correlated column (and may rank ω above ω·abs(ω) for a small drag), so the pipeline
+refits the two best 1-, 2-, ... term subsets by output error and stops when a term no
+longer pays its BIC penalty.  A dozen fixed columns need
 neither PySINDy's machinery (built for derivatives of measured states, which the
 output-error workflow never takes) nor its thresholded least squares.
 
@@ -45,10 +46,13 @@ DUPLICATE = 0.9999
 _PERIODIC = ("c_sin", "c_cos")
 #: most library terms the pipeline tries in a proposal
 MAX_TERMS = 4
+#: subsets of each size, best first by the regression, that the pipeline refits
+ALTERNATIVES = 2
 
 
-def select(A: np.ndarray, y: np.ndarray, terms: int) -> np.ndarray:
-    """Coefficients of the best subset of ``terms`` columns of ``A`` for ``y`` (least RSS).
+def select(A: np.ndarray, y: np.ndarray, terms: int, rank: int = 0) -> np.ndarray:
+    """Coefficients of the best subset of ``terms`` columns of ``A`` for ``y`` (least RSS;
+    ``rank`` 1 the second best, ...; zeros when there are not that many subsets).
 
     With a library of nine columns the search is exhaustive, so strongly correlated columns
     (ω, ω·abs(ω) and a constant over a speed range) are not split between as thresholded
@@ -63,19 +67,22 @@ def select(A: np.ndarray, y: np.ndarray, terms: int) -> np.ndarray:
     >>> y = 2.0 * X[:, 1] - 0.5 * X[:, 3] + rng.normal(0, 0.01, 200)
     >>> np.round(select(X, y, 2), 2).tolist(), np.round(select(X, y, 1), 2).tolist()  # 1: X₁ alone
     ([0.0, 2.0, 0.0, -0.5], [0.0, 1.99, 0.0, 0.0])
+    >>> np.flatnonzero(select(X, y, 1, rank=1)).tolist()     # the second best single column
+    [3]
     """
     from itertools import combinations
 
     n_col = A.shape[1]
-    best, best_c = math.inf, np.zeros(n_col)
+    fits = []
     for cols in combinations(range(n_col), min(int(terms), n_col)):
         sub = A[:, cols]
         coef, *_ = np.linalg.lstsq(sub, y, rcond=None)
-        rss = float(np.sum((y - sub @ coef) ** 2))
-        if rss < best:
-            best, best_c = rss, np.zeros(n_col)
-            best_c[list(cols)] = coef
-    return best_c
+        fits.append((float(np.sum((y - sub @ coef) ** 2)), cols, coef))
+    fits.sort(key=lambda f: f[0])
+    out = np.zeros(n_col)
+    if rank < len(fits):
+        out[list(fits[rank][1])] = fits[rank][2]
+    return out
 
 
 @cache
@@ -224,9 +231,10 @@ class Proposal:
         return out
 
 
-def propose(params, df, equation: str, d: np.ndarray, terms: int = 1) -> Proposal | None:
+def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1,
+            rank: int = 0) -> Proposal | None:  # fmt: skip
     """The best ``extra_term`` of ``terms`` library functions for the unknown input ``d`` of
-    ``equation`` (None when ``d`` is zero).
+    ``equation`` (None when there is none).
 
     Parameters
     ----------
@@ -241,6 +249,8 @@ def propose(params, df, equation: str, d: np.ndarray, terms: int = 1) -> Proposa
     terms : int
         Number of library functions in the term (the pipeline tries 1, 2, ... and lets the
         output-error refit decide how many pay for themselves).
+    rank : int
+        0 for the best subset of that size, 1 for the second best, ...
     """
     from .. import model
     from ..simulation import run
@@ -259,7 +269,7 @@ def propose(params, df, equation: str, d: np.ndarray, terms: int = 1) -> Proposa
     A = np.column_stack([lib[k] for k in names])
     keep = _distinct(A)
     c = np.zeros(len(names))
-    c[keep] = select(A[:, keep], y, terms)
+    c[keep] = select(A[:, keep], y, terms, rank)
     fit = A @ c
     r2 = 1.0 - float(np.sum((y - fit) ** 2)) / max(float(np.sum((y - y.mean()) ** 2)), 1e-300)
     coeffs = {n: float(c[i]) for i, n in enumerate(names) if c[i] != 0 and math.isfinite(c[i])}
