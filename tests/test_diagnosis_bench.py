@@ -98,6 +98,7 @@ def test_out_of_catalogue_sensor_error_is_located_on_its_sensor(paper):
     rep = ifmdh_tf.diagnose(rec, paper)
     assert rep.verdict == "unexplained" and not rep.explained
     assert rep.location and rep.location[0]["equation"] == "sensor:q_p_Lmin", rep.location
+    assert rep.proposal is None and rep.params_proposed is None  # no balance equation to extend
 
 
 # --- sensor faults in the catalogue --------------------------------------------------------
