@@ -27,7 +27,7 @@ import sympy as sp
 
 from . import correction, model
 
-__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "PREGENERATED"]
+__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "PREGENERATED"]
 
 
 def _scalar_ssqrt(x):
@@ -68,11 +68,11 @@ def _placeholder(*_a):  # replaced by bind(); never called
     raise RuntimeError("correction map not bound")
 
 
-def _lambdify(args, expr, vectorised: bool):
+def _lambdify(args, expr, vectorised: bool, cse=True):
     funcs = dict(_NUMPY_FUNCS if vectorised else _SCALAR_FUNCS)
     funcs.update({n: _placeholder for n in _MAP_NAMES})
     mods = [funcs, "numpy" if vectorised else "math"]
-    return sp.lambdify(args, expr, modules=mods, cse=True, docstring_limit=0)
+    return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0)
 
 
 def lambdify(args, expr, *, vectorised: bool):
@@ -91,6 +91,108 @@ def lambdify(args, expr, *, vectorised: bool):
     [0.0, 1.0]
     """
     return _lambdify(args, expr, vectorised)
+
+
+class _Hoist:
+    """Replace the subexpressions that depend on the symbols ``fixed`` only by constants."""
+
+    def __init__(self, fixed):
+        self.fixed = frozenset(fixed)
+        self.table: dict = {}  # expression of the parameters -> its constant symbol
+
+    def const(self, e):
+        c = self.table.get(e)
+        if c is None:
+            c = self.table[e] = sp.Symbol(f"_c{len(self.table)}", real=True)
+        return c
+
+    def _fixed(self, e) -> bool:
+        return isinstance(e, sp.Expr) and (e.is_number or e.free_symbols <= self.fixed)
+
+    def __call__(self, e):
+        if not isinstance(e, sp.Basic) or e.is_Atom and not e.is_Symbol:
+            return e
+        if isinstance(e, sp.Expr) and e.free_symbols and e.free_symbols <= self.fixed:
+            return self.const(e)
+        if isinstance(e, (sp.Add, sp.Mul)):
+            fixed = [a for a in e.args if self._fixed(a)]
+            rest = [self(a) for a in e.args if not self._fixed(a)]
+            if fixed and not all(a.is_Number for a in fixed):
+                return e.func(self.const(e.func(*fixed)), *rest)
+            return e.func(*fixed, *rest)
+        if not e.args:
+            return e
+        return e.func(*[self(a) for a in e.args])
+
+
+def hoisted(args, named: dict, fixed, *, let=()):
+    """Generate scalar functions of expressions with their parameter-only parts precomputed.
+
+    Every subexpression of ``named``'s expressions (each a list, or a nested list such
+    as a Jacobian) that depends on the symbols ``fixed`` alone (the parameters) becomes
+    a constant, computed once per parameter set by ``prep``; what an ODE solver calls
+    is left with the work that depends on its arguments.  ``let`` holds ``(symbol,
+    expression)`` pairs computed first, in order, and used by the expressions through
+    their symbols (a signal that feeds several equations).  Common subexpressions are
+    eliminated over all entries, nested lists included.
+
+    Returns ``(functions, prep)``: ``functions[name](*args, c)`` and
+    ``prep(p) -> {name: c}`` for the values ``p`` of ``fixed``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from ifmdh_tf import codegen
+    >>> x, a, b, y = sp.symbols("x a b y")
+    >>> fns, prep = codegen.hoisted([[x]], {"f": [y * (a + b)**2 + x]}, [a, b], let=[(y, 2 * x)])
+    >>> c = prep([1.0, 2.0])
+    >>> fns["f"]([1.0], c["f"])
+    [19.0]
+    """
+    hoist = _Hoist(fixed)
+    let = [(s, hoist(sp.sympify(e))) for s, e in let]
+    bodies = {}
+    for name, expr in named.items():
+        nested = bool(expr) and isinstance(expr[0], list)
+        width = len(expr[0]) if nested else 0
+        flat = [e for row in expr for e in row] if nested else list(expr)
+        bodies[name] = ([hoist(sp.sympify(e)) for e in flat], width)
+    order = list(hoist.table.values())
+    fns, used_by = {}, {}
+    for name, (flat, width) in bodies.items():
+        free = set().union(*(e.free_symbols for e in flat), *(e.free_symbols for _s, e in let))
+        used = [c for c in order if c in free]
+        used_by[name] = used
+        fns[name] = _lambdify([*args, used], flat, False, cse=_cse_with(let, width))
+    inverse = {c: e for e, c in hoist.table.items()}
+    exprs = [inverse[c] for c in order]
+    values = _lambdify([list(fixed)], exprs, False) if exprs else (lambda _p: [])
+    index = {c: i for i, c in enumerate(order)}
+
+    def prep(p):
+        v = values(list(p))
+        return {name: [v[index[c]] for c in used] for name, used in used_by.items()}
+
+    return fns, prep
+
+
+def _cse_with(let, width: int):
+    """A ``cse`` for lambdify: the ``let`` bindings first (each with its own common
+    subexpressions), then those of the flat expression list, reshaped to rows of
+    ``width`` (0: a flat list)."""
+
+    def cse(flat):
+        reps = []
+        names = sp.numbered_symbols("_l")
+        for s, e in let:
+            r, (red,) = sp.cse([e], symbols=names)
+            reps += [*r, (s, red)]
+        r, red = sp.cse(flat, symbols=sp.numbered_symbols("_x"))
+        if width:
+            red = [red[i : i + width] for i in range(0, len(red), width)]
+        return reps + r, red
+
+    return cse
 
 
 def _rebind(fn, mapping: dict):

@@ -43,7 +43,7 @@ import numpy as np
 import sympy as sp
 
 from . import codegen, inverter, model
-from .errors import OperatingPointError, ParameterError
+from .errors import ParameterError
 
 __all__ = [
     "Controller",
@@ -181,8 +181,17 @@ def load_controller(path) -> Controller:
         raise ParameterError(f"{p}: {exc}") from None
 
 
-def pi_equations(ctrl: Controller, inv) -> tuple:
+def _value(v):
+    """A gain or limit as a sympy number, or unchanged when it is already symbolic."""
+    return v if isinstance(v, sp.Basic) else sp.Float(v)
+
+
+def pi_equations(ctrl, inv) -> tuple:
     """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I.
+
+    ``ctrl`` and ``inv`` may also hold sympy symbols for the gains (``K_p``, ``K_i``,
+    ``T_t``) and limits, as the generated code of the loop uses to serve every
+    controller of one structure (anti-windup, feedforward, limits) with one function.
 
     Examples
     --------
@@ -194,18 +203,18 @@ def pi_equations(ctrl: Controller, inv) -> tuple:
     3.0
     """
     e = N_REF - sp.Float(RPM) * OMEGA_T
-    v = sp.Float(ctrl.K_p) * e + X_I + (F_FF if ctrl.feedforward else 0)
-    Ki = sp.Float(ctrl.K_i)
+    v = _value(ctrl.K_p) * e + X_I + (F_FF if ctrl.feedforward else 0)
+    Ki = _value(ctrl.K_i)
     if inv is None:
         return Ki * e, v
-    lo, hi = sp.Float(inv.f_min), sp.Float(inv.f_max)
+    lo, hi = _value(inv.f_min), _value(inv.f_max)
     u = inverter.clamp(v, lo, hi)
     if ctrl.anti_windup == "clamp":
         x = X_I + (F_FF if ctrl.feedforward else 0)
         stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
     elif ctrl.anti_windup == "back_calculation":
-        dx = Ki * e + (u - v) / sp.Float(ctrl.T_t)
+        dx = Ki * e + (u - v) / _value(ctrl.T_t)
     else:
         dx = Ki * e
     return dx, u
@@ -252,7 +261,11 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
 def steady_frequency(params, n_T_rpm: float, T_l: float, *, f0: float | None = None) -> float:
     """The supply frequency [Hz] whose steady output speed is ``n_T_rpm`` at load ``T_l``.
 
-    Secant iteration on :func:`~ifmdh_tf.steady_state` (no inverter limits applied).
+    Newton on the steady equations of the 7 plant states and f_s together, the output
+    speed being the eighth equation, from a first guess at f_s = ``f0`` (else the
+    synchronous estimate); a secant iteration on :func:`~ifmdh_tf.steady_state` takes
+    over should Newton fail or leave the stable branch of the e-motor
+    (:func:`ifmdh_tf.setpoint.speed_point`; no inverter limits applied).
 
     Raises
     ------
@@ -268,29 +281,9 @@ def steady_frequency(params, n_T_rpm: float, T_l: float, *, f0: float | None = N
     >>> round(ifmdh_tf.steady_state(p, f, 100.0)["n_T_rpm"], 6)
     700.0
     """
-    from .steady import steady_state
+    from .setpoint import speed_point
 
-    def n_of(f):
-        return float(steady_state(params, f, T_l)["n_T_rpm"])
-
-    ratio = params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m / params.reducer.ratio
-    n_sync_per_hz = 60.0 / params.motor.pole_pairs * ratio
-    f_a = f0 if f0 is not None else n_T_rpm / n_sync_per_hz * 1.02
-    try:
-        n_a = n_of(f_a)
-        f_b = f_a + (n_T_rpm - n_a) / n_sync_per_hz
-        for _ in range(30):
-            n_b = n_of(f_b)
-            if abs(n_b - n_T_rpm) <= 1e-10 * max(abs(n_T_rpm), 1.0):
-                return f_b
-            slope = (n_b - n_a) / (f_b - f_a) if f_b != f_a else n_sync_per_hz
-            f_a, n_a = f_b, n_b
-            f_b = f_b + (n_T_rpm - n_b) / slope
-    except OperatingPointError as exc:
-        raise OperatingPointError(
-            f"no supply frequency gives n_T = {n_T_rpm:g} rpm at T_l = {T_l:g} N·m: {exc}"
-        ) from None
-    raise OperatingPointError(f"feedforward did not converge for n_T = {n_T_rpm:g} rpm")
+    return speed_point(params, n_T_rpm, T_l, f0=f0)[0]
 
 
 def feedforward_system(params, *, name: str = "feedforward") -> ct.NonlinearIOSystem:
@@ -304,11 +297,13 @@ def feedforward_system(params, *, name: str = "feedforward") -> ct.NonlinearIOSy
     >>> round(float(ff.output(0.0, [], [700.0, 0.0])[0]), 3) > 0
     True
     """
-    last = {"f": None}
+    from .setpoint import speed_point
+
+    last: dict = {"f": None, "x": None}
 
     def outfcn(t, x, w, _p):
-        f = steady_frequency(params, float(w[0]), float(w[1]), f0=last["f"])
-        last["f"] = f
+        f, xs = speed_point(params, float(w[0]), float(w[1]), f0=last["f"], x0=last["x"])
+        last["f"], last["x"] = f, xs
         return np.array([f])
 
     return ct.nlsys(None, outfcn, inputs=["n_T_ref", "T_l"], outputs=["f_ff"], name=name)
