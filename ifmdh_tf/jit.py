@@ -6,6 +6,9 @@ numba together with the piecewise-linear input interpolation, so LSODA
 frame per step.  Compilation costs a second or two per model specialisation
 and process; results are identical to the plain path to rounding.
 
+The drive in the loop (:mod:`.loop`: inverter and controller around the plant) is
+compiled the same way from its generated code (:func:`loop_functions`).
+
 Specialisations with correction maps are not compiled (their table lookup is a
 Python closure); they run on the plain path.  Everything works without numba.
 
@@ -24,7 +27,7 @@ import types
 
 import numpy as np
 
-__all__ = ["available", "enabled", "functions"]
+__all__ = ["available", "enabled", "functions", "loop_functions"]
 
 _CACHE: dict = {}
 
@@ -88,18 +91,18 @@ def _helpers(nb):
             "qabs": qabs, "absd": absd}  # fmt: skip
 
 
+def _jitted(nb, helpers, fn):
+    g = dict(fn.__globals__)
+    g.update(helpers)
+    return nb.njit(types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__))
+
+
 def _compile(code):
     import numba as nb
 
     helpers = _helpers(nb)
-
-    def jitted(fn):
-        g = dict(fn.__globals__)
-        g.update(helpers)
-        return nb.njit(types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__))
-
-    f_model = jitted(code.rhs)
-    j_model = jitted(code.jac_x)
+    f_model = _jitted(nb, helpers, code.rhs)
+    j_model = _jitted(nb, helpers, code.jac_x)
 
     @nb.njit
     def inputs(t, tb, fb, sf, Tb, sT):
@@ -169,3 +172,74 @@ def odeint_args(sig, p) -> tuple:
     sf = np.append(np.asarray(sig.sf, float), 0.0)
     sT = np.append(np.asarray(sig.sT, float), 0.0)
     return tb, fb, sf, Tb, sT, np.asarray(p, float)
+
+
+def _compile_loop(code, n: int):
+    import numba as nb
+
+    helpers = _helpers(nb)
+    f_loop = _jitted(nb, helpers, code.rhs)
+    j_loop = _jitted(nb, helpers, code.jac)
+
+    @nb.njit
+    def channel(t, tb, vb, sb):
+        k = np.searchsorted(tb, t, side="right") - 1
+        if k < 0:
+            return vb[0]
+        if k >= tb.size - 1:
+            return vb[tb.size - 1]
+        return vb[k] + sb[k] * (t - tb[k])
+
+    @nb.njit
+    def signals(t, tab, fftab):
+        return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]),
+                channel(t, fftab[0], fftab[1], fftab[2]))  # fmt: skip
+
+    @nb.njit
+    def rhs(y, t, tab, fftab, c_rhs, c_jac):
+        r = f_loop(t, y, signals(t, tab, fftab), c_rhs)
+        out = np.empty(n)
+        for i in range(n):
+            out[i] = r[i]
+        return out
+
+    @nb.njit
+    def jac(y, t, tab, fftab, c_rhs, c_jac):
+        r = j_loop(t, y, signals(t, tab, fftab), c_jac)
+        out = np.empty((n, n))
+        for i in range(n):
+            for j in range(n):
+                out[i, j] = r[i][j]
+        return out
+
+    return rhs, jac
+
+
+def loop_functions(code, key: tuple, maps: tuple):
+    """Compiled ``(rhs, jac)`` of the loop's generated code (:class:`~ifmdh_tf.loop.LoopCode`),
+    with odeint's signature ``f(y, t, *args)`` (``args`` from :func:`loop_args`), or None
+    when numba is missing or the model has correction maps (``maps``).
+
+    Examples
+    --------
+    >>> from ifmdh_tf import jit
+    >>> jit.loop_functions(None, ("any",), (True, False)) is None   # maps run on the plain path
+    True
+    """
+    if not available() or any(maps):
+        return None
+    fns = _CACHE.get(("loop", key))
+    if fns is None:
+        fns = _compile_loop(code, 7 + len(code.states))
+        _CACHE[("loop", key)] = fns
+    return fns
+
+
+def loop_args(sig, ff, c) -> tuple:
+    """The extra odeint arguments of :func:`loop_functions`: the inputs (an
+    :class:`~ifmdh_tf.records.InputSignal` of the reference and T_l) and the feedforward
+    signal (or None) as tables of breakpoints, values and slopes, and the constants ``c``
+    of the loop's code."""
+    tab = np.array(odeint_args(sig, [])[:5])
+    fftab = np.zeros((3, 1)) if ff is None else np.array(odeint_args(ff, [])[:3])
+    return tab, fftab, np.asarray(c["rhs"], float), np.asarray(c["jac"], float)

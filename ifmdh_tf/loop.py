@@ -278,7 +278,7 @@ def _functions(rhs_fn, jac_fn, c, sig, ff):
 
 
 def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-6,
-             atol=None) -> LoopResult:  # fmt: skip
+             atol=None, jit: bool | None = None) -> LoopResult:  # fmt: skip
     """Simulate the drive with its inverter limits, in open loop or under a controller.
 
     Parameters
@@ -290,6 +290,9 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     controller : Controller or path, optional
     rtol, atol : float
         Solver tolerances (atol default: ``rtol`` times each state's scale).
+    jit : bool, optional
+        Run the generated code compiled by numba (:mod:`ifmdh_tf.jit`); default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
 
     Raises
     ------
@@ -297,8 +300,13 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     """
     from scipy.integrate import odeint
 
+    from . import jit as _jit
     from .records import _check_odeint
 
+    if jit and not _jit.available():
+        from .errors import ParameterError
+
+        raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
     ctrl = load_controller(controller) if controller is not None else None
     t, ref, T = _inputs(inputs, ctrl is not None)
     tr = t - t[0]
@@ -308,7 +316,16 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     k = len(code.states)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
-    rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
+    compiled = None
+    if _jit.enabled(jit):
+        key = (model.signature(params), _structure(ctrl, params.inverter))
+        compiled = _jit.loop_functions(code, key, model.signature(params)[1])
+    if compiled is not None:
+        rhs, jac = compiled
+        args = _jit.loop_args(sig, ff, c)
+    else:
+        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
+        args = ()
     f_top = (
         float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
     )
@@ -318,15 +335,16 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with np.errstate(all="ignore"):
-            Z, info = odeint(rhs, np.array(x0 + xc0), tr, Dfun=jac, rtol=rtol, atol=atol,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+            Z, info = odeint(rhs, np.array(x0 + xc0), tr, args=args, Dfun=jac, rtol=rtol,
+                             atol=atol, full_output=True, mxstep=200000, **kw)  # fmt: skip
     _check_odeint(Z[:, :7], info, tr)
     Z = Z.T.copy()
     w = [sig.vector(tr)[0], Z[4], ff.vector(tr)[0] if ff is not None else np.zeros(tr.size)]
     f_s = np.broadcast_to(np.asarray(code.f_s(list(Z[7:]), w, d), float), tr.shape).copy()
     Y = codegen.bind(params).outputs(tr, Z[:7], np.array([f_s, T]))
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    stats = {"method": "LSODA (odeint), drive in the loop", "nfev": int(info["nfe"][-1]),
+    how = "LSODA (odeint, numba)" if compiled is not None else "LSODA (odeint)"
+    stats = {"method": f"{how}, drive in the loop", "nfev": int(info["nfe"][-1]),
              "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
     ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
     return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:],

@@ -30,11 +30,12 @@ Examples
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
 from . import codegen, model, motor
-from .errors import OperatingPointError
+from .errors import IfmdhWarning, OperatingPointError
 
 __all__ = ["speed_point", "at_state"]
 
@@ -79,7 +80,9 @@ def speed_point(params, n_T_rpm: float, T_l: float, *, f0=None, x0=None, warn: b
         sol = _newton(params, n_T_rpm, T_l, f_a, start)
         if sol is None:
             try:
-                guess = steady_state(params, f_a, T_l, check_stability=False, warn=False)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", IfmdhWarning)
+                    guess = steady_state(params, f_a, T_l, check_stability=False, warn=False)
             except OperatingPointError:
                 guess = None
             if guess is not None:
@@ -156,7 +159,9 @@ def _secant(params, n_T_rpm: float, T_l: float, f_a: float) -> float:
     from .steady import steady_state
 
     def n_of(f):
-        return float(steady_state(params, f, T_l, warn=False)["n_T_rpm"])
+        with warnings.catch_warnings():  # an iterate's f_s is not the user's: no unit hints
+            warnings.simplefilter("ignore", IfmdhWarning)
+            return float(steady_state(params, f, T_l, warn=False)["n_T_rpm"])
 
     n_sync_per_hz = _sync_rpm_per_hz(params)
     try:

@@ -93,7 +93,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     params = as_params(params)
     _check_method(method)
     if params.inverter is not None:
-        res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method)
+        res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
         _envelope(res, strict)
         return res
     t, f, T = data.input_arrays(inputs)
@@ -160,7 +160,7 @@ def _envelope(res: SimulationResult, strict: bool) -> None:
                                    stacklevel=5)  # fmt: skip
 
 
-def _with_inverter(params, inputs, *, x0, rtol, atol, method):
+def _with_inverter(params, inputs, *, x0, rtol, atol, method, jit):
     """Open loop through the ``[inverter]`` limits (the input's f_s_Hz is the command)."""
     from .errors import ParameterError
     from .loop import run_loop
@@ -169,7 +169,7 @@ def _with_inverter(params, inputs, *, x0, rtol, atol, method):
         raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
     if params.effect("sensor_delay") is not None:
         raise ParameterError("sensor_delay is not supported together with [inverter] limits")
-    return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol)
+    return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol, jit=jit)
 
 
 def simulate(
@@ -210,9 +210,12 @@ def simulate(
         from .loop import run_loop
         from .params_io import as_params
 
-        if x0 is not None or method != "LSODA" or jit:
-            raise ParameterError("closed-loop simulate takes only rtol and atol among the options")
-        res = run_loop(as_params(params), inputs, controller=controller, rtol=rtol, atol=atol)
+        if x0 is not None or method != "LSODA":
+            raise ParameterError(
+                "closed-loop simulate takes only rtol, atol and jit among the options"
+            )
+        res = run_loop(as_params(params), inputs, controller=controller, rtol=rtol, atol=atol,
+                       jit=jit)  # fmt: skip
         _envelope(res, strict)
         return res.to_dataframe()
     return run(

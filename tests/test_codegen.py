@@ -44,3 +44,26 @@ def test_pregenerated_motor_functions_are_current():
         ref = sympy.lambdify(args, expr, "numpy")
         extra = [np.array([70.0, 80.0, 150.0])] if name == "torque" else []
         np.testing.assert_allclose(n[name](f, *extra, *vals), ref(f, *extra, *vals), rtol=1e-13)
+
+
+@pytest.mark.parametrize(
+    "effects", [(), ("coulomb_friction_pump", "rotor_heating", "turbulent_leakage")]
+)
+def test_hoisted_code_equals_the_generated_code(effects):
+    # the parameter-only parts computed once (codegen.hoisted) change no value
+    m = model.specialise(effects, (False, False))
+    code = codegen.compiled(effects, (False, False))
+    exprs = {"rhs": list(m.rhs), "jac": m.rhs.jacobian(list(m.states)).tolist()}
+    fns, prep = codegen.hoisted([m.t, list(m.states), list(m.inputs)], exprs, code.param_syms)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        p = rng.uniform(0.5, 2.0, len(code.param_keys)).tolist()
+        x = rng.uniform(-2.0, 2.0, 7).tolist()
+        u = [rng.uniform(-60.0, 60.0), rng.uniform(-200.0, 200.0)]
+        t = rng.uniform(0.0, 3.0)
+        c = prep(p)
+        np.testing.assert_allclose(fns["rhs"](t, x, u, c["rhs"]), code.rhs(t, x, u, p),
+                                   rtol=1e-12, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(np.array(fns["jac"](t, x, u, c["jac"]), float),
+                                   np.array(code.jac_x(t, x, u, p), float), rtol=1e-12,
+                                   atol=1e-12)  # fmt: skip

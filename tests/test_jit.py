@@ -63,3 +63,31 @@ def test_jit_requested_without_numba(monkeypatch, paper):
     monkeypatch.setattr(jit, "available", lambda: False)
     with pytest.raises(ParameterError, match="numba"):
         ifmdh_tf.simulation.run(paper, _rec(), jit=True)
+
+
+@needs_numba
+def test_closed_loop_jit_equals_plain(paper):
+    from ifmdh_tf.controller import Controller
+
+    p = paper.replace({"inverter.f_min": 5.0, "inverter.f_max": 31.0, "inverter.ramp": 40.0})
+    ctrl = Controller(K_p=0.003, K_i=0.08, anti_windup="back_calculation", T_t=0.5,
+                      feedforward=True)  # fmt: skip
+    t = np.linspace(0.0, 1.5, 301)
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": np.interp(t, [0, 0.2, 1.0, 1.5],
+                        [500, 500, 800, 800]), "T_l_Nm": np.where(t < 0.6, 60.0, 140.0)})  # fmt: skip
+    a = ifmdh_tf.loop.run_loop(p, rec, controller=ctrl, rtol=1e-10, jit=False)
+    b = ifmdh_tf.loop.run_loop(p, rec, controller=ctrl, rtol=1e-10, jit=True)
+    assert "numba" in b.stats["method"] and "numba" not in a.stats["method"]
+    scale = np.abs(a.x).max(axis=1, keepdims=True)
+    assert np.max(np.abs(a.x - b.x) / scale) < 1e-6
+    np.testing.assert_allclose(b.u[0], a.u[0], rtol=1e-6)
+    assert b.u[0].max() == pytest.approx(31.0, abs=1e-3)  # the limit was hit
+
+
+def test_closed_loop_jit_requested_without_numba(monkeypatch, paper):
+    from ifmdh_tf.controller import Controller
+
+    monkeypatch.setattr(jit, "available", lambda: False)
+    rec = pd.DataFrame({"time_s": [0.0, 0.1], "n_T_ref_rpm": 700.0, "T_l_Nm": 50.0})
+    with pytest.raises(ParameterError, match="numba"):
+        ifmdh_tf.simulate(paper, rec, controller=Controller(K_p=0.003, K_i=0.08), jit=True)

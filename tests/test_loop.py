@@ -172,6 +172,80 @@ def test_own_systems_with_limits_match_fast_path(paper, aw):
     assert rates.max() <= 40.0 * (1 + 1e-6)
 
 
+# --- the generated loop code is the chain rule of plant and drive --------------------------------
+_LIMITS = {
+    "none": {},
+    "clamp": {"inverter.f_min": 5.0, "inverter.f_max": 31.0},
+    "ramp": {"inverter.f_min": 5.0, "inverter.f_max": 31.0, "inverter.ramp": 40.0},
+}
+_DRIVES = [
+    None,
+    Controller(K_p=KP, K_i=KI, anti_windup="none"),
+    Controller(K_p=KP, K_i=KI, feedforward=True),
+    Controller(K_p=KP, K_i=KI, anti_windup="back_calculation", T_t=0.3, feedforward=True),
+]
+_DRIVES_LIMITED = [*_DRIVES, Controller(K_p=0.02, K_i=0.5, anti_windup="clamp")]
+
+
+def _composed(b, g, jac_d, k, t, z, w):
+    """The loop's right-hand side and Jacobian composed from the plant's generated functions
+    and the drive's (drive_code), by the chain rule through f_s."""
+    x, xc, (a, T, ff) = z[:7], z[7:], w
+    d = g(xc, [a, z[4], ff])
+    u = [d[-1], T]
+    rhs = np.array(b.rhs(t, x, u, b.p) + d[:-1])
+    J = np.zeros((7 + k, 7 + k))
+    J[:7, :7] = b.jac_x(t, x, u, b.p)
+    bf = np.array(b.jac_u(t, x, u, b.p), float)[:, 0]
+    jd = np.array(jac_d(xc, [a, z[4], ff]), float)
+    J[:7, 4] += bf * jd[k, k]
+    J[:7, 7:] = np.outer(bf, jd[k, :k])
+    J[7:, 4] = jd[:k, k]
+    J[7:, 7:] = jd[:k, :k]
+    return rhs, J, d[-1]
+
+
+@pytest.mark.parametrize("limits", sorted(_LIMITS))
+def test_generated_loop_code_is_the_chain_rule(paper, limits):
+    p = paper.replace(_LIMITS[limits])
+    rng = np.random.default_rng(11)
+    x_ss = ifmdh_tf.steady_state(p, 27.0, 80.0).x
+    b = codegen.bind(p)
+    for ctrl in _DRIVES_LIMITED if limits != "none" else _DRIVES:
+        code, rhs, jac, c, d = loop._bound_loop(p, ctrl)
+        g, jac_d, names = loop.drive_code(ctrl, p.inverter)
+        assert code.states == names
+        k = len(names)
+        for _ in range(12):
+            x = x_ss * rng.uniform(0.8, 1.2, 7)
+            # drive states and signals inside and beyond the limits and the ramp's band
+            z = [*x.tolist(), *rng.uniform(-20.0, 60.0, k).tolist()]
+            w = [rng.uniform(0.0, 1500.0) if ctrl else rng.uniform(0.0, 60.0),
+                 rng.uniform(0.0, 200.0), rng.uniform(0.0, 40.0)]  # fmt: skip
+            t = rng.uniform(0.0, 5.0)
+            if limits == "ramp" and rng.random() < 0.5:  # the ramp generator's linear band
+                ff = w[2] if ctrl is not None and ctrl.feedforward else 0.0
+                v = w[0] if ctrl is None else ctrl.K_p * (w[0] - RPM * z[4]) + z[7] + ff
+                z[-1] = min(max(v, 5.0), 31.0) + rng.uniform(-0.03, 0.03)
+            want_f, want_J, want_fs = _composed(b, g, jac_d, k, t, z, w)
+            got_f = np.array(rhs(t, z, w, c["rhs"]), float)
+            got_J = np.array(jac(t, z, w, c["jac"]), float)
+            scale = np.maximum(np.abs(want_f), 1e-9 * np.max(np.abs(want_f)))
+            assert np.max(np.abs(got_f - want_f) / scale) < 1e-11, (ctrl, limits)
+            rows = np.maximum(np.max(np.abs(want_J), axis=1, keepdims=True), 1e-300)
+            assert np.max(np.abs(got_J - want_J) / rows) < 1e-11, (ctrl, limits)
+            a = np.array([w[0]])
+            fs = code.f_s([[v] for v in z[7:]], [a, np.array([z[4]]), np.array([w[2]])], d)
+            assert float(np.ravel(fs)[0]) == pytest.approx(want_fs, rel=1e-14)
+
+
+def test_loop_code_serves_every_gain_of_a_structure(paper):
+    p = paper.replace(_LIMITS["ramp"])
+    one = loop._bound_loop(p, Controller(K_p=KP, K_i=KI))[0]
+    other = loop._bound_loop(p.replace({"inverter.f_max": 45.0}), Controller(K_p=0.1, K_i=2.0))[0]
+    assert one is other  # gains and limits are values, not new code
+
+
 # --- inverter in open loop --------------------------------------------------------------------
 def test_open_loop_clamp_and_ramp(paper):
     p = paper.replace({"inverter.f_max": 40.0, "inverter.ramp": 20.0})
