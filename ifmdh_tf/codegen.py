@@ -27,7 +27,8 @@ import sympy as sp
 
 from . import correction, model
 
-__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "PREGENERATED"]
+__all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "source_of",
+           "PREGENERATED"]  # fmt: skip
 
 
 def _scalar_ssqrt(x):
@@ -136,18 +137,18 @@ def hoisted(args, named: dict, fixed, *, let=()):
     their symbols (a signal that feeds several equations).  Common subexpressions are
     eliminated over all entries, nested lists included.
 
-    Returns ``(functions, prep)``: ``functions[name](*args, c)`` and
-    ``prep(p) -> {name: c}`` for the values ``p`` of ``fixed``.
+    Returns ``{name: (fn, prep)}``: ``fn(*args, c)`` with its constants ``c = prep(p)``
+    for the values ``p`` of ``fixed``.
 
     Examples
     --------
     >>> import sympy as sp
     >>> from ifmdh_tf import codegen
     >>> x, a, b, y = sp.symbols("x a b y")
-    >>> fns, prep = codegen.hoisted([[x]], {"f": [y * (a + b)**2 + x]}, [a, b], let=[(y, 2 * x)])
-    >>> c = prep([1.0, 2.0])
-    >>> fns["f"]([1.0], c["f"])
-    [19.0]
+    >>> fns = codegen.hoisted([[x]], {"f": [y * (a + b)**2 + x]}, [a, b], let=[(y, 2 * x)])
+    >>> f, prep = fns["f"]
+    >>> prep([1.0, 2.0]), f([1.0], prep([1.0, 2.0]))
+    ([9.0], [19.0])
     """
     hoist = _Hoist(fixed)
     let = [(s, hoist(sp.sympify(e))) for s, e in let]
@@ -158,22 +159,14 @@ def hoisted(args, named: dict, fixed, *, let=()):
         flat = [e for row in expr for e in row] if nested else list(expr)
         bodies[name] = ([hoist(sp.sympify(e)) for e in flat], width)
     order = list(hoist.table.values())
-    fns, used_by = {}, {}
+    inverse = {c: e for e, c in hoist.table.items()}
+    out = {}
     for name, (flat, width) in bodies.items():
         free = set().union(*(e.free_symbols for e in flat), *(e.free_symbols for _s, e in let))
         used = [c for c in order if c in free]
-        used_by[name] = used
-        fns[name] = _lambdify([*args, used], flat, False, cse=_cse_with(let, width))
-    inverse = {c: e for e, c in hoist.table.items()}
-    exprs = [inverse[c] for c in order]
-    values = _lambdify([list(fixed)], exprs, False) if exprs else (lambda _p: [])
-    index = {c: i for i, c in enumerate(order)}
-
-    def prep(p):
-        v = values(list(p))
-        return {name: [v[index[c]] for c in used] for name, used in used_by.items()}
-
-    return fns, prep
+        fn = _lambdify([*args, used], flat, False, cse=_cse_with(let, width))
+        out[name] = (fn, _lambdify([list(fixed)], [inverse[c] for c in used], False))
+    return out
 
 
 def _cse_with(let, width: int):
@@ -264,6 +257,22 @@ def _from_source(src: str, name: str, vectorised: bool):
     return ns[name]
 
 
+def source_of(fn, name: str) -> str:
+    """The source of a function lambdify generated, normalised for the pre-generated module:
+    its arguments ``_arg0, _arg1, ...`` and its name ``name``."""
+    import inspect
+    import re
+
+    src = inspect.getsource(fn)
+    dummies: list = []
+    for d in re.findall(r"_Dummy_\d+", src):
+        if d not in dummies:
+            dummies.append(d)
+    for i, d in enumerate(dummies):
+        src = re.sub(rf"\b{d}\b", f"_arg{i}", src)
+    return src.replace("def _lambdifygenerated(", f"def {name}(", 1)
+
+
 def _pregenerated(key: str):
     try:
         from . import _generated
@@ -326,19 +335,9 @@ class Compiled:
 
     def source(self, name: str) -> str:
         """Normalised Python source of the generated function ``name`` (for the cache module)."""
-        import inspect
-        import re
-
         vec, build = _SPECS[name]
         args, expr = build(self.model, self)
-        src = inspect.getsource(_lambdify(args, expr, vec))
-        dummies = []
-        for d in re.findall(r"_Dummy_\d+", src):
-            if d not in dummies:
-                dummies.append(d)
-        for i, d in enumerate(dummies):
-            src = re.sub(rf"\b{d}\b", f"_arg{i}", src)
-        return src.replace("def _lambdifygenerated(", f"def {name}(", 1)
+        return source_of(_lambdify(args, expr, vec), name)
 
     rhs = property(lambda self: self.function("rhs"))
     jac_x = property(lambda self: self.function("jac_x"))
@@ -556,8 +555,12 @@ def _bind_cached(params) -> Bound:
     return Bound(params)
 
 
-def generate_module() -> str:
-    """Source of ``ifmdh_tf/_generated.py``: the code of :data:`PREGENERATED`, from the model."""
+def generate_module(sections=()) -> str:
+    """Source of ``ifmdh_tf/_generated.py``: the code of :data:`PREGENERATED`, from the model.
+
+    ``sections``: further ``NAME = {...}`` blocks (lines) from the modules that generate code
+    on top of this one (the loop's, :func:`ifmdh_tf.loopgen.generated_section`).
+    """
     import sympy
 
     lines = [
@@ -590,4 +593,6 @@ def generate_module() -> str:
     for name, src in numeric_sources().items():
         lines.append(f"    {name!r}: {src!r},")
     lines.append("}")
+    for section in sections:
+        lines.extend(section)
     return "\n".join(lines) + "\n"

@@ -3,11 +3,12 @@
 from pathlib import Path
 
 from .codegen import generate_module
+from .loopgen import generated_section
 
 
 def main() -> Path:
     target = Path(__file__).with_name("_generated.py")
-    target.write_text(generate_module(), encoding="utf-8")
+    target.write_text(generate_module([generated_section()]), encoding="utf-8")
     return target
 
 

@@ -1,20 +1,17 @@
 """The drive in the loop: inverter (and PI) around the 7-state plant, on the fast path.
 
 The drive (the PI of :mod:`.controller`, if any, and the inverter of
-:mod:`.inverter`) and the plant are one system of their sympy expressions: the
-states ``z = (x, x_c)`` — the plant's seven and the drive's ``x_i`` and/or ``f_r`` —
-and the signals ``(a, T_l, f_ff)``, where ``a`` is the speed set point ``n_T_ref``
-[rpm] in closed loop or the commanded ``f_cmd`` [Hz] in open loop.  The supply
-frequency ``f_s``, the drive's output, is computed first and feeds the plant's
-equations (:ref:`model-equations`); the Jacobian is the chain rule
-``∂ż/∂z + ∂ż/∂f_s · ∂f_s/∂z``, taken by sympy.  One function of each is generated
-(:func:`ifmdh_tf.codegen.hoisted`) per model specialisation and drive structure (with
-or without feedforward, the anti-windup, the limits and ramp), the gains and limits
-being parameters, so a new controller or limit costs no generation; what depends on
-the parameters alone is computed once per run.  LSODA (:func:`scipy.integrate.odeint`)
-integrates it, exactly as the open-loop path does.  The feedforward depends on the
-inputs only; it is evaluated on the input samples (and 16 points inside each segment
-between input breakpoints) and interpolated linearly.
+:mod:`.inverter`) and the plant run as one system: the states ``z = (x, x_c)`` — the
+plant's seven and the drive's ``x_i`` and/or ``f_r`` — under the signals
+``(a, T_l, f_ff)``, where ``a`` is the speed set point ``n_T_ref`` [rpm] in closed loop
+or the commanded ``f_cmd`` [Hz] in open loop.  One generated function gives the
+right-hand side, the supply frequency being computed first and feeding the plant's
+equations, and one its exact Jacobian (:mod:`.loopgen`); LSODA
+(:func:`scipy.integrate.odeint`) integrates it, exactly as the open-loop path does.
+The run starts from the steady state of the first sample
+(:func:`ifmdh_tf.setpoint.speed_point` in closed loop).  The feedforward depends on
+the inputs only; it is evaluated on the input samples (and 16 points inside each
+segment between input breakpoints) and interpolated linearly.
 
 Examples
 --------
@@ -34,26 +31,20 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 from functools import lru_cache
-from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import sympy as sp
 
-from . import codegen, inverter, model
+from . import codegen, inverter, loopgen, model
 from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
-from .errors import DataError, SimulationError
+from .errors import DataError
 from .records import InputSignal, SimulationResult, state_scale
 
-__all__ = ["drive_code", "loop_code", "run_loop", "LoopResult", "closed_loop_system",
-           "start_state"]  # fmt: skip
+__all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
 
 _RPM = 30 / math.pi
-#: the drive's gains and limits, parameters of the generated loop code
-DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp")
-_DRIVE_SYMBOLS = {k: sp.Symbol(f"drive__{k}", real=True) for k in DRIVE_PARAMS}
 
 
 @lru_cache(maxsize=64)
@@ -84,105 +75,6 @@ def drive_code(ctrl: Controller | None, inv):
     g = codegen.lambdify(args, list(exprs), vectorised=False)
     jac = codegen.lambdify(args, exprs.jacobian([*states, OMEGA_T]).tolist(), vectorised=False)
     return g, jac, tuple(str(s) for s in states)
-
-
-def _structure(ctrl: Controller | None, inv) -> tuple:
-    """What the loop's generated code depends on besides the model and the values:
-    ``(closed, anti_windup, feedforward, limits)``, limits None, "clamp" or "ramp"."""
-    limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
-    if ctrl is None:
-        return (False, "none", False, limits)
-    return (True, ctrl.anti_windup if inv is not None else "none", ctrl.feedforward, limits)
-
-
-@dataclass(frozen=True)
-class LoopCode:
-    """Generated code of the plant with its drive, for one structure (see :func:`loop_code`).
-
-    ``rhs(t, z, w, c)`` and ``jac(t, z, w, c)`` (nested lists) take the states ``z``
-    (plant, then ``states``), the signals ``w = (a, T_l, f_ff)`` and the constants
-    ``c = prep(p)[name]`` of the plant's parameter vector followed by the values of
-    ``drive_params``; ``f_s(x_c, (a, ω_T, f_ff), d)`` is the supply frequency,
-    vectorised, with ``d`` the drive's values.
-    """
-
-    rhs: object
-    jac: object
-    prep: object
-    f_s: object
-    states: tuple
-    drive_params: tuple
-
-
-def _drive_expressions(structure: tuple):
-    """``(a, states, rhs, f_s, drive_params)`` of the drive with symbolic gains and limits."""
-    closed, anti_windup, feedforward, limits = structure
-    S = _DRIVE_SYMBOLS
-    inv = None
-    if limits is not None:
-        inv = SimpleNamespace(f_min=S["f_min"], f_max=S["f_max"],
-                              ramp=S["ramp"] if limits == "ramp" else 0)  # fmt: skip
-    if closed:
-        ctrl = SimpleNamespace(K_p=S["K_p"], K_i=S["K_i"], T_t=S["T_t"],
-                               anti_windup=anti_windup, feedforward=feedforward)  # fmt: skip
-        dx, u = pi_equations(ctrl, inv)
-        eq = inverter.equations(inv, u)
-        a, states, rhs = N_REF, [X_I, *eq.states], [dx, *eq.rhs]
-    else:
-        eq = inverter.equations(inv, inverter.F_CMD)
-        a, states, rhs = inverter.F_CMD, list(eq.states), list(eq.rhs)
-    used = set().union(eq.output.free_symbols, *(e.free_symbols for e in rhs))
-    names = tuple(k for k in DRIVE_PARAMS if S[k] in used)
-    return a, states, rhs, eq.output, names
-
-
-@lru_cache(maxsize=32)
-def loop_code(signature: tuple, structure: tuple) -> LoopCode:
-    """The generated code of the loop for a model ``signature`` (:func:`ifmdh_tf.model.signature`)
-    and a drive ``structure``, cached for the process.
-
-    Examples
-    --------
-    >>> import ifmdh_tf
-    >>> from ifmdh_tf import loop, model
-    >>> from ifmdh_tf.controller import Controller
-    >>> p = ifmdh_tf.presets.paper().replace({"inverter.f_max": 45.0, "inverter.ramp": 50.0})
-    >>> code = loop.loop_code(model.signature(p), loop._structure(Controller(K_p=0.01,
-    ...                       K_i=0.1), p.inverter))
-    >>> code.states, code.drive_params
-    (('x_i', 'f_r'), ('K_p', 'K_i', 'f_min', 'f_max', 'ramp'))
-    """
-    m = model.specialise(*signature)
-    a, xc, drive_rhs, out, names = _drive_expressions(structure)
-    w_T, (f_s, T_l) = m.states[4], m.inputs
-    on_plant = {OMEGA_T: w_T}
-    f_of_z = out.subs(on_plant)
-    F = sp.Matrix([*m.rhs, *(e.subs(on_plant) for e in drive_rhs)])
-    Z = [*m.states, *xc]
-    J = F.jacobian(Z) + F.jacobian([f_s]) * sp.Matrix([f_of_z]).jacobian(Z)
-    drive_syms = [_DRIVE_SYMBOLS[k] for k in names]
-    params = [*codegen.compiled(*signature).param_syms, *drive_syms]
-    fns, prep = codegen.hoisted([m.t, Z, [a, T_l, F_FF]], {"rhs": list(F), "jac": J.tolist()},
-                                params, let=[(f_s, f_of_z)])  # fmt: skip
-    f_vec = codegen.lambdify([xc, [a, OMEGA_T, F_FF], drive_syms], out, vectorised=True)
-    return LoopCode(fns["rhs"], fns["jac"], prep, f_vec, tuple(str(s) for s in xc), names)
-
-
-def _bound_loop(params, ctrl: Controller | None):
-    """``(code, rhs, jac, c, d)``: the loop's code with the parameter set's correction maps
-    bound, its constants ``c`` and the drive's values ``d``."""
-    inv = params.inverter
-    bound = codegen.bind(params)
-    code = loop_code(model.signature(params), _structure(ctrl, inv))
-    src = {"K_p": ctrl, "K_i": ctrl, "T_t": ctrl, "f_min": inv, "f_max": inv, "ramp": inv}
-    d = [float(getattr(src[k], k)) for k in code.drive_params]
-    rhs, jac, prep = (bound.bind_function(fn, vectorised=False)
-                      for fn in (code.rhs, code.jac, code.prep))  # fmt: skip
-    try:
-        c = prep(bound.p + d)
-    except (OverflowError, ZeroDivisionError, ValueError) as exc:
-        raise SimulationError(f"the model is not finite for these parameters: {exc}") from None
-    return code, rhs, jac, c, d
 
 
 class LoopResult(SimulationResult):
@@ -312,13 +204,13 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)
     ff = _feedforward(params, ctrl, tr, ref, T)
-    code, rhs_fn, jac_fn, c, d = _bound_loop(params, ctrl)
+    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
     k = len(code.states)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
     compiled = None
     if _jit.enabled(jit):
-        key = (model.signature(params), _structure(ctrl, params.inverter))
+        key = (model.signature(params), loopgen.structure(ctrl, params.inverter))
         compiled = _jit.loop_functions(code, key, model.signature(params)[1])
     if compiled is not None:
         rhs, jac = compiled

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy
 
-from ifmdh_tf import _generated, codegen, model, motor
+from ifmdh_tf import _generated, codegen, loopgen, model, motor
 
 
 @pytest.mark.parametrize("effects,maps", codegen.PREGENERATED)
@@ -54,16 +54,38 @@ def test_hoisted_code_equals_the_generated_code(effects):
     m = model.specialise(effects, (False, False))
     code = codegen.compiled(effects, (False, False))
     exprs = {"rhs": list(m.rhs), "jac": m.rhs.jacobian(list(m.states)).tolist()}
-    fns, prep = codegen.hoisted([m.t, list(m.states), list(m.inputs)], exprs, code.param_syms)
+    fns = codegen.hoisted([m.t, list(m.states), list(m.inputs)], exprs, code.param_syms)
+    (rhs, prep_rhs), (jac, prep_jac) = fns["rhs"], fns["jac"]
     rng = np.random.default_rng(5)
     for _ in range(6):
         p = rng.uniform(0.5, 2.0, len(code.param_keys)).tolist()
         x = rng.uniform(-2.0, 2.0, 7).tolist()
         u = [rng.uniform(-60.0, 60.0), rng.uniform(-200.0, 200.0)]
         t = rng.uniform(0.0, 3.0)
-        c = prep(p)
-        np.testing.assert_allclose(fns["rhs"](t, x, u, c["rhs"]), code.rhs(t, x, u, p),
+        np.testing.assert_allclose(rhs(t, x, u, prep_rhs(p)), code.rhs(t, x, u, p),
                                    rtol=1e-12, atol=1e-12)  # fmt: skip
-        np.testing.assert_allclose(np.array(fns["jac"](t, x, u, c["jac"]), float),
+        np.testing.assert_allclose(np.array(jac(t, x, u, prep_jac(p)), float),
                                    np.array(code.jac_x(t, x, u, p), float), rtol=1e-12,
                                    atol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize("struct", loopgen.STRUCTURES, ids=loopgen._key)
+def test_pregenerated_loop_code_is_current(struct):
+    for sig in loopgen.PREGENERATED:
+        entry = _generated.LOOP[codegen._sig_key(*sig)][loopgen._key(struct)]
+        fns, states, names = loopgen._generate(sig, struct)
+        assert (tuple(entry["states"]), tuple(entry["drive_params"])) == (states, names)
+        shipped = loopgen.loop_code(sig, struct)
+        rng = np.random.default_rng(1)
+        q = rng.uniform(0.5, 2.0, len(codegen.compiled(*sig).param_keys) + len(names)).tolist()
+        z = rng.uniform(0.5, 2.0, 7 + len(states)).tolist()
+        w = [rng.uniform(0.0, 60.0), 50.0, 3.0]
+        for name in ("rhs", "jac"):
+            prep = "prep_" + name
+            a = getattr(shipped, name)(0.3, z, w, getattr(shipped, prep)(q))
+            b = fns[name](0.3, z, w, fns[prep](q))
+            np.testing.assert_allclose(np.array(a, float), np.array(b, float), rtol=1e-13)
+        if sympy.__version__ == _generated.SYMPY_VERSION:
+            # regenerate with python -m ifmdh_tf.generate
+            for name, src in entry["sources"].items():
+                assert src == codegen.source_of(fns[name], name), f"{struct}:{name} is stale"

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import codegen, loop, motor
+from ifmdh_tf import codegen, loop, loopgen, motor
 from ifmdh_tf.controller import Controller, steady_frequency
 from ifmdh_tf.errors import DataError, ParameterError
 
@@ -212,7 +212,7 @@ def test_generated_loop_code_is_the_chain_rule(paper, limits):
     x_ss = ifmdh_tf.steady_state(p, 27.0, 80.0).x
     b = codegen.bind(p)
     for ctrl in _DRIVES_LIMITED if limits != "none" else _DRIVES:
-        code, rhs, jac, c, d = loop._bound_loop(p, ctrl)
+        code, rhs, jac, c, d = loopgen.bound_loop(p, ctrl)
         g, jac_d, names = loop.drive_code(ctrl, p.inverter)
         assert code.states == names
         k = len(names)
@@ -241,8 +241,8 @@ def test_generated_loop_code_is_the_chain_rule(paper, limits):
 
 def test_loop_code_serves_every_gain_of_a_structure(paper):
     p = paper.replace(_LIMITS["ramp"])
-    one = loop._bound_loop(p, Controller(K_p=KP, K_i=KI))[0]
-    other = loop._bound_loop(p.replace({"inverter.f_max": 45.0}), Controller(K_p=0.1, K_i=2.0))[0]
+    one = loopgen.bound_loop(p, Controller(K_p=KP, K_i=KI))[0]
+    other = loopgen.bound_loop(p.replace({"inverter.f_max": 45.0}), Controller(K_p=0.1, K_i=2.0))[0]
     assert one is other  # gains and limits are values, not new code
 
 
