@@ -230,7 +230,7 @@ API_GROUPS = (
                    "diagnosis.stories", "diagnosis.refit", "diagnosis.validate",
                    "diagnosis.locate", "diagnosis.propose", "diagnosis.report",
                    "diagnosis.cli")),
-    ("Control", ("inverter", "controller", "setpoint", "loop", "design")),
+    ("Control", ("inverter", "controller", "setpoint", "loopgen", "loop", "design")),
     ("Envelope, files, data, plots, command line", ("envelope", "fileio", "data", "plotting",
                                                     "cli")),
     ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
