@@ -27,7 +27,7 @@ import types
 
 import numpy as np
 
-__all__ = ["available", "enabled", "functions", "loop_functions"]
+__all__ = ["available", "enabled", "functions", "loop_functions", "loop_args"]
 
 _CACHE: dict = {}
 
@@ -216,7 +216,7 @@ def _compile_loop(code, n: int):
 
 
 def loop_functions(code, key: tuple, maps: tuple):
-    """Compiled ``(rhs, jac)`` of the loop's generated code (:class:`~ifmdh_tf.loop.LoopCode`),
+    """Compiled ``(rhs, jac)`` of the loop's generated code (:class:`~ifmdh_tf.loopgen.LoopCode`),
     with odeint's signature ``f(y, t, *args)`` (``args`` from :func:`loop_args`), or None
     when numba is missing or the model has correction maps (``maps``).
 

@@ -41,8 +41,8 @@ from . import codegen, inverter, model
 from .controller import _WINDUP, F_FF, N_REF, OMEGA_T, X_I, pi_equations
 from .errors import SimulationError
 
-__all__ = ["DRIVE_PARAMS", "STRUCTURES", "structure", "LoopCode", "loop_code", "bound_loop",
-           "generated_section"]  # fmt: skip
+__all__ = ["DRIVE_PARAMS", "STRUCTURES", "PREGENERATED", "structure", "LoopCode", "loop_code",
+           "bound_loop", "generated_section"]  # fmt: skip
 
 #: the drive's gains and limits, parameters of the generated code
 DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp")
@@ -80,7 +80,7 @@ class LoopCode:
 
     ``rhs(t, z, w, c)`` returns ż, ``jac(t, z, w, c)`` ∂ż/∂z (nested lists), with
     ``c = prep_rhs(q)`` and ``prep_jac(q)`` for ``q`` the plant's parameter vector
-    (:attr:`ifmdh_tf.codegen.Bound.p`) followed by the drive's values of
+    (``Bound.p`` of :func:`ifmdh_tf.codegen.bind`) followed by the drive's values of
     ``drive_params``; ``f_s(x_c, (a, ω_T, f_ff), d)`` is the supply frequency [Hz],
     vectorised (numpy), with ``d`` the drive's values.
     """
@@ -152,7 +152,7 @@ def _pregenerated(signature: tuple, struct: tuple):
 
 @lru_cache(maxsize=64)
 def loop_code(signature: tuple, struct: tuple) -> LoopCode:
-    """The loop's code for a model ``signature`` (:func:`ifmdh_tf.model.signature`) and a
+    """The loop's code for a model ``signature`` (``model.signature(params)``) and a
     drive ``struct`` (:func:`structure`): pre-generated, else generated now; cached."""
     pre = _pregenerated(signature, struct)
     if pre is None:
