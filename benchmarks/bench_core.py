@@ -282,8 +282,9 @@ def bench_closed_loop(p, quick):
         f"\n4. closed loop, {t[-1]:.0f} s, {t.size} samples (PI + back-calculation, inverter limits)"
     )
     print(f"   python-control input_output_response ({how}): {t_pc:8.2f} s   (baseline)")
+    target = "(target >= 50)" if not quick else "(the target >= 50 is for the full run)"
     print(
-        f"   simulate(..., controller=):         {t_cl * 1e3:8.1f} ms   {t_pc / t_cl:5.0f}x faster (target >= 50)"
+        f"   simulate(..., controller=):         {t_cl * 1e3:8.1f} ms   {t_pc / t_cl:5.0f}x faster {target}"
     )
     if t_jit is not None:
         print(
