@@ -232,7 +232,7 @@ def main(argv=None):
     rows = []
     done = set()
     if a.out and os.path.exists(a.out):  # resume: a long run never loses finished records
-        prev = pd.read_csv(a.out)
+        prev = pd.read_csv(a.out, keep_default_na=False, na_values=[""])
         rows = prev.to_dict("records")
         done = {(r["condition"], int(r["i"])) for r in rows}
     for kind in a.conditions.split(","):

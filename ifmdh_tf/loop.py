@@ -1,17 +1,17 @@
 """The drive in the loop: inverter (and PI) around the 7-state plant, on the fast path.
 
 The drive (the PI of :mod:`.controller`, if any, and the inverter of
-:mod:`.inverter`) is assembled from their sympy expressions into one small
-generated function of its states ``x_c`` (``x_i`` and/or ``f_r``) and the signals
-``(a, ω_T, f_ff)`` — ``a`` is the speed set point ``n_T_ref`` [rpm] in closed loop
-or the commanded ``f_cmd`` [Hz] in open loop — returning ``ẋ_c`` and the supply
-frequency ``f_s``, with its exact Jacobian.  The closed-loop right-hand side is
-``(f(t, x, (f_s, T_l)), ẋ_c)`` with the plant's generated ``f``; its Jacobian is
-composed by the chain rule from the plant's generated ``∂f/∂x``, ``∂f/∂u`` and the
-drive's Jacobian, and LSODA (:func:`scipy.integrate.odeint`) integrates it, exactly
-as the open-loop path does.  The feedforward depends on the inputs only; it is
-evaluated on the input samples (and 16 points inside each segment between input
-breakpoints) and interpolated linearly.
+:mod:`.inverter`) and the plant run as one system: the states ``z = (x, x_c)`` — the
+plant's seven and the drive's ``x_i`` and/or ``f_r`` — under the signals
+``(a, T_l, f_ff)``, where ``a`` is the speed set point ``n_T_ref`` [rpm] in closed loop
+or the commanded ``f_cmd`` [Hz] in open loop.  One generated function gives the
+right-hand side, the supply frequency being computed first and feeding the plant's
+equations, and one its exact Jacobian (:mod:`.loopgen`); LSODA
+(:func:`scipy.integrate.odeint`) integrates it, exactly as the open-loop path does.
+The run starts from the steady state of the first sample
+(:func:`ifmdh_tf.setpoint.speed_point` in closed loop).  The feedforward depends on
+the inputs only; it is evaluated on the input samples (and 16 points inside each
+segment between input breakpoints) and interpolated linearly.
 
 Examples
 --------
@@ -37,17 +37,8 @@ import numpy as np
 import pandas as pd
 import sympy as sp
 
-from . import codegen, inverter, model
-from .controller import (
-    F_FF,
-    N_REF,
-    OMEGA_T,
-    X_I,
-    Controller,
-    load_controller,
-    pi_equations,
-    steady_frequency,
-)
+from . import codegen, inverter, loopgen, model
+from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
 from .errors import DataError
 from .records import InputSignal, SimulationResult, state_scale
 
@@ -126,67 +117,60 @@ def _inputs(inputs: pd.DataFrame, closed: bool):
 
 
 def _feedforward(params, ctrl, t, ref, T):
-    """Feedforward f_ff(t) on the samples and inside each segment, as an InputSignal."""
+    """Feedforward f_ff(t) on the samples and inside each segment, as an InputSignal.
+
+    Each point starts from the previous one's steady state; the record's excursions
+    beyond the envelope are reported by the simulation itself, not per point.
+    """
+    from .setpoint import speed_point
+
     if ctrl is None or not ctrl.feedforward:
         return None
     sig = InputSignal(t, ref, T)
     grid = [sig.t[0]]
     for a, b in zip(sig.t[:-1], sig.t[1:], strict=True):
         grid.extend(np.linspace(a, b, 17)[1:].tolist())
-    vals, f = [], None
+    vals, f, x = [], None, None
     for tt in grid:
         n, TT = sig(tt)
-        f = steady_frequency(params, n, TT, f0=f)
+        f, x = speed_point(params, n, TT, f0=f, x0=x, warn=False)
         vals.append(f)
     return InputSignal(np.array(grid), np.array(vals), np.zeros(len(grid)))
 
 
 def _start(params, ctrl, ref0, T0, ff0):
     """Initial plant and drive states: the steady state of the first sample."""
+    from .setpoint import speed_point
     from .steady import steady_state
 
     inv = params.inverter
-    f_cmd = steady_frequency(params, ref0, T0) if ctrl is not None else ref0
+    f_cmd, x0 = speed_point(params, ref0, T0) if ctrl is not None else (ref0, None)
     f0 = f_cmd if inv is None else min(max(f_cmd, inv.f_min), inv.f_max)
-    x0 = list(steady_state(params, f0, T0).x)
+    if x0 is None or f0 != f_cmd:
+        x0 = steady_state(params, f0, T0).x
     xc = [f0 - ff0] if ctrl is not None else []
-    return x0, xc + inverter.initial_state(inv, f0)
+    return list(np.asarray(x0, float)), xc + inverter.initial_state(inv, f0)
 
 
-def _functions(bound, g, jac_d, k, sig, ff):
-    f, J, Ju, p = bound.rhs, bound.jac_x, bound.jac_u, bound.p
-
-    def signals(t, z):
-        a, T = sig(t)
-        return [a, z[4], ff(t)[0] if ff is not None else 0.0], T
+def _functions(rhs_fn, jac_fn, c, sig, ff):
+    """odeint's ``(rhs(z, t), jac(z, t))`` of the generated loop code."""
+    c_rhs, c_jac = c["rhs"], c["jac"]
 
     def rhs(z, t):
-        z = z.tolist()
-        w, T = signals(t, z)
-        d = g(z[7:], w)
-        return f(t, z[:7], [d[-1], T], p) + d[:-1]
+        w = sig(t)
+        w.append(ff(t)[0] if ff is not None else 0.0)
+        return rhs_fn(t, z.tolist(), w, c_rhs)
 
     def jac(z, t):
-        z = z.tolist()
-        w, T = signals(t, z)
-        d = g(z[7:], w)
-        u = [d[-1], T]
-        x = z[:7]
-        out = np.zeros((7 + k, 7 + k))
-        out[:7, :7] = J(t, x, u, p)
-        bf = np.array(Ju(t, x, u, p), dtype=float)[:, 0]
-        jd = np.array(jac_d(z[7:], w), dtype=float)
-        out[:7, 4] += bf * jd[k, k]
-        out[:7, 7:] = np.outer(bf, jd[k, :k])
-        out[7:, 4] = jd[:k, k]
-        out[7:, 7:] = jd[:k, :k]
-        return out
+        w = sig(t)
+        w.append(ff(t)[0] if ff is not None else 0.0)
+        return jac_fn(t, z.tolist(), w, c_jac)
 
-    return rhs, jac, signals
+    return rhs, jac
 
 
 def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-6,
-             atol=None) -> LoopResult:  # fmt: skip
+             atol=None, jit: bool | None = None) -> LoopResult:  # fmt: skip
     """Simulate the drive with its inverter limits, in open loop or under a controller.
 
     Parameters
@@ -198,6 +182,9 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     controller : Controller or path, optional
     rtol, atol : float
         Solver tolerances (atol default: ``rtol`` times each state's scale).
+    jit : bool, optional
+        Run the generated code compiled by numba (:mod:`ifmdh_tf.jit`); default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
 
     Raises
     ------
@@ -205,19 +192,32 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     """
     from scipy.integrate import odeint
 
+    from . import jit as _jit
     from .records import _check_odeint
 
+    if jit and not _jit.available():
+        from .errors import ParameterError
+
+        raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
     ctrl = load_controller(controller) if controller is not None else None
     t, ref, T = _inputs(inputs, ctrl is not None)
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)
     ff = _feedforward(params, ctrl, tr, ref, T)
-    g, jac_d, names = drive_code(ctrl, params.inverter)
-    k = len(names)
+    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
+    k = len(code.states)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
-    bound = codegen.bind(params)
-    rhs, jac, signals = _functions(bound, g, jac_d, k, sig, ff)
+    compiled = None
+    if _jit.enabled(jit):
+        key = (model.signature(params), loopgen.structure(ctrl, params.inverter))
+        compiled = _jit.loop_functions(code, key, model.signature(params)[1])
+    if compiled is not None:
+        rhs, jac = compiled
+        args = _jit.loop_args(sig, ff, c)
+    else:
+        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
+        args = ()
     f_top = (
         float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
     )
@@ -227,18 +227,20 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with np.errstate(all="ignore"):
-            Z, info = odeint(rhs, np.array(x0 + xc0), tr, Dfun=jac, rtol=rtol, atol=atol,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+            Z, info = odeint(rhs, np.array(x0 + xc0), tr, args=args, Dfun=jac, rtol=rtol,
+                             atol=atol, full_output=True, mxstep=200000, **kw)  # fmt: skip
     _check_odeint(Z[:, :7], info, tr)
     Z = Z.T.copy()
-    f_s = np.array([g(Z[7:, i].tolist(), signals(tr[i], Z[:, i].tolist())[0])[-1]
-                    for i in range(tr.size)])  # fmt: skip
-    Y = bound.outputs(tr, Z[:7], np.array([f_s, T]))
+    w = [sig.vector(tr)[0], Z[4], ff.vector(tr)[0] if ff is not None else np.zeros(tr.size)]
+    f_s = np.broadcast_to(np.asarray(code.f_s(list(Z[7:]), w, d), float), tr.shape).copy()
+    Y = codegen.bind(params).outputs(tr, Z[:7], np.array([f_s, T]))
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    stats = {"method": "LSODA (odeint), drive in the loop", "nfev": int(info["nfe"][-1]),
+    how = "LSODA (odeint, numba)" if compiled is not None else "LSODA (odeint)"
+    stats = {"method": f"{how}, drive in the loop", "nfev": int(info["nfe"][-1]),
              "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
     ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
-    return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:], names)
+    return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:],
+                      code.states)  # fmt: skip
 
 
 def closed_loop_system(params, controller, *, name: str = "closed_loop"):
