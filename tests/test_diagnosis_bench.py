@@ -271,3 +271,25 @@ def test_issue_speed_case_four_declared_parameters_and_turbulent_leakage(paper):
     assert rep.recalibrated["hydraulic_motor.C_pm"] == pytest.approx(
         truth["hydraulic_motor.C_pm"], rel=0.06
     )
+
+
+@pytest.mark.slow
+def test_noise_floor_effect_absorbed_by_recalibration_is_noted(paper):
+    """The accuracy benchmark's one confidently wrong record (seed 51005): a line pressure
+    drop at the noise floor on top of mis-set declared parameters.  The recalibrated B_T
+    absorbs it and the verdict is `parameters`; the report must say that BIC would take the
+    effect although its test is not significant."""
+    truth = synthetic.misset(paper, {"motor.R_r": -0.0574, "hydraulic_motor.C_pm": 0.1285,
+                                     "load.B_T": -0.0648})  # fmt: skip
+    truth = truth.with_effect("line_pressure_drop", k=2.3375e11)
+    inp = synthetic.protocol(395710454, duration=DURATION, sample_rate=RATE)
+    rec = synthetic.record(truth, inp, seed=580532332)
+    rep = ifmdh_tf.diagnose(rec, paper, recalibrate=["motor.R_r", "hydraulic_motor.C_pm",
+                                                     "load.B_T"])  # fmt: skip
+    assert rep.verdict == "parameters"
+    assert any(n.startswith("line_pressure_drop would lower the BIC") for n in rep.notes), rep.notes
+    # without the effect: a record of the mis-set parameters alone carries no such note
+    clean = synthetic.record(synthetic.misset(paper, {"motor.R_r": -0.0574}), inp, seed=580532332)
+    rep0 = ifmdh_tf.diagnose(clean, paper, recalibrate=["motor.R_r"])
+    assert rep0.verdict == "parameters"
+    assert not any("would lower the BIC" in n for n in rep0.notes), rep0.notes

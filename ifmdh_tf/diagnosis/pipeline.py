@@ -345,12 +345,27 @@ def _doubts(su, sel, opts) -> list:
 
 def _ambiguity(sel) -> list:
     if not sel.added:
-        return []
+        return _below_level(sel)
     first = sel.added[0]
     return [f"{first.name} and {o} explain the record about equally well (ΔBIC "
             f"{first.dbic:.1f} vs {st.dbic:.1f}); the naming is not decisive"
             for o, st in sel.first_round.items()
             if o != first.name and abs(first.dbic - st.dbic) < AMBIGUOUS_DBIC]  # fmt: skip
+
+
+def _below_level(sel) -> list:
+    """With recalibrated parameters and no effect added: a best candidate that BIC would take
+    (score ΔBIC > 0) though its test is not significant - a small effect of that kind is not
+    ruled out, and the recalibrated values may have absorbed it."""
+    ranking = sel.scores0.ranking if sel.null is not None else []
+    if not ranking or not ranking[0]["score"] > 0:
+        return []
+    r = ranking[0]
+    ch = r["parameters"].get("channel")
+    name = r["effect"] if ch is None else f"{r['effect']} on {ch}"
+    return [f"{name} would lower the BIC (score ΔBIC {r['score']:.1f}) but is not significant "
+            "at alpha; a small effect of that kind is not ruled out, and the recalibrated "
+            "values may have absorbed it"]  # fmt: skip
 
 
 def _verdict(significant, sel, explained) -> str:
