@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy
 
-from ifmdh_tf import _generated, codegen, loopgen, model, motor
+from ifmdh_tf import _generated, _generated_loop, codegen, loopgen, model, motor
 
 
 @pytest.mark.parametrize("effects,maps", codegen.PREGENERATED)
@@ -72,7 +72,7 @@ def test_hoisted_code_equals_the_generated_code(effects):
 @pytest.mark.parametrize("struct", loopgen.STRUCTURES, ids=loopgen._key)
 def test_pregenerated_loop_code_is_current(struct):
     for sig in loopgen.PREGENERATED:
-        entry = _generated.LOOP[codegen._sig_key(*sig)][loopgen._key(struct)]
+        entry = _generated_loop.LOOP[codegen._sig_key(*sig)][loopgen._key(struct)]
         fns, states, names = loopgen._generate(sig, struct)
         assert (tuple(entry["states"]), tuple(entry["drive_params"])) == (states, names)
         shipped = loopgen.loop_code(sig, struct)
