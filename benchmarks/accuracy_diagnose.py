@@ -1,160 +1,276 @@
-"""Naming accuracy and false-alarm rate of ``ifmdh_tf.diagnose`` over the effect catalogue.
+"""Accuracy of ``ifmdh_tf.diagnose`` on bench-like records (issue 9's conditions).
 
 Run on demand (not a test):
 
-    python benchmarks/accuracy_diagnose.py [--trials 8] [--nulls 40] [--duration 10]
-                                           [--rate 250] [--noise 1.0] [--seed 5000]
-                                           [--workers 1] [--inputs protocol|paper]
-                                           [--out results.csv]
+    python benchmarks/accuracy_diagnose.py [--n 4] [--duration 6] [--rate 100]
+                                                 [--seed 20000] [--out results.csv]
+                                                 [--conditions misset,null,...]
 
-For every catalogue effect, ``--trials`` records are generated, each with
+With ``--out`` every finished record is written at once, and a re-run with the same file
+skips the records already there (resume after an interruption).
 
-* a randomised bench protocol (:func:`ifmdh_tf.synthetic.protocol`) from its own seed, or
-  with ``--inputs paper`` the paper's Case 1 (speed ramp) and Case 2 (load ramp) in turn,
-* the effect's size drawn log-uniformly from :data:`ifmdh_tf.synthetic.EFFECT_RANGES`,
-* Table-3-like white sensor noise (:data:`ifmdh_tf.synthetic.NOISE` times ``--noise``) on
-  the default bench channels,
+Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in development):
 
-plus ``--nulls`` records with nothing hidden.  The seeds start at ``--seed`` (default
-5000); the workflow's thresholds were chosen on seeds below 1000 and the unit tests use
-seeds 1000-1999, so these records were never seen during development.  The workflow is
-given only the record and the nominal parameters.
+``misset``          R_r off by 3-8 % (either sign), C_pm and B_T by up to 20 %; the three
+                    keys declared with ``recalibrate`` -> right verdict ``parameters``
+``misset+eff``      the same plus one hidden catalogue effect -> ``effects`` with that effect
+``pair``            two hidden effects -> ``effects`` with both
+``coloured``        nothing hidden, white + AR(1) noise (70 % of the variance, τ 5-30 ms,
+                    100, 400, 1000 or 2000 Hz) -> ``consistent``
+``null``            nothing hidden, white noise -> ``consistent``
+``sensor``          a pressure-sensor offset (0.3-0.6 MPa) or a flow-sensor gain error
+                    (3-5 %), catalogue effects -> ``effects`` with that fault on its channel
+``sensor_drift``    the flow sensor reads a slow zero-mean error 1-2 L/min (one sine over
+                    the record; neither offset nor gain, out of the catalogue)
+                    -> ``unexplained``, located at ``sensor:q_p_Lmin``
+``load``            an unmeasured extra load torque 4-8 N·m at 0.3-0.6 Hz -> ``unexplained``,
+                    located at ``load`` or ``hydraulic_motor``, proposed: a sine at that
+                    frequency (within 0.02 Hz) and amplitude (within 15 %)
+``drag``            an unmodelled quadratic load drag -c·ω_T·abs(ω_T), c = 2-6e-4 N·m·s²/rad²
+                    (the user term ``extra_term``) -> ``unexplained``, located at ``load`` or
+                    ``hydraulic_motor``, proposed: ω·abs(ω) alone, within 30 %
+``misset+coloured`` mis-set and declared as in ``misset``, coloured noise -> ``parameters``
+``misset+sensor``   mis-set and declared, plus a sensor fault as in ``sensor`` -> ``effects``
+``misset+load``     mis-set and declared, plus the unmeasured load -> ``unexplained``, located
 
-Printed: per effect the correct-naming rate, the rate at which the main parameter is
-within 20 % of the truth, the ``explained`` rate, and the median nrmse-after / noise
-floor; overall the correct-naming rate over the catalogue (bar: >= 90 %) and the
-false-alarm rate on the null records (``significant: true``; bar: <= 5 %).
+Printed per condition: right (verdict, effect set, main parameters within 30 %; out of the
+catalogue: verdict and first ``location``), confidently wrong (``explained: true`` with a
+wrong set), false alarms (null conditions not ``consistent``), located (first ``location``
+right), proposed (the proposed term right, for ``load`` and ``drag``), the held-out nrmse
+with the proposed term over that without (median over the channels), median time, and for
+mis-set records the recalibrated values: *ok* when every
+recalibrated parameter has at least 70 % of its mis-setting removed (judged against a
+mis-setting of at least 5 %; not judged for ``unexplained`` records, which claim no
+values), with the median and largest relative error left.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
-import sys
+import os
+import statistics
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pandas as pd
 
+PAIRS = [
+    ("coulomb_friction_pump", "sensor_delay"),
+    ("coulomb_friction_motor", "leakage_drift"),
+    ("turbulent_leakage", "rotor_heating"),
+    ("displacement_loss", "coulomb_friction_pump"),
+]
+SINGLE = [
+    "coulomb_friction_pump",
+    "coulomb_friction_motor",
+    "turbulent_leakage",
+    "leakage_drift",
+    "displacement_loss",
+    "line_pressure_drop",
+    "sensor_delay",
+]
+RECAL = ["motor.R_r", "hydraulic_motor.C_pm", "load.B_T"]
+RATES = [100.0, 400.0, 1000.0, 2000.0]
+CONDITIONS = ["misset", "misset+eff", "pair", "coloured", "null", "sensor", "sensor_drift",
+              "load", "misset+coloured", "misset+sensor", "misset+load", "drag"]  # fmt: skip
 
-def one(job):
-    import ifmdh_tf
-    from ifmdh_tf import synthetic
+
+def _misset(rng):
+    return {
+        "motor.R_r": float(rng.choice([-1, 1]) * rng.uniform(0.03, 0.08)),
+        "hydraulic_motor.C_pm": float(rng.uniform(-0.2, 0.2)),
+        "load.B_T": float(rng.uniform(-0.2, 0.2)),
+    }
+
+
+def _sensor_fault(i, rng):
+    """A catalogue sensor fault: a pressure offset or a flow gain error."""
+    if i % 2 == 0:
+        return "sensor_offset", {"channel": "p_MPa", "offset": float(rng.uniform(0.3, 0.6))}
+    return "sensor_gain", {"channel": "q_p_Lmin", "gain": float(rng.uniform(0.03, 0.05))}
+
+
+def case(kind, i, seed, duration, rate):
+    """One record: (record, diagnose kwargs, expectation)."""
+    from ifmdh_tf import presets, synthetic
+
+    rng = np.random.default_rng(seed)
+    p = presets.paper()
+    coloured = kind in ("coloured", "misset+coloured")
+    r = float(rng.choice(RATES)) if coloured else rate
+    inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, sample_rate=r)
+    kw = {}
+    exp = {"verdict": "consistent", "effects": {}, "location": None, "recal": {}, "rate": r}
+    truth, true_inp = p, None
+    if kind.startswith("misset"):
+        changes = _misset(rng)
+        truth = synthetic.misset(p, changes)
+        kw["recalibrate"] = RECAL
+        exp["verdict"] = "parameters"
+        flat = truth.to_dict()
+        exp["recal"] = {k: (float(flat[k]), abs(v)) for k, v in changes.items()}
+    if kind == "misset+eff":
+        e = SINGLE[i % len(SINGLE)]
+        exp["effects"] = {e: synthetic.draw_effect(e, rng, duration)}
+    if kind == "pair":
+        exp["effects"] = {e: synthetic.draw_effect(e, rng, duration) for e in PAIRS[i % 4]}
+    if kind in ("sensor", "misset+sensor"):
+        e, v = _sensor_fault(i, rng)
+        exp["effects"] = {f"{e}.{v['channel']}": v}
+    for key, v in exp["effects"].items():
+        name = key.split(".")[0]
+        truth = truth.with_effect(name, **v)
+        exp["verdict"] = "effects"
+    if kind in ("load", "misset+load"):
+        true_inp = inp.copy()
+        a, f = rng.uniform(4, 8), rng.uniform(0.3, 0.6)
+        true_inp["T_l_Nm"] = true_inp["T_l_Nm"] + a * np.sin(2 * np.pi * f * inp["time_s"])
+        exp.update(verdict="unexplained", location={"load", "hydraulic_motor"},
+                   term={"c_sin": -a, "frequency": f})  # fmt: skip
+    if kind == "drag":
+        c = -rng.uniform(2e-4, 6e-4)
+        truth = truth.with_effect("extra_term", equation="load", c_omega_abs=c)
+        exp.update(verdict="unexplained", location={"load", "hydraulic_motor"},
+                   term={"c_omega_abs": c})  # fmt: skip
+    rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)), true_inputs=true_inp,
+                           noise_tau=float(rng.uniform(0.005, 0.03)) if coloured else None,
+                           noise_share=0.7)  # fmt: skip
+    if kind == "sensor_drift":
+        t = rec["time_s"].to_numpy()
+        rec["q_p_Lmin"] += rng.uniform(1.0, 2.0) * np.sin(2 * np.pi * (t - t[0]) / duration)
+        exp.update(verdict="unexplained", location={"sensor:q_p_Lmin"})
+    return rec, kw, exp
+
+
+def _key(e: dict) -> str:
+    ch = e["parameters"].get("channel")
+    return e["effect"] if ch is None else f"{e['effect']}.{ch}"
+
+
+def _recal_error(rep, exp) -> tuple[float, bool]:
+    """Largest relative recalibration error, and whether each removed >= 70 % of its error."""
+    worst, ok = 0.0, True
+    for k, (true, size) in exp["recal"].items():
+        got = rep.recalibrated.get(k)
+        if got is None:
+            return float("inf"), False
+        err = abs(float(got) / true - 1.0)
+        worst = max(worst, err)
+        ok = ok and err <= 0.3 * max(size, 0.05)
+    return worst, ok
+
+
+def judge(rep, exp) -> dict:
     from ifmdh_tf.effects import CATALOGUE
 
-    effect, idx, seed, duration, rate, noise, kind = job
-    rng = np.random.default_rng(seed)
-    p = ifmdh_tf.presets.paper()
-    pseed = int(rng.integers(1 << 30))
-    if kind == "paper":  # the paper's Cases 1 and 2 in turn, levels jittered by the seed
-        if idx % 2 == 0:
-            inp = synthetic.case1_inputs(
-                duration, sample_rate=rate, T_l=float(rng.uniform(60, 140))
-            )
-        else:
-            inp = synthetic.case2_inputs(duration, sample_rate=rate, f_s=float(rng.uniform(20, 32)))
+    found = {_key(e): e["parameters"] for e in rep.effects}
+    same = set(found) == set(exp["effects"])
+    main = {k: CATALOGUE[k.split(".")[0]].main for k in exp["effects"]}
+    close = same and all(abs(found[k][main[k]] / v[main[k]] - 1) <= 0.3
+                         for k, v in exp["effects"].items())  # fmt: skip
+    recal_err, recal_ok = _recal_error(rep, exp)
+    right = rep.verdict == exp["verdict"] and close
+    if exp["location"] is not None:  # out of the catalogue: the verdict and the location count
+        right = (rep.verdict == exp["verdict"] and bool(rep.location)
+                 and rep.location[0]["equation"] in exp["location"])  # fmt: skip
+    # the recalibrated values, judged separately (not claimed for an unexplained record)
+    recal = None if not exp["recal"] or exp["verdict"] == "unexplained" else recal_ok
+    return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
+            **_judge_proposal(rep, exp),
+            "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
+            "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
+            "located": None if exp["location"] is None else
+            bool(rep.location and rep.location[0]["equation"] in exp["location"]),
+            "recal_err": recal_err if exp["recal"] else None, "recal_ok": recal,
+            "rate": exp["rate"]}  # fmt: skip
+
+
+def _judge_proposal(rep, exp) -> dict:
+    """Is the proposed term the hidden one (load-side coefficients mapped to the motor side
+    through the reducer when it is located there)?  And the held-out nrmse ratio."""
+    if "term" not in exp:
+        return {"proposed": None, "holdout_ratio": None}
+    prop = rep.proposal
+    if prop is None:
+        return {"proposed": False, "holdout_ratio": None, "term_true": str(exp["term"])}
+    par = prop["parameters"]
+    p = rep.params_nominal
+    r, eta = p.reducer.ratio, p.reducer.efficiency
+    motor = par["equation"] == "hydraulic_motor"
+    want = exp["term"]
+    if "c_sin" in want:
+        amp = float(np.hypot(par.get("c_sin", 0.0), par.get("c_cos", 0.0)))
+        ok = (
+            set(par) <= {"equation", "c_sin", "c_cos", "frequency"}
+            and abs(par.get("frequency", 0.0) - want["frequency"]) <= 0.02
+            and abs(amp / (abs(want["c_sin"]) / (r * eta if motor else 1.0)) - 1) <= 0.15
+        )
     else:
-        inp = synthetic.protocol(pseed, duration=duration, sample_rate=rate)
-    if effect is None:
-        truth, true_pars = p, {}
-    else:
-        true_pars = synthetic.draw_effect(effect, rng, duration)
-        truth = p.with_effect(effect, **true_pars)
-    rec = synthetic.record(truth, inp, noise=noise, seed=int(rng.integers(1 << 30)))
-    t0 = time.perf_counter()
-    rep = ifmdh_tf.diagnose(rec, p)
-    el = time.perf_counter() - t0
-    sig_true = {c: synthetic.NOISE[c] * noise for c in rep.channels}
-    floor = {c: sig_true[c] * math.sqrt(len(rec)) / np.linalg.norm(rec[c] - rec[c].mean())
-             for c in rep.channels}  # fmt: skip
-    ratio = max(rep.nrmse_after[c] / floor[c] for c in rep.channels)
-    row = {"effect": effect or "none", "trial": idx, "seed": seed, "named": rep.effect,
-           "significant": rep.significant, "explained": rep.explained,
-           "ratio_after_floor": ratio, "time_s": el}  # fmt: skip
-    if effect is not None:
-        main = CATALOGUE[effect].main
-        row["true_main"] = true_pars[main]
-        got = rep.parameters.get(main) if rep.effect == effect else None
-        row["fitted_main"] = got
-        row["main_within_20pct"] = bool(got is not None and abs(got / true_pars[main] - 1) <= 0.2)
-        row["correct"] = rep.effect == effect
-        row["second"] = rep.ranking[1]["effect"] if len(rep.ranking) > 1 else None
-    return row
+        c = want["c_omega_abs"] / (r**3 * eta if motor else 1.0)
+        ok = set(par) == {"equation", "c_omega_abs"} and abs(par["c_omega_abs"] / c - 1) <= 0.3
+    v = prop["validation"]
+    ratio = statistics.median(v["nrmse_after"][c] / v["nrmse_before"][c] for c in rep.channels)
+    return {
+        "proposed": bool(ok),
+        "holdout_ratio": ratio,
+        "term_true": str(exp["term"]),
+        "term_found": f"{par['equation']}: {prop['formula']}",
+    }
 
 
 def main(argv=None):
+    import ifmdh_tf
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=8)
-    ap.add_argument("--nulls", type=int, default=40)
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--rate", type=float, default=250.0)
-    ap.add_argument("--noise", type=float, default=1.0)
-    ap.add_argument("--seed", type=int, default=5000)
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument(
-        "--inputs",
-        choices=["protocol", "paper"],
-        default="protocol",
-        help="randomised bench protocol, or the paper's Case 1/Case 2 ramps",
-    )
-    ap.add_argument("--out", default=None, help="write the per-record results as CSV")
+    ap.add_argument("--n", type=int, default=4)
+    ap.add_argument("--duration", type=float, default=6.0)
+    ap.add_argument("--rate", type=float, default=100.0)
+    ap.add_argument("--seed", type=int, default=20000)
+    ap.add_argument("--conditions", default=",".join(CONDITIONS))
+    ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
-
-    from ifmdh_tf.effects import CANDIDATES
-
-    jobs = []
-    s = a.seed
-    for e in CANDIDATES:
-        for i in range(a.trials):
-            jobs.append((e, i, s, a.duration, a.rate, a.noise, a.inputs))
-            s += 1
-    for i in range(a.nulls):
-        jobs.append((None, i, s, a.duration, a.rate, a.noise, a.inputs))
-        s += 1
-    t0 = time.perf_counter()
     rows = []
-    if a.workers > 1:
-        with ProcessPoolExecutor(a.workers) as ex:
-            for r in ex.map(one, jobs):
-                rows.append(r)
-                print(f"  {r['effect']:24s} #{r['trial']:<3d} -> {r['named']!s:24s} "
-                      f"expl={r['explained']!s:5s} {r['time_s']:.1f}s", file=sys.stderr)  # fmt: skip
-    else:
-        for j in jobs:
-            r = one(j)
-            rows.append(r)
-            print(f"  {r['effect']:24s} #{r['trial']:<3d} -> {r['named']!s:24s} "
-                  f"expl={r['explained']!s:5s} {r['time_s']:.1f}s", file=sys.stderr)  # fmt: skip
-    wall = time.perf_counter() - t0
+    done = set()
+    if a.out and os.path.exists(a.out):  # resume: a long run never loses finished records
+        prev = pd.read_csv(a.out, keep_default_na=False, na_values=[""])
+        rows = prev.to_dict("records")
+        done = {(r["condition"], int(r["i"])) for r in rows}
+    for kind in a.conditions.split(","):
+        if kind not in CONDITIONS:
+            raise SystemExit(f"unknown condition {kind!r}; known: {', '.join(CONDITIONS)}")
+        c_i = CONDITIONS.index(kind)  # a record's seed does not depend on the list given
+        for i in range(a.n):
+            if (kind, i) in done:
+                continue
+            rec, kw, exp = case(kind, i, a.seed + 1000 * c_i + i, a.duration, a.rate)
+            t0 = time.perf_counter()
+            rep = ifmdh_tf.diagnose(rec, ifmdh_tf.presets.paper(), **kw)
+            row = {"condition": kind, "i": i, "time_s": time.perf_counter() - t0,
+                   "expected": exp["verdict"], **judge(rep, exp)}  # fmt: skip
+            rows.append(row)
+            print(row, flush=True)
+            if a.out:
+                pd.DataFrame(rows).to_csv(a.out, index=False)
     df = pd.DataFrame(rows)
-    if a.out:
-        df.to_csv(a.out, index=False)
-    eff = df[df.effect != "none"].copy()
-    if len(eff):
-        eff["correct"] = eff["correct"].astype(bool)
-        eff["main_within_20pct"] = eff["main_within_20pct"].astype(bool)
-    null = df[df.effect == "none"]
-    print(f"# diagnose accuracy: {len(eff)} hidden-effect records ({a.trials} per effect), "
-          f"{len(null)} null records; {a.inputs} inputs, {a.duration:g} s at {a.rate:g} Hz, "
-          f"noise x{a.noise:g}, seeds from {a.seed}")  # fmt: skip
-    print(f"{'effect':24s} {'named':>7s} {'main±20%':>9s} {'explained':>9s} {'after/floor':>11s}  "
-          "most common wrong name")  # fmt: skip
-    for e, g in eff.groupby("effect", sort=False):
-        wrong = g[~g.correct]["named"].astype(str).value_counts()
-        w = f"{wrong.index[0]} ({wrong.iloc[0]})" if len(wrong) else ""
-        print(f"{e:24s} {g.correct.mean():7.0%} {g.main_within_20pct.mean():9.0%} "
-              f"{g.explained.mean():9.0%} {g.ratio_after_floor.median():11.2f}  {w}")  # fmt: skip
-    if len(eff):
-        print(f"correct naming over the catalogue: {eff.correct.mean():.1%} "
-              f"({int(eff.correct.sum())}/{len(eff)})  (bar: >= 90 %)")  # fmt: skip
-        print(f"main parameter within 20 %:        {eff.main_within_20pct.mean():.1%}")
-    if len(null):
-        fa = null.significant.mean()
-        print(f"false alarms on null records:      {fa:.1%} ({int(null.significant.sum())}/"
-              f"{len(null)})  (bar: <= 5 %)")  # fmt: skip
-    print(f"median time per diagnosis: {df.time_s.median():.1f} s; wall {wall:.0f} s")
-    return df
+    print(f"\n# {a.n} records per condition, {a.duration:g} s at {a.rate:g} Hz")
+    for kind, g in df.groupby("condition", sort=False):
+        loc = g["located"].dropna()
+        rerr = g["recal_err"].dropna()
+        rok = g["recal_ok"].dropna().astype(bool) if "recal_ok" in g else rerr.iloc[:0]
+        worst = (f"  recalibrated ok {rok.sum()}/{len(rok)}, error median {rerr.median():.1%}"
+                 f" max {rerr.max():.1%}" if len(rerr) else "")  # fmt: skip
+        print(f"{kind:15s} right {g['right'].mean():5.0%}  confidently wrong "
+              f"{g['confidently_wrong'].mean():4.0%}  false alarms "
+              f"{g['false_alarm'].mean() if g['expected'].eq('consistent').any() else float('nan'):4.0%}"
+              f"  located {loc.mean() if len(loc) else float('nan'):4.0%}"
+              + (f"  proposed {g['proposed'].dropna().mean():4.0%}  held-out ratio "
+                 f"{g['holdout_ratio'].dropna().median():.2f}"
+                 if "proposed" in g and g["proposed"].notna().any() else "")
+              + f"  median {statistics.median(g['time_s']):.0f} s{worst}")  # fmt: skip
+    print(
+        f"overall right {df['right'].mean():.0%}, confidently wrong "
+        f"{df['confidently_wrong'].mean():.0%}"
+    )
 
 
 if __name__ == "__main__":
