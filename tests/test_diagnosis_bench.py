@@ -293,3 +293,32 @@ def test_noise_floor_effect_absorbed_by_recalibration_is_noted(paper):
     rep0 = ifmdh_tf.diagnose(clean, paper, recalibrate=["motor.R_r"])
     assert rep0.verdict == "parameters"
     assert not any("would lower the BIC" in n for n in rep0.notes), rep0.notes
+
+
+@pytest.mark.slow
+def test_proposal_refits_the_declared_parameters_with_the_term(paper):
+    """Mis-set, declared parameters and an unmeasured sine load torque: fitted without the
+    term, the declared load damping absorbs part of the sine.  The proposal is refitted
+    together with the declared keys, so it is the sine alone (held fixed, the damping's
+    error came back as an extra ω term in every benchmark record)."""
+    import numpy as np
+
+    recal = ["motor.R_r", "hydraulic_motor.C_pm", "load.B_T"]
+    truth = synthetic.misset(paper, {"motor.R_r": 0.05, "hydraulic_motor.C_pm": -0.1,
+                                     "load.B_T": 0.15})  # fmt: skip
+    inp = synthetic.protocol(1540, duration=DURATION, sample_rate=RATE)
+    true = inp.copy()
+    true["T_l_Nm"] = true["T_l_Nm"] + 7.0 * np.sin(2 * np.pi * 0.45 * true["time_s"])
+    rec = synthetic.record(truth, inp, seed=1640, true_inputs=true)
+    rep = ifmdh_tf.diagnose(rec, paper, recalibrate=recal)
+    assert rep.verdict == "unexplained" and rep.proposal is not None
+    par = rep.proposal["parameters"]
+    assert set(par) <= {"equation", "c_sin", "c_cos", "frequency"}, par
+    factor = 1.0 if par["equation"] == "load" else 1.0 / (paper.reducer.ratio
+                                                          * paper.reducer.efficiency)  # fmt: skip
+    amp = float(np.hypot(par.get("c_sin", 0.0), par.get("c_cos", 0.0)))
+    assert amp == pytest.approx(7.0 * factor, rel=0.05)
+    assert par["frequency"] == pytest.approx(0.45, abs=0.01)
+    # the model with the term carries the jointly refitted damping, near the truth
+    B_T = rep.params_proposed.load.B_T
+    assert B_T == pytest.approx(truth.load.B_T, rel=0.1)

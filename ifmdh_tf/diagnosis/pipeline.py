@@ -583,7 +583,12 @@ def _proposal(su, m, sel, base, eq, d, alpha, opts):
 
 
 def _refit_term(su, base, prop, noise, chi2_base, opts):
-    """``prop`` added to ``base`` and refitted (its regression values if the refit fails)."""
+    """``prop`` added to ``base`` and refitted (its regression values if the refit fails).
+
+    The ``--recalibrate`` keys are refitted with it, as with every candidate effect: fitted
+    without the term they absorbed part of the gap (a damping moved to mimic a load torque),
+    and held fixed they would make the proposal carry a term that only undoes that.
+    """
     import dataclasses
 
     start = prop.apply(base)
@@ -591,8 +596,9 @@ def _refit_term(su, base, prop, noise, chi2_base, opts):
     if prop.periodic:  # the spectral peak is good to about one resolution bin, 1/T
         f, df_ = prop.frequency, 1.0 / su.duration
         bounds[f"effects.{prop.effect}.frequency"] = (max(f - df_, 0.0), f + df_)
-    st = refit(f"proposal:{prop.effect}", su.fit_df, start, prop.keys, noise,
-               chi2_before=chi2_base, bounds=bounds, **opts)  # fmt: skip
+    keys = tuple(prop.keys) + tuple(k for k in su.recalibrate if k not in prop.keys)
+    st = refit(f"proposal:{prop.effect}", su.fit_df, start, keys, noise,
+               chi2_before=chi2_base, bounds=bounds, k_new=len(prop.keys), **opts)  # fmt: skip
     return (
         dataclasses.replace(prop, params=start) if st is None else prop.refitted(st.params, st.dbic)
     )
