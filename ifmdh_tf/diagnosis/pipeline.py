@@ -17,8 +17,8 @@ from ..effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..errors import DataError, ParameterError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
-from .noise import NoiseModel, estimate_noise
-from .refit import effect_start, pinned, refit
+from .noise import NoiseModel
+from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
 from .report import DiagnosisReport
 from .stories import SCREEN, score_stories, signatures
 from .validate import check_channels, split, validate
@@ -161,16 +161,6 @@ class _Model:
         return {c: self.y[c] - sim[c].to_numpy(float) for c in self.su.channels}
 
 
-def _noise(su, resid, noise):
-    K = smooth_order(len(su.fit_df), su.duration)
-    return estimate_noise(resid, K, su.dt, given=noise)
-
-
-def _chi2(noise, resid) -> float:
-    rw = noise.weighted(resid)
-    return float(rw @ rw)
-
-
 def _recalibrate(su, m, noise, sig, opts):
     """The "parameters" story: the declared keys re-fitted alone (or None)."""
     for k, size in sig.fixed_size.items():
@@ -184,35 +174,10 @@ def _recalibrate(su, m, noise, sig, opts):
     # on it by finishing the declared parameters' fit
     tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}
     st = refit("parameters", su.fit_df, su.params, su.recalibrate, noise,
-               chi2_before=_chi2(noise, m.resid(su.params)), **tight)  # fmt: skip
+               chi2_before=chi2_of(noise, m.resid(su.params)), **tight)  # fmt: skip
     if st is None:
         su.notes.append("recalibration failed; the nominal model is the null model")
     return st
-
-
-def _reweighted(su, m, st, opts):
-    """An accepted story refitted under the noise model of its own residual.
-
-    Each story is fitted with the noise model of the model it extends; once it is in,
-    the residual's noise model changes (the nominal residual's error had inflated some
-    channels' σ), and the fit weighted by the old model can leave a smooth error on a
-    channel that the new weights then see.  One more pass (iteratively reweighted least
-    squares) fits the story where its final check looks.  Returns ``(story, resid,
-    noise)``; the story keeps its ΔBIC (the selection's figure) and takes the new values.
-    """
-    resid = m.resid(st.params)
-    noise = _noise(su, resid, su.noise_given)
-    if su.noise_given is not None:
-        return st, resid, noise
-    before = _chi2(noise, resid)
-    again = refit(st.name, su.fit_df, st.params, st.keys, noise, chi2_before=before,
-                  init=dict(st.fit.values), bounds=st.bounds or None, **opts)  # fmt: skip
-    if again is None or not again.chi2 < before:
-        return st, resid, noise
-    new_notes = [n for n in again.notes if n not in st.notes]
-    st = dataclasses.replace(st, fit=again.fit, notes=st.notes + new_notes)
-    resid = m.resid(st.params)
-    return st, resid, _noise(su, resid, su.noise_given)
 
 
 def _try_effects(su, current, scores, noise, chi2_now, opts, top):
@@ -261,12 +226,12 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     sig = signatures(su.params, su.fit_df, noise0, candidates=su.candidates,
                      fixed=su.recalibrate, screen=screen, duration=su.duration,
                      sens_rtol=sens_rtol)  # fmt: skip
-    chi2_nom = _chi2(noise0, r0)
+    chi2_nom = chi2_of(noise0, r0)
     null = _recalibrate(su, m, noise0, sig, opts) if su.recalibrate else None
     resid = m.resid(null.params) if null is not None else r0
     if null is not None and null.dbic > 0:
         tight = {**opts, "max_nfev": 3 * opts["max_nfev"], "ftol": 1e-9}
-        null, resid, _ = _reweighted(su, m, null, tight)
+        null, resid, _ = reweighted(su, m, null, tight)
     scores0 = score_stories(sig, resid, noise0, alpha=alpha)
     from scipy import stats
 
@@ -281,7 +246,7 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
         return sel
     current, scores, noise = null, scores0, noise0
     for rnd in range(MAX_EFFECTS):
-        chi2_now = _chi2(noise, resid)
+        chi2_now = chi2_of(noise, resid)
         stories = _try_effects(su, current, scores, noise, chi2_now, opts, top)
         if rnd == 0:
             sel.first_round = stories
@@ -290,7 +255,7 @@ def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
         best = max(stories.values(), key=lambda s: s.dbic)
         if best.dbic <= 0:
             break
-        best, resid, noise = _reweighted(su, m, best, opts)
+        best, resid, noise = reweighted(su, m, best, opts)
         sel.added.append(best)
         sel.significant = sel.significant or scores.flag or generic
         current = best
@@ -449,7 +414,7 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         su.noise_given = {c: float(noise[c]) for c in su.channels}
     m = _Model(su, rtol)
     r0 = m.resid(su.params)
-    noise0 = _noise(su, r0, su.noise_given)
+    noise0 = noise_of(su, r0, su.noise_given)
     opts = {"rtol": rtol, "sens_rtol": sens_rtol, "max_nfev": max_nfev}
     sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
     return _assemble(su, m, sel, alpha, opts, locate_gap, t0)
@@ -470,7 +435,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     significant = bool(sel.significant or sel.added)
     final = _final_params(su, sel) if significant else su.params
     resid = m.resid(final) if final is not su.params else m.resid(su.params)
-    noise = _noise(su, resid, su.noise_given)
+    noise = noise_of(su, resid, su.noise_given)
     consistent = not detect(resid, noise, alpha).flag
     doubts = _doubts(su, sel, opts) if significant else []
     val = validate(su.val_df, su.val_start, su.params, final, noise, alpha=alpha,
@@ -546,11 +511,9 @@ def _proposal(su, m, sel, base, eq, d, alpha, opts):
     2-, ... term regressions refitted by output error on the fit part (coefficients, and the
     frequency of a sine), the better kept, until one more term does not pay its BIC
     penalty; then the held-out check of the validation stage."""
-    import dataclasses
-
     from .propose import ALTERNATIVES, MAX_TERMS, propose
 
-    chi2_base = _chi2(sel.noise0, m.resid(base))
+    chi2_base = chi2_of(sel.noise0, m.resid(base))
     best = None
     for k in range(1, MAX_TERMS + 1):
         props = [propose(base, su.fit_df, eq, d, terms=k, rank=r) for r in range(ALTERNATIVES)]
@@ -566,7 +529,7 @@ def _proposal(su, m, sel, base, eq, d, alpha, opts):
         best = cand
     if best is None:
         return None, []
-    noise = _noise(su, m.resid(best.params), su.noise_given)
+    noise = noise_of(su, m.resid(best.params), su.noise_given)
     val = validate(su.val_df, su.val_start, su.params, best.params, noise, alpha=alpha,
                    rtol=opts["rtol"], source=su.val_source)  # fmt: skip
     best = dataclasses.replace(best, validation=val)
@@ -589,8 +552,6 @@ def _refit_term(su, base, prop, noise, chi2_base, opts):
     without the term they absorbed part of the gap (a damping moved to mimic a load torque),
     and held fixed they would make the proposal carry a term that only undoes that.
     """
-    import dataclasses
-
     start = prop.apply(base)
     bounds = {}
     if prop.periodic:  # the spectral peak is good to about one resolution bin, 1/T

@@ -10,10 +10,14 @@ with 10⁴-10⁵ residuals AIC's penalty of 2 per parameter picks spurious extra
 A fitted effect parameter at or near a bound of its range (a rotor-heating time constant
 at its floor, an air-compliance pressure scale at its ceiling) is *pinned*: the story is
 then no longer the effect but whatever it degenerates into, and :func:`pinned` names it.
+
+An accepted story is refitted once more under the noise model of its own residual
+(:func:`reweighted`, one pass of iteratively reweighted least squares).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -22,9 +26,12 @@ from typing import Any
 from ..effects import spec_of
 from ..errors import IfmdhError, IfmdhWarning
 from ..fit import parameter_bounds, parameter_scale
+from .detect import smooth_order
+from .noise import estimate_noise
 from .stories import MIMICS, fitted_parameters, shape_bounds
 
-__all__ = ["Story", "refit", "effect_start", "pinned", "PIN_MARGIN"]
+__all__ = ["Story", "refit", "reweighted", "noise_of", "chi2_of", "effect_start", "pinned",
+           "PIN_MARGIN"]  # fmt: skip
 
 #: a shape parameter within this factor of a bound of its range is "at the bound"
 PIN_MARGIN = 1.5
@@ -120,3 +127,40 @@ def pinned(effect, values: dict, duration: float) -> list:
         if side:
             out.append((key, side, MIMICS.get((effect, pname, side))))
     return out
+
+
+def noise_of(su, resid, noise):
+    """The noise stage on a residual of the set-up ``su``'s fit part (``noise``: given σ)."""
+    K = smooth_order(len(su.fit_df), su.duration)
+    return estimate_noise(resid, K, su.dt, given=noise)
+
+
+def chi2_of(noise, resid) -> float:
+    """χ² of the whitened residual under the noise model."""
+    rw = noise.weighted(resid)
+    return float(rw @ rw)
+
+
+def reweighted(su, m, st, opts):
+    """An accepted story refitted under the noise model of its own residual.
+
+    Each story is fitted with the noise model of the model it extends; once it is in,
+    the residual's noise model changes (the nominal residual's error had inflated some
+    channels' σ), and the fit weighted by the old model can leave a smooth error on a
+    channel that the new weights then see.  One more pass (iteratively reweighted least
+    squares) fits the story where its final check looks.  Returns ``(story, resid,
+    noise)``; the story keeps its ΔBIC (the selection's figure) and takes the new values.
+    """
+    resid = m.resid(st.params)
+    noise = noise_of(su, resid, su.noise_given)
+    if su.noise_given is not None:
+        return st, resid, noise
+    before = chi2_of(noise, resid)
+    again = refit(st.name, su.fit_df, st.params, st.keys, noise, chi2_before=before,
+                  init=dict(st.fit.values), bounds=st.bounds or None, **opts)  # fmt: skip
+    if again is None or not again.chi2 < before:
+        return st, resid, noise
+    new_notes = [n for n in again.notes if n not in st.notes]
+    st = dataclasses.replace(st, fit=again.fit, notes=st.notes + new_notes)
+    resid = m.resid(st.params)
+    return st, resid, noise_of(su, resid, su.noise_given)
