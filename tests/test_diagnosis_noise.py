@@ -53,7 +53,7 @@ def test_white_noise_keeps_no_ar_part():
 def test_smooth_test_keeps_its_level_on_strongly_coloured_noise(rate, tau):
     """50 null draws at alpha = 1 %: at most 3 alarms (P < 0.2 % if the level holds).
 
-    Before the white floor was fitted on a log scale these cells fired on 29-100 % of the
+    Before the white floor was fitted on a log scale these cells fired on 70-100 % of the
     draws at the per-channel level alpha/5."""
     rng = np.random.default_rng(int(rate * tau))
     alarms = 0
