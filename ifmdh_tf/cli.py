@@ -361,6 +361,10 @@ def main(argv: list[str] | None = None) -> int:
         msg = " ".join(str(exc).split())
         print(f"ifmdh {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # a ResourceError names its stage; a bare one gets the command
+        what = " ".join(str(exc).split()) or "no detail from the allocator"
+        print(f"ifmdh {args.command}: error: out of memory ({what})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"ifmdh {args.command}: interrupted", file=sys.stderr)
         return 130

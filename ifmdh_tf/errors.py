@@ -16,6 +16,7 @@ __all__ = [
     "DataError",
     "OperatingPointError",
     "SimulationError",
+    "ResourceError",
     "IfmdhWarning",
     "renamed_keywords",
     "deprecated_alias",
@@ -108,6 +109,16 @@ class SimulationError(IfmdhError, RuntimeError):
         super().__init__(message)
         self.t = t
         self.state = state
+
+
+class ResourceError(IfmdhError, MemoryError):
+    """A computation ran out of memory; the message names the stage and the problem size.
+
+    Examples
+    --------
+    >>> issubclass(ResourceError, MemoryError)
+    True
+    """
 
 
 class IfmdhWarning(UserWarning):

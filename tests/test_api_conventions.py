@@ -122,7 +122,7 @@ STABLE_CALLS = {
     "block_diagram": lambda p: ifmdh_tf.block_diagram(p).nstates,
     "diagram_state": lambda p: float(ifmdh_tf.diagram_state(p, 27.74, 100.0)[0][0]),
     "speed_stiffness": lambda p: float(ifmdh_tf.speed_stiffness(p, 27.74, 100.0)),
-    "load_params": lambda p: ifmdh_tf.params_io.as_params(p).name,
+    "load_params": lambda p: ifmdh_tf.params_io.as_params(p),
     "transfer_function": lambda p: float(ifmdh_tf.blocks.transfer_function(p, "H42").dcgain()),
 }
 
@@ -132,7 +132,10 @@ def test_stable_function_accepts_every_params_form(fn):
     results = {form: STABLE_CALLS[fn](value) for form, value in FORMS.items()}
     ref = results["Params"]
     for form, got in results.items():
-        assert got == pytest.approx(ref, rel=1e-12), (fn, form)
+        if isinstance(ref, int | float):
+            assert got == pytest.approx(ref, rel=1e-12), (fn, form)
+        else:  # a validated parameter set: equal value by value, name and provenance included
+            assert got == ref and got.name == ref.name, (fn, form)
 
 
 def test_save_params_accepts_a_preset_name(tmp_path):

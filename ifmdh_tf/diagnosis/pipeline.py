@@ -4,6 +4,7 @@ validation → location, each stage a function with its own result (see
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -14,7 +15,7 @@ import pandas as pd
 
 from .. import data, model
 from ..effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
-from ..errors import DataError, ParameterError
+from ..errors import DataError, ParameterError, ResourceError
 from ..fit import nrmse
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
@@ -220,6 +221,20 @@ class Selection:
     first_round: dict = field(default_factory=dict)
 
 
+@contextlib.contextmanager
+def _stage(name: str, df, channels):
+    """Turn a MemoryError inside stage ``name`` into a :class:`ResourceError` naming the stage
+    and the record's size (the innermost stage names itself)."""
+    try:
+        yield
+    except ResourceError:
+        raise
+    except MemoryError as exc:
+        n, c = len(df), len(channels)
+        raise ResourceError(f"out of memory in the {name} stage of the diagnosis (record of {n} "
+                            f"samples x {c} channels)") from exc  # fmt: skip
+
+
 def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     """Stages 2-4: rank the stories, refit the best, add it, look again (forward selection)."""
     screen = () if su.recalibrate else tuple(k for k in SCREEN if k not in su.recalibrate)
@@ -403,8 +418,9 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     t0 = time.perf_counter()
     if not isinstance(top, int) or top < 1:
         raise ParameterError(f"top must be a positive integer, got {top!r}")
-    su = setup(data_df, params, effects=effects, recalibrate=recalibrate, channels=channels,
-               validate_df=validate, alpha=alpha)  # fmt: skip
+    with _stage("setup", data_df, channels or ()):
+        su = setup(data_df, params, effects=effects, recalibrate=recalibrate, channels=channels,
+                   validate_df=validate, alpha=alpha)  # fmt: skip
     if noise is not None:
         miss = [c for c in su.channels if c not in noise]
         if miss:
@@ -413,11 +429,14 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
             raise ParameterError("noise levels must be positive and finite")
         su.noise_given = {c: float(noise[c]) for c in su.channels}
     m = _Model(su, rtol)
-    r0 = m.resid(su.params)
-    noise0 = noise_of(su, r0, su.noise_given)
+    with _stage("noise", su.df, su.channels):
+        r0 = m.resid(su.params)
+        noise0 = noise_of(su, r0, su.noise_given)
     opts = {"rtol": rtol, "sens_rtol": sens_rtol, "max_nfev": max_nfev}
-    sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
-    return _assemble(su, m, sel, alpha, opts, locate_gap, t0)
+    with _stage("selection", su.df, su.channels):
+        sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
+    with _stage("naming and validation", su.df, su.channels):
+        return _assemble(su, m, sel, alpha, opts, locate_gap, t0)
 
 
 def _final_params(su, sel):
@@ -450,7 +469,8 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         notes.append(f"held-out check ({val.source}): the gap does not close ({why})")
     location, proposal = [], None
     if verdict == "unexplained" and locate_gap:
-        location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts)
+        with _stage("location and proposal", su.df, su.channels):
+            location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts)
         notes += more
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])

@@ -176,7 +176,7 @@ class FitResult:
                 f"nfev={self.nfev}{warn}>")  # fmt: skip
 
 
-def _covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
+def parameter_covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
     """(JᵀJ)⁻¹ with a rank check; notes on rank deficiency."""
     notes: list = []
     k = Jz.shape[1]
@@ -185,7 +185,10 @@ def _covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
     for i in np.flatnonzero(zero):
         notes.append(f"the record carries no information on '{keys[i]}' (zero sensitivity)")
     Jn = Jz / np.where(zero, 1.0, norms)
-    sv = np.linalg.svd(Jn, compute_uv=False)
+    # thin SVD for a tall Jacobian: the right factor is k x k, while the full one would build
+    # an N x N left factor (tens of GiB for a 10 s record at 1 kHz with seven channels); with
+    # fewer rows than parameters the full factor is small and holds the whole null space
+    _, sv, vt = np.linalg.svd(Jn, full_matrices=Jn.shape[0] < k)
     tol = max(Jn.shape) * np.finfo(float).eps * 1e3
     rank = int(np.sum(sv > tol * sv[0])) if sv.size and sv[0] > 0 else 0
     if rank < k and not zero.all():
@@ -198,7 +201,6 @@ def _covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
         inv = np.linalg.pinv(JtJ)
         d = np.diag(inv).copy()
         # directions in the null space have no finite variance
-        _, _, vt = np.linalg.svd(Jn)
         null = vt[rank:]
         bad = np.any(np.abs(null) > 1e-6, axis=0) if null.size else np.zeros(k, bool)
         d[bad | zero] = np.inf

@@ -24,7 +24,7 @@ from .problem import (
     parameter_bounds,
     parameter_scale,
 )
-from .result import FitResult, _covariance
+from .result import FitResult, parameter_covariance
 
 
 def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
@@ -328,7 +328,7 @@ def _uncertainty(Jz, keys, r, scales):
     N, k = r.size, len(keys)
     chi2 = float(r @ r)
     redchi = chi2 / max(N - k, 1)
-    cov_z, notes = _covariance(Jz, keys)
+    cov_z, notes = parameter_covariance(Jz, keys)
     cov = cov_z * redchi * np.outer(scales, scales)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     se = np.where(np.isfinite(np.diag(cov)), se, np.inf)
