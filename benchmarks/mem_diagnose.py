@@ -4,9 +4,9 @@ Run on demand (not a test):  python benchmarks/mem_diagnose.py [--duration 10] [
 
 The record: a speed ramp 10 -> 33 Hz over ``duration`` seconds at a constant 120 N·m load,
 sampled at ``rate``, seven channels, the four declared parameters R_r, C_pp, C_pm and B_T
-mis-set by a few per cent and declared with ``--recalibrate``, and a low-speed friction on the
-hydraulic motor (an ``extra_term`` 15·tanh(ω_m) N·m, in no catalogue, so the workflow ends in
-the location and proposal stages, where the full-SVD covariance once asked for 29.6 GiB).
+mis-set by a few per cent and declared with ``--recalibrate``, and a speed-squared drag on the
+load (an ``extra_term`` 0.002·ω_T·|ω_T| N·m, in no catalogue, so the workflow ends in the
+location and proposal stages, where the full-SVD covariance once asked for 29.6 GiB).
 The command runs in a child process under ``/usr/bin/time -v``; printed: its exit code,
 wall time and maximum resident set size against the 500 MB target.
 """
@@ -40,7 +40,7 @@ def main(argv=None):
     inputs = synthetic.custom_inputs(t, np.interp(t, [0, a.duration], [10.0, 33.0]), 120.0)
     misset = synthetic.misset(p, {"motor.R_r": 0.05, "pump.C_pp": -0.1,
                                   "hydraulic_motor.C_pm": 0.15, "load.B_T": 0.1})  # fmt: skip
-    truth = misset.with_effect("extra_term", equation="hydraulic_motor", c_tanh=-15.0)
+    truth = misset.with_effect("extra_term", equation="load", c_omega_abs=-0.002)
     rec = synthetic.record(truth, inputs, seed=23, channels=CHANNELS)
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "record.csv"

@@ -67,3 +67,12 @@ EFFECT_EXAMPLES = {
         "frequency": 0.7,
     },
 }
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``--dist loadgroup``), run the notebook and docs tests on one worker:
+    they share one execution of the notebooks per session (tests/nbrunner.py), which the docs
+    build then reads from its cache."""
+    for item in items:
+        if item.path.name in ("test_notebooks.py", "test_docs.py"):
+            item.add_marker(pytest.mark.xdist_group("notebooks"))

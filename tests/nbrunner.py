@@ -31,14 +31,33 @@ def notebook_paths() -> list[Path]:
 
 
 def ensure_kernel() -> None:
-    """Register the ``python3`` kernel for this interpreter when Jupyter does not know it."""
+    """Make the ``python3`` kernel run this interpreter.
+
+    A kernel spec registered earlier (``--user``, by another virtual environment) may point to
+    another Python, or to one that no longer exists; then a spec for ``sys.executable`` is
+    written to a private folder put first on ``JUPYTER_PATH`` for this process and its kernels.
+    """
+    import json
+    import os
+
     from jupyter_client.kernelspec import KernelSpecManager, NoSuchKernel
 
     try:
-        KernelSpecManager().get_kernel_spec(KERNEL)
+        argv = KernelSpecManager().get_kernel_spec(KERNEL).argv
     except NoSuchKernel:
-        subprocess.run([sys.executable, "-m", "ipykernel", "install", "--user", "--name", KERNEL],
-                       check=True, capture_output=True)  # fmt: skip
+        argv = []
+    if argv and os.path.abspath(argv[0]) == os.path.abspath(sys.executable):
+        return
+    home = Path(tempfile.mkdtemp(prefix="ifmdh-jupyter-"))
+    spec = home / "kernels" / KERNEL
+    spec.mkdir(parents=True)
+    cmd = [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"]
+    (spec / "kernel.json").write_text(json.dumps(
+        {"argv": cmd, "display_name": "Python 3 (ipykernel)", "language": "python"}
+    ))  # fmt: skip
+    os.environ["JUPYTER_PATH"] = os.pathsep.join(
+        [str(home), *filter(None, [os.environ.get("JUPYTER_PATH")])]
+    )
 
 
 class Run:
