@@ -7,13 +7,16 @@ hand side is the generated, fused function of :mod:`.codegen`; ``linearize``
 is analytic, so ``control.linearize(plant, x, u)`` is exact.
 
 python-control's ``params=`` (``control.input_output_response(sys, T, U, X0,
-params=...)``, ``control.linearize(sys, x, u, params=...)``) is applied as dotted
-overrides of the parameter set (``{"reducer.ratio": 2.0}``,
-:ref:`params-file`); a key that is not a parameter is refused with a
-:class:`~ifmdh_tf.errors.ParameterError`.  Inside a user's ``control.interconnect``
-python-control hands every subsystem all parameters of the interconnection; there the
-plant takes the dotted keys of its own sections and leaves undotted names
-(a controller's gains) to the other subsystems.
+params=...)``, ``control.linearize(sys, x, u, params=...)``,
+``control.find_operating_point``) reaches the plant's update and output functions,
+merged by python-control with ``sys.params``; its dotted keys of the parameter set's
+sections (``{"reducer.ratio": 2.0}``, ``"effects.NAME.param"``, :ref:`params-file`) are
+applied as overrides, and a dotted key of those sections that is not a parameter is
+refused with a :class:`~ifmdh_tf.errors.ParameterError`.  Undotted names are left
+alone: inside a ``control.interconnect`` python-control hands every subsystem all
+parameters of the interconnection (a controller's gains), and a subsystem cannot
+tell who is calling, so such a name belongs to the other subsystems; on the plant
+alone it changes nothing.
 
 Examples
 --------
@@ -21,7 +24,7 @@ Examples
 >>> p = ifmdh_tf.presets.paper()
 >>> sys = ifmdh_tf.plant(p)
 >>> op = ifmdh_tf.steady_state(p, 30.0, 80.0)
->>> bool(np.allclose(sys._rhs(0.0, op.x, op.u), 0.0, atol=1e-6))
+>>> bool(np.allclose(sys.dynamics(0.0, op.x, op.u), 0.0, atol=1e-6))
 True
 >>> lin = ct.linearize(sys, op.x, op.u)
 >>> lin.nstates
@@ -30,16 +33,38 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import control as ct
 import numpy as np
 
 from . import codegen, model
+from .params import OPTIONAL_TABLES, SECTIONS
 
 __all__ = ["plant", "PlantSystem", "named_statespace", "point_arguments"]
 
 
+#: first components of the dotted keys that are the parameter set's (sections, tables, effects)
+_OURS = frozenset((*SECTIONS, *OPTIONAL_TABLES, "effects"))
+_CACHE_SIZE = 32
+
+
+def _own_items(params: Mapping) -> tuple:
+    """The items of ``params`` whose key is a dotted key of the parameter set's sections."""
+    return tuple(
+        (k, v)
+        for k, v in params.items()
+        if isinstance(k, str) and "." in k and k.split(".", 1)[0] in _OURS
+    )
+
+
 class PlantSystem(ct.NonlinearIOSystem):
     """NonlinearIOSystem of the 7-state plant with an analytic ``linearize``.
+
+    python-control's parameters reach ``updfcn``/``outfcn``; their dotted keys of the
+    parameter set are applied as overrides (see the module docstring), with the bound code
+    of each override cached, so repeated calls with the same parameters cost a dictionary
+    look-up and calls without them none.
 
     Examples
     --------
@@ -51,57 +76,57 @@ class PlantSystem(ct.NonlinearIOSystem):
 
     def __init__(self, params, *, name: str = "plant"):
         bound = codegen.bind(params)
+        self.ifmdh_params = params
+        self._bound = bound
+        self._bindings: dict = {}  # override items (or all python-control params) -> Bound
+        binding = self._binding
 
-        def updfcn(t, x, u, _params):
-            b = self._active
+        def updfcn(t, x, u, params):
+            b = binding(params) if params else bound
             return np.array(b.rhs(float(t), x.tolist(), u.tolist(), b.p))
 
-        def outfcn(t, x, u, _params):
-            return self._active.outputs(float(t), x, u)
+        def outfcn(t, x, u, params):
+            b = binding(params) if params else bound
+            return b.outputs(float(t), x, u)
 
         super().__init__(
             updfcn, outfcn, name=name, states=list(model.STATE_NAMES),
             inputs=list(model.INPUT_NAMES), outputs=list(model.OUTPUT_NAMES),
         )  # fmt: skip
-        self.ifmdh_params = params
-        self._bound = bound
-        self._active = bound
 
-    def _update_params(self, params):
-        """Apply python-control's ``params`` as dotted overrides (see the module docstring)."""
-        import sys
-
-        super()._update_params(params)
-        # python-control's InterconnectedSystem._update_params passes every subsystem the
-        # parameters of the whole interconnection: there, names that are not ours belong to
-        # other subsystems; called on the plant itself, such a name is a user error
-        caller = sys._getframe(1).f_locals.get("self")
-        inside = isinstance(caller, ct.InterconnectedSystem) and caller is not self
-        self._active = codegen.bind(self._overridden(self._current_params, inside=inside))
-
-    def _overridden(self, params, *, inside: bool = False):
-        from .params import SECTIONS
-
-        if not params:
-            return self.ifmdh_params
-        ours = {k: v for k, v in params.items() if str(k).split(".")[0] in (*SECTIONS, "effects")}
-        foreign = [k for k in params if k not in ours]
-        if foreign and not inside:
-            from .errors import ParameterError
-
-            raise ParameterError(
-                f"params {foreign} are not parameters of the plant; python-control's params= "
-                "takes dotted keys of the parameter set, e.g. {'reducer.ratio': 2.0}"
-            )
-        return self.ifmdh_params.replace(ours) if ours else self.ifmdh_params
+    def _binding(self, params: Mapping) -> codegen.Bound:
+        """The bound code for python-control's ``params`` (dotted overrides, cached)."""
+        cache = self._bindings
+        try:
+            key = tuple(params.items())
+            return cache[key]
+        except KeyError:
+            pass
+        except TypeError:  # an unhashable value (another subsystem's array): key on ours only
+            key = None
+        own = _own_items(params)
+        if key is None:
+            try:
+                return cache[own]
+            except KeyError:
+                key = own
+            except TypeError:  # an unhashable override (a table): not cached
+                return codegen.bind(self.ifmdh_params.replace(dict(own)))
+        b = codegen.bind(self.ifmdh_params.replace(dict(own))) if own else self._bound
+        if len(cache) >= _CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        cache[key] = b
+        return b
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         """Analytic linearisation at (x0, u0) (the ``eps`` of finite differences is unused).
 
-        ``params`` are dotted overrides of the parameter set (see the module docstring).
+        ``params`` (merged with ``self.params``, as python-control does) are dotted overrides
+        of the parameter set (see the module docstring).
         """
         x0, u0 = point_arguments(x0, u0, self.ninputs)
-        bound = codegen.bind(self._overridden(params)) if params else self._bound
+        merged = {**self.params, **params} if params else self.params
+        bound = self._binding(merged) if merged else self._bound
         A, B, C, D = bound.linear_matrices(float(t), x0, u0)
         return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)
 
@@ -135,8 +160,10 @@ def point_arguments(x0, u0, ninputs: int):
 def named_statespace(A, B, C, D, source, *, copy_names=False, **kwargs):
     """A ``control.StateSpace`` carrying the signal names of ``source`` (a linearisation).
 
-    With ``copy_names`` python-control's "linearized" naming is used, else the state,
-    input and output labels of ``source`` (overridable through ``kwargs``).
+    The state, input and output labels are those of ``source`` (overridable through
+    ``kwargs``); with ``copy_names`` the system is named as ``control.linearize(...,
+    copy_names=True)`` names it (the prefix and suffix of
+    ``control.config.defaults['iosys.linearized_system_name_*']`` around the source's name).
 
     Examples
     --------
@@ -147,15 +174,14 @@ def named_statespace(A, B, C, D, source, *, copy_names=False, **kwargs):
     >>> named_statespace(Z((7, 7)), Z((7, 2)), Z((9, 7)), Z((9, 2)), src).input_labels
     ['f_s', 'T_l']
     """
-    import control as ct
-
     lin = ct.StateSpace(A, B, C, D, remove_useless_states=False)
-    if copy_names:
-        lin._copy_names(source, prefix_suffix_name="linearized")
-    else:
-        kwargs.setdefault("states", list(source.state_labels))
-        kwargs.setdefault("inputs", list(source.input_labels))
-        kwargs.setdefault("outputs", list(source.output_labels))
+    if copy_names:  # the name control.linearize(..., copy_names=True) gives
+        d = ct.config.defaults
+        prefix = d["iosys.linearized_system_name_prefix"]
+        kwargs.setdefault("name", prefix + source.name + d["iosys.linearized_system_name_suffix"])
+    kwargs.setdefault("states", list(source.state_labels))
+    kwargs.setdefault("inputs", list(source.input_labels))
+    kwargs.setdefault("outputs", list(source.output_labels))
     return ct.StateSpace(lin, **kwargs)
 
 

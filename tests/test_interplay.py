@@ -58,24 +58,49 @@ def test_linearize_applies_params(point):
 
 
 def test_unknown_params_are_refused_not_ignored(point):
-    _p, sys_, op = point
+    """A dotted key of the parameter set that is not a parameter is refused.
+
+    Changed behaviour (issue 18, public python-control API only): an undotted name
+    (``{"Kp": 1.0}``) on the plant alone used to be refused too.  python-control hands every
+    subsystem of an interconnection all its parameters and the plant cannot tell who is
+    calling, so an undotted name is now left to the other subsystems: it changes nothing.
+    """
+    p, sys_, op = point
     T = [0.0, 0.1]
-    with pytest.raises(ParameterError, match=r"\['Kp'\] are not parameters of the plant"):
-        ct.input_output_response(sys_, T, _held(op.u, T), X0=op.x, params={"Kp": 1.0})
     with pytest.raises(ParameterError, match="unknown key 'reducer.ratoi'"):
         ct.linearize(sys_, op.x, op.u, params={"reducer.ratoi": 2.0})
+    with pytest.raises(ParameterError, match="unknown key 'reducer.ratoi'"):
+        ct.input_output_response(sys_, T, _held(op.u, T), X0=op.x, params={"reducer.ratoi": 2.0})
+    res = ct.input_output_response(sys_, T, _held(op.u, T), X0=op.x, params={"Kp": 1.0})
+    ref = ct.input_output_response(ifmdh_tf.plant(p), T, _held(op.u, T), X0=op.x)
+    np.testing.assert_array_equal(res.states, ref.states)
+    lin = ct.linearize(sys_, op.x, op.u, params={"Kp": 1.0})
+    np.testing.assert_array_equal(lin.A, ct.linearize(sys_, op.x, op.u).A)
+
+
+def _gain_loop(plant):
+    gain = ct.nlsys(None, lambda t, x, u, params: params["Kp"] * u, inputs=["e"],
+                    outputs=["f_s"], name="gain", params={"Kp": 1.0})  # fmt: skip
+    return ct.interconnect([plant, gain], inputs=["e", "T_l"], outputs=["omega_T"])
 
 
 @pytest.mark.filterwarnings("ignore:Unused output")  # the plant's other outputs, on purpose
 def test_inside_an_interconnection_foreign_params_belong_to_other_subsystems(point):
-    p, sys_, _op = point
-    gain = ct.nlsys(None, lambda t, x, u, params: params["Kp"] * u, inputs=["e"],
-                    outputs=["f_s"], name="gain", params={"Kp": 1.0})  # fmt: skip
-    loop = ct.interconnect([sys_, gain], inputs=["e", "T_l"], outputs=["omega_T"])
-    loop._update_params({"Kp": 2.0, "reducer.efficiency": 0.9})  # what python-control does
-    assert sys_._active.params.reducer.efficiency == 0.9
-    sys_._update_params({})
-    assert sys_._active.params.reducer.efficiency == p.reducer.efficiency
+    p, sys_, op = point
+    loop = _gain_loop(sys_)
+    T = np.linspace(0.0, 0.3, 16)
+    U = _held([op.u[0] / 2.0, op.u[1]], T)  # Kp = 2 doubles e into the plant's f_s
+    res = ct.input_output_response(loop, T, U, X0=op.x,
+                                   params={"Kp": 2.0, "reducer.efficiency": 0.9})  # fmt: skip
+    ref_loop = _gain_loop(ifmdh_tf.plant(p.replace({"reducer.efficiency": 0.9})))
+    ref = ct.input_output_response(ref_loop, T, U, X0=op.x, params={"Kp": 2.0})
+    np.testing.assert_allclose(res.states, ref.states, rtol=1e-9, atol=1e-9)
+    assert abs(res.outputs[0, -1] - op.si["omega_T"]) > 1e-3 * op.si["omega_T"]  # 0.9 acts
+    # the next call without params is nominal again (Kp = 1 of the gain's own params)
+    res0 = ct.input_output_response(loop, T, _held(op.u, T), X0=op.x)
+    nominal = ct.input_output_response(_gain_loop(ifmdh_tf.plant(p)), T, _held(op.u, T), X0=op.x)
+    np.testing.assert_array_equal(res0.states, nominal.states)
+    np.testing.assert_allclose(res0.outputs[0], op.si["omega_T"], rtol=1e-6)
 
 
 def test_block_diagram_refuses_params():
@@ -107,7 +132,7 @@ def test_to_control_is_a_python_control_operating_point(point):
     T = np.linspace(0.0, 0.2, 5)
     res = ct.input_output_response(sys_, T, _held(cop.inputs, T), X0=cop.states)
     np.testing.assert_allclose(res.states[:, -1], op.x, rtol=1e-6)
-    np.testing.assert_allclose(sys_._rhs(0.0, cop.states, cop.inputs), 0.0, atol=1e-6)
+    np.testing.assert_allclose(sys_.dynamics(0.0, cop.states, cop.inputs), 0.0, atol=1e-6)
 
 
 def test_operating_point_survives_indexing():

@@ -39,11 +39,11 @@ def test_plant_is_finite_for_any_input(paper, boost):
             for M in (A, B, C, D):
                 assert np.all(np.isfinite(M)), (f, x)
     sys = ifmdh_tf.plant(p)
-    assert np.all(np.isfinite(sys._rhs(0.0, np.zeros(7), np.zeros(2))))
-    assert np.all(np.isfinite(sys._out(0.0, np.zeros(7), np.zeros(2))))
+    assert np.all(np.isfinite(sys.dynamics(0.0, np.zeros(7), np.zeros(2))))
+    assert np.all(np.isfinite(sys.output(0.0, np.zeros(7), np.zeros(2))))
     d = ifmdh_tf.block_diagram(p)
-    assert np.all(np.isfinite(d._rhs(0.0, np.zeros(d.nstates), np.zeros(2))))
-    assert np.all(np.isfinite(d._out(0.0, np.zeros(d.nstates), np.zeros(2))))
+    assert np.all(np.isfinite(d.dynamics(0.0, np.zeros(d.nstates), np.zeros(2))))
+    assert np.all(np.isfinite(d.output(0.0, np.zeros(d.nstates), np.zeros(2))))
 
 
 def test_torque_continuous_at_standstill_and_dc_braking(paper):
