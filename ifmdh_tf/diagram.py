@@ -35,6 +35,13 @@ diagram follows the 7-state plant (the tests check 10 s within 0.01 rpm).
 gives the fast path (linear blocks collapsed into one state space, only the
 nonlinear blocks evaluated).
 
+The blocks are built from the parameter set, so python-control's ``params=`` with a
+dotted key of the parameter set's sections (``{"reducer.ratio": 2.0}``) is refused
+with a :class:`~ifmdh_tf.errors.ParameterError` (the nonlinear blocks check the
+parameters python-control hands them); build the diagram of ``params.replace({...})``
+instead.  Undotted names (a controller's gains in a user's interconnection) are left
+to the other subsystems.
+
 Examples
 --------
 >>> import control as ct, ifmdh_tf
@@ -43,7 +50,7 @@ Examples
 >>> diag.nstates, diag.input_labels, diag.output_labels[:2]
 (17, ['f_s', 'T_l'], ['omega_e', 'omega_p'])
 >>> x, u = ifmdh_tf.diagram_state(p, 27.74, 100.0)
->>> bool(abs(diag._rhs(0.0, x, u)).max() < 1e-6)
+>>> bool(abs(diag.dynamics(0.0, x, u)).max() < 1e-6)
 True
 """
 
@@ -121,7 +128,9 @@ class MotorBlock(_FastBlock):
         self._f_out_vec, _ = bound.expression((m.parts["T_e"],), (f_s, w_e), vectorised=True)
         f_out = self._f_out
 
-        def outfcn(t, x, u, _p):
+        def outfcn(t, x, u, params):
+            if params:
+                _refuse_params(params)
             return np.array(f_out([float(u[0]), float(u[1])]))
 
         super().__init__(None, outfcn, inputs=["f_s", "omega_e"], outputs=["T_e"], name=name)
@@ -147,22 +156,85 @@ class PressureLink(_FastBlock):
         self._f_out_vec, _ = bound.expression((P,), (P, w_p, w_m), vectorised=True)
         f_rhs = self._f_rhs
 
-        def updfcn(t, x, u, _p):
+        def updfcn(t, x, u, params):
+            if params:
+                _refuse_params(params)
             return np.array(f_rhs([float(x[0]), float(u[0]), float(u[1])]))
 
-        def outfcn(t, x, u, _p):
+        def outfcn(t, x, u, params):
+            if params:
+                _refuse_params(params)
             return np.array([float(x[0])])
 
         super().__init__(updfcn, outfcn, inputs=["omega_p", "omega_m"], outputs=["P"],
                          states=["P"], name=name)  # fmt: skip
 
 
+_INPUTS = ("f_s", "T_l")
+_OUTPUTS = ("omega_e", "omega_p", "omega_m", "omega_T", "P", "T_e")
+
+
+def _blocks(params) -> list:
+    """The subsystems of Figure 2 (linear blocks, summing junctions, motor, H5)."""
+    subsystems = []
+    for blk, inp, junction in _LTI:
+        tf = blocks.transfer_function(params, blk)
+        ss = ct.tf2ss(tf, inputs=[inp], outputs=[f"{junction}_{blk[1:]}"], name=blk)
+        subsystems.append(ss)
+    for junction in ("omega_e", "omega_p", "omega_m", "omega_T"):
+        parts = [f"{junction}_{b[1:]}" for b, _i, j in _LTI if j == junction]
+        signs = [_SIGNS[f"H{p.rsplit('_', 1)[1]}"] for p in parts]
+        ins = [p if sg > 0 else f"-{p}" for p, sg in zip(parts, signs, strict=True)]
+        subsystems.append(ct.summing_junction(ins, junction, name=f"sum_{junction.split('_')[1]}"))
+    subsystems.append(MotorBlock(params))
+    subsystems.append(PressureLink(params))
+    return subsystems
+
+
+def _wiring(subsystems, inputs, outputs):
+    """Explicit ``connections``, ``inplist`` and ``outlist`` joining equal signal names.
+
+    Every subsystem input is connected to the subsystem output of the same name, or to the
+    external input of that name (what ``control.interconnect`` does with named signals).
+    """
+    sources: dict[str, list[str]] = {}
+    for sub in subsystems:
+        for lbl in sub.output_labels:
+            sources.setdefault(lbl, []).append(f"{sub.name}.{lbl}")
+    connections, inplist = [], {name: [] for name in inputs}
+    for sub in subsystems:
+        for lbl in sub.input_labels:
+            if lbl in inplist:
+                inplist[lbl].append(f"{sub.name}.{lbl}")
+            elif lbl in sources:
+                connections.append([f"{sub.name}.{lbl}", *sources[lbl]])
+            else:  # pragma: no cover - Figure 2 has no open inputs
+                raise ValueError(f"input {sub.name}.{lbl} is not connected")
+    outlist = [sources[name][0] for name in outputs]
+    return connections, [inplist[name] for name in inputs], outlist
+
+
 class FigureTwoSystem(ct.InterconnectedSystem):
     """The Figure-2 interconnection (a ``control.InterconnectedSystem``).
 
+    Built through python-control's ``InterconnectedSystem`` constructor with explicit
+    connections (each block input joined to the block output of the same signal name).
     Differences from the base class: ``linearize`` is analytic (each block is
     linearised exactly and the interconnection is closed by linear algebra), and
     :meth:`compiled` returns the fast simulation path.
+
+    Parameters
+    ----------
+    params : Params
+        A parameter set without effects (see :func:`block_diagram`, which also takes a
+        preset name, path or mapping).
+    name : str
+        System name.
+
+    Raises
+    ------
+    ParameterError
+        If ``params`` has effects.
 
     Examples
     --------
@@ -174,25 +246,46 @@ class FigureTwoSystem(ct.InterconnectedSystem):
     17
     """
 
-    ifmdh_params = None
+    def __init__(self, params, *, name: str = "figure2"):
+        if params.effects:
+            raise ParameterError(
+                "block_diagram realises the paper's Figure 2 without effects; "
+                f"this parameter set has {list(params.effect_names)} "
+                "(use ifmdh_tf.plant for them)"
+            )
+        subsystems = _blocks(params)
+        connections, inplist, outlist = _wiring(subsystems, _INPUTS, _OUTPUTS)
+        super().__init__(
+            subsystems, connections=connections, inplist=inplist, outlist=outlist,
+            inputs=list(_INPUTS), outputs=list(_OUTPUTS), name=name,
+        )  # fmt: skip
+        self.ifmdh_params = params
 
-    def _update_params(self, params):
-        """Refuse python-control's ``params=``: the blocks are built from the parameter set.
+    def subsystem_io(self, t: float, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """Inputs and outputs of every subsystem at (t, x, u).
 
-        Inside a user's interconnection, names that are not parameter keys belong to the
-        other subsystems and are passed on; a dotted key of the parameter set is refused
-        (build the diagram of ``params.replace({...})`` instead).
+        Returns
+        -------
+        ulist : ndarray
+            The stacked subsystem inputs (offsets ``input_offset``).
+        ylist : ndarray
+            The stacked subsystem outputs (offsets ``output_offset``) followed by
+            ``ulist``: the vector ``output_map`` acts on.
+
+        Examples
+        --------
+        >>> import numpy as np, ifmdh_tf
+        >>> p = ifmdh_tf.presets.paper()
+        >>> diag = ifmdh_tf.block_diagram(p)
+        >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diagram=diag)
+        >>> ulist, ylist = diag.subsystem_io(0.0, x, u)
+        >>> bool(np.allclose(diag.output_map @ ylist, diag.output(0.0, x, u)))
+        True
         """
-        import sys
-
-        caller = sys._getframe(1).f_locals.get("self")
-        inside = isinstance(caller, ct.InterconnectedSystem) and caller is not self
-        _refuse_params(params, inside=inside)
-        super()._update_params(params)
-
-    def subsystem_io(self, t, x, u):
-        """Inputs and outputs of every subsystem at (t, x, u) (python-control's own loop)."""
-        return self._compute_static_io(t, np.asarray(x, float), np.asarray(u, float))
+        yall, uall = self.compiled().signals(
+            np.asarray(x, float).reshape(-1, 1), np.asarray(u, float).reshape(-1, 1)
+        )
+        return uall[:, 0], np.concatenate([yall[:, 0], uall[:, 0]])
 
     def _block_matrices(self, t, x, u):
         ulist, _ = self.subsystem_io(t, x, u)
@@ -204,17 +297,20 @@ class FigureTwoSystem(ct.InterconnectedSystem):
                 mats.append((sub.A, sub.B, sub.C, sub.D))
             elif isinstance(sub, _FastBlock):
                 mats.append(sub.matrices(t, xs, us))
-            else:
+            else:  # pragma: no cover - Figure 2 has no other blocks
                 lin = sub.linearize(xs, us, t)
                 mats.append((lin.A, lin.B, lin.C, lin.D))
         return mats
 
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
-        """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps."""
+        """Exact linearisation at (x0, u0): blockwise Jacobians closed through the maps.
+
+        ``params`` with a dotted key of the parameter set is refused (module docstring).
+        """
         from .plant_system import named_statespace, point_arguments
         from .steady import SteadyState
 
-        _refuse_params(params, inside=False)
+        _refuse_params(params)
         if isinstance(x0, SteadyState):  # the 7-state point -> the diagram's 17 states
             x0, u0 = diagram_state(self.ifmdh_params, x0.f_s, x0.T_l, diagram=self)
         x0, u0 = point_arguments(x0, u0, self.ninputs)
@@ -230,15 +326,16 @@ class FigureTwoSystem(ct.InterconnectedSystem):
         return c
 
 
-def _refuse_params(params, *, inside: bool) -> None:
-    from .params import SECTIONS
+def _refuse_params(params) -> None:
+    """Refuse the dotted keys of the parameter set in python-control's ``params``."""
+    from .plant_system import _own_items
 
     if not params:
         return
-    ours = [k for k in params if str(k).split(".")[0] in (*SECTIONS, "effects")]
-    if ours or not inside:
+    own = [k for k, _v in _own_items(params)]
+    if own:
         raise ParameterError(
-            f"the Figure-2 diagram does not take python-control params= ({sorted(params)}): "
+            f"the Figure-2 diagram does not take python-control params= ({sorted(own)}): "
             "its blocks are built from the parameter set; use "
             "ifmdh_tf.block_diagram(params.replace({...})) or ifmdh_tf.plant, which applies "
             "dotted overrides"
@@ -314,33 +411,7 @@ def block_diagram(params, *, name: str = "figure2") -> FigureTwoSystem:
     """
     from .params_io import as_params
 
-    params = as_params(params)
-    if params.effects:
-        raise ParameterError(
-            "block_diagram realises the paper's Figure 2 without effects; "
-            f"this parameter set has {list(params.effect_names)} (use ifmdh_tf.plant for them)"
-        )
-    subsystems = []
-    for blk, inp, junction in _LTI:
-        tf = blocks.transfer_function(params, blk)
-        ss = ct.tf2ss(tf, inputs=[inp], outputs=[f"{junction}_{blk[1:]}"], name=blk)
-        subsystems.append(ss)
-    for junction in ("omega_e", "omega_p", "omega_m", "omega_T"):
-        parts = [f"{junction}_{b[1:]}" for b, _i, j in _LTI if j == junction]
-        signs = [_SIGNS[f"H{p.rsplit('_', 1)[1]}"] for p in parts]
-        ins = [p if sg > 0 else f"-{p}" for p, sg in zip(parts, signs, strict=True)]
-        subsystems.append(ct.summing_junction(ins, junction, name=f"sum_{junction.split('_')[1]}"))
-    subsystems.append(MotorBlock(params))
-    subsystems.append(PressureLink(params))
-    diag = ct.interconnect(
-        subsystems,
-        inputs=["f_s", "T_l"],
-        outputs=["omega_e", "omega_p", "omega_m", "omega_T", "P", "T_e"],
-        name=name,
-    )
-    diag.__class__ = FigureTwoSystem  # same object, analytic linearize + compiled path
-    diag.ifmdh_params = params
-    return diag
+    return FigureTwoSystem(as_params(params), name=name)
 
 
 def diagram_state(params, f_s: float, T_l: float, *, diagram: FigureTwoSystem | None = None):
@@ -400,7 +471,7 @@ class CompiledDiagram:
     >>> p = ifmdh_tf.presets.paper()
     >>> diag = ifmdh_tf.block_diagram(p)
     >>> x, u = ifmdh_tf.diagram_state(p, 30.0, 100.0, diagram=diag)
-    >>> bool(np.allclose(diag.compiled().rhs(0.0, x, u), diag._rhs(0.0, x, u)))
+    >>> bool(np.allclose(diag.compiled().rhs(0.0, x, u), diag.dynamics(0.0, x, u)))
     True
     """
 
@@ -514,6 +585,18 @@ class CompiledDiagram:
 
     def outputs(self, t, X, U):
         """Diagram outputs for states X (n, k) and inputs U (2, k), vectorised over samples."""
+        return self._O @ np.vstack(self.signals(X, U))
+
+    def signals(self, X, U) -> tuple[np.ndarray, np.ndarray]:
+        """All subsystem outputs and inputs for states X (n, k) and inputs U (2, k).
+
+        Returns
+        -------
+        yall : ndarray, shape (sum of subsystem outputs, k)
+            Stacked as python-control stacks them (``output_offset`` of the diagram).
+        uall : ndarray, shape (sum of subsystem inputs, k)
+            Stacked at the diagram's ``input_offset``.
+        """
         X = np.atleast_2d(np.asarray(X, float))
         U = np.atleast_2d(np.asarray(U, float))
         if X.shape[0] != self.nstates:
@@ -536,7 +619,7 @@ class CompiledDiagram:
         uall = np.zeros((self._nu_all, k))
         yall[self._ys_L], yall[self._ys_N] = YL, YN
         uall[self._us_L], uall[self._us_N] = UL, UN
-        return self._O @ np.vstack([yall, uall])
+        return yall, uall
 
     def simulate(self, timepts, inputs, x0, *, rtol=1e-6, atol=None):
         """Integrate from ``x0`` with inputs linear between ``timepts`` (odeint/LSODA).

@@ -25,13 +25,36 @@ def test_structure(diag):
     assert diag.nstates == 17
 
 
+def test_explicit_wiring_is_control_interconnects_by_name(paper, diag):
+    """The diagram, built through ``InterconnectedSystem``'s constructor, has the maps
+    ``control.interconnect`` makes by joining equal signal names."""
+    from ifmdh_tf.diagram import FigureTwoSystem, _blocks
+
+    assert type(diag) is FigureTwoSystem
+    ref = ct.interconnect(_blocks(paper), inputs=list(diag.input_labels),
+                          outputs=list(diag.output_labels))  # fmt: skip
+    for attr in ("connect_map", "input_map", "output_map"):
+        np.testing.assert_array_equal(getattr(diag, attr), getattr(ref, attr))
+    assert diag.state_labels == ref.state_labels
+    x, u = ifmdh_tf.diagram_state(paper, 27.74, 120.0, diagram=diag)
+    x = x * (1.0 + 0.01 * np.random.default_rng(1).standard_normal(x.size))
+    np.testing.assert_allclose(diag.dynamics(0.0, x, u), ref.dynamics(0.0, x, u), rtol=1e-12)
+    ulist, ylist = diag.subsystem_io(0.0, x, u)
+    np.testing.assert_allclose(diag.output_map @ ylist, ref.output(0.0, x, u), rtol=1e-12)
+    for k, sub in enumerate(diag.syslist):  # each block's outputs from its own inputs
+        xs = x[diag.state_offset[k] : diag.state_offset[k] + sub.nstates]
+        us = ulist[diag.input_offset[k] : diag.input_offset[k] + sub.ninputs]
+        ys = ylist[diag.output_offset[k] : diag.output_offset[k] + sub.noutputs]
+        np.testing.assert_allclose(sub.output(0.0, xs, us), ys, rtol=1e-12, atol=1e-9)
+
+
 def test_consistent_state_is_the_physical_equilibrium(paper, diag):
     for f, T in [(15.0, 40.0), (27.74, 200.0)]:
         x, u = ifmdh_tf.diagram_state(paper, f, T, diagram=diag)
-        assert np.max(np.abs(diag._rhs(0.0, x, u)) / (np.abs(x) + 1.0)) < 1e-10
+        assert np.max(np.abs(diag.dynamics(0.0, x, u)) / (np.abs(x) + 1.0)) < 1e-10
         op = ifmdh_tf.steady_state(paper, f, T)
         want = [op.si[k] for k in diag.output_labels]
-        np.testing.assert_allclose(diag._out(0.0, x, u), want, rtol=1e-10)
+        np.testing.assert_allclose(diag.output(0.0, x, u), want, rtol=1e-10)
 
 
 def test_analytic_linearisation_matches_finite_differences(paper, diag):
@@ -43,7 +66,7 @@ def test_analytic_linearisation_matches_finite_differences(paper, diag):
         xp, xm = x.copy(), x.copy()
         xp[i] += h
         xm[i] -= h
-        fd[:, i] = (diag._rhs(0.0, xp, u) - diag._rhs(0.0, xm, u)) / (2 * h)
+        fd[:, i] = (diag.dynamics(0.0, xp, u) - diag.dynamics(0.0, xm, u)) / (2 * h)
     scale = np.abs(lin.A).max(axis=0) + 1e-12
     assert np.max(np.abs(lin.A - fd) / scale) < 2e-5  # FD truncation/rounding, not the Jacobian
 
@@ -113,7 +136,7 @@ def test_compiled_path_equals_python_control_path(paper, diag):
 def test_find_operating_point_works_on_the_diagram(paper, diag):
     x, u = ifmdh_tf.diagram_state(paper, 30.0, 90.0, diagram=diag)
     xeq, ueq = ct.find_operating_point(diag, x * (1 + 1e-6), u)
-    assert np.max(np.abs(diag._rhs(0.0, xeq, ueq))) < 1e-6 * np.max(np.abs(x))
+    assert np.max(np.abs(diag.dynamics(0.0, xeq, ueq))) < 1e-6 * np.max(np.abs(x))
 
 
 def test_effects_are_refused(paper):

@@ -111,6 +111,28 @@ def test_block_diagram_refuses_params():
                                  params={"reducer.ratio": 2.0})  # fmt: skip
     with pytest.raises(ParameterError, match="does not take python-control params="):
         ct.linearize(diag, x, u, params={"reducer.ratio": 2.0})
+    with pytest.raises(ParameterError, match="does not take python-control params="):
+        ct.find_operating_point(diag, x, u, params={"reducer.ratio": 2.0})
+
+
+@pytest.mark.filterwarnings("ignore:Unused output")
+def test_block_diagram_in_an_interconnection_refuses_its_keys_only():
+    """Changed behaviour (issue 18): undotted names are left to the other subsystems, on the
+    diagram alone as inside an interconnection; dotted keys of the parameter set are refused."""
+    diag = ifmdh_tf.block_diagram("paper")
+    x, u = ifmdh_tf.diagram_state("paper", 30.0, 100.0, diagram=diag)
+    loop = ct.interconnect([diag, ct.nlsys(None, lambda t, x_, u_, params: params["Kp"] * u_,
+                                           inputs=["e"], outputs=["f_s"], name="gain",
+                                           params={"Kp": 1.0})],
+                           inputs=["e", "T_l"], outputs=["omega_T"])  # fmt: skip
+    T = [0.0, 0.01]
+    with pytest.raises(ParameterError, match="does not take python-control params="):
+        ct.input_output_response(loop, T, _held(u, T), X0=x, params={"reducer.ratio": 2.0})
+    res = ct.input_output_response(loop, T, _held([u[0] / 2.0, u[1]], T), X0=x,
+                                   params={"Kp": 2.0})  # fmt: skip
+    np.testing.assert_allclose(res.states[:, -1], x, rtol=1e-6, atol=1e-6)
+    lin = ct.linearize(diag, x, u, params={"Kp": 2.0})
+    np.testing.assert_array_equal(lin.A, ct.linearize(diag, x, u).A)
 
 
 # -- the package's steady state and python-control's OperatingPoint -------------------------------
