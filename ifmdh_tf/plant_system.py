@@ -142,14 +142,12 @@ def point_arguments(x0, u0, ninputs: int):
     >>> x.tolist(), u.tolist()
     ([1.0, 2.0], [0.0, 0.0])
     """
-    from control.nlsys import OperatingPoint
-
     from .steady import SteadyState
 
     if isinstance(x0, SteadyState):
         u0 = x0.u if u0 is None else u0
         x0 = x0.x
-    if isinstance(x0, OperatingPoint):
+    if isinstance(x0, ct.OperatingPoint):
         u0 = x0.inputs if u0 is None else u0
         x0 = x0.states
     x0 = np.asarray(x0, float).ravel()
