@@ -91,6 +91,7 @@ class _FastBlock(ct.NonlinearIOSystem):
     def linearize(self, x0, u0=None, t=0, params=None, eps=None, copy_names=False, **kwargs):
         from .plant_system import named_statespace, point_arguments
 
+        _refuse_params(params)  # as the update and output functions do
         x0, u0 = point_arguments(x0, u0, self.ninputs)
         A, B, C, D = self.matrices(float(t), x0, u0)
         return named_statespace(A, B, C, D, self, copy_names=copy_names, **kwargs)

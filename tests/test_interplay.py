@@ -113,6 +113,10 @@ def test_block_diagram_refuses_params():
         ct.linearize(diag, x, u, params={"reducer.ratio": 2.0})
     with pytest.raises(ParameterError, match="does not take python-control params="):
         ct.find_operating_point(diag, x, u, params={"reducer.ratio": 2.0})
+    h5 = diag.syslist[diag.syslist_index["H5"]]  # a nonlinear block on its own, too
+    with pytest.raises(ParameterError, match="does not take python-control params="):
+        ct.linearize(h5, x[diag.state_offset[diag.syslist_index["H5"]]], [0.0, 0.0],
+                     params={"reducer.ratio": 2.0})  # fmt: skip
 
 
 @pytest.mark.filterwarnings("ignore:Unused output")
