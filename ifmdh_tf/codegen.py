@@ -14,65 +14,31 @@ and is cached for the life of the process.
 A :class:`Bound` pairs the generated code with one parameter set (the
 parameter vector and the correction-map implementations), which is what the
 simulation, steady-state and linearisation code call.
+
+sympy and the symbolic model are imported where code is generated: binding a parameter
+set whose specialisation is pre-generated and running its functions (a steady state,
+``ifmdh steady``) needs neither.
 """
 
 from __future__ import annotations
 
-import math
-import types
 from functools import cached_property, lru_cache
 
 import numpy as np
-import sympy as sp
 
-from . import correction, model
+from . import correction, runtime
+from .names import signature
 
 __all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "source_of",
            "PREGENERATED"]  # fmt: skip
 
 
-def _scalar_ssqrt(x):
-    return math.copysign(math.sqrt(abs(x)), x)
-
-
-def _scalar_ssqrt_d(x):
-    return 0.5 / math.sqrt(abs(x)) if x != 0 else math.inf
-
-
-_SCALAR_FUNCS = {
-    "ssqrt": _scalar_ssqrt,
-    "ssqrt_d": _scalar_ssqrt_d,
-    "pospart": lambda x: x if x > 0 else 0.0,
-    "step": lambda x: 1.0 if x > 0 else 0.0,
-    "qabs": lambda x: x * abs(x),
-    "absd": lambda x: 2.0 * abs(x),
-}
-
-
-def _np_ssqrt_d(x):
-    with np.errstate(divide="ignore"):
-        return 0.5 / np.sqrt(np.abs(x))
-
-
-_NUMPY_FUNCS = {
-    "ssqrt": lambda x: np.sign(x) * np.sqrt(np.abs(x)),
-    "ssqrt_d": _np_ssqrt_d,
-    "pospart": lambda x: np.maximum(x, 0.0),
-    "step": lambda x: np.where(np.asarray(x) > 0, 1.0, 0.0),
-    "qabs": lambda x: x * np.abs(x),
-    "absd": lambda x: 2.0 * np.abs(x),
-}
-_MAP_NAMES = ("C_p", "C_p_dw", "C_p_dP", "C_m", "C_m_dw", "C_m_dP")
-
-
-def _placeholder(*_a):  # replaced by bind(); never called
-    raise RuntimeError("correction map not bound")
-
-
 def _lambdify(args, expr, vectorised: bool, cse=True):
-    funcs = dict(_NUMPY_FUNCS if vectorised else _SCALAR_FUNCS)
-    funcs.update({n: _placeholder for n in _MAP_NAMES})
+    funcs = dict(runtime.NUMPY_FUNCS if vectorised else runtime.SCALAR_FUNCS)
+    funcs.update({n: runtime.placeholder for n in runtime.MAP_NAMES})
     mods = [funcs, "numpy" if vectorised else "math"]
+    import sympy as sp
+
     return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0)
 
 
@@ -102,15 +68,21 @@ class _Hoist:
         self.table: dict = {}  # expression of the parameters -> its constant symbol
 
     def const(self, e):
+        import sympy as sp
+
         c = self.table.get(e)
         if c is None:
             c = self.table[e] = sp.Symbol(f"_c{len(self.table)}", real=True)
         return c
 
     def _fixed(self, e) -> bool:
+        import sympy as sp
+
         return isinstance(e, sp.Expr) and (e.is_number or e.free_symbols <= self.fixed)
 
     def __call__(self, e):
+        import sympy as sp
+
         if not isinstance(e, sp.Basic) or e.is_Atom and not e.is_Symbol:
             return e
         if isinstance(e, sp.Expr) and e.free_symbols and e.free_symbols <= self.fixed:
@@ -150,6 +122,8 @@ def hoisted(args, named: dict, fixed, *, let=()):
     >>> prep([1.0, 2.0]), f([1.0], prep([1.0, 2.0]))
     ([9.0], [19.0])
     """
+    import sympy as sp
+
     hoist = _Hoist(fixed)
     let = [(s, hoist(sp.sympify(e))) for s, e in let]
     bodies = {}
@@ -175,6 +149,8 @@ def _cse_with(let, width: int):
     ``width`` (0: a flat list)."""
 
     def cse(flat):
+        import sympy as sp
+
         reps = []
         names = sp.numbered_symbols("_l")
         for s, e in let:
@@ -188,13 +164,6 @@ def _cse_with(let, width: int):
     return cse
 
 
-def _rebind(fn, mapping: dict):
-    """A copy of a generated function whose globals resolve the map names to ``mapping``."""
-    g = dict(fn.__globals__)
-    g.update(mapping)
-    return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
-
-
 def _spec_table():
     """name -> (vectorised, builder(model, compiled) -> (args, expression)) of generated code."""
 
@@ -206,6 +175,8 @@ def _spec_table():
 
     def steady(which):
         def build(m, c):
+            from . import model
+
             unknowns, residual, back = model.steady_equations(c.effects, c.maps)
             args = [list(unknowns), list(m.inputs), list(c.param_syms)]
             if which == "res":
@@ -239,22 +210,6 @@ PREGENERATED = (((), (False, False)), ((), (True, False)), ((), (False, True)), 
 
 def _sig_key(effects, maps) -> str:
     return f"{','.join(effects) or 'nominal'}|{int(maps[0])}{int(maps[1])}"
-
-
-@lru_cache(maxsize=2)
-def _base_namespace(vectorised: bool) -> dict:
-    return dict(_lambdify([], 0, vectorised).__globals__)
-
-
-def _namespace(vectorised: bool) -> dict:
-    """The globals lambdify gives generated code (math or numpy, plus the helper functions)."""
-    return dict(_base_namespace(vectorised))
-
-
-def _from_source(src: str, name: str, vectorised: bool):
-    ns = _namespace(vectorised)
-    exec(compile(src, f"<ifmdh_tf generated {name}>", "exec"), ns)  # trusted package text
-    return ns[name]
 
 
 def source_of(fn, name: str) -> str:
@@ -310,14 +265,22 @@ class Compiled:
 
     @cached_property
     def model(self):
+        from . import model
+
         return model.specialise(self.effects, self.maps)
 
     @cached_property
     def param_syms(self):
+        from . import model
+
         return tuple(model.symbol(k) for k in self.param_keys)
 
     @cached_property
     def output_exprs(self):
+        import sympy as sp
+
+        from . import model
+
         return sp.Matrix([self.model.outputs[k] for k in model.OUTPUT_NAMES])
 
     def function(self, name: str):
@@ -326,7 +289,7 @@ class Compiled:
         if fn is None:
             vec, _build = _SPECS[name]
             if self._pre is not None and name in self._pre["sources"]:
-                fn = _from_source(self._pre["sources"][name], name, vec)
+                fn = runtime.from_source(self._pre["sources"][name], name, vec)
             else:
                 args, expr = _build(self.model, self)
                 fn = _lambdify(args, expr, vec)
@@ -356,6 +319,8 @@ class Compiled:
     @lru_cache(maxsize=32)  # noqa: B019 - one Compiled per specialisation, cached for the process
     def sensitivity(self, keys: tuple):
         """Scalar (∂f/∂θ, ∂h/∂θ) for the parameters ``keys`` (7×k and 9×k nested lists)."""
+        from . import model
+
         syms = [model.symbol(k) for k in keys]
         fm = self.model.rhs.jacobian(syms)
         hm = self.output_exprs.jacobian(syms)
@@ -374,6 +339,8 @@ class Compiled:
         ``f(vals, p)`` returns a list, ``grad(vals, p)`` the nested Jacobian list; with
         ``vectorised`` they take and return arrays (numpy).
         """
+        import sympy as sp
+
         mat = sp.Matrix(list(exprs))
         args = [list(variables), list(self.param_syms)]
         return (
@@ -410,7 +377,7 @@ class Bound:
 
     def __init__(self, params, code: Compiled | None = None):
         if code is None:
-            code = compiled(*model.signature(params))
+            code = compiled(*signature(params))
         self.params = params
         self.code = code
         flat = params.to_dict()
@@ -429,10 +396,10 @@ class Bound:
         self._vector_maps = vc
 
     def _s(self, fn):
-        return _rebind(fn, self._scalar_maps)
+        return runtime.rebind(fn, self._scalar_maps)
 
     def _v(self, fn):
-        return _rebind(fn, self._vector_maps)
+        return runtime.rebind(fn, self._vector_maps)
 
     def bind_function(self, fn, *, vectorised: bool):
         """``fn`` (from :func:`lambdify`) with this parameter set's correction maps resolved.

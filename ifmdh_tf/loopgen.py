@@ -37,7 +37,7 @@ from types import SimpleNamespace
 
 import sympy as sp
 
-from . import codegen, inverter, model
+from . import codegen, inverter, model, runtime
 from .controller import _WINDUP, F_FF, N_REF, OMEGA_T, X_I, pi_equations
 from .errors import SimulationError
 
@@ -159,7 +159,7 @@ def loop_code(signature: tuple, struct: tuple) -> LoopCode:
         fns, states, names = _generate(signature, struct)
     else:
         src = pre["sources"]
-        fns = {name: codegen._from_source(src[name], name, vec) for name, vec in _FUNCTIONS.items()}
+        fns = {name: runtime.from_source(src[name], name, vec) for name, vec in _FUNCTIONS.items()}
         states, names = tuple(pre["states"]), tuple(pre["drive_params"])
     return LoopCode(**fns, states=states, drive_params=names)
 

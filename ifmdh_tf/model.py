@@ -24,7 +24,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cache, lru_cache
 
@@ -32,6 +31,10 @@ import sympy as sp
 
 from . import hydraulic_motor, line, load, mechanics, motor, pump
 from .effects import CHANNEL_NAMES, EQUATION_NAMES, EXTRA_TERM_FUNCTIONS, effect_keys, spec_of
+
+# the names and units live in .names (no sympy), for the numeric code; re-exported here
+from .names import CHANNELS, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES
+from .names import signature as signature
 
 __all__ = [
     "STATE_NAMES",
@@ -49,24 +52,6 @@ __all__ = [
     "extra_term_basis",
     "EQUATION_SPEED",
 ]
-
-#: the 7 states of the plant, in this order (SI: rad/s, rad, Pa)
-STATE_NAMES = ("omega_e", "omega_p", "theta_1", "omega_m", "omega_T", "theta_2", "P")
-INPUT_NAMES = ("f_s", "T_l")
-#: SI outputs of the plant (the Figure-2 outputs first).
-OUTPUT_NAMES = ("omega_e", "omega_p", "omega_m", "omega_T", "P", "T_e", "Q_p", "Q_m", "T_sh")
-#: data-file channel -> (SI output, factor from SI to the file unit)
-CHANNELS = {
-    "n_e_rpm": ("omega_e", 30 / math.pi),
-    "n_p_rpm": ("omega_p", 30 / math.pi),
-    "n_m_rpm": ("omega_m", 30 / math.pi),
-    "n_T_rpm": ("omega_T", 30 / math.pi),
-    "p_MPa": ("P", 1e-6),
-    "q_p_Lmin": ("Q_p", 6e4),
-    "q_m_Lmin": ("Q_m", 6e4),
-    "T_e_Nm": ("T_e", 1.0),
-    "T_sh_Nm": ("T_sh", 1.0),
-}
 
 # dotted parameter key -> symbol name (the H-block names of the paper where it has one)
 _PHYSICAL = {
@@ -530,13 +515,6 @@ def specialise(effects: tuple = (), maps: tuple = (False, False)) -> SymbolicMod
         effects=effects,
         maps=tuple(bool(m) for m in maps),
     )
-
-
-def signature(params) -> tuple:
-    """``(effects, maps)`` key of :func:`specialise` for a :class:`~ifmdh_tf.params.Params`."""
-    eff = tuple(e.key for e in params.effects if e.name != "sensor_delay")
-    maps = (params.pump.correction is not None, params.hydraulic_motor.correction is not None)
-    return eff, maps
 
 
 @lru_cache(maxsize=64)

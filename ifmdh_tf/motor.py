@@ -26,12 +26,14 @@ abs(ω_sync) ≈ 6·ω_0 it changes nothing in double precision), so T_e is a sm
 bounded function of (f_s, ω_e) everywhere.  At f_s = 0 it gives a DC-braking-like
 torque T_e = −m·U_boost²·R_r·ω_e / (R_s²·ω_e² + (R_r·ω_0)²) (zero without boost).
 The breakdown formulas below are those of Eq. (1) (valid wherever the floor is off).
+
+The functions that build expressions import sympy when called; the numeric helpers
+(:func:`torque_curve`, :func:`breakdown`) run the pre-generated code and do without it.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import sympy as sp
 
 __all__ = [
     "OMEGA_0",
@@ -70,6 +72,8 @@ def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
     """
     if _is_number(f_s, U_rated, f_rated, U_boost):
         return min(U_boost + (U_rated - U_boost) * abs(f_s) / f_rated, float(U_rated))
+    import sympy as sp
+
     lin = U_boost + (U_rated - U_boost) * sp.Abs(f_s) / f_rated
     return sp.Piecewise((U_rated, lin > U_rated), (lin, True))
 
@@ -95,6 +99,8 @@ def sync_speed(f_s, n_p):
     >>> round(float(motor.sync_speed(50.0, 2)), 4)
     157.0796
     """
+    import sympy as sp
+
     return 2 * sp.pi * f_s / n_p
 
 
@@ -113,6 +119,8 @@ def slip(omega_e, f_s, n_p):
 
 def torque_of_slip(S, f_s, m, n_p, R_s, R_r, U_s, X):
     """Eq. (1) as a function of slip, regular at S = 0 [N·m]."""
+    import sympy as sp
+
     return m * n_p * U_s**2 * R_r * S / (2 * sp.pi * f_s * ((R_s * S + R_r) ** 2 + X**2 * S**2))
 
 
@@ -129,6 +137,8 @@ def torque_of_slip_speed(s_w, w_sync, m, R_s, R_r, U_s, X, omega_0=OMEGA_0):
     >>> abs(a - b) < 1e-9 * b
     True
     """
+    import sympy as sp
+
     floor = (R_r * omega_0) ** 2 * sp.exp(-((w_sync / omega_0) ** 2))
     return m * U_s**2 * R_r * s_w / ((R_s * s_w + R_r * w_sync) ** 2 + X**2 * s_w**2 + floor)
 
@@ -162,10 +172,14 @@ def torque_as_printed(S, f_s, m, n_p, R_s, R_r, U_s, X):
     >>> round(float(motor.torque_as_printed(0.02, 50.0, 3, 2, 0.1, 0.08, 230.9, 0.7)), 1)
     235.4
     """
+    import sympy as sp
+
     return m * n_p * U_s**2 * (R_r / S) / (2 * sp.pi * f_s * ((R_s + R_r / S) ** 2 + X**2))
 
 
 def _breakdown():
+    import sympy as sp
+
     S, f, m, n, Rs, Rr, U, X = sp.symbols("S f m n R_s R_r U X", positive=True)
     T = torque_of_slip(S, f, m, n, Rs, Rr, U, X)
     roots = sp.solve(sp.numer(sp.together(sp.diff(T, S))), S)
@@ -239,6 +253,8 @@ _MOTOR_ARGS = ("m", "n_p", "R_s", "R_r", "X_ls", "X_lr", "U_rated", "f_rated", "
 
 def _numeric_exprs():
     """(args, expression) of the vectorised motor functions, from the expressions above."""
+    import sympy as sp
+
     syms = {n: sp.Symbol(n, positive=True) for n in _MOTOR_ARGS}
     f, w = sp.symbols("f_s omega_e", positive=True)
     fr, wr = sp.symbols("f_s omega_e", real=True)
@@ -253,6 +269,8 @@ def _numeric_exprs():
 def numeric_sources() -> dict:
     """Normalised numpy source of the motor functions (for the pre-generated module)."""
     import inspect
+
+    import sympy as sp
 
     out = {}
     for name, (args, expr) in _numeric_exprs().items():
@@ -274,6 +292,8 @@ def _numeric():
                 exec(compile(src, f"<ifmdh_tf generated {name}>", "exec"), ns)  # package text
                 _NUMERIC[name] = ns[name]
         else:
+            import sympy as sp
+
             for name, (args, expr) in _numeric_exprs().items():
                 _NUMERIC[name] = sp.lambdify(args, expr, "numpy")
         _NUMERIC["names"] = _MOTOR_ARGS

@@ -26,7 +26,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import codegen, model, motor
+from . import codegen, motor, names
 from .errors import OperatingPointError
 
 __all__ = ["steady_state", "SteadyState", "poles_at"]
@@ -104,7 +104,7 @@ class SteadyState(Mapping):
         self.reason = reason.reshape(shape) if shape else str(reason.reshape(()).item())
         self.breakdown_torque = sq(np.asarray(breakdown_torque, float))
         self._channels = {
-            ch: sq(si[name] * factor) for ch, (name, factor) in model.CHANNELS.items()
+            ch: sq(si[name] * factor) for ch, (name, factor) in names.CHANNELS.items()
         }
         self.excursions: list = []
         self.limits: str | np.ndarray = "" if not shape else np.full(shape, "", dtype=object)
@@ -130,7 +130,7 @@ class SteadyState(Mapping):
         """SI states keyed by name."""
         return {
             n: (self.x[i] if self._shape else float(self.x[i]))
-            for i, n in enumerate(model.STATE_NAMES)
+            for i, n in enumerate(names.STATE_NAMES)
         }
 
     def to_control(self):
@@ -153,7 +153,7 @@ class SteadyState(Mapping):
 
         if self._shape:
             raise OperatingPointError("to_control() needs a scalar steady state, not an array")
-        out = np.array([self.si[n] for n in model.OUTPUT_NAMES], float)
+        out = np.array([self.si[n] for n in names.OUTPUT_NAMES], float)
         return ct.OperatingPoint(np.asarray(self.x, float), np.asarray(self.u, float), out)
 
     def to_dict(self) -> dict:
@@ -303,7 +303,7 @@ def steady_state(
     x[:, ~valid] = np.nan
     si_arr = bound.outputs(0.0, x, [f_safe, T_safe])
     si_arr[:, ~valid] = np.nan
-    si = {name: si_arr[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    si = {name: si_arr[i] for i, name in enumerate(names.OUTPUT_NAMES)}
     t_max = np.where(bad_f, np.nan, t_max)
     op = SteadyState(params, f_arr, T_arr, x, si, reason, t_max, shape)
 
