@@ -40,8 +40,9 @@ import pandas as pd
 
 def one(job):
     import ifmdh_tf
-    from ifmdh_tf import synthetic
-    from ifmdh_tf.effects import CATALOGUE
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.paper import cases
+    from ifmdh_tf.physics.effects import CATALOGUE
 
     effect, idx, seed, duration, rate, noise, kind = job
     rng = np.random.default_rng(seed)
@@ -49,11 +50,9 @@ def one(job):
     pseed = int(rng.integers(1 << 30))
     if kind == "paper":  # the paper's Cases 1 and 2 in turn, levels jittered by the seed
         if idx % 2 == 0:
-            inp = synthetic.case1_inputs(
-                duration, sample_rate=rate, T_l=float(rng.uniform(60, 140))
-            )
+            inp = cases.case1_inputs(duration, sample_rate=rate, T_l=float(rng.uniform(60, 140)))
         else:
-            inp = synthetic.case2_inputs(duration, sample_rate=rate, f_s=float(rng.uniform(20, 32)))
+            inp = cases.case2_inputs(duration, sample_rate=rate, f_s=float(rng.uniform(20, 32)))
     else:
         inp = synthetic.protocol(pseed, duration=duration, sample_rate=rate)
     if effect is None:
@@ -101,7 +100,7 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="write the per-record results as CSV")
     a = ap.parse_args(argv)
 
-    from ifmdh_tf.effects import CANDIDATES
+    from ifmdh_tf.physics.effects import CANDIDATES
 
     jobs = []
     s = a.seed

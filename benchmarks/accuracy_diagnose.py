@@ -92,7 +92,8 @@ def _sensor_fault(i, rng):
 
 def case(kind, i, seed, duration, rate):
     """One record: (record, diagnose kwargs, expectation)."""
-    from ifmdh_tf import presets, synthetic
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.parameters import presets
 
     rng = np.random.default_rng(seed)
     p = presets.paper()
@@ -161,7 +162,7 @@ def _recal_error(rep, exp) -> tuple[float, bool]:
 
 
 def judge(rep, exp) -> dict:
-    from ifmdh_tf.effects import CATALOGUE
+    from ifmdh_tf.physics.effects import CATALOGUE
 
     found = {_key(e): e["parameters"] for e in rep.effects}
     same = set(found) == set(exp["effects"])

@@ -16,7 +16,7 @@ the same case, at the same tolerances, so the machine's load cancels out as far 
 4. Closed loop (10 s, set point ramp 400 -> 900 rpm and a 100 -> 150 N·m load step, PI with
    anti-windup at [inverter] limits): ``simulate(..., controller=...)`` (plain and numba) against
    python-control's ``input_output_response`` of the same interconnection
-   (``ifmdh_tf.loop.closed_loop_system``, LSODA rtol 1e-6) and against the open-loop ``simulate``
+   (``ifmdh_tf.closed_loop.loop.closed_loop_system``, LSODA rtol 1e-6) and against the open-loop ``simulate``
    of the same record (fed the f_s the loop commanded); the first closed-loop run after import
    in a fresh process.
 """
@@ -34,8 +34,8 @@ import numpy as np
 import pandas as pd
 
 import ifmdh_tf
-import ifmdh_tf.jit
-from ifmdh_tf.simulation import InputSignal
+import ifmdh_tf.numeric.jit
+from ifmdh_tf.simulation.fast_path import InputSignal
 
 
 def best(fn, repeat=5):
@@ -108,7 +108,7 @@ def bench_simulation(p, quick):
     f, T = rec["f_s_Hz"].to_numpy(), rec["T_l_Nm"].to_numpy()
     rtol = 1e-6
     x0 = ifmdh_tf.steady_state(p, f[0], T[0]).x
-    atol = rtol * ifmdh_tf.simulation.state_scale(p, x0, f.max())
+    atol = rtol * ifmdh_tf.simulation.fast_path.state_scale(p, x0, f.max())
     sig = InputSignal(t, f, T)
     rhs = hand_written_rhs(p)
 
@@ -116,7 +116,7 @@ def bench_simulation(p, quick):
         return solve_ivp(lambda tt, x: rhs(tt, x, *sig(tt)), (t[0], t[-1]), x0, method="LSODA",
                          t_eval=t, rtol=rtol, atol=atol)  # fmt: skip
 
-    ref = ifmdh_tf.simulation.run(p, rec, rtol=1e-11).channels()
+    ref = ifmdh_tf.simulation.fast_path.run(p, rec, rtol=1e-11).channels()
 
     def err(ch):
         return max(float(np.max(np.abs(ch["n_T_rpm"] - ref["n_T_rpm"]))), 0.0), float(
@@ -126,23 +126,25 @@ def bench_simulation(p, quick):
     tb, sol = best(baseline, 3)
     base_ch = {"n_T_rpm": sol.y[4] * 30 / math.pi, "p_MPa": sol.y[6] * 1e-6}
     rows = [("hand-written RHS, solve_ivp LSODA (baseline)", tb, err(base_ch), sol.nfev)]
-    tp, res = best(lambda: ifmdh_tf.simulation.run(p, rec, rtol=rtol, jit=False), 5)
+    tp, res = best(lambda: ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rtol, jit=False), 5)
     rows.append(
         ("ifmdh_tf.simulate (generated RHS, odeint)", tp, err(res.channels()), res.stats["nfev"])
     )
     # the same path at a tolerance where its error is at most the baseline's
     e_base = rows[0][2][0]
     for rt in (7e-7, 5e-7, 3e-7, 2e-7, 1e-7):
-        tq, resq = best(lambda rt=rt: ifmdh_tf.simulation.run(p, rec, rtol=rt, jit=False), 5)
+        tq, resq = best(
+            lambda rt=rt: ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rt, jit=False), 5
+        )
         if err(resq.channels())[0] <= e_base:
             rows.append((f"ifmdh_tf.simulate at rtol {rt:g} (accuracy >= baseline)", tq,
                          err(resq.channels()), resq.stats["nfev"]))  # fmt: skip
             break
-    if ifmdh_tf.jit.available():
+    if ifmdh_tf.numeric.jit.available():
         t0 = time.perf_counter()
-        ifmdh_tf.simulation.run(p, rec.iloc[:50], rtol=rtol, jit=True)
+        ifmdh_tf.simulation.fast_path.run(p, rec.iloc[:50], rtol=rtol, jit=True)
         compile_s = time.perf_counter() - t0
-        tj, resj = best(lambda: ifmdh_tf.simulation.run(p, rec, rtol=rtol, jit=True), 5)
+        tj, resj = best(lambda: ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rtol, jit=True), 5)
         rows.append((f"ifmdh_tf.simulate jit=True (numba; compile {compile_s:.1f} s once)", tj,
                      err(resj.channels()), resj.stats["nfev"]))  # fmt: skip
     diag = ifmdh_tf.block_diagram(p)
@@ -229,7 +231,7 @@ def bench_linearize():
 
 _CLOSED_LOOP_CASE = (
     "import numpy as np, pandas as pd, ifmdh_tf\n"
-    "from ifmdh_tf.controller import Controller\n"
+    "from ifmdh_tf.closed_loop.controller import Controller\n"
     "q = ifmdh_tf.presets.paper().replace({'inverter.f_min': 5.0, 'inverter.f_max': 45.0,\n"
     "                                      'inverter.ramp': 50.0})\n"
     "ctrl = Controller(K_p=0.003, K_i=0.08, anti_windup='back_calculation', T_t=1.0)\n"
@@ -243,7 +245,7 @@ _CLOSED_LOOP_CASE = (
 def bench_closed_loop(p, quick):
     import control as ct
 
-    from ifmdh_tf import loop
+    from ifmdh_tf.closed_loop import loop
 
     ns: dict = {}
     exec(_CLOSED_LOOP_CASE, ns)  # the case, also run in a fresh process below
@@ -253,7 +255,7 @@ def bench_closed_loop(p, quick):
     ol = pd.DataFrame({"time_s": t, "f_s_Hz": out["f_s_Hz"], "T_l_Nm": T})
     t_ol, out_ol = best(lambda: ifmdh_tf.simulate(p, ol, jit=False), 3)
     t_jit = compile_s = None
-    if ifmdh_tf.jit.available():
+    if ifmdh_tf.numeric.jit.available():
         t0 = time.perf_counter()
         ifmdh_tf.simulate(q, rec.iloc[:50], controller=ctrl, jit=True)
         compile_s = time.perf_counter() - t0
@@ -305,7 +307,7 @@ def main(argv=None):
     )
     a = ap.parse_args(argv)
     print(f"ifmdh_tf {ifmdh_tf.__version__} on {platform.processor() or platform.machine()}, "
-          f"{platform.python_implementation()} {platform.python_version()}, numba: {ifmdh_tf.jit.available()}")  # fmt: skip
+          f"{platform.python_implementation()} {platform.python_version()}, numba: {ifmdh_tf.numeric.jit.available()}")  # fmt: skip
     p = ifmdh_tf.presets.paper()
     bench_simulation(p, a.quick)
     bench_steady(p, a.quick)

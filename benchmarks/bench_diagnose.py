@@ -23,7 +23,7 @@ import platform
 import time
 
 import ifmdh_tf
-from ifmdh_tf import synthetic
+from ifmdh_tf.diagnosis import synthetic
 
 TARGET_S = 60.0
 CHANNELS = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 import ifmdh_tf
-from ifmdh_tf.sweep import parse_config, run_sweep
+from ifmdh_tf.sweeps.sweep import parse_config, run_sweep
 
 CONFIG = {
     "params": "paper",

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 import ifmdh_tf
-from ifmdh_tf import data, synthetic
+from ifmdh_tf.diagnosis import synthetic
+from ifmdh_tf.simulation import data
 
 TARGET_MB = 500.0
 CHANNELS = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")

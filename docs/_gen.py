@@ -32,7 +32,7 @@ def _cell(v) -> str:
 
 
 def provenance_markdown(name: str = "paper") -> str:
-    from ifmdh_tf import presets
+    from ifmdh_tf.parameters import presets
 
     prov = presets.provenance(name)
     lines = ["| key | value | unit | source | note |", "|---|---|---|---|---|"]
@@ -43,7 +43,7 @@ def provenance_markdown(name: str = "paper") -> str:
 
 
 def provenance_counts_markdown(name: str = "paper") -> str:
-    from ifmdh_tf import presets
+    from ifmdh_tf.parameters import presets
 
     prov = presets.provenance(name)
     counts: dict[str, list[str]] = {}
@@ -58,7 +58,7 @@ def provenance_counts_markdown(name: str = "paper") -> str:
 
 def preset_differences_markdown() -> str:
     """Values in which the presets differ from ``paper``."""
-    from ifmdh_tf import presets
+    from ifmdh_tf.parameters import presets
 
     base = presets.provenance("paper")
     lines = ["| preset | key | value | source | note |", "|---|---|---|---|---|"]
@@ -76,7 +76,7 @@ def preset_differences_markdown() -> str:
 
 def table1_markdown() -> str:
     """Table 1 as printed and in the model's loss form (from the ``paper`` preset)."""
-    from ifmdh_tf import presets
+    from ifmdh_tf.parameters import presets
 
     p = presets.provenance("paper")
     rows = [
@@ -104,7 +104,7 @@ def params_keys_markdown() -> str:
     unit, rule and default."""
     import dataclasses
 
-    from ifmdh_tf import params_sections as PS
+    from ifmdh_tf.parameters import sections as PS
 
     lines = ["| section | key | unit | meaning | rule | default |", "|---|---|---|---|---|---|"]
     tables = [(s, PS.section_keys(s)) for s in PS.SECTIONS]
@@ -141,7 +141,7 @@ def _rst_to_md(text: str) -> str:
 def hblocks_markdown() -> str:
     import sympy as sp
 
-    from ifmdh_tf import blocks
+    from ifmdh_tf.blocks import hblocks as blocks
 
     out = []
     printed = blocks.transfer_functions()
@@ -161,7 +161,7 @@ def hblocks_markdown() -> str:
 
 def laplace_markdown() -> str:
 
-    from ifmdh_tf import blocks
+    from ifmdh_tf.blocks import hblocks as blocks
 
     out = []
     for key, eq in blocks.laplace_equations().items():
@@ -170,7 +170,7 @@ def laplace_markdown() -> str:
 
 
 def effects_markdown() -> str:
-    from ifmdh_tf.effects import CATALOGUE
+    from ifmdh_tf.physics.effects import CATALOGUE
 
     lines = ["| effect | parameters | what it changes |", "|---|---|---|"]
     for name, spec in CATALOGUE.items():

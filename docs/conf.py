@@ -125,7 +125,7 @@ def _public_bases(app, name, obj, options, bases):
 def _toplevel_alias(app, env, node, contnode):
     """Resolve ``ifmdh_tf.NAME`` (a top-level re-export) to where NAME is documented.
 
-    ``import ifmdh_tf`` exports e.g. ``steady_state`` from :mod:`ifmdh_tf.steady`; the API
+    ``import ifmdh_tf`` exports e.g. ``steady_state`` from :mod:`ifmdh_tf.analysis.steady`; the API
     reference documents it there.  Only names that ``ifmdh_tf`` really exports are mapped;
     anything else stays unresolved and fails the build.
     """

@@ -2,7 +2,7 @@
 
 ``import ifmdh_tf`` is quick: it loads the version and the exceptions only.  Every other
 name of the package (``ifmdh_tf.steady_state``, ``ifmdh_tf.presets``, ``ifmdh_tf.linearize``,
-the submodules ``ifmdh_tf.synthetic``, ``ifmdh_tf.params_io``, ...) is imported on first use
+the layer folders ``ifmdh_tf.analysis``, ``ifmdh_tf.simulation``, ...) is imported on first use
 (PEP 562), with what it needs: numpy for the parameters and steady states, sympy and
 python-control only for the functions that build or use symbolic models and systems.
 
@@ -22,25 +22,24 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from . import _aliases
 from ._version import __version__
 from .errors import DataError, IfmdhError, OperatingPointError, ParameterError, SimulationError
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (nothing is imported at run time)
-    from . import controller as controller
-    from . import inverter as inverter
-    from . import loop as loop
-    from . import presets
-    from .controller import load_controller
+    from .analysis.linearization import linearize
+    from .analysis.steady import steady_state
+    from .analysis.stiffness import speed_stiffness
+    from .blocks.diagram import block_diagram, diagram_state
+    from .blocks.plant_system import plant
+    from .closed_loop.controller import load_controller
     from .diagnosis import diagnose
-    from .diagram import block_diagram, diagram_state
+    from .diagnosis import synthetic as synthetic
     from .fmu import export_fmu
-    from .linearization import linearize
-    from .params import Params
-    from .params_io import load_params, save_params
-    from .plant_system import plant
-    from .simulation import simulate
-    from .steady import steady_state
-    from .stiffness import speed_stiffness
+    from .parameters import presets
+    from .parameters.files import load_params, save_params
+    from .parameters.params import Params
+    from .simulation.fast_path import simulate
 
 __all__ = [
     "__version__",
@@ -67,34 +66,45 @@ __all__ = [
 
 #: re-exported name -> the submodule that defines it (imported on first access)
 _LAZY = {
-    "Params": "params",
-    "load_params": "params_io",
-    "save_params": "params_io",
-    "linearize": "linearization",
-    "plant": "plant_system",
-    "steady_state": "steady",
-    "simulate": "simulation",
-    "block_diagram": "diagram",
-    "diagram_state": "diagram",
-    "speed_stiffness": "stiffness",
+    "Params": "parameters.params",
+    "load_params": "parameters.files",
+    "save_params": "parameters.files",
+    "linearize": "analysis.linearization",
+    "plant": "blocks.plant_system",
+    "steady_state": "analysis.steady",
+    "simulate": "simulation.fast_path",
+    "block_diagram": "blocks.diagram",
+    "diagram_state": "blocks.diagram",
+    "speed_stiffness": "analysis.stiffness",
     "diagnose": "diagnosis",
-    "load_controller": "controller",
+    "load_controller": "closed_loop.controller",
     "export_fmu": "fmu",
 }
-#: the submodules ``dir(ifmdh_tf)`` lists (any other submodule is found on access too)
-_SUBMODULES = (
-    "_version", "blocks", "codegen", "controller", "correction", "data", "diagnosis", "diagram",
-    "effects", "errors", "fit", "fmu", "hydraulic_motor", "inverter", "line", "linearization",
-    "load", "loop", "loopgen", "mechanics", "model", "motor", "params", "params_io",
-    "params_sections", "plant_system", "plausibility", "presets", "pump", "records",
-    "simulation", "steady", "stiffness", "stiffness_symbolic", "synthetic",
+#: the layer folders, bottom up (each imports only from the ones before it), and the modules
+#: at the top; ``dir(ifmdh_tf)`` lists them
+_SUBPACKAGES = (
+    "support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
+    "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper",
 )  # fmt: skip
+_MODULES = ("_version", "errors", "cli")
+#: stable names of the package that live in a layer folder
+_STABLE_MODULES = {"presets": "parameters.presets", "synthetic": "diagnosis.synthetic"}
+
+_aliases.install()
 
 
 def __getattr__(name: str) -> Any:
-    """The lazy names: a re-exported function or class, or a submodule, imported now."""
+    """The lazy names: a re-exported function or class, or a module, imported now.
+
+    A module path of release 0.1 (``ifmdh_tf.steady``) gives the module now at its place in
+    the layers, with a DeprecationWarning (:mod:`ifmdh_tf._aliases`).
+    """
     if name in _LAZY:
         value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    elif name in _STABLE_MODULES:
+        value = importlib.import_module(f"{__name__}.{_STABLE_MODULES[name]}")
+    elif name in _aliases.OLD_PATHS:
+        return _aliases.resolve(name)  # not cached: every use of the old path warns
     elif name.startswith("__"):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     else:
@@ -109,4 +119,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))
+    return sorted(set(globals()) | set(__all__) | set(_SUBPACKAGES) | set(_STABLE_MODULES)
+                  | set(_MODULES))  # fmt: skip

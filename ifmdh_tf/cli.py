@@ -23,8 +23,8 @@
 A user error (bad parameter, malformed file, impossible operating point, failed
 solver) is one line on stderr and exit code 2; anything else is a bug and shows
 its traceback.  Every output path is checked before any work is done
-(:func:`ifmdh_tf.fileio.check_output`) and written atomically.  Excursions beyond
-the operating envelope (:mod:`ifmdh_tf.envelope`) are summarised on stderr, one
+(:func:`ifmdh_tf.support.fileio.check_output`) and written atomically.  Excursions beyond
+the operating envelope (:mod:`ifmdh_tf.analysis.envelope`) are summarised on stderr, one
 ``warning:`` line each; ``--strict`` turns them into an error (exit 2).
 """
 
@@ -201,8 +201,8 @@ def _add_batch_commands(sub) -> None:
 
 # -- commands ---------------------------------------------------------------------------------
 def _cmd_steady(a) -> int:
-    from .params_io import load_params
-    from .steady import steady_state
+    from .analysis.steady import steady_state
+    from .parameters.files import load_params
 
     params = load_params(a.params)
     op = steady_state(params, a.f_s, a.T_l, strict=a.strict)
@@ -221,13 +221,13 @@ def _cmd_steady(a) -> int:
 
 
 def _cmd_simulate(a) -> int:
-    from .data import read_csv, write_csv
-    from .params_io import load_params
-    from .simulation import simulate
+    from .parameters.files import load_params
+    from .simulation.data import read_csv, write_csv
+    from .simulation.fast_path import simulate
 
     params = load_params(a.params)
     if a.controller is not None:
-        from .controller import load_controller
+        from .closed_loop.controller import load_controller
 
         ctrl = load_controller(a.controller)
         out = simulate(params, read_csv(a.inputs), controller=ctrl, strict=a.strict)
@@ -252,7 +252,7 @@ _INPUTS = ("params", "inputs", "bench", "data", "config", "validate", "controlle
 
 def _check_outputs(a) -> None:
     """Refuse unusable output paths before any work (DataError, one line, exit 2)."""
-    from .fileio import check_output, check_output_dir
+    from .support.fileio import check_output, check_output_dir
 
     if a.command == "reproduce":
         check_output_dir(a.out, what="--out")
@@ -295,7 +295,7 @@ def _rewarn(command: str, caught: list) -> None:
 
 def _cmd_export_fmu(a) -> int:
     from .fmu import export_fmu
-    from .params_io import load_params
+    from .parameters.files import load_params
 
     path = export_fmu(load_params(a.params), a.out)
     print(f"wrote {path}", file=sys.stderr)
@@ -305,10 +305,10 @@ def _cmd_export_fmu(a) -> int:
 def _cmd_stiffness(a) -> int:
     """``ifmdh stiffness``: the static definitions, or ``dynamic`` (open or closed loop)."""
     if a.definition == "dynamic":
-        from .design import cli_dynamic_stiffness
+        from .closed_loop.design import cli_dynamic_stiffness
 
         return cli_dynamic_stiffness(a)
-    from .stiffness import cli_stiffness
+    from .analysis.stiffness import cli_stiffness
 
     return cli_stiffness(a)
 
@@ -326,11 +326,11 @@ _COMMANDS = {
     "steady": _cmd_steady,
     "simulate": _cmd_simulate,
     "stiffness": _cmd_stiffness,
-    "sweep": _lazy("sweep", "cli_sweep"),
-    "identify": _lazy("identify", "cli_identify"),
+    "sweep": _lazy("sweeps.sweep", "cli_sweep"),
+    "identify": _lazy("fit.identify", "cli_identify"),
     "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
-    "linearize": _lazy("design", "cli_linearize"),
+    "linearize": _lazy("closed_loop.design", "cli_linearize"),
     "export-fmu": _cmd_export_fmu,
 }
 
@@ -346,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     ap = build_parser()
     args = ap.parse_args(argv)
-    from .plotting import detached
+    from .support.plotting import detached
 
     caught: list = []
     try:

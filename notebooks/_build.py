@@ -58,7 +58,8 @@ NB01 = [
     from IPython.display import display
 
     import ifmdh_tf
-    from ifmdh_tf import blocks, plotting
+    from ifmdh_tf import blocks
+    from ifmdh_tf.support import plotting
 
     p = ifmdh_tf.presets.paper()
     p
@@ -266,7 +267,7 @@ NB01 = [
 
     A 10 N·m load step (applied over 50 ms) at the operating point, three ways:
     the linear model's step response, the nonlinear 7-state simulation
-    (`ifmdh_tf.simulation.run`) and the nonlinear Figure-2 diagram
+    (`ifmdh_tf.simulation.fast_path.run`) and the nonlinear Figure-2 diagram
     (`diag.compiled().simulate`) started from `diagram_state`.  The two
     nonlinear forms agree to the solver tolerance; the linear model is close
     for a step this small.
@@ -276,7 +277,7 @@ NB01 = [
     T_l = np.interp(t, [0.0, 0.5, 0.55, 3.0], [T0, T0, T0 + 10.0, T0 + 10.0])
     inputs = pd.DataFrame({"time_s": t, "f_s_Hz": f0, "T_l_Nm": T_l})
 
-    res = ifmdh_tf.simulation.run(p, inputs, rtol=1e-9)
+    res = ifmdh_tf.simulation.fast_path.run(p, inputs, rtol=1e-9)
     X17, Y17 = fast.simulate(t, np.vstack([np.full_like(t, f0), T_l]), x0, rtol=1e-9)
     lin_resp = ct.forced_response(lin7[["omega_T", "P"], "T_l"], t, T_l - T0)
 
@@ -327,7 +328,7 @@ NB02 = [
 
     `ifmdh_tf.linearize(params, f_s, T_l)` returns the 7-state plant linearised
     (analytically) at the steady state of (f_s, T_l) as a named
-    `control.StateSpace`; `ifmdh_tf.linearization.modes` lists its poles with
+    `control.StateSpace`; `ifmdh_tf.analysis.linearization.modes` lists its poles with
     natural frequency and damping.  This notebook
 
     1. names the four modes of the drive with closed-form estimates,
@@ -343,7 +344,10 @@ NB02 = [
     import control as ct
 
     import ifmdh_tf
-    from ifmdh_tf import linearization, motor, plotting
+    from ifmdh_tf.analysis import linearization
+    from ifmdh_tf.physics import motor
+    from ifmdh_tf.numeric import motor_curves
+    from ifmdh_tf.support import plotting
 
     p = ifmdh_tf.presets.paper()
     f0, T0 = 27.74, 100.0
@@ -373,7 +377,8 @@ NB02 = [
         op = ifmdh_tf.steady_state(params, f_s, T_l)
         w_e = op.si["omega_e"]
         dw = 1e-4 * w_e
-        dT_e = motor.torque_curve(params, f_s, w_e + dw) - motor.torque_curve(params, f_s, w_e - dw)
+        curve = motor_curves.torque_curve
+        dT_e = curve(params, f_s, w_e + dw) - curve(params, f_s, w_e - dw)
         k = -float(dT_e) / (2 * dw)
         P, hm, ld, mo = params.pump, params.hydraulic_motor, params.load, params.motor
         i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
@@ -585,7 +590,7 @@ NB03 = [
     import pandas as pd
 
     import ifmdh_tf
-    from ifmdh_tf import plotting
+    from ifmdh_tf.support import plotting
     from ifmdh_tf.paper import experiments
 
     p = ifmdh_tf.presets.paper()
@@ -722,7 +727,7 @@ NB04 = [
 
     import ifmdh_tf
     from ifmdh_tf.paper import claims, studies
-    from ifmdh_tf.stiffness_sensitivity import design_sensitivities
+    from ifmdh_tf.analysis.stiffness_sensitivity import design_sensitivities
 
     p = ifmdh_tf.presets.paper()
     f0, T0 = 27.74, 100.0
@@ -867,7 +872,7 @@ NB04 = [
     For maps over many operating points and designs, `ifmdh sweep` evaluates
     a grid described in a TOML file — any of f_s, T_l and dotted parameter
     keys — and writes one netCDF file with a dimension per grid key
-    (`ifmdh_tf.sweep.run_sweep` is the same from Python; `--workers N` or a
+    (`ifmdh_tf.sweeps.sweep.run_sweep` is the same from Python; `--workers N` or a
     Dask scheduler spread the work).  Here: 9 frequencies × 9 loads × 3
     reduction ratios of an ideal reducer (η = 1), run through the command
     line in a temporary directory.
@@ -920,7 +925,7 @@ NB04 = [
     print({k: sweep.attrs[k] for k in ("params_name", "compute", "ifmdh_tf_version")})
     """),
     code("""
-    from ifmdh_tf import plotting
+    from ifmdh_tf.support import plotting
 
     fig, ax = plotting.new_figure(1, 3, figsize=(12, 3.4), sharey=True)
     for a, r in zip(ax[0], sweep["reducer.ratio"].values):
@@ -965,7 +970,8 @@ NB05 = [
     import pandas as pd
 
     import ifmdh_tf
-    from ifmdh_tf import identify, synthetic
+    from ifmdh_tf import synthetic
+    from ifmdh_tf.fit import identify
 
     p = ifmdh_tf.presets.paper()
     rms = lambda a: float(np.sqrt(np.mean(np.square(a))))   # noqa: E731
@@ -1146,7 +1152,9 @@ NB06 = [
     import pandas as pd
 
     import ifmdh_tf
-    from ifmdh_tf import data, plotting, synthetic
+    from ifmdh_tf import synthetic
+    from ifmdh_tf.simulation import data
+    from ifmdh_tf.support import plotting
 
     nominal = ifmdh_tf.presets.paper()
     """),
@@ -1327,10 +1335,10 @@ NB07 = [
     import tomli_w
 
     import ifmdh_tf
-    from ifmdh_tf import design
+    from ifmdh_tf.closed_loop import design
     from ifmdh_tf.paper import experiments
-    from ifmdh_tf.controller import Controller, steady_frequency
-    from ifmdh_tf.sweep import run_sweep
+    from ifmdh_tf.closed_loop.controller import Controller, steady_frequency
+    from ifmdh_tf.sweeps.sweep import run_sweep
 
     p = ifmdh_tf.presets.paper()
     n_ref, T0 = 650.0, 100.0

@@ -10,7 +10,6 @@ execution mode matches notebooks by the hash of their code cells).
 from __future__ import annotations
 
 import re
-import subprocess
 import sys
 import tempfile
 import time

@@ -172,7 +172,7 @@ def rhs(params, t, x, u):
 
 
 def outputs(params, t, x, u):
-    """SI outputs in ifmdh_tf.model.OUTPUT_NAMES order."""
+    """SI outputs in ifmdh_tf.physics.model.OUTPUT_NAMES order."""
     w_e, w_p, th1, w_m, w_T, th2, P = x
     Q_p, Q_m = flows(params, x, t)
     P_read = P + _eff(params, "line_pressure_drop", "k") * Q_p * abs(Q_p)

@@ -32,12 +32,12 @@ DATA_FIRST = {"diagnose", "fit", "identify"}
 #: known exceptions, each with its reason; the list may only shrink
 EXCEPTIONS = {
     # python-control's own call form (t, x, u, params) and method signatures
-    "ifmdh_tf.plant_system.named_statespace": "passes python-control's StateSpace keywords",
-    "ifmdh_tf.plotting.bode": "plot helper: (systems, omega) as python-control's bode_plot",
-    "ifmdh_tf.data.input_arrays": "data helper: where= is a message label",
-    "ifmdh_tf.plotting.new_figure": "(nrows, ncols) as matplotlib's subplots",
-    "ifmdh_tf.linearization.linear_matrices": "t positional as in python-control's (t, x, u)",
-    "ifmdh_tf.steady.poles_at": "t positional as in python-control's (t, x, u)",
+    "ifmdh_tf.blocks.plant_system.named_statespace": "passes python-control's StateSpace keywords",
+    "ifmdh_tf.support.plotting.bode": "plot helper: (systems, omega) as python-control's bode_plot",
+    "ifmdh_tf.simulation.data.input_arrays": "data helper: where= is a message label",
+    "ifmdh_tf.support.plotting.new_figure": "(nrows, ncols) as matplotlib's subplots",
+    "ifmdh_tf.analysis.linearization.linear_matrices": "t positional as in python-control's (t, x, u)",
+    "ifmdh_tf.analysis.steady.poles_at": "t positional as in python-control's (t, x, u)",
 }
 
 
@@ -55,7 +55,7 @@ FUNCTIONS = dict(_public_functions())
 
 def test_there_are_functions_to_check():
     assert len(FUNCTIONS) > 25
-    assert "ifmdh_tf.steady.steady_state" in FUNCTIONS
+    assert "ifmdh_tf.analysis.steady.steady_state" in FUNCTIONS
 
 
 @pytest.mark.parametrize("qualname", sorted(FUNCTIONS))
@@ -122,7 +122,7 @@ STABLE_CALLS = {
     "block_diagram": lambda p: ifmdh_tf.block_diagram(p).nstates,
     "diagram_state": lambda p: float(ifmdh_tf.diagram_state(p, 27.74, 100.0)[0][0]),
     "speed_stiffness": lambda p: float(ifmdh_tf.speed_stiffness(p, 27.74, 100.0)),
-    "load_params": lambda p: ifmdh_tf.params_io.as_params(p),
+    "load_params": lambda p: ifmdh_tf.parameters.files.as_params(p),
     "transfer_function": lambda p: float(ifmdh_tf.blocks.transfer_function(p, "H42").dcgain()),
 }
 
@@ -162,14 +162,14 @@ def test_a_bad_params_type_is_a_clear_error():
 
 
 def test_overrides_may_name_a_base():
-    p = ifmdh_tf.params_io.as_params({"base": "e_motor2", "reducer.ratio": 2.0})
+    p = ifmdh_tf.parameters.files.as_params({"base": "e_motor2", "reducer.ratio": 2.0})
     assert p.reducer.ratio == 2.0
     assert p.motor == ifmdh_tf.presets.e_motor2().motor
 
 
 def test_nested_mapping_is_a_parameter_file_structure():
     nested = ifmdh_tf.presets.paper().to_nested()
-    assert ifmdh_tf.params_io.as_params(nested) == ifmdh_tf.presets.paper()
+    assert ifmdh_tf.parameters.files.as_params(nested) == ifmdh_tf.presets.paper()
 
 
 # -- signatures of the issue's cases ------------------------------------------------------------
@@ -206,7 +206,7 @@ def test_blocks_take_params_first_and_the_old_order_warns():
 
 
 def test_old_operating_point_name_warns_and_is_the_steady_state_class():
-    from ifmdh_tf import steady
+    from ifmdh_tf.analysis import steady
 
     with pytest.warns(DeprecationWarning, match="renamed SteadyState"):
         cls = steady.OperatingPoint
@@ -263,12 +263,12 @@ def _all_public_callables():
 
 ALL_CALLABLES = dict(_all_public_callables())
 RESULT_CLASSES_WITH_INTERVALS = ("ifmdh_tf.fit.FitResult",
-                                 "ifmdh_tf.identify.IdentificationResult")  # fmt: skip
+                                 "ifmdh_tf.fit.identify.IdentificationResult")  # fmt: skip
 
 
 def test_the_vocabulary_walk_sees_the_synthetic_builders_and_the_results():
     assert "ifmdh_tf.synthetic.record" in ALL_CALLABLES
-    assert "ifmdh_tf.identify.IdentificationResult.conf_interval" in ALL_CALLABLES
+    assert "ifmdh_tf.fit.identify.IdentificationResult.conf_interval" in ALL_CALLABLES
     assert len(ALL_CALLABLES) > 150
 
 
@@ -282,7 +282,7 @@ def test_no_public_parameter_uses_an_old_name():
 def test_renamed_keywords_still_work_and_name_the_new_one():
     """Every function that kept an old keyword maps it to a parameter it has, with a
     DeprecationWarning naming the new name."""
-    from ifmdh_tf import synthetic
+    from ifmdh_tf.diagnosis import synthetic
 
     renamed = {q: fn for q, fn in ALL_CALLABLES.items() if hasattr(fn, "__renamed_keywords__")}
     assert {f"ifmdh_tf.synthetic.{n}" for n in ("case1_inputs", "case2_inputs", "step_inputs",
@@ -324,7 +324,8 @@ def test_every_public_result_with_intervals_has_conf_interval_with_a_level():
 
 @pytest.fixture(scope="module")
 def identified():
-    from ifmdh_tf import identify, synthetic
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.fit import identify
 
     bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "motor", seed=3)
     return identify.identify(bench, "motor")
@@ -351,7 +352,8 @@ def test_identification_intervals_at_any_level_and_conf_int_deprecated(identifie
 
 
 def test_identify_level_is_deprecated_and_sets_only_the_old_conf_int():
-    from ifmdh_tf import identify, synthetic
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.fit import identify
 
     bench = synthetic.bench_points(ifmdh_tf.presets.paper(), "pump", seed=4)
     with pytest.warns(DeprecationWarning, match="identify\\(level=\\) is deprecated"):

@@ -29,17 +29,17 @@ MAX_FUNCTION_LINES = 80
 
 #: module -> reason it may be longer than MAX_MODULE_LINES
 ALLOW_LONG_MODULES = {
-    "ifmdh_tf.synthetic": "record builders (inputs, noise models, faults, hidden effects) grew "
-    "with the bench conditions of the discrepancy workflow; to be split by concept",
+    "ifmdh_tf.diagnosis.synthetic": "record builders (inputs, noise models, faults, hidden "
+    "effects; the paper's cases moved to paper.cases) at 605 lines; to be split by concept",
 }
 #: module.function -> reason it may be longer than MAX_FUNCTION_LINES
 ALLOW_LONG_FUNCTIONS = {
-    "ifmdh_tf.model._build": "assembles the physics modules' equations in one place (the "
+    "ifmdh_tf.physics.model._build": "assembles the physics modules' equations in one place (the "
     "single symbolic source): splitting it would scatter the model over functions",
     "ifmdh_tf.fit.jacobian.sensitivities": "forward-sensitivity set-up and integration as one "
     "documented sequence (87 lines); its parts are already helpers",
     "ifmdh_tf.fit.solver.fit": "the least-squares driver with its bounded-step guards (86 lines)",
-    "ifmdh_tf.sweep_output.dataset": "one netCDF variable block per result kind (84 lines)",
+    "ifmdh_tf.sweeps.output.dataset": "one netCDF variable block per result kind (84 lines)",
 }
 #: top-level name -> reason it may share its name with a submodule
 ALLOW_SHADOWING: dict[str, str] = {}
@@ -250,9 +250,11 @@ def package_graph():
 
 
 def test_the_walker_sees_the_package(package_graph):
-    assert {"ifmdh_tf.model", "ifmdh_tf.paper.reproduce", "ifmdh_tf.presets"} <= set(package_graph)
-    assert "ifmdh_tf.model" in package_graph["ifmdh_tf.codegen"]
-    assert "ifmdh_tf.params" in package_graph["ifmdh_tf.presets"]
+    assert {"ifmdh_tf.physics.model", "ifmdh_tf.paper.reproduce", "ifmdh_tf.presets"} <= set(
+        package_graph
+    )
+    assert "ifmdh_tf.physics.model" in package_graph["ifmdh_tf.numeric.codegen"]
+    assert "ifmdh_tf.parameters.params" in package_graph["ifmdh_tf.presets"]
 
 
 def test_no_import_circles(package_graph):
@@ -281,3 +283,95 @@ def test_functions_are_short():
     assert not over, f"functions over {MAX_FUNCTION_LINES} lines (docstring not counted): {over}"
     stale = set(ALLOW_LONG_FUNCTIONS) - set(found)
     assert not stale, f"now short, remove from ALLOW_LONG_FUNCTIONS: {sorted(stale)}"
+
+
+# -- layers: each folder imports only from the folders below it ------------------------------
+#: the layer folders, bottom up (ifmdh_tf.__init__._SUBPACKAGES has the same order)
+LAYERS = ("support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
+          "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper")  # fmt: skip
+#: the modules at the top of the package: the foundation (below every layer) and the face
+BASE = {"errors", "_version"}
+FACE = {"", "cli", "_aliases"}
+#: (importer, imported) -> why an import from a higher layer is right
+ALLOW_UPWARD: dict[tuple[str, str], str] = {}
+#: (importer, imported.name) -> why a private name crosses modules
+ALLOW_PRIVATE: dict[tuple[str, str], str] = {}
+
+
+def layer_of(module: str) -> int:
+    """Rank of a module: the foundation -1, the layers 0…, the package's face above them."""
+    top, _, rest = module.partition(".")
+    head = rest.split(".")[0]
+    if head in BASE:
+        return -1
+    if head in LAYERS:
+        return LAYERS.index(head)
+    if rest in FACE:
+        return len(LAYERS)
+    raise AssertionError(f"{module} is in no layer (add it to a layer folder)")
+
+
+def upward(g: dict[str, set[str]]) -> dict[tuple[str, str], tuple[int, int]]:
+    """(importer, imported) -> (their ranks), for every import from a higher layer."""
+    return {(a, b): (layer_of(a), layer_of(b)) for a, deps in g.items() for b in deps
+            if layer_of(b) > layer_of(a)}  # fmt: skip
+
+
+def private_imports(package: Path) -> set[tuple[str, str]]:
+    """(importer, module.name) for every ``from module import _name`` across modules."""
+    mods = modules(package)
+    out = set()
+    for name, path in mods.items():
+        here = name if _is_package(name, mods) else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                base = here.split(".")
+                if node.level:
+                    base = base[: len(base) - (node.level - 1)]
+                    src = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    src = node.module or ""
+                for a in node.names:
+                    private = a.name.startswith("_") and not a.name.startswith("__")
+                    if private and f"{src}.{a.name}" not in mods and src != name:
+                        out.add((name, f"{src}.{a.name}"))
+    return out
+
+
+def test_walker_finds_upward_and_private_imports(tmp_path):
+    pkg = _package(tmp_path, {
+        "__init__.py": "", "errors.py": "",
+        "physics/__init__.py": "", "physics/m.py": "from ..analysis.s import _f\n",
+        "analysis/__init__.py": "", "analysis/s.py": "from ..physics import m\ndef _f(): pass\n",
+    })  # fmt: skip
+    g = graph(pkg)
+    assert upward(g) == {("pkg.physics.m", "pkg.analysis.s"): (1, 4)}
+    assert private_imports(pkg) == {("pkg.physics.m", "pkg.analysis.s._f")}
+
+
+def test_the_top_folder_holds_only_the_face_and_the_layers():
+    files = {p.name for p in PACKAGE.iterdir() if p.suffix == ".py"}
+    assert files == {"__init__.py", "cli.py", "errors.py", "_version.py", "_aliases.py"}
+    folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert folders == set(LAYERS)
+    import ifmdh_tf
+
+    assert ifmdh_tf._SUBPACKAGES == LAYERS
+
+
+def test_no_import_from_a_higher_layer(package_graph):
+    found = {k: v for k, v in upward(package_graph).items() if k not in ALLOW_UPWARD}
+    assert not found, "imports from a higher layer: " + "; ".join(
+        f"{a} -> {b}" for a, b in sorted(found)
+    )
+    stale = set(ALLOW_UPWARD) - set(upward(package_graph))
+    assert not stale, f"no longer imported, remove from ALLOW_UPWARD: {sorted(stale)}"
+
+
+def test_no_private_name_crosses_modules():
+    found = private_imports(PACKAGE) - set(ALLOW_PRIVATE)
+    assert not found, "private names imported across modules: " + "; ".join(
+        f"{a} <- {b}" for a, b in sorted(found)
+    )
+    stale = set(ALLOW_PRIVATE) - private_imports(PACKAGE)
+    assert not stale, f"no longer imported, remove from ALLOW_PRIVATE: {sorted(stale)}"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from ifmdh_tf import blocks
+from ifmdh_tf.blocks import hblocks as blocks
 
 s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T, G_1, G_2, C_wp, C_pp, C_wm, C_pm = (
     sp.symbols("s J_e B_e K_p J_p B_p D_p J_m B_m K_m D_m J_T B_T G_1 G_2 C_wp C_pp C_wm C_pm")
@@ -92,8 +92,8 @@ def test_pressure_link_linearisation_equals_H51_H52_H53(w_p, P):
     linearised H5 block, B/(s - A), is H51 from ω_p and −H52 from ω_m; a constant
     correction flow c shifts Ṗ by −c/G2, which is −s·H53·c through the same dynamics."""
     import ifmdh_tf
-    from ifmdh_tf.diagram import PressureLink
-    from ifmdh_tf.params import CorrectionMap
+    from ifmdh_tf.blocks.diagram import PressureLink
+    from ifmdh_tf.parameters.params import CorrectionMap
 
     p = ifmdh_tf.presets.paper().replace({"pump.V_dead": 0.0})
     link = PressureLink(p)
@@ -118,8 +118,8 @@ def test_pressure_link_linearisation_equals_H51_H52_H53(w_p, P):
 def test_pressure_link_input_gains_are_the_H5_numerators_with_G1_frozen():
     """With dead volume, G1(P) is frozen at the point: H51's numerator with G_1 = G1(P)."""
     import ifmdh_tf
-    from ifmdh_tf import pump
-    from ifmdh_tf.diagram import PressureLink
+    from ifmdh_tf.blocks.diagram import PressureLink
+    from ifmdh_tf.physics import pump
 
     p = ifmdh_tf.presets.paper()
     P = 20e6

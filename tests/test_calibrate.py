@@ -8,9 +8,10 @@ import matplotlib.figure
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import motor, presets
 from ifmdh_tf.errors import ParameterError
+from ifmdh_tf.numeric import motor_curves
 from ifmdh_tf.paper import calibrate
+from ifmdh_tf.parameters import presets
 
 F = 27.74
 TARGETS = {("e_motor1", 0.0): 48.0, ("e_motor1", 200.0): 262.0,
@@ -46,8 +47,8 @@ def test_same_breakdown_torque_and_e_motor2_has_less_slip(e_motor1, e_motor2):
     U = m.U_rated * F / m.f_rated
     X = (m.X_ls + m.X_lr) * F / m.f_rated
     t_max = m.phases * m.pole_pairs * U**2 / (2 * math.pi * F * 2 * (m.R_s + math.hypot(m.R_s, X)))
-    t1 = float(motor.breakdown(e_motor1, F)[1])
-    t2 = float(motor.breakdown(e_motor2, F)[1])
+    t1 = float(motor_curves.breakdown(e_motor1, F)[1])
+    t2 = float(motor_curves.breakdown(e_motor2, F)[1])
     assert t1 == pytest.approx(t_max, rel=1e-12) and t2 == pytest.approx(t_max, rel=1e-12)
     # same torque, smaller slip (Figure 10a)
     op1 = ifmdh_tf.steady_state(e_motor1, F, 200.0)

@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ifmdh_tf import cli, data
+from ifmdh_tf import cli
+from ifmdh_tf.simulation import data
 
 
 def _run(args, capsys):

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 import sympy
 
-from ifmdh_tf import _generated, _generated_loop, codegen, loopgen, model, motor
+from ifmdh_tf.closed_loop import _generated_loop, loopgen
+from ifmdh_tf.numeric import _generated, codegen, motor_curves
+from ifmdh_tf.physics import model, motor
 
 
 @pytest.mark.parametrize("effects,maps", codegen.PREGENERATED)
@@ -28,15 +30,15 @@ def test_pregenerated_module_is_current(effects, maps):
         b = np.array(fresh.function(name)(0.3, x, u, p), float)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-300)
     if sympy.__version__ == _generated.SYMPY_VERSION:
-        # same printer: the text must be identical (regenerate with python -m ifmdh_tf.generate)
+        # same printer: the text must be identical (regenerate with python tools/regenerate.py)
         for name in entry["sources"]:
             assert entry["sources"][name] == fresh.source(name), f"{key}:{name} is stale"
 
 
 def test_pregenerated_motor_functions_are_current():
     if sympy.__version__ == _generated.SYMPY_VERSION:
-        assert _generated.MOTOR == motor.numeric_sources()
-    n = motor._numeric()
+        assert _generated.MOTOR == motor_curves.numeric_sources()
+    n = motor_curves._numeric()
     exprs = motor._numeric_exprs()
     vals = [3, 2, 0.1, 0.3, 0.35, 0.35, 230.0, 50.0, 5.0]
     f = np.array([12.0, 27.74, 50.0])
@@ -86,6 +88,6 @@ def test_pregenerated_loop_code_is_current(struct):
             b = fns[name](0.3, z, w, fns[prep](q))
             np.testing.assert_allclose(np.array(a, float), np.array(b, float), rtol=1e-13)
         if sympy.__version__ == _generated.SYMPY_VERSION:
-            # regenerate with python -m ifmdh_tf.generate
+            # regenerate with python tools/regenerate.py
             for name, src in entry["sources"].items():
                 assert src == codegen.source_of(fns[name], name), f"{struct}:{name} is stale"

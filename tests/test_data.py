@@ -3,8 +3,8 @@
 import pandas as pd
 import pytest
 
-from ifmdh_tf import data
 from ifmdh_tf.errors import DataError
+from ifmdh_tf.simulation import data
 
 
 def _w(tmp_path, text):

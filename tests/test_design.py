@@ -10,11 +10,11 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import design
 from ifmdh_tf.cli import main
-from ifmdh_tf.controller import Controller, steady_frequency
+from ifmdh_tf.closed_loop import design
+from ifmdh_tf.closed_loop.controller import Controller, steady_frequency
 from ifmdh_tf.errors import ParameterError
-from ifmdh_tf.sweep import run_sweep
+from ifmdh_tf.sweeps.sweep import run_sweep
 
 PI = Controller(K_p=0.003, K_i=0.08)
 

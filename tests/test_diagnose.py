@@ -14,11 +14,13 @@ import numpy as np
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import cli, data, synthetic
-from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters
+from ifmdh_tf import cli
+from ifmdh_tf.diagnosis import FIELDS, DiagnosisReport, fitted_parameters, synthetic
 from ifmdh_tf.diagnosis.validate import split
-from ifmdh_tf.effects import CANDIDATES, CATALOGUE
 from ifmdh_tf.errors import DataError, ParameterError
+from ifmdh_tf.paper import cases
+from ifmdh_tf.physics.effects import CANDIDATES, CATALOGUE
+from ifmdh_tf.simulation import data
 
 #: each diagnosis here takes tens of seconds on a shared 2-core machine
 pytestmark = pytest.mark.slow
@@ -103,8 +105,8 @@ def test_correct_models_are_reported_explained(hidden_reports):
 
 @pytest.mark.parametrize("i, inputs", [
     (20, None),
-    (21, synthetic.case1_inputs(duration=DURATION, sample_rate=RATE)),
-    (22, synthetic.case2_inputs(duration=DURATION, sample_rate=RATE)),
+    (21, cases.case1_inputs(duration=DURATION, sample_rate=RATE)),
+    (22, cases.case2_inputs(duration=DURATION, sample_rate=RATE)),
 ])  # fmt: skip
 def test_nothing_hidden_is_not_significant(paper, i, inputs):
     rec = _record(paper, i, inputs)
@@ -189,7 +191,7 @@ def test_recalibration_is_not_mistaken_for_a_missing_effect(paper, tmp_path):
 def test_collinear_candidates_are_flagged_in_the_ranking(paper):
     """At constant speed a Coulomb torque on the motor and a quadratic line drop both look
     like a constant pressure offset: the ranking says so, and the refit decides."""
-    inp = synthetic.case2_inputs(duration=DURATION, sample_rate=RATE, f_s=22.0)
+    inp = cases.case2_inputs(duration=DURATION, sample_rate=RATE, f_s=22.0)
     rec = _record(paper.with_effect("coulomb_friction_motor", T_c=3.5), 33, inp)
     rep = ifmdh_tf.diagnose(rec, paper)
     by = {r["effect"]: r for r in rep.ranking}

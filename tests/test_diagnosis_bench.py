@@ -8,9 +8,10 @@ import json
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import cli, data, synthetic
-from ifmdh_tf.diagnosis import FIELDS
+from ifmdh_tf import cli
+from ifmdh_tf.diagnosis import FIELDS, synthetic
 from ifmdh_tf.diagnosis.validate import split
+from ifmdh_tf.simulation import data
 
 DURATION, RATE = 6.0, 100.0
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ifmdh_tf import synthetic
+from ifmdh_tf.diagnosis import synthetic
 from ifmdh_tf.diagnosis.detect import smooth_order, smooth_test
 from ifmdh_tf.diagnosis.noise import ChannelNoise, estimate_channel
 

@@ -28,7 +28,7 @@ def test_structure(diag):
 def test_explicit_wiring_is_control_interconnects_by_name(paper, diag):
     """The diagram, built through ``InterconnectedSystem``'s constructor, has the maps
     ``control.interconnect`` makes by joining equal signal names."""
-    from ifmdh_tf.diagram import FigureTwoSystem, _blocks
+    from ifmdh_tf.blocks.diagram import FigureTwoSystem, _blocks
 
     assert type(diag) is FigureTwoSystem
     ref = ct.interconnect(_blocks(paper), inputs=list(diag.input_labels),
@@ -104,7 +104,7 @@ def test_ten_seconds_of_the_diagram_follow_the_plant(paper, diag):
     x0, _ = ifmdh_tf.diagram_state(paper, f[0], T[0], diagram=diag)
     X, Y = diag.compiled().simulate(t, np.array([f, T]), x0, rtol=1e-9)
     inp = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": T})
-    res = ifmdh_tf.simulation.run(paper, inp, rtol=1e-9)
+    res = ifmdh_tf.simulation.fast_path.run(paper, inp, rtol=1e-9)
     rpm = 30 / np.pi
     for i, k in enumerate(["omega_e", "omega_p", "omega_m", "omega_T"]):
         assert np.max(np.abs(Y[i] - res.y[k])) * rpm < 0.01, k

@@ -93,7 +93,7 @@ def test_api_reference_covers_public_modules(site):
                 "paper.reproduce"):  # fmt: skip
         page = site / "generated" / f"ifmdh_tf.{mod}.html"
         assert page.is_file(), mod
-    text = _text(site, "generated/ifmdh_tf.steady")
+    text = _text(site, "generated/ifmdh_tf.analysis.steady")
     assert "Stable steady operating point(s) of the plant." in text
     assert "OperatingPointError" in text
 

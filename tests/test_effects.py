@@ -1,4 +1,4 @@
-"""The user term ``extra_term``: a per-equation effect of the catalogue (ifmdh_tf.effects),
+"""The user term ``extra_term``: a per-equation effect of the catalogue (ifmdh_tf.physics.effects),
 written into its balance equation by the symbolic model and carried by every realisation."""
 
 import math
@@ -10,9 +10,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-from ifmdh_tf import codegen, simulation
 from ifmdh_tf.diagnosis.propose import library
-from ifmdh_tf.effects import (
+from ifmdh_tf.errors import ParameterError
+from ifmdh_tf.fit import sensitivities
+from ifmdh_tf.numeric import codegen
+from ifmdh_tf.physics.effects import (
     CANDIDATES,
     CATALOGUE,
     EQUATION_NAMES,
@@ -20,8 +22,7 @@ from ifmdh_tf.effects import (
     effect_keys,  # fmt: skip
     split_key,
 )
-from ifmdh_tf.errors import ParameterError
-from ifmdh_tf.fit import sensitivities
+from ifmdh_tf.simulation import fast_path as simulation
 
 COEFFS = tuple(EXTRA_TERM_FUNCTIONS)
 #: state index of each equation's speed ω, and the equation's row of the state equations
@@ -198,7 +199,7 @@ def test_replace_and_to_dict_address_it_per_equation(paper):
     # replacing through to_dict's keys gives the same set back
     keys = {k: v for k, v in flat.items() if k.startswith("effects.extra_term")}
     assert paper.replace(keys) == p
-    assert ifmdh_tf.params.field_info("effects.extra_term.load.c_P")["unit"] == "U/Pa"
+    assert ifmdh_tf.parameters.params.field_info("effects.extra_term.load.c_P")["unit"] == "U/Pa"
 
 
 @pytest.mark.parametrize(
@@ -252,10 +253,11 @@ def test_bad_replacements_name_the_key(paper):
 
 def test_a_fit_recovers_a_term_by_output_error(paper):
     """The fit machinery fits the coefficients (and the frequency) of a term from a record."""
-    from ifmdh_tf import synthetic
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.paper import cases
 
     truth = paper.with_effect("extra_term", equation="load", c_sin=-5.0, frequency=0.45)
-    rec = synthetic.record(truth, synthetic.case1_inputs(duration=4.0, sample_rate=100.0),
+    rec = synthetic.record(truth, cases.case1_inputs(duration=4.0, sample_rate=100.0),
                            seed=11)  # fmt: skip
     start = paper.with_effect("extra_term", equation="load", c_sin=-3.0, frequency=0.42)
     keys = ["effects.extra_term.load.c_sin", "effects.extra_term.load.frequency"]

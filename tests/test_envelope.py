@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import cli, envelope
+from ifmdh_tf import cli
+from ifmdh_tf.analysis import envelope
 from ifmdh_tf.errors import IfmdhWarning, OperatingPointError
 
 

@@ -6,8 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ifmdh_tf import cli, data, fileio
+from ifmdh_tf import cli
 from ifmdh_tf.errors import DataError
+from ifmdh_tf.simulation import data
+from ifmdh_tf.support import fileio
 
 
 def _run(args, capsys):

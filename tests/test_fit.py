@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import fit, synthetic
+from ifmdh_tf import fit
+from ifmdh_tf.diagnosis import synthetic
 from ifmdh_tf.errors import DataError, IfmdhWarning, ParameterError
+from ifmdh_tf.paper import cases
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +140,7 @@ def test_bounds_hold(paper, inputs):
 def test_unidentifiable_parameters_warn(paper):
     """On a constant-pressure record the pump and motor laminar leakages cannot be separated."""
     rec = synthetic.record(paper.replace({"hydraulic_motor.C_pm": 1.0e-12}),
-                           synthetic.case1_inputs(duration=4.0, sample_rate=50.0), seed=1007)  # fmt: skip
+                           cases.case1_inputs(duration=4.0, sample_rate=50.0), seed=1007)  # fmt: skip
     with pytest.warns(IfmdhWarning, match="strongly correlated"):
         res = fit.fit(rec, paper, ["pump.C_pp", "hydraulic_motor.C_pm"])
     assert abs(res.correlation[0, 1]) > 0.95

@@ -24,11 +24,12 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import ifmdh_tf
-from ifmdh_tf import codegen, model
 from ifmdh_tf.cli import main
 from ifmdh_tf.fmu import ExportError, ccode
 from ifmdh_tf.fmu.xml import output_variable_names
+from ifmdh_tf.numeric import codegen
 from ifmdh_tf.paper import experiments
+from ifmdh_tf.physics import model
 
 from conftest import EFFECT_EXAMPLES
 
@@ -407,7 +408,7 @@ def test_relief_valve_opens(tmp_path, paper):
 def test_inverter_directional_derivatives(tmp_path, paper, command, inside):
     """The composed Jacobian: the plant's linearisation at the fed frequency, chained with
     the ramp generator (-1/τ_r on f_r, +1/τ_r on the command inside the clamp, 0 beyond)."""
-    from ifmdh_tf.inverter import TAU_RAMP
+    from ifmdh_tf.closed_loop.inverter import TAU_RAMP
 
     p = paper.replace({"inverter.f_max": 32.0, "inverter.ramp": 20.0})
     fmu = ifmdh_tf.export_fmu(p, tmp_path / "inv.fmu", start=(30.0, 50.0))

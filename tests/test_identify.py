@@ -1,4 +1,4 @@
-"""Section-4 identification of the pump and motor flow losses (ifmdh_tf.identify)."""
+"""Section-4 identification of the pump and motor flow losses (ifmdh_tf.fit.identify)."""
 
 import json
 import math
@@ -8,8 +8,11 @@ import pytest
 from scipy import stats
 
 import ifmdh_tf
-from ifmdh_tf import cli, data, identify, synthetic
+from ifmdh_tf import cli
+from ifmdh_tf.diagnosis import synthetic
 from ifmdh_tf.errors import DataError, ParameterError
+from ifmdh_tf.fit import identify
+from ifmdh_tf.simulation import data
 
 
 def _truth(paper):

@@ -38,7 +38,7 @@ def test_input_output_response_applies_params_as_dotted_overrides(point):
     ref = ct.input_output_response(ifmdh_tf.plant(p.replace(changed)), T, _held(op.u, T), X0=op.x)
     np.testing.assert_allclose(res.states, ref.states, rtol=1e-9, atol=1e-9)
     # the reducer halves the load speed: the overridden run is far from the nominal one
-    k = ifmdh_tf.model.OUTPUT_NAMES.index("omega_T")
+    k = ifmdh_tf.physics.model.OUTPUT_NAMES.index("omega_T")
     target = ifmdh_tf.steady_state(p.replace(changed), 30.0, 80.0)
     assert target.si["omega_T"] < 0.6 * op.si["omega_T"]
     assert abs(res.outputs[k, -1] - op.si["omega_T"]) > 0.1 * op.si["omega_T"]
@@ -174,7 +174,7 @@ def test_operating_point_survives_indexing():
 def _sim():
     t = np.linspace(0.0, 0.2, 11)
     rec = pd.DataFrame({"time_s": t, "f_s_Hz": 27.74, "T_l_Nm": 100.0})
-    return ifmdh_tf.simulation.run("paper", rec)
+    return ifmdh_tf.simulation.fast_path.run("paper", rec)
 
 
 def test_plot_returns_a_pyplot_figure():
@@ -213,7 +213,7 @@ def test_every_plot_method_takes_ax():
         )
     )  # fmt: skip
 
-    from ifmdh_tf import stiffness_sensitivity
+    from ifmdh_tf.analysis import stiffness_sensitivity
 
     classes = [simulation.SimulationResult, stiffness.SpeedStiffness,
                stiffness_sensitivity.DesignSensitivities, calibrate.CalibrationResult,
@@ -239,7 +239,7 @@ def test_script_plt_show_shows_the_figure(tmp_path):
 
 
 def test_detached_figures_are_not_registered():
-    from ifmdh_tf import plotting
+    from ifmdh_tf.support import plotting
 
     n = len(plt.get_fignums())
     with plotting.detached():

@@ -6,7 +6,8 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import blocks, diagram
+from ifmdh_tf.blocks import diagram
+from ifmdh_tf.blocks import hblocks as blocks
 
 
 def _fd(paper, f, T, key, h):
@@ -38,7 +39,7 @@ def test_dc_gain_equals_static_slope(paper, f, T):
 def test_named_signals(paper):
     lin = ifmdh_tf.linearize(paper, 30.0, 50.0)
     assert lin.input_labels == ["f_s", "T_l"]
-    assert lin.state_labels == list(ifmdh_tf.model.STATE_NAMES)
+    assert lin.state_labels == list(ifmdh_tf.physics.model.STATE_NAMES)
     assert lin.output_labels[:6] == ["omega_e", "omega_p", "omega_m", "omega_T", "P", "T_e"]
     assert lin.operating_point["n_T_rpm"] > 0
 
@@ -50,7 +51,7 @@ def test_small_step_matches_nonlinear_simulation(paper):
     t = np.linspace(0, 2.0, 2001)
     inp = pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": np.where(t < 1e-3, T, T + dT)})
     inp.loc[0, "T_l_Nm"] = T
-    res = ifmdh_tf.simulation.run(paper, inp, rtol=1e-10)
+    res = ifmdh_tf.simulation.fast_path.run(paper, inp, rtol=1e-10)
     u = np.vstack([np.zeros_like(t), inp["T_l_Nm"].to_numpy() - T])
     lr = ct.forced_response(lin, t, u)
     y_lin = lr.outputs[list(lin.output_labels).index("omega_T")] + res.y["omega_T"][0]
@@ -91,7 +92,7 @@ def test_h42_step_response_closed_form(paper):
 
 
 def test_modes_table(paper):
-    df = ifmdh_tf.linearization.modes(paper, 27.74, 100.0)
+    df = ifmdh_tf.analysis.linearization.modes(paper, 27.74, 100.0)
     assert {"pole", "wn_rad_s", "zeta", "dominant"} <= set(df.columns)
     assert (df["zeta"] > 0).all()
     # 7 states: one real + three complex pairs at this point

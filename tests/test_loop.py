@@ -10,9 +10,11 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import codegen, loop, loopgen, motor
-from ifmdh_tf.controller import Controller, steady_frequency
+from ifmdh_tf.closed_loop import loop, loopgen
+from ifmdh_tf.closed_loop.controller import Controller, steady_frequency
 from ifmdh_tf.errors import DataError, ParameterError
+from ifmdh_tf.numeric import codegen, motor_curves
+from ifmdh_tf.physics import motor
 
 RPM = 30 / math.pi
 KP, KI = 0.003, 0.08
@@ -50,27 +52,27 @@ def test_torque_continuous_at_standstill_and_dc_braking(paper):
     p = paper.replace({"motor.U_boost": 8.0})
     m = p.motor
     w = np.linspace(-20.0, 20.0, 81)
-    T0 = motor.torque_curve(p, 0.0, w)
+    T0 = motor_curves.torque_curve(p, 0.0, w)
     # at f_s = 0 the boost voltage brakes: closed form of the regularised Eq. (1)
     closed = -m.phases * m.U_boost**2 * m.R_r * w / (m.R_s**2 * w**2 + (m.R_r * motor.OMEGA_0) ** 2)
     np.testing.assert_allclose(T0, closed, rtol=1e-12, atol=1e-12)
     # continuous in f_s there, uniformly in ω_e, and bounded near the origin
     prev = np.inf
     for h in (1e-1, 1e-2, 1e-3, 1e-4):
-        dev = np.max(np.abs(motor.torque_curve(p, h, w) - T0))
+        dev = np.max(np.abs(motor_curves.torque_curve(p, h, w) - T0))
         assert dev < prev
         prev = dev
     assert prev < 1e-2 * np.max(np.abs(T0))
     # odd in (f_s, ω_e): the reversed phase sequence
     for f in (0.2, 5.0, 30.0, 60.0):
-        np.testing.assert_allclose(motor.torque_curve(p, -f, -w), -motor.torque_curve(p, f, w),
+        np.testing.assert_allclose(motor_curves.torque_curve(p, -f, -w), -motor_curves.torque_curve(p, f, w),
                                    rtol=1e-13, atol=1e-9)  # fmt: skip
 
 
 def test_no_boost_torque_vanishes_at_zero_frequency(paper):
     w = np.linspace(-50.0, 50.0, 41)
-    assert np.all(motor.torque_curve(paper, 0.0, w) == 0.0)
-    assert np.max(np.abs(motor.torque_curve(paper, 1e-4, w))) < 1e-3
+    assert np.all(motor_curves.torque_curve(paper, 0.0, w) == 0.0)
+    assert np.max(np.abs(motor_curves.torque_curve(paper, 1e-4, w))) < 1e-3
 
 
 def test_field_weakening_breakdown_closed_form(paper):
@@ -83,7 +85,7 @@ def test_field_weakening_breakdown_closed_form(paper):
             * m.U_rated**2
             / (4 * math.pi * f * (m.R_s + math.hypot(m.R_s, X)))
         )
-        assert float(motor.breakdown(paper, f)[1]) == pytest.approx(closed, rel=1e-12)
+        assert float(motor_curves.breakdown(paper, f)[1]) == pytest.approx(closed, rel=1e-12)
     assert motor.vf_voltage(63.0, m.U_rated, m.f_rated) == m.U_rated
 
 

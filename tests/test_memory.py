@@ -53,12 +53,14 @@ def test_fewer_rows_than_parameters_leave_every_unseen_direction_infinite():
 def test_cli_turns_running_out_of_memory_into_one_line_and_writes_nothing(
     tmp_path, monkeypatch, capsys
 ):
-    from ifmdh_tf import cli, data, synthetic
-    from ifmdh_tf.diagnosis import pipeline
+    from ifmdh_tf import cli
+    from ifmdh_tf.diagnosis import pipeline, synthetic
+    from ifmdh_tf.paper import cases
+    from ifmdh_tf.simulation import data
 
     rec = synthetic.record(
         synthetic.hidden("coulomb_friction_pump", T_c=5.0),
-        synthetic.case2_inputs(duration=2.0, sample_rate=100.0),
+        cases.case2_inputs(duration=2.0, sample_rate=100.0),
         channels=["p_MPa", "T_sh_Nm"],
         seed=1,
     )

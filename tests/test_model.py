@@ -6,8 +6,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-from ifmdh_tf import codegen, model
-from ifmdh_tf.params import CorrectionMap
+from ifmdh_tf.numeric import codegen
+from ifmdh_tf.parameters.params import CorrectionMap
+from ifmdh_tf.physics import model
 
 import oracle
 from conftest import EFFECT_EXAMPLES
@@ -98,7 +99,7 @@ def test_inactive_effects_leave_no_terms():
 
 @pytest.mark.parametrize("effect", list(EFFECT_EXAMPLES))
 def test_effect_at_neutral_value_is_the_nominal_model(paper, effect):
-    spec = ifmdh_tf.effects.CATALOGUE[effect]
+    spec = ifmdh_tf.physics.effects.CATALOGUE[effect]
     vals = dict(EFFECT_EXAMPLES[effect])
     vals.update(dict.fromkeys(spec.sizes, 0.0))  # the main parameter (a user term: every c)
     p0 = paper.with_effect(effect, **vals)

@@ -9,10 +9,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-from ifmdh_tf import presets
 from ifmdh_tf.errors import ParameterError
-from ifmdh_tf.params import CorrectionMap, Params, field_info
-from ifmdh_tf.params_io import load_params, save_params
+from ifmdh_tf.parameters import presets
+from ifmdh_tf.parameters.files import load_params, save_params
+from ifmdh_tf.parameters.params import CorrectionMap, Params, field_info
 
 
 def test_table1_sign_mapping(paper):

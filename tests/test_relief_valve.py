@@ -7,9 +7,10 @@ import pandas as pd
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import codegen, model
-from ifmdh_tf.diagram import PressureLink
+from ifmdh_tf.blocks.diagram import PressureLink
 from ifmdh_tf.errors import IfmdhWarning, ParameterError, SimulationError
+from ifmdh_tf.numeric import codegen
+from ifmdh_tf.physics import model
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def test_file_round_trip_and_bad_values(paper, tmp_path):
     nested = paper.to_nested()
     del nested["relief_valve"]["K"]
     with pytest.raises(ParameterError, match=r"missing key 'relief_valve.K'"):
-        ifmdh_tf.params.Params.from_dict(nested)
+        ifmdh_tf.parameters.params.Params.from_dict(nested)
 
 
 def test_line_equation_has_the_relief_flow(paper, no_valve):
@@ -117,7 +118,7 @@ def test_a_load_the_valve_can_hold_stalls_the_motor_at_the_relief_pressure(paper
     the pressure at which the valve passes the whole pump flow) and the run says so.
     """
     with pytest.warns(IfmdhWarning) as rec:
-        res = ifmdh_tf.simulation.run(paper, _step(331.0))
+        res = ifmdh_tf.simulation.fast_path.run(paper, _step(331.0))
     ch = res.channels()
     rv = paper.relief_valve
     p_full = (rv.P_crack + ch["q_p_Lmin"][-1] / 6e4 / rv.K) * 1e-6
@@ -134,7 +135,7 @@ def test_a_5000_Nm_step_leaves_the_envelope_and_says_so(paper):
     drives the motor backwards and it pumps into the line, so the pressure is set by the
     load, not by the valve - and the run reports exactly that."""
     with pytest.warns(IfmdhWarning) as rec:
-        res = ifmdh_tf.simulation.run(paper, _step(5000.0, 1.0))
+        res = ifmdh_tf.simulation.fast_path.run(paper, _step(5000.0, 1.0))
     kinds = {e.kind for e in res.excursions}
     assert {"P_max", "P_sensor_max", "reversed"} <= kinds
     msgs = [str(w.message) for w in rec]
@@ -142,7 +143,7 @@ def test_a_5000_Nm_step_leaves_the_envelope_and_says_so(paper):
     rev = next(e for e in res.excursions if e.kind == "reversed")
     assert 0.5 < rev.t < 0.6  # right after the step
     with pytest.raises(SimulationError, match="outside the operating envelope"):
-        ifmdh_tf.simulation.run(paper, _step(5000.0, 1.0), strict=True)
+        ifmdh_tf.simulation.fast_path.run(paper, _step(5000.0, 1.0), strict=True)
 
 
 def test_no_valve_means_no_relief_flow(no_valve):

@@ -67,8 +67,8 @@ def test_figures_exist_and_are_linked(run):
 
 
 def test_report_holds_the_tables(run):
-    from ifmdh_tf import presets
     from ifmdh_tf.paper.claims import claims_table
+    from ifmdh_tf.parameters import presets
 
     out, _, _ = run
     page = html.unescape((out / "report.html").read_text(encoding="utf-8"))
@@ -174,7 +174,7 @@ def test_identify_sentence_follows_the_largest_z():
 
 
 def test_modes_sentence_follows_the_table(paper):
-    from ifmdh_tf import linearization
+    from ifmdh_tf.analysis import linearization
 
     df = linearization.modes(paper, 27.74, 100.0)
     text = sections._modes_note(df)

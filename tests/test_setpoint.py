@@ -9,8 +9,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-from ifmdh_tf import setpoint
-from ifmdh_tf.controller import steady_frequency
+from ifmdh_tf.closed_loop import setpoint
+from ifmdh_tf.closed_loop.controller import steady_frequency
 from ifmdh_tf.errors import IfmdhWarning, OperatingPointError
 
 RPM = 30 / math.pi
@@ -58,7 +58,7 @@ def test_first_guess_beyond_breakdown_does_not_stop_newton():
     op = ifmdh_tf.steady_state(PAPER, f, 150.0, warn=False)
     assert op["n_T_rpm"] == pytest.approx(50.0, rel=1e-9)
     slip = 1 - op.x[0] * PAPER.motor.pole_pairs / (2 * math.pi * f)
-    assert 0 < slip < float(ifmdh_tf.motor.breakdown(PAPER, f)[0])
+    assert 0 < slip < float(ifmdh_tf.physics.motor.breakdown(PAPER, f)[0])
 
 
 @pytest.mark.parametrize("n,T", [(700.0, 400.0), (1000.0, 600.0), (1800.0, 250.0)])

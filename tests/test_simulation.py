@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 
 import ifmdh_tf
 from ifmdh_tf.errors import DataError, ParameterError, SimulationError
-from ifmdh_tf.simulation import InputSignal, run
+from ifmdh_tf.simulation.fast_path import InputSignal, run
 
 import oracle
 from conftest import EFFECT_EXAMPLES
@@ -100,9 +100,14 @@ def test_time_counts_from_the_first_sample(paper):
 
 def test_output_format_and_csv_roundtrip(paper, tmp_path):
     out = ifmdh_tf.simulate(paper, _record(n=101))
-    assert list(out.columns) == ["time_s", "f_s_Hz", "T_l_Nm", *ifmdh_tf.data.OUTPUT_COLUMNS]
-    path = ifmdh_tf.data.write_csv(out, tmp_path / "sim.csv")
-    back = ifmdh_tf.data.read_csv(path, need_inputs=True)
+    assert list(out.columns) == [
+        "time_s",
+        "f_s_Hz",
+        "T_l_Nm",
+        *ifmdh_tf.simulation.data.OUTPUT_COLUMNS,
+    ]
+    path = ifmdh_tf.simulation.data.write_csv(out, tmp_path / "sim.csv")
+    back = ifmdh_tf.simulation.data.read_csv(path, need_inputs=True)
     np.testing.assert_allclose(back.to_numpy(), out.to_numpy(), rtol=1e-9)
 
 
@@ -154,8 +159,9 @@ def test_result_object(paper):
 def test_cli_simulate_with_sensor_offsets_on_two_channels(tmp_path, capsys, paper):
     """A params file with ``[[effects.sensor_offset]]`` for two channels: only those channels
     move, each by its offset in its own unit; the states are untouched."""
-    from ifmdh_tf import cli, data
-    from ifmdh_tf.params_io import save_params
+    from ifmdh_tf import cli
+    from ifmdh_tf.parameters.files import save_params
+    from ifmdh_tf.simulation import data
 
     base = save_params(paper, tmp_path / "base.toml").read_text()
     sensors = tmp_path / "sensors.toml"

@@ -109,9 +109,9 @@ def test_a_missing_name_is_an_attribute_error():
 
 
 def test_the_sympy_free_namespace_is_the_one_lambdify_gives():
-    """Pre-generated code runs in :func:`ifmdh_tf.runtime.namespace`; lambdify's own must
+    """Pre-generated code runs in :func:`ifmdh_tf.numeric.runtime.namespace`; lambdify's own must
     hold the same names bound to the same objects (so the numbers are the same)."""
-    from ifmdh_tf import codegen, runtime
+    from ifmdh_tf.numeric import codegen, runtime
 
     for vectorised in (False, True):
         ours = runtime.namespace(vectorised)

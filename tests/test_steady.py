@@ -37,7 +37,9 @@ def test_lossless_closed_form(paper):
     assert s["omega_T"] == pytest.approx(s["omega_e"] * i_d * D_p / (D_m * r), rel=1e-12)
     assert s["P"] == pytest.approx(T_l / (r * eta * D_m), rel=1e-12)
     assert op.si["T_e"] == pytest.approx(i_d * D_p * s["P"], rel=1e-12)
-    assert op.si["T_e"] == pytest.approx(float(ifmdh_tf.motor.torque_curve(p, 30.0, s["omega_e"])))
+    assert op.si["T_e"] == pytest.approx(
+        float(ifmdh_tf.physics.motor.torque_curve(p, 30.0, s["omega_e"]))
+    )
 
 
 def test_vectorised_equals_scalar(paper):
@@ -62,7 +64,7 @@ def test_agrees_with_find_operating_point(paper):
 
 
 def test_beyond_breakdown_raises_with_breakdown_torque(paper):
-    s_max, t_max = ifmdh_tf.motor.breakdown(paper, 10.0)
+    s_max, t_max = ifmdh_tf.physics.motor.breakdown(paper, 10.0)
     with pytest.raises(OperatingPointError, match="breakdown torque") as ei:
         ifmdh_tf.steady_state(paper, 10.0, 600.0)
     assert ei.value.breakdown_torque == pytest.approx(float(t_max))
@@ -81,7 +83,7 @@ def test_batch_marks_infeasible_points_without_raising(paper):
 
 def test_stable_branch_and_stability(paper):
     op = ifmdh_tf.steady_state(paper, 27.74, 250.0)
-    s_max, _ = ifmdh_tf.motor.breakdown(paper, 27.74)
+    s_max, _ = ifmdh_tf.physics.motor.breakdown(paper, 27.74)
     w_sync = 2 * math.pi * 27.74 / paper.motor.pole_pairs
     slip = 1 - op.states["omega_e"] / w_sync
     assert 0 < slip < float(s_max)
@@ -98,7 +100,7 @@ def test_equilibrium_with_effects(paper, effect):
 
 def test_mapping_interface(paper):
     op = ifmdh_tf.steady_state(paper, 30.0, 80.0)
-    assert set(op) == set(ifmdh_tf.data.OUTPUT_COLUMNS)
+    assert set(op) == set(ifmdh_tf.simulation.data.OUTPUT_COLUMNS)
     d = op.to_dict()
     assert d["n_T_rpm"] == op["n_T_rpm"]
     assert op["p_MPa"] == pytest.approx(op.si["P"] * 1e-6)
@@ -111,7 +113,7 @@ def test_mapping_interface(paper):
 def test_a_right_half_plane_pole_is_a_reason_or_an_error(paper, monkeypatch):
     """The stability check: a pole with positive real part marks an array point and makes a
     scalar request an OperatingPointError (the poles are replaced so that the path runs)."""
-    from ifmdh_tf import steady
+    from ifmdh_tf.analysis import steady
 
     monkeypatch.setattr(steady, "poles_at", lambda bound, x, u, t=0.0: np.array([0.5 + 2j, -3]))
     ops = steady.steady_state(paper, [20.0, 30.0], [10.0, 5000.0], check_stability=True)

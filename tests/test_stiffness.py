@@ -17,7 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ifmdh_tf
-from ifmdh_tf import stiffness as S
+from ifmdh_tf.analysis import stiffness as S
 from ifmdh_tf.cli import main
 from ifmdh_tf.errors import OperatingPointError, ParameterError
 

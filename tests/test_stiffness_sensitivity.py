@@ -8,9 +8,9 @@ import matplotlib.figure
 import numpy as np
 import pytest
 
-from ifmdh_tf import stiffness as S
+from ifmdh_tf.analysis import stiffness as S
+from ifmdh_tf.analysis.stiffness_sensitivity import design_sensitivities
 from ifmdh_tf.errors import OperatingPointError, ParameterError
-from ifmdh_tf.stiffness_sensitivity import design_sensitivities
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_sensitivities_ranking_and_zero_rows(paper):
 
 
 def test_sensitivities_need_second_derivatives_for_local(paper):
-    from ifmdh_tf.params import CorrectionMap
+    from ifmdh_tf.parameters.params import CorrectionMap
 
     cmap = CorrectionMap([0.0, 200.0], [0.0, 4e7], [[0.0, 1e-6], [1e-6, 2e-6]])
     p = paper.replace({"pump.correction": cmap})

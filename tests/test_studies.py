@@ -5,7 +5,7 @@ import matplotlib.figure
 import numpy as np
 import pytest
 
-from ifmdh_tf import stiffness as S
+from ifmdh_tf.analysis import stiffness as S
 from ifmdh_tf.errors import ParameterError
 from ifmdh_tf.paper import studies
 

@@ -10,11 +10,11 @@ import pytest
 import xarray as xr
 
 import ifmdh_tf
-from ifmdh_tf import sweep
+from ifmdh_tf.analysis.stiffness import speed_stiffness
 from ifmdh_tf.cli import main
 from ifmdh_tf.errors import ParameterError, SimulationError
-from ifmdh_tf.stiffness import speed_stiffness
-from ifmdh_tf.sweep import load_config, parse_config, run_sweep
+from ifmdh_tf.sweeps import sweep
+from ifmdh_tf.sweeps.sweep import load_config, parse_config, run_sweep
 
 ALL = ["steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles"]
 
@@ -470,8 +470,8 @@ def test_sweep_dynamic_stiffness_equals_the_library(dynamic):
 
 
 def test_sweep_closed_loop_dynamic_stiffness(tmp_path):
-    from ifmdh_tf import design
-    from ifmdh_tf.controller import Controller
+    from ifmdh_tf.closed_loop import design
+    from ifmdh_tf.closed_loop.controller import Controller
 
     (tmp_path / "pi.toml").write_text("[controller]\nK_p = 0.003\nK_i = 0.08\n")
     cfg = _dyn_cfg(controller=str(tmp_path / "pi.toml"), compute=["stiffness.dynamic"],

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 import ifmdh_tf
-from ifmdh_tf import synthetic
+from ifmdh_tf.diagnosis import synthetic
 from ifmdh_tf.errors import DataError, ParameterError
+from ifmdh_tf.paper import cases
 
 
 def test_case1_is_the_papers_speed_ramp():
-    df = synthetic.case1_inputs(duration=20.0, sample_rate=100.0, T_l=120.0)
+    df = cases.case1_inputs(duration=20.0, sample_rate=100.0, T_l=120.0)
     f = df["f_s_Hz"].to_numpy()
     # synchronous frequencies of 280 and 1000 rpm for a 4-pole motor
     assert f.min() == pytest.approx(280 * 2 / 60)
@@ -25,7 +26,7 @@ def test_case1_is_the_papers_speed_ramp():
 
 
 def test_case2_is_the_papers_load_ramp():
-    df = synthetic.case2_inputs(duration=10.0, sample_rate=50.0, f_s=28.0)
+    df = cases.case2_inputs(duration=10.0, sample_rate=50.0, f_s=28.0)
     assert float(df["T_l_Nm"].min()) == 50.0 and float(df["T_l_Nm"].max()) == 170.0
     assert np.all(df["f_s_Hz"] == 28.0)
 
@@ -35,29 +36,27 @@ def test_cases_are_the_table4_cases_of_experiments(paper):
     plateau speeds, synthetic's case programmes are experiments' input records."""
     from ifmdh_tf.paper import experiments
 
-    assert synthetic.case1_inputs(20.0, sample_rate=10.0).equals(
-        synthetic.case1_inputs(20.0, sample_rate=10.0, n_sync_rpm=experiments.CASES[1].n_e_rpm)
+    assert cases.case1_inputs(20.0, sample_rate=10.0).equals(
+        cases.case1_inputs(20.0, sample_rate=10.0, n_sync_rpm=experiments.CASES[1].n_e_rpm)
     )
     lo, hi = experiments.CASES[2].T_l_Nm
-    c2 = synthetic.case2_inputs(20.0, sample_rate=10.0)
+    c2 = cases.case2_inputs(20.0, sample_rate=10.0)
     assert (c2["T_l_Nm"].min(), c2["T_l_Nm"].max()) == (lo, hi)
     shape = [s / sum(experiments.SCHEDULE) for s in experiments.SCHEDULE[:4]]
-    c1 = synthetic.case1_inputs(24.0, sample_rate=100.0, T_l=170.0, shape=shape, params=paper)
+    c1 = cases.case1_inputs(24.0, sample_rate=100.0, T_l=170.0, shape=shape, params=paper)
     np.testing.assert_allclose(c1.to_numpy(), experiments.case_inputs(1, paper).to_numpy(),
                                rtol=1e-12, atol=1e-9)  # fmt: skip
     # with params the plateaus are steady e-motor speeds under the load, not synchronous
     op = ifmdh_tf.steady_state(paper, c1["f_s_Hz"].to_numpy()[[100, 1200]], 170.0)
     np.testing.assert_allclose(op["n_e_rpm"], [280.0, 1000.0], rtol=1e-9)
     assert c1["f_s_Hz"].iloc[0] > 280.0 * 2 / 60  # the motor slips below synchronous
-    c2 = synthetic.case2_inputs(
-        24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape
-    )
+    c2 = cases.case2_inputs(24.0, sample_rate=100.0, f_s=experiments.CASES[2].f_s_Hz, shape=shape)
     np.testing.assert_allclose(c2.to_numpy(), experiments.case_inputs(2).to_numpy(),
                                rtol=1e-12, atol=1e-9)  # fmt: skip
     with pytest.raises(ParameterError, match="pole_pairs = 3 contradicts"):
-        synthetic.case1_inputs(4.0, sample_rate=10.0, pole_pairs=3, params=paper)
+        cases.case1_inputs(4.0, sample_rate=10.0, pole_pairs=3, params=paper)
     with pytest.raises(ParameterError, match="shape must be 4 fractions"):
-        synthetic.case2_inputs(4.0, sample_rate=10.0, shape=(0.5, 0.5))
+        cases.case2_inputs(4.0, sample_rate=10.0, shape=(0.5, 0.5))
     with pytest.raises(ParameterError, match="knots must be 4 non-decreasing"):
         experiments.ramp_profile([0.0, 1.0], [2.0, 1.0, 3.0, 4.0], 0.0, 1.0)
 
@@ -83,7 +82,7 @@ def test_protocol_is_reproducible_and_exercises_the_regimes():
 
 
 def test_record_noise_matches_the_declared_sensor_levels(paper):
-    inp = synthetic.case2_inputs(duration=40.0, sample_rate=500.0)
+    inp = cases.case2_inputs(duration=40.0, sample_rate=500.0)
     clean = synthetic.record(paper, inp, noise=None)
     noisy = synthetic.record(paper, inp, noise=1.0, seed=11)
     n = len(clean)
@@ -98,7 +97,7 @@ def test_record_noise_matches_the_declared_sensor_levels(paper):
 
 
 def test_record_seeds_channels_scale_and_rate(paper):
-    inp = synthetic.case1_inputs(duration=2.0, sample_rate=1000.0)
+    inp = cases.case1_inputs(duration=2.0, sample_rate=1000.0)
     a = synthetic.record(paper, inp, seed=3, channels=["p_MPa", "n_T_rpm"], sample_rate=50.0)
     b = synthetic.record(paper, inp, seed=3, channels=["p_MPa", "n_T_rpm"], sample_rate=50.0)
     c = synthetic.record(paper, inp, seed=4, channels=["p_MPa", "n_T_rpm"], sample_rate=50.0)
@@ -116,7 +115,7 @@ def test_record_seeds_channels_scale_and_rate(paper):
 
 
 def test_hidden_effect_changes_the_record(paper):
-    inp = synthetic.case2_inputs(duration=4.0, sample_rate=50.0)
+    inp = cases.case2_inputs(duration=4.0, sample_rate=50.0)
     truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
     assert truth.effect_names == ("coulomb_friction_pump",)
     a = synthetic.record(paper, inp, noise=None)
@@ -138,7 +137,7 @@ def test_draw_effect_stays_in_the_declared_ranges():
                 else:
                     lo, hi = (spec[1] * 10.0, spec[2] * 10.0) if spec[0] == "T*" else spec
                 assert lo <= v[par] <= hi
-    assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.effects.CANDIDATES)
+    assert set(synthetic.EFFECT_RANGES) == set(ifmdh_tf.physics.effects.CANDIDATES)
 
 
 def test_bench_points_follow_eq6_and_eq7(paper):
@@ -160,13 +159,13 @@ def test_bench_points_follow_eq6_and_eq7(paper):
 
 
 def test_bad_arguments_are_clear_errors(paper):
-    inp = synthetic.case1_inputs(duration=1.0, sample_rate=20.0)
+    inp = cases.case1_inputs(duration=1.0, sample_rate=20.0)
     with pytest.raises(DataError, match="unknown channel 'p_bar'"):
         synthetic.record(paper, inp, channels=["p_bar"])
     with pytest.raises(ParameterError, match="noise"):
         synthetic.record(paper, inp, noise=-1.0)
     with pytest.raises(ParameterError, match="duration"):
-        synthetic.case1_inputs(duration=0.0)
+        cases.case1_inputs(duration=0.0)
     with pytest.raises(ParameterError, match="component"):
         synthetic.bench_points(paper, "valve")
     with pytest.raises(ParameterError, match="each step"):
@@ -179,7 +178,7 @@ def test_sample_rate_is_the_name_and_rate_still_works_with_a_warning():
     with pytest.warns(DeprecationWarning, match=r"protocol\(rate=...\) is renamed"):
         old = synthetic.protocol(5, duration=2.0, rate=50.0)
     assert old.equals(new) and len(new) == 101
-    inp = synthetic.case2_inputs(2.0, sample_rate=200.0)
+    inp = cases.case2_inputs(2.0, sample_rate=200.0)
     with pytest.warns(DeprecationWarning, match=r"sample_rate="):
         rec = synthetic.record(ifmdh_tf.presets.paper(), inp, noise=None, channels=["p_MPa"],
                                rate=20.0)  # fmt: skip
@@ -187,36 +186,36 @@ def test_sample_rate_is_the_name_and_rate_still_works_with_a_warning():
     with pytest.raises(TypeError, match="rate is the old name of sample_rate"):
         synthetic.step_inputs(1.0, rate=10.0, sample_rate=10.0)
     with pytest.raises(TypeError, match="positional"):
-        synthetic.case1_inputs(2.0, 100.0)  # sample_rate is an option: keyword-only
+        cases.case1_inputs(2.0, 100.0)  # sample_rate is an option: keyword-only
     with pytest.raises(ParameterError, match="sample_rate must be a positive rate"):
         synthetic.slow_inputs(10.0, sample_rate=-1.0)
 
 
 def test_case1_plateaus_synchronous_and_loaded_have_two_names(paper):
     # synchronous: f = n * pole_pairs / 60 exactly, whatever the slip
-    sync = synthetic.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), T_l=150.0)
+    sync = cases.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), T_l=150.0)
     assert (sync["f_s_Hz"].min(), sync["f_s_Hz"].max()) == pytest.approx((10.0, 30.0), rel=1e-12)
-    six = synthetic.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), pole_pairs=3)
+    six = cases.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), pole_pairs=3)
     assert six["f_s_Hz"].max() == pytest.approx(45.0, rel=1e-12)
     # loaded: the steady e-motor speed under T_l is the target, above synchronous frequency
-    loaded = synthetic.case1_inputs(4.0, sample_rate=50.0, n_e_rpm=(300.0, 900.0), T_l=150.0,
+    loaded = cases.case1_inputs(4.0, sample_rate=50.0, n_e_rpm=(300.0, 900.0), T_l=150.0,
                                     params=paper)  # fmt: skip
     f = loaded["f_s_Hz"].to_numpy()
     op = ifmdh_tf.steady_state(paper, np.array([f.min(), f.max()]), 150.0)
     np.testing.assert_allclose(op["n_e_rpm"], [300.0, 900.0], rtol=1e-9)
     assert f.min() > 10.0 and f.max() > 30.0
     with pytest.raises(ParameterError, match="n_e_rpm .* needs params"):
-        synthetic.case1_inputs(4.0, sample_rate=50.0, n_e_rpm=(300.0, 900.0))
+        cases.case1_inputs(4.0, sample_rate=50.0, n_e_rpm=(300.0, 900.0))
     with pytest.raises(ParameterError, match="n_sync_rpm is a synchronous speed"):
-        synthetic.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), params=paper)
+        cases.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(300.0, 900.0), params=paper)
     with pytest.raises(ParameterError, match="not both"):
-        synthetic.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(1, 2), n_e_rpm=(1, 2))
+        cases.case1_inputs(4.0, sample_rate=50.0, n_sync_rpm=(1, 2), n_e_rpm=(1, 2))
     # the deprecated n_low/n_high keep their old, params-dependent meaning, with a warning
     with pytest.warns(DeprecationWarning, match="give n_sync_rpm"):
-        old_sync = synthetic.case1_inputs(4.0, sample_rate=50.0, n_low=300.0, n_high=900.0,
+        old_sync = cases.case1_inputs(4.0, sample_rate=50.0, n_low=300.0, n_high=900.0,
                                           T_l=150.0)  # fmt: skip
     assert old_sync.equals(sync)
     with pytest.warns(DeprecationWarning, match="give n_e_rpm"):
-        old_loaded = synthetic.case1_inputs(4.0, sample_rate=50.0, n_low=300.0, n_high=900.0,
+        old_loaded = cases.case1_inputs(4.0, sample_rate=50.0, n_low=300.0, n_high=900.0,
                                             T_l=150.0, params=paper)  # fmt: skip
     assert old_loaded.equals(loaded)

@@ -47,3 +47,22 @@ from .stories import fitted_parameters, shape_grids
 
 __all__ = ["diagnose", "DiagnosisReport", "FIELDS", "cli_diagnose", "fitted_parameters",
            "shape_grids"]  # fmt: skip
+
+from ..support.lazy import attach as _attach  # noqa: E402
+
+__getattr__, __dir__ = _attach(
+    __name__,
+    submodules=[
+        "cli",
+        "detect",
+        "locate",
+        "noise",
+        "pipeline",
+        "propose",
+        "refit",
+        "report",
+        "stories",
+        "synthetic",
+        "validate",
+    ],
+)

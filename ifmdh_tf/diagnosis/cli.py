@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from .. import data
+from ..simulation import data
 from .pipeline import diagnose
 
 __all__ = ["cli_diagnose"]
@@ -24,10 +24,12 @@ def cli_diagnose(args) -> int:
     --------
     >>> import contextlib, io, json, pathlib, tempfile
     >>> import ifmdh_tf
-    >>> from ifmdh_tf import cli, data, synthetic
+    >>> from ifmdh_tf import cli, synthetic
+    >>> from ifmdh_tf.paper import cases
+    >>> from ifmdh_tf.simulation import data
     >>> d = pathlib.Path(tempfile.mkdtemp())
     >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
-    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, sample_rate=100.0),
+    >>> rec = synthetic.record(truth, cases.case2_inputs(duration=2.0, sample_rate=100.0),
     ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
     >>> _ = data.write_csv(rec, d / "record.csv")
     >>> out = io.StringIO()
@@ -43,7 +45,7 @@ def cli_diagnose(args) -> int:
     >>> ifmdh_tf.load_params(d / "m.toml").effect_names
     ('coulomb_friction_pump',)
     """
-    from ..params_io import load_params
+    from ..parameters.files import load_params
 
     params = load_params(args.params)
     rec = data.read_csv(args.data, need_inputs=True)
@@ -57,7 +59,7 @@ def cli_diagnose(args) -> int:
     for note in rep.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json_out:
-        from ..fileio import write_text
+        from ..support.fileio import write_text
 
         write_text(args.json_out, json.dumps(rep.to_dict(), indent=2))
         print(f"wrote {args.json_out}", file=sys.stderr)
@@ -67,7 +69,7 @@ def cli_diagnose(args) -> int:
         print(f"wrote {args.save_model} ({names}"
               f"{', recalibrated' if rep.recalibrated else ''})", file=sys.stderr)  # fmt: skip
     if args.plot:
-        from ..fileio import save_figure
+        from ..support.fileio import save_figure
 
         save_figure(rep.plot(), args.plot, dpi=120)
         print(f"wrote {args.plot}", file=sys.stderr)

@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from .. import model
-from ..effects import EQUATION_NAMES
+from ..physics import model
+from ..physics.effects import EQUATION_NAMES
 
 __all__ = ["EQUATIONS", "locate", "responses"]
 
@@ -51,7 +51,8 @@ def responses(params, df, B: int) -> tuple[dict, np.ndarray]:
     """Output responses (9 SI outputs × n × B) to a unit smooth input in each equation."""
     from scipy.linalg import expm
 
-    from .. import codegen, simulation
+    from ..numeric import codegen
+    from ..simulation import fast_path as simulation
 
     run = simulation.run(params, df)
     bound = codegen.bind(params)

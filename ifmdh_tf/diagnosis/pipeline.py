@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .. import data, model
-from ..effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..errors import DataError, ParameterError, ResourceError
 from ..fit import nrmse
+from ..physics import model
+from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
+from ..simulation import data
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
 from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
@@ -104,11 +105,11 @@ def public_entry(entry: dict) -> dict:
 
 
 def _check_keys(recalibrate, effects, params, channels):
-    from ..fit.problem import _check_key
+    from ..fit.problem import check_key
 
     recalibrate = tuple([recalibrate] if isinstance(recalibrate, str) else recalibrate)
     for k in recalibrate:
-        _check_key(k)
+        check_key(k)
         if k.startswith("effects."):
             raise ParameterError(
                 f"recalibrate takes nominal parameters; '{k}' is an effect parameter"
@@ -123,7 +124,7 @@ def _check_keys(recalibrate, effects, params, channels):
 
 def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha) -> Setup:
     """Stage 0: check everything and split off the held-out data."""
-    from ..params_io import as_params
+    from ..parameters.files import as_params
 
     params = as_params(params)
     if not (0 < alpha < 0.5):
@@ -156,7 +157,7 @@ class _Model:
         self.y = {c: su.fit_df[c].to_numpy(float) for c in su.channels}
 
     def resid(self, p) -> dict:
-        from ..simulation import simulate
+        from ..simulation.fast_path import simulate
 
         sim = simulate(p, self.su.fit_df, rtol=self.rtol)
         return {c: self.y[c] - sim[c].to_numpy(float) for c in self.su.channels}
@@ -405,9 +406,10 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
 
     >>> import ifmdh_tf
     >>> from ifmdh_tf import synthetic
+    >>> from ifmdh_tf.paper import cases
     >>> p = ifmdh_tf.presets.paper()
     >>> truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
-    >>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=2.0, sample_rate=100.0),
+    >>> rec = synthetic.record(truth, cases.case2_inputs(duration=2.0, sample_rate=100.0),
     ...                        channels=["p_MPa", "T_sh_Nm"], seed=5)
     >>> rep = ifmdh_tf.diagnose(rec, p)
     >>> rep.verdict, rep.effect, rep.explained
@@ -449,7 +451,7 @@ def _final_params(su, sel):
 
 def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     """Stages 5-7: naming, validation, location; the report."""
-    from ..simulation import simulate
+    from ..simulation.fast_path import simulate
 
     significant = bool(sel.significant or sel.added)
     final = _final_params(su, sel) if significant else su.params

@@ -3,7 +3,8 @@ made a real term of the model.
 
 The unknown input ``d(t)`` of the located balance equation is scaled to that equation's
 physical unit (torque balances: N·m, via the inertia; the line: m³/s, via G2 = V/E_eff) and
-regressed on the library of the ``extra_term`` effect (:func:`ifmdh_tf.model.extra_term_basis`,
+regressed on the library of the ``extra_term`` effect
+(:func:`ifmdh_tf.physics.model.extra_term_basis`,
 the one definition the model itself uses): a constant, the speed ω of that equation,
 ω·abs(ω), tanh(ω/1 rad/s), P, sign(P)·sqrt(abs(P)), ω·P, and sin/cos at the dominant
 frequency of d, evaluated along the diagnosed trajectory - by best-subset least squares:
@@ -35,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from ..effects import EXTRA_TERM_FUNCTIONS
+from ..physics.effects import EXTRA_TERM_FUNCTIONS
 
 __all__ = ["Proposal", "propose", "select", "library"]
 
@@ -87,10 +88,11 @@ def select(A: np.ndarray, y: np.ndarray, terms: int, rank: int = 0) -> np.ndarra
 
 @cache
 def _basis_function():
-    """The library of :func:`ifmdh_tf.model.extra_term_basis`, vectorised: f(ω, P, t, f)."""
+    """The library of :func:`ifmdh_tf.physics.model.extra_term_basis`, vectorised: f(ω, P, t, f)."""
     import sympy as sp
 
-    from .. import codegen, model
+    from ..numeric import codegen
+    from ..physics import model
 
     w, P, f = sp.symbols("omega P f", real=True)
     t = model.symbol("t")
@@ -252,8 +254,8 @@ def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1,
     rank : int
         0 for the best subset of that size, 1 for the second best, ...
     """
-    from .. import model
-    from ..simulation import run
+    from ..physics import model
+    from ..simulation.fast_path import run
 
     res = run(params, df)
     t = np.asarray(res.t, float) - float(res.t[0])

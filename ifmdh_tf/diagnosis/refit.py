@@ -23,9 +23,9 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..effects import spec_of
 from ..errors import IfmdhError, IfmdhWarning
 from ..fit import parameter_bounds, parameter_scale
+from ..physics.effects import spec_of
 from .detect import smooth_order
 from .noise import estimate_noise
 from .stories import MIMICS, fitted_parameters, shape_bounds

@@ -152,14 +152,14 @@ class DiagnosisReport:
         """Write the diagnosed model (with its ``[effects.*]`` tables) as a parameter file;
         for a record with a proposed term, the null model with that term
         (``[effects.extra_term]``), which ``ifmdh simulate --params`` then reproduces."""
-        from ..params_io import save_params
+        from ..parameters.files import save_params
 
         return save_params(self.params_saved, path)
 
     def plot(self, channels=None, *, ax=None):
         """Measured, nominal and diagnosed traces per channel; shaded where the nominal
         residual is beyond the noise.  Returns the Figure."""
-        from ..plotting import plot_records
+        from ..support.plotting import plot_records
 
         channels = list(channels or self.channels)
         names = [e["effect"] for e in self.effects]

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..effects import spec_of, split_key
+from ..physics.effects import spec_of, split_key
 
 __all__ = ["COLLINEAR", "SCREEN", "MIMICS", "fitted_parameters", "shape_grids", "shape_bounds",
            "with_neutral", "Scores", "Signatures", "signatures", "score_stories"]  # fmt: skip

@@ -55,7 +55,7 @@ def check_channels(val_df, channels) -> None:
     """A validation record must carry every channel of the diagnosis."""
     missing = [c for c in channels if c not in val_df]
     if missing:
-        from ..data import output_columns
+        from ..simulation.data import output_columns
 
         have = ", ".join(output_columns(val_df)) or "no output channel"
         raise DataError(f"validation record: channel '{missing[0]}' of the record is missing "
@@ -65,7 +65,7 @@ def check_channels(val_df, channels) -> None:
 def validate(val_df, start: int, nominal, final, noise, *, alpha: float, rtol: float,
              source: str) -> Validation:  # fmt: skip
     """Compare ``nominal`` and ``final`` on ``val_df.iloc[start:]``."""
-    from ..simulation import simulate
+    from ..simulation.fast_path import simulate
 
     channels = list(noise.channels)
     y = {c: val_df[c].to_numpy(float)[start:] for c in channels}

@@ -9,7 +9,7 @@ noisy data is ever taken.
 
 Jacobian
     By default the Jacobian comes from **forward sensitivities of the symbolic model**: the
-    generated ``∂f/∂θ`` and the state Jacobian ``∂f/∂x`` (:mod:`ifmdh_tf.codegen`) are
+    generated ``∂f/∂θ`` and the state Jacobian ``∂f/∂x`` (:mod:`ifmdh_tf.numeric.codegen`) are
     integrated alongside the state,
 
         ẋ = f(t, x, u, θ),     Ṡ = ∂f/∂x · S + ∂f/∂θ,     S(0) = −(∂f/∂x)⁻¹ ∂f/∂θ,
@@ -38,8 +38,9 @@ Examples
 --------
 >>> import numpy as np, pandas as pd, ifmdh_tf
 >>> from ifmdh_tf import fit, synthetic
+>>> from ifmdh_tf.paper import cases
 >>> truth = ifmdh_tf.presets.paper().replace({"hydraulic_motor.C_pm": 1.2e-12})
->>> rec = synthetic.record(truth, synthetic.case2_inputs(duration=4.0, sample_rate=100.0), seed=1)
+>>> rec = synthetic.record(truth, cases.case2_inputs(duration=4.0, sample_rate=100.0), seed=1)
 >>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["hydraulic_motor.C_pm"])
 >>> abs(res.values["hydraulic_motor.C_pm"] / 1.2e-12 - 1) < 0.05
 True
@@ -60,3 +61,9 @@ __all__ = [
     "parameter_bounds",
     "nrmse",
 ]
+
+from ..support.lazy import attach as _attach  # noqa: E402
+
+__getattr__, __dir__ = _attach(
+    __name__, submodules=["correction_map", "identify", "jacobian", "problem", "result", "solver"]
+)

@@ -3,7 +3,7 @@
     ẋ = f(t, x, u, θ),     Ṡ = ∂f/∂x · S + ∂f/∂θ,     S(0) = −(∂f/∂x)⁻¹ ∂f/∂θ,
 
 with the output sensitivities ``∂y/∂θ = ∂h/∂x · S + ∂h/∂θ``; a sensor delay's is
-``−ẏ(t − delay)``.  Generated from the symbolic model (:mod:`ifmdh_tf.codegen`).
+``−ẏ(t − delay)``.  Generated from the symbolic model (:mod:`ifmdh_tf.numeric.codegen`).
 """
 
 from __future__ import annotations
@@ -15,13 +15,15 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from .. import codegen, data, model
 from ..errors import DataError, ParameterError
-from .problem import DELAY_KEY, _check_key, _effect_of
+from ..numeric import codegen
+from ..physics import model
+from ..simulation import data
+from .problem import DELAY_KEY, check_key, effect_of
 
 
 @lru_cache(maxsize=64)
-def _generated(effects: tuple, maps: tuple, keys: tuple):
+def sensitivity_code(effects: tuple, maps: tuple, keys: tuple):
     """Generated ∂f/∂θ (scalar), ∂h/∂θ, ∂h/∂x, ∂h/∂u, ∂h/∂t (vectorised) for ``keys``."""
     import sympy as sp
 
@@ -88,7 +90,7 @@ def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
     return codegen.lambdify(args, rhs, vectorised=False), extra
 
 
-def _stack(nested, shape) -> np.ndarray:
+def stack_lambdified(nested, shape) -> np.ndarray:
     """Nested lists of scalars/arrays from a vectorised lambdify -> one float array."""
     rows = [np.broadcast_to(np.asarray(v, float), shape[-1:]) for row in nested for v in row]
     return np.array(rows, dtype=float).reshape(shape)
@@ -118,7 +120,7 @@ class Sensitivities:
     keys : tuple of str
         Parameters, in column order.
     y : ndarray, shape (9, n)
-        SI outputs (:data:`~ifmdh_tf.model.OUTPUT_NAMES`) as the sensors read them.
+        SI outputs (:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES`) as the sensors read them.
     dy : ndarray, shape (9, n, k)
         ``∂y/∂θ`` per SI unit of each parameter.
     x : ndarray, shape (7, n)
@@ -216,7 +218,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     0.99
     """
 
-    from .. import simulation
+    from ..simulation import fast_path as simulation
 
     keys = tuple(keys)
     _check_active(params, keys)
@@ -227,7 +229,7 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     flat = params.to_dict()
     ode_keys = tuple(k for k in keys if k != DELAY_KEY)
     static_keys, ode_keys = _output_only(bound, ode_keys)
-    code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = _generated(
+    code, extra, fth_g, hth_g, hx_g, hu_g, ht_g = sensitivity_code(
         bound.code.effects, bound.code.maps, ode_keys
     )
     p = list(bound.p)
@@ -268,12 +270,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     U = sig.vector(t_eval)
     tl, xl, ul = t_eval, list(X), list(U)
     Y = bound.outputs(tl, X, U)
-    Hx = _stack(hx(tl, xl, ul, pe), (9, 7, m))
+    Hx = stack_lambdified(hx(tl, xl, ul, pe), (9, 7, m))
     dY = np.einsum("oim,imk->omk", Hx, S)
     if k:
-        dY[:, :, :k] += _stack(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
+        dY[:, :, :k] += stack_lambdified(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
     for j, (vh, pv) in enumerate(var_cols):
-        dY[:, :, k + j] += _stack(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
+        dY[:, :, k + j] += stack_lambdified(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
     dYs = _static_columns(bound, flat, static_keys, tl, xl, ul, p)
     stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
              "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
@@ -319,17 +321,17 @@ def _static_columns(bound, flat, keys, tl, xl, ul, p) -> np.ndarray:
     m = len(tl)
     if not keys:
         return np.zeros((9, m, 0))
-    _c, extra, _f, hth, *_ = _generated(bound.code.effects, bound.code.maps, tuple(keys))
+    _c, extra, _f, hth, *_ = sensitivity_code(bound.code.effects, bound.code.maps, tuple(keys))
     pe = list(p) + [float(flat[k]) if k in flat else 0.0 for k in extra]
     hth = bound.bind_function(hth, vectorised=True)
-    return _stack(hth(tl, xl, ul, pe), (9, len(keys), m)).transpose(0, 2, 1)
+    return stack_lambdified(hth(tl, xl, ul, pe), (9, len(keys), m)).transpose(0, 2, 1)
 
 
 def _check_active(params, keys) -> None:
     """Every key is a model parameter, listed once; effect keys belong to active effects."""
     for k in keys:
-        _check_key(k)
-        spec, _ = _effect_of(k)
+        check_key(k)
+        spec, _ = effect_of(k)
         if spec is not None and params.effect(spec.name) is None:
             raise ParameterError(
                 f"effect '{spec.name}' is not active in the parameter set, so '{k}' has no "
@@ -351,7 +353,7 @@ def _variant_columns(params, bound, code, p, variants):
             over = dict(over)
         except (TypeError, ValueError):
             raise ParameterError(f"a variant must be (key, {{key: value}}), got {item!r}") from None
-        spec, ep = _effect_of(vkey)
+        spec, ep = effect_of(vkey)
         if spec is None or ep.name != spec.main:
             raise ParameterError(f"variant '{vkey}' must be the main parameter of an effect")
         eff = params.effect(spec.name)
@@ -361,11 +363,11 @@ def _variant_columns(params, bound, code, p, variants):
             )
         if vkey == DELAY_KEY:
             raise ParameterError("sensor_delay has no shape parameter to vary")
-        _, vextra, _vfth, vhth, *_ = _generated(bound.code.effects, bound.code.maps, (vkey,))
+        _, vextra, _vfth, vhth, *_ = sensitivity_code(bound.code.effects, bound.code.maps, (vkey,))
         pv = list(p) + [0.0] * len(vextra)
         okeys = tuple(sorted(over))
         for ok in okeys:
-            s2, _ = _effect_of(ok)
+            s2, _ = effect_of(ok)
             if s2 is None or s2.name != spec.name or ok not in code.param_keys:
                 raise ParameterError(
                     f"variant override '{ok}' must be a parameter of effect '{spec.name}'"
@@ -379,7 +381,7 @@ def _variant_columns(params, bound, code, p, variants):
 
 def _start_state(params, x0, f, T):
     """The initial state (default the steady state of the first sample) and whether so."""
-    from ..steady import steady_state
+    from ..analysis.steady import steady_state
 
     steady_start = x0 is None
     if steady_start:
@@ -395,7 +397,7 @@ def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     """Integrate state and sensitivities together (LSODA, block-diagonal iteration matrix)."""
     from scipy.integrate import odeint
 
-    from .. import simulation
+    from ..simulation import fast_path as simulation
 
     n_aug = 7 * (kt + 1)
     eye_k = np.eye(kt)
@@ -442,7 +444,7 @@ def _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay)
     m = len(tl)
     # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
     Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
-    Hu = _stack(hu(tl, xl, ul, pe), (9, 2, m))
+    Hu = stack_lambdified(hu(tl, xl, ul, pe), (9, 2, m))
     Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
     ydot = (
         np.einsum("oim,im->om", Hx, Fv) + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl)) + Ht

@@ -11,9 +11,10 @@ import math
 
 import numpy as np
 
-from .. import data, model
-from ..effects import CATALOGUE
 from ..errors import DataError, ParameterError
+from ..physics import model
+from ..physics.effects import CATALOGUE
+from ..simulation import data
 
 _TRIM = 0.05  # fraction of second differences discarded by noise_level
 # E[X² | |X| < z] for X ~ N(0, 1), z the two-sided (1 - _TRIM) quantile: 1 - 2zφ(z)/(1 - _TRIM)
@@ -106,7 +107,7 @@ def nrmse(y, yhat) -> float:
     return num / den if den > 0 else (0.0 if num == 0 else math.inf)
 
 
-def _effect_of(key: str):
+def effect_of(key: str):
     """``(spec, param)`` of an effect-parameter key, else ``(None, None)``.
 
     ``spec.name`` is the effect *key* (``NAME.CHANNEL`` for a per-channel effect,
@@ -135,14 +136,14 @@ def _effect_of(key: str):
     return None, None
 
 
-def _check_key(key: str) -> None:
-    from ..params import field_info
+def check_key(key: str) -> None:
+    from ..parameters.params import field_info
 
     if not isinstance(key, str):
         raise ParameterError(f"parameter keys must be dotted strings, got {key!r}")
     if key in _INT_KEYS:
         raise ParameterError(f"parameter '{key}' is an integer count and cannot be fitted")
-    spec, _ = _effect_of(key)
+    spec, _ = effect_of(key)
     if spec is None:
         field_info(key)  # raises ParameterError for an unknown key
         if key not in model.PARAM_KEYS:
@@ -180,9 +181,9 @@ def parameter_scale(params, key: str) -> float:
     >>> p.motor.U_boost, parameter_scale(p, "motor.U_boost")  # zero in the preset: 1
     (0.0, 1.0)
     """
-    spec, ep = _effect_of(key)
+    spec, ep = effect_of(key)
     if spec is not None:
-        v = _current_value(params, key) if spec.user_term else None
+        v = current_value(params, key) if spec.user_term else None
         return abs(v) if v else float(ep.typical)
     v = abs(float(params.to_dict()[key]))
     return v if v > 0 else 1.0
@@ -227,9 +228,9 @@ def parameter_bounds(key: str) -> tuple[float, float]:
     >>> parameter_bounds("pump.C_wp")                          # a signed loss coefficient
     (-inf, inf)
     """
-    from ..params import field_info
+    from ..parameters.params import field_info
 
-    _check_key(key)
+    check_key(key)
     rule = field_info(key)["rule"]
     lo, hi = _RULE_BOUNDS.get(rule, (-math.inf, math.inf))
     if rule == "gt_minus_one":
@@ -239,19 +240,19 @@ def parameter_bounds(key: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _current_value(params, key: str) -> float | None:
+def current_value(params, key: str) -> float | None:
     flat = params.to_dict()
     if key in flat:
         return float(flat[key])
     return None
 
 
-def _with_values(params, values: dict):
+def with_values(params, values: dict):
     """``params`` with dotted keys set (activating effects as needed)."""
     changes = {}
     for key, v in values.items():
         changes[key] = float(v)
-        spec, _ = _effect_of(key)
+        spec, _ = effect_of(key)
         if spec is not None and params.effect(spec.name) is None:
             for p in spec.params:  # required parameters of a newly activated effect
                 k2 = f"effects.{spec.name}.{p.name}"
@@ -260,7 +261,7 @@ def _with_values(params, values: dict):
     return params.replace(changes)
 
 
-def _channels_of(df, channels):
+def channels_of(df, channels):
     present = data.output_columns(df)
     if channels is None:
         channels = present
@@ -275,15 +276,15 @@ def _channels_of(df, channels):
     return channels
 
 
-def _simulate_channels(params, df, channels, rtol, x0):
-    from .. import simulation
+def simulate_channels(params, df, channels, rtol, x0):
+    from ..simulation import fast_path as simulation
 
     res = simulation.run(params, df, rtol=rtol, x0=x0)
     ch = res.channels()
     return np.array([ch[c] for c in channels])
 
 
-def _rule(key: str) -> str:
-    from ..params import field_info
+def key_rule(key: str) -> str:
+    from ..parameters.params import field_info
 
     return field_info(key)["rule"]

@@ -47,9 +47,10 @@ class FitResult:
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import fit, synthetic
+    >>> from ifmdh_tf.paper import cases
     >>> p = ifmdh_tf.presets.paper()
     >>> truth = p.replace({"hydraulic_motor.C_pm": 1.2e-12})
-    >>> inputs = synthetic.case2_inputs(duration=2.0, sample_rate=50.0)
+    >>> inputs = cases.case2_inputs(duration=2.0, sample_rate=50.0)
     >>> rec = synthetic.record(truth, inputs, seed=1)
     >>> res = fit.fit(rec, p, ["hydraulic_motor.C_pm"])
     >>> res.success, res.keys, res.warnings
@@ -91,7 +92,7 @@ class FitResult:
 
     def _sim(self, which):
         if which not in self._sims:
-            from ..simulation import simulate
+            from ..simulation.fast_path import simulate
 
             p = self.params if which == "fitted" else self.params_initial
             self._sims[which] = simulate(p, self.data, **self._sim_opts)
@@ -155,7 +156,7 @@ class FitResult:
 
     def plot(self, channels=None, *, ax=None):
         """Measured record against the initial and the fitted simulation; returns the Figure."""
-        from ..plotting import plot_records
+        from ..support.plotting import plot_records
 
         channels = list(channels or self.channels)
         return plot_records(

@@ -8,21 +8,21 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .. import data
 from ..errors import DataError, IfmdhWarning, OperatingPointError, ParameterError, SimulationError
+from ..simulation import data
 from .jacobian import sensitivities
 from .problem import (
-    _channels_of,
-    _check_key,
-    _current_value,
-    _effect_of,
-    _rule,
-    _simulate_channels,
-    _with_values,
+    channels_of,
+    check_key,
+    current_value,
+    effect_of,
+    key_rule,
     noise_level,
     nrmse,
     parameter_bounds,
     parameter_scale,
+    simulate_channels,
+    with_values,
 )
 from .result import FitResult, parameter_covariance
 
@@ -95,8 +95,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf import fit, synthetic
+    >>> from ifmdh_tf.paper import cases
     >>> truth = ifmdh_tf.presets.paper().with_effect("coulomb_friction_pump", T_c=4.0)
-    >>> inputs = synthetic.case1_inputs(duration=4.0, sample_rate=100.0)
+    >>> inputs = cases.case1_inputs(duration=4.0, sample_rate=100.0)
     >>> rec = synthetic.record(truth, inputs, seed=2)
     >>> res = fit.fit(rec, ifmdh_tf.presets.paper(), ["effects.coulomb_friction_pump.T_c"])
     >>> abs(res.values["effects.coulomb_friction_pump.T_c"] - 4.0) < 0.2
@@ -104,12 +105,12 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     """
     from scipy.optimize import least_squares
 
-    from ..params import Params
+    from ..parameters.params import Params
 
     if not isinstance(params, Params):
         raise ParameterError(f"params must be a Params set, got {type(params).__name__}")
     df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
-    channels = _channels_of(df, channels)
+    channels = channels_of(df, channels)
     keys, rtol, jac_rtol, diff_step = _check_options(keys, jac, rtol, jac_rtol, diff_step,
                                                       max_nfev)  # fmt: skip
     base, start = _start(params, keys, initial)
@@ -145,12 +146,12 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         for msg in notes:
             warnings.warn(msg, IfmdhWarning, stacklevel=2)
     y_fit = (
-        _simulate_channels(fitted, df, channels, rtol, x0)
+        simulate_channels(fitted, df, channels, rtol, x0)
         if whiten
         else (y_meas - r.reshape(len(channels), n_s) / w)
     )
     if y_init is None:
-        y_init = _simulate_channels(base, df, channels, rtol, x0)
+        y_init = simulate_channels(base, df, channels, rtol, x0)
     at_bound = {kk: bool(np.isclose(z[i], zl[i]) or np.isclose(z[i], zh[i]))
                 for i, kk in enumerate(keys)}  # fmt: skip
     return FitResult(
@@ -194,7 +195,7 @@ def _check_options(keys, jac, rtol, jac_rtol, diff_step, max_nfev):
     if len(set(keys)) != len(keys):
         raise ParameterError(f"parameter listed twice in {list(keys)}")
     for k in keys:
-        _check_key(k)
+        check_key(k)
     if jac not in ("sensitivity", "fd"):
         raise ParameterError(f"jac must be 'sensitivity' or 'fd', got {jac!r}")
     if rtol is None:
@@ -224,16 +225,16 @@ def _start(params, keys, initial):
         if k in initial:
             start[k] = float(initial[k])
             continue
-        v = _current_value(params, k)
+        v = current_value(params, k)
         if v is None:
-            spec, ep = _effect_of(k)
+            spec, ep = effect_of(k)
             v = (
                 ep.neutral
                 if ep.name == spec.main
                 else (ep.default if ep.default is not None else ep.typical)
             )
         start[k] = float(v)
-    return _with_values(params, start), start
+    return with_values(params, start), start
 
 
 def _box(base, keys, bounds, start):
@@ -257,7 +258,7 @@ def _box(base, keys, bounds, start):
     th0 = np.clip(np.array([start[k] for k in keys]), lo, hi)
     # strictly positive rules: keep strictly inside
     for i, k in enumerate(keys):
-        if lo[i] == 0.0 and parameter_bounds(k)[0] == 0.0 and _rule(k) == "positive":
+        if lo[i] == 0.0 and parameter_bounds(k)[0] == 0.0 and key_rule(k) == "positive":
             lo[i] = 1e-9 * scales[i]
             th0[i] = max(th0[i], lo[i])
     return scales, lo, hi, th0
@@ -266,7 +267,7 @@ def _box(base, keys, bounds, start):
 def _weights(noise, channels, y_meas, base, df, rtol, x0):
     """σ per channel (given, or estimated from the initial residual) and that simulation."""
     if noise is None:
-        y_init = _simulate_channels(base, df, channels, rtol, x0)
+        y_init = simulate_channels(base, df, channels, rtol, x0)
         sigma = np.array([noise_level(y_meas[i] - y_init[i]) for i in range(len(channels))])
         return sigma, y_init
     missing = [c for c in channels if c not in noise]
@@ -290,14 +291,14 @@ class _Objective:
         self.evaluated = False
 
     def params_at(self, theta):
-        return _with_values(self.base, dict(zip(self.keys, (float(v) for v in theta),
+        return with_values(self.base, dict(zip(self.keys, (float(v) for v in theta),
                                                 strict=True)))  # fmt: skip
 
     def residual(self, z):
         key = z.tobytes()
         if key not in self.cache:
             try:
-                ys = _simulate_channels(self.params_at(z * self.scales), self.df, self.channels,
+                ys = simulate_channels(self.params_at(z * self.scales), self.df, self.channels,
                                         self.rtol, self.x0)  # fmt: skip
             except (OperatingPointError, SimulationError) as exc:
                 if not self.evaluated:

@@ -2,7 +2,8 @@
 
 Without an ``[inverter]`` section this is the plant's symbolic model as it is.  With one,
 the FMU input ``f_s`` is the *commanded* frequency: the inverter's output expression
-(:func:`ifmdh_tf.inverter.equations`, with the limits as parameter symbols so that they stay
+(:func:`ifmdh_tf.closed_loop.inverter.equations`, with the limits as parameter symbols so that
+they stay
 tunable) replaces ``f_s`` in the plant's right-hand side, outputs and steady-state equations;
 a ramp limit adds its state ``f_r``; the fed frequency is an extra output ``f_s_fed``.  At
 rest the inverter's output is the clamped command (the ``ramp = 0`` expression), so the
@@ -26,7 +27,8 @@ from types import SimpleNamespace
 
 import sympy as sp
 
-from .. import inverter, model
+from ..closed_loop import inverter
+from ..physics import model
 
 __all__ = ["compose", "FmuModel", "FED_OUTPUT"]
 
@@ -50,9 +52,9 @@ class FmuModel:
     output_order : tuple of str
     steady : (tuple, sympy.Matrix, dict)
         Reduced steady-state unknowns, residual and back-substitution (every state) in the
-        inputs and parameters, as :func:`ifmdh_tf.model.steady_equations`.
+        inputs and parameters, as :func:`ifmdh_tf.physics.model.steady_equations`.
     effects, maps : tuple
-        Of the plant (:class:`~ifmdh_tf.model.SymbolicModel`).
+        Of the plant (:class:`~ifmdh_tf.physics.model.SymbolicModel`).
     inverter_keys : tuple of str
         Inverter parameters the expressions contain.
     """

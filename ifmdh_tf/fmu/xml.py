@@ -23,9 +23,9 @@ from __future__ import annotations
 import math
 from xml.sax.saxutils import quoteattr
 
-from .. import model
 from .._version import __version__
-from ..params import field_info
+from ..parameters.params import field_info
+from ..physics import model
 from .compose import FED_OUTPUT
 from .errors import ExportError
 

@@ -16,3 +16,10 @@ holds the paper's own cases and numbers:
 
 The presets themselves (:mod:`ifmdh_tf.presets`) are parameter sets and stay at the top.
 """
+
+from ..support.lazy import attach as _attach  # noqa: E402
+
+__getattr__, __dir__ = _attach(
+    __name__,
+    submodules=["calibrate", "claims", "experiments", "report", "reproduce", "sections", "studies"],
+)

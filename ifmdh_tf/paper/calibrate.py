@@ -130,10 +130,10 @@ def speed_drop(params, f_s, T_l):
     >>> speed_drop(p, 27.74, [100.0, 5000.0]).round(1).tolist()  # beyond breakdown: NaN
     [143.7, nan]
     """
-    from ..stiffness import RPM, _core
+    from ..analysis.stiffness import RPM, stiffness_arrays
 
     T = np.atleast_1d(np.asarray(T_l, float))
-    res = _core(params, np.full(T.shape, float(f_s)), T, sides=("output",))
+    res = stiffness_arrays(params, np.full(T.shape, float(f_s)), T, sides=("output",))
     q = res["output"]
     return (q["ideal_speed"] - q["speed"]) * RPM
 
@@ -160,14 +160,14 @@ def uncalibrated(name: str):
     >>> speed_drop(p, 27.74, [0.0, 200.0]).round(1).tolist()    # paper: 48 and 262 rpm
     [56.1, 216.9]
     """
-    from .. import presets
+    from ..parameters import presets
 
     return presets.base(name)
 
 
 def _check_open(key: str):
-    from .. import presets
-    from ..params import field_info
+    from ..parameters import presets
+    from ..parameters.params import field_info
 
     field_info(key)  # unknown key -> ParameterError
     try:
@@ -321,7 +321,7 @@ class CalibrationResult:
 
         ``ax``: draw into these axes instead of a new pyplot figure; returns the Figure.
         """
-        from ..plotting import new_figure
+        from ..support.plotting import new_figure
 
         fig, axes = new_figure(1, 1, ax=ax)
         ax = axes[0, 0]
@@ -380,7 +380,7 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
     """
     from scipy.optimize import least_squares
 
-    from .. import motor
+    from ..numeric import motor_curves
 
     targets = tuple(targets)
     fit = dict(DEFAULT_FIT if fit is None else fit)
@@ -446,7 +446,7 @@ def calibrate(base=None, *, targets=TARGETS, fit=None, f_s: float = F_S) -> Cali
                   if owner in ("shared", n)} for n in names}  # fmt: skip
     start = {n: {key: float(base[n].to_dict()[key]) for owner, key in slots
                  if owner in ("shared", n)} for n in names}  # fmt: skip
-    breakdown = {n: float(motor.breakdown(ps[n], f_s)[1]) for n in names}
+    breakdown = {n: float(motor_curves.breakdown(ps[n], f_s)[1]) for n in names}
     ok = bool(sol.success and table["within_tolerance"].all())
     return CalibrationResult(fitted, start, table, breakdown, ok, str(sol.message),
                              int(sol.nfev), ps, f_s=f_s)  # fmt: skip

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import motor
-from ..stiffness import RPM, STATIC_DEFINITIONS, _core
-from ..stiffness_sensitivity import design_sensitivities
+from ..analysis.stiffness import RPM, STATIC_DEFINITIONS, stiffness_arrays
+from ..analysis.stiffness_sensitivity import design_sensitivities
+from ..numeric import motor_curves
 from .studies import F_MOTOR_STUDY, ratio_study
 
 __all__ = ["claims_table", "claims_markdown", "write_claims"]
@@ -46,14 +46,16 @@ CLAIM_HOW = {
 
 
 def _drop_ideal(params, f_s, T):
-    res = _core(params, np.full(np.shape(T), f_s, float), np.asarray(T, float), sides=("output",))
+    res = stiffness_arrays(
+        params, np.full(np.shape(T), f_s, float), np.asarray(T, float), sides=("output",)
+    )
     q = res["output"]
     return (q["ideal_speed"] - q["speed"]) * RPM
 
 
 def _k(params, f_s, T, definition, side="output"):
     f, TT = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T, float))
-    res = _core(params, f.ravel(), TT.ravel(), sides=(side,))
+    res = stiffness_arrays(params, f.ravel(), TT.ravel(), sides=(side,))
     return (res[side][f"K_{definition}"] / RPM).reshape(f.shape)
 
 
@@ -77,7 +79,7 @@ def claims_table():
     """
     import pandas as pd
 
-    from .. import presets
+    from ..parameters import presets
 
     e1, e2, p = presets.e_motor1(), presets.e_motor2(), presets.paper()
     rows = []
@@ -108,8 +110,8 @@ def _claims_motors(add, e1, e2):
         add(cid, "6.3.2", f"{who}: speed drop against the ideal speed at {T} N·m, 27.74 Hz "
             f"is {'nearly ' if T == 0 else ''}{target:g} rpm", target, "drop vs ideal (Eq. 21)",
             "output", val, "within ±5 rpm", abs(val - target) <= 5.0)  # fmt: skip
-    t1 = float(motor.breakdown(e1, f10)[1])
-    t2 = float(motor.breakdown(e2, f10)[1])
+    t1 = float(motor_curves.breakdown(e1, f10)[1])
+    t2 = float(motor_curves.breakdown(e2, f10)[1])
     add("breakdown_equal", "6.3.2", "E-motor1 and E-motor2 have the same maximum torque",
         None, "Eq. (1) breakdown torque", "e-motor", t2 / t1, "ratio within 1e-9 of 1",
         abs(t2 / t1 - 1) < 1e-9)  # fmt: skip
@@ -160,7 +162,7 @@ def _claims_trends(add, p):
             "on the 15-50 Hz x 25-200 N·m grid)", None, definition, "output", fr[i],
             "at 50 Hz and 25 N·m", bool(i == fr.size - 1 and j == 0))  # fmt: skip
     # the paper's explanation (hydraulic efficiency) fits a stiffness relative to the speed
-    res = _core(p, np.repeat(fr, Tl.size), np.tile(Tl, fr.size), sides=("output",))
+    res = stiffness_arrays(p, np.repeat(fr, Tl.size), np.tile(Tl, fr.size), sides=("output",))
     q = res["output"]
     Krel = (q["torque"] * q["speed0"] / (q["speed0"] - q["speed"])).reshape(fr.size, Tl.size)
     frac = float(np.mean(np.diff(Krel, axis=0) > 0))
@@ -241,7 +243,7 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
         A :func:`claims_table` result, or any subset of its rows (default: computed).
     sensitivities : bool
         Append the ranking of
-        :func:`~ifmdh_tf.stiffness_sensitivity.design_sensitivities` for the three
+        :func:`~ifmdh_tf.analysis.stiffness_sensitivity.design_sensitivities` for the three
         definitions.
 
     Returns
@@ -296,7 +298,7 @@ def claims_markdown(table=None, sensitivities: bool = True) -> str:
 
 
 def _sensitivity_markdown(n: int = 12) -> list:
-    from .. import presets
+    from ..parameters import presets
 
     p = presets.paper()
     f, T = F_MOTOR_STUDY, 100.0

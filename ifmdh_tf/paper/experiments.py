@@ -22,7 +22,7 @@ between samples (:ref:`model-signals`), so the ramps are exact.
 
 :data:`CASES` is the one place the Table 4 end points live, and
 :func:`ramp_profile` the one place their hold-ramp-hold-ramp-hold shape is built.
-:func:`ifmdh_tf.synthetic.case1_inputs` / :func:`~ifmdh_tf.synthetic.case2_inputs`
+:func:`ifmdh_tf.paper.cases.case1_inputs` / :func:`~ifmdh_tf.paper.cases.case2_inputs`
 build on both for the synthetic test records; they differ from
 :func:`case_inputs` only in parameters chosen on purpose for those records (record
 length, sample rate, load, supply frequency, synchronous instead of loaded plateau
@@ -167,7 +167,7 @@ def frequency_for_speed(params, n_e_rpm: float, T_l: float) -> float:
     """
     from scipy.optimize import brentq
 
-    from ..steady import steady_state
+    from ..analysis.steady import steady_state
 
     if not (math.isfinite(n_e_rpm) and n_e_rpm > 0):
         raise ParameterError(f"n_e_rpm = {n_e_rpm!r} must be a positive speed [rpm]")
@@ -200,8 +200,8 @@ def ramp_profile(t, knots, low, high) -> np.ndarray:
     The signal holds ``low`` until ``knots[0]``, ramps linearly to ``high`` at
     ``knots[1]``, holds until ``knots[2]``, ramps back to ``low`` at ``knots[3]`` and
     holds ``low`` to the end.  Case 1 applies it to the supply frequency, Case 2 to the
-    load torque (:func:`case_inputs`, :func:`ifmdh_tf.synthetic.case1_inputs`,
-    :func:`ifmdh_tf.synthetic.case2_inputs`).
+    load torque (:func:`case_inputs`, :func:`ifmdh_tf.paper.cases.case1_inputs`,
+    :func:`ifmdh_tf.paper.cases.case2_inputs`).
 
     Parameters
     ----------
@@ -274,7 +274,7 @@ def case_inputs(case, params=None, *, sample_rate: float = 100.0) -> pd.DataFram
     t = np.linspace(0.0, total, n)
     if c.n_e_rpm is not None:
         if params is None:
-            from .. import presets
+            from ..parameters import presets
 
             params = presets.paper()
         f_lo = frequency_for_speed(params, c.n_e_rpm[0], c.T_l_Nm[0])
@@ -344,7 +344,7 @@ class CaseResult:
         -------
         matplotlib.figure.Figure
         """
-        from ..plotting import plot_records
+        from ..support.plotting import plot_records
 
         if channels is None:
             channels = ("f_s_Hz", "T_l_Nm", "n_e_rpm", "n_T_rpm", "p_MPa", "q_m_Lmin", "T_e_Nm")
@@ -395,9 +395,9 @@ def run_case(case, params=None, *, sample_rate: float = 100.0) -> CaseResult:
     >>> bool(res.trends["n_T_drop_rpm"] > 0 and abs(res.trends["n_T_recovery_rpm"]) < 0.5)
     True
     """
-    from .. import presets
-    from ..simulation import simulate
-    from ..steady import steady_state
+    from ..analysis.steady import steady_state
+    from ..parameters import presets
+    from ..simulation.fast_path import simulate
 
     c = _case(case)
     params = presets.paper() if params is None else params

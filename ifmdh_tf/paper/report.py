@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import IfmdhError
-from ..fileio import save_figure, write_text
+from ..support.fileio import save_figure, write_text
 
 __all__ = ["FIG_DIR", "Section", "Context", "CheckFailed", "ReproduceReport", "write_html"]
 
@@ -76,15 +76,15 @@ class Section:
             "key": self.key, "title": self.title, "paper": self.paper, "ok": self.ok,
             "error": self.error, "seconds": round(self.seconds, 3),
             "figures": [f"{FIG_DIR}/{name}" for name, _ in self.figures],
-            "numbers": _jsonable(self.numbers),
+            "numbers": jsonable(self.numbers),
         }  # fmt: skip
 
 
-def _jsonable(obj):
+def jsonable(obj):
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.generic):
         obj = obj.item()
     if isinstance(obj, float) and not math.isfinite(obj):
@@ -174,7 +174,7 @@ class ReproduceReport:
 
     def plot(self, *, ax=None):
         """Bar chart of the time each section took (red: failed), into ``ax`` if given."""
-        from ..plotting import new_figure
+        from ..support.plotting import new_figure
 
         fig, ax = new_figure(1, 1, ax=ax)
         names = [s.key for s in self.sections]

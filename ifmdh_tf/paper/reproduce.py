@@ -38,9 +38,9 @@ import traceback
 import warnings
 from pathlib import Path
 
-from .. import plotting
 from ..errors import IfmdhError, IfmdhWarning, ParameterError
-from ..fileio import write_text
+from ..support import plotting
+from ..support.fileio import write_text
 from .report import FIG_DIR, Context, ReproduceReport, Section, write_html
 from .sections import SECTIONS
 

@@ -23,7 +23,7 @@ LINEAR_POINT = (27.74, 100.0)
 
 
 def _section_parameters(ctx: Context) -> None:
-    from .. import presets
+    from ..parameters import presets
 
     prov = presets.table("paper")
     counts = prov["source"].value_counts().to_dict()
@@ -39,7 +39,7 @@ def _section_parameters(ctx: Context) -> None:
 
 
 def _section_cases(ctx: Context) -> None:
-    from .. import presets
+    from ..parameters import presets
     from . import experiments
 
     p = presets.paper()
@@ -97,9 +97,11 @@ def _section_cases(ctx: Context) -> None:
 def _section_diagram(ctx: Context) -> None:
     import control as ct
 
-    from .. import plotting, presets, simulation
-    from ..diagram import block_diagram, diagram_state
-    from ..linearization import linearize
+    from ..analysis.linearization import linearize
+    from ..blocks.diagram import block_diagram, diagram_state
+    from ..parameters import presets
+    from ..simulation import fast_path as simulation
+    from ..support import plotting
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT
@@ -150,8 +152,10 @@ def _section_diagram(ctx: Context) -> None:
 def _section_linear(ctx: Context) -> None:
     import control as ct
 
-    from .. import linearization, plotting, presets
-    from ..stiffness import speed_stiffness
+    from ..analysis import linearization
+    from ..analysis.stiffness import speed_stiffness
+    from ..parameters import presets
+    from ..support import plotting
 
     p = presets.paper()
     f0, T0 = LINEAR_POINT
@@ -197,7 +201,7 @@ def _section_linear(ctx: Context) -> None:
 
 
 def _section_stiffness(ctx: Context) -> None:
-    from .. import presets
+    from ..parameters import presets
     from .claims import claims_table
     from .studies import (
         frequency_study,
@@ -254,7 +258,9 @@ def _section_stiffness(ctx: Context) -> None:
 
 
 def _section_identify(ctx: Context) -> None:
-    from .. import identify, presets, synthetic
+    from ..diagnosis import synthetic
+    from ..fit import identify
+    from ..parameters import presets
 
     p = presets.paper()
     rows = []
@@ -283,7 +289,7 @@ def _section_identify(ctx: Context) -> None:
         "The paper's bench data are not public.  The bench here is synthetic "
         "(ifmdh_tf.synthetic.bench_points): a 6 × 6 grid of speeds 300-1050 rpm and pressures "
         "2-22 MPa with the noise of an averaged steady reading on speed, pressure and flow, "
-        "generated from the 'paper' preset.  Identification (ifmdh_tf.identify, ordinary least "
+        "generated from the 'paper' preset.  Identification (ifmdh_tf.fit.identify, ordinary least "
         f"squares on Eqs. (6)-(7)) {_identify_note(worst, len(table))}  The residual map is the "
         "flow correction C_p / C_m of Figures 3b / 4b."
     )
@@ -293,8 +299,8 @@ def _section_identify(ctx: Context) -> None:
 
 
 def _section_diagnose(ctx: Context) -> None:
-    from .. import presets, synthetic
-    from ..diagnosis import diagnose
+    from ..diagnosis import diagnose, synthetic
+    from ..parameters import presets
 
     nominal = presets.paper()
     effect, k = "turbulent_leakage", 2e-9

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import motor
+from ..analysis.stiffness import RPM, SIDES, STATIC_DEFINITIONS, check_choice, stiffness_arrays
 from ..errors import OperatingPointError, ParameterError
-from ..stiffness import RPM, SIDES, STATIC_DEFINITIONS, _check_choice, _core
+from ..numeric import motor_curves
 
 __all__ = [
     "F_MOTOR_STUDY",
@@ -61,7 +61,7 @@ def _curves(params, f_s, n_slip=121):
     slip = np.linspace(0.0, 1.0, n_slip)
     w_sync = 2 * np.pi * f[:, None] / params.motor.pole_pairs
     w_e = w_sync * (1 - slip[None, :])
-    T = motor.torque_curve(params, f[:, None], w_e)
+    T = motor_curves.torque_curve(params, f[:, None], w_e)
     return slip, w_e * RPM, np.broadcast_to(T, w_e.shape)
 
 
@@ -106,14 +106,14 @@ def frequency_study(params=None, frequencies=(15.0, 20.0, 27.74, 35.0, 42.5, 50.
     """
     import xarray as xr
 
-    from .. import presets
+    from ..parameters import presets
 
-    _check_choice("side", side, SIDES)
+    check_choice("side", side, SIDES)
     params = params or presets.paper()
     f = np.asarray(frequencies, float)
     T = np.asarray(np.arange(0.0, 201.0, 10.0) if loads is None else loads, float)
     F, TT = np.meshgrid(f, T, indexing="ij")
-    res = _core(params, F.ravel(), TT.ravel(), sides=(side,))
+    res = stiffness_arrays(params, F.ravel(), TT.ravel(), sides=(side,))
     dims = ("f_s", "T_l")
     data = _stiffness_vars(res, side, dims, F.shape)
     op = res["op"]
@@ -123,7 +123,7 @@ def frequency_study(params=None, frequencies=(15.0, 20.0, 27.74, 35.0, 42.5, 50.
     slip, n_e, T_e = _curves(params, f)
     data["curve_n_e_rpm"] = (("f_s", "slip"), n_e, {"units": "rpm"})
     data["curve_T_e_Nm"] = (("f_s", "slip"), T_e, {"units": "N·m"})
-    _, tmax = motor.breakdown(params, f)
+    _, tmax = motor_curves.breakdown(params, f)
     data["breakdown_torque_Nm"] = (("f_s",), np.asarray(tmax, float), {"units": "N·m"})
     coords = {"f_s": ("f_s", f, {"units": "Hz"}), "T_l": ("T_l", T, {"units": "N·m"}),
               "slip": ("slip", slip, {"units": "1"})}  # fmt: skip
@@ -157,16 +157,16 @@ def motor_study(motors=None, f_s: float = F_MOTOR_STUDY, loads=None, *, side="ou
     """
     import xarray as xr
 
-    from .. import presets
+    from ..parameters import presets
 
-    _check_choice("side", side, SIDES)
+    check_choice("side", side, SIDES)
     motors = motors or {"E-motor1": presets.e_motor1(), "E-motor2": presets.e_motor2()}
     T = np.asarray(np.arange(0.0, 201.0, 10.0) if loads is None else loads, float)
     names = list(motors)
     parts = []
     for name in names:
         p = motors[name]
-        res = _core(p, np.full(T.shape, float(f_s)), T, sides=(side,))
+        res = stiffness_arrays(p, np.full(T.shape, float(f_s)), T, sides=(side,))
         data = _stiffness_vars(res, side, ("T_l",), T.shape)
         op = res["op"]
         data["n_e_rpm"] = (("T_l",), np.asarray(op["n_e_rpm"]), {"units": "rpm"})
@@ -175,7 +175,8 @@ def motor_study(motors=None, f_s: float = F_MOTOR_STUDY, loads=None, *, side="ou
         slip, n_e, T_e = _curves(p, [f_s])
         data["curve_n_e_rpm"] = (("slip",), n_e[0], {"units": "rpm"})
         data["curve_T_e_Nm"] = (("slip",), T_e[0], {"units": "N·m"})
-        data["breakdown_torque_Nm"] = ((), float(motor.breakdown(p, f_s)[1]), {"units": "N·m"})
+        T_bd = float(motor_curves.breakdown(p, f_s)[1])
+        data["breakdown_torque_Nm"] = ((), T_bd, {"units": "N·m"})
         data["R_r"] = ((), p.motor.R_r, {"units": "ohm"})
         coords = {"T_l": ("T_l", T, {"units": "N·m"}), "slip": ("slip", slip, {"units": "1"})}
         parts.append(xr.Dataset(data, coords=coords))
@@ -192,7 +193,7 @@ def _frequency_for_speed(params, T, target, side="output", *, tol=1e-10, maxiter
         sym_factor /= params.reducer.ratio
     f = target / sym_factor * params.motor.pole_pairs / (2 * np.pi) * 1.1 + 0 * T
     for _ in range(maxiter):
-        res = _core(params, f, T, sides=(side,), want_df=True)
+        res = stiffness_arrays(params, f, T, sides=(side,), want_df=True)
         q = res[side]
         if np.any(res["reason"] != ""):
             k = int(np.flatnonzero(res["reason"] != "")[0])
@@ -243,7 +244,7 @@ def ratio_study(params=None, ratios=(1.0, 2.0, 4.0), efficiency: float = 0.96,
     """
     import xarray as xr
 
-    from .. import presets
+    from ..parameters import presets
 
     params = params or presets.paper()
     R = np.asarray(ratios, float)
@@ -256,7 +257,7 @@ def ratio_study(params=None, ratios=(1.0, 2.0, 4.0), efficiency: float = 0.96,
         f = _frequency_for_speed(p, T, target, "output")
         sides = []
         for s in SIDES:
-            res = _core(p, f, T, sides=(s,))
+            res = stiffness_arrays(p, f, T, sides=(s,))
             d = _stiffness_vars(res, s, ("T_l",), T.shape)
             sides.append(xr.Dataset(d, coords={"T_l": ("T_l", T, {"units": "N·m"})}))
         ds_r = xr.concat(sides, dim="side").assign_coords(side=("side", list(SIDES)))
@@ -308,9 +309,9 @@ def plot_figure9(ds, definition: str = "secant", *, ax=None):
     >>> [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
     ['20 Hz', '40 Hz']
     """
-    from ..plotting import new_figure
+    from ..support.plotting import new_figure
 
-    _check_choice("definition", definition, STATIC_DEFINITIONS)
+    check_choice("definition", definition, STATIC_DEFINITIONS)
     fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for f in ds["f_s"].values:
@@ -354,9 +355,9 @@ def plot_figure10(ds, definition: str = "secant", *, ax=None):
     >>> [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
     ['E-motor1', 'E-motor2']
     """
-    from ..plotting import new_figure
+    from ..support.plotting import new_figure
 
-    _check_choice("definition", definition, STATIC_DEFINITIONS)
+    check_choice("definition", definition, STATIC_DEFINITIONS)
     fig, axes = new_figure(1, 3, figsize=(12, 3.6), ax=ax)
     a, b, c = axes[0]
     for m in ds["motor"].values:
@@ -401,9 +402,9 @@ def plot_figures11_12(ds, definition: str = "secant", *, ax=None):
     >>> [t.get_text() for t in fig.axes[3].get_legend().get_texts()]
     ['r = 1', 'r = 2']
     """
-    from ..plotting import new_figure
+    from ..support.plotting import new_figure
 
-    _check_choice("definition", definition, STATIC_DEFINITIONS)
+    check_choice("definition", definition, STATIC_DEFINITIONS)
     fig, axes = new_figure(2, 2, figsize=(10, 6.5), ax=ax)
     for row, side, fig_no in ((0, "motor", 11), (1, "output", 12)):
         a, b = axes[row]

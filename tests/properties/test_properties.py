@@ -28,7 +28,7 @@ def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
         # a fast frequency drop may pull the line below 0 bar for a moment (reported as a
         # negative-pressure excursion); nothing else may leave the envelope here
         warnings.simplefilter("ignore", ifmdh_tf.errors.IfmdhWarning)
-        res = ifmdh_tf.simulation.run(PAPER, rec, rtol=1e-9)
+        res = ifmdh_tf.simulation.fast_path.run(PAPER, rec, rtol=1e-9)
     assert {e.kind for e in res.excursions} <= {"negative_pressure"}
     op = ifmdh_tf.steady_state(PAPER, f2, T2)
     np.testing.assert_allclose(res.x[:, -1], op.x, rtol=1e-5, atol=1e-7)

@@ -1,0 +1,19 @@
+"""Analyses at operating points: steady states, linearisation, speed stiffness and its
+sensitivities, the operating envelope.
+"""
+
+from __future__ import annotations
+
+from ..support.lazy import attach
+
+__getattr__, __dir__ = attach(
+    __name__,
+    submodules=[
+        "envelope",
+        "linearization",
+        "steady",
+        "stiffness",
+        "stiffness_sensitivity",
+        "stiffness_symbolic",
+    ],
+)

@@ -1,0 +1,300 @@
+"""The drive in the loop: inverter (and PI) around the 7-state plant, on the fast path.
+
+The drive (the PI of :mod:`.controller`, if any, and the inverter of
+:mod:`.inverter`) and the plant run as one system: the states ``z = (x, x_c)`` — the
+plant's seven and the drive's ``x_i`` and/or ``f_r`` — under the signals
+``(a, T_l, f_ff)``, where ``a`` is the speed set point ``n_T_ref`` [rpm] in closed loop
+or the commanded ``f_cmd`` [Hz] in open loop.  One generated function gives the
+right-hand side, the supply frequency being computed first and feeding the plant's
+equations, and one its exact Jacobian (:mod:`.loopgen`); LSODA
+(:func:`scipy.integrate.odeint`) integrates it, exactly as the open-loop path does.
+The run starts from the steady state of the first sample
+(:func:`ifmdh_tf.closed_loop.setpoint.speed_point` in closed loop).  The feedforward depends on
+the inputs only; it is evaluated on the input samples (and 16 points inside each
+segment between input breakpoints) and interpolated linearly.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> p = ifmdh_tf.presets.paper()
+>>> t = np.linspace(0.0, 4.0, 401)
+>>> T_l = np.where(t < 0.3, 50.0, 100.0)
+>>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": T_l})
+>>> c = ifmdh_tf.closed_loop.controller.Controller(K_p=0.003, K_i=0.08)
+>>> out = ifmdh_tf.simulate(p, rec, controller=c)
+>>> late = out["time_s"] >= 2.0
+>>> bool(abs(out["n_T_rpm"][late].mean() - 700.0) < 3.0)   # the load step is rejected
+True
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+import sympy as sp
+
+from ..errors import DataError
+from ..numeric import codegen
+from ..numeric.results import InputSignal, SimulationResult, state_scale
+from ..physics import model
+from . import inverter, loopgen
+from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
+
+__all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
+
+_RPM = 30 / math.pi
+
+
+@lru_cache(maxsize=64)
+def drive_code(ctrl: Controller | None, inv):
+    """Generated ``(g, jac, names)`` of the drive: ``g(x_c, w) = [ẋ_c..., f_s]``.
+
+    ``jac(x_c, w)`` is the Jacobian of ``g`` with respect to ``(x_c..., ω_T)``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop import loop
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> g, jac, names = loop.drive_code(Controller(K_p=0.01, K_i=0.1, anti_windup="none"), None)
+    >>> names, g([1.0], [100.0, 0.0, 0.0])
+    (('x_i',), [10.0, 2.0])
+    """
+    if ctrl is None:
+        a = inverter.F_CMD
+        eq = inverter.equations(inv, a)
+        states, rhs = list(eq.states), list(eq.rhs)
+    else:
+        a = N_REF
+        dx, u = pi_equations(ctrl, inv)
+        eq = inverter.equations(inv, u)
+        states, rhs = [X_I, *eq.states], [dx, *eq.rhs]
+    exprs = sp.Matrix([*rhs, eq.output])
+    args = [states, [a, OMEGA_T, F_FF]]
+    g = codegen.lambdify(args, list(exprs), vectorised=False)
+    jac = codegen.lambdify(args, exprs.jacobian([*states, OMEGA_T]).tolist(), vectorised=False)
+    return g, jac, tuple(str(s) for s in states)
+
+
+class LoopResult(SimulationResult):
+    """A simulated record of the drive with its inverter (and controller).
+
+    As :class:`~ifmdh_tf.simulation.fast_path.SimulationResult`; ``u[0]`` is the supply
+    frequency the inverter feeds the motor, ``reference`` the input column that
+    drove it (``n_T_ref_rpm`` or the commanded ``f_s_Hz``), ``x_c`` the drive states.
+    """
+
+    def __init__(self, params, t, x, u, y, stats, reference, ref_name, x_c, names):
+        super().__init__(params, t, x, u, y, stats)
+        self.reference = reference
+        self.ref_name = ref_name
+        self.x_c = x_c
+        self.drive_states = names
+
+    def to_dataframe(self) -> pd.DataFrame:
+        df = super().to_dataframe()
+        if self.ref_name == "n_T_ref_rpm":
+            df.insert(1, "n_T_ref_rpm", self.reference)
+        return df
+
+
+def _inputs(inputs: pd.DataFrame, closed: bool):
+    need = ("time_s", "n_T_ref_rpm" if closed else "f_s_Hz", "T_l_Nm")
+    if not isinstance(inputs, pd.DataFrame):
+        raise DataError("inputs must be a table (DataFrame)")
+    for c in need:
+        if c not in inputs.columns:
+            what = " (the closed loop's output-speed set point)" if c == "n_T_ref_rpm" else ""
+            raise DataError(f"inputs: missing column '{c}'{what}")
+    arr = [np.asarray(inputs[c], float) for c in need]
+    if not all(np.all(np.isfinite(a)) for a in arr):
+        raise DataError(f"inputs: non-finite values in {', '.join(need)}")
+    t = arr[0]
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise DataError("inputs: time_s must be strictly increasing with at least 2 samples")
+    return t, arr[1], arr[2]
+
+
+def _feedforward(params, ctrl, t, ref, T):
+    """Feedforward f_ff(t) on the samples and inside each segment, as an InputSignal.
+
+    Each point starts from the previous one's steady state; the record's excursions
+    beyond the envelope are reported by the simulation itself, not per point.
+    """
+    from .setpoint import speed_point
+
+    if ctrl is None or not ctrl.feedforward:
+        return None
+    sig = InputSignal(t, ref, T)
+    grid = [sig.t[0]]
+    for a, b in zip(sig.t[:-1], sig.t[1:], strict=True):
+        grid.extend(np.linspace(a, b, 17)[1:].tolist())
+    vals, f, x = [], None, None
+    for tt in grid:
+        n, TT = sig(tt)
+        f, x = speed_point(params, n, TT, f0=f, x0=x, warn=False)
+        vals.append(f)
+    return InputSignal(np.array(grid), np.array(vals), np.zeros(len(grid)))
+
+
+def _start(params, ctrl, ref0, T0, ff0):
+    """Initial plant and drive states: the steady state of the first sample."""
+    from ..analysis.steady import steady_state
+    from .setpoint import speed_point
+
+    inv = params.inverter
+    f_cmd, x0 = speed_point(params, ref0, T0) if ctrl is not None else (ref0, None)
+    f0 = f_cmd if inv is None else min(max(f_cmd, inv.f_min), inv.f_max)
+    if x0 is None or f0 != f_cmd:
+        x0 = steady_state(params, f0, T0).x
+    xc = [f0 - ff0] if ctrl is not None else []
+    return list(np.asarray(x0, float)), xc + inverter.initial_state(inv, f0)
+
+
+def _functions(rhs_fn, jac_fn, c, sig, ff):
+    """odeint's ``(rhs(z, t), jac(z, t))`` of the generated loop code."""
+    c_rhs, c_jac = c["rhs"], c["jac"]
+
+    def rhs(z, t):
+        w = sig(t)
+        w.append(ff(t)[0] if ff is not None else 0.0)
+        return rhs_fn(t, z.tolist(), w, c_rhs)
+
+    def jac(z, t):
+        w = sig(t)
+        w.append(ff(t)[0] if ff is not None else 0.0)
+        return jac_fn(t, z.tolist(), w, c_jac)
+
+    return rhs, jac
+
+
+def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-6,
+             atol=None, jit: bool | None = None) -> LoopResult:  # fmt: skip
+    """Simulate the drive with its inverter limits, in open loop or under a controller.
+
+    Parameters
+    ----------
+    params : Params
+    inputs : DataFrame
+        ``time_s``, ``T_l_Nm`` and ``n_T_ref_rpm`` (with a controller) or ``f_s_Hz``
+        (the commanded frequency, open loop).
+    controller : Controller or path, optional
+    rtol, atol : float
+        Solver tolerances (atol default: ``rtol`` times each state's scale).
+    jit : bool, optional
+        Run the generated code compiled by numba (:mod:`ifmdh_tf.numeric.jit`); default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
+
+    Raises
+    ------
+    DataError, ParameterError, OperatingPointError, SimulationError
+    """
+    from scipy.integrate import odeint
+
+    from ..numeric import jit as _jit
+    from ..numeric.results import check_odeint
+
+    if jit and not _jit.available():
+        from ..errors import ParameterError
+
+        raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
+    ctrl = load_controller(controller) if controller is not None else None
+    t, ref, T = _inputs(inputs, ctrl is not None)
+    tr = t - t[0]
+    sig = InputSignal(tr, ref, T)
+    ff = _feedforward(params, ctrl, tr, ref, T)
+    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
+    k = len(code.states)
+    ff0 = ff(0.0)[0] if ff is not None else 0.0
+    x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
+    compiled = None
+    if _jit.enabled(jit):
+        key = (model.signature(params), loopgen.structure(ctrl, params.inverter))
+        compiled = _jit.loop_functions(code, key, model.signature(params)[1])
+    if compiled is not None:
+        rhs, jac = compiled
+        args = _jit.loop_args(sig, ff, c)
+    else:
+        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
+        args = ()
+    f_top = (
+        float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
+    )
+    sc = np.concatenate([state_scale(params, x0, max(f_top, 1.0)), np.full(k, max(f_top, 1.0))])
+    atol = rtol * sc if atol is None else atol
+    kw = {"tcrit": sig.kinks} if 0 < sig.kinks.size < 20000 else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            Z, info = odeint(rhs, np.array(x0 + xc0), tr, args=args, Dfun=jac, rtol=rtol,
+                             atol=atol, full_output=True, mxstep=200000, **kw)  # fmt: skip
+    check_odeint(Z[:, :7], info, tr)
+    Z = Z.T.copy()
+    w = [sig.vector(tr)[0], Z[4], ff.vector(tr)[0] if ff is not None else np.zeros(tr.size)]
+    f_s = np.broadcast_to(np.asarray(code.f_s(list(Z[7:]), w, d), float), tr.shape).copy()
+    Y = codegen.bind(params).outputs(tr, Z[:7], np.array([f_s, T]))
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    how = "LSODA (odeint, numba)" if compiled is not None else "LSODA (odeint)"
+    stats = {"method": f"{how}, drive in the loop", "nfev": int(info["nfe"][-1]),
+             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
+    return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:],
+                      code.states)  # fmt: skip
+
+
+def closed_loop_system(params, controller, *, name: str = "closed_loop"):
+    """Plant, PI (with anti-windup), inverter and feedforward as one ``control`` interconnection.
+
+    Inputs ``n_T_ref`` [rpm] and ``T_l`` [N·m]; outputs the plant's outputs (SI) and
+    ``f_s`` [Hz].  The same equations as the fast path of :func:`run_loop`, evaluated by
+    python-control (much slower); for a user's own interconnections the pieces are
+    :func:`ifmdh_tf.plant`, :func:`ifmdh_tf.closed_loop.controller.pi_system`,
+    :func:`ifmdh_tf.closed_loop.inverter.inverter_system` and
+    :func:`ifmdh_tf.closed_loop.controller.feedforward_system`.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import loop
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> p = ifmdh_tf.presets.paper().replace({"inverter.f_max": 45.0})
+    >>> sys = loop.closed_loop_system(p, Controller(K_p=0.003, K_i=0.08))
+    >>> sys.input_labels, sys.nstates
+    (['n_T_ref', 'T_l'], 8)
+    """
+    import control as ct
+
+    from ..blocks.plant_system import plant
+    from .controller import feedforward_system, pi_system
+
+    ctrl = load_controller(controller)
+    parts = [plant(params), pi_system(params, ctrl), inverter.inverter_system(params)]
+    if ctrl.feedforward:
+        parts.append(feedforward_system(params))
+    outputs = [*model.OUTPUT_NAMES, "f_s"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return ct.interconnect(parts, inputs=["n_T_ref", "T_l"], outputs=outputs, name=name)
+
+
+def start_state(params, controller, n_T_ref: float, T_l: float) -> np.ndarray:
+    """State of :func:`closed_loop_system` at rest at ``(n_T_ref, T_l)`` (plant, x_i, f_r).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import loop
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> loop.start_state(ifmdh_tf.presets.paper(), Controller(K_p=0.003, K_i=0.08),
+    ...                  700.0, 50.0).shape
+    (8,)
+    """
+    from .controller import steady_frequency
+
+    ctrl = load_controller(controller)
+    ff0 = steady_frequency(params, n_T_ref, T_l) if ctrl.feedforward else 0.0
+    x0, xc = _start(params, ctrl, n_T_ref, T_l, ff0)
+    return np.array(x0 + xc)

@@ -1,0 +1,246 @@
+"""Optional numba-compiled simulation path (``pip install "ifmdh_tf[jit]"``).
+
+The generated right-hand side and Jacobian of :mod:`.codegen` are compiled with
+numba together with the piecewise-linear input interpolation, so LSODA
+(:func:`scipy.integrate.odeint`) calls machine code directly, with no Python
+frame per step.  Compilation costs a second or two per model specialisation
+and process; results are identical to the plain path to rounding.
+
+The drive in the loop (:mod:`.loop`: inverter and controller around the plant) is
+compiled the same way from its generated code (:func:`loop_functions`).
+
+Specialisations with correction maps are not compiled (their table lookup is a
+Python closure); they run on the plain path.  Everything works without numba.
+
+Examples
+--------
+>>> from ifmdh_tf.numeric import jit
+>>> isinstance(jit.available(), bool)
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import types
+
+import numpy as np
+
+__all__ = ["available", "enabled", "functions", "loop_functions", "loop_args"]
+
+_CACHE: dict = {}
+
+
+def available() -> bool:
+    """True when numba can be imported.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric import jit
+    >>> isinstance(jit.available(), bool)
+    True
+    """
+    try:
+        import numba  # noqa: F401
+    except Exception:  # pragma: no cover - depends on the environment
+        return False
+    return True
+
+
+def enabled(requested: bool | None) -> bool:
+    """Whether to use the compiled path: ``requested``, else the ``IFMDH_TF_JIT`` variable.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric import jit
+    >>> jit.enabled(False)
+    False
+    """
+    if requested is None:
+        requested = os.environ.get("IFMDH_TF_JIT", "0").lower() in ("1", "true", "yes")
+    return bool(requested) and available()
+
+
+def _helpers(nb):
+    @nb.njit(cache=False)
+    def ssqrt(x):
+        return math.copysign(math.sqrt(abs(x)), x)
+
+    @nb.njit(cache=False)
+    def ssqrt_d(x):
+        return 0.5 / math.sqrt(abs(x)) if x != 0 else math.inf
+
+    @nb.njit(cache=False)
+    def pospart(x):
+        return x if x > 0 else 0.0
+
+    @nb.njit(cache=False)
+    def step(x):
+        return 1.0 if x > 0 else 0.0
+
+    @nb.njit(cache=False)
+    def qabs(x):
+        return x * abs(x)
+
+    @nb.njit(cache=False)
+    def absd(x):
+        return 2.0 * abs(x)
+
+    return {"ssqrt": ssqrt, "ssqrt_d": ssqrt_d, "pospart": pospart, "step": step,
+            "qabs": qabs, "absd": absd}  # fmt: skip
+
+
+def _jitted(nb, helpers, fn):
+    g = dict(fn.__globals__)
+    g.update(helpers)
+    return nb.njit(types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__))
+
+
+def _compile(code):
+    import numba as nb
+
+    helpers = _helpers(nb)
+    f_model = _jitted(nb, helpers, code.rhs)
+    j_model = _jitted(nb, helpers, code.jac_x)
+
+    @nb.njit
+    def inputs(t, tb, fb, sf, Tb, sT):
+        n = tb.size
+        k = np.searchsorted(tb, t, side="right") - 1
+        if k < 0:
+            return fb[0], Tb[0]
+        if k >= n - 1:
+            return fb[n - 1], Tb[n - 1]
+        dt = t - tb[k]
+        return fb[k] + sf[k] * dt, Tb[k] + sT[k] * dt
+
+    @nb.njit
+    def rhs(y, t, tb, fb, sf, Tb, sT, p):
+        fs, Tl = inputs(t, tb, fb, sf, Tb, sT)
+        r = f_model(t, y, (fs, Tl), p)
+        out = np.empty(7)
+        for i in range(7):
+            out[i] = r[i]
+        return out
+
+    @nb.njit
+    def jac(y, t, tb, fb, sf, Tb, sT, p):
+        fs, Tl = inputs(t, tb, fb, sf, Tb, sT)
+        r = j_model(t, y, (fs, Tl), p)
+        out = np.empty((7, 7))
+        for i in range(7):
+            for j in range(7):
+                out[i, j] = r[i][j]
+        return out
+
+    return rhs, jac
+
+
+def functions(bound):
+    """Compiled ``(rhs, jac)`` with odeint's signature ``f(y, t, *args)``, or None.
+
+    ``args`` are ``(tb, fb, sf, Tb, sT, p)``: the input breakpoints, values and slopes
+    and the parameter vector (see ``odeint_args``).  None when numba is missing or
+    the specialisation has correction maps.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.numeric import codegen, jit
+    >>> from ifmdh_tf.parameters.params import CorrectionMap
+    >>> flat = CorrectionMap([0.0], [0.0], [[0.0]])
+    >>> p = ifmdh_tf.presets.paper().replace({"pump.correction": flat})
+    >>> jit.functions(codegen.bind(p)) is None      # maps run on the plain path
+    True
+    """
+    if not available() or any(bound.code.maps):
+        return None
+    key = (bound.code.effects, bound.code.maps)
+    fns = _CACHE.get(key)
+    if fns is None:
+        fns = _compile(bound.code)
+        _CACHE[key] = fns
+    return fns
+
+
+def odeint_args(sig, p) -> tuple:
+    """The extra odeint arguments for an :class:`~ifmdh_tf.simulation.fast_path.InputSignal`."""
+    tb = np.asarray(sig.t, float)
+    fb = np.asarray(sig.f, float)
+    Tb = np.asarray(sig.T, float)
+    sf = np.append(np.asarray(sig.sf, float), 0.0)
+    sT = np.append(np.asarray(sig.sT, float), 0.0)
+    return tb, fb, sf, Tb, sT, np.asarray(p, float)
+
+
+def _compile_loop(code, n: int):
+    import numba as nb
+
+    helpers = _helpers(nb)
+    f_loop = _jitted(nb, helpers, code.rhs)
+    j_loop = _jitted(nb, helpers, code.jac)
+
+    @nb.njit
+    def channel(t, tb, vb, sb):
+        k = np.searchsorted(tb, t, side="right") - 1
+        if k < 0:
+            return vb[0]
+        if k >= tb.size - 1:
+            return vb[tb.size - 1]
+        return vb[k] + sb[k] * (t - tb[k])
+
+    @nb.njit
+    def signals(t, tab, fftab):
+        return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]),
+                channel(t, fftab[0], fftab[1], fftab[2]))  # fmt: skip
+
+    @nb.njit
+    def rhs(y, t, tab, fftab, c_rhs, c_jac):
+        r = f_loop(t, y, signals(t, tab, fftab), c_rhs)
+        out = np.empty(n)
+        for i in range(n):
+            out[i] = r[i]
+        return out
+
+    @nb.njit
+    def jac(y, t, tab, fftab, c_rhs, c_jac):
+        r = j_loop(t, y, signals(t, tab, fftab), c_jac)
+        out = np.empty((n, n))
+        for i in range(n):
+            for j in range(n):
+                out[i, j] = r[i][j]
+        return out
+
+    return rhs, jac
+
+
+def loop_functions(code, key: tuple, maps: tuple):
+    """Compiled ``(rhs, jac)`` of the loop's generated code
+    (:class:`~ifmdh_tf.closed_loop.loopgen.LoopCode`),
+    with odeint's signature ``f(y, t, *args)`` (``args`` from :func:`loop_args`), or None
+    when numba is missing or the model has correction maps (``maps``).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric import jit
+    >>> jit.loop_functions(None, ("any",), (True, False)) is None   # maps run on the plain path
+    True
+    """
+    if not available() or any(maps):
+        return None
+    fns = _CACHE.get(("loop", key))
+    if fns is None:
+        fns = _compile_loop(code, 7 + len(code.states))
+        _CACHE[("loop", key)] = fns
+    return fns
+
+
+def loop_args(sig, ff, c) -> tuple:
+    """The extra odeint arguments of :func:`loop_functions`: the inputs (an
+    :class:`~ifmdh_tf.numeric.signals.InputSignal` of the reference and T_l) and the feedforward
+    signal (or None) as tables of breakpoints, values and slopes, and the constants ``c``
+    of the loop's code."""
+    tab = np.array(odeint_args(sig, [])[:5])
+    fftab = np.zeros((3, 1)) if ff is None else np.array(odeint_args(ff, [])[:3])
+    return tab, fftab, np.asarray(c["rhs"], float), np.asarray(c["jac"], float)

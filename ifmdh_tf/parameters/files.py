@@ -1,0 +1,157 @@
+"""Parameter sets from and to files, and from whatever names one (:ref:`params-file`).
+
+:func:`load_params` reads a TOML parameter file (parsed with :mod:`tomllib`, never
+executed) or returns a preset; :func:`save_params` writes a file that reads back
+unchanged; :func:`as_params` is the one place that turns anything that names a
+parameter set - a :class:`~ifmdh_tf.parameters.params.Params`, a preset name, a path, a mapping
+of dotted overrides - into a :class:`~ifmdh_tf.parameters.params.Params`.
+
+This module sits above both :mod:`ifmdh_tf.parameters.params` and :mod:`ifmdh_tf.presets`, so
+neither imports the other back.
+
+Examples
+--------
+>>> from ifmdh_tf.parameters.files import as_params
+>>> as_params("paper").name
+'paper'
+>>> as_params({"reducer.ratio": 2.0}).reducer.ratio
+2.0
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+
+from ..errors import ParameterError
+from . import presets
+from .params import Params
+
+__all__ = ["as_params", "load_params", "save_params"]
+
+
+def as_params(obj) -> Params:
+    """The parameter set that ``obj`` names.
+
+    Parameters
+    ----------
+    obj : Params, str, os.PathLike or Mapping
+        A :class:`~ifmdh_tf.parameters.params.Params` (returned as it is); a preset name
+        (:data:`ifmdh_tf.presets.NAMES`); the path of a ``.toml`` parameter file
+        (:func:`load_params`); a mapping of dotted keys to values, applied to the
+        ``paper`` preset with :meth:`~ifmdh_tf.parameters.params.Params.replace` (a ``"base"`` key
+        names another preset or file to apply them to); or a nested mapping with the
+        sections of a parameter file (:ref:`params-file`).
+
+    Returns
+    -------
+    Params
+
+    Raises
+    ------
+    ParameterError
+        For a missing or malformed file, an unknown preset, an unknown key or a value
+        that breaks a rule, and for an ``obj`` of any other type (the message names it).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.parameters.files import as_params
+    >>> p = ifmdh_tf.presets.paper()
+    >>> as_params(p) is p
+    True
+    >>> as_params({"reducer.ratio": 4.0, "reducer.efficiency": 0.96}) == p.replace(
+    ...     {"reducer.ratio": 4.0, "reducer.efficiency": 0.96})
+    True
+    >>> as_params(3.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: cannot make a parameter set from 3.0 (got float); give a ...
+    """
+    if isinstance(obj, Params):
+        return obj
+    if isinstance(obj, str | Path):
+        return load_params(obj)
+    if isinstance(obj, Mapping):
+        if (
+            obj
+            and not any("." in str(k) for k in obj)
+            and all(isinstance(v, Mapping) for v in obj.values())
+        ):  # the nested sections of a parameter file
+            return Params.from_dict(obj)
+        changes = dict(obj)
+        base = changes.pop("base", "paper")
+        return as_params(base).replace(changes)
+    raise ParameterError(
+        f"cannot make a parameter set from {obj!r:.60} (got {type(obj).__name__}); give a "
+        f"Params, a preset name ({', '.join(presets.NAMES)}), a .toml file or a mapping of "
+        "dotted keys"
+    )
+
+
+def load_params(path: str | Path) -> Params:
+    """Read a parameter file (TOML, :ref:`params-file`), or a preset name.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.toml`` file, or one of the preset names ``paper``, ``e_motor1``, ``e_motor2``.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, is not TOML, or breaks a rule.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> ifmdh_tf.load_params("paper").name
+    'paper'
+    """
+    if isinstance(path, str) and path in presets.NAMES:
+        return presets.get(path)
+    if not isinstance(path, str | Path):
+        return as_params(path)  # a Params or a mapping of overrides: the one resolver
+    p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"parameter file '{p}' is a directory, not a file")
+    if not p.is_file():
+        hint = f" (presets: {', '.join(presets.NAMES)})" if not p.suffix else ""
+        raise ParameterError(f"parameter file '{p}' not found{hint}")
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"parameter file '{p}' is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file '{p}': {exc}") from None
+    try:
+        return Params.from_dict(data, name=p.stem)
+    except ParameterError as exc:
+        raise ParameterError(f"{p}: {exc}") from None
+
+
+def save_params(params: Params, path: str | Path) -> Path:
+    """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, ifmdh_tf
+    >>> p = ifmdh_tf.presets.paper().replace({"reducer.ratio": 2.0})
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "r2.toml"
+    >>> ifmdh_tf.load_params(ifmdh_tf.save_params(p, path)) == p
+    True
+    """
+    import tomli_w
+
+    params = as_params(params)
+    p = Path(path)
+    header = (
+        f"# ifmdh_tf parameter set '{params.name}' (SI units; format: docs/files.md)\n"
+        "# Loss coefficients C_*: positive = flow lost.\n"
+    )
+    from ..support.fileio import write_text
+
+    text = tomli_w.dumps(params.to_nested())
+    return write_text(p, header + text)

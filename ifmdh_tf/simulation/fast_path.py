@@ -1,0 +1,356 @@
+"""Time simulation of the 7-state plant (the fast, canonical path).
+
+The right-hand side and its Jacobian are the generated functions of
+:mod:`.codegen`; the integrator is LSODA driven from Fortran
+(:func:`scipy.integrate.odeint`, stiff/non-stiff switching, analytic Jacobian),
+or any :func:`scipy.integrate.solve_ivp` method on request.  Inputs are linear
+in time between the samples of the input table (:ref:`model-signals`); their kinks are
+passed to the solver as critical times.  A run starts at the steady state of
+its first input sample unless a state is given, and the time-varying effects
+count time from the first sample.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> t = np.linspace(0.0, 1.0, 101)
+>>> inputs = pd.DataFrame({"time_s": t, "f_s_Hz": 25.0 + 5.0 * t, "T_l_Nm": 80.0})
+>>> out = ifmdh_tf.simulate(ifmdh_tf.presets.paper(), inputs)
+>>> list(out.columns[:4])
+['time_s', 'f_s_Hz', 'T_l_Nm', 'n_e_rpm']
+>>> bool(out["n_T_rpm"].iloc[-1] > out["n_T_rpm"].iloc[0])
+True
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from ..numeric import codegen
+from ..numeric.results import (
+    InputSignal,
+    SimulationResult,
+    check_odeint,
+    solver_failure,
+    state_scale,
+)
+from ..physics import model
+from . import data
+
+__all__ = ["simulate", "run", "SimulationResult", "InputSignal", "state_scale", "solver_failure"]
+
+
+def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
+        method: str = "LSODA", jit: bool | None = None,
+        strict: bool = False) -> SimulationResult:  # fmt: skip
+    """Simulate a record and return the full :class:`SimulationResult`.
+
+    Parameters
+    ----------
+    params : Params, str or Mapping
+        Parameter set, preset name, path or dotted overrides
+        (:func:`~ifmdh_tf.parameters.files.as_params`).
+    inputs : DataFrame
+        ``time_s``, ``f_s_Hz``, ``T_l_Nm`` (:ref:`data-files`).
+    x0 : array_like, optional
+        Initial state (SI); default: the steady state of the first input sample
+        (standstill, all states zero, when the record starts at 0 Hz and 0 N·m).
+    rtol : float
+        Relative tolerance.
+    atol : float or array_like, optional
+        Absolute tolerance per state; default ``rtol`` times the state's scale.
+    method : str
+        ``"LSODA"`` (odeint, default) or a :func:`scipy.integrate.solve_ivp` method
+        (``"BDF"``, ``"Radau"``, ``"LSODA-ivp"`` for solve_ivp's LSODA, ``"RK45"``, …).
+    jit : bool, optional
+        Use the numba-compiled path (:mod:`ifmdh_tf.numeric.jit`; LSODA only).  Default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
+    strict : bool
+        Raise :class:`~ifmdh_tf.errors.SimulationError` when the record leaves the
+        operating envelope (:mod:`ifmdh_tf.analysis.envelope`) instead of warning
+        (:class:`~ifmdh_tf.errors.IfmdhWarning`, one per excursion).
+
+    Raises
+    ------
+    DataError
+        For a malformed input table.
+    OperatingPointError
+        When the first sample has no steady state and no ``x0`` is given.
+    SimulationError
+        When the solver fails; the message names the time and the state.  With
+        ``strict``, when the record leaves the operating envelope.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> rec = pd.DataFrame({"time_s": np.linspace(0, 0.2, 21), "f_s_Hz": 25.0, "T_l_Nm": 60.0})
+    >>> res = ifmdh_tf.simulation.fast_path.run(ifmdh_tf.presets.paper(), rec)
+    >>> res.x.shape
+    (7, 21)
+    """
+    from ..parameters.files import as_params
+
+    params = as_params(params)
+    _check_method(method)
+    if params.inverter is not None:
+        res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
+        check_envelope(res, strict)
+        return res
+    t, f, T = data.input_arrays(inputs)
+    sig = InputSignal(t - t[0], f, T)
+    tr = t - t[0]
+    if x0 is None:
+        x0 = _start_state(params, float(f[0]), float(T[0]))
+    else:
+        x0 = np.asarray(x0, float).ravel()
+        if x0.shape != (7,) or not np.all(np.isfinite(x0)):
+            from ..errors import ParameterError
+
+            raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
+    bound = codegen.bind(params)
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = tr
+    if delay > 0:
+        t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None))
+    scale = state_scale(params, x0, float(np.max(f)))
+    if atol is None:
+        atol = rtol * scale
+    rhs, jac = _functions(bound, jit)
+    compiled = None
+    if method == "LSODA":
+        from ..numeric import jit as _jit
+
+        if _jit.enabled(jit):
+            compiled = _jit.functions(bound)
+        elif jit:
+            from ..errors import ParameterError
+
+            raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
+    try:
+        if compiled is not None:
+            X, stats = _odeint_jit(compiled, sig, bound.p, x0, t_eval, rtol, atol)
+        elif method == "LSODA":
+            X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
+        else:
+            X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
+    except _NotFinite as exc:
+        solver_failure(exc.why, exc.t, exc.x)
+    U_eval = sig.vector(t_eval)
+    Y = bound.outputs(t_eval, X, U_eval)
+    if delay > 0:
+        idx_now = np.searchsorted(t_eval, tr)
+        idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))
+        X = X[:, idx_now]
+        Y = Y[:, idx_del]
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    res = SimulationResult(params, t, X, np.array([f, T]), y, stats)
+    check_envelope(res, strict)
+    return res
+
+
+def _start_state(params, f0: float, T0: float) -> np.ndarray:
+    """The steady state of the first sample; standstill for a record starting at 0 Hz, 0 N·m."""
+    from ..analysis.steady import steady_state
+    from ..errors import OperatingPointError
+
+    if f0 == 0.0:
+        if T0 == 0.0:
+            return np.zeros(7)
+        raise OperatingPointError(
+            f"the record starts at f_s = 0 Hz with T_l = {T0:g} N·m: no steady state to start "
+            "from (the load would turn the drive backwards); start from standstill with "
+            "T_l = 0, or pass x0"
+        )
+    return np.asarray(steady_state(params, f0, T0, warn=False).x, float)
+
+
+def check_envelope(res: SimulationResult, strict: bool) -> None:
+    """Check the record against the operating envelope; warn or (strict) raise."""
+    from ..analysis import envelope
+    from ..errors import SimulationError
+
+    res.excursions = envelope.check(res.params, res.channels(), T_l=res.u[1], time=res.t)
+    res.warnings = envelope.report(res.excursions, strict=strict, error=SimulationError,
+                                   stacklevel=5)  # fmt: skip
+
+
+def _with_inverter(params, inputs, *, x0, rtol, atol, method, jit):
+    """Open loop through the ``[inverter]`` limits (the input's f_s_Hz is the command)."""
+    from ..closed_loop.loop import run_loop
+    from ..errors import ParameterError
+
+    if x0 is not None or method != "LSODA":
+        raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
+    if params.effect("sensor_delay") is not None:
+        raise ParameterError("sensor_delay is not supported together with [inverter] limits")
+    return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol, jit=jit)
+
+
+def simulate(
+    params,
+    inputs: pd.DataFrame,
+    *,
+    controller=None,
+    x0=None,
+    rtol: float = 1e-6,
+    atol=None,
+    method: str = "LSODA",
+    jit: bool | None = None,
+    strict: bool = False,
+) -> pd.DataFrame:
+    """Simulate a record: data-file format in, data-file format out (:ref:`data-files`).
+
+    The parameters are those of :func:`run` (``params`` may be a :class:`~ifmdh_tf.Params`,
+    a preset name, a path or a mapping of overrides); returns ``run(...).to_dataframe()``.
+    With ``controller`` (a :class:`~ifmdh_tf.closed_loop.controller.Controller` or a controller
+    file),
+    the inputs hold ``n_T_ref_rpm`` instead of ``f_s_Hz`` and the closed loop runs on
+    the fast path (:func:`ifmdh_tf.closed_loop.loop.run_loop`); ``f_s_Hz`` in the result is then
+    the supply frequency the controller commands (after the ``[inverter]`` limits).
+    With an ``[inverter]`` section the commanded ``f_s_Hz`` of an open-loop record is
+    clamped and rate-limited before it reaches the motor, and the result's ``f_s_Hz``
+    is what the motor is fed.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> t = np.linspace(0.0, 0.5, 51)
+    >>> rec = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 50.0 + 100.0 * t})
+    >>> out = ifmdh_tf.simulate(ifmdh_tf.presets.paper(), rec)
+    >>> len(out), bool(out["p_MPa"].iloc[-1] > out["p_MPa"].iloc[0])
+    (51, True)
+    """
+    if controller is not None:
+        from ..closed_loop.loop import run_loop
+        from ..errors import ParameterError
+        from ..parameters.files import as_params
+
+        if x0 is not None or method != "LSODA":
+            raise ParameterError(
+                "closed-loop simulate takes only rtol, atol and jit among the options"
+            )
+        res = run_loop(as_params(params), inputs, controller=controller, rtol=rtol, atol=atol,
+                       jit=jit)  # fmt: skip
+        check_envelope(res, strict)
+        return res.to_dataframe()
+    return run(
+        params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit, strict=strict
+    ).to_dataframe()
+
+
+#: solver names :func:`run` accepts (odeint's LSODA first, then solve_ivp's methods)
+METHODS = ("LSODA", "LSODA-ivp", "BDF", "Radau", "RK45", "RK23", "DOP853")
+
+
+def _check_method(method) -> None:
+    if method in METHODS:
+        return
+    from ..errors import ParameterError
+
+    close = [m for m in METHODS if str(method).lower() == m.lower()]
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ParameterError(
+        f"unknown solver method {method!r}; valid methods: {', '.join(METHODS)}{hint}"
+    )
+
+
+class _NotFinite(Exception):
+    """Raised from inside the solver callback when the model cannot be evaluated."""
+
+    def __init__(self, t, x, why):
+        super().__init__(why)
+        self.t, self.x, self.why = t, x, why
+
+
+def _guard(fn):
+    """Wrap a generated scalar function: math errors become a clean solver failure."""
+
+    def guarded(t, x, u):
+        try:
+            return fn(t, x, u)
+        except (OverflowError, ZeroDivisionError, ValueError) as exc:
+            raise _NotFinite(t, x, f"the model is not finite here: {exc}") from None
+
+    return guarded
+
+
+def _functions(bound, jit):
+    """Scalar RHS ``f(t, x_list, u_list)`` and Jacobian of the bound model."""
+    f, J, p = bound.rhs, bound.jac_x, bound.p
+    return _guard(lambda t, x, u: f(t, x, u, p)), _guard(lambda t, x, u: J(t, x, u, p))
+
+
+def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
+    from scipy.integrate import odeint
+
+    def func(y, t):
+        return rhs(t, y.tolist(), sig(t))
+
+    def dfun(y, t):
+        return jac(t, y.tolist(), sig(t))
+
+    kinks = sig.kinks
+    kw = {}
+    if kinks.size and kinks.size < 20000:
+        kw["tcrit"] = kinks
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            X, info = odeint(func, x0, t_eval, Dfun=dfun, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    check_odeint(X, info, t_eval)
+    stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
+             "nsteps": int(info["nst"][-1])}  # fmt: skip
+    return X.T.copy(), stats
+
+
+def _odeint_jit(fns, sig, p, x0, t_eval, rtol, atol):
+    from scipy.integrate import odeint
+
+    from ..numeric.jit import odeint_args
+
+    rhs, jac = fns
+    args = odeint_args(sig, p)
+    kinks = sig.kinks
+    kw = {"tcrit": kinks} if kinks.size and kinks.size < 20000 else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            X, info = odeint(rhs, x0, t_eval, args=args, Dfun=jac, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    check_odeint(X, info, t_eval)
+    stats = {"method": "LSODA (odeint, numba)", "nfev": int(info["nfe"][-1]),
+             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    return X.T.copy(), stats
+
+
+def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
+    from scipy.integrate import solve_ivp
+
+    m = "LSODA" if method == "LSODA-ivp" else method
+
+    def fun(t, y):
+        return rhs(t, y.tolist(), sig(t))
+
+    def jfun(t, y):
+        return jac(t, y.tolist(), sig(t))
+
+    kw = {} if m in ("RK45", "RK23", "DOP853") else {"jac": jfun}
+    with np.errstate(all="ignore"):
+        try:
+            sol = solve_ivp(fun, (t_eval[0], t_eval[-1]), x0, method=m, t_eval=t_eval,
+                            rtol=rtol, atol=atol, **kw)  # fmt: skip
+        except ValueError as exc:
+            from ..errors import ParameterError
+
+            raise ParameterError(f"solver method {method!r}: {exc}") from None
+    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        solver_failure(
+            sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0
+        )
+    stats = {"method": f"{m} (solve_ivp)", "nfev": int(sol.nfev), "njev": int(sol.njev),
+             "nsteps": int(sol.t.size)}  # fmt: skip
+    return sol.y, stats
