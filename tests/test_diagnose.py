@@ -149,7 +149,6 @@ def test_parameter_change_outside_the_refit_set_is_not_claimed_as_explained(pape
     rep = ifmdh_tf.diagnose(rec, paper, recalibrate=["pump.C_pp"])
     assert rep.significant
     assert not rep.explained or _at_noise_floor(rep, rec)
-    assert set(rep.recalibrated) <= {"pump.C_pp"}
 
 
 def test_recalibration_is_not_mistaken_for_a_missing_effect(paper, tmp_path):

@@ -274,12 +274,10 @@ def test_issue_speed_case_four_declared_parameters_and_turbulent_leakage(paper):
     )
 
 
-@pytest.mark.slow
-def test_noise_floor_effect_absorbed_by_recalibration_is_noted(paper):
+@pytest.fixture(scope="module")
+def noise_floor_case(paper):
     """The accuracy benchmark's one confidently wrong record (seed 51005): a line pressure
-    drop at the noise floor on top of mis-set declared parameters.  The recalibrated B_T
-    absorbs it and the verdict is `parameters`; the report must say that BIC would take the
-    effect although its test is not significant."""
+    drop at the noise floor on top of mis-set declared parameters."""
     truth = synthetic.misset(paper, {"motor.R_r": -0.0574, "hydraulic_motor.C_pm": 0.1285,
                                      "load.B_T": -0.0648})  # fmt: skip
     truth = truth.with_effect("line_pressure_drop", k=2.3375e11)
@@ -287,13 +285,29 @@ def test_noise_floor_effect_absorbed_by_recalibration_is_noted(paper):
     rec = synthetic.record(truth, inp, seed=580532332)
     rep = ifmdh_tf.diagnose(rec, paper, recalibrate=["motor.R_r", "hydraulic_motor.C_pm",
                                                      "load.B_T"])  # fmt: skip
-    assert rep.verdict == "parameters"
+    return inp, rep
+
+
+@pytest.mark.slow
+def test_noise_floor_effect_absorbed_by_recalibration_is_noted(paper, noise_floor_case):
+    """The recalibrated B_T absorbs the line pressure drop; the report must say that BIC would
+    take the effect although its test is not significant."""
+    inp, rep = noise_floor_case
     assert any(n.startswith("line_pressure_drop would lower the BIC") for n in rep.notes), rep.notes
     # without the effect: a record of the mis-set parameters alone carries no such note
     clean = synthetic.record(synthetic.misset(paper, {"motor.R_r": -0.0574}), inp, seed=580532332)
     rep0 = ifmdh_tf.diagnose(clean, paper, recalibrate=["motor.R_r"])
     assert rep0.verdict == "parameters"
     assert not any("would lower the BIC" in n for n in rep0.notes), rep0.notes
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known wrong: the recalibrated B_T (+18 %) absorbs a line "
+                   "pressure drop at the noise floor and the verdict is 'parameters', explained; "
+                   "the right answer names the effect or withholds 'explained'")  # fmt: skip
+def test_noise_floor_effect_is_not_explained_away_by_recalibration(noise_floor_case):
+    _inp, rep = noise_floor_case
+    assert "line_pressure_drop" in [e["effect"] for e in rep.effects] or not rep.explained
 
 
 @pytest.mark.slow

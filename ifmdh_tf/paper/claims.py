@@ -42,6 +42,11 @@ CLAIM_HOW = {
     # output-side K_s = r²·η·motor-side K_s at the same point (kinematics of the reducer)
     "output_beats_motor_secant": "by construction",
     "output_beats_motor_local": "by construction",
+    # ∂ln K_s/∂ln r is 2 by the same identity (K_s = r²·η·motor-side K_s) plus the small shift
+    # of the motor-side operating point with r (2.008 here); no other parameter comes near.
+    # (The ratio_square_* rows are tested: at a fixed output load the motor-side point moves
+    # with r, and their slopes are 0.76-1.81, not 2.)
+    "reducer_greatest": "by construction",
 }
 
 
