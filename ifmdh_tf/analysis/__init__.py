@@ -8,12 +8,4 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=[
-        "envelope",
-        "linearization",
-        "steady",
-        "stiffness",
-        "stiffness_sensitivity",
-        "stiffness_symbolic",
-    ],
 )

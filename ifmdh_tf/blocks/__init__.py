@@ -11,7 +11,6 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["diagram", "hblocks", "plant_system"],
     names={
         "BLOCK_NAMES": "hblocks",
         "laplace_equations": "hblocks",

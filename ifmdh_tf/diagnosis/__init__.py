@@ -52,17 +52,4 @@ from ..support.lazy import attach as _attach  # noqa: E402
 
 __getattr__, __dir__ = _attach(
     __name__,
-    submodules=[
-        "cli",
-        "detect",
-        "locate",
-        "noise",
-        "pipeline",
-        "propose",
-        "refit",
-        "report",
-        "stories",
-        "synthetic",
-        "validate",
-    ],
 )

@@ -64,6 +64,4 @@ __all__ = [
 
 from ..support.lazy import attach as _attach  # noqa: E402
 
-__getattr__, __dir__ = _attach(
-    __name__, submodules=["correction_map", "identify", "jacobian", "problem", "result", "solver"]
-)
+__getattr__, __dir__ = _attach(__name__)

@@ -15,4 +15,4 @@ __all__ = ["export_fmu", "ExportError"]
 
 from ..support.lazy import attach as _attach  # noqa: E402
 
-__getattr__, __dir__ = _attach(__name__, submodules=["build", "ccode", "compose", "errors", "xml"])
+__getattr__, __dir__ = _attach(__name__)

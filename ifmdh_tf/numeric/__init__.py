@@ -8,5 +8,4 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["codegen", "jit", "regenerate", "runtime"],
 )

@@ -21,5 +21,4 @@ from ..support.lazy import attach as _attach  # noqa: E402
 
 __getattr__, __dir__ = _attach(
     __name__,
-    submodules=["calibrate", "claims", "experiments", "report", "reproduce", "sections", "studies"],
 )

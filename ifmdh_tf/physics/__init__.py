@@ -9,16 +9,4 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=[
-        "correction",
-        "effects",
-        "hydraulic_motor",
-        "line",
-        "load",
-        "mechanics",
-        "model",
-        "motor",
-        "names",
-        "pump",
-    ],
 )

@@ -10,7 +10,6 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["data", "fast_path", "results"],
     names={
         "simulate": "fast_path",
         "run": "fast_path",

@@ -6,5 +6,4 @@ from .lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["fileio", "lazy", "plotting"],
 )

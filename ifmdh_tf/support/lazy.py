@@ -5,8 +5,8 @@ Examples
 --------
 >>> import types
 >>> from ifmdh_tf.support.lazy import attach
->>> getattr_, dir_ = attach("ifmdh_tf.analysis", submodules=["steady"],
-...                         names={"steady_state": "steady"})
+>>> import ifmdh_tf.analysis
+>>> getattr_, dir_ = attach("ifmdh_tf.analysis", names={"steady_state": "steady"})
 >>> getattr_("steady_state").__name__, "steady" in dir_()
 ('steady_state', True)
 """
@@ -20,11 +20,17 @@ __all__ = ["attach"]
 
 
 def attach(
-    package: str, *, submodules: Iterable[str] = (), names: dict[str, str] | None = None
+    package: str, *, submodules: Iterable[str] | None = None, names: dict[str, str] | None = None
 ) -> tuple[Callable, Callable]:
-    """``(__getattr__, __dir__)`` for ``package``: ``submodules`` and ``names`` (name ->
-    the submodule that defines it) resolve on first access; anything else is an
-    AttributeError."""
+    """``(__getattr__, __dir__)`` for ``package``: its public submodules (default: the
+    modules in its folder) and ``names`` (name -> the submodule that defines it) resolve on
+    first access; anything else is an AttributeError."""
+    if submodules is None:
+        import pkgutil
+        import sys
+
+        path = sys.modules[package].__path__
+        submodules = [m.name for m in pkgutil.iter_modules(path) if not m.name.startswith("_")]
     subs = frozenset(submodules)
     names = dict(names or {})
 

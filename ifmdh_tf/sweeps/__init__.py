@@ -6,5 +6,4 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["config", "output", "sweep"],
 )
