@@ -213,31 +213,26 @@ def toplevel_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-#: the public modules of the API reference, by group (a module not installed is left out)
-API_GROUPS = (
-    ("Parameters, presets, errors", ("params", "params_sections", "params_io", "presets",
-                                     "plausibility",
-                                     "errors", "effects", "correction", "residual_map")),
-    ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
-                                        "hydraulic_motor", "load", "codegen", "blocks",
-                                        "diagram", "plant_system")),
-    ("Analysis", ("steady", "records", "simulation", "jit", "linearization", "stiffness",
-                  "stiffness_symbolic",
-                  "stiffness_sensitivity", "sweep", "sweep_config", "sweep_output",
-                  "identify", "fit", "fit.problem", "fit.jacobian", "fit.solver", "fit.result",
-                  "synthetic")),
-    ("Diagnosis", ("diagnosis", "diagnosis.pipeline", "diagnosis.noise", "diagnosis.detect",
-                   "diagnosis.stories", "diagnosis.refit", "diagnosis.validate",
-                   "diagnosis.locate", "diagnosis.propose", "diagnosis.report",
-                   "diagnosis.cli")),
-    ("Control", ("inverter", "controller", "setpoint", "loopgen", "loop", "design")),
-    ("Envelope, files, data, plots, command line", ("envelope", "fileio", "data", "plotting",
-                                                    "cli")),
-    ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
-                                  "paper.studies", "paper.claims", "paper.sections",
-                                  "paper.report", "paper.reproduce")),
-    ("FMU export", ("fmu", "fmu.build", "fmu.compose", "fmu.ccode", "fmu.xml", "fmu.errors")),
-)  # fmt: skip
+#: the top-level modules of the API reference beside the layer folders
+API_TOP = ("errors", "cli")
+
+
+def api_groups() -> list[tuple[str, tuple[str, ...]]]:
+    """The API reference's groups: one per layer folder, bottom up, each the folder's package
+    and its public modules (read from the package, so the reference cannot miss a module)."""
+    import importlib
+    import pkgutil
+
+    import ifmdh_tf
+
+    groups: list[tuple[str, tuple[str, ...]]] = [("The package's face and its errors", API_TOP)]
+    for layer in ifmdh_tf._SUBPACKAGES:
+        pkg = importlib.import_module(f"ifmdh_tf.{layer}")
+        title = (pkg.__doc__ or layer).strip().split(":")[0].split(".")[0]
+        subs = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__)
+                      if not m.name.startswith("_"))  # fmt: skip
+        groups.append((f"`{layer}/`: {title}", (layer, *(f"{layer}.{m}" for m in subs))))
+    return groups
 
 
 def api_pages(stub_dir: Path) -> str:
@@ -252,7 +247,7 @@ def api_pages(stub_dir: Path) -> str:
 
     out = []
     listed: set[str] = set()
-    for title, mods in API_GROUPS:
+    for title, mods in api_groups():
         names = [f"ifmdh_tf.{m}" for m in mods if importlib.util.find_spec(f"ifmdh_tf.{m}")]
         out += [f"## {title}", "", "| module | |", "|---|---|"]
         for name in names:

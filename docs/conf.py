@@ -123,23 +123,32 @@ def _public_bases(app, name, obj, options, bases):
 
 
 def _toplevel_alias(app, env, node, contnode):
-    """Resolve ``ifmdh_tf.NAME`` (a top-level re-export) to where NAME is documented.
+    """Resolve a re-exported name to where it is documented: ``ifmdh_tf.NAME`` (a top-level
+    re-export, e.g. ``steady_state`` from :mod:`ifmdh_tf.analysis.steady`) and
+    ``ifmdh_tf.LAYER.NAME`` (a layer folder's re-export, e.g.
+    ``ifmdh_tf.blocks.transfer_functions`` from :mod:`ifmdh_tf.blocks.hblocks`).
 
-    ``import ifmdh_tf`` exports e.g. ``steady_state`` from :mod:`ifmdh_tf.analysis.steady`; the API
-    reference documents it there.  Only names that ``ifmdh_tf`` really exports are mapped;
-    anything else stays unresolved and fails the build.
+    Only names the package really exports are mapped; anything else stays unresolved and fails
+    the build.
     """
+    import importlib
+
     if node.get("refdomain") != "py":
         return None
     target = node.get("reftarget", "")
     head, _, name = target.rpartition(".")
-    if head != "ifmdh_tf" or name not in getattr(ifmdh_tf, "__all__", ()):
+    if head != "ifmdh_tf" and not head.startswith("ifmdh_tf."):
         return None
-    obj = getattr(ifmdh_tf, name)
+    if head == "ifmdh_tf" and name not in getattr(ifmdh_tf, "__all__", ()):
+        return None
+    try:
+        obj = getattr(importlib.import_module(head), name)
+    except (ImportError, AttributeError):
+        return None
     module = getattr(obj, "__module__", None)
-    if not module or module == "ifmdh_tf":
+    if not module or module == head or not hasattr(obj, "__qualname__"):
         return None
-    node["reftarget"] = f"{module}.{getattr(obj, '__qualname__', name)}"
+    node["reftarget"] = f"{module}.{obj.__qualname__}"
     domain = env.get_domain("py")
     return domain.resolve_xref(env, node.get("refdoc"), app.builder, node["reftype"],
                                node["reftarget"], node, contnode)  # fmt: skip

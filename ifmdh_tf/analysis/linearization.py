@@ -2,8 +2,8 @@
 
 The matrices come from the analytic Jacobians of the symbolic model (no finite
 differences).  The result is a named ``control.StateSpace``: inputs ``f_s``,
-``T_l``; states as in :data:`~ifmdh_tf.physics.model.STATE_NAMES`; SI outputs
-:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES`, so ``sys[output, input]`` picks any path
+``T_l``; states as in :data:`~ifmdh_tf.physics.names.STATE_NAMES`; SI outputs
+:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES`, so ``sys[output, input]`` picks any path
 for Bode plots, step responses or pole-zero maps.
 
 Examples

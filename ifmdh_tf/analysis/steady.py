@@ -64,11 +64,11 @@ class SteadyState(Mapping):
     f_s, T_l : float or ndarray
         Inputs [Hz], [N·m].
     x : ndarray, shape (7, ...)
-        States (SI, :data:`~ifmdh_tf.physics.model.STATE_NAMES` order).
+        States (SI, :data:`~ifmdh_tf.physics.names.STATE_NAMES` order).
     u : ndarray, shape (2, ...)
         Inputs (f_s, T_l).
     si : dict
-        SI outputs (:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES`).
+        SI outputs (:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES`).
     reason : str or ndarray of str
         Empty where the point is valid, else why there is no steady state.
     breakdown_torque : float or ndarray

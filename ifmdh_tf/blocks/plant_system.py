@@ -188,8 +188,8 @@ def named_statespace(A, B, C, D, source, *, copy_names=False, **kwargs):
 def plant(params, *, name: str = "plant") -> PlantSystem:
     """The 7-state plant of ``params`` as a python-control system.
 
-    Inputs ``f_s`` [Hz], ``T_l`` [N·m]; states :data:`~ifmdh_tf.physics.model.STATE_NAMES`;
-    outputs :data:`~ifmdh_tf.physics.model.OUTPUT_NAMES` (SI).
+    Inputs ``f_s`` [Hz], ``T_l`` [N·m]; states :data:`~ifmdh_tf.physics.names.STATE_NAMES`;
+    outputs :data:`~ifmdh_tf.physics.names.OUTPUT_NAMES` (SI).
 
     Examples
     --------

@@ -120,7 +120,7 @@ class Sensitivities:
     keys : tuple of str
         Parameters, in column order.
     y : ndarray, shape (9, n)
-        SI outputs (:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES`) as the sensors read them.
+        SI outputs (:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES`) as the sensors read them.
     dy : ndarray, shape (9, n, k)
         ``∂y/∂θ`` per SI unit of each parameter.
     x : ndarray, shape (7, n)

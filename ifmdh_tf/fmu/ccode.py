@@ -82,7 +82,7 @@ class GeneratedModel:
     param_values : tuple of float
         The parameter set's values of ``param_keys``.
     output_names : tuple of str
-        SI outputs (:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES` names, then ``f_s_fed`` with an
+        SI outputs (:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES` names, then ``f_s_fed`` with an
         ``[inverter]``) in the order of ``ifmdh_outputs``.
     nx, nu, nz : int
         Number of states, inputs and steady-state unknowns.

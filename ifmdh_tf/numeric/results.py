@@ -30,7 +30,7 @@ class SimulationResult:
     u : ndarray, shape (2, n)
         Inputs (f_s [Hz], T_l [N·m]).
     y : dict
-        SI outputs (:data:`~ifmdh_tf.physics.model.OUTPUT_NAMES`) as seen by the sensors
+        SI outputs (:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES`) as seen by the sensors
         (``sensor_delay`` applied).
     stats : dict
         Solver statistics (right-hand-side and Jacobian calls, steps).

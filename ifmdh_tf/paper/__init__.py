@@ -14,7 +14,7 @@ holds the paper's own cases and numbers:
 :mod:`~ifmdh_tf.paper.reproduce`
     ``ifmdh reproduce``: all of it as figures and one report page.
 
-The presets themselves (:mod:`ifmdh_tf.presets`) are parameter sets and stay at the top.
+The presets themselves (:mod:`ifmdh_tf.parameters.presets`) are parameter sets and stay at the top.
 """
 
 from ..support.lazy import attach as _attach  # noqa: E402

@@ -20,7 +20,7 @@ in log coordinates).  The default fit is
   same breakdown torque (``R_s`` and the reactances are shared).
 
 Only parameters the paper leaves open may be fitted (source ``assumed`` or
-``calibrated`` in :mod:`ifmdh_tf.presets`); the fitted values, the targets and
+``calibrated`` in :mod:`ifmdh_tf.parameters.presets`); the fitted values, the targets and
 the residuals are recorded in the presets' provenance.
 
 Examples

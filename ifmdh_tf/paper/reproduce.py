@@ -1,7 +1,7 @@
 """``ifmdh reproduce``: regenerate the paper's analyses from the embedded defaults.
 
 One command, no input files: every number comes from the presets of
-:mod:`ifmdh_tf.presets` (with their provenance) and the toolbox's own
+:mod:`ifmdh_tf.parameters.presets` (with their provenance) and the toolbox's own
 analyses.  The run writes PNG figures to ``OUT/figures/`` and one page,
 ``OUT/report.html``, that links them with tables, the paper's statements
 next to what the model gives, and the claims table; ``OUT/report.json``

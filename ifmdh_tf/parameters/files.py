@@ -6,7 +6,7 @@ unchanged; :func:`as_params` is the one place that turns anything that names a
 parameter set - a :class:`~ifmdh_tf.parameters.params.Params`, a preset name, a path, a mapping
 of dotted overrides - into a :class:`~ifmdh_tf.parameters.params.Params`.
 
-This module sits above both :mod:`ifmdh_tf.parameters.params` and :mod:`ifmdh_tf.presets`, so
+This module sits above both :mod:`ifmdh_tf.parameters.params` and :mod:`ifmdh_tf.parameters.presets`, so
 neither imports the other back.
 
 Examples
@@ -38,7 +38,7 @@ def as_params(obj) -> Params:
     ----------
     obj : Params, str, os.PathLike or Mapping
         A :class:`~ifmdh_tf.parameters.params.Params` (returned as it is); a preset name
-        (:data:`ifmdh_tf.presets.NAMES`); the path of a ``.toml`` parameter file
+        (:data:`ifmdh_tf.parameters.presets.NAMES`); the path of a ``.toml`` parameter file
         (:func:`load_params`); a mapping of dotted keys to values, applied to the
         ``paper`` preset with :meth:`~ifmdh_tf.parameters.params.Params.replace` (a ``"base"`` key
         names another preset or file to apply them to); or a nested mapping with the

@@ -80,7 +80,7 @@ class Params:
     """A complete, validated parameter set of the IFMDH system (SI units).
 
     Build one with :func:`~ifmdh_tf.parameters.files.load_params`, a preset
-    (:mod:`ifmdh_tf.presets`) or
+    (:mod:`ifmdh_tf.parameters.presets`) or
     :meth:`Params.from_dict`; derive variants with :meth:`replace`.
 
     Examples

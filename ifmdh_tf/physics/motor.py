@@ -27,8 +27,9 @@ bounded function of (f_s, ω_e) everywhere.  At f_s = 0 it gives a DC-braking-li
 torque T_e = −m·U_boost²·R_r·ω_e / (R_s²·ω_e² + (R_r·ω_0)²) (zero without boost).
 The breakdown formulas below are those of Eq. (1) (valid wherever the floor is off).
 
-The functions that build expressions import sympy when called; the numeric helpers
-(:func:`torque_curve`, :func:`breakdown`) run the pre-generated code and do without it.
+The functions here build expressions and import sympy when called; the numeric curves
+(:func:`ifmdh_tf.numeric.motor_curves.torque_curve`,
+:func:`~ifmdh_tf.numeric.motor_curves.breakdown`) run pre-generated code and do without it.
 """
 
 from __future__ import annotations
