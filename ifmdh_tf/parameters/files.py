@@ -6,8 +6,8 @@ unchanged; :func:`as_params` is the one place that turns anything that names a
 parameter set - a :class:`~ifmdh_tf.parameters.params.Params`, a preset name, a path, a mapping
 of dotted overrides - into a :class:`~ifmdh_tf.parameters.params.Params`.
 
-This module sits above both :mod:`ifmdh_tf.parameters.params` and :mod:`ifmdh_tf.parameters.presets`, so
-neither imports the other back.
+This module sits above both :mod:`.params` and :mod:`.presets`, so neither imports the
+other back.
 
 Examples
 --------
