@@ -262,12 +262,13 @@ def _all_public_callables():
 
 
 ALL_CALLABLES = dict(_all_public_callables())
-RESULT_CLASSES_WITH_INTERVALS = ("ifmdh_tf.fit.FitResult",
+#: where each is defined (the first is also offered as ifmdh_tf.fit.FitResult)
+RESULT_CLASSES_WITH_INTERVALS = ("ifmdh_tf.fit.result.FitResult",
                                  "ifmdh_tf.fit.identify.IdentificationResult")  # fmt: skip
 
 
 def test_the_vocabulary_walk_sees_the_synthetic_builders_and_the_results():
-    assert "ifmdh_tf.synthetic.record" in ALL_CALLABLES
+    assert "ifmdh_tf.diagnosis.synthetic.record" in ALL_CALLABLES
     assert "ifmdh_tf.fit.identify.IdentificationResult.conf_interval" in ALL_CALLABLES
     assert len(ALL_CALLABLES) > 150
 
@@ -285,8 +286,9 @@ def test_renamed_keywords_still_work_and_name_the_new_one():
     from ifmdh_tf.diagnosis import synthetic
 
     renamed = {q: fn for q, fn in ALL_CALLABLES.items() if hasattr(fn, "__renamed_keywords__")}
-    assert {f"ifmdh_tf.synthetic.{n}" for n in ("case1_inputs", "case2_inputs", "step_inputs",
-            "slow_inputs", "protocol", "record")} <= set(renamed)  # fmt: skip
+    assert {f"ifmdh_tf.diagnosis.synthetic.{n}" for n in ("step_inputs", "slow_inputs",
+            "protocol", "record")} | {f"ifmdh_tf.paper.cases.{n}" for n in ("case1_inputs",
+            "case2_inputs")} <= set(renamed)  # fmt: skip
     for q, fn in renamed.items():
         params = inspect.signature(fn).parameters
         for old, new in fn.__renamed_keywords__.items():
@@ -311,9 +313,7 @@ def test_every_public_result_with_intervals_has_conf_interval_with_a_level():
             obj = getattr(mod, name, None)
             if inspect.isclass(obj) and "stderr" in getattr(obj, "__annotations__", {}):
                 with_stderr.add(f"{obj.__module__}.{obj.__name__}")
-    wanted = {q.replace("ifmdh_tf.fit.", "ifmdh_tf.fit.result.") for q in
-              RESULT_CLASSES_WITH_INTERVALS}  # fmt: skip
-    assert with_stderr == wanted, with_stderr
+    assert with_stderr == set(RESULT_CLASSES_WITH_INTERVALS), with_stderr
     for q in RESULT_CLASSES_WITH_INTERVALS:
         cls = _class(q)
         sig = inspect.signature(cls.conf_interval)

@@ -250,11 +250,13 @@ def package_graph():
 
 
 def test_the_walker_sees_the_package(package_graph):
-    assert {"ifmdh_tf.physics.model", "ifmdh_tf.paper.reproduce", "ifmdh_tf.presets"} <= set(
-        package_graph
-    )
+    assert {
+        "ifmdh_tf.physics.model",
+        "ifmdh_tf.paper.reproduce",
+        "ifmdh_tf.parameters.presets",
+    } <= set(package_graph)
     assert "ifmdh_tf.physics.model" in package_graph["ifmdh_tf.numeric.codegen"]
-    assert "ifmdh_tf.parameters.params" in package_graph["ifmdh_tf.presets"]
+    assert "ifmdh_tf.parameters.params" in package_graph["ifmdh_tf.parameters.presets"]
 
 
 def test_no_import_circles(package_graph):

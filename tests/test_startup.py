@@ -97,9 +97,12 @@ def test_every_public_name_imports_from_a_fresh_package():
 def test_dir_lists_the_lazy_names_and_the_submodules():
     listed = dir(ifmdh_tf)
     assert set(ifmdh_tf.__all__) <= set(listed)
-    for name in ("presets", "synthetic", "params_io", "simulation", "codegen", "blocks"):
+    where = {"presets": "parameters.presets", "synthetic": "diagnosis.synthetic",
+             "simulation": "simulation", "blocks": "blocks", "numeric": "numeric"}  # fmt: skip
+    for name, module in where.items():
         assert name in listed
-        assert getattr(ifmdh_tf, name).__name__ == f"ifmdh_tf.{name}"
+        assert getattr(ifmdh_tf, name).__name__ == f"ifmdh_tf.{module}"
+    assert set(ifmdh_tf._SUBPACKAGES) <= set(listed)
 
 
 def test_a_missing_name_is_an_attribute_error():
