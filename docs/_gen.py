@@ -213,31 +213,25 @@ def toplevel_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-#: the public modules of the API reference, by group (a module not installed is left out)
-API_GROUPS = (
-    ("Parameters, presets, errors", ("params", "params_sections", "params_io", "presets",
-                                     "plausibility",
-                                     "errors", "effects", "correction", "residual_map")),
-    ("The model and its realisations", ("model", "motor", "mechanics", "pump", "line",
-                                        "hydraulic_motor", "load", "codegen", "blocks",
-                                        "diagram", "plant_system")),
-    ("Analysis", ("steady", "records", "simulation", "jit", "linearization", "stiffness",
-                  "stiffness_symbolic",
-                  "stiffness_sensitivity", "sweep", "sweep_config", "sweep_output",
-                  "identify", "fit", "fit.problem", "fit.jacobian", "fit.solver", "fit.result",
-                  "synthetic")),
-    ("Diagnosis", ("diagnosis", "diagnosis.pipeline", "diagnosis.noise", "diagnosis.detect",
-                   "diagnosis.stories", "diagnosis.refit", "diagnosis.validate",
-                   "diagnosis.locate", "diagnosis.propose", "diagnosis.report",
-                   "diagnosis.cli")),
-    ("Control", ("inverter", "controller", "setpoint", "loopgen", "loop", "design")),
-    ("Envelope, files, data, plots, command line", ("envelope", "fileio", "data", "plotting",
-                                                    "cli")),
-    ("The paper's reproduction", ("paper", "paper.experiments", "paper.calibrate",
-                                  "paper.studies", "paper.claims", "paper.sections",
-                                  "paper.report", "paper.reproduce")),
-    ("FMU export", ("fmu", "fmu.build", "fmu.compose", "fmu.ccode", "fmu.xml", "fmu.errors")),
-)  # fmt: skip
+#: the layer folders of the package, bottom up (the API reference has one section each)
+LAYERS = ("support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
+          "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper")  # fmt: skip
+
+
+def api_groups() -> tuple:
+    """(title, module names) per layer, read from the package's folders: a module added to a
+    layer appears in the reference without a change here; the face (``errors``, ``cli``) first."""
+    import importlib
+
+    root = Path(importlib.import_module("ifmdh_tf").__file__).parent
+    groups = [("The face: errors and the command line", ("errors", "cli"))]
+    for layer in LAYERS:
+        mods = sorted(p.stem for p in (root / layer).glob("*.py") if not p.stem.startswith("_"))
+        names = (layer,) + tuple(f"{layer}.{m}" for m in mods)
+        doc = (importlib.import_module(f"ifmdh_tf.{layer}").__doc__ or layer).strip()
+        first = re.split(r"\.\s|:\s|\s\(|\.$", doc.split("\n\n")[0].replace("\n", " "))[0]
+        groups.append((f"{layer}/ — {first}", names))
+    return tuple(groups)
 
 
 def api_pages(stub_dir: Path) -> str:
@@ -252,7 +246,7 @@ def api_pages(stub_dir: Path) -> str:
 
     out = []
     listed: set[str] = set()
-    for title, mods in API_GROUPS:
+    for title, mods in api_groups():
         names = [f"ifmdh_tf.{m}" for m in mods if importlib.util.find_spec(f"ifmdh_tf.{m}")]
         out += [f"## {title}", "", "| module | |", "|---|---|"]
         for name in names:
@@ -275,7 +269,11 @@ def api_pages(stub_dir: Path) -> str:
 
 
 def generate_all(outdir: Path) -> None:
+    from _equations import markdown as equations_markdown
+
     outdir = Path(outdir)
+    for name, text in equations_markdown().items():
+        _write(outdir / name, text)
     _write(outdir / "provenance_paper.md", provenance_markdown("paper"))
     _write(outdir / "provenance_counts.md", provenance_counts_markdown("paper"))
     _write(outdir / "preset_differences.md", preset_differences_markdown())

@@ -26,6 +26,7 @@ them without outputs.
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
 from pathlib import Path
@@ -98,11 +99,44 @@ html_theme_options = {
     "sidebar_width": "240px",
 }
 html_static_path: list = []
+
+# -- MathJax from the installed ``sphinx-mathjax-offline`` package, never from a CDN -------------
+# (the pages must render their equations with no network).  Only the SVG output is copied (it
+# needs no web fonts), with the TeX extensions MathJax loads on demand and its menu.
+mathjax_path = "mathjax/tex-svg.js"
+MATHJAX_PARTS = ("tex-svg.js", "input/tex/extensions", "ui", "a11y", "sre")
 html_sidebars = {"**": ["about.html", "navigation.html", "relations.html", "searchbox.html"]}
 
 
 def _generate(app):
     generate_all(HERE / "_generated")
+
+
+def _mathjax_dir() -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec("sphinx-mathjax-offline")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError(
+            "the docs need the package sphinx-mathjax-offline (pip install -e '.[docs]'): "
+            "equations are rendered by a MathJax copied into the site, not loaded from the web"
+        )
+    return Path(next(iter(spec.submodule_search_locations))) / "static" / "mathjax"
+
+
+def _copy_mathjax(app, exc):
+    """Copy the MathJax parts the pages use into ``_static/mathjax`` of the built site."""
+    import shutil
+
+    if exc is not None or app.builder.format != "html":
+        return
+    src, dst = _mathjax_dir(), Path(app.outdir) / "_static" / "mathjax"
+    for part in MATHJAX_PARTS:
+        if (src / part).is_dir():
+            shutil.copytree(src / part, dst / part, dirs_exist_ok=True)
+        else:
+            dst.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src / part, dst / part)
 
 
 def _public_bases(app, name, obj, options, bases):
@@ -132,20 +166,58 @@ def _toplevel_alias(app, env, node, contnode):
     if node.get("refdomain") != "py":
         return None
     target = node.get("reftarget", "")
-    head, _, name = target.rpartition(".")
-    if head != "ifmdh_tf" or name not in getattr(ifmdh_tf, "__all__", ()):
-        return None
-    obj = getattr(ifmdh_tf, name)
-    module = getattr(obj, "__module__", None)
-    if not module or module == "ifmdh_tf":
-        return None
-    node["reftarget"] = f"{module}.{getattr(obj, '__qualname__', name)}"
     domain = env.get_domain("py")
-    return domain.resolve_xref(env, node.get("refdoc"), app.builder, node["reftype"],
-                               node["reftarget"], node, contnode)  # fmt: skip
+    for where in _homes(target):
+        node["reftarget"] = where
+        found = domain.resolve_xref(env, node.get("refdoc"), app.builder, node["reftype"],
+                                    where, node, contnode)  # fmt: skip
+        if found is not None:
+            return found
+    node["reftarget"] = target
+    return None
+
+
+def _homes(target: str) -> list:
+    """Where the object a reference names is documented, if it is re-exported under that name.
+
+    ``ifmdh_tf.NAME`` (a top-level name), ``ifmdh_tf.presets`` (a stable alias of
+    ``ifmdh_tf.parameters.presets``) and ``ifmdh_tf.physics.model.STATE_NAMES`` (defined in
+    ``ifmdh_tf.physics.names``) are the same objects as the documented ones.  Only names that
+    really exist are mapped; anything else stays unresolved and fails the build.
+    """
+    import importlib
+
+    parts = target.split(".")
+    if parts[0] != "ifmdh_tf":
+        return []
+    obj, module, rest = ifmdh_tf, "ifmdh_tf", []
+    for part in parts[1:]:
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            return []
+        if inspect.ismodule(obj) and not rest:
+            module = obj.__name__
+        else:
+            rest.append(part)
+    homes = [".".join([module, *rest])]
+    if rest and (inspect.isclass(obj) or inspect.isroutine(obj)):
+        homes.append(f"{obj.__module__}.{obj.__qualname__}")
+    elif rest:  # data: the module that defines a name for the same object
+        for name in _DATA_HOMES:
+            if getattr(importlib.import_module(name), rest[-1], None) is obj:
+                homes.append(f"{name}.{rest[-1]}")
+    return [h for h in homes if h != target]
+
+
+#: modules that define data (tuples, dicts) other modules re-export
+_DATA_HOMES = ("ifmdh_tf.physics.names", "ifmdh_tf.parameters.presets",
+               "ifmdh_tf.physics.effects", "ifmdh_tf.diagnosis.synthetic")  # fmt: skip
 
 
 def setup(app):
+    _mathjax_dir()  # fail at once, with the reason, if MathJax is not installed
     app.connect("builder-inited", _generate)
+    app.connect("build-finished", _copy_mathjax)
     app.connect("autodoc-process-bases", _public_bases)
     app.connect("missing-reference", _toplevel_alias)

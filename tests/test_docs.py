@@ -88,9 +88,10 @@ def test_notebooks_rendered_with_outputs(site):
 
 
 def test_api_reference_covers_public_modules(site):
-    for mod in ("params", "presets", "steady", "simulation", "linearization", "blocks",
-                "diagram", "stiffness", "identify", "sweep", "paper.experiments",
-                "paper.reproduce"):  # fmt: skip
+    for mod in ("parameters.params", "parameters.presets", "analysis.steady",
+                "simulation.fast_path", "analysis.linearization", "blocks.hblocks",
+                "blocks.diagram", "analysis.stiffness", "fit.identify", "sweeps.sweep",
+                "paper.experiments", "paper.reproduce", "diagnosis.pipeline"):  # fmt: skip
         page = site / "generated" / f"ifmdh_tf.{mod}.html"
         assert page.is_file(), mod
     text = _text(site, "generated/ifmdh_tf.analysis.steady")
@@ -167,3 +168,58 @@ def test_inventories_match_the_installed_packages():
         path = _inventories.INV_DIR / f"{name}.inv"
         want = importlib.import_module(spec["package"]).__version__
         assert _inventories.recorded_version(path) == want, (name, "run docs/_inventories.py")
+
+
+def _equations():
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import _equations
+    finally:
+        sys.path.pop(0)
+    return _equations
+
+
+def test_model_page_types_no_equation_of_its_own():
+    """Every display equation of the model page is generated from the symbolic model."""
+    text = (ROOT / "docs" / "model.md").read_text(encoding="utf-8")
+    assert "$$" not in text and "{math}" not in text and "\\begin{" not in text
+    for name in _equations().markdown():
+        assert f"_generated/{name}" in text, name
+
+
+def test_model_page_shows_the_symbolic_model(site):
+    """The built page shows sympy's LaTeX of each balance equation, optional terms included."""
+    import html
+
+    eq = _equations()
+    page = html.unescape((site / "model.html").read_text(encoding="utf-8"))
+    for _tag, lhs, rhs in eq.balances() + eq.motor_equations() + eq.part_equations():
+        assert f"{lhs} = {rhs}" in page, lhs
+    for term in ("k^{\\mathrm{dl}}", "T_\\mathrm{f,p}", "X_\\mathrm{line}", "Q_\\mathrm{r}",
+                 "\\max\\left(P - P_\\mathrm{crack}, 0\\right)", "\\left|f_{s}\\right|"):  # fmt: skip
+        assert term in page, term
+
+
+def test_an_equation_that_differs_from_the_model_fails_the_build():
+    import sympy as sp
+
+    from ifmdh_tf.physics import model
+
+    eq = _equations()
+    full = model.full_model()
+    J_e = model.symbol("J_e")
+    expected = J_e * full.rhs[0]
+    eq.check(expected, {}, expected, "omega_e")  # the model's own equation passes
+    with pytest.raises(AssertionError, match="not the symbolic model"):
+        eq.check(expected + sp.Symbol("B_e") * full.states[0] ** 2, {}, expected, "omega_e")
+
+
+def test_pages_load_no_remote_script(site):
+    """Equations render with no network: MathJax is part of the site, no script is fetched."""
+    for path in site.rglob("*.html"):
+        srcs = re.findall(r"<script[^>]*\bsrc=\"([^\"]+)\"", path.read_text(encoding="utf-8"))
+        assert not [s for s in srcs if "://" in s or s.startswith("//")], (path, srcs)
+    model = (site / "model.html").read_text(encoding="utf-8")
+    (src,) = [s for s in re.findall(r"<script[^>]*\bsrc=\"([^\"]+)\"", model) if "mathjax" in s]
+    assert (site / src).is_file() and (site / src).stat().st_size > 100_000, src
+    assert (site / "_static" / "mathjax" / "input" / "tex" / "extensions" / "ams.js").is_file()

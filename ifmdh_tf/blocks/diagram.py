@@ -14,7 +14,7 @@ H5        pressure link, Eq. (19), nonlinear   omega_p, omega_m -> P
 sum_*     summing junctions                    -> omega_e, omega_p, omega_m, omega_T
 ========  ===================================  ==============================
 
-H11 … H42 are the sympy-derived blocks of :mod:`.blocks` (with the combiner-box
+H11 … H42 are the sympy-derived blocks of :mod:`.hblocks` (with the combiner-box
 ratio, reducer ratio and efficiency of the parameter set), realised as state
 space.  H5 realises P = H51·ω_p − H52·ω_m − H53·(C_m + C_p) with one shared
 state: its right-hand side is the model's line equation, in which the

@@ -1,7 +1,7 @@
 """The motor's torque and breakdown curves as vectorised numpy functions.
 
 They are the expressions of :mod:`ifmdh_tf.physics.motor` (Eq. (1)), pre-generated into
-:mod:`ifmdh_tf.numeric._generated` (``MOTOR``) so that evaluating them needs no sympy; a
+``ifmdh_tf.numeric._generated`` (``MOTOR``) so that evaluating them needs no sympy; a
 test keeps the pre-generated text equal to a fresh generation.
 """
 

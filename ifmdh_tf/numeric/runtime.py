@@ -3,7 +3,7 @@
 sympy's ``lambdify`` (:mod:`ifmdh_tf.numeric.codegen`) writes the model's functions as Python
 source that calls the model's helpers (signed square root, correction maps, ...) and
 math or numpy by their bare names.  The same source, pre-generated in
-:mod:`ifmdh_tf.numeric._generated`, is run here in the namespace lambdify would give it, built
+``ifmdh_tf.numeric._generated``, is run here in the namespace lambdify would give it, built
 the same way but without importing sympy: a steady state from pre-generated code starts
 without the symbolic machinery (tests/test_startup.py checks the namespace is sympy's,
 name for name).

@@ -2,7 +2,7 @@
 
 Everything numeric in the toolbox is generated from the expressions built here:
 the 7-state right-hand side and its Jacobians (:mod:`.codegen`), the steady-state
-equations, the H-blocks of Figure 2 (:mod:`.blocks`) and the parameter
+equations, the H-blocks of Figure 2 (:mod:`ifmdh_tf.blocks.hblocks`) and the parameter
 sensitivities used by identification and diagnosis.
 
 States ``x = (ω_e, ω_p, θ_1, ω_m, ω_T, θ_2, P)``, inputs ``u = (f_s, T_l)``,
@@ -345,7 +345,7 @@ def frozen_model() -> SymbolicModel:
     """The nominal model with the motor torque and the pressure link's time-varying parameters
     frozen into plain symbols: ``T_e``, ``G_1`` (compression loss), ``C_p_flow`` and
     ``C_m_flow`` (the correction flows).  This is the form the paper Laplace-transforms
-    into Eqs. (10)-(14); :mod:`ifmdh_tf.blocks` derives the H-blocks from it.
+    into Eqs. (10)-(14); :mod:`ifmdh_tf.blocks.hblocks` derives the H-blocks from it.
     """
     m = _build(
         {

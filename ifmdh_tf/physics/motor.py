@@ -21,14 +21,15 @@ at standstill of the supply field: Eq. (1) has no magnetising branch, so at
 (f_s, ω_e) → (0, 0) its torque is not defined (its generating breakdown torque
 grows like 1/f_s, and with a boost voltage the DC stator current would brake
 with a torque ∝ 1/ω_e).  The floor (R_r·ω_0)², ω_0 = :data:`OMEGA_0` = 1 rad/s, is
-switched on by a Gaussian in ω_sync only within a few ω_0 of f_s = 0 (below
+switched on by a Gaussian in ω_sync only within a few ω_0 of f_s = 0 (above
 abs(ω_sync) ≈ 6·ω_0 it changes nothing in double precision), so T_e is a smooth,
 bounded function of (f_s, ω_e) everywhere.  At f_s = 0 it gives a DC-braking-like
 torque T_e = −m·U_boost²·R_r·ω_e / (R_s²·ω_e² + (R_r·ω_0)²) (zero without boost).
 The breakdown formulas below are those of Eq. (1) (valid wherever the floor is off).
 
-The functions that build expressions import sympy when called; the numeric helpers
-(:func:`torque_curve`, :func:`breakdown`) run the pre-generated code and do without it.
+The functions that build expressions import sympy when called; the numeric curves of a
+parameter set (:func:`ifmdh_tf.numeric.motor_curves.torque_curve`,
+:func:`ifmdh_tf.numeric.motor_curves.breakdown`) run the pre-generated code and do without it.
 """
 
 from __future__ import annotations
