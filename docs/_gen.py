@@ -234,6 +234,28 @@ def api_groups() -> tuple:
     return tuple(groups)
 
 
+def layers_markdown() -> str:
+    """The layer table of the architecture page: each folder, bottom up, with its modules and
+    what its ``__init__`` says it holds (read from the package, so it follows a move)."""
+    import importlib
+
+    lines = ["| layer (bottom up) | modules | what it holds |", "|---|---|---|"]
+    lines.append("| foundation | `errors`, `_version` | the error classes every module raises; "
+                 "the version |")  # fmt: skip
+    for _title, names in api_groups()[1:]:
+        layer = names[0]
+        mods = ", ".join(f"`{n.split('.', 1)[1]}`" for n in names[1:])
+        doc = (importlib.import_module(f"ifmdh_tf.{layer}").__doc__ or "").strip()
+        what = _cell(_rst_to_md(" ".join(doc.split("\n\n")[0].split())))
+        lines.append(f"| `{layer}/` | {mods} | {what} |")
+    face = (
+        "the top-level names, each imported on first use; the `ifmdh` command; the old "
+        "module paths (deprecated)"
+    )
+    lines.append(f"| the face | `__init__`, `cli`, `_aliases` | {face} |")
+    return "\n".join(lines) + "\n"
+
+
 def api_pages(stub_dir: Path) -> str:
     """One automodule page per public module (``docs/generated/``) and the index tables.
 
@@ -270,8 +292,10 @@ def api_pages(stub_dir: Path) -> str:
 
 def generate_all(outdir: Path) -> None:
     from _equations import markdown as equations_markdown
+    from _figures import generate as generate_figures
 
     outdir = Path(outdir)
+    generate_figures(outdir)
     for name, text in equations_markdown().items():
         _write(outdir / name, text)
     _write(outdir / "provenance_paper.md", provenance_markdown("paper"))
@@ -284,6 +308,7 @@ def generate_all(outdir: Path) -> None:
     _write(outdir / "params_keys.md", params_keys_markdown())
     _write(outdir / "cli_help.txt", cli_help_text())
     _write(outdir / "toplevel.md", toplevel_markdown())
+    _write(outdir / "layers.md", layers_markdown())
     _write(outdir / "api_modules.md", api_pages(outdir.parent / "generated"))
 
 

@@ -223,3 +223,35 @@ def test_pages_load_no_remote_script(site):
     (src,) = [s for s in re.findall(r"<script[^>]*\bsrc=\"([^\"]+)\"", model) if "mathjax" in s]
     assert (site / src).is_file() and (site / src).stat().st_size > 100_000, src
     assert (site / "_static" / "mathjax" / "input" / "tex" / "extensions" / "ams.js").is_file()
+
+
+def test_figures_are_drawn_for_the_landing_model_and_hblocks_pages(site):
+    for page, figures in {"index": ("drive_schematic",), "model": ("drive_schematic", "figure2"),
+                          "hblocks": ("figure2",)}.items():  # fmt: skip
+        html = (site / f"{page}.html").read_text(encoding="utf-8")
+        for fig in figures:
+            (src,) = set(re.findall(rf'<img[^>]*src="([^"]*{fig}[^"]*\.svg)"', html))
+            assert (site / src).stat().st_size > 10_000, (page, src)
+
+
+def test_figure2_draws_the_interconnection_it_is_read_from():
+    """A block the drawing does not place fails the build instead of missing from the figure."""
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import _figures
+    finally:
+        sys.path.pop(0)
+    diagram = ifmdh_tf.block_diagram(ifmdh_tf.presets.paper())
+    wires = _figures._wires(diagram)
+    # every input of every block is drawn, from the block that writes that signal
+    assert len(wires) == sum(len(s.input_labels) for s in diagram.syslist) + 1
+    assert ("P", "H5", "H22") in wires and ("omega_e", "sum_e", "motor") in wires
+    assert ("T_l", "in", "H42") in wires and ("f_s", "in", "motor") in wires
+    layout = dict(_figures.LAYOUT)
+    del _figures.LAYOUT["H31"]
+    try:
+        with pytest.raises(AssertionError, match="blocks changed"):
+            _figures.figure2_diagram(ROOT / "docs" / "_build" / "unused.svg")
+    finally:
+        _figures.LAYOUT.clear()
+        _figures.LAYOUT.update(layout)
