@@ -290,6 +290,57 @@ def api_pages(stub_dir: Path) -> str:
     return "\n".join(out)
 
 
+def _first_figure(nb, cache_dir: Path) -> bytes | None:
+    """The first PNG output of ``nb``'s executed copy in the docs' jupyter cache (None if the
+    notebook, with its present code, has not been executed yet)."""
+    import base64
+
+    try:
+        from jupyter_cache import get_cache
+
+        cache = get_cache(str(cache_dir))
+        record = cache.match_cache_notebook(nb)
+    except Exception:  # noqa: BLE001 - no cache, or not executed with this code
+        return None
+    executed = cache.get_cache_bundle(record.pk).nb
+    for cell in executed.cells:
+        for out in cell.get("outputs", []):
+            data = out.get("data", {})
+            if "image/png" in data:
+                return base64.b64decode(data["image/png"])
+    return None
+
+
+def gallery_markdown(outdir: Path, notebook_dir: Path, cache_dir: Path) -> str:
+    """A card per notebook: its first figure (from the executed outputs), title and summary."""
+    import nbformat
+
+    cards = []
+    for path in sorted(notebook_dir.glob("[0-9][0-9]_*.ipynb")):
+        nb = nbformat.read(path, as_version=4)
+        text = next(c.source for c in nb.cells if c.cell_type == "markdown")
+        lines = [ln.strip() for ln in text.strip().splitlines()]
+        title = lines[0].lstrip("# ").strip()
+        body = " ".join(ln for ln in lines[1:] if ln)
+        summary = re.split(r"(?<=[a-z0-9)])\.\s+(?=[A-Z])", body)[0].rstrip(".") + "."
+        png = _first_figure(nb, cache_dir)
+        card = ["::::{container} ifmdh-card", ""]
+        if png is not None:
+            thumb = outdir / "thumbs" / f"{path.stem}.png"
+            thumb.parent.mkdir(parents=True, exist_ok=True)
+            if not thumb.exists() or thumb.read_bytes() != png:
+                thumb.write_bytes(png)
+            card += [f"```{{image}} /_generated/thumbs/{path.stem}.png",
+                     f":alt: first figure of {title}",
+                     f":target: notebooks/{path.stem}.html", "```", ""]  # fmt: skip
+        else:
+            card += ["*(the thumbnail is the notebook's first figure; this build has not "
+                     "executed the notebook)*", ""]  # fmt: skip
+        card += [f"**{{doc}}`{title} <notebooks/{path.stem}>`**", "", _cell(summary), "", "::::"]
+        cards.append("\n".join(card))
+    return ":::::{container} ifmdh-gallery\n\n" + "\n\n".join(cards) + "\n\n:::::\n"
+
+
 def generate_all(outdir: Path) -> None:
     from _equations import markdown as equations_markdown
     from _figures import generate as generate_figures
@@ -309,6 +360,10 @@ def generate_all(outdir: Path) -> None:
     _write(outdir / "cli_help.txt", cli_help_text())
     _write(outdir / "toplevel.md", toplevel_markdown())
     _write(outdir / "layers.md", layers_markdown())
+    docs = outdir.parent
+    cache = docs / "_build" / ".jupyter_cache"
+    gallery = gallery_markdown(outdir, docs.parent / "notebooks", cache)
+    _write(outdir / "gallery.md", gallery)
     _write(outdir / "api_modules.md", api_pages(outdir.parent / "generated"))
 
 

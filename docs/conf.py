@@ -98,7 +98,8 @@ html_theme_options = {
     "page_width": "1180px",
     "sidebar_width": "240px",
 }
-html_static_path: list = []
+html_static_path = ["_static"]
+html_css_files = ["ifmdh.css"]  # the gallery grid
 
 # -- MathJax from the installed ``sphinx-mathjax-offline`` package, never from a CDN -------------
 # (the pages must render their equations with no network).  Only the SVG output is copied (it

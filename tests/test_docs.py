@@ -21,7 +21,9 @@ import nbrunner
 
 ROOT = nbrunner.ROOT
 PAGES = ("index", "getting_started", "cli", "files", "model", "hblocks", "claims", "benchmarks",
-         "api", "stiffness", "diagnose", "architecture", "fmu")  # fmt: skip
+         "api", "stiffness", "diagnose", "architecture", "fmu", "guide_diagnose",
+         "guide_controller", "guide_cosim", "diagnose_benchmarks", "gallery", "changelog", "faq",
+         "units")  # fmt: skip
 
 #: the stable anchors docstrings, notebooks and messages point to (page -> labels)
 ANCHORS = {
@@ -255,3 +257,19 @@ def test_figure2_draws_the_interconnection_it_is_read_from():
     finally:
         _figures.LAYOUT.clear()
         _figures.LAYOUT.update(layout)
+
+
+def test_gallery_has_a_thumbnail_per_notebook(site):
+    """Each notebook's card shows its first figure (from its executed outputs) and links to it."""
+    html = (site / "gallery.html").read_text(encoding="utf-8")
+    for path in nbrunner.notebook_paths():
+        assert f'href="notebooks/{path.stem}.html"' in html, path.stem
+        (src,) = set(re.findall(rf'<img[^>]*src="([^"]*{path.stem}[^"]*\.png)"', html))
+        assert (site / src).stat().st_size > 1000, path.stem
+
+
+def test_citation_file_cites_the_software_and_the_paper():
+    text = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
+    assert "cff-version: 1.2.0" in text and "type: software" in text
+    assert f"version: {ifmdh_tf.__version__}" in text
+    assert "doi: 10.3390/lubricants12030064" in text and "journal: Lubricants" in text
