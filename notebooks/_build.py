@@ -79,7 +79,7 @@ NB01 = [
     md("""
     The same eleven blocks as printed in the paper, typed in here as an
     independent check (the loss coefficients in the toolbox's loss form,
-    {ref}`model-table1`):
+    [Table 1: the sign mapping](../docs/model.md#model-table1)):
     """),
     code("""
     (s, J_e, B_e, K_p, J_p, B_p, D_p, J_m, B_m, K_m, D_m, J_T, B_T,
@@ -175,9 +175,11 @@ NB01 = [
     op = ifmdh_tf.steady_state(p, f0, T0)
     fast = diag.compiled()
     y0 = fast.outputs(0.0, x0[:, None], u0[:, None])[:, 0]
+    si_unit = {"omega_e": "rad/s", "omega_p": "rad/s", "omega_m": "rad/s", "omega_T": "rad/s",
+               "P": "Pa", "T_e": "N·m"}
     check = pd.DataFrame({"diagram": y0,
                           "7-state steady state": [op.si[k] for k in diag.output_labels]},
-                         index=diag.output_labels)
+                         index=[f"{k} [{si_unit[k]}]" for k in diag.output_labels])
     assert np.allclose(check.iloc[:, 0], check.iloc[:, 1], rtol=1e-9)
     assert np.abs(fast.rhs(0.0, x0, u0)).max() < 1e-6       # at rest
     check
@@ -203,9 +205,10 @@ NB01 = [
     residue = np.array([
         (np.abs(lin17.C @ vr[:, k]).max() * np.abs(wl[:, k].conj() @ lin17.B).max()
          / abs(wl[:, k].conj() @ vr[:, k])) / scale for k in range(lam.size)])
-    modes17 = pd.DataFrame({"pole": lam, "relative residue": residue})
+    modes17 = pd.DataFrame({"pole [1/s]": lam, "relative residue": residue})
     modes17 = modes17.sort_values("relative residue")
-    in_plant = [np.min(np.abs(lin7.poles() - q)) < 1e-6 * max(1.0, abs(q)) for q in modes17["pole"]]
+    in_plant = [np.min(np.abs(lin7.poles() - q)) < 1e-6 * max(1.0, abs(q))
+                for q in modes17["pole [1/s]"]]
     modes17["pole of the 7-state plant"] = in_plant
     assert modes17.loc[modes17["relative residue"] > 1e-6, "pole of the 7-state plant"].all()
     assert (modes17["relative residue"] < 1e-9).sum() == 10
@@ -239,13 +242,13 @@ NB01 = [
                    "T_l → n_T [rpm/(N·m)]": rpm * lin7["omega_T", "T_l"],
                    "f_s → n_e [rpm/Hz]": rpm * lin7["omega_e", "f_s"]}
     fig = plotting.bode(speed_paths, omega=w)
-    fig.suptitle("speed paths")
+    fig.suptitle("speed paths of the linearised plant at 27.74 Hz, 100 N·m");
     """),
     code("""
     pressure_paths = {"f_s → p [MPa/Hz]": 1e-6 * lin7["P", "f_s"],
                       "T_l → p [MPa/(N·m)]": 1e-6 * lin7["P", "T_l"]}
     fig = plotting.bode(pressure_paths, omega=w)
-    fig.suptitle("pressure paths")
+    fig.suptitle("pressure paths of the linearised plant at 27.74 Hz, 100 N·m");
     """),
     md("""
     The static gains of these paths are the slopes of the steady state: a
@@ -297,7 +300,7 @@ NB01 = [
     ax[1, 0].plot(t, (op.si["P"] + lin_resp.outputs[1]) * 1e-6, ls=":", label="linear")
     ax[1, 0].set_ylabel("pressure [MPa]")
     ax[1, 0].set_xlabel("time [s]")
-    ax[1, 0].legend(fontsize="small")
+    ax[1, 0].legend(fontsize="small");
     """),
     md("""
     And a 1 Hz step of the supply frequency (linear model): the load speed
@@ -315,7 +318,18 @@ NB01 = [
     ax[0, 0].plot(resp.time, resp.outputs)
     ax[0, 0].set_xlabel("time [s]")
     ax[0, 0].set_ylabel("Δn_T per Hz [rpm]")
+    ax[0, 0].set_title("1 Hz step of f_s: load speed (linearised plant)")
     ax[0, 0].grid(True, alpha=0.3)
+    """),
+    md("""
+    ## Takeaway
+
+    The eleven H-blocks are derived from the one symbolic model, not typed in, and agree
+    with the print; realised as Figure 2 they form a 17-state python-control
+    interconnection whose ten extra modes cancel, so it reproduces the 7-state plant
+    (steady state to 1e-9, frequency responses to 1e-10, a load step to a few
+    thousandths of an rpm).  Use the 7-state plant (`ifmdh_tf.linearize`,
+    `ifmdh_tf.plant`) for analysis and the diagram when you need the paper's blocks.
     """),
 ]
 
@@ -410,7 +424,8 @@ NB02 = [
 
     table = named_modes(p, f0, T0)
     assert np.allclose(table["wn_rad_s"], table["estimate_rad_s"], rtol=0.1)
-    table[["pole", "wn_rad_s", "estimate_rad_s", "f_Hz", "zeta"]]
+    table = table.rename(columns={"pole": "pole [1/s]"})
+    table[["pole [1/s]", "wn_rad_s", "estimate_rad_s", "f_Hz", "zeta"]]
     """),
     md("""
     ## 2. How the modes move with supply frequency and load
@@ -482,7 +497,7 @@ NB02 = [
     md("""
     ## 3. The dynamic speed stiffness
 
-    The model reference ({ref}`model-stiffness`) defines K_s(jω) = −1/G(jω)
+    The [model reference](../docs/model.md#model-stiffness) defines K_s(jω) = −1/G(jω)
     with G the linearised transfer function from load torque to load speed.
     Reported in N·m/rpm it is the torque amplitude needed per rpm of speed
     swing at frequency ω.  At ω → 0 it is the local stiffness −dT_l/dω_l of
@@ -563,10 +578,21 @@ NB02 = [
     slope = np.polyfit(np.log(w[hi]), np.log(np.abs(K[hi])), 1)[0]
     J_T_est = np.abs(K[-1]) * rpm / w[-1]
     print(f"high-frequency slope {slope:.3f}; |K_s|·(30/π)/ω at 10⁴ rad/s = {J_T_est:.4f} kg·m² "
-          f"(J_T = {p.load.J_T:g})")
+          f"(J_T = {p.load.J_T:g} kg·m²)")
     assert 0.95 < slope < 1.05
     assert abs(J_T_est - p.load.J_T) < 0.05 * p.load.J_T
     soft
+    """),
+    md("""
+    ## Takeaway
+
+    The linearised drive has four modes with a physical name each: a well-damped slip
+    pole and a hydraulic mode near 4 Hz that move with the operating point, and two
+    coupling modes near 27 Hz and 36 Hz that are pure mechanics and hardly damped.  The
+    dynamic stiffness is the local stiffness at low frequency, dips at the hydraulic and
+    the load-coupling modes (to 8 % and 3 % of its static value) and is the load inertia
+    at high frequency: a load that varies near 4 Hz meets a drive about twelve times
+    softer than the static figure says.
     """),
 ]
 
@@ -692,6 +718,16 @@ NB03 = [
     print(f"max |n_T − n_T,steady| = {gap:.2f} rpm vs a drop of {tr['n_T_drop_rpm']:.1f} rpm")
     assert gap < 0.2 * tr["n_T_drop_rpm"]
     """),
+    md("""
+    ## Takeaway
+
+    Both experiments of Table 4 run from the parameter set alone and show what the
+    paper describes: torque and pressure steps while the speed ramps (the inertias'
+    acceleration torque, within 2 % of J·α reflected to the e-motor), and a load ramp
+    that costs about 128 rpm of load speed, half of it the e-motor's slip.  Under the
+    paper's slow ramps the drive stays within a few rpm of its steady state, so the
+    speed stiffness of notebook 04 can be read as a static property.
+    """),
 ]
 
 # ---------------------------------------------------------------------------------------------
@@ -703,7 +739,7 @@ NB04 = [
 
     Speed stiffness is the load torque it takes to pull the load speed down by
     one rpm.  The paper defines it by Eq. (20) against an *ideal* speed and
-    torque (Eqs. (21)–(22)); the model reference ({ref}`model-stiffness`)
+    torque (Eqs. (21)–(22)); the [model reference](../docs/model.md#model-stiffness)
     adds three definitions a controls engineer would also use.
     `ifmdh_tf.speed_stiffness` computes all four, in N·m/rpm, on the output
     side (load speed ω_T against T_l) or the motor side (ω_m against the
@@ -747,7 +783,8 @@ NB04 = [
     assert np.allclose(table.loc["output"], table.loc["motor"], rtol=1e-9)
     k_dyn0 = complex(ifmdh_tf.speed_stiffness(p, f0, T0, definition="dynamic", omega=[1e-6])[0])
     assert abs(k_dyn0 - table.loc["output", "local"]) < 1e-6 * table.loc["output", "local"]
-    k_dyn0
+    print(f"dynamic K_s at ω = 1e-6 rad/s: {k_dyn0.real:.6f} {k_dyn0.imag:+.1e}j N·m/rpm "
+          f"(local: {table.loc['output', 'local']:.6f} N·m/rpm)")
     """),
     md("""
     ## Figure 9 — the supply frequency
@@ -781,8 +818,8 @@ NB04 = [
     assert bool((ds9["K_s_local"].sel(loaded).diff("T_l") < 0).all())
     assert bool((ds9["K_s_paper"].sel(loaded).diff("T_l") > 0).all())
     pick = {"T_l": [0.0, 50.0, 100.0, 200.0]}
-    pd.concat({d: ds9[f"K_s_{d}"].sel(pick).to_pandas() for d in ("paper", "secant", "local")},
-              axis=1).round(3)
+    pd.concat({f"K_s {d} [N·m/rpm]": ds9[f"K_s_{d}"].sel(pick).to_pandas()
+               for d in ("paper", "secant", "local")}, axis=1).round(3)
     """),
     md("""
     ## Figure 10 — a stiffer e-motor
@@ -934,7 +971,19 @@ NB04 = [
         fig.colorbar(im, ax=a, label="K_s secant [N·m/rpm]")
         a.set_title(f"r = {r:g}")
         a.set_xlabel("T_l [N·m]")
-    ax[0, 0].set_ylabel("f_s [Hz]")
+    ax[0, 0].set_ylabel("f_s [Hz]");
+    """),
+    md("""
+    ## Takeaway
+
+    The paper's Eq. (20) and a controls engineer's secant or local stiffness differ by
+    up to a factor of four at light load, and only the engineer's definitions say what a
+    load does to the speed: about 0.95 N·m/rpm on the `paper` bench, nearly independent
+    of the supply frequency, hardly changed by the stiffer e-motor (9 %), and raised by
+    an output reducer roughly as the square of its ratio (×3.8 at r = 2, ×12 at r = 4,
+    where field weakening near 64 Hz takes a little back).  The claims table says for
+    each statement of Sections 6 and 8 under which definition it holds; `ifmdh sweep`
+    gives the same numbers over any grid, with their provenance.
     """),
 ]
 
@@ -982,7 +1031,8 @@ NB05 = [
     Table 1 prints signed, per-revolution regression coefficients in which the
     pump's speed term *adds* flow and its pressure coefficient is negative.
     The toolbox's model uses a loss form (positive = flow lost, per radian,
-    {ref}`model-table1`).  `identify.to_table1` / `from_table1` convert; the presets
+    [Table 1: the sign mapping](../docs/model.md#model-table1)).  `identify.to_table1` /
+    `from_table1` convert; the presets
     hold Table 1 in the loss form:
     """),
     code("""
@@ -992,11 +1042,15 @@ NB05 = [
         loss = {n: getattr(section, n) for n in names}
         t1 = identify.to_table1(comp, loss)
         for n in names:
+            speed = n.startswith("C_w")
             rows.append({"coefficient": n, "loss form (SI, model)": loss[n],
+                         "unit (loss form)": "m³/rad" if speed else "m³/(s·Pa)",
                          "Table 1 form (recomputed)": t1[n],
-                         "Table 1 as printed": identify.TABLE1_PAPER[comp][n]})
+                         "Table 1 as printed": identify.TABLE1_PAPER[comp][n],
+                         "unit (Table 1)": "m³/rev" if speed else "m³/(s·Pa)"})
     sign_table = pd.DataFrame(rows).set_index("coefficient")
-    assert np.allclose(sign_table.iloc[:, 1], sign_table.iloc[:, 2], rtol=1e-12)
+    assert np.allclose(sign_table["Table 1 form (recomputed)"], sign_table["Table 1 as printed"],
+                       rtol=1e-12)
     sign_table
     """),
     md("""
@@ -1019,6 +1073,8 @@ NB05 = [
     check = pump.to_dataframe()
     check["truth"] = [truth[k] for k in check.index]
     check["(estimate − truth)/stderr"] = (check["value"] - check["truth"]) / check["stderr"]
+    check["unit (loss form)"] = ["m³/rad" if k.startswith("C_w") else "m³/(s·Pa)"
+                                 for k in check.index]
     assert (check["(estimate − truth)/stderr"].abs() < 3).all()
     assert pump.rmse_Lmin < 0.3                     # the plane explains the data to the noise
     check
@@ -1106,12 +1162,24 @@ NB05 = [
            "identified": ifmdh_tf.steady_state(identified, 27.74, loads)["n_T_rpm"],
            "identified, plane only": ifmdh_tf.steady_state(
                identified.replace({"hydraulic_motor.correction": None}), 27.74, loads)["n_T_rpm"]}
-    diff = pd.DataFrame(n_T, index=pd.Index(loads, name="T_l [N·m]"))
+    diff = pd.DataFrame(n_T, index=pd.Index(loads, name="T_l [N·m]")).add_suffix(" n_T [rpm]")
     sigma_rpm = synthetic.BENCH_NOISE["q_m_Lmin"] / 6e4 / p.hydraulic_motor.D_m * 30 / np.pi
     print(f"one reading's flow noise = {sigma_rpm:.2f} rpm of motor speed")
-    assert (np.abs(diff["identified"] - diff["truth"]) < 2 * sigma_rpm).all()
-    assert (np.abs(diff["identified, plane only"] - diff["truth"]) < 2 * sigma_rpm).all()
+    truth_n = diff["truth n_T [rpm]"]
+    assert (np.abs(diff["identified n_T [rpm]"] - truth_n) < 2 * sigma_rpm).all()
+    assert (np.abs(diff["identified, plane only n_T [rpm]"] - truth_n) < 2 * sigma_rpm).all()
     diff.round(2)
+    """),
+    md("""
+    ## Takeaway
+
+    Least squares on steady bench points recovers the four loss coefficients of Table 1
+    with honest intervals (the 95 % intervals cover the truth 94–95 times in 100), in
+    both sign conventions.  A loss the plane cannot describe (a displacement that shrinks
+    with pressure) is what the correction map is for: plane plus map reproduce the bench
+    flow to a fraction of one reading's noise where the plane alone misses by twice it.
+    The identified parameter file then predicts the drive's load speed to within what the
+    bench can resolve (about 3 rpm).
     """),
 ]
 
@@ -1127,7 +1195,8 @@ NB06 = [
     (package `ifmdh_tf.diagnosis`, whose stages are explained in
     the diagnosis page of the docs) finds
     where, decides whether the difference is more than noise, ranks every
-    effect of the catalogue ({ref}`model-effects`) by how well it would explain the
+    effect of the catalogue ([effects the nominal model leaves out](../docs/model.md#model-effects))
+    by how well it would explain the
     residual, fits the best ones, adds the winner to the model and shows the
     gap shrink.  This notebook runs it on a synthetic bench record whose truth
     has one effect the nominal model lacks — so we can check the answer:
@@ -1137,7 +1206,9 @@ NB06 = [
     2. the significance statistics per channel;
     3. the ranking of the catalogue;
     4. the effect added, its fitted size against the truth, and the nrmse
-       before and after against the noise floor;
+       before and after against the noise floor — nrmse is the normalised
+       root-mean-square error of a channel, ‖y − ŷ‖₂ / ‖y − mean(y)‖₂ (y measured,
+       ŷ the model): 0 is a perfect fit, 1 no better than the channel's mean;
     5. a clean record (no hidden effect) as a control, and the command line.
     """),
     code("""
@@ -1183,8 +1254,10 @@ NB06 = [
     ## 1. Nominal residuals and regions
 
     The residual of the nominal model, y − ŷ, per channel.  The shaded
-    regions are where its low-pass part leaves the ±4σ band of the noise
-    (the noise model - white plus AR(1) - estimated from the data themselves).  The
+    regions are the 0.2 s windows where the residual, whitened by the noise model
+    (white plus AR(1), estimated from the data themselves), has a sum of squares beyond
+    its χ² quantile.  Every fit uses only the first 70 % of the record: the last 30 %
+    (grey, "held out") is kept to check the answer.  The
     leakage takes flow from the line before it reaches the hydraulic motor,
     so the motor runs slower than the nominal model says — by more, the
     higher the pressure — while the pressure itself, set by the load, hardly
@@ -1198,12 +1271,18 @@ NB06 = [
         residual["nominal model"][c] = report.data[c] - report.nominal[c]
         residual[f"with {report.effect}"][c] = report.data[c] - report.augmented[c]
     fig = plotting.plot_records(residual, channels, regions=report.regions)
-    fig.suptitle("residual y − ŷ (shaded: regions beyond the noise band)", fontsize="medium")
+    held = report.validation
+    for ax in fig.axes:
+        ax.axvspan(held["t_start"], held["t_end"], color="0.85", zorder=0)
+    fig.axes[0].text(held["t_start"], 1.02, " held out (no fit saw it)", fontsize="small",
+                     transform=fig.axes[0].get_xaxis_transform())
+    fig.suptitle("residual y − ŷ (shaded: regions beyond the noise; grey: held out)",
+                 fontsize="medium");
     """),
     code("""
     regions = pd.DataFrame(report.regions)
     assert "n_m_rpm" in set(regions["channel"])
-    regions
+    regions.rename(columns={"t_start": "t_start [s]", "t_end": "t_end [s]"})
     """),
     md("""
     ## 2. Is the disagreement more than noise?
@@ -1216,6 +1295,9 @@ NB06 = [
     code("""
     stats = report.to_dataframe()
     assert report.significant
+    # σ is in the channel's own unit (the suffix of its name); the nrmse columns have none
+    stats.insert(0, "unit of σ", [c.rsplit("_", 1)[1].replace("Lmin", "L/min").replace("Nm", "N·m")
+                                  for c in stats.index])
     stats.round(4)
     """),
     md("""
@@ -1224,14 +1306,19 @@ NB06 = [
     Every effect of the catalogue is scored cheaply by a score (Lagrange
     multiplier) test on the output sensitivities at the nominal model, and
     the top candidates are refitted by output-error trajectory fitting and
-    scored by ΔBIC against the nominal model (`refitted`).  Candidates whose
+    scored by ΔBIC against the nominal model (`refitted`).  The sensor faults
+    `sensor_offset` and `sensor_gain` are candidates once per measured channel, named in
+    the `channel` column.  Candidates whose
     sensitivities are nearly collinear are flagged and refitted together, so
     the data — not the order — decide between them.
     """),
     code("""
     ranking = pd.DataFrame(report.ranking)
     assert ranking.loc[0, "effect"] == hidden["effect"]
-    ranking[["effect", "score", "refitted", "collinear_with", "parameters"]]
+    # a sensor fault is a candidate per measured channel: the channel is one of its parameters
+    ranking.insert(1, "channel", [r["parameters"].get("channel", "") for r in report.ranking])
+    ranking = ranking.rename(columns={"score": "score (ΔBIC)"})
+    ranking[["effect", "channel", "score (ΔBIC)", "refitted", "collinear_with", "parameters"]]
     """),
     md("""
     ## 4. The effect added, and the gap shrinking
@@ -1254,7 +1341,11 @@ NB06 = [
     gap.round(4)
     """),
     code("""
-    report.plot();
+    fig = report.plot()
+    for ax in fig.axes:
+        ax.axvspan(held["t_start"], held["t_end"], color="0.85", zorder=0)
+    fig.suptitle(f"record, nominal model and with {report.effect} (grey: held out)",
+                 fontsize="medium");
     """),
     md("""
     The augmented model is an ordinary parameter set with an
@@ -1274,7 +1365,7 @@ NB06 = [
     }, index=pd.Index(loads, name="T_l [N·m]"))
     error = {m: np.abs(cmp[m] - cmp["truth"]) for m in ("nominal", "learned")}
     assert (error["learned"] < 0.2 * error["nominal"]).all()
-    cmp.round(2)
+    cmp.add_suffix(" n_T [rpm]").round(2)
     """),
     md("""
     ## 5. A control, and the command line
@@ -1282,7 +1373,8 @@ NB06 = [
     The same protocol recorded from the nominal model itself (a different
     noise seed): nothing to find, and the workflow must say so.  Then the
     record with the hidden effect through `ifmdh diagnose`, whose `--json`
-    output has exactly the fields of {ref}`json-diagnose`.
+    output has exactly the fields of the
+    [diagnose JSON format](../docs/cli.md#json-diagnose).
     """),
     code("""
     clean = synthetic.record(nominal, inputs, seed=6)
@@ -1302,6 +1394,16 @@ NB06 = [
     assert list(result) == list(ifmdh_tf.diagnosis.FIELDS)
     assert result["effect"] == hidden["effect"]
     {k: result[k] for k in ("significant", "effect", "explained", "parameters")}
+    """),
+    md("""
+    ## Takeaway
+
+    On a record whose truth hides a turbulent leakage, the workflow found that the
+    nominal model disagrees beyond the noise, ranked the leakage first, fitted its size
+    to within 10 % of the truth, and the model with it fits every channel to its noise
+    floor — on the held-out 30 % as well; on a clean record it found nothing.  On a
+    record of your own, read the verdict, the held-out nrmse and the notes first (the
+    guide "Diagnose your own bench record" in the docs goes through every field).
     """),
 ]
 
@@ -1343,15 +1445,19 @@ NB07 = [
     p = ifmdh_tf.presets.paper()
     n_ref, T0 = 650.0, 100.0
     f0 = steady_frequency(p, n_ref, T0)    # the supply frequency that holds 650 rpm at 100 N·m
-    f0
+    print(f"f_s = {f0:.3f} Hz holds n_T = {n_ref:g} rpm at T_l = {T0:g} N·m")
     """),
     md("""
     ## 1 · PI design on the linearisation
 
     `design.plant_speed` gives `n_T/f_s` and `n_T/T_l` in rpm per Hz and rpm per N·m
     (`linearize(..., units="engineering")`).  `design.tune_pi` places the gain crossover
-    at 5 rad/s with 80° phase margin — well below the lightly damped load mode at
-    ≈ 24 rad/s.
+    at 5 rad/s with 80° phase margin, below the hydraulic mode at ≈ 24 rad/s (3.8 Hz,
+    damping ratio 0.14).  The phase margin is large, but that mode lifts the loop gain
+    again near the phase crossover: the **gain margin is only about 4 dB** (a factor of
+    1.6).  That is not comfortable — a design for a real drive should ask for 6 dB or
+    more (a lower crossover, or a filter at the mode); this notebook keeps it to show how
+    the margins move over the operating range.
     """),
     code("""
     pi = design.tune_pi(p, f0, T0, crossover=5.0, phase_margin=80.0)
@@ -1359,25 +1465,32 @@ NB07 = [
     assert abs(m.phase_margin_deg - 80.0) < 1e-6 and abs(m.crossover_rad_s - 5.0) < 1e-6
     assert m.stable and m.gain_margin > 1.5
     L = design.loop_transfer(p, pi, f0, T0)
-    ct.bode_plot(L, omega=np.logspace(-1, 3, 400), display_margins=True)
-    pi, m
+    ct.bode_plot(L, omega=np.logspace(-1, 3, 400), display_margins=True,
+                 title=f"loop L = C·R·G_f, PI at {f0:.2f} Hz, {T0:g} N·m")
+    print(f"K_p = {pi.K_p:.5f} Hz/rpm, K_i = {pi.K_i:.4f} Hz/(rpm·s); gain margin "
+          f"{m.gain_margin_dB:.1f} dB, phase margin {m.phase_margin_deg:.0f}° at "
+          f"{m.crossover_rad_s:.1f} rad/s")
     """),
     md("""
     ## 2 · One PI across the operating range
 
     A sweep with `compute = ["margins"]` and the controller file gives the margins
-    of that fixed PI at every operating point.  The gain margin is smallest at light
-    load and low frequency, where the load mode is least damped.
+    of that fixed PI at every operating point (gain margin in dB; the 6 dB usually asked
+    for is the line to compare with).
     """),
     code("""
     d = pathlib.Path(tempfile.mkdtemp())
     (d / "pi.toml").write_text(tomli_w.dumps({"controller": pi.to_dict()}))
     ds = run_sweep({"params": "paper", "compute": ["margins"], "controller": str(d / "pi.toml"),
                     "grid": {"f_s": [10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
-                             "T_l": [0.0, 100.0, 200.0]}})
+                             "T_l": [0.0, 100.0, 200.0]}}, progress=False)
     assert bool((ds["loop_stable"] == 1).all())
     assert float(ds["phase_margin_deg"].min()) > 60.0
-    ds["gain_margin_dB"].to_pandas().round(2)
+    gm = ds["gain_margin_dB"].to_pandas()
+    worst = gm.stack().idxmin()
+    print(f"smallest gain margin {gm.min().min():.1f} dB at f_s = {worst[0]:g} Hz, "
+          f"T_l = {worst[1]:g} N·m; largest {gm.max().max():.1f} dB")
+    gm.round(2).rename_axis(index="f_s [Hz]", columns="T_l [N·m]")
     """),
     md("""
     ## 3 · Closed loop on the nonlinear plant against the linear prediction
@@ -1397,7 +1510,9 @@ NB07 = [
     plt.figure()
     plt.plot(t, out["n_T_rpm"], label="nonlinear")
     plt.plot(t, lin, "--", label="linear")
-    plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend(); rel
+    plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend()
+    plt.title("5 N·m load step, closed loop: nonlinear plant against the linearisation")
+    print(f"largest difference {100 * float(rel):.2f} % of the linear speed dip")
     """),
     md("""
     ## 4 · A load the drive cannot carry: anti-windup
@@ -1406,22 +1521,38 @@ NB07 = [
     anti-windup the integrator winds up while the frequency sits at its limit, and
     after the load falls the drive stays at `f_max` and overshoots; clamping and
     back-calculation stop that.
+
+    **The gains change here, on purpose:** K_p = 0.003 Hz/rpm and K_i = 0.08 Hz/(rpm·s)
+    are the example of the controller-file format, a slower loop (crossover ≈ 2 rad/s,
+    gain margin ≈ 10 dB, printed below) than the PI of section 1 (5 rad/s, 4 dB).  With
+    the section-1 PI the saturation transients would mix the wind-up with ringing at the
+    hydraulic mode; the slower loop shows the wind-up alone.  The lower plot is the
+    commanded frequency against `f_max`: while it rests on the limit the speed is the
+    inverter's, not the controller's.
     """),
     code("""
     q = p.replace({"inverter.f_max": 31.5})
+    slow = Controller(K_p=0.003, K_i=0.08)
+    m_slow = design.margins(q, slow, f0, T0)
+    print(f"example gains: crossover {m_slow.crossover_rad_s:.1f} rad/s, gain margin "
+          f"{m_slow.gain_margin_dB:.1f} dB, phase margin {m_slow.phase_margin_deg:.0f}°")
     t = np.linspace(0.0, 14.0, 1401)
     T = np.interp(t, [0, 0.5, 1.5, 4.5, 6.5, 14], [50, 50, 150, 150, 50, 50])
     over = {}
-    plt.figure()
+    fig, (ax_n, ax_f) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 5), layout="constrained")
     for aw, T_t in (("none", None), ("clamp", None), ("back_calculation", 0.1)):
         c = Controller(K_p=0.003, K_i=0.08, anti_windup=aw, T_t=T_t)
         o = ifmdh_tf.simulate(q, pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": T}),
                               controller=c)
         over[aw] = float(o["n_T_rpm"][t > 4.5].max() - 700.0)
-        plt.plot(t, o["n_T_rpm"], label=aw)
-    plt.xlabel("t [s]"); plt.ylabel("n_T [rpm]"); plt.legend()
+        ax_n.plot(t, o["n_T_rpm"], label=aw)
+        ax_f.plot(t, o["f_s_Hz"], label=aw)
+    ax_f.axhline(q.inverter.f_max, color="k", ls=":", label="f_max")
+    ax_n.set_ylabel("n_T [rpm]"); ax_n.legend(fontsize="small")
+    ax_n.set_title("150 N·m at 700 rpm with f_max = 31.5 Hz: anti-windup")
+    ax_f.set_ylabel("commanded f_s [Hz]"); ax_f.set_xlabel("t [s]"); ax_f.legend(fontsize="small")
     assert over["clamp"] < 0.5 * over["none"] and over["back_calculation"] < 0.5 * over["none"]
-    over
+    print("overshoot after the load falls [rpm]:", {k: round(v, 1) for k, v in over.items()})
     """),
     md("""
     ## 5 · Dynamic stiffness, and the Case-2 load ramp
@@ -1441,6 +1572,7 @@ NB07 = [
     plt.loglog(w, abs(k_open), label="open loop")
     plt.loglog(w, abs(k_pi), label="PI")
     plt.xlabel("ω [rad/s]"); plt.ylabel("abs(K_s) [N·m/rpm]"); plt.legend()
+    plt.title("dynamic stiffness at the load, open loop and with the PI")
 
     load = experiments.case_inputs(2)[["time_s", "T_l_Nm"]]
     n2 = ifmdh_tf.steady_state(p, 27.74, 50.0)["n_T_rpm"]
@@ -1451,6 +1583,17 @@ NB07 = [
                           for k, (prm, c) in cases.items()}).T
     assert table.loc["PI", "dip_rpm"] < 0.1 * table.loc["open loop", "dip_rpm"]
     table
+    """),
+    md("""
+    ## Takeaway
+
+    A PI tuned on the linearisation (crossover 5 rad/s, 80° phase margin) holds the
+    speed on the nonlinear plant as the linearisation predicts, removes the static droop
+    and cuts the speed dip of the paper's Case-2 load ramp to under a tenth of the open
+    loop's.  Its gain margin of about 4 dB is the weak point: check margins over the
+    whole operating range and ask for 6 dB or more.  At the inverter's limits the PI
+    needs anti-windup (clamp or back-calculation); and feedback stiffens the drive only
+    below its crossover — above it the dynamic stiffness is the open loop's.
     """),
 ]
 

@@ -71,3 +71,29 @@ def test_runs_top_to_bottom(name):
     outputs = [o for c in run.notebook.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     assert any("image/png" in o.get("data", {}) for o in outputs), f"{name}: no figure rendered"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_outputs_are_clean(name):
+    """No warning on stderr, no bare python-control signal arrays, no stray matplotlib reprs."""
+    run = nbrunner.execute(name)
+    assert run.ok, run.error
+    for k, cell in enumerate(run.notebook.cells):
+        for out in cell.get("outputs", []):
+            text = out.get("text", "") if out.get("output_type") == "stream" else ""
+            text += out.get("data", {}).get("text/plain", "")
+            assert "Warning" not in text, (name, k, text[:300])
+            assert "NamedSignal(" not in text, (name, k, text[:300])
+            assert not text.startswith(("Text(", "<matplotlib.")), (name, k, text[:120])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_opens_with_what_it_shows_and_ends_with_a_takeaway(name):
+    nb = nbformat.read(nbrunner.NOTEBOOK_DIR / f"{name}.ipynb", as_version=4)
+    first, last = nb.cells[0], nb.cells[-1]
+    assert first.cell_type == "markdown" and first.source.startswith(f"# {name[:2]} · ")
+    assert len(first.source.split()) > 30, "the first cell says what the notebook shows"
+    assert last.cell_type == "markdown" and last.source.startswith("## Takeaway"), name
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            assert "{ref}" not in cell.source and "{doc}" not in cell.source, (name, cell.source)
