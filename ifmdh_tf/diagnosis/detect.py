@@ -2,8 +2,10 @@
 
 The statistic is a *penalised smooth correction* on the whitened residual: with the noise
 model of :mod:`~ifmdh_tf.diagnosis.noise`, the whitened DCT coefficients ``u_k`` of pure
-noise are independent N(0, 1).  The leading ``K`` of them (frequencies up to
-``f_c = 2 Hz``) hold the best smooth correction of the record; its improvement
+noise are independent N(0, 1).  The leading ``K`` of them (:func:`smooth_order`: frequencies
+up to ``f_c = 2 Hz`` for records of up to 100 s; ``K`` is capped at 400, so longer records get
+``f_c = 200/T Hz``, 0.48 Hz for T = 417 s) hold the best smooth correction of the record; its
+improvement
 ``Σ_{k<k'} u_k²`` for k' = 1, 2, 4, …, K must beat both the BIC penalty ``k'·ln n`` and the
 Bonferroni χ²_{k'} quantile at ``alpha`` over the orders tried.  On noise of the model's
 spectrum - white or coloured - it fires with probability at most ``alpha``.
@@ -36,12 +38,22 @@ from .noise import ChannelNoise, NoiseModel, idct
 __all__ = ["F_SMOOTH", "smooth_order", "SmoothTest", "smooth_test", "Detection", "detect",
            "regions"]  # fmt: skip
 
-#: cut-off frequency of the smooth residual model and of the regions [Hz]
+#: cut-off frequency of the smooth residual model [Hz] (lower on long records: :func:`smooth_order`)
 F_SMOOTH = 2.0
 
 
 def smooth_order(n: int, duration: float) -> int:
-    """Number ``K`` of DCT coefficients up to :data:`F_SMOOTH` (at least 4, at most n/4)."""
+    """Number ``K`` of DCT coefficients up to :data:`F_SMOOTH` (at least 4, at most n/4 and 400).
+
+    The DCT-II coefficient k of a record of T seconds is at k/(2T) Hz, so ``K = 4·T`` reaches
+    2 Hz; the cap of 400 lowers the band to 200/T Hz for T > 100 s.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.diagnosis.detect import smooth_order
+    >>> smooth_order(10_000, 10.0), smooth_order(417_000, 417.0)    # 2 Hz; 400/(2·417 s)
+    (40, 400)
+    """
     return int(min(max(round(2 * F_SMOOTH * duration), 4), max(n // 4, 1), 400))
 
 

@@ -9,7 +9,8 @@ first-order autoregressive (AR(1)) component,
 the spectrum seen by the orthonormal DCT-II coefficients ``d_k`` of the residual (for a
 stationary process they are nearly independent with variance ``S(ω_k)``).  The three
 numbers are fitted by Whittle's likelihood ``Σ ln S_k + d_k²/S_k`` over the coefficients
-*above* the smooth band (``k ≥ K``, frequencies above the 2 Hz of the smooth residual model),
+*above* the smooth band (``k ≥ K``: frequencies above the smooth residual model's band, 2 Hz
+on records of up to 100 s),
 where slowly varying model errors do not reach, and the AR part is kept only when it
 lowers the BIC of that fit.  The white floor is searched on a log scale relative to the
 AR level at zero frequency: at 1-2 kHz a strongly coloured channel's floor sits four
