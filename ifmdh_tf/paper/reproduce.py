@@ -108,7 +108,7 @@ def reproduce(out_dir="reproduce_out", *, sections=None, progress: bool = True) 
     >>> data["ok"], [s["key"] for s in data["sections"]]
     (True, ['parameters'])
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the text bar on stderr (tqdm.auto would want widgets in Jupyter)
 
     keys = list(SECTIONS) if sections is None else list(sections)
     unknown = [k for k in keys if k not in SECTIONS]

@@ -395,7 +395,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     >>> (k / k.isel({"reducer.ratio": 0})).round(1).values.tolist()   # K_s grows as r²
     [1.0, 4.0, 16.0]
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the text bar on stderr (tqdm.auto would want widgets in Jupyter)
 
     if isinstance(config, SweepConfig):
         cfg = config
