@@ -213,26 +213,47 @@ def toplevel_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-#: the top-level modules of the API reference beside the layer folders
-API_TOP = ("errors", "cli")
+#: the layer folders of the package, bottom up (the API reference has one section each)
+LAYERS = ("support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
+          "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper")  # fmt: skip
 
 
-def api_groups() -> list[tuple[str, tuple[str, ...]]]:
-    """The API reference's groups: one per layer folder, bottom up, each the folder's package
-    and its public modules (read from the package, so the reference cannot miss a module)."""
+def api_groups() -> tuple:
+    """(title, module names) per layer, read from the package's folders: a module added to a
+    layer appears in the reference without a change here; the face (``errors``, ``cli``) first."""
     import importlib
-    import pkgutil
 
-    import ifmdh_tf
+    root = Path(importlib.import_module("ifmdh_tf").__file__).parent
+    groups = [("The face: errors and the command line", ("errors", "cli"))]
+    for layer in LAYERS:
+        mods = sorted(p.stem for p in (root / layer).glob("*.py") if not p.stem.startswith("_"))
+        names = (layer,) + tuple(f"{layer}.{m}" for m in mods)
+        doc = (importlib.import_module(f"ifmdh_tf.{layer}").__doc__ or layer).strip()
+        first = re.split(r"\.\s|:\s|\s\(|\.$", doc.split("\n\n")[0].replace("\n", " "))[0]
+        groups.append((f"{layer}/ — {first}", names))
+    return tuple(groups)
 
-    groups: list[tuple[str, tuple[str, ...]]] = [("The package's face and its errors", API_TOP)]
-    for layer in ifmdh_tf._SUBPACKAGES:
-        pkg = importlib.import_module(f"ifmdh_tf.{layer}")
-        title = (pkg.__doc__ or layer).strip().split(":")[0].split(".")[0]
-        subs = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__)
-                      if not m.name.startswith("_"))  # fmt: skip
-        groups.append((f"`{layer}/`: {title}", (layer, *(f"{layer}.{m}" for m in subs))))
-    return groups
+
+def layers_markdown() -> str:
+    """The layer table of the architecture page: each folder, bottom up, with its modules and
+    what its ``__init__`` says it holds (read from the package, so it follows a move)."""
+    import importlib
+
+    lines = ["| layer (bottom up) | modules | what it holds |", "|---|---|---|"]
+    lines.append("| foundation | `errors`, `_version` | the error classes every module raises; "
+                 "the version |")  # fmt: skip
+    for _title, names in api_groups()[1:]:
+        layer = names[0]
+        mods = ", ".join(f"`{n.split('.', 1)[1]}`" for n in names[1:])
+        doc = (importlib.import_module(f"ifmdh_tf.{layer}").__doc__ or "").strip()
+        what = _cell(_rst_to_md(" ".join(doc.split("\n\n")[0].split())))
+        lines.append(f"| `{layer}/` | {mods} | {what} |")
+    face = (
+        "the top-level names, each imported on first use; the `ifmdh` command; the old "
+        "module paths (deprecated)"
+    )
+    lines.append(f"| the face | `__init__`, `cli`, `_aliases` | {face} |")
+    return "\n".join(lines) + "\n"
 
 
 def api_pages(stub_dir: Path) -> str:
@@ -269,8 +290,65 @@ def api_pages(stub_dir: Path) -> str:
     return "\n".join(out)
 
 
+def _first_figure(nb, cache_dir: Path) -> bytes | None:
+    """The first PNG output of ``nb``'s executed copy in the docs' jupyter cache (None if the
+    notebook, with its present code, has not been executed yet)."""
+    import base64
+
+    try:
+        from jupyter_cache import get_cache
+
+        cache = get_cache(str(cache_dir))
+        record = cache.match_cache_notebook(nb)
+    except Exception:  # noqa: BLE001 - no cache, or not executed with this code
+        return None
+    executed = cache.get_cache_bundle(record.pk).nb
+    for cell in executed.cells:
+        for out in cell.get("outputs", []):
+            data = out.get("data", {})
+            if "image/png" in data:
+                return base64.b64decode(data["image/png"])
+    return None
+
+
+def gallery_markdown(outdir: Path, notebook_dir: Path, cache_dir: Path) -> str:
+    """A card per notebook: its first figure (from the executed outputs), title and summary."""
+    import nbformat
+
+    cards = []
+    for path in sorted(notebook_dir.glob("[0-9][0-9]_*.ipynb")):
+        nb = nbformat.read(path, as_version=4)
+        text = next(c.source for c in nb.cells if c.cell_type == "markdown")
+        lines = [ln.strip() for ln in text.strip().splitlines()]
+        title = lines[0].lstrip("# ").strip()
+        body = " ".join(ln for ln in lines[1:] if ln)
+        summary = re.split(r"(?<=[a-z0-9)])\.\s+(?=[A-Z])", body)[0].rstrip(".") + "."
+        png = _first_figure(nb, cache_dir)
+        card = ["::::{container} ifmdh-card", ""]
+        if png is not None:
+            thumb = outdir / "thumbs" / f"{path.stem}.png"
+            thumb.parent.mkdir(parents=True, exist_ok=True)
+            if not thumb.exists() or thumb.read_bytes() != png:
+                thumb.write_bytes(png)
+            card += [f"```{{image}} /_generated/thumbs/{path.stem}.png",
+                     f":alt: first figure of {title}",
+                     f":target: notebooks/{path.stem}.html", "```", ""]  # fmt: skip
+        else:
+            card += ["*(the thumbnail is the notebook's first figure; this build has not "
+                     "executed the notebook)*", ""]  # fmt: skip
+        card += [f"**{{doc}}`{title} <notebooks/{path.stem}>`**", "", _cell(summary), "", "::::"]
+        cards.append("\n".join(card))
+    return ":::::{container} ifmdh-gallery\n\n" + "\n\n".join(cards) + "\n\n:::::\n"
+
+
 def generate_all(outdir: Path) -> None:
+    from _equations import markdown as equations_markdown
+    from _figures import generate as generate_figures
+
     outdir = Path(outdir)
+    generate_figures(outdir)
+    for name, text in equations_markdown().items():
+        _write(outdir / name, text)
     _write(outdir / "provenance_paper.md", provenance_markdown("paper"))
     _write(outdir / "provenance_counts.md", provenance_counts_markdown("paper"))
     _write(outdir / "preset_differences.md", preset_differences_markdown())
@@ -281,6 +359,11 @@ def generate_all(outdir: Path) -> None:
     _write(outdir / "params_keys.md", params_keys_markdown())
     _write(outdir / "cli_help.txt", cli_help_text())
     _write(outdir / "toplevel.md", toplevel_markdown())
+    _write(outdir / "layers.md", layers_markdown())
+    docs = outdir.parent
+    cache = docs / "_build" / ".jupyter_cache"
+    gallery = gallery_markdown(outdir, docs.parent / "notebooks", cache)
+    _write(outdir / "gallery.md", gallery)
     _write(outdir / "api_modules.md", api_pages(outdir.parent / "generated"))
 
 
