@@ -15,7 +15,10 @@
                     [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
-                    [--plot BODE.png]
+                    [--plot BODE.png] [--mat OUT.mat]
+    ifmdh tune      --params P.toml --f-s HZ --T-l NM [--over GRID.toml]
+                    (--crossover RAD_S --phase-margin DEG | --max-sensitivity MS)
+                    --out CTRL.toml [--json]
     ifmdh export-fmu --params P.toml --out MODEL.fmu
     ifmdh reproduce [--out DIR]
 
@@ -125,6 +128,10 @@ def _add_model_commands(sub) -> None:
                         "margins [dB, deg]")  # fmt: skip
     p.add_argument("--plot", default=None, metavar="BODE.png",
                    help="Bode plot of the loop (or the plant) to this image file")  # fmt: skip
+    p.add_argument("--mat", default=None, metavar="OUT.mat",
+                   help="write A, B, C, D and the state, input and output names for MATLAB "
+                        "(engineering units)")  # fmt: skip
+    _add_tune(sub)
 
     p = sub.add_parser("stiffness", help="speed stiffness at operating points")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
@@ -142,6 +149,32 @@ def _add_model_commands(sub) -> None:
     p.add_argument("--controller", default=None, metavar="CTRL.toml",
                    help="'dynamic' in closed loop with this controller file "
                         "(output side)")  # fmt: skip
+
+
+def _add_tune(sub) -> None:
+    """tune: a PI for the speed loop, checked, written as a controller file."""
+    p = sub.add_parser("tune", help="tune the speed loop's PI and check the loop it gives")
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--f-s", dest="f_s", type=_float, required=True, metavar="HZ",
+                   help="supply frequency of the design point [Hz]")  # fmt: skip
+    p.add_argument("--T-l", dest="T_l", type=_float, required=True, metavar="NM",
+                   help="load torque of the design point [N·m]")  # fmt: skip
+    p.add_argument("--over", default=None, metavar="GRID.toml",
+                   help="a [grid] of f_s, T_l and parameter keys: the worst point must meet "
+                        "the targets")  # fmt: skip
+    how = p.add_mutually_exclusive_group(required=True)
+    how.add_argument("--crossover", type=_float, default=None, metavar="RAD_S",
+                     help="gain-crossover frequency [rad/s] (with --phase-margin)")  # fmt: skip
+    how.add_argument("--max-sensitivity", dest="max_sensitivity", type=_float, default=None,
+                     metavar="MS", help="largest allowed peak sensitivity Ms (> 1): the "
+                     "largest integral gain that keeps it")  # fmt: skip
+    p.add_argument("--phase-margin", dest="phase_margin", type=_float, default=None,
+                   metavar="DEG", help="least phase margin [deg] (with --crossover)")  # fmt: skip
+    p.add_argument("--out", required=True, metavar="CTRL.toml",
+                   help="the controller file to write (TOML)")  # fmt: skip
+    p.add_argument("--json", action="store_true",
+                   help="print JSON: gains, margins [dB, deg], Ms, crossovers [rad/s], "
+                        "closed-loop poles [rad/s], the worst point")  # fmt: skip
 
 
 def _add_batch_commands(sub) -> None:
@@ -244,10 +277,11 @@ _OUTPUTS = {
     "sweep": (("out", "--out"),),
     "identify": (("save_params", "--save-params"), ("plot", "--plot")),
     "diagnose": (("json_out", "--json"), ("save_model", "--save-model"), ("plot", "--plot")),
-    "linearize": (("plot", "--plot"),),
+    "linearize": (("plot", "--plot"), ("mat", "--mat")),
+    "tune": (("out", "--out"),),
     "export-fmu": (("out", "--out"),),
 }
-_INPUTS = ("params", "inputs", "bench", "data", "config", "validate", "controller")
+_INPUTS = ("params", "inputs", "bench", "data", "config", "validate", "controller", "over")
 
 
 def _check_outputs(a) -> None:
@@ -305,7 +339,7 @@ def _cmd_export_fmu(a) -> int:
 def _cmd_stiffness(a) -> int:
     """``ifmdh stiffness``: the static definitions, or ``dynamic`` (open or closed loop)."""
     if a.definition == "dynamic":
-        from .closed_loop.design import cli_dynamic_stiffness
+        from .closed_loop.commands import cli_dynamic_stiffness
 
         return cli_dynamic_stiffness(a)
     from .analysis.stiffness import cli_stiffness
@@ -330,7 +364,8 @@ _COMMANDS = {
     "identify": _lazy("fit.identify", "cli_identify"),
     "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
-    "linearize": _lazy("closed_loop.design", "cli_linearize"),
+    "linearize": _lazy("closed_loop.commands", "cli_linearize"),
+    "tune": _lazy("closed_loop.commands", "cli_tune"),
     "export-fmu": _cmd_export_fmu,
 }
 

@@ -25,8 +25,14 @@ def test_tune_pi_places_crossover_and_margin(paper):
         m = design.margins(paper, c, 30.0, 100.0)
         assert m.crossover_rad_s == pytest.approx(wc, rel=1e-8)
         assert m.phase_margin_deg == pytest.approx(pm, abs=1e-6)
+    # below the least margin a PI gives at 3 rad/s: pure integral action, more margin than asked
+    c = design.tune_pi(paper, 30.0, 100.0, crossover=3.0, phase_margin=40.0)
+    m = design.margins(paper, c, 30.0, 100.0)
+    assert c.K_p == 0.0 and m.crossover_rad_s == pytest.approx(3.0, rel=1e-8)
+    assert m.phase_margin_deg > 40.0 and m.stable
+    # above the most a PI gives there (a proportional gain alone): refused
     with pytest.raises(ParameterError, match="cannot give"):
-        design.tune_pi(paper, 30.0, 100.0, crossover=3.0, phase_margin=40.0)
+        design.tune_pi(paper, 30.0, 100.0, crossover=3.0, phase_margin=175.0)
 
 
 def test_margins_predict_instability(paper):
@@ -175,7 +181,10 @@ def test_cli_linearize_json(tmp_path, capsys):
                "--controller", str(_ctrl(tmp_path, GOOD)), "--plot", str(tmp_path / "b.png")])  # fmt: skip
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
-    assert len(d["poles"]) == 4 and all(p["states"] for p in d["poles"])
+    # every pole, both members of each conjugate pair (the plant has 7 states)
+    assert len(d["poles"]) == 7 and all(p["states"] for p in d["poles"])
+    poles = [complex(*p["pole"]) for p in d["poles"]]
+    assert all(any(abs(q - p.conjugate()) < 1e-9 for q in poles) for p in poles)
     assert d["dc_gains"]["n_T_rpm/T_l"] < 0 < d["dc_gains"]["n_T_rpm/f_s"]
     m = design.margins(ifmdh_tf.presets.paper(), PI, 30.0, 100.0)
     assert d["margins"]["phase_margin_deg"] == pytest.approx(m.phase_margin_deg)

@@ -23,7 +23,6 @@ Examples
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
@@ -34,9 +33,9 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-from ..errors import ParameterError
 from . import inverter
 from .controller import Controller, load_controller
+from .linear_loop import LoopFigures, LoopPlant, loop_system
 
 __all__ = [
     "plant_speed",
@@ -45,6 +44,8 @@ __all__ = [
     "LoopMargins",
     "margins",
     "tune_pi",
+    "Sensitivity",
+    "sensitivity",
     "closed_loop_load",
     "dynamic_stiffness",
     "DisturbanceResponse",
@@ -89,7 +90,11 @@ def controller_tf(params, ctrl) -> ct.TransferFunction:
 
 
 def loop_transfer(params, ctrl, f_s: float, T_l: float):
-    """Loop transfer function ``L(s) = C(s)·R(s)·G_f(s)`` (dimensionless, state space).
+    """Loop transfer function ``L = C·P`` (dimensionless, state space).
+
+    ``P`` is the plant path of :mod:`ifmdh_tf.closed_loop.linear_loop`: the ramp generator,
+    the plant and the measured-speed sensor chain; a controller with a ``sample_time`` gives
+    the discrete-time loop of the sampled PI and the zero-order-held plant path.
 
     Examples
     --------
@@ -101,8 +106,7 @@ def loop_transfer(params, ctrl, f_s: float, T_l: float):
     >>> L.nstates
     8
     """
-    G_f, _ = plant_speed(params, f_s, T_l)
-    return ct.series(ct.ss(controller_tf(params, ctrl)), G_f)
+    return loop_system(params, load_controller(ctrl), f_s, T_l)
 
 
 @dataclass(frozen=True)
@@ -158,7 +162,10 @@ def margins(params, ctrl, f_s: float, T_l: float) -> LoopMargins:
     L = loop_transfer(params, ctrl, f_s, T_l)
     gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(L, returnall=False)
     cl = ct.feedback(L, 1)
-    stable = bool(np.all(np.real(cl.poles()) < 0))
+    if L.isdtime(strict=True):
+        stable = bool(np.all(np.abs(cl.poles()) < 1))
+    else:
+        stable = bool(np.all(np.real(cl.poles()) < 0))
 
     def nan(v):
         v = float(v)
@@ -169,37 +176,134 @@ def margins(params, ctrl, f_s: float, T_l: float) -> LoopMargins:
                        float(pm), nan(wgc), nan(wpc), stable)  # fmt: skip
 
 
-def tune_pi(params, f_s: float, T_l: float, *, crossover: float, phase_margin: float,
-            anti_windup: str = "clamp", T_t: float | None = None,
-            feedforward: bool = False) -> Controller:  # fmt: skip
-    """PI gains for a gain crossover ``crossover`` [rad/s] with ``phase_margin`` [deg].
+def tune_pi(params, f_s: float, T_l: float, *, crossover: float | None = None,
+            phase_margin: float | None = None, anti_windup: str = "clamp",
+            T_t: float | None = None, feedforward: bool = False,
+            max_sensitivity: float | None = None, over=None) -> Controller:  # fmt: skip
+    """A PI whose loop is checked: crossover and phase margin, or the largest K_i under an Ms.
 
-    At ``ω_c`` the plant (with the ramp generator) has ``G(jω_c) = g·e^{jθ}``; the PI must
-    supply ``abs(C) = 1/g`` and ``∠C = −180° + φ_m − θ``, which a PI can for
-    ``−90° < ∠C ≤ 0``: ``K_p = cos∠C/g``, ``K_i = −ω_c·sin∠C/g``.
+    With ``crossover`` [rad/s] and ``phase_margin`` [deg] the PI places the gain crossover
+    there with that phase margin: at ``ω_c`` the plant has ``G(jω_c) = g·e^{jθ}`` and the PI
+    supplies ``abs(C) = 1/g`` and ``∠C = −180° + φ_m − θ`` (``K_p = cos∠C/g``,
+    ``K_i = −ω_c·sin∠C/g``); a ``∠C`` below −90° is clamped to it (pure integral action,
+    more phase margin than asked).  With ``max_sensitivity`` alone: the largest ``K_i`` whose
+    loop keeps ``Ms`` at most that.  The loop the gains give is then computed (every
+    crossover, GM, PM, Ms, the closed-loop poles; ramp generator, sensor chain and sampling
+    included) and the design refused when it misses (:func:`ifmdh_tf.closed_loop.tuning.tune`,
+    whose result also carries the figures).
+
+    Parameters
+    ----------
+    params : Params, str or Mapping
+    f_s, T_l : float
+        Design point [Hz, N·m].
+    crossover : float, optional
+        Gain-crossover angular frequency [rad/s] (with ``phase_margin``).
+    phase_margin : float, optional
+        The least phase margin [deg]; up to 2° short is accepted.
+    anti_windup, T_t, feedforward
+        As in :class:`~ifmdh_tf.closed_loop.controller.Controller`.
+    max_sensitivity : float, optional
+        Largest allowed peak of abs(S) (> 1).
+    over : dict or path, optional
+        A ``[grid]`` of ``f_s``, ``T_l`` and dotted parameter keys (or a TOML file with one):
+        the worst point of it must meet the targets.
 
     Raises
     ------
     ParameterError
-        When a PI cannot place that crossover with that margin.
+        An unstable loop, a phase margin short of the target or an Ms above it, at the
+        design point or at a point of ``over`` (the message names it and the best figures in
+        reach).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import design
+    >>> p = ifmdh_tf.presets.paper()
+    >>> c = design.tune_pi(p, 30.0, 100.0, max_sensitivity=1.4)
+    >>> round(design.sensitivity(p, c, 30.0, 100.0).Ms, 6)
+    1.4
     """
-    if not (crossover > 0 and 0 < phase_margin < 180):
-        raise ParameterError("crossover must be > 0 rad/s and phase_margin in (0, 180) degrees")
-    G_f, _ = plant_speed(params, f_s, T_l)
-    inv = params.inverter
-    G = complex(G_f(1j * crossover))
-    if inv is not None and inv.ramp > 0:
-        G /= 1 + 1j * crossover * inverter.TAU_RAMP
-    g, theta = abs(G), math.degrees(np.angle(G))
-    phi = (-180.0 + phase_margin - theta + 180.0) % 360.0 - 180.0
-    if not (-90.0 < phi <= 0.0):
-        raise ParameterError(
-            f"a PI cannot give {phase_margin:g}° phase margin at {crossover:g} rad/s "
-            f"(the plant's phase there is {theta:.1f}°; the PI would need {phi:.1f}°)"
-        )
-    K_p = math.cos(math.radians(phi)) / g
-    K_i = -crossover * math.sin(math.radians(phi)) / g
-    return Controller(K_p=K_p, K_i=K_i, anti_windup=anti_windup, T_t=T_t, feedforward=feedforward)
+    from .tuning import tune
+
+    return tune(params, f_s, T_l, crossover=crossover, phase_margin=phase_margin,
+                max_sensitivity=max_sensitivity, over=over, anti_windup=anti_windup, T_t=T_t,
+                feedforward=feedforward).controller  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Sensitivity ``S = 1/(1 + L)`` and complementary sensitivity ``T = L/(1 + L)``.
+
+    Attributes
+    ----------
+    S, T : control.StateSpace
+        The two closed-loop systems (discrete-time for a sampled controller).
+    Ms, Mt : float
+        Their peaks over frequency.
+    bandwidth_rad_s : float
+        Where abs(T) first falls 3 dB below its DC gain [rad/s].
+    figures : LoopFigures
+        Every figure of the loop (poles, crossovers, margins).
+    """
+
+    S: ct.StateSpace
+    T: ct.StateSpace
+    Ms: float
+    Mt: float
+    bandwidth_rad_s: float
+    figures: LoopFigures
+
+    def __repr__(self):
+        return (f"<Sensitivity Ms {self.Ms:.4g}, Mt {self.Mt:.4g}, bandwidth "
+                f"{self.bandwidth_rad_s:.4g} rad/s>")  # fmt: skip
+
+    def plot(self, ax=None, omega=None):
+        """abs(S) and abs(T) [dB] over ω [rad/s]; returns the Figure."""
+        from ..support.plotting import new_figure
+
+        fig, axes = new_figure(1, 1, ax=ax, figsize=(7.0, 4.0))
+        ax = axes[0, 0]
+        w = np.asarray(omega, float) if omega is not None else _omega_for(self)
+        for sys, label in ((self.S, "S"), (self.T, "T")):
+            resp = sys.frequency_response(w)
+            ax.semilogx(w, 20 * np.log10(np.abs(np.ravel(resp.complex))), label=label)
+        ax.axhline(20 * math.log10(self.Ms), ls=":", lw=0.8, color="k")
+        ax.set_xlabel("ω [rad/s]")
+        ax.set_ylabel("magnitude [dB]")
+        ax.set_title(f"Ms = {self.Ms:.3g}, Mt = {self.Mt:.3g}, "
+                     f"bandwidth {self.bandwidth_rad_s:.3g} rad/s")  # fmt: skip
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        return fig
+
+
+def _omega_for(res: Sensitivity) -> np.ndarray:
+    top = math.pi / res.S.dt if res.S.isdtime(strict=True) else 1e4
+    return np.geomspace(1e-2, top * (1 - 1e-9), 600)
+
+
+def sensitivity(params, ctrl, f_s: float, T_l: float) -> Sensitivity:
+    """``S`` and ``T`` of the speed loop at the steady state of (f_s, T_l), with Ms, Mt and
+    the bandwidth.
+
+    Examples
+    --------
+    >>> import control as ct, ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import design
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> r = design.sensitivity(ifmdh_tf.presets.paper(), Controller(K_p=0.003, K_i=0.08),
+    ...                        30.0, 100.0)
+    >>> round(r.Ms, 4), round(float(ct.dcgain(r.T)), 9)
+    (1.4686, 1.0)
+    """
+    ctrl = load_controller(ctrl)
+    L = loop_transfer(params, ctrl, f_s, T_l)
+    S = ct.feedback(ct.ss([], [], [], [[1.0]], L.dt), L)
+    T = ct.feedback(L, 1)
+    f = LoopPlant(params, f_s, T_l, ctrl).figures(ctrl.K_p, ctrl.K_i)
+    return Sensitivity(S, T, f.Ms, f.Mt, f.bandwidth_rad_s, f)
 
 
 def closed_loop_load(params, ctrl, f_s: float, T_l: float):
@@ -248,105 +352,6 @@ def dynamic_stiffness(params, f_s: float, T_l: float, omega, *, controller=None)
     w = np.atleast_1d(np.asarray(omega, float))
     resp = np.array([complex(g(1j * x)) for x in w])
     return -1.0 / resp
-
-
-def cli_linearize(a) -> int:
-    """``ifmdh linearize``: poles (damping, states), DC gains and loop margins."""
-    from ..analysis.linearization import linearize, modes
-    from ..parameters.files import load_params
-
-    params = load_params(a.params)
-    lin = linearize(params, a.f_s, a.T_l, units="engineering")
-    md = modes(params, a.f_s, a.T_l)
-    poles = [{"real": float(np.real(r.pole)), "imag": float(np.imag(r.pole)),
-              "wn_rad_s": float(r.wn_rad_s), "zeta": float(r.zeta),
-              "states": _participating(lin, r.pole)} for r in md.itertuples()]  # fmt: skip
-    dc = {f"{o}/{i}": float(ct.dcgain(lin[o, i])) for o in ("n_T_rpm", "p_MPa", "n_e_rpm")
-          for i in ("f_s", "T_l")}  # fmt: skip
-    out = {"f_s": a.f_s, "T_l": a.T_l, "poles": poles, "dc_gains": dc,
-           "units": {"f_s": "Hz", "T_l": "N·m", "n": "rpm", "p": "MPa"}}  # fmt: skip
-    sys_plot = lin["n_T_rpm", "f_s"]
-    if a.controller is not None:
-        ctrl = load_controller(a.controller)
-        out["margins"] = margins(params, ctrl, a.f_s, a.T_l).to_dict()
-        sys_plot = loop_transfer(params, ctrl, a.f_s, a.T_l)
-    if a.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        ct.bode_plot(
-            sys_plot, omega=np.logspace(-1, 4, 400), display_margins=a.controller is not None
-        )
-        plt.gcf().savefig(a.plot, dpi=120)
-        plt.close("all")
-    if a.json:
-        print(json.dumps(out, allow_nan=True))
-        return 0
-    print(f"# linearisation of '{params.name}' at f_s = {a.f_s:g} Hz, T_l = {a.T_l:g} N·m")
-    for p in poles:
-        print(f"pole {p['real']:12.5g} {p['imag']:+12.5g}j  wn {p['wn_rad_s']:10.4g} rad/s  "
-              f"zeta {p['zeta']:7.4f}  {', '.join(map(str, p['states']))}")  # type: ignore[call-overload]  # fmt: skip
-    for k, v in dc.items():
-        print(f"dc {k:14s} {v:14.6g}")
-    if "margins" in out:
-        m = out["margins"]
-        print(f"margins GM {m['gain_margin_dB']:.4g} dB at {m['phase_crossover_rad_s']:.4g} rad/s, "
-              f"PM {m['phase_margin_deg']:.4g} deg at {m['crossover_rad_s']:.4g} rad/s, "
-              f"{'stable' if m['stable'] else 'UNSTABLE'}")  # fmt: skip
-    return 0
-
-
-def cli_dynamic_stiffness(a) -> int:
-    """``ifmdh stiffness --definition dynamic``: abs(K_s(jω)) and phase, open or closed loop."""
-    from ..analysis.stiffness import speed_stiffness
-    from ..parameters.files import load_params
-
-    params = load_params(a.params)
-    ctrl = load_controller(a.controller) if getattr(a, "controller", None) else None
-    if ctrl is not None and a.side != "output":
-        raise ParameterError("the closed-loop dynamic stiffness is computed on the output side")
-    w = np.asarray(a.omega, float)
-    if np.any(w <= 0):
-        raise ParameterError("--omega values must be > 0 rad/s")
-    rows = []
-    for T in a.T_l:
-        if ctrl is None:
-            ks = speed_stiffness(params, a.f_s, T, definition="dynamic", side=a.side, omega=w)
-            k = np.atleast_1d(ks.value)
-        else:
-            k = dynamic_stiffness(params, a.f_s, T, w, controller=ctrl)
-        rows.append(np.asarray(k, complex).ravel())
-    out = {"definition": "dynamic", "side": a.side, "unit": "N·m/rpm", "f_s": a.f_s,
-           "T_l": list(a.T_l), "omega_rad_s": w.tolist(), "closed_loop": ctrl is not None,
-           "abs": [np.abs(r).tolist() for r in rows],
-           "phase_deg": [np.degrees(np.angle(r)).tolist() for r in rows]}  # fmt: skip
-    if a.json:
-        print(json.dumps(out))
-        return 0
-    loop = "closed loop" if ctrl is not None else "open loop"
-    print(f"# dynamic stiffness ({loop}, {a.side} side) of '{params.name}' at f_s = {a.f_s:g} Hz "
-          "[N·m/rpm]")  # fmt: skip
-    print(f"{'T_l_Nm':>10s} {'omega_rad_s':>12s} {'abs_K_s':>14s} {'phase_deg':>10s}")
-    for T, r in zip(a.T_l, rows, strict=True):
-        for x, k in zip(w, r, strict=True):
-            print(f"{T:10.4g} {x:12.4g} {abs(k):14.6g} {np.degrees(np.angle(k)):10.3f}")
-    return 0
-
-
-def _participating(lin, pole, share: float = 0.1) -> list:
-    """States whose share of the eigenvector exceeds ``share`` (each state relative to its
-    operating-point magnitude, as in :func:`ifmdh_tf.analysis.linearization.modes`)."""
-    from ..analysis.linearization import ENGINEERING_STATES
-
-    w, V = np.linalg.eig(lin.A)
-    k = int(np.argmin(np.abs(w - pole)))
-    x0 = np.abs(np.asarray(lin.operating_point.x, float)) * [f for _, f in ENGINEERING_STATES]
-    v = (np.abs(V[:, k]) / np.where(x0 > 0, x0, 1.0)) ** 2
-    v = v / v.sum()
-    order = np.argsort(-v)
-    return [lin.state_labels[i] for i in order if v[i] >= share]
 
 
 @dataclass(frozen=True)

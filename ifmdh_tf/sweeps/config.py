@@ -39,7 +39,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..parameters.grid import INPUTS, check_grid_key, grid_axis, grid_number
 from ..parameters.params import Params
 
 __all__ = ["COMPUTE", "DYNAMIC", "INPUTS", "MARGINS", "SweepConfig", "load_config", "parse_config"]
@@ -70,8 +70,6 @@ DYNAMIC = {
     "K_s_dynamic_cl_abs": ("N·m/rpm", "magnitude of the closed-loop dynamic stiffness"),
     "K_s_dynamic_cl_phase_deg": ("degree", "phase of the closed-loop dynamic stiffness"),
 }
-#: the operating inputs a sweep grids or fixes
-INPUTS = ("f_s", "T_l")
 _TOP_KEYS = ("params", "compute", "grid", "fixed", "chunk_size", "description", "controller",
              "omega")  # fmt: skip
 _DEFAULT_CHUNK = 20000
@@ -185,52 +183,12 @@ def _err(where, msg):
     return ParameterError(f"{where}: {msg}")
 
 
-def _number(where, key, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise _err(where, f"'{key}' values must be numbers, got {v!r}")
-    if not math.isfinite(v):
-        raise _err(where, f"'{key}' values must be finite, got {v!r}")
-    return float(v)
-
-
-def _axis(where, key, spec) -> np.ndarray:
-    if isinstance(spec, dict):
-        extra = sorted(set(spec) - {"start", "stop", "num"})
-        if extra:
-            raise _err(where, f"grid '{key}': unknown key '{extra[0]}' (use start, stop, num)")
-        for k in ("start", "stop", "num"):
-            if k not in spec:
-                raise _err(where, f"grid '{key}': missing '{k}' (a range needs start, stop, num)")
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int):
-            raise _err(where, f"grid '{key}': num must be an integer, got {num!r}")
-        if num < 1:
-            raise _err(where, f"grid '{key}' is empty (num = {num})")
-        start = _number(where, f"grid.{key}.start", spec["start"])
-        stop = _number(where, f"grid.{key}.stop", spec["stop"])
-        vals = np.linspace(start, stop, num)
-    elif isinstance(spec, list):
-        if not spec:
-            raise _err(where, f"grid '{key}' is empty")
-        vals = np.array([_number(where, f"grid.{key}", v) for v in spec], float)
-    else:
-        raise _err(where, f"grid '{key}' must be a list or {{start, stop, num}}, got {spec!r}")
-    uniq, counts = np.unique(vals, return_counts=True)
-    if np.any(counts > 1):
-        raise _err(where, f"grid '{key}' repeats the value {uniq[counts > 1][0]:g}")
-    return vals
+_number = grid_number
+_axis = grid_axis
 
 
 def check_key(where, params, key, section):
-    from ..parameters.params import field_info
-
-    if key in INPUTS:
-        return
-    try:
-        field_info(key)
-    except ParameterError:
-        raise _err(where, f"[{section}] '{key}' is not f_s, T_l or a parameter key "
-                          "(dotted, e.g. 'reducer.ratio')") from None  # fmt: skip
+    check_grid_key(where, key, section)
 
 
 def _check_input(where, key, vals):
