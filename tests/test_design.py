@@ -13,7 +13,7 @@ import ifmdh_tf
 from ifmdh_tf.cli import main
 from ifmdh_tf.closed_loop import design
 from ifmdh_tf.closed_loop.controller import Controller, steady_frequency
-from ifmdh_tf.errors import ParameterError
+from ifmdh_tf.errors import IfmdhWarning, ParameterError
 from ifmdh_tf.sweeps.sweep import run_sweep
 
 PI = Controller(K_p=0.003, K_i=0.08)
@@ -21,7 +21,11 @@ PI = Controller(K_p=0.003, K_i=0.08)
 
 def test_tune_pi_places_crossover_and_margin(paper):
     for wc, pm in ((2.0, 85.0), (5.0, 80.0), (8.0, 75.0)):
-        c = design.tune_pi(paper, 30.0, 100.0, crossover=wc, phase_margin=pm)
+        if wc > 2.0:  # Ms 2.6 and 21: the margins are met, the loop is fragile, tune_pi warns
+            with pytest.warns(IfmdhWarning, match="comes close to instability"):
+                c = design.tune_pi(paper, 30.0, 100.0, crossover=wc, phase_margin=pm)
+        else:
+            c = design.tune_pi(paper, 30.0, 100.0, crossover=wc, phase_margin=pm)
         m = design.margins(paper, c, 30.0, 100.0)
         assert m.crossover_rad_s == pytest.approx(wc, rel=1e-8)
         assert m.phase_margin_deg == pytest.approx(pm, abs=1e-6)

@@ -33,7 +33,8 @@ ANCHORS = {
               "bench-files", "controller-file", "sweep-config", "sweep-netcdf"),
     "cli": ("cli", "cli-steady", "cli-simulate", "cli-stiffness", "cli-sweep", "cli-identify",
             "cli-diagnose", "cli-linearize", "cli-export-fmu", "cli-reproduce", "cli-strict",
-            "json-steady", "json-identify", "json-diagnose", "json-linearize"),
+            "json-steady", "json-identify", "json-diagnose", "json-linearize", "cli-tune",
+            "json-tune"),
     "api": ("api-stable", "api-conventions"),
 }  # fmt: skip
 

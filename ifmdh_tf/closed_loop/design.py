@@ -15,10 +15,10 @@ Examples
 >>> import ifmdh_tf
 >>> from ifmdh_tf.closed_loop import design
 >>> p = ifmdh_tf.presets.paper()
->>> c = design.tune_pi(p, 30.0, 100.0, crossover=5.0, phase_margin=80.0)
+>>> c = design.tune_pi(p, 30.0, 100.0, crossover=2.0, phase_margin=85.0)
 >>> m = design.margins(p, c, 30.0, 100.0)
 >>> round(m.phase_margin_deg, 6), round(m.crossover_rad_s, 6)
-(80.0, 5.0)
+(85.0, 2.0)
 """
 
 from __future__ import annotations

@@ -49,6 +49,8 @@ __all__ = ["PM_TOLERANCE", "Tuning", "tune", "grid_points", "load_grid"]
 
 #: how far [deg] the achieved phase margin may fall short of the target
 PM_TOLERANCE = 2.0
+#: a crossover design without an Ms target warns when its loop's Ms exceeds this
+MS_WARN = 2.0
 
 
 @dataclass(frozen=True)
@@ -238,17 +240,18 @@ def _reach(plants, nominal, wc, pm, ms) -> str:
     return "; no crossover down to 1/10^4 of that meets it"
 
 
-def _best_at(plants, nominal, wc) -> str:
+def _best_at(plants, nominal, wc, pm) -> str:
     """The best worst-case phase margin a PI reaches with its crossover at ``wc``."""
     lo = _phase_range(nominal, wc)
+    need = _phi_for(nominal, wc, pm)[0]
     best = (-math.inf, 0.0, 0.0)
-    for phi in np.linspace(lo, 0.0, 19):
+    for phi in np.append(np.linspace(lo, 0.0, 19), [min(max(need, lo), 0.0)]):
         K_p, K_i = place(nominal, wc, float(phi))
         if K_i > 0:
             best = max(best, (_worst_pm(plants, K_p, K_i), K_p, K_i))
     if not math.isfinite(best[0]):
         return f"; no PI with its crossover at {wc:g} rad/s gives a stable loop"
-    return (f"; the best a PI does with its crossover at {wc:g} rad/s is PM {best[0]:.3g}° "
+    return (f"; the best a PI does with its crossover at {wc:g} rad/s is about PM {best[0]:.3g}° "
             f"(K_p = {best[1]:.4g}, K_i = {best[2]:.4g})")  # fmt: skip
 
 
@@ -351,9 +354,9 @@ def tune(params, f_s: float, T_l: float, *, crossover: float | None = None,
     --------
     >>> import ifmdh_tf
     >>> from ifmdh_tf.closed_loop import tuning
-    >>> t = tuning.tune(ifmdh_tf.presets.paper(), 30.0, 100.0, crossover=5.0, phase_margin=80.0)
+    >>> t = tuning.tune(ifmdh_tf.presets.paper(), 30.0, 100.0, crossover=2.0, phase_margin=85.0)
     >>> round(t.figures.pm_deg, 6), [round(float(w), 6) for w in t.figures.crossovers_rad_s]
-    (80.0, [5.0])
+    (85.0, [2.0])
     """
     _check_targets(crossover, phase_margin, max_sensitivity)
     points = grid_points(params, f_s, T_l, over)
@@ -366,6 +369,8 @@ def tune(params, f_s: float, T_l: float, *, crossover: float | None = None,
     figs = [lp.figures(K_p, K_i) for lp in plants]
     k = _worst_index(figs, max_sensitivity if crossover is None else None)
     _verdict(figs[k], points[k][3], plants, nominal, crossover, phase_margin, max_sensitivity)
+    if max_sensitivity is None:
+        _warn_fragile(figs, points)
     extra = {}
     if template is not None:
         extra = {k: getattr(template, k) for k in ("sample_time", "filter_tau")
@@ -374,6 +379,24 @@ def tune(params, f_s: float, T_l: float, *, crossover: float | None = None,
     ctrl = cls(K_p=K_p, K_i=K_i, anti_windup=anti_windup, T_t=T_t, feedforward=feedforward,
                **extra)  # fmt: skip
     return Tuning(ctrl, figs[k], points[k][3], len(points))
+
+
+def _warn_fragile(figs, points) -> None:
+    """An IfmdhWarning when a loop that meets its phase margin comes close to −1 elsewhere."""
+    import warnings
+
+    from ..errors import IfmdhWarning
+
+    i = max(range(len(figs)), key=lambda j: figs[j].Ms)
+    f = figs[i]
+    if f.Ms > MS_WARN:
+        warnings.warn(
+            f"the tuned loop meets its phase margin but comes close to instability at "
+            f"{_where(points[i][3])}: Ms {f.Ms:.3g}, GM {f.gm_dB:.3g} dB (give a "
+            f"max_sensitivity, e.g. {MS_WARN:g}, to bound it)",
+            IfmdhWarning,
+            stacklevel=3,
+        )
 
 
 def _check_targets(crossover, phase_margin, max_sensitivity) -> None:
@@ -415,7 +438,7 @@ def _verdict(f: LoopFigures, where, plants, nominal, wc, pm, ms) -> None:
     if what is None:
         return
     if wc is not None:
-        hint = _best_at(plants, nominal, wc) + _reach(plants, nominal, wc, pm, ms)
+        hint = _best_at(plants, nominal, wc, pm) + _reach(plants, nominal, wc, pm, ms)
         target = f"a PI with its crossover at {wc:g} rad/s and {pm:g}° phase margin"
     else:
         hint = ""
