@@ -227,17 +227,19 @@ def _crossover_design(plants, nominal, wc, pm, ms):
 
 
 def _reach(plants, nominal, wc, pm, ms) -> str:
-    """``"; PM target met up to ω_c ≈ x rad/s (K_p, K_i)"`` — the best crossover in reach."""
+    """``"; PM target met up to ω_c ≈ x rad/s (K_p, K_i)"``: the best crossover in reach, with
+    Ms at most the target (or :data:`MS_WARN` without one)."""
+    bound = ms if ms is not None else MS_WARN
     for k in range(1, 81):
         w = wc * 10 ** (-k / 20)
         need, lo, _theta = _phi_for(nominal, w, pm)
         if need > 0:
             continue
         K_p, K_i = place(nominal, w, max(need, lo))
-        if K_i > 0 and _meets(plants, K_p, K_i, pm, ms):
-            return (f"; {pm:g}° is met with the crossover at up to about {w:.3g} rad/s "
-                    f"(K_p = {K_p:.4g}, K_i = {K_i:.4g})")  # fmt: skip
-    return "; no crossover down to 1/10^4 of that meets it"
+        if K_i > 0 and _meets(plants, K_p, K_i, pm, bound):
+            return (f"; {pm:g}° with Ms ≤ {bound:g} is met with the crossover at up to about "
+                    f"{w:.3g} rad/s (K_p = {K_p:.4g}, K_i = {K_i:.4g})")  # fmt: skip
+    return f"; no crossover down to 1/10^4 of that meets it with Ms ≤ {bound:g}"
 
 
 def _best_at(plants, nominal, wc, pm) -> str:
