@@ -1,5 +1,7 @@
 """Closed-loop speed control: the inverter's limits, the PI controller, the set-speed point, the
-generated loop code, the closed-loop fast path and controller design.
+generated loop code, the closed-loop fast path, the linear loop and its figures
+(``linear_loop``), tuning that checks the loop it gives (``tuning``), controller design
+(``design``) and the ``linearize`` and ``tune`` commands (``commands``).
 """
 
 from __future__ import annotations
@@ -8,5 +10,15 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["controller", "design", "inverter", "loop", "loopgen", "setpoint"],
+    submodules=[
+        "commands",
+        "controller",
+        "design",
+        "inverter",
+        "linear_loop",
+        "loop",
+        "loopgen",
+        "setpoint",
+        "tuning",
+    ],
 )

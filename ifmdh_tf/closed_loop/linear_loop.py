@@ -238,6 +238,7 @@ class LoopPlant:
         self.f_s, self.T_l = float(f_s), float(T_l)
         self.P = plant_path(params, f_s, T_l, ctrl)
         self.dt = float(self.P.dt) if self.P.dt else None
+        self._terms: dict | None = None
         self._modal()
         self.omega = self._grid()
         self.resp = self.response(self.omega)
@@ -249,11 +250,11 @@ class LoopPlant:
         mag = np.abs(lam[np.abs(lam) > 1e-9])
         top = math.pi / self.dt if self.dt else 10.0 * max(float(mag.max(initial=1.0)), 1.0)
         bottom = min(1e-4, 1e-3 * float(mag.min(initial=1.0)))
-        w = [np.geomspace(bottom, top, int(60 * math.log10(top / bottom)) + 2)]
+        parts = [np.geomspace(bottom, top, int(60 * math.log10(top / bottom)) + 2)]
         for p in lam[(lam.imag > 0) & (np.abs(lam) > 0)]:
             z = max(-p.real / abs(p), 1e-6)
-            w.append(p.imag * (1.0 + z * np.linspace(-8.0, 8.0, 33)))
-        w = np.unique(np.concatenate(w))
+            parts.append(p.imag * (1.0 + z * np.linspace(-8.0, 8.0, 33)))
+        w = np.unique(np.concatenate(parts))
         w = w[w > 0]
         return w[w < top * (1 - 1e-12)] if self.dt else w
 
@@ -269,7 +270,7 @@ class LoopPlant:
         """Real vectors on the grid for the sensitivity bound of a PI affine in its gains:
         ``reP`` = Re P, ``P2`` = abs(P)², ``reb`` = Re b, ``rePb`` = Re(P·conj(b)),
         ``b2`` = abs(b)² with ``b = q·P`` (``q`` the integral part per unit K_i)."""
-        if getattr(self, "_terms", None) is None:
+        if self._terms is None:
             P = self.resp
             b = self.pi(0.0, 1.0, self.omega) * P
             self._terms = {"reP": P.real, "P2": np.abs(P) ** 2, "reb": b.real,
