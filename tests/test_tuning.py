@@ -140,11 +140,44 @@ def test_filter_and_ramp_are_in_the_loop(paper):
     f_r = LoopPlant(ramp, 30.0, 100.0).figures(PI.K_p, PI.K_i)
     L = ct.series(ct.ss(ct.tf([1.0], [1e-3, 1.0])), _ct_loop(paper, PI.K_p, PI.K_i))  # τ_r 1 ms
     assert f_r.pm_deg == pytest.approx(ct.stability_margins(L)[1], rel=1e-6)
-    tau = 0.05
-    f_f = LoopPlant(paper, 30.0, 100.0, Sampled(K_p=0.003, K_i=0.08, filter_tau=tau))
-    L = ct.series(ct.ss(ct.tf([1.0], [tau, 1.0])), _ct_loop(paper, PI.K_p, PI.K_i))
-    assert f_f.figures(PI.K_p, PI.K_i).pm_deg == pytest.approx(ct.stability_margins(L)[1],
-                                                               rel=1e-6)  # fmt: skip
+    # the sampled reading's filter: y_f[k] = a·y_f[k−1] + (1 − a)·y[k], a = exp(−T/τ)
+    T, tau = 0.01, 0.05
+    ctrl = Sampled(K_p=0.003, K_i=0.08, sample_time=T, filter_tau=tau)
+    a = np.exp(-T / tau)
+    z = ct.tf([1.0, 0.0], [1.0], T)
+    Cd = ctrl.K_p + ctrl.K_i * T / (z - 1)
+    L = ct.tf(Cd) * ct.tf((1 - a) * z / (z - a)) * ct.tf(ct.c2d(_G_f(paper), T, "zoh"))
+    f = LoopPlant(paper, 30.0, 100.0, ctrl).figures(ctrl.K_p, ctrl.K_i)
+    Lz = L(np.exp(1j * f.crossovers_rad_s * T))
+    np.testing.assert_allclose(np.abs(Lz), 1.0, rtol=1e-6)
+    pm = np.remainder(np.degrees(np.angle(Lz)), 360.0) - 180.0
+    np.testing.assert_allclose(f.phase_margins_deg, pm, rtol=1e-6)
+    assert f.Ms == pytest.approx(1 / ct.stability_margins(L, method="poly")[2], rel=1e-6)
+    unfiltered = LoopPlant(paper, 30.0, 100.0, Sampled(K_p=0.003, K_i=0.08, sample_time=T))
+    assert f.pm_deg < unfiltered.figures(ctrl.K_p, ctrl.K_i).pm_deg  # the filter's lag
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scheduled(Controller):
+    """A controller with a gain schedule on the output speed (what ``gains`` returns)."""
+
+    schedule: tuple = ()
+
+    def gains(self, n_ref, f_fed):
+        (n0, kp0, ki0), (n1, kp1, ki1) = self.schedule
+        x = min(max((n_ref - n0) / (n1 - n0), 0.0), 1.0)
+        return kp0 + x * (kp1 - kp0), ki0 + x * (ki1 - ki0)
+
+
+def test_scheduled_gains_are_taken_at_the_operating_point(paper):
+    c = Scheduled(K_p=0.001, K_i=0.01, schedule=((0.0, 0.002, 0.04), (1500.0, 0.004, 0.12)))
+    n = float(ifmdh_tf.steady_state(paper, 30.0, 100.0)["n_T_rpm"])
+    kp, ki = c.gains(n, 30.0)
+    got = design.sensitivity(paper, c, 30.0, 100.0)
+    ref = design.sensitivity(paper, Controller(K_p=kp, K_i=ki), 30.0, 100.0)
+    assert got.Ms == pytest.approx(ref.Ms, rel=1e-12)
+    assert design.margins(paper, c, 30.0, 100.0).phase_margin_deg == pytest.approx(
+        design.margins(paper, Controller(K_p=kp, K_i=ki), 30.0, 100.0).phase_margin_deg)  # fmt: skip
 
 
 # --- the filed cases and the refusals ---------------------------------------------------------

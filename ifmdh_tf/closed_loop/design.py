@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
 from . import inverter
 from .controller import Controller, load_controller
-from .linear_loop import LoopFigures, LoopPlant, loop_system
+from .linear_loop import LoopFigures, LoopPlant, gains_at, loop_system
 
 __all__ = [
     "plant_speed",
@@ -302,7 +302,7 @@ def sensitivity(params, ctrl, f_s: float, T_l: float) -> Sensitivity:
     L = loop_transfer(params, ctrl, f_s, T_l)
     S = ct.feedback(ct.ss([], [], [], [[1.0]], L.dt), L)
     T = ct.feedback(L, 1)
-    f = LoopPlant(params, f_s, T_l, ctrl).figures(ctrl.K_p, ctrl.K_i)
+    f = LoopPlant(params, f_s, T_l, ctrl).figures(*gains_at(params, ctrl, f_s, T_l))
     return Sensitivity(S, T, f.Ms, f.Mt, f.bandwidth_rad_s, f)
 
 

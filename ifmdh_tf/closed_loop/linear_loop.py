@@ -7,13 +7,15 @@ The loop is broken at the PI's output (the commanded f_s).  Around it, at the st
   ``R = 1/(τ_r·s + 1)`` (only with a ramp limit; :mod:`ifmdh_tf.closed_loop.inverter`), the
   linearised plant ``G_f = n_T/f_s`` (:func:`ifmdh_tf.linearize`, engineering units) and the
   measured-speed **sensor chain** ``H``: the gain ``1 + gain`` of a ``sensor_gain`` on
-  ``n_T_rpm``, a ``sensor_delay`` (Padé approximant of order :data:`PADE_ORDER`) and the
-  controller's first-order measurement filter ``1/(filter_tau·s + 1)`` when it has one;
+  ``n_T_rpm`` and a ``sensor_delay`` (Padé approximant of order :data:`PADE_ORDER`);
 * the **PI** ``C(s) = K_p + K_i/s`` [Hz/rpm].  A controller with a ``sample_time`` ``T``
-  samples the measurement and holds its command (zero-order hold): the plant path is then
-  discretised exactly (``control.c2d``, ``"zoh"``) and the PI is
-  ``C(z) = K_p + K_i·T/(z − 1)`` (the integral part updated by forward Euler,
-  ``x_i[k+1] = x_i[k] + K_i·T·e[k]``, the command ``u[k] = K_p·e[k] + x_i[k]``).
+  samples the reading and holds its command (zero-order hold): the plant path is then
+  discretised exactly (``control.c2d``, ``"zoh"``), the controller's ``filter_tau`` filters
+  the sampled reading, ``y_f[k] = a·y_f[k−1] + (1 − a)·y[k]`` with ``a = exp(−T/τ)``
+  (``F(z) = (1 − a)·z/(z − a)``), and the PI is ``C(z) = K_p + K_i·T/(z − 1)`` (the
+  integral part updated by forward Euler, ``x_i[k+1] = x_i[k] + K_i·T·e[k]``, the command
+  ``u[k] = K_p·e[k] + x_i[k]``), as the sampled controller of the closed-loop fast path
+  runs.  A scheduled controller contributes its gains at the operating point.
 
 The loop transfer function is ``L = C·P``; :func:`loop_figures` gives its closed-loop poles,
 every gain and phase crossover, the margins (python-control's choice: the phase margin of
@@ -51,6 +53,7 @@ __all__ = [
     "sample_time_of",
     "plant_path",
     "pi_tf",
+    "gains_at",
     "loop_system",
     "LoopFigures",
     "LoopPlant",
@@ -91,10 +94,19 @@ def _sensor_chain(params, ctrl) -> ct.StateSpace:
     if delay is not None and float(delay.values["delay"]) > 0:
         num, den = ct.pade(float(delay.values["delay"]), PADE_ORDER)
         H = ct.series(H, ct.ss(ct.tf(num, den)))
-    tau = getattr(ctrl, "filter_tau", None) if ctrl is not None else None
-    if tau:
-        H = ct.series(H, ct.ss(ct.tf([1.0], [float(tau), 1.0])))
     return H
+
+
+def _filter(ctrl, T: float | None):
+    """The controller's measurement filter: discrete ``(1 − a)·z/(z − a)`` when sampled,
+    ``1/(τ·s + 1)`` otherwise (None without a ``filter_tau``)."""
+    tau = getattr(ctrl, "filter_tau", None) if ctrl is not None else None
+    if not tau:
+        return None
+    if T is None:
+        return ct.ss(ct.tf([1.0], [float(tau), 1.0]))
+    a = math.exp(-T / float(tau))
+    return ct.ss(ct.tf([1.0 - a, 0.0], [1.0, -a], T))
 
 
 def plant_path(params, f_s: float, T_l: float, ctrl=None) -> ct.StateSpace:
@@ -121,7 +133,32 @@ def plant_path(params, f_s: float, T_l: float, ctrl=None) -> ct.StateSpace:
     T = sample_time_of(ctrl) if ctrl is not None else None
     if T is not None:
         P = ct.c2d(P, T, "zoh")
+    F = _filter(ctrl, T)
+    if F is not None:
+        P = ct.series(P, F)
     return ct.ss(P.A, P.B, P.C, P.D, P.dt, inputs=["f_s"], outputs=["n_T_meas"])
+
+
+def gains_at(params, ctrl, f_s: float, T_l: float) -> tuple[float, float]:
+    """``(K_p, K_i)`` of ``ctrl`` at the operating point: a scheduled controller's gains at
+    the steady output speed and supply frequency there, else its fixed gains.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import linear_loop
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> linear_loop.gains_at(ifmdh_tf.presets.paper(), Controller(K_p=0.003, K_i=0.08),
+    ...                      30.0, 100.0)
+    (0.003, 0.08)
+    """
+    if getattr(ctrl, "schedule", None) and callable(getattr(ctrl, "gains", None)):
+        from ..analysis.steady import steady_state
+
+        n_T = float(steady_state(params, f_s, T_l)["n_T_rpm"])
+        K_p, K_i = ctrl.gains(n_T, f_s)
+        return float(K_p), float(K_i)
+    return float(ctrl.K_p), float(ctrl.K_i)
 
 
 def pi_tf(K_p: float, K_i: float, dt=None) -> ct.TransferFunction:
@@ -153,7 +190,8 @@ def loop_system(params, ctrl, f_s: float, T_l: float) -> ct.StateSpace:
     (8, 0)
     """
     P = plant_path(params, f_s, T_l, ctrl)
-    return ct.series(ct.ss(pi_tf(ctrl.K_p, ctrl.K_i, P.dt or None)), P)
+    K_p, K_i = gains_at(params, ctrl, f_s, T_l)
+    return ct.series(ct.ss(pi_tf(K_p, K_i, P.dt or None)), P)
 
 
 @dataclass(frozen=True)
