@@ -208,7 +208,7 @@ def cli_dynamic_stiffness(a) -> int:
 
 def participating(lin, pole, share: float = 0.1) -> list:
     """States whose share of the eigenvector exceeds ``share`` (each state relative to its
-    operating-point magnitude, as in :func:`ifmdh_tf.analysis.linearization.modes`)."""
+    operating-point magnitude, as in ``ifmdh_tf.analysis.linearization.modes``)."""
     from ..analysis.linearization import ENGINEERING_STATES
 
     w, V = np.linalg.eig(lin.A)

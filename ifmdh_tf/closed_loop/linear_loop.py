@@ -4,8 +4,8 @@ The loop is broken at the PI's output (the commanded f_s).  Around it, at the st
 ``(f_s, T_l)``:
 
 * the **plant path** ``P(s) = H(s)·G_f(s)·R(s)`` [rpm/Hz]: the inverter's ramp generator
-  ``R = 1/(τ_r·s + 1)`` (only with a ramp limit; :mod:`ifmdh_tf.closed_loop.inverter`), the
-  linearised plant ``G_f = n_T/f_s`` (:func:`ifmdh_tf.linearize`, engineering units) and the
+  ``R = 1/(τ_r·s + 1)`` (only with a ramp limit; ``ifmdh_tf.closed_loop.inverter``), the
+  linearised plant ``G_f = n_T/f_s`` (``ifmdh_tf.linearize``, engineering units) and the
   measured-speed **sensor chain** ``H``: the gain ``1 + gain`` of a ``sensor_gain`` on
   ``n_T_rpm`` and a ``sensor_delay`` (Padé approximant of order :data:`PADE_ORDER`);
 * the **PI** ``C(s) = K_p + K_i/s`` [Hz/rpm].  A controller with a ``sample_time`` ``T``

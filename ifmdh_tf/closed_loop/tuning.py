@@ -302,6 +302,11 @@ def _migo(plants, ms: float) -> tuple[float, float]:
     res = optimize.minimize_scalar(lambda k: -ki(k), bounds=(lo, hi), method="bounded",
                                    options={"xatol": 1e-9 * max(kp_hi, 1e-12)})  # fmt: skip
     K_p, K_i = (float(res.x), -float(res.fun)) if -res.fun >= vals[j] else (grid[j], vals[j])
+    if not math.isfinite(K_i) or K_i <= 0:
+        raise ParameterError(
+            f"no integral gain is bounded by Ms ≤ {ms:g} here (largest K_i found: {K_i:g}); "
+            "the loop's frequency response never approaches −1"
+        )
     return float(K_p), float(K_i)
 
 
@@ -341,7 +346,7 @@ def tune(params, f_s: float, T_l: float, *, crossover: float | None = None,
         A ``[grid]`` table (or a TOML file with one) of ``f_s``, ``T_l`` and dotted parameter
         keys; the worst point must meet the targets.
     anti_windup, T_t, feedforward
-        Passed to the :class:`Controller`.
+        Passed to the ``Controller``.
     template : Controller, optional
         A controller whose sampling (``sample_time``) and filter (``filter_tau``) the loop
         includes; the tuned controller keeps them.
