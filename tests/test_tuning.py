@@ -375,3 +375,33 @@ def test_cli_tune_json_matches_docs(tmp_path, capsys):
     assert _tune(tmp_path, "--max-sensitivity", "1.4", "--over", str(tmp_path / "g.toml"),
                  "--json") == 0  # fmt: skip
     _same_form(_doc_block("json-tune"), json.loads(capsys.readouterr().out))
+
+
+def test_nonlinear_loop_confirms_the_verdicts(paper):
+    """The refused gains (20 rad/s, 45°) oscillate with a growing amplitude on the nonlinear
+    fast path, as their unstable pole pair (+0.47 ± 23.6j) says; the tuned PI settles at the
+    decay its slowest closed-loop pole predicts."""
+    import pandas as pd
+
+    from ifmdh_tf.closed_loop.controller import steady_frequency
+
+    n_ref, T0 = 650.0, 100.0
+    f0 = steady_frequency(paper, n_ref, T0)
+    t = np.linspace(0.0, 5.0, 2501)
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": n_ref,
+                        "T_l_Nm": np.where(t < 0.2, T0, T0 + 1.0)})  # fmt: skip
+
+    def swing(ctrl, a, b):
+        out = ifmdh_tf.simulate(paper, rec, controller=ctrl, rtol=1e-8)
+        e = out["n_T_rpm"].to_numpy() - n_ref
+        return np.ptp(e[(t >= a) & (t < b)])
+
+    bad = Controller(K_p=0.00851885422893452, K_i=0.3187469008198776)
+    f = LoopPlant(paper, f0, T0).figures(bad.K_p, bad.K_i)
+    growth = max(p.real for p in f.closed_loop_poles)
+    assert not f.stable and growth > 0.2
+    # amplitude ratio over 2 s: exp(2·growth) from the linear loop
+    ratio = swing(bad, 3.0, 3.5) / swing(bad, 1.0, 1.5)
+    assert ratio == pytest.approx(np.exp(2.0 * growth), rel=0.15)
+    good = tuning.tune(paper, f0, T0, max_sensitivity=1.4).controller
+    assert swing(good, 4.0, 5.0) < 0.05 * swing(good, 0.2, 1.2)
