@@ -405,3 +405,13 @@ def test_nonlinear_loop_confirms_the_verdicts(paper):
     assert ratio == pytest.approx(np.exp(2.0 * growth), rel=0.15)
     good = tuning.tune(paper, f0, T0, max_sensitivity=1.4).controller
     assert swing(good, 4.0, 5.0) < 0.05 * swing(good, 0.2, 1.2)
+
+
+def test_a_phase_margin_beyond_any_pi_names_the_most_it_gives(paper):
+    # beyond the resonances the plant's phase is past −180°: even a proportional gain alone
+    # leaves the loop on the wrong side of −1 there
+    theta = np.degrees(np.angle(complex(_G_f(paper)(100j))))
+    most = (theta + 360.0) % 360.0 - 180.0
+    assert most < 0
+    with pytest.raises(ParameterError, match=rf"the most a PI gives is {most:.1f}°"):
+        tuning.tune(paper, 30.0, 100.0, crossover=100.0, phase_margin=60.0)

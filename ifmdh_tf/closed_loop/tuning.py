@@ -218,9 +218,10 @@ def _phi_for(lp: LoopPlant, wc: float, pm: float) -> tuple[float, float, float]:
 def _crossover_design(plants, nominal, wc, pm, ms):
     need, lo, theta = _phi_for(nominal, wc, pm)
     if need > 1e-9:
+        most = (theta + 360.0) % 360.0 - 180.0  # 180° + ∠P, wrapped to [−180°, 180°)
         raise ParameterError(
             f"a PI cannot give {pm:g}° phase margin at {wc:g} rad/s: the plant path's phase "
-            f"there is {theta:.1f}°, so the most a PI gives is {180.0 + theta:.1f}° (with no "
+            f"there is {theta:.1f}°, so the most a PI gives is {most:.1f}° (with no "
             f"integral action){_reach(plants, nominal, wc, pm, ms)}"
         )
     return place(nominal, wc, max(need, lo))
