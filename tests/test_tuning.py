@@ -8,7 +8,7 @@ built independently from the engineering-unit linearisation.
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import control as ct
@@ -159,20 +159,30 @@ def test_filter_and_ramp_are_in_the_loop(paper):
 
 @dataclass(frozen=True, kw_only=True)
 class Scheduled(Controller):
-    """A controller with a gain schedule on the output speed (what ``gains`` returns)."""
+    """A controller with a gain schedule on the set speed (``gains(n_T_ref, f_s)``), for a
+    Controller that has no ``schedule`` of its own."""
 
     schedule: tuple = ()
 
-    def gains(self, n_ref, f_fed):
+    def gains(self, n_ref, f_fed=None):
         (n0, kp0, ki0), (n1, kp1, ki1) = self.schedule
         x = min(max((n_ref - n0) / (n1 - n0), 0.0), 1.0)
         return kp0 + x * (kp1 - kp0), ki0 + x * (ki1 - ki0)
 
 
+def _scheduled():
+    rows = ((0.0, 0.002, 0.04), (1500.0, 0.004, 0.12))
+    if "schedule" in {f.name for f in fields(Controller)}:  # the file format's schedule
+        return Controller(K_p=0.002, K_i=0.04, schedule=[
+            {"n_T_ref": n, "K_p": kp, "K_i": ki} for n, kp, ki in rows])  # fmt: skip
+    return Scheduled(K_p=0.001, K_i=0.01, schedule=rows)
+
+
 def test_scheduled_gains_are_taken_at_the_operating_point(paper):
-    c = Scheduled(K_p=0.001, K_i=0.01, schedule=((0.0, 0.002, 0.04), (1500.0, 0.004, 0.12)))
+    c = _scheduled()
     n = float(ifmdh_tf.steady_state(paper, 30.0, 100.0)["n_T_rpm"])
     kp, ki = c.gains(n, 30.0)
+    assert 0.002 < kp < 0.004 and 0.04 < ki < 0.12
     got = design.sensitivity(paper, c, 30.0, 100.0)
     ref = design.sensitivity(paper, Controller(K_p=kp, K_i=ki), 30.0, 100.0)
     assert got.Ms == pytest.approx(ref.Ms, rel=1e-12)
@@ -415,3 +425,36 @@ def test_a_phase_margin_beyond_any_pi_names_the_most_it_gives(paper):
     assert most < 0
     with pytest.raises(ParameterError, match=rf"the most a PI gives is {most:.1f}°"):
         tuning.tune(paper, 30.0, 100.0, crossover=100.0, phase_margin=60.0)
+
+
+@pytest.mark.skipif("sample_time" not in {f.name for f in fields(Controller)},
+                    reason="the fast path's sampled controller is not in this tree yet")  # fmt: skip
+def test_discrete_loop_is_the_sampled_fast_path(paper):
+    """The sampled PI on the nonlinear fast path, a 2 N·m load step, against the discrete
+    linear loop of this module's convention (command by zero-order hold, the record's load
+    linear between samples: first-order hold)."""
+    import pandas as pd
+
+    from ifmdh_tf.closed_loop.controller import steady_frequency
+
+    T = 0.02
+    c = Controller(K_p=0.002, K_i=0.08, sample_time=T)
+    n_ref, T0, dT = 650.0, 100.0, 2.0
+    f0 = steady_frequency(paper, n_ref, T0)
+    t = np.round(np.arange(0.0, 3.0 + 1e-9, T), 10)
+    load = np.where(t < 0.5 - 1e-9, 0.0, dT)
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": n_ref, "T_l_Nm": T0 + load})
+    dev = ifmdh_tf.simulate(paper, rec, controller=c, rtol=1e-9)["n_T_rpm"].to_numpy() - n_ref
+    lin = ifmdh_tf.linearize(paper, f0, T0, units="engineering")
+    Pf = ct.c2d(ct.ss(lin["n_T_rpm", "f_s"]), T, "zoh")
+    PT = ct.c2d(ct.ss(lin["n_T_rpm", "T_l"]), T, "foh")
+    x, z, xi, y = np.zeros(Pf.nstates), np.zeros(PT.nstates), 0.0, []
+    for Tl in load:
+        yk = float(Pf.C[0] @ x + PT.C[0] @ z + PT.D[0, 0] * Tl)
+        u = -c.K_p * yk + xi
+        xi -= c.K_i * T * yk
+        x, z = Pf.A @ x + Pf.B[:, 0] * u, PT.A @ z + PT.B[:, 0] * Tl
+        y.append(yk)
+    y = np.array(y)
+    assert np.max(np.abs(dev - y)) < 2e-3 * np.max(np.abs(y))  # O(step²) of the linearisation
+    assert LoopPlant(paper, f0, T0, c).figures(c.K_p, c.K_i).stable
