@@ -54,7 +54,9 @@ __getattr__, __dir__ = _attach(
     __name__,
     submodules=[
         "cli",
+        "clipping",
         "detect",
+        "evidence",
         "locate",
         "noise",
         "pipeline",
@@ -63,6 +65,7 @@ __getattr__, __dir__ = _attach(
         "report",
         "stories",
         "synthetic",
+        "unexplained",
         "validate",
     ],
 )

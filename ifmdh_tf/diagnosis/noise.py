@@ -43,7 +43,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -81,12 +81,16 @@ class ChannelNoise:
         AR(1) coefficient per sample.
     dt : float
         Sample period [s].
+    keep : ndarray of bool, optional
+        Samples that count (False: clipped, see :mod:`~ifmdh_tf.diagnosis.clipping`);
+        :meth:`whiten` zeroes the others in a signal of that length first.
     """
 
     white: float
     ar: float
     phi: float
     dt: float
+    keep: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
     def sigma(self) -> float:
@@ -112,6 +116,8 @@ class ChannelNoise:
         variance per coefficient when ``x·sigma`` is this noise.
         """
         x = np.asarray(x, float)
+        if self.keep is not None and x.shape[0] == self.keep.size:
+            x = x * (self.keep[:, None] if x.ndim == 2 else self.keep)
         s = np.sqrt(self.psd(x.shape[0])) / self.sigma
         d = dct(x)
         return d / (s[:, None] if d.ndim == 2 else s)
@@ -152,6 +158,12 @@ class NoiseModel:
 
     def to_dict(self) -> dict:
         return {c: m.to_dict() for c, m in self.channels.items()}
+
+    def with_keep(self, keep: dict | None) -> NoiseModel:
+        """The same noise with the masks ``keep`` (channel -> bool array; None: none)."""
+        keep = keep or {}
+        return replace(self, channels={c: replace(m, keep=keep.get(c))
+                                       for c, m in self.channels.items()})  # fmt: skip
 
 
 def _cost(d2: np.ndarray, cosw: np.ndarray, phi: float, rho: float):
@@ -241,15 +253,24 @@ def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = No
                         dt=float(dt))  # fmt: skip
 
 
-def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None = None):
+def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None = None,
+                   keep: dict | None = None):  # fmt: skip
     """The noise stage: a :class:`NoiseModel` of every channel's residual.
 
     ``given`` (channel -> σ, file units) replaces the estimate by known white noise.
+    ``keep`` (channel -> bool array) masks clipped samples: they are zeroed before the fit
+    and the levels scaled up by ``√(n/n_kept)`` (the zeros carry no variance).
     """
     out = {}
+    keep = keep or {}
     for c, r in resid.items():
+        k = keep.get(c)
         if given is not None:
-            out[c] = ChannelNoise(white=float(given[c]), ar=0.0, phi=0.0, dt=float(dt))
+            out[c] = ChannelNoise(white=float(given[c]), ar=0.0, phi=0.0, dt=float(dt), keep=k)
+        elif k is None or k.all():
+            out[c] = replace(estimate_channel(r, smooth_order, dt), keep=k)
         else:
-            out[c] = estimate_channel(r, smooth_order, dt)
+            m = estimate_channel(np.asarray(r, float) * k, smooth_order, dt)
+            g = math.sqrt(k.size / max(int(k.sum()), 1))
+            out[c] = replace(m, white=m.white * g, ar=m.ar * g, keep=k)
     return NoiseModel(channels=out, smooth_order=int(smooth_order))

@@ -5,7 +5,6 @@ validation → location, each stage a function with its own result (see
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -18,11 +17,13 @@ from ..fit import nrmse
 from ..physics import model
 from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..simulation import data
+from . import evidence as ev
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
 from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
 from .report import DiagnosisReport
 from .stories import SCREEN, score_stories, signatures
+from .unexplained import locate_and_propose
 from .validate import check_channels, split, validate
 
 __all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
@@ -36,6 +37,10 @@ AMBIGUOUS_DBIC = 10.0
 UNINFORMED = 0.1
 #: screened single parameters refitted in full (the best by score test, plus mimicked ones)
 SCREEN_REFITS = 1
+#: a sample spacing may differ from the median spacing by this fraction
+SPACING_TOL = 0.2
+#: the progress bar appears once a diagnosis has run this long [s]
+PROGRESS_DELAY = 3.0
 
 
 @dataclass
@@ -55,6 +60,10 @@ class Setup:
     dt: float
     noise_given: dict | None = None
     notes: list = field(default_factory=list)
+    keep: dict | None = None  # channel -> samples of df that count (False: clipped)
+    keep_fit: dict | None = None
+    val_keep: dict | None = None
+    columns: dict = field(default_factory=dict)
 
 
 def _check_record(df, channels):
@@ -71,9 +80,15 @@ def _check_record(df, channels):
     if t.size < 50:
         raise DataError(f"record: {t.size} samples; a diagnosis needs at least 50")
     dt = np.diff(t)
-    if np.max(dt) > 1.5 * np.min(dt):
-        raise DataError("record: the samples must be (nearly) uniformly spaced in time "
-                        "(the noise estimate and the residual spectrum assume it)")  # fmt: skip
+    med = float(np.median(dt))
+    off = np.flatnonzero(np.abs(dt / med - 1.0) > SPACING_TOL)
+    if off.size:
+        i = int(off[0])
+        raise DataError(f"record: the samples must be (nearly) uniformly spaced in time (the "
+                        f"noise estimate and the residual spectrum assume it): data row {i + 2} "
+                        f"comes {dt[i]:.6g} s after the one before, the median spacing is "
+                        f"{med:.6g} s, the tolerance ±{SPACING_TOL:.0%}; put it on a uniform "
+                        "grid with --resample HZ (resample=)")  # fmt: skip
     return channels
 
 
@@ -122,15 +137,23 @@ def _check_keys(recalibrate, effects, params, channels):
     return recalibrate, candidates, skipped
 
 
-def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha) -> Setup:
-    """Stage 0: check everything and split off the held-out data."""
+def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha,
+          resample=None) -> Setup:  # fmt: skip
+    """Stage 0: check everything (units converted, a grid resampled, clipping masked) and
+    split off the held-out data."""
     from ..parameters.files import as_params
+    from .clipping import find_clipping
 
     params = as_params(params)
     if not (0 < alpha < 0.5):
         raise ParameterError(f"alpha must be in (0, 0.5), got {alpha!r}")
     df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
+    data.warn_ignored(df, "record")
+    pre = []
+    if resample is not None:
+        df, pre = data.resample(df, resample, where="record")
     channels = _check_record(df, channels)
+    clip = find_clipping(df, channels)
     recalibrate, candidates, skipped = _check_keys(recalibrate, effects, params, channels)
     if validate_df is None:
         start = split(df)
@@ -138,15 +161,27 @@ def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha
     else:
         val_df = data.validate(validate_df, need_time=True, need_inputs=True,
                                where="validation record")  # fmt: skip
+        if resample is not None:
+            val_df, more = data.resample(val_df, resample, where="validation record")
+            pre += more
         check_channels(val_df, channels)
         fit_df, start, source = df, 0, "validate"
+    vclip = clip if validate_df is None else find_clipping(val_df, channels, "validation record")
     t = fit_df["time_s"].to_numpy(float)
-    notes = ([f"already in the nominal model, not candidates: {', '.join(skipped)}"]
-             if skipped else [])  # fmt: skip
+    notes = pre + clip.notes + ([f"already in the nominal model, not candidates: "
+                                 f"{', '.join(skipped)}"] if skipped else [])  # fmt: skip
+    cols = df.attrs.get("columns", {})
+    used = ["time_s", *data.INPUT_COLUMNS, *channels]
+    columns = {"used": used, "converted": dict(cols.get("converted", {})),
+               "ignored": [c for c in df.columns if c not in used]}  # fmt: skip
     return Setup(params=params, df=df, fit_df=fit_df, val_df=val_df, val_start=start,
                  val_source=source, channels=channels, recalibrate=recalibrate,
                  candidates=candidates, duration=float(t[-1] - t[0]),
-                 dt=float(np.mean(np.diff(t))), notes=notes)  # fmt: skip
+                 dt=float(np.mean(np.diff(t))), notes=notes, columns=columns,
+                 keep=clip.keep if clip.any() else None,
+                 keep_fit={c: k[: len(fit_df)] for c, k in clip.keep.items()}
+                 if clip.any() else None,
+                 val_keep=vclip.keep if vclip.any() else None)  # fmt: skip
 
 
 class _Model:
@@ -160,7 +195,9 @@ class _Model:
         from ..simulation.fast_path import simulate
 
         sim = simulate(p, self.su.fit_df, rtol=self.rtol)
-        return {c: self.y[c] - sim[c].to_numpy(float) for c in self.su.channels}
+        keep = self.su.keep_fit or {}
+        return {c: (self.y[c] - sim[c].to_numpy(float)) * keep.get(c, 1.0)
+                for c in self.su.channels}  # fmt: skip
 
 
 def _recalibrate(su, m, noise, sig, opts):
@@ -360,7 +397,8 @@ def _verdict(significant, sel, explained) -> str:
 def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), channels=None,
              validate=None, noise: dict | None = None, top: int = 3, alpha: float = 0.01,
              rtol: float = 1e-6, sens_rtol: float = 1e-5, max_nfev: int = 15,
-             locate_gap: bool = True) -> DiagnosisReport:  # fmt: skip
+             locate_gap: bool = True, resample: float | None = None,
+             progress: bool | None = None) -> DiagnosisReport:  # fmt: skip
     """Find where the nominal model and a record disagree, and which story explains it.
 
     Parameters
@@ -394,6 +432,13 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
         Evaluation limit of each refit.
     locate_gap : bool
         For an unexplained record, estimate where the gap sits (location stage).
+    resample : float, optional
+        Put the record (and a ``validate`` record) on a uniform grid of this rate [Hz] by
+        linear interpolation first (a jittered or gappy record; gaps longer than two
+        samples are named in ``notes``).
+    progress : bool, optional
+        A progress bar of the stages on stderr, shown once a run has taken a few seconds
+        (default: when stderr is a terminal).
 
     Returns
     -------
@@ -420,9 +465,10 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     t0 = time.perf_counter()
     if not isinstance(top, int) or top < 1:
         raise ParameterError(f"top must be a positive integer, got {top!r}")
+    bar = _progress(progress)
     with _stage("setup", data_df, channels or ()):
         su = setup(data_df, params, effects=effects, recalibrate=recalibrate, channels=channels,
-                   validate_df=validate, alpha=alpha)  # fmt: skip
+                   validate_df=validate, alpha=alpha, resample=resample)  # fmt: skip
     if noise is not None:
         miss = [c for c in su.channels if c not in noise]
         if miss:
@@ -431,14 +477,39 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
             raise ParameterError("noise levels must be positive and finite")
         su.noise_given = {c: float(noise[c]) for c in su.channels}
     m = _Model(su, rtol)
-    with _stage("noise", su.df, su.channels):
+    with bar, _stage("noise", su.df, su.channels):
+        bar.set_description("noise")
         r0 = m.resid(su.params)
         noise0 = noise_of(su, r0, su.noise_given)
-    opts = {"rtol": rtol, "sens_rtol": sens_rtol, "max_nfev": max_nfev}
-    with _stage("selection", su.df, su.channels):
-        sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
-    with _stage("naming and validation", su.df, su.channels):
-        return _assemble(su, m, sel, alpha, opts, locate_gap, t0)
+        bar.update()
+        opts = {"rtol": rtol, "sens_rtol": sens_rtol, "max_nfev": max_nfev}
+        bar.set_description("selection")
+        with _stage("selection", su.df, su.channels):
+            sel = _select(su, m, noise0, r0, alpha, opts, top, sens_rtol)
+        bar.update()
+        bar.set_description("naming and validation")
+        with _stage("naming and validation", su.df, su.channels):
+            rep = _assemble(su, m, sel, alpha, opts, locate_gap, t0)
+        bar.update()
+    return rep
+
+
+def _progress(progress: bool | None):
+    """A tqdm bar of the three long stages on stderr, shown after :data:`PROGRESS_DELAY` s;
+    off when ``progress`` is False, or None and stderr is not a terminal."""
+    import sys
+
+    from tqdm import tqdm
+
+    if progress is None:
+        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return tqdm(total=3, desc="diagnose", unit="stage", file=sys.stderr, delay=PROGRESS_DELAY,
+                disable=not progress, leave=False)  # fmt: skip
+
+
+def _story_of(sel):
+    """The story whose parameters are the diagnosed model's."""
+    return sel.added[-1] if sel.added else sel.null
 
 
 def _final_params(su, sel):
@@ -459,11 +530,20 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     noise = noise_of(su, resid, su.noise_given)
     consistent = not detect(resid, noise, alpha).flag
     doubts = _doubts(su, sel, opts) if significant else []
-    val = validate(su.val_df, su.val_start, su.params, final, noise, alpha=alpha,
-                   rtol=opts["rtol"], source=su.val_source)  # fmt: skip
+    vkeep = {c: k[su.val_start :] for c, k in (su.val_keep or {}).items()}
+    val = validate(su.val_df, su.val_start, su.params, final, noise.with_keep(vkeep),
+                   alpha=alpha, rtol=opts["rtol"], source=su.val_source)  # fmt: skip
+    added = [ev.effect_entry(s) for s in sel.added] if significant else []
+    recal, recal_se = {}, ({}, {})
+    if significant and sel.null is not None and final is not su.params:
+        recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
+        recal_se = ev.fit_uncertainty(_story_of(sel).fit, None, keys=su.recalibrate)
+    doubts += ev.unit_notes(added, recal, su.params.to_dict()) if significant else []
     explained = (not significant) or bool(consistent and val.agrees and not doubts)
     verdict = _verdict(significant, sel, explained)
+    weights = ev.story_weights(ev.story_dbic(sel)) if significant else {"nominal": 1.0}
     notes = su.notes + doubts + _ambiguity(sel)
+    notes += ev.runner_up(weights, ev.story_dbic(sel), AMBIGUOUS_DBIC, notes) if significant else []
     if significant and not consistent:
         notes.append("what is left on the fit part is beyond the noise")
     if significant and not val.agrees:
@@ -472,30 +552,30 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     location, proposal = [], None
     if verdict == "unexplained" and locate_gap:
         with _stage("location and proposal", su.df, su.channels):
-            location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts)
+            location, proposal, more = locate_and_propose(su, m, sel, alpha, opts)
         notes += more
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
+    keep = su.keep or {}
+    ok = {c: keep.get(c, np.ones(len(su.df), bool)) for c in su.channels}
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
-    r_full = {c: y[c] - sim0[c].to_numpy(float) for c in su.channels}
+    r_full = {c: (y[c] - sim0[c].to_numpy(float)) * ok[c] for c in su.channels}
     n = len(su.df)
     spread = {c: max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}
     floor = {c: noise.channels[c].sigma * math.sqrt(n) / spread[c] for c in su.channels}
-    added = [{"effect": split_key(s.name)[0], "parameters": s.params.effect(s.name).table}
-             for s in sel.added] if significant else []  # fmt: skip
-    recal = {}
-    if significant and sel.null is not None and final is not su.params:
-        recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
     t_full = su.df["time_s"].to_numpy(float)
     noise_full = NoiseModel(
         channels=sel.noise0.channels, smooth_order=smooth_order(n, float(t_full[-1] - t_full[0]))
-    )
+    ).with_keep(su.keep)
     return DiagnosisReport(
         significant=significant, effect=added[0]["effect"] if added else None,
         explained=bool(explained), parameters=added[0]["parameters"] if added else {},
-        nrmse_before={c: nrmse(y[c], sim0[c].to_numpy(float)) for c in su.channels},
-        nrmse_after={c: nrmse(y[c], sim1[c].to_numpy(float)) for c in su.channels},
-        ranking=[public_entry(r) for r in sel.scores0.ranking],
+        nrmse_before={c: nrmse(y[c][ok[c]], sim0[c].to_numpy(float)[ok[c]]) for c in su.channels},
+        nrmse_after={c: nrmse(y[c][ok[c]], sim1[c].to_numpy(float)[ok[c]]) for c in su.channels},
+        ranking=[public_entry(ev.ranked(r, sel.first_round)) for r in sel.scores0.ranking],
+        stderr=added[0]["stderr"] if added else {}, interval=added[0]["interval"] if added else {},
+        recalibrated_stderr=recal_se[0], recalibrated_interval=recal_se[1],
+        evidence=weights, columns=su.columns, provenance=ev.provenance(su.df, su.params),
         regions=regions(t_full, r_full, noise_full) if significant else [],
         recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
         location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,
@@ -507,81 +587,3 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         channels=su.channels, params_nominal=su.params, params_augmented=final, data=su.df,
         nominal=sim0, augmented=sim1, timing={"total": time.perf_counter() - t0},
     )  # fmt: skip
-
-
-def _locate_and_propose(su, m, sel, alpha, opts):
-    """Stages 8-9 (location, proposal): where the gap sits and, for a balance equation,
-    a term for it added to the model, refitted and validated.  Returns
-    ``(location, Proposal or None, notes)``."""
-    from .locate import locate
-
-    # on the null model's residual: effects added on the way did not explain the record,
-    # and they may have absorbed part of what is missing (a pressure offset looks like
-    # motor friction on the pressure channel alone)
-    base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
-    found: dict = {}
-    location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
-    if not location or location[0]["equation"] not in found:
-        return location, None, []
-    eq = location[0]["equation"]
-    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts)
-    return location, prop, notes
-
-
-def _proposal(su, m, sel, base, eq, d, alpha, opts):
-    """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the best two 1-,
-    2-, ... term regressions refitted by output error on the fit part (coefficients, and the
-    frequency of a sine), the better kept, until one more term does not pay its BIC
-    penalty; then the held-out check of the validation stage."""
-    from .propose import ALTERNATIVES, MAX_TERMS, propose
-
-    chi2_base = chi2_of(sel.noise0, m.resid(base))
-    best = None
-    for k in range(1, MAX_TERMS + 1):
-        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r) for r in range(ALTERNATIVES)]
-        props = [p for p in props if p is not None and len(p.coefficients) == k]
-        cands = [_refit_term(su, base, p, sel.noise0, chi2_base, opts) for p in props]
-        fitted = [c for c in cands if c.dbic is not None]
-        if not fitted:  # no subset of this size, or every refit failed
-            best = best or (cands[0] if cands else None)
-            break
-        cand = max(fitted, key=lambda c: c.dbic)
-        if best is not None and cand.dbic <= best.dbic:
-            break
-        best = cand
-    if best is None:
-        return None, []
-    noise = noise_of(su, m.resid(best.params), su.noise_given)
-    val = validate(su.val_df, su.val_start, su.params, best.params, noise, alpha=alpha,
-                   rtol=opts["rtol"], source=su.val_source)  # fmt: skip
-    best = dataclasses.replace(best, validation=val)
-    shrink = ", ".join(f"{c} {val.nrmse_before[c]:.3g} → {val.nrmse_after[c]:.3g}"
-                       for c in su.channels)  # fmt: skip
-    how = ("refitted on the fit part" if best.dbic is not None
-           else "with its regression values (the refit failed)")  # fmt: skip
-    notes = [f"proposed term for the {eq} balance, added to the model as "
-             f"[effects.extra_term] {how}: {best.text} (the regression's R² = {best.r2:.2f} "
-             f"of the estimated input); held-out nrmse ({val.source}) before → after: "
-             f"{shrink}; a proposal, not a catalogue effect, so the verdict stays "
-             "unexplained"]  # fmt: skip
-    return best, notes
-
-
-def _refit_term(su, base, prop, noise, chi2_base, opts):
-    """``prop`` added to ``base`` and refitted (its regression values if the refit fails).
-
-    The ``--recalibrate`` keys are refitted with it, as with every candidate effect: fitted
-    without the term they absorbed part of the gap (a damping moved to mimic a load torque),
-    and held fixed they would make the proposal carry a term that only undoes that.
-    """
-    start = prop.apply(base)
-    bounds = {}
-    if prop.periodic:  # the spectral peak is good to about one resolution bin, 1/T
-        f, df_ = prop.frequency, 1.0 / su.duration
-        bounds[f"effects.{prop.effect}.frequency"] = (max(f - df_, 0.0), f + df_)
-    keys = tuple(prop.keys) + tuple(k for k in su.recalibrate if k not in prop.keys)
-    st = refit(f"proposal:{prop.effect}", su.fit_df, start, keys, noise,
-               chi2_before=chi2_base, bounds=bounds, k_new=len(prop.keys), **opts)  # fmt: skip
-    return (
-        dataclasses.replace(prop, params=start) if st is None else prop.refitted(st.params, st.dbic)
-    )

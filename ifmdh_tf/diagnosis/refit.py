@@ -132,7 +132,7 @@ def pinned(effect, values: dict, duration: float) -> list:
 def noise_of(su, resid, noise):
     """The noise stage on a residual of the set-up ``su``'s fit part (``noise``: given σ)."""
     K = smooth_order(len(su.fit_df), su.duration)
-    return estimate_noise(resid, K, su.dt, given=noise)
+    return estimate_noise(resid, K, su.dt, given=noise, keep=su.keep_fit)
 
 
 def chi2_of(noise, resid) -> float:

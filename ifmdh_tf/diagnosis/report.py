@@ -13,7 +13,8 @@ __all__ = ["DiagnosisReport", "FIELDS"]
 #: the keys of :meth:`DiagnosisReport.to_dict`, in order
 FIELDS = ("significant", "effect", "explained", "parameters", "nrmse_before", "nrmse_after",
           "ranking", "regions", "recalibrated", "verdict", "effects", "validation",
-          "location", "notes", "proposal")  # fmt: skip
+          "location", "notes", "proposal", "stderr", "interval", "recalibrated_stderr",
+          "recalibrated_interval", "evidence", "columns", "provenance")  # fmt: skip
 
 
 def _clean(v):
@@ -62,6 +63,21 @@ class DiagnosisReport:
         ``channel``, ``t_start``, ``t_end`` where the nominal residual is beyond its noise.
     recalibrated : dict
         Re-fitted declared parameters.
+    stderr, interval : dict
+        Beside ``parameters``: the standard error and the 95 % interval ``[lo, hi]`` of each
+        fitted parameter of ``effect`` (``effects``, ``ranking`` and ``proposal`` entries
+        carry the same two beside their own ``parameters``).
+    recalibrated_stderr, recalibrated_interval : dict
+        The same beside ``recalibrated`` (kept apart, so ``recalibrated`` stays
+        ``key -> value``).
+    evidence : dict
+        Story -> weight (normalised ``exp(ΔBIC/2)``): ``nominal``, ``parameters``, each
+        effect tried in the first round and each set of effects added (keys joined by ``+``).
+    columns : dict
+        ``used`` (the columns the diagnosis read), ``converted`` (original -> canonical
+        name, for a column in another unit) and ``ignored`` (every other column).
+    provenance : dict
+        ``version``, ``record``, ``record_sha256``, ``params``, ``created`` (UTC).
     validation : dict
         ``t_start``, ``t_end``, ``nrmse_before``, ``nrmse_after`` on the held-out data.
     location : list of dict
@@ -95,6 +111,13 @@ class DiagnosisReport:
     ranking: Any
     regions: Any
     recalibrated: Any
+    stderr: Any
+    interval: Any
+    recalibrated_stderr: Any
+    recalibrated_interval: Any
+    evidence: Any
+    columns: Any
+    provenance: Any
     verdict: Any
     effects: Any
     validation: Any

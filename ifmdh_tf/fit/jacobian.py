@@ -384,6 +384,12 @@ def _start_state(params, x0, f, T):
     from ..analysis.steady import steady_state
 
     steady_start = x0 is None
+    if steady_start and float(f[0]) == 0.0:
+        # a record that starts at standstill (0 Hz, 0 N·m, as simulate runs it): the state
+        # is zero whatever the parameters, so its sensitivities start at zero
+        from ..simulation.fast_path import start_state
+
+        return start_state(params, float(f[0]), float(T[0])), False
     if steady_start:
         x0 = np.asarray(steady_state(params, float(f[0]), float(T[0])).x, float)
     else:

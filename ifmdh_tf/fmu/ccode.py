@@ -49,7 +49,7 @@ __all__ = ["generate", "GeneratedModel", "HELPERS"]
 #: C bodies of the symbolic model's helper functions (argument ``x``), by sympy name
 HELPERS = {
     "ssqrt": "return copysign(sqrt(fabs(x)), x);",
-    "ssqrt_d": "return x != 0.0 ? 0.5 / sqrt(fabs(x)) : HUGE_VAL;",
+    "ssqrt_d": "return 0.5 / sqrt(fmax(fabs(x), 1.0));",  # numeric.runtime.SSQRT_FLOOR
     "pospart": "return x > 0.0 ? x : 0.0;",
     "step": "return x > 0.0 ? 1.0 : 0.0;",
     "qabs": "return x * fabs(x);",

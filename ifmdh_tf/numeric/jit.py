@@ -69,7 +69,7 @@ def _helpers(nb):
 
     @nb.njit(cache=False)
     def ssqrt_d(x):
-        return 0.5 / math.sqrt(abs(x)) if x != 0 else math.inf
+        return 0.5 / math.sqrt(max(abs(x), 1.0))  # runtime.SSQRT_FLOOR
 
     @nb.njit(cache=False)
     def pospart(x):

@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["SCALAR_FUNCS", "NUMPY_FUNCS", "MAP_NAMES", "placeholder", "namespace",
+__all__ = ["SSQRT_FLOOR", "SCALAR_FUNCS", "NUMPY_FUNCS", "MAP_NAMES", "placeholder", "namespace",
            "from_source", "rebind"]  # fmt: skip
 
 
@@ -33,8 +33,14 @@ def _scalar_ssqrt(x):
     return math.copysign(math.sqrt(abs(x)), x)
 
 
+#: below this |P| [Pa] the slope of sign(P)·sqrt(abs(P)) is held at its value there: the true
+#: slope is infinite at P = 0, where a record at standstill sits, and 0·inf (a neutral
+#: turbulent leakage) would make the Jacobian and the sensitivities NaN
+SSQRT_FLOOR = 1.0
+
+
 def _scalar_ssqrt_d(x):
-    return 0.5 / math.sqrt(abs(x)) if x != 0 else math.inf
+    return 0.5 / math.sqrt(max(abs(x), SSQRT_FLOOR))
 
 
 #: the model's helper functions in scalar (math) code
@@ -49,8 +55,7 @@ SCALAR_FUNCS = {
 
 
 def _np_ssqrt_d(x):
-    with np.errstate(divide="ignore"):
-        return 0.5 / np.sqrt(np.abs(x))
+    return 0.5 / np.sqrt(np.maximum(np.abs(x), SSQRT_FLOOR))
 
 
 #: the model's helper functions in vectorised (numpy) code

@@ -4,8 +4,11 @@ One header row; columns named ``symbol_unit``; ``time_s`` strictly increasing.
 Inputs ``f_s_Hz``, ``T_l_Nm``; outputs (any subset) ``n_e_rpm``, ``n_p_rpm``,
 ``n_m_rpm``, ``n_T_rpm``, ``p_MPa``, ``q_p_Lmin``, ``q_m_Lmin``, ``T_e_Nm``,
 ``T_sh_Nm``.  A simulation writes the same format, so simulation and
-measurement compare column by column.  Other well-formed columns are kept and
-ignored.  Files are parsed as text (pandas), never executed.
+measurement compare column by column.  A column may carry another unit of its quantity
+(pressure ``MPa``, ``bar``, ``kPa``, ``Pa``, ``psi``; speed ``rpm``, ``rad_s``; flow
+``Lmin``, ``m3_s``; torque ``Nm``): it is converted on reading, so every consumer sees the
+canonical columns.  Other well-formed columns are kept and ignored (a warning each when a
+file is read).  Files are parsed as text (pandas), never executed.
 
 Examples
 --------
@@ -28,6 +31,7 @@ import pandas as pd
 
 from ..errors import DataError
 from ..physics.model import CHANNELS
+from . import units
 
 __all__ = [
     "INPUT_COLUMNS",
@@ -35,12 +39,16 @@ __all__ = [
     "read_csv",
     "write_csv",
     "validate",
+    "warn_ignored",
+    "resample",
     "input_arrays",
     "output_columns",
 ]
 
 INPUT_COLUMNS = ("f_s_Hz", "T_l_Nm")
 OUTPUT_COLUMNS = tuple(CHANNELS)
+#: bad cells named in one error message (the rest are counted)
+MAX_SHOWN = 10
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*_[A-Za-z0-9%]+$")
 
 
@@ -48,10 +56,18 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
              where: str = "data") -> pd.DataFrame:  # fmt: skip
     """Check a record and return it with float columns.
 
+    A column in another unit of its quantity (``p_bar``, ``n_T_rad_s``, ``q_p_m3_s``; the
+    table in :mod:`ifmdh_tf.simulation.units`) is converted to the canonical one and renamed
+    (``p_MPa``); ``df.attrs["columns"]`` then says ``{"used": [...], "converted":
+    {original: canonical}, "ignored": [...]}`` (ignored: a well-formed name whose symbol or
+    unit is not known; kept, but no consumer reads it).
+
     Raises
     ------
     DataError
-        Naming the file/frame, the column and the first offending row.
+        Naming the file/frame and what is wrong: every bad cell (column and data row; the
+        first ten, then a count), a unit of another quantity (``p_rpm``, with the units it
+        may have), two columns of one quantity, a time axis that does not increase.
 
     Examples
     --------
@@ -59,6 +75,9 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
     >>> from ifmdh_tf.simulation import data
     >>> data.validate(pd.DataFrame({"time_s": [0, 1], "p_MPa": ["1.5", "2"]}))["p_MPa"].tolist()
     [1.5, 2.0]
+    >>> df = data.validate(pd.DataFrame({"time_s": [0, 1], "p_bar": [15.0, 20.0]}))
+    >>> df["p_MPa"].tolist(), df.attrs["columns"]["converted"]
+    ([1.5, 2.0], {'p_bar': 'p_MPa'})
     """
     if not isinstance(df, pd.DataFrame):
         raise DataError(f"{where}: expected a pandas DataFrame, got {type(df).__name__}")
@@ -76,20 +95,27 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
             )
     df = df.copy()
     df.columns = cols
+    bad = []
     for c in cols:
         raw = df[c]
         num = pd.to_numeric(raw, errors="coerce")
-        bad = num.isna()
-        if bad.any():
-            i = int(np.flatnonzero(bad.to_numpy())[0])
-            cell = raw.iloc[i]
-            shown = "an empty cell" if pd.isna(cell) else repr(_plain(cell))
-            raise DataError(f"{where}: column '{c}', data row {i + 1}: {shown} is not a number")
         vals = num.to_numpy(dtype=float)
-        if not np.all(np.isfinite(vals)):
-            i = int(np.flatnonzero(~np.isfinite(vals))[0])
-            raise DataError(f"{where}: column '{c}', data row {i + 1}: value is not finite")
+        for i in np.flatnonzero(~np.isfinite(vals)):
+            cell = raw.iloc[i]
+            if pd.isna(cell):
+                what = "an empty cell is not a number"
+            elif pd.isna(num.iloc[i]):
+                what = f"{_plain(cell)!r} is not a number"
+            else:
+                what = "value is not finite"
+            bad.append((int(i), c, what))
         df[c] = vals
+    if bad:
+        bad.sort()
+        shown = "; ".join(f"column '{c}', data row {i + 1}: {w}" for i, c, w in bad[:MAX_SHOWN])
+        more = f" (and {len(bad) - MAX_SHOWN} more bad cells)" if len(bad) > MAX_SHOWN else ""
+        raise DataError(f"{where}: {shown}{more}")
+    df = _convert(df, where)
     if need_time:
         if "time_s" not in df:
             raise DataError(f"{where}: missing column 'time_s'")
@@ -116,6 +142,49 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
                 "must be >= 0 (the drive turns one way; 0 Hz is standstill)"
             )
     return df
+
+
+def _convert(df: pd.DataFrame, where: str) -> pd.DataFrame:
+    """Columns in another unit of their quantity converted to the canonical one (renamed);
+    what was used, converted and ignored in ``df.attrs["columns"]``."""
+    prior = df.attrs.get("columns")
+    used, converted, ignored = [], dict(prior["converted"]) if prior else {}, []
+    renames, seen = {}, {}
+    for c in df.columns:
+        parsed = units.parse(c)
+        if parsed is None or not units.check_unit(c, *parsed):
+            ignored.append(c)
+            continue
+        name = units.canonical(parsed[0])
+        if name in seen:
+            raise DataError(f"{where}: columns '{seen[name]}' and '{c}' are the same quantity "
+                            f"('{name}'); keep one")  # fmt: skip
+        seen[name] = c
+        if name != c:
+            df[c] = df[c].to_numpy(float) * units.factor(*parsed)
+            renames[c] = name
+            converted[c] = name
+        used.append(name)
+    if renames:
+        df = df.rename(columns=renames)
+    df.attrs["columns"] = {"used": used, "converted": converted, "ignored": ignored}
+    return df
+
+
+def warn_ignored(df: pd.DataFrame, where: str) -> None:
+    """One :class:`~ifmdh_tf.errors.IfmdhWarning` per ignored column of a validated record
+    (once per record: a record already warned about is not warned about again)."""
+    import warnings
+
+    from ..errors import IfmdhWarning
+
+    if df.attrs.get("warned"):
+        return
+    df.attrs["warned"] = True
+    for c in df.attrs.get("columns", {}).get("ignored", []):
+        msg = (f"{where}: column '{c}' is ignored (not a known symbol with one of its units; "
+               "docs/files.md, 'Data files')")  # fmt: skip
+        warnings.warn(msg, IfmdhWarning, stacklevel=3)
 
 
 def _plain(cell):
@@ -158,7 +227,9 @@ def read_csv(
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataError(f"data file '{p}' cannot be parsed as CSV: {msg}") from None
-    return validate(df, need_time=need_time, need_inputs=need_inputs, where=str(p))
+    df = validate(df, need_time=need_time, need_inputs=need_inputs, where=str(p))
+    warn_ignored(df, str(p))
+    return df
 
 
 def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
@@ -209,3 +280,68 @@ def output_columns(df: pd.DataFrame) -> list[str]:
     ['n_T_rpm', 'p_MPa']
     """
     return [c for c in OUTPUT_COLUMNS if c in df.columns]
+
+
+def resample(df: pd.DataFrame, rate: float, where: str = "record") -> tuple[pd.DataFrame, list]:
+    """A validated record put on a uniform grid of ``rate`` Hz by linear interpolation.
+
+    The grid starts at the first sample and ends at or before the last; every column is
+    interpolated linearly between its neighbouring samples (no filtering: a rate well
+    below the record's own aliases what lies above half of it).  Gaps - spacings longer
+    than two samples of the new grid - are bridged by the same straight line and named.
+
+    Parameters
+    ----------
+    df : DataFrame
+        A validated record (``time_s`` strictly increasing).
+    rate : float
+        Sample rate of the grid [Hz], > 0.
+
+    Returns
+    -------
+    (DataFrame, list of str)
+        The resampled record and notes (the resampling, and each gap bridged: the first
+        ten, then a count).
+
+    Raises
+    ------
+    DataError
+        For a rate that is not a positive finite number, or a grid of fewer than 2 samples.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from ifmdh_tf.simulation import data
+    >>> df = data.validate(pd.DataFrame({"time_s": [0.0, 0.09, 0.2, 0.6],
+    ...                                  "p_MPa": [1.0, 1.9, 3.0, 7.0]}))
+    >>> out, notes = data.resample(df, 10.0)
+    >>> out["time_s"].round(6).tolist(), out["p_MPa"].round(6).tolist()
+    ([0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    >>> notes[1]
+    'record: a gap of 0.4 s from t = 0.2 s to 0.6 s, bridged by a straight line'
+    """
+    try:
+        rate = float(rate)
+    except (TypeError, ValueError):
+        raise DataError(f"{where}: resample rate must be a number [Hz], got {rate!r}") from None
+    if not (np.isfinite(rate) and rate > 0):
+        raise DataError(f"{where}: resample rate must be a positive, finite rate [Hz], "
+                        f"got {rate!r}")  # fmt: skip
+    t = df["time_s"].to_numpy(float)
+    n = int(np.floor((t[-1] - t[0]) * rate * (1 + 1e-12))) + 1
+    if n < 2:
+        raise DataError(f"{where}: {rate:g} Hz gives fewer than 2 samples over "
+                        f"{t[-1] - t[0]:g} s")  # fmt: skip
+    grid = t[0] + np.arange(n) / rate
+    out = pd.DataFrame({c: (grid if c == "time_s" else np.interp(grid, t, df[c].to_numpy(float)))
+                        for c in df.columns})  # fmt: skip
+    out.attrs = dict(df.attrs)
+    dt = np.diff(t)
+    gaps = np.flatnonzero(dt > 2.0 / rate)
+    notes = [f"{where}: resampled to {rate:g} Hz by linear interpolation ({len(t)} samples -> "
+             f"{n})"]  # fmt: skip
+    notes += [f"{where}: a gap of {dt[i]:.6g} s from t = {t[i]:.6g} s to {t[i + 1]:.6g} s, "
+              "bridged by a straight line" for i in gaps[:MAX_SHOWN]]  # fmt: skip
+    if gaps.size > MAX_SHOWN:
+        notes.append(f"{where}: and {gaps.size - MAX_SHOWN} more gaps")
+    return out, notes

@@ -102,7 +102,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
     if x0 is None:
-        x0 = _start_state(params, float(f[0]), float(T[0]))
+        x0 = start_state(params, float(f[0]), float(T[0]))
     else:
         x0 = np.asarray(x0, float).ravel()
         if x0.shape != (7,) or not np.all(np.isfinite(x0)):
@@ -151,8 +151,34 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     return res
 
 
-def _start_state(params, f0: float, T0: float) -> np.ndarray:
-    """The steady state of the first sample; standstill for a record starting at 0 Hz, 0 N·m."""
+def start_state(params, f0: float, T0: float) -> np.ndarray:
+    """The steady state of the first sample; standstill for a record starting at 0 Hz, 0 N·m.
+
+    Parameters
+    ----------
+    params : Params
+    f0 : float
+        Supply frequency of the first sample [Hz].
+    T0 : float
+        Load torque of the first sample [N·m].
+
+    Returns
+    -------
+    ndarray, shape (7,)
+        The state vector (SI); zeros at standstill.
+
+    Raises
+    ------
+    OperatingPointError
+        At 0 Hz with a load torque (no steady state), or where the model has none.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.simulation.fast_path import start_state
+    >>> start_state(ifmdh_tf.presets.paper(), 0.0, 0.0).tolist()
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    """
     from ..analysis.steady import steady_state
     from ..errors import OperatingPointError
 
