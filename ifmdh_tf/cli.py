@@ -12,6 +12,7 @@
     ifmdh identify  BENCH.csv --component pump|motor [--params P.toml] [--json]
                     [--save-params OUT.toml]
     ifmdh diagnose  DATA.csv --params P.toml [--recalibrate K,...] [--validate OTHER.csv]
+                    [--resample HZ] [--quiet]
                     [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
@@ -189,6 +190,11 @@ def _add_batch_commands(sub) -> None:
         metavar="OTHER.csv",
         help="held-out record for the validation (default: the last 30 %%)",
     )
+    p.add_argument("--resample", type=float, default=None, metavar="HZ",
+                   help="put a jittered or gappy record on a uniform grid of HZ first "
+                        "(linear interpolation) [Hz]")  # fmt: skip
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar and no 'wrote' lines on stderr")  # fmt: skip
 
     p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)

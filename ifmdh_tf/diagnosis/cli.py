@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
 import sys
+from pathlib import Path
 
 from ..simulation import data
 from .pipeline import diagnose
@@ -13,10 +16,11 @@ __all__ = ["cli_diagnose"]
 
 def cli_diagnose(args) -> int:
     """``ifmdh diagnose DATA.csv --params P [--recalibrate K,…] [--validate OTHER.csv]
-    [--json OUT] [--save-model OUT] [--plot OUT]``.
+    [--resample HZ] [--quiet] [--json OUT] [--save-model OUT] [--plot OUT]``.
 
     Prints the report's ``repr`` to stdout and notes to stderr; writes the JSON report,
-    the diagnosed parameter file and the figure when asked.  User errors raise
+    the diagnosed parameter file (its header comment holds the provenance) and the figure
+    when asked.  ``--quiet``: no progress bar and no ``wrote`` lines.  User errors raise
     :class:`~ifmdh_tf.errors.IfmdhError`, which :func:`ifmdh_tf.cli.main` turns into one
     line on stderr and exit code 2.
 
@@ -45,32 +49,41 @@ def cli_diagnose(args) -> int:
     >>> ifmdh_tf.load_params(d / "m.toml").effect_names
     ('coulomb_friction_pump',)
     """
+    from ..errors import DataError
     from ..parameters.files import load_params
 
     params = load_params(args.params)
+    quiet = bool(getattr(args, "quiet", False))
+    rate = getattr(args, "resample", None)
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        raise DataError(f"--resample must be a positive, finite rate [Hz], got {rate:g}")
     rec = data.read_csv(args.data, need_inputs=True)
     recal = getattr(args, "recalibrate", None) or ()
     if isinstance(recal, str):
         recal = tuple(k.strip() for k in recal.split(",") if k.strip())
     other = getattr(args, "validate", None)
     other = data.read_csv(other, need_inputs=True) if other else None
-    rep = diagnose(rec, params, recalibrate=recal, validate=other)
+    rep = diagnose(rec, params, recalibrate=recal, validate=other, resample=rate,
+                   progress=False if quiet else None)  # fmt: skip
+    digest = hashlib.sha256(Path(args.data).read_bytes()).hexdigest()
+    rep.provenance = {**rep.provenance, "record": str(args.data), "record_sha256": digest,
+                      "params": str(args.params)}  # fmt: skip
     print(repr(rep))
     for note in rep.notes:
         print(f"note: {note}", file=sys.stderr)
+    said = (lambda msg: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
     if args.json_out:
         from ..support.fileio import write_text
 
         write_text(args.json_out, json.dumps(rep.to_dict(), indent=2))
-        print(f"wrote {args.json_out}", file=sys.stderr)
+        said(f"wrote {args.json_out}")
     if args.save_model:
         rep.save_model(args.save_model)
         names = ", ".join(rep.params_saved.effect_names) or "no effect"
-        print(f"wrote {args.save_model} ({names}"
-              f"{', recalibrated' if rep.recalibrated else ''})", file=sys.stderr)  # fmt: skip
+        said(f"wrote {args.save_model} ({names}{', recalibrated' if rep.recalibrated else ''})")
     if args.plot:
         from ..support.fileio import save_figure
 
         save_figure(rep.plot(), args.plot, dpi=120)
-        print(f"wrote {args.plot}", file=sys.stderr)
+        said(f"wrote {args.plot}")
     return 0

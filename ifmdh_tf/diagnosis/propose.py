@@ -171,6 +171,8 @@ class Proposal:
         Held-out nrmse of the nominal model and of the model with the term.
     params : Params or None
         The model with the term (the refitted one, when refitted).
+    stderr, interval : dict
+        Standard error and 95 % interval of each refitted parameter (empty before a refit).
     """
 
     equation: str
@@ -181,6 +183,8 @@ class Proposal:
     dbic: float | None = None
     validation: Any = None
     params: Any = None
+    stderr: dict = field(default_factory=dict)
+    interval: dict = field(default_factory=dict)
 
     @property
     def effect(self) -> str:
@@ -227,7 +231,8 @@ class Proposal:
         """The report's ``proposal`` object (JSON-ready)."""
         out = {"effect": "extra_term", "parameters": self.table,
                "regression": dict(self.regression), "r2": self.r2, "formula": self.text,
-               "dbic": self.dbic}  # fmt: skip
+               "dbic": self.dbic, "stderr": dict(self.stderr),
+               "interval": dict(self.interval)}  # fmt: skip
         if self.validation is not None:
             out["validation"] = self.validation.to_dict()
         return out

@@ -177,7 +177,9 @@ class DiagnosisReport:
         (``[effects.extra_term]``), which ``ifmdh simulate --params`` then reproduces."""
         from ..parameters.files import save_params
 
-        return save_params(self.params_saved, path)
+        prov = getattr(self, "provenance", None) or {}
+        comment = "diagnosed by ifmdh_tf: " + ", ".join(f"{k} = {v}" for k, v in prov.items())
+        return save_params(self.params_saved, path, comment=comment if prov else None)
 
     def plot(self, channels=None, *, ax=None):
         """Measured, nominal and diagnosed traces per channel; shaded where the nominal

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from .evidence import fit_uncertainty
 from .refit import chi2_of, noise_of, refit
 from .validate import validate
 
@@ -84,6 +85,7 @@ def _refit_term(su, base, prop, noise, chi2_base, opts):
     keys = tuple(prop.keys) + tuple(k for k in su.recalibrate if k not in prop.keys)
     st = refit(f"proposal:{prop.effect}", su.fit_df, start, keys, noise,
                chi2_before=chi2_base, bounds=bounds, k_new=len(prop.keys), **opts)  # fmt: skip
-    return (
-        dataclasses.replace(prop, params=start) if st is None else prop.refitted(st.params, st.dbic)
-    )
+    if st is None:
+        return dataclasses.replace(prop, params=start)
+    se, iv = fit_uncertainty(st.fit, f"effects.{prop.effect}.")
+    return dataclasses.replace(prop.refitted(st.params, st.dbic), stderr=se, interval=iv)

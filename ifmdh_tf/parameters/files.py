@@ -132,8 +132,10 @@ def load_params(path: str | Path) -> Params:
         raise ParameterError(f"{p}: {exc}") from None
 
 
-def save_params(params: Params, path: str | Path) -> Path:
+def save_params(params: Params, path: str | Path, *, comment: str | None = None) -> Path:
     """Write ``params`` as a TOML file that :func:`load_params` reads back unchanged.
+
+    ``comment`` (one line, e.g. where the set came from) is added to the header comment.
 
     Examples
     --------
@@ -151,6 +153,8 @@ def save_params(params: Params, path: str | Path) -> Path:
         f"# ifmdh_tf parameter set '{params.name}' (SI units; format: docs/files.md)\n"
         "# Loss coefficients C_*: positive = flow lost.\n"
     )
+    if comment:
+        header += "# " + " ".join(str(comment).split()) + "\n"
     from ..support.fileio import write_text
 
     text = tomli_w.dumps(params.to_nested())
