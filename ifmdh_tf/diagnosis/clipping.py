@@ -89,7 +89,7 @@ class Clipping:
         return any(not k.all() for k in self.keep.values())
 
 
-def find_clipping(df, channels, where: str = "record") -> Clipping:
+def find_clipping(df, channels, *, where: str = "record") -> Clipping:
     """The clipping of every channel of ``df``.
 
     Raises

@@ -282,7 +282,9 @@ def output_columns(df: pd.DataFrame) -> list[str]:
     return [c for c in OUTPUT_COLUMNS if c in df.columns]
 
 
-def resample(df: pd.DataFrame, rate: float, where: str = "record") -> tuple[pd.DataFrame, list]:
+def resample(
+    df: pd.DataFrame, sample_rate: float, *, where: str = "record"
+) -> tuple[pd.DataFrame, list]:
     """A validated record put on a uniform grid of ``rate`` Hz by linear interpolation.
 
     The grid starts at the first sample and ends at or before the last; every column is
@@ -294,7 +296,7 @@ def resample(df: pd.DataFrame, rate: float, where: str = "record") -> tuple[pd.D
     ----------
     df : DataFrame
         A validated record (``time_s`` strictly increasing).
-    rate : float
+    sample_rate : float
         Sample rate of the grid [Hz], > 0.
 
     Returns
@@ -321,9 +323,11 @@ def resample(df: pd.DataFrame, rate: float, where: str = "record") -> tuple[pd.D
     'record: a gap of 0.4 s from t = 0.2 s to 0.6 s, bridged by a straight line'
     """
     try:
-        rate = float(rate)
+        rate = float(sample_rate)
     except (TypeError, ValueError):
-        raise DataError(f"{where}: resample rate must be a number [Hz], got {rate!r}") from None
+        raise DataError(
+            f"{where}: resample rate must be a number [Hz], got {sample_rate!r}"
+        ) from None
     if not (np.isfinite(rate) and rate > 0):
         raise DataError(f"{where}: resample rate must be a positive, finite rate [Hz], "
                         f"got {rate!r}")  # fmt: skip
