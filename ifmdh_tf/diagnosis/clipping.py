@@ -4,7 +4,8 @@ A channel is *clipped* at a value ``v`` when it holds ``v`` - its maximum or its
 the record - for at least :data:`CLIP_RUN` consecutive samples, exactly, while the rest of
 the channel is noisy (the lag-1 autocorrelation of its second differences is below
 :data:`NOISY_CORR`: −2/3 for white noise, −1/2 for strongly coloured noise, near +1 for a
-smooth noise-free trace, which can sit at its extreme for a while without any sensor limit).
+smooth noise-free trace, which can sit at its extreme for a while without any sensor limit;
+second differences below 1e-8 of the channel's magnitude are rounding, not noise).
 Those runs are masked: they take no part in the residuals, the noise estimate, the fits or
 the tests (their residual is set to zero and the whitening ignores them), and a note names
 the channel, the value and the share clipped.  A channel clipped at every sample (or
@@ -48,6 +49,8 @@ def _noisy(y: np.ndarray) -> bool:
     if d2.size < 10:
         return False
     a, b = d2[:-1] - d2.mean(), d2[1:] - d2.mean()
+    if not float(np.std(d2)) > 1e-8 * float(np.max(np.abs(y))):  # rounding, not noise
+        return False
     den = float(np.sqrt((a @ a) * (b @ b)))
     return bool(den > 0 and float(a @ b) / den < NOISY_CORR)
 

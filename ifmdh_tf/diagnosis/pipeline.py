@@ -166,7 +166,9 @@ def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha
             pre += more
         check_channels(val_df, channels)
         fit_df, start, source = df, 0, "validate"
-    vclip = clip if validate_df is None else find_clipping(val_df, channels, where="validation record")
+    vclip = (
+        clip if validate_df is None else find_clipping(val_df, channels, where="validation record")
+    )
     t = fit_df["time_s"].to_numpy(float)
     notes = pre + clip.notes + ([f"already in the nominal model, not candidates: "
                                  f"{', '.join(skipped)}"] if skipped else [])  # fmt: skip
