@@ -107,19 +107,20 @@ def test_converted_column_clipped_channel_and_recalibrated_key_together(paper, t
     )
 
 
-def test_clipping_is_masked_not_explained_as_an_effect(paper):
-    truth = paper.with_effect("sensor_offset", channel="p_MPa", offset=0.3)
-    rec = synthetic.record(truth, _inputs(), channels=["p_MPa", "T_sh_Nm", "n_m_rpm"], seed=9)
+def test_a_clipped_channel_is_masked_and_its_effect_unbiased(paper):
+    # the shaft-torque sensor at its range for the top 20 % of the record: fitted on every
+    # sample, the friction came out at 4.24 N·m (the clipped samples pull it down) and was
+    # reported explained; masked, it is within its interval of the true 5 N·m
+    truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    rec = synthetic.record(truth, _inputs(), channels=["p_MPa", "T_sh_Nm"], seed=5)
     top = float(np.quantile(rec["T_sh_Nm"], 0.8))
     rec["T_sh_Nm"] = np.minimum(rec["T_sh_Nm"], top)
     rep = _quiet(ifmdh_tf.diagnose, rec, paper, progress=False)
-    assert rep.verdict == "effects", rep.notes
-    assert [(e["effect"], e["parameters"]["channel"]) for e in rep.effects] == [
-        ("sensor_offset", "p_MPa")
-    ]
-    lo, hi = rep.effects[0]["interval"]["offset"]
-    assert lo < 0.3 < hi
-    assert any(n.startswith("T_sh_Nm is clipped at") for n in rep.notes)
+    assert rep.effect == "coulomb_friction_pump", rep.notes
+    lo, hi = rep.interval["T_c"]
+    assert lo < 5.0 < hi and abs(rep.parameters["T_c"] - 5.0) < 0.3
+    clip = [n for n in rep.notes if n.startswith("T_sh_Nm is clipped at")]
+    assert len(clip) == 1 and f"{top:.6g}" in clip[0]
 
 
 def test_resample_diagnoses_a_jittered_record(paper, tmp_path, capsys):
