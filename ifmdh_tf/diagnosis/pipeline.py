@@ -149,7 +149,7 @@ def setup(data_df, params, *, effects, recalibrate, channels, validate_df, alpha
         raise ParameterError(f"alpha must be in (0, 0.5), got {alpha!r}")
     df = data.validate(data_df, need_time=True, need_inputs=True, where="record")
     data.warn_ignored(df, "record")
-    pre = []
+    pre: list[str] = []
     if resample is not None:
         df, pre = data.resample(df, resample, where="record")
     channels = _check_record(df, channels)
@@ -536,7 +536,8 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     val = validate(su.val_df, su.val_start, su.params, final, noise.with_keep(vkeep),
                    alpha=alpha, rtol=opts["rtol"], source=su.val_source)  # fmt: skip
     added = [ev.effect_entry(s) for s in sel.added] if significant else []
-    recal, recal_se = {}, ({}, {})
+    recal: dict = {}
+    recal_se: tuple[dict, dict] = ({}, {})
     if significant and sel.null is not None and final is not su.params:
         recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
         recal_se = ev.fit_uncertainty(_story_of(sel).fit, None, keys=su.recalibrate)

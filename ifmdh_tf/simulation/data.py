@@ -100,7 +100,8 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
         raw = df[c]
         num = pd.to_numeric(raw, errors="coerce")
         vals = num.to_numpy(dtype=float)
-        for i in np.flatnonzero(~np.isfinite(vals)):
+        for j in np.flatnonzero(~np.isfinite(vals)):
+            i = int(j)
             cell = raw.iloc[i]
             if pd.isna(cell):
                 what = "an empty cell is not a number"
@@ -108,7 +109,7 @@ def validate(df: pd.DataFrame, *, need_time: bool = True, need_inputs: bool = Fa
                 what = f"{_plain(cell)!r} is not a number"
             else:
                 what = "value is not finite"
-            bad.append((int(i), c, what))
+            bad.append((i, c, what))
         df[c] = vals
     if bad:
         bad.sort()
@@ -149,7 +150,8 @@ def _convert(df: pd.DataFrame, where: str) -> pd.DataFrame:
     what was used, converted and ignored in ``df.attrs["columns"]``."""
     prior = df.attrs.get("columns")
     used, converted, ignored = [], dict(prior["converted"]) if prior else {}, []
-    renames, seen = {}, {}
+    renames: dict[str, str] = {}
+    seen: dict[str, str] = {}
     for c in df.columns:
         parsed = units.parse(c)
         if parsed is None or not units.check_unit(c, *parsed):

@@ -138,10 +138,11 @@ def mixups(column: str) -> dict:
     >>> m[10.0], m[1000.0], round(max(r for r, u in m.items() if u == "psi"), 2)
     ('bar', 'kPa', 145.04)
     """
-    sym, unit = parse(column) or (None, None)
+    parsed = parse(column)
     out: dict = {f: None for f in (10.0, 0.1, 1000.0, 0.001, 60.0, 1.0 / 60.0)}
-    if sym is None:
+    if parsed is None:
         return out
+    sym, unit = parsed
     q = UNITS[SYMBOLS[sym]]
     for u, fu in q.items():
         if u != unit:
