@@ -263,7 +263,13 @@ def test_report_json_cli_save_model_and_plot(paper, tmp_path, capsys):
     gap = np.max(np.abs(resim["n_m_rpm"] - rep.augmented["n_m_rpm"]))
     assert gap < 0.05 * synthetic.NOISE["n_m_rpm"]
     # the report object itself
-    assert isinstance(rep, DiagnosisReport) and rep.to_dict() == d
+    # the same report, but for where it came from: the CLI names the file and hashes its bytes
+    again = rep.to_dict()
+    assert isinstance(rep, DiagnosisReport)
+    assert {k: v for k, v in again.items() if k != "provenance"} == {
+        k: v for k, v in d.items() if k != "provenance"
+    }
+    assert d["provenance"]["record"] == str(csv) and again["provenance"]["record"] == "<DataFrame>"
     assert "rotor_heating" in repr(rep) and "nrmse before" in repr(rep)
     assert len(rep.plot().axes) == len(rep.channels)
     table = rep.to_dataframe()
