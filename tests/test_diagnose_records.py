@@ -57,16 +57,17 @@ def test_a_record_from_standstill_is_diagnosed(paper):
         ifmdh_tf.diagnose(bad, paper)
 
 
-def test_a_pressure_logged_in_bar_is_named_a_unit_mixup(paper):
+def test_a_pressure_logged_in_bar_is_named_a_unit_mixup(paper, capsys):
     rec = synthetic.record(paper, _inputs(), channels=["p_MPa", "T_sh_Nm"], seed=7)
     rec["p_MPa"] *= 10.0  # logged in bar, labelled MPa
-    rep = _quiet(ifmdh_tf.diagnose, rec, paper, progress=False,
+    rep = _quiet(ifmdh_tf.diagnose, rec, paper, progress=True,
                  effects=("sensor_gain", "sensor_offset", "coulomb_friction_pump"))  # fmt: skip
     assert rep.effects[0]["parameters"]["channel"] == "p_MPa"
     assert rep.effects[0]["parameters"]["gain"] == pytest.approx(9.0, rel=0.01)
     assert any(n.startswith("p_MPa reads 9.9") and n.endswith("a pressure logged in bar?")
                for n in rep.notes)  # fmt: skip
     assert not rep.explained and rep.verdict == "unexplained"
+    assert "/3 [" in capsys.readouterr().err  # the stage bar, once the run passed 3 s
 
 
 def test_converted_column_clipped_channel_and_recalibrated_key_together(paper, tmp_path, capsys):

@@ -215,3 +215,23 @@ def test_story_weights_and_unit_mixups():
     assert evidence.unit_notes(small, {}, {}) == []
     recal = evidence.unit_notes([], {"pump.D_p": 1e-4}, {"pump.D_p": 1e-7})
     assert recal and "1000 x its nominal value" in recal[0]
+
+
+def test_the_runner_up_note_and_the_progress_switch(monkeypatch):
+    from ifmdh_tf.diagnosis import pipeline
+
+    dbic = {"nominal": 0.0, "parameters": 50.0, "rotor_heating": 46.0}
+    w = evidence.story_weights(dbic)
+    note = evidence.runner_up(w, dbic, 10.0, [])
+    assert len(note) == 1 and note[0].startswith("the evidence is split: parameters (weight 0.88)")
+    assert "rotor_heating (weight 0.12)" in note[0]
+    assert evidence.runner_up(w, dbic, 10.0, ["... rotor_heating ..."]) == []  # said already
+    assert evidence.runner_up(w, {"nominal": 0.0, "parameters": 50.0}, 10.0, []) == []
+    # the bar: off unless asked or stderr is a terminal
+    assert pipeline._progress(False).disable and not pipeline._progress(True).disable
+    monkeypatch.setattr("sys.stderr", type("T", (), {"isatty": lambda self: True,
+                                                     "write": lambda self, s: None,
+                                                     "flush": lambda self: None})())  # fmt: skip
+    assert not pipeline._progress(None).disable
+    monkeypatch.undo()
+    assert pipeline._progress(None).disable  # pytest's captured stderr is no terminal
