@@ -142,6 +142,22 @@ def test_clipped_runs_are_found_and_smooth_extremes_are_not():
     assert clipping.clipped_mask(z).all()
 
 
+def test_the_clipping_note_names_channel_value_and_share():
+    rng = np.random.default_rng(2)
+    rec = _record(1000)
+    rec["p_MPa"] = np.minimum(rec["p_MPa"] + rng.normal(0, 0.01, 1000), 5.5)
+    found = clipping.find_clipping(rec, ["p_MPa"])
+    share = float(np.mean(~found.keep["p_MPa"]))  # runs of >= 5 only: not every 5.5
+    assert 0.35 < share <= float(np.mean(rec["p_MPa"] == 5.5))
+    assert found.notes == [f"p_MPa is clipped at 5.5 ({share:.1%} of the samples, runs of at "
+                           "least 5); those samples are left out of the residuals, the noise "
+                           "estimate and the fits"]  # fmt: skip
+    rec["p_MPa"] = np.minimum(rec["p_MPa"], 5.1)
+    assert (
+        "more than half of the channel is lost" in clipping.find_clipping(rec, ["p_MPa"]).notes[0]
+    )
+
+
 def test_a_channel_clipped_everywhere_is_refused(tmp_path, capsys):
     rec = _record()
     rec["T_sh_Nm"] = 250.0

@@ -8,8 +8,9 @@ smooth noise-free trace, which can sit at its extreme for a while without any se
 second differences below 1e-8 of the channel's magnitude are rounding, not noise).
 Those runs are masked: they take no part in the residuals, the noise estimate, the fits or
 the tests (their residual is set to zero and the whitening ignores them), and a note names
-the channel, the value and the share clipped.  A channel clipped at every sample (or
-constant) carries nothing to fit: :func:`find_clipping` refuses it.
+the channel, the value and the share clipped (and says so when that share passes
+:data:`MOSTLY`, half the channel).  A channel clipped at every sample (or constant) carries
+nothing to fit: :func:`find_clipping` refuses it.
 
 Examples
 --------
@@ -30,12 +31,14 @@ import numpy as np
 
 from ..errors import DataError
 
-__all__ = ["CLIP_RUN", "NOISY_CORR", "Clipping", "clipped_mask", "find_clipping"]
+__all__ = ["CLIP_RUN", "NOISY_CORR", "MOSTLY", "Clipping", "clipped_mask", "find_clipping"]
 
 #: consecutive samples exactly at a channel's extreme that make a clipped run
 CLIP_RUN = 5
 #: the rest of the channel counts as noisy below this lag-1 autocorrelation of Δ²y
 NOISY_CORR = -0.3
+#: a channel clipped on more than this share of its samples gets a stronger note
+MOSTLY = 0.5
 
 
 def _runs(at: np.ndarray):
@@ -115,5 +118,6 @@ def find_clipping(df, channels, *, where: str = "record") -> Clipping:
             notes.append(f"{c} is clipped at {' and '.join(f'{v:.6g}' for v in vals)} "
                          f"({share:.1%} of the samples, runs of at least {CLIP_RUN}); those "
                          "samples are left out of the residuals, the noise estimate and the "
-                         "fits")  # fmt: skip
+                         "fits" + ("; more than half of the channel is lost, what it says rests "
+                                   "on the rest" if share > MOSTLY else ""))  # fmt: skip
     return Clipping(keep=keep, notes=notes)
