@@ -29,8 +29,10 @@ DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
                 "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
                 "validation", "location", "notes"]  # fmt: skip
-#: the report's fields: those of the contract, then the proposed term (docs/diagnose.md)
-REPORT_FIELDS = [*MODEL_FIELDS, "proposal"]
+#: the report's fields: those of the contract, then the proposed term (docs/diagnose.md),
+#: then the uncertainty, evidence, columns and provenance
+REPORT_FIELDS = [*MODEL_FIELDS, "proposal", "stderr", "interval", "recalibrated_stderr",
+                 "recalibrated_interval", "evidence", "columns", "provenance"]  # fmt: skip
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},
@@ -260,7 +262,13 @@ def test_report_json_cli_save_model_and_plot(paper, tmp_path, capsys):
     gap = np.max(np.abs(resim["n_m_rpm"] - rep.augmented["n_m_rpm"]))
     assert gap < 0.05 * synthetic.NOISE["n_m_rpm"]
     # the report object itself
-    assert isinstance(rep, DiagnosisReport) and rep.to_dict() == d
+    # the same report, but for where it came from: the CLI names the file and hashes its bytes
+    again = rep.to_dict()
+    assert isinstance(rep, DiagnosisReport)
+    assert {k: v for k, v in again.items() if k != "provenance"} == {
+        k: v for k, v in d.items() if k != "provenance"
+    }
+    assert d["provenance"]["record"] == str(csv) and again["provenance"]["record"] == "<DataFrame>"
     assert "rotor_heating" in repr(rep) and "nrmse before" in repr(rep)
     assert len(rep.plot().axes) == len(rep.channels)
     table = rep.to_dataframe()
