@@ -181,8 +181,9 @@ class SteadyState(Mapping):
         return f"<SteadyState f_s={self.f_s:g} Hz, T_l={self.T_l:g} N·m{out}: {vals}>"
 
 
-def _solve3(J, R):
-    """Solve J·d = R for stacks of 3×3 systems (Cramer's rule, vectorised)."""
+def _solve3(J, R, n):
+    """Solve J·d = R for stacks of ``n`` 3×3 systems (Cramer's rule, vectorised); entries may
+    be arrays of length ``n`` or constants."""
     a, b, c = J[0]
     d, e, f = J[1]
     g, h, i = J[2]
@@ -191,11 +192,12 @@ def _solve3(J, R):
     B = f * g - d * i
     C = d * h - e * g
     det = a * A + b * B + c * C
+    out = np.empty((3, n))
     with np.errstate(divide="ignore", invalid="ignore"):
-        x0 = (r0 * A + b * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
-        x1 = (a * (r1 * i - f * r2) + r0 * B + c * (d * r2 - r1 * g)) / det
-        x2 = (a * (e * r2 - r1 * h) + b * (r1 * g - d * r2) + r0 * C) / det
-    return np.array([x0, x1, x2])
+        out[0] = (r0 * A + b * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
+        out[1] = (a * (r1 * i - f * r2) + r0 * B + c * (d * r2 - r1 * g)) / det
+        out[2] = (a * (e * r2 - r1 * h) + b * (r1 * g - d * r2) + r0 * C) / det
+    return out
 
 
 def _as_jac(J, n):
@@ -271,7 +273,7 @@ def steady_state(
     T = T_arr.ravel().copy()
     n = f.size
     bound = codegen.bind(params)
-    res_fn, jac_fn, states_fn = bound.steady
+    res_fn, _, states_fn = bound.steady
     p = bound.p
     reason = np.full(n, "", dtype=object)
     bad_f = ~(np.isfinite(f) & (f > 0))
@@ -288,7 +290,7 @@ def steady_state(
     u = [f_safe, T_safe]
     active = reason == ""
     w_e, w_m, P, converged = _newton(
-        res_fn, jac_fn, p, (w_e, w_m, P), u, w_sync, s_lim, scale, np.flatnonzero(active)
+        bound.steady_newton, p, (w_e, w_m, P), u, w_sync, s_lim, scale, np.flatnonzero(active)
     )
     # final residual check (relative to the torque/flow scales)
     R = _as_vec(res_fn([w_e, w_m, P], u, p), n)
@@ -433,45 +435,54 @@ def poles_at(bound, x, u, t: float = 0.0):
     return np.linalg.eigvals(A)
 
 
-def _newton(res_fn, jac_fn, p, z, u, w_sync, s_lim, scale, idx, maxiter=40):
+def _newton(newton_fn, p, z, u, w_sync, s_lim, scale, idx, maxiter=40):
     """Vectorised Newton on (ω_e, ω_m, P) over the points ``idx``, slip kept on the stable branch.
 
-    Converged points leave the working set, so a batch costs as many iterations as its
-    slowest point needs; points pinned at the breakdown limit for several iterations
-    (no steady state on the stable branch) leave it too, unconverged.
+    ``newton_fn(z, u, p)`` gives the residual and its Jacobian together
+    (:attr:`~ifmdh_tf.numeric.codegen.Bound.steady_newton`).  Converged points leave the
+    working set (kept compact, so an iteration costs what its remaining points cost), and a
+    batch costs as many iterations as its slowest point needs; points pinned at the
+    breakdown limit for several iterations (no steady state on the stable branch) leave it
+    too, unconverged.
     """
     w_e, w_m, P = (np.array(a, float) for a in z)
-    n = w_e.size
-    conv = np.zeros(n, bool)
-    pinned = np.zeros(n, int)
+    conv = np.zeros(w_e.size, bool)
+    we, wm, PP, u0, u1 = w_e[idx], w_m[idx], P[idx], u[0][idx], u[1][idx]
+    lo, hi = w_sync[idx] * (1 - s_lim[idx]), w_sync[idx] * (1 + s_lim[idx])
+    sc = scale[:, idx]
+    pinned = np.zeros(idx.size, int)
     for _ in range(maxiter):
         if idx.size == 0:
             break
-        we, wm, PP = w_e[idx], w_m[idx], P[idx]
-        uu = [u[0][idx], u[1][idx]]
-        m = idx.size
-        R = _as_vec(res_fn([we, wm, PP], uu, p), m)
-        J = _as_jac(jac_fn([we, wm, PP], uu, p), m)
-        d = _solve3(J, R)
+        R, J = newton_fn([we, wm, PP], [u0, u1], p)
+        d = _solve3(J, R, idx.size)
         good = np.all(np.isfinite(d), axis=0)
         step = np.where(good, d, 0.0)
         # a step that would leave the stable branch goes half-way to the limit instead
-        ws, sl = w_sync[idx], s_lim[idx]
-        lo, hi = ws * (1 - sl), ws * (1 + sl)
         new = we - step[0]
-        limit = np.where(new < lo, lo, np.where(new > hi, hi, np.nan))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(np.isnan(limit), 1.0, 0.5 * (we - limit) / step[0])
-        frac = np.clip(np.nan_to_num(frac, nan=0.0), 0.0, 1.0)
-        w_e[idx] = we - frac * step[0]
-        w_m[idx] = wm - frac * step[1]
-        P[idx] = PP - frac * step[2]
-        rel = np.abs(step * frac) / scale[:, idx]
-        done = (frac == 1.0) & np.all(rel < 1e-13, axis=0) & good
-        conv[idx[done]] = True
-        pinned[idx] = np.where(frac < 1.0, pinned[idx] + 1, 0)
-        stuck = (pinned[idx] >= 6) | ~good
-        idx = idx[~done & ~stuck]
+        out = (new < lo) | (new > hi)
+        if out.any():
+            limit = np.where(new < lo, lo, hi)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                frac = np.where(out, 0.5 * (we - limit) / step[0], 1.0)
+            frac = np.clip(np.nan_to_num(frac, nan=0.0), 0.0, 1.0)
+            we, wm, PP = we - frac * step[0], wm - frac * step[1], PP - frac * step[2]
+            rel = np.abs(step * frac) / sc
+            done = (frac == 1.0) & np.all(rel < 1e-13, axis=0) & good
+            pinned = np.where(frac < 1.0, pinned + 1, 0)
+        else:  # no point limited: the full step everywhere
+            we, wm, PP = new, wm - step[1], PP - step[2]
+            done = np.all(np.abs(step) / sc < 1e-13, axis=0) & good
+            pinned[:] = 0
+        leave = done | (pinned >= 6) | ~good
+        if leave.any():
+            gone = idx[leave]
+            w_e[gone], w_m[gone], P[gone] = we[leave], wm[leave], PP[leave]
+            conv[idx[done]] = True
+            keep = ~leave
+            idx, we, wm, PP, u0, u1 = idx[keep], we[keep], wm[keep], PP[keep], u0[keep], u1[keep]
+            lo, hi, sc, pinned = lo[keep], hi[keep], sc[:, keep], pinned[keep]
+    w_e[idx], w_m[idx], P[idx] = we, wm, PP
     return w_e, w_m, P, conv
 
 
@@ -481,7 +492,7 @@ def _inner_vec(bound, w_e, u):
     Returns the e-motor balance residual there (rad/s², NaN where the inner solve
     fails) and the e-motor torque the hydraulic side demands.
     """
-    res_fn, jac_fn, _ = bound.steady
+    res_fn, newton_fn = bound.steady[0], bound.steady_newton
     p = bound.p
     params = bound.params
     pp, hp = params.pump, params.hydraulic_motor
@@ -491,9 +502,8 @@ def _inner_vec(bound, w_e, u):
     w_m = (i_d * w_e * (pp.D_p - pp.C_wp) - (pp.C_pp + hp.C_pm) * P) / (hp.D_m + hp.C_wm)
     ok = np.zeros(n, bool)
     for _ in range(60):
-        z = [w_e, w_m, P]
-        R = _as_vec(res_fn(z, u, p), n)
-        J = _as_jac(jac_fn(z, u, p), n)
+        R, J = newton_fn([w_e, w_m, P], u, p)
+        R, J = _as_vec(R, n), _as_jac(J, n)
         a, b, c, d = J[1][1], J[1][2], J[2][1], J[2][2]
         det = a * d - b * c
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -517,7 +527,7 @@ def _solve_point(bound, f, T, s_max, t_max):
     """
     from scipy.optimize import brentq
 
-    res_fn, jac_fn, _ = bound.steady
+    res_fn, newton_fn = bound.steady[0], bound.steady_newton
     p = bound.p
     params = bound.params
     mp = params.motor
@@ -535,8 +545,8 @@ def _solve_point(bound, f, T, s_max, t_max):
             w_m, P = state["w_m"], state["P"]
         for _ in range(100):
             z = [np.array([w_e]), np.array([w_m]), np.array([P])]
-            R = _as_vec(res_fn(z, u, p), 1)[:, 0]
-            J = np.array(_as_jac(jac_fn(z, u, p), 1))[:, :, 0]
+            R, J = newton_fn(z, u, p)
+            R, J = _as_vec(R, 1)[:, 0], np.array(_as_jac(J, 1))[:, :, 0]
             sub = J[1:, 1:]
             try:
                 d = np.linalg.solve(sub, R[1:])

@@ -40,7 +40,60 @@ def _lambdify(args, expr, vectorised: bool, cse=True):
     mods = [funcs, "numpy" if vectorised else "math"]
     import sympy as sp
 
-    return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0)
+    printer = None
+    if vectorised:
+        printer = _numpy_printer()(
+            {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
+             "user_functions": {k: k for k in funcs}}
+        )  # fmt: skip
+    if cse is True:
+        cse = _cse_nested
+    return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0, printer=printer)
+
+
+@lru_cache(maxsize=1)
+def _numpy_printer():
+    """sympy's NumPyPrinter, with a Piecewise printed as nested ``where`` (the same values as
+    its ``select``: the first true condition wins; a fraction of the cost on arrays)."""
+    import sympy as sp
+    from sympy.printing.numpy import NumPyPrinter
+
+    class Printer(NumPyPrinter):
+        def _print_Piecewise(self, expr):
+            last = expr.args[-1]
+            out = self._print(last.expr) if last.cond == sp.true else self._print(sp.nan)
+            pieces = expr.args[:-1] if last.cond == sp.true else expr.args
+            where = self._module_format(self._module + ".where")
+            for piece in reversed(pieces):
+                out = f"{where}({self._print(piece.cond)}, {self._print(piece.expr)}, {out})"
+            return out
+
+    return Printer
+
+
+def _flatten(expr):
+    """Leaves of a nested list and its shape (None for a leaf, else the shapes of the items)."""
+    if isinstance(expr, (list, tuple)):
+        parts = [_flatten(e) for e in expr]
+        return [leaf for leaves, _ in parts for leaf in leaves], [shape for _, shape in parts]
+    return [expr], None
+
+
+def _unflatten(leaves, shape):
+    if shape is None:
+        return next(leaves)
+    return [_unflatten(leaves, s) for s in shape]
+
+
+def _cse_nested(expr):
+    """sympy's ``cse`` over all entries of ``expr``, nested lists (Jacobians) included: lambdify's
+    own ``cse=True`` leaves a nested list as it is, so every shared term of a Jacobian was
+    computed once per entry."""
+    import sympy as sp
+
+    flat, shape = _flatten(expr)
+    reps, red = sp.cse(flat)
+    return reps, _unflatten(iter(red), shape)
 
 
 def lambdify(args, expr, *, vectorised: bool):
@@ -184,6 +237,8 @@ def _spec_table():
                 return args, list(residual)
             if which == "jac":
                 return args, residual.jacobian(list(unknowns)).tolist()
+            if which == "newton":  # residual and Jacobian at once, terms shared
+                return args, [list(residual), residual.jacobian(list(unknowns)).tolist()]
             return args, [back[s] for s in m.states]
 
         return build
@@ -201,6 +256,7 @@ def _spec_table():
         "steady_res": (True, steady("res")),
         "steady_jac": (True, steady("jac")),
         "steady_states": (True, steady("states")),
+        "steady_newton": (True, steady("newton")),
     }
 
 
@@ -451,6 +507,12 @@ class Bound:
     def steady(self):
         res, jac, states = self.code._steady
         return self._v(res), self._v(jac), self._v(states)
+
+    @cached_property
+    def steady_newton(self):
+        """Vectorised ``(z, u, p) -> [residual, Jacobian]`` of the steady equations, computed
+        together (their common terms once): what a Newton step needs."""
+        return self._v(self.code.function("steady_newton"))
 
     def expression(self, exprs, variables, vectorised: bool = False):
         """Bound ``(f(vals), grad(vals))`` of expressions of this model (see Compiled)."""
