@@ -19,6 +19,10 @@ the same case, at the same tolerances, so the machine's load cancels out as far 
    (``ifmdh_tf.closed_loop.loop.closed_loop_system``, LSODA rtol 1e-6) and against the open-loop ``simulate``
    of the same record (fed the f_s the loop commanded); the first closed-loop run after import
    in a fresh process.
+
+At the end every figure is printed beside its accepted value (benchmarks/accepted.py,
+benchmarks/accepted.json) with their ratio, flagged when more than 1.3x worse; ``--accept``
+records this run's figures as the accepted ones.
 """
 
 from __future__ import annotations
@@ -29,12 +33,17 @@ import platform
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 import ifmdh_tf
 import ifmdh_tf.numeric.jit
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accepted  # noqa: E402  (benchmarks/accepted.py, beside this script)
+
 from ifmdh_tf.simulation.fast_path import InputSignal
 
 
@@ -172,7 +181,13 @@ def bench_simulation(p, quick):
         print(
             f"   {name:70s} {tt * 1e3:7.1f}ms {tt / tb:7.3f} {e_n:14.2e} {e_p:12.2e} {nf if nf else '':>9}"
         )
-    return {name: tt / tb for name, tt, _e, _n in rows}
+    figs = {"simulate / hand-written RHS": (tp / tb, "x")}
+    if ifmdh_tf.numeric.jit.available():
+        figs["simulate jit=True / hand-written RHS"] = (tj / tb, "x")
+    figs["Figure-2 diagram, compiled path / hand-written RHS"] = (td / tb, "x")
+    if not quick:
+        figs["Figure-2 diagram, python-control / hand-written RHS"] = (tpc / tb, "x")
+    return figs
 
 
 def bench_steady(p, quick):
@@ -205,7 +220,8 @@ def bench_steady(p, quick):
         f"   loop of control.find_operating_point:  {t_loop:8.1f} s (extrapolated from {len(picks)} points)"
     )
     print(f"   ratio {tv / t_loop:.2e}; max relative state difference on those points: {worst:.1e}")
-    return tv, worst
+    return {f"steady_state, {f.size * T.size} points": (tv, "s"),
+            "steady_state / loop of find_operating_point": (tv / t_loop, "x")}  # fmt: skip
 
 
 def bench_linearize():
@@ -226,7 +242,8 @@ def bench_linearize():
     print("\n3. linearize + Bode (500 frequencies) at 27.74 Hz / 100 N·m")
     print(f"   first call after import (fresh process): {first * 1e3:6.1f} ms   (target <= 50 ms)")
     print(f"   warm:                                    {warm * 1e3:6.1f} ms")
-    return first, warm
+    return {"linearize + Bode, first call after import": (first, "s"),
+            "linearize + Bode, warm": (warm, "s")}  # fmt: skip
 
 
 _CLOSED_LOOP_CASE = (
@@ -297,7 +314,11 @@ def bench_closed_loop(p, quick):
     )
     print(f"   first closed-loop simulate after import (fresh process): {first * 1e3:6.1f} ms")
     print(f"   max relative n_T difference fast path vs python-control: {err:.1e}")
-    return t_cl, t_ol, t_pc, t_jit
+    figs = {"closed loop / python-control": (t_cl / t_pc, "x"),
+            "closed loop / open loop, same record": (t_cl / t_ol, "x")}  # fmt: skip
+    if t_jit is not None:
+        figs["closed loop jit=True / python-control"] = (t_jit / t_pc, "x")
+    return figs
 
 
 def main(argv=None):
@@ -305,14 +326,15 @@ def main(argv=None):
     ap.add_argument(
         "--quick", action="store_true", help="shorter cases, no plain python-control run"
     )
+    ap.add_argument("--accept", action="store_true",
+                    help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
     a = ap.parse_args(argv)
     print(f"ifmdh_tf {ifmdh_tf.__version__} on {platform.processor() or platform.machine()}, "
           f"{platform.python_implementation()} {platform.python_version()}, numba: {ifmdh_tf.numeric.jit.available()}")  # fmt: skip
     p = ifmdh_tf.presets.paper()
-    bench_simulation(p, a.quick)
-    bench_steady(p, a.quick)
-    bench_linearize()
-    bench_closed_loop(p, a.quick)
+    figures = {**bench_simulation(p, a.quick), **bench_steady(p, a.quick), **bench_linearize(),
+               **bench_closed_loop(p, a.quick)}  # fmt: skip
+    accepted.report("bench_core.py" + (" --quick" if a.quick else ""), figures, a.accept)
 
 
 if __name__ == "__main__":

@@ -105,29 +105,30 @@ def _compile(code):
     j_model = _jitted(nb, helpers, code.jac_x)
 
     @nb.njit
-    def inputs(t, tb, fb, sf, Tb, sT):
+    def inputs(t, tab):
+        tb = tab[0]
         n = tb.size
         k = np.searchsorted(tb, t, side="right") - 1
         if k < 0:
-            return fb[0], Tb[0]
+            return tab[1, 0], tab[3, 0]
         if k >= n - 1:
-            return fb[n - 1], Tb[n - 1]
+            return tab[1, n - 1], tab[3, n - 1]
         dt = t - tb[k]
-        return fb[k] + sf[k] * dt, Tb[k] + sT[k] * dt
+        return tab[1, k] + tab[2, k] * dt, tab[3, k] + tab[4, k] * dt
 
+    # two arguments after (y, t): each array argument costs odeint's call into numba
+    # its unboxing, and the right-hand side is called thousands of times per record
     @nb.njit
-    def rhs(y, t, tb, fb, sf, Tb, sT, p):
-        fs, Tl = inputs(t, tb, fb, sf, Tb, sT)
-        r = f_model(t, y, (fs, Tl), p)
+    def rhs(y, t, tab, p):
+        r = f_model(t, y, inputs(t, tab), p)
         out = np.empty(7)
         for i in range(7):
             out[i] = r[i]
         return out
 
     @nb.njit
-    def jac(y, t, tb, fb, sf, Tb, sT, p):
-        fs, Tl = inputs(t, tb, fb, sf, Tb, sT)
-        r = j_model(t, y, (fs, Tl), p)
+    def jac(y, t, tab, p):
+        r = j_model(t, y, inputs(t, tab), p)
         out = np.empty((7, 7))
         for i in range(7):
             for j in range(7):
@@ -140,8 +141,8 @@ def _compile(code):
 def functions(bound):
     """Compiled ``(rhs, jac)`` with odeint's signature ``f(y, t, *args)``, or None.
 
-    ``args`` are ``(tb, fb, sf, Tb, sT, p)``: the input breakpoints, values and slopes
-    and the parameter vector (see ``odeint_args``).  None when numba is missing or
+    ``args`` are ``(tab, p)``: the input table (:func:`input_table`) and the parameter
+    vector (see :func:`odeint_args`).  None when numba is missing or
     the specialisation has correction maps.
 
     Examples
@@ -164,14 +165,21 @@ def functions(bound):
     return fns
 
 
+def input_table(sig) -> np.ndarray:
+    """The breakpoints, values and slopes of an
+    :class:`~ifmdh_tf.numeric.signals.InputSignal` as one (5, n) table: t, f_s, its slope,
+    T_l, its slope (the slopes end with 0: held after the last breakpoint)."""
+    n = len(sig.t)
+    return np.array([np.asarray(sig.t, float), np.asarray(sig.f, float),
+                     np.append(np.asarray(sig.sf, float), 0.0)[:n], np.asarray(sig.T, float),
+                     np.append(np.asarray(sig.sT, float), 0.0)[:n]])  # fmt: skip
+
+
 def odeint_args(sig, p) -> tuple:
-    """The extra odeint arguments for an :class:`~ifmdh_tf.simulation.fast_path.InputSignal`."""
-    tb = np.asarray(sig.t, float)
-    fb = np.asarray(sig.f, float)
-    Tb = np.asarray(sig.T, float)
-    sf = np.append(np.asarray(sig.sf, float), 0.0)
-    sT = np.append(np.asarray(sig.sT, float), 0.0)
-    return tb, fb, sf, Tb, sT, np.asarray(p, float)
+    """The extra odeint arguments of :func:`functions` for an
+    :class:`~ifmdh_tf.simulation.fast_path.InputSignal`: its :func:`input_table` and the
+    parameter vector ``p``."""
+    return input_table(sig), np.asarray(p, float)
 
 
 def _compile_loop(code, n: int):
@@ -241,6 +249,6 @@ def loop_args(sig, ff, c) -> tuple:
     :class:`~ifmdh_tf.numeric.signals.InputSignal` of the reference and T_l) and the feedforward
     signal (or None) as tables of breakpoints, values and slopes, and the constants ``c``
     of the loop's code."""
-    tab = np.array(odeint_args(sig, [])[:5])
-    fftab = np.zeros((3, 1)) if ff is None else np.array(odeint_args(ff, [])[:3])
+    tab = input_table(sig)
+    fftab = np.zeros((3, 1)) if ff is None else input_table(ff)[:3]
     return tab, fftab, np.asarray(c["rhs"], float), np.asarray(c["jac"], float)
