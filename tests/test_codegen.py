@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import sympy
 
+import ifmdh_tf
 from ifmdh_tf.closed_loop import _generated_loop, loopgen
 from ifmdh_tf.numeric import _generated, codegen, motor_curves
 from ifmdh_tf.physics import model, motor
@@ -91,3 +92,56 @@ def test_pregenerated_loop_code_is_current(struct):
             # regenerate with python tools/regenerate.py
             for name, src in entry["sources"].items():
                 assert src == codegen.source_of(fns[name], name), f"{struct}:{name} is stale"
+
+
+def _leaves(out, n):
+    """A generated function's (nested) output as an array (entries, n) (constants broadcast)."""
+    flat, _ = codegen._flatten(out)
+    return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in flat])
+
+
+@pytest.mark.parametrize(
+    "effects", [(), ("coulomb_friction_pump", "rotor_heating", "turbulent_leakage")]
+)
+def test_generated_functions_equal_a_plain_lambdify(effects):
+    # every generated function (common subexpressions removed over nested lists, Piecewise as
+    # where) against sympy's lambdify of the same expressions without either, at random
+    # states on both sides of the field-weakening corner and the relief valve's crack
+    from ifmdh_tf.numeric import runtime
+
+    code = codegen.compiled(effects, (False, False))
+    m = code.model
+    rng = np.random.default_rng(11)
+    n = 64
+    p = rng.uniform(0.5, 2.0, len(code.param_keys))
+    for name, (vec, build) in codegen._SPECS.items():
+        args, expr = build(m, code)
+        helpers = dict(runtime.NUMPY_FUNCS if vec else runtime.SCALAR_FUNCS)
+        ref = sympy.lambdify(args, expr, modules=[helpers, "numpy" if vec else "math"], cse=False)
+        fn = code.function(name)
+        steady = name.startswith("steady")
+        for k in range(n if not vec else 1):
+            z = rng.uniform(-2.0, 2.0, (3 if steady else 7, n if vec else 1))
+            u = np.array([rng.uniform(-6.0, 6.0, z.shape[1]), rng.uniform(-3.0, 3.0, z.shape[1])])
+            if not vec:
+                z, u = z[:, 0].tolist(), u[:, 0].tolist()
+            call = (z, u, p.tolist()) if steady else (0.1 * k, z, u, p.tolist())
+            a, b = fn(*call), ref(*call)
+            width = n if vec else 1
+            np.testing.assert_allclose(_leaves(a, width), _leaves(b, width), rtol=1e-12,
+                                       atol=1e-12, err_msg=name)  # fmt: skip
+
+
+def test_fused_steady_newton_is_the_residual_and_its_jacobian():
+    code = codegen.compiled((), (False, False))
+    rng = np.random.default_rng(3)
+    z = rng.uniform(10.0, 100.0, (3, 20))
+    z[2] *= 1e5
+    u = np.array([rng.uniform(5.0, 60.0, 20), rng.uniform(0.0, 200.0, 20)])
+    p = codegen.bind(ifmdh_tf.presets.paper()).p
+    R, J = code.function("steady_newton")(list(z), list(u), p)
+    # the same values to rounding (the fused code multiplies by 1/J_e where the other divides)
+    res = code.function("steady_res")(list(z), list(u), p)
+    jac = code.function("steady_jac")(list(z), list(u), p)
+    np.testing.assert_allclose(_leaves(R, 20), _leaves(res, 20), rtol=1e-13)
+    np.testing.assert_allclose(_leaves(J, 20), _leaves(jac, 20), rtol=1e-13)
