@@ -20,10 +20,15 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import time
+from pathlib import Path
 
 import ifmdh_tf
 from ifmdh_tf.diagnosis import synthetic
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accepted  # noqa: E402  (benchmarks/accepted.py, beside this script)
 
 TARGET_S = 60.0
 CHANNELS = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
@@ -34,6 +39,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--effect", default="turbulent_leakage")
+    ap.add_argument("--accept", action="store_true",
+                    help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
     a = ap.parse_args(argv)
     p = ifmdh_tf.presets.paper()
     inputs = synthetic.protocol(2024, duration=10.0, sample_rate=1000.0)
@@ -53,9 +60,11 @@ def main(argv=None):
         f"baseline: one nominal simulation of the record {t_sim:.3f} s "
         f"(first-call code generation {time.perf_counter() - t0 - 3 * t_sim:.2f} s)"
     )
+    figures = {}
     for k in range(a.repeat):
         el, rep = _timed(lambda: ifmdh_tf.diagnose(rec, p, recalibrate=RECAL))
         label = "first call (includes code generation)" if k == 0 else "warm"
+        figures[f"diagnose {a.effect}, {label} / one simulation"] = (el / t_sim, "x")
         print(f"diagnose [{label}]: {el:.1f} s = {el / TARGET_S:.2f} x target {TARGET_S:.0f} s; "
               f"{el / t_sim:.0f} simulations' worth")  # fmt: skip
         print(f"  -> verdict={rep.verdict}, effects={[e['effect'] for e in rep.effects]}, "
@@ -65,6 +74,9 @@ def main(argv=None):
     el, rep = _timed(lambda: ifmdh_tf.diagnose(null, p, recalibrate=RECAL))
     print(f"diagnose [mis-set parameters only]: {el:.1f} s = {el / TARGET_S:.2f} x target; "
           f"verdict={rep.verdict}")  # fmt: skip
+    figures["diagnose, mis-set parameters only / one simulation"] = (el / t_sim, "x")
+    accepted.report("bench_diagnose.py" + ("" if a.effect == "turbulent_leakage" else
+                                           f" --effect {a.effect}"), figures, a.accept)  # fmt: skip
 
 
 def _timed(fn):

@@ -24,6 +24,9 @@ import ifmdh_tf
 from ifmdh_tf.fmu import ccode
 from ifmdh_tf.paper import experiments
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accepted  # noqa: E402  (benchmarks/accepted.py, beside this script)
+
 EFFECTS = {
     "coulomb_friction_pump": {"T_c": 4.0},
     "coulomb_friction_motor": {"T_c": 4.0},
@@ -58,7 +61,14 @@ def _cold(path) -> tuple[float, float]:
     return wall, cpu
 
 
-def main():
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--accept", action="store_true",
+                    help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
+    a = ap.parse_args(argv)
+    figures = {}
     paper = ifmdh_tf.presets.paper()
     full = paper
     for name, values in EFFECTS.items():
@@ -67,6 +77,7 @@ def main():
                                              "values": [[0.0, 1e-6], [1e-6, 3e-6]]}})  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         wall, cpu = _cold(Path(tmp) / "cold.fmu")
+        figures["ifmdh export-fmu --params paper, fresh process (CPU)"] = (cpu, "s")
         print(
             f"ifmdh export-fmu --params paper, fresh process (imports included): wall "
             f"{wall:.2f} s, CPU {cpu:.2f} s (load average {os.getloadavg()[0]:.1f})  "
@@ -75,6 +86,7 @@ def main():
         for label, params in (("paper", paper), ("all effects + map", full)):
             gen, total = _export(params, Path(tmp) / "m.fmu")
             size = (Path(tmp) / "m.fmu").stat().st_size
+            figures[f"export {label}"] = (total, "s")
             print(
                 f"export {label:18s}: {total:6.2f} s (C generation again {gen:5.2f} s; "
                 f"{size / 1024:.0f} KiB)  target <= 10 s: {'ok' if total <= 10 else 'SLOW'}"
@@ -96,6 +108,8 @@ def main():
             f"Case 2 (24 s): FMPy CVODE {t_fmu:.2f} s, ifmdh_tf.simulate {t_sim:.2f} s "
             f"(ratio {t_fmu / t_sim:.1f})"
         )
+        figures["Case 2, FMPy CVODE / ifmdh_tf.simulate"] = (t_fmu / t_sim, "x")
+    accepted.report("bench_fmu.py", figures, a.accept)
 
 
 if __name__ == "__main__":

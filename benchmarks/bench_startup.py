@@ -33,6 +33,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accepted  # noqa: E402  (benchmarks/accepted.py, beside this script)
+
 PY = sys.executable
 CLI = [PY, "-m", "ifmdh_tf.cli"]
 BASELINE = ("python -c 'import control'", [PY, "-c", "import control"], None)
@@ -44,6 +48,9 @@ COMMANDS = [
      [*CLI, "steady", "--params", "paper", "--f-s", "27.74", "--T-l", "200", "--json"], 0.6),
     ("python -c 'import ifmdh_tf'", [PY, "-c", "import ifmdh_tf"], None),
 ]  # fmt: skip
+
+
+FIGURES: dict = {}  # what report() measured, for the accepted figures
 
 
 def run_once(cmd: list[str]) -> tuple[float, float]:
@@ -88,6 +95,7 @@ def report(times: dict[str, list[tuple[float, float]]]) -> int:
     for label, _cmd, target in COMMANDS:
         s = stats(label)
         ratio, cpu_ratio = s[1] / base[1], s[3] / base[3]
+        FIGURES[f"{label} / import control (median wall)"] = (ratio, "x")
         flag = "-" if target is None else f"<= {target:g}"
         if target is not None and ratio > target:
             flag += "  MISS"
@@ -100,10 +108,13 @@ def report(times: dict[str, list[tuple[float, float]]]) -> int:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=7, help="timed runs of each command")
+    ap.add_argument("--accept", action="store_true",
+                    help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
     a = ap.parse_args(argv)
     print(f"{a.runs} runs each, fresh interpreters: {PY}", flush=True)
     misses = report(measure(a.runs))
     print("all targets met" if not misses else f"{misses} target(s) missed")
+    accepted.report("bench_startup.py", FIGURES, a.accept)
     return 1 if misses else 0
 
 

@@ -15,13 +15,18 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 import ifmdh_tf
 from ifmdh_tf.sweeps.sweep import parse_config, run_sweep
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import accepted  # noqa: E402  (benchmarks/accepted.py, beside this script)
 
 CONFIG = {
     "params": "paper",
@@ -56,6 +61,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--write", action="store_true", help="also time writing the netCDF file")
+    ap.add_argument("--accept", action="store_true",
+                    help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
     a = ap.parse_args()
     cfg = parse_config(CONFIG)
     assert cfg.size == 100_000, cfg.size
@@ -86,6 +93,9 @@ def main():
           f"extrapolated; speed-up x{base_total / best:.0f}")  # fmt: skip
     print(f"target <= 1 s: {'met' if best <= 1.0 else 'NOT met'} (ratio to target "
           f"{best / 1.0:.2f})")  # fmt: skip
+    figures = {"sweep, 100000 points": (best, "s"),
+               "sweep / scalar-loop baseline (extrapolated)": (best / base_total, "x"),
+               "steady states alone (40 vectorised calls)": (t_steady, "s")}  # fmt: skip
     if a.write:
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "bench.nc")
@@ -94,6 +104,8 @@ def main():
             tw = time.perf_counter() - t0
             size = os.path.getsize(out) / 1e6
         print(f"with partial files and the netCDF file: {tw:.3f} s ({size:.1f} MB)")
+        figures["sweep with the netCDF file"] = (tw, "s")
+    accepted.report("bench_sweep.py", figures, a.accept)
 
 
 if __name__ == "__main__":
