@@ -288,7 +288,7 @@ def steady_state(
     s_lim = 0.999999 * s_max
     (w_e, w_m, P), scale = initial_guess(params, f_safe, T_safe, w_sync, s_max)
     u = [f_safe, T_safe]
-    active = reason == ""
+    active = ~(bad_f | bad_T)  # reason == "" (a boolean test: reason holds Python objects)
     w_e, w_m, P, converged = _newton(
         bound.steady_newton, p, (w_e, w_m, P), u, w_sync, s_lim, scale, np.flatnonzero(active)
     )
@@ -299,7 +299,8 @@ def steady_state(
     if todo.size:
         _explain_or_solve(bound, params, todo, (f_safe, T_safe), (w_sync, s_lim, s_max, t_max),
                           reason, (w_e, w_m, P))  # fmt: skip
-    valid = reason == ""
+    valid = active.copy()
+    valid[todo] = reason[todo] == ""  # the points solved one by one keep an empty reason
     x = np.array(
         [np.broadcast_to(np.asarray(v, float), (n,)) for v in states_fn([w_e, w_m, P], u, p)]
     )
