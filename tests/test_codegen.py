@@ -6,7 +6,7 @@ import sympy
 
 import ifmdh_tf
 from ifmdh_tf.closed_loop import _generated_loop, loopgen
-from ifmdh_tf.numeric import _generated, codegen, motor_curves
+from ifmdh_tf.numeric import _generated, codegen, motor_curves, pycode
 from ifmdh_tf.physics import model, motor
 
 
@@ -96,7 +96,7 @@ def test_pregenerated_loop_code_is_current(struct):
 
 def _leaves(out, n):
     """A generated function's (nested) output as an array (entries, n) (constants broadcast)."""
-    flat, _ = codegen._flatten(out)
+    flat, _ = pycode.flatten(out)
     return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in flat])
 
 

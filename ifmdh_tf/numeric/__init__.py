@@ -8,5 +8,5 @@ from ..support.lazy import attach
 
 __getattr__, __dir__ = attach(
     __name__,
-    submodules=["codegen", "jit", "regenerate", "runtime"],
+    submodules=["codegen", "jit", "pycode", "regenerate", "runtime"],
 )

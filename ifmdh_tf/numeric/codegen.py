@@ -28,72 +28,14 @@ import numpy as np
 
 from ..physics import correction
 from ..physics.names import signature
-from . import runtime
+from . import pycode, runtime
 
 __all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "source_of",
            "PREGENERATED"]  # fmt: skip
 
 
-def _lambdify(args, expr, vectorised: bool, cse=True):
-    funcs = dict(runtime.NUMPY_FUNCS if vectorised else runtime.SCALAR_FUNCS)
-    funcs.update({n: runtime.placeholder for n in runtime.MAP_NAMES})
-    mods = [funcs, "numpy" if vectorised else "math"]
-    import sympy as sp
-
-    printer = None
-    if vectorised:
-        printer = _numpy_printer()(
-            {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
-             "user_functions": {k: k for k in funcs}}
-        )  # fmt: skip
-    if cse is True:
-        cse = _cse_nested
-    return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0, printer=printer)
-
-
-@lru_cache(maxsize=1)
-def _numpy_printer():
-    """sympy's NumPyPrinter, with a Piecewise printed as nested ``where`` (the same values as
-    its ``select``: the first true condition wins; a fraction of the cost on arrays)."""
-    import sympy as sp
-    from sympy.printing.numpy import NumPyPrinter
-
-    class Printer(NumPyPrinter):
-        def _print_Piecewise(self, expr):
-            last = expr.args[-1]
-            out = self._print(last.expr) if last.cond == sp.true else self._print(sp.nan)
-            pieces = expr.args[:-1] if last.cond == sp.true else expr.args
-            where = self._module_format(self._module + ".where")
-            for piece in reversed(pieces):
-                out = f"{where}({self._print(piece.cond)}, {self._print(piece.expr)}, {out})"
-            return out
-
-    return Printer
-
-
-def _flatten(expr):
-    """Leaves of a nested list and its shape (None for a leaf, else the shapes of the items)."""
-    if isinstance(expr, (list, tuple)):
-        parts = [_flatten(e) for e in expr]
-        return [leaf for leaves, _ in parts for leaf in leaves], [shape for _, shape in parts]
-    return [expr], None
-
-
-def _unflatten(leaves, shape):
-    if shape is None:
-        return next(leaves)
-    return [_unflatten(leaves, s) for s in shape]
-
-
-def _cse_nested(expr):
-    """sympy's ``cse`` over all entries of ``expr``, nested lists (Jacobians) included: lambdify's
-    own ``cse=True`` leaves a nested list as it is, so every shared term of a Jacobian was
-    computed once per entry."""
-    import sympy as sp
-
-    flat, shape = _flatten(expr)
-    reps, red = sp.cse(flat)
-    return reps, _unflatten(iter(red), shape)
+#: generated Python source of expressions (sympy's lambdify with the toolbox's printer and cse)
+_lambdify = pycode.generate
 
 
 def lambdify(args, expr, *, vectorised: bool):
