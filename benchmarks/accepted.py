@@ -79,12 +79,13 @@ def print_comparison(script: str, figures: dict, accepted: dict | None = None) -
     """Print ``figures`` beside the accepted ones; return how many are flagged as worse."""
     rows = compare(script, figures, accepted)
     print(f"\nAgainst the accepted figures (benchmarks/accepted.json; flagged: > {WORSE}x worse)")
-    print(f"   {'figure':58s} {'new':>11s} {'accepted':>11s} {'new/acc':>8s}")
+    w = max([58, *(len(r[0]) for r in rows)])
+    print(f"   {'figure':{w}s} {'new':>11s} {'accepted':>11s} {'new/acc':>8s}")
     for name, value, unit, old, ratio, flag in rows:
         acc = f"{old:.4g}" if old is not None else "-"
         rat = f"{ratio:.2f}" if ratio is not None else "new"
         mark = "  WORSE" if flag else ""
-        print(f"   {name:58s} {value:9.4g} {unit:1s} {acc:>11s} {rat:>8s}{mark}")
+        print(f"   {name:{w}s} {value:9.4g} {unit:1s} {acc:>11s} {rat:>8s}{mark}")
     bad = sum(r[5] for r in rows)
     if bad:
         print(f"   {bad} figure(s) more than {WORSE}x worse than accepted")
