@@ -38,7 +38,7 @@ def test_lossless_closed_form(paper):
     assert s["P"] == pytest.approx(T_l / (r * eta * D_m), rel=1e-12)
     assert op.si["T_e"] == pytest.approx(i_d * D_p * s["P"], rel=1e-12)
     assert op.si["T_e"] == pytest.approx(
-        float(ifmdh_tf.physics.motor.torque_curve(p, 30.0, s["omega_e"]))
+        float(ifmdh_tf.numeric.motor_curves.torque_curve(p, 30.0, s["omega_e"]))
     )
 
 
@@ -64,7 +64,7 @@ def test_agrees_with_find_operating_point(paper):
 
 
 def test_beyond_breakdown_raises_with_breakdown_torque(paper):
-    s_max, t_max = ifmdh_tf.physics.motor.breakdown(paper, 10.0)
+    s_max, t_max = ifmdh_tf.numeric.motor_curves.breakdown(paper, 10.0)
     with pytest.raises(OperatingPointError, match="breakdown torque") as ei:
         ifmdh_tf.steady_state(paper, 10.0, 600.0)
     assert ei.value.breakdown_torque == pytest.approx(float(t_max))
@@ -83,7 +83,7 @@ def test_batch_marks_infeasible_points_without_raising(paper):
 
 def test_stable_branch_and_stability(paper):
     op = ifmdh_tf.steady_state(paper, 27.74, 250.0)
-    s_max, _ = ifmdh_tf.physics.motor.breakdown(paper, 27.74)
+    s_max, _ = ifmdh_tf.numeric.motor_curves.breakdown(paper, 27.74)
     w_sync = 2 * math.pi * 27.74 / paper.motor.pole_pairs
     slip = 1 - op.states["omega_e"] / w_sync
     assert 0 < slip < float(s_max)

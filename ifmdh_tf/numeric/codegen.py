@@ -28,19 +28,14 @@ import numpy as np
 
 from ..physics import correction
 from ..physics.names import signature
-from . import runtime
+from . import pycode, runtime
 
 __all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "source_of",
            "PREGENERATED"]  # fmt: skip
 
 
-def _lambdify(args, expr, vectorised: bool, cse=True):
-    funcs = dict(runtime.NUMPY_FUNCS if vectorised else runtime.SCALAR_FUNCS)
-    funcs.update({n: runtime.placeholder for n in runtime.MAP_NAMES})
-    mods = [funcs, "numpy" if vectorised else "math"]
-    import sympy as sp
-
-    return sp.lambdify(args, expr, modules=mods, cse=cse, docstring_limit=0)
+#: generated Python source of expressions (sympy's lambdify with the toolbox's printer and cse)
+_lambdify = pycode.generate
 
 
 def lambdify(args, expr, *, vectorised: bool):
@@ -184,6 +179,8 @@ def _spec_table():
                 return args, list(residual)
             if which == "jac":
                 return args, residual.jacobian(list(unknowns)).tolist()
+            if which == "newton":  # residual and Jacobian at once, terms shared
+                return args, [list(residual), residual.jacobian(list(unknowns)).tolist()]
             return args, [back[s] for s in m.states]
 
         return build
@@ -201,6 +198,7 @@ def _spec_table():
         "steady_res": (True, steady("res")),
         "steady_jac": (True, steady("jac")),
         "steady_states": (True, steady("states")),
+        "steady_newton": (True, steady("newton")),
     }
 
 
@@ -451,6 +449,12 @@ class Bound:
     def steady(self):
         res, jac, states = self.code._steady
         return self._v(res), self._v(jac), self._v(states)
+
+    @cached_property
+    def steady_newton(self):
+        """Vectorised ``(z, u, p) -> [residual, Jacobian]`` of the steady equations, computed
+        together (their common terms once): what a Newton step needs."""
+        return self._v(self.code.function("steady_newton"))
 
     def expression(self, exprs, variables, vectorised: bool = False):
         """Bound ``(f(vals), grad(vals))`` of expressions of this model (see Compiled)."""
