@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers (nothing is impo
     from .diagnosis import diagnose
     from .diagnosis import synthetic as synthetic
     from .fmu import export_fmu
+    from .monitoring import monitor
     from .parameters import presets
     from .parameters.files import load_params, save_params
     from .parameters.params import Params
@@ -60,6 +61,7 @@ __all__ = [
     "diagram_state",
     "speed_stiffness",
     "diagnose",
+    "monitor",
     "load_controller",
     "export_fmu",
 ]
@@ -77,6 +79,7 @@ _LAZY = {
     "diagram_state": "blocks.diagram",
     "speed_stiffness": "analysis.stiffness",
     "diagnose": "diagnosis",
+    "monitor": "monitoring",
     "load_controller": "closed_loop.controller",
     "export_fmu": "fmu",
 }
@@ -84,7 +87,7 @@ _LAZY = {
 #: at the top; ``dir(ifmdh_tf)`` lists them
 _SUBPACKAGES = (
     "support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
-    "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper",
+    "simulation", "sweeps", "fit", "diagnosis", "monitoring", "fmu", "paper",
 )  # fmt: skip
 _MODULES = ("_version", "errors", "cli")
 #: stable names of the package that live in a layer folder

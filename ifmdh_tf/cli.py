@@ -14,6 +14,9 @@
     ifmdh diagnose  DATA.csv --params P.toml [--recalibrate K,...] [--validate OTHER.csv]
                     [--json OUT.json] [--save-model OUT.toml]
                     [--plot OUT.png]
+    ifmdh monitor   RECORDS... --params P.toml [--recalibrate K,...] --out TREND.csv
+                    [--json SUMMARY.json] [--plot TREND.png] [--html REPORT.html]
+                    [--workers N] [--scheduler ADDRESS] [--quiet]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
                     [--plot BODE.png]
     ifmdh export-fmu --params P.toml --out MODEL.fmu
@@ -190,6 +193,8 @@ def _add_batch_commands(sub) -> None:
         help="held-out record for the validation (default: the last 30 %%)",
     )
 
+    _add_monitor(sub)
+
     p = sub.add_parser("export-fmu", help="export the model as an FMI 2.0 Model-Exchange FMU")
     p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
     p.add_argument("--out", required=True, metavar="MODEL.fmu", help="the .fmu file to write")
@@ -197,6 +202,29 @@ def _add_batch_commands(sub) -> None:
     p = sub.add_parser("reproduce", help="regenerate the paper's analyses as a report")
     p.add_argument("--out", default="reproduce_out", metavar="DIR",
                    help="output directory (created): figures, report.html/json")  # fmt: skip
+
+
+def _add_monitor(sub) -> None:
+    p = sub.add_parser("monitor", help="diagnose a sequence of records: trends and changes")
+    p.add_argument("records", nargs="+", metavar="RECORDS",
+                   help="records (CSV files, folders of them or globs)")  # fmt: skip
+    p.add_argument("--params", required=True, metavar="P.toml", help=_PARAMS)
+    p.add_argument("--recalibrate", default=None, metavar="KEY[,KEY...]",
+                   help="nominal parameters estimated in every record (dotted keys, SI), "
+                   "e.g. pump.C_pp")  # fmt: skip
+    p.add_argument("--out", required=True, metavar="TREND.csv",
+                   help="trend table, one row per record (kept up to date; resumed)")  # fmt: skip
+    p.add_argument("--json", dest="json_out", default=None, metavar="SUMMARY.json",
+                   help="write trends, changes and failed records as JSON (SI)")  # fmt: skip
+    p.add_argument("--plot", default=None, metavar="TREND.png",
+                   help="parameters against the record index (image file)")  # fmt: skip
+    p.add_argument("--html", default=None, metavar="REPORT.html",
+                   help="report linking each record's diagnosis figure")  # fmt: skip
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (count; default: the cores)")  # fmt: skip
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler address (host:port)")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 # -- commands ---------------------------------------------------------------------------------
@@ -244,6 +272,7 @@ _OUTPUTS = {
     "sweep": (("out", "--out"),),
     "identify": (("save_params", "--save-params"), ("plot", "--plot")),
     "diagnose": (("json_out", "--json"), ("save_model", "--save-model"), ("plot", "--plot")),
+    "monitor": (("out", "--out"), ("json_out", "--json"), ("plot", "--plot"), ("html", "--html")),
     "linearize": (("plot", "--plot"),),
     "export-fmu": (("out", "--out"),),
 }
@@ -329,6 +358,7 @@ _COMMANDS = {
     "sweep": _lazy("sweeps.sweep", "cli_sweep"),
     "identify": _lazy("fit.identify", "cli_identify"),
     "diagnose": _lazy("diagnosis.cli", "cli_diagnose"),
+    "monitor": _lazy("monitoring.cli", "cli_monitor"),
     "reproduce": _lazy("paper.reproduce", "cli_reproduce"),
     "linearize": _lazy("closed_loop.design", "cli_linearize"),
     "export-fmu": _cmd_export_fmu,

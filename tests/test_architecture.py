@@ -288,7 +288,7 @@ def test_functions_are_short():
 # -- layers: each folder imports only from the folders below it ------------------------------
 #: the layer folders, bottom up (ifmdh_tf.__init__._SUBPACKAGES has the same order)
 LAYERS = ("support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
-          "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper")  # fmt: skip
+          "simulation", "sweeps", "fit", "diagnosis", "monitoring", "fmu", "paper")  # fmt: skip
 #: the modules at the top of the package: the foundation (below every layer) and the face
 BASE = {"errors", "_version"}
 FACE = {"", "cli", "_aliases"}

@@ -79,6 +79,13 @@ class DiagnosisReport:
         held-out data).  None otherwise.
     noise : dict
         Noise model per channel (σ, white, AR part, correlation time).
+    estimates : dict
+        ``key -> (value, stderr)`` (SI) of every key fitted in the story the record
+        supports: the declared parameters and the added effects' fitted parameters
+        (``effects.NAME.PARAM``, ``effects.NAME.CHANNEL.PARAM`` for a per-channel effect),
+        from the last effect's joint fit, else from the declared parameters' own fit -
+        also when the verdict is ``consistent`` (``recalibrated`` is then empty).  Not part
+        of :meth:`to_dict`; what ``ifmdh monitor`` trends.
     params_nominal, params_augmented : Params
     params_proposed : Params or None
         The null model (nominal or recalibrated) with the proposed term.
@@ -104,6 +111,7 @@ class DiagnosisReport:
     params_proposed: Any
     noise: Any
     noise_floor: Any
+    estimates: Any
     statistics: Any
     channels: Any
     params_nominal: Any

@@ -5,7 +5,9 @@ Inputs ``f_s_Hz``, ``T_l_Nm``; outputs (any subset) ``n_e_rpm``, ``n_p_rpm``,
 ``n_m_rpm``, ``n_T_rpm``, ``p_MPa``, ``q_p_Lmin``, ``q_m_Lmin``, ``T_e_Nm``,
 ``T_sh_Nm``.  A simulation writes the same format, so simulation and
 measurement compare column by column.  Other well-formed columns are kept and
-ignored.  Files are parsed as text (pandas), never executed.
+ignored.  Lines before the header that start with ``#`` are comments (e.g.
+``# recorded: 2026-03-02T06:00:00``, which ``ifmdh monitor`` orders records by);
+:func:`leading_comments` returns them.  Files are parsed as text (pandas), never executed.
 
 Examples
 --------
@@ -33,6 +35,7 @@ __all__ = [
     "INPUT_COLUMNS",
     "OUTPUT_COLUMNS",
     "read_csv",
+    "leading_comments",
     "write_csv",
     "validate",
     "input_arrays",
@@ -123,10 +126,32 @@ def _plain(cell):
     return cell.item() if isinstance(cell, np.generic) else cell
 
 
+def leading_comments(path: str | Path) -> list[str]:
+    """The comment lines before a data file's header, without their ``#`` (stripped).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from ifmdh_tf.simulation import data
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rec.csv"
+    >>> _ = path.write_text("# recorded: 2026-03-02T06:00\\ntime_s,p_MPa\\n0,1.5\\n")
+    >>> data.leading_comments(path)
+    ['recorded: 2026-03-02T06:00']
+    """
+    out = []
+    with Path(path).open(newline="", encoding="utf-8") as fh:
+        for line in fh:
+            if not line.lstrip().startswith("#"):
+                break
+            out.append(line.strip()[1:].strip())
+    return out
+
+
 def read_csv(
     path: str | Path, *, need_time: bool = True, need_inputs: bool = False
 ) -> pd.DataFrame:
-    """Read and validate a data file.
+    """Read and validate a data file (comment lines starting with ``#`` before the header
+    are skipped).
 
     Raises
     ------
@@ -141,6 +166,9 @@ def read_csv(
     >>> _ = path.write_text("time_s,n_T_rpm\\n0,700\\n0.1,701\\n")
     >>> data.read_csv(path)["n_T_rpm"].tolist()
     [700.0, 701.0]
+    >>> _ = path.write_text("# recorded: 2026-03-02T06:00\\ntime_s,n_T_rpm\\n0,700\\n")
+    >>> data.read_csv(path)["n_T_rpm"].tolist()
+    [700.0]
     """
     p = Path(path)
     if p.is_dir():
@@ -148,13 +176,16 @@ def read_csv(
     if not p.is_file():
         raise DataError(f"data file '{p}' not found")
     try:
+        skip = len(leading_comments(p))
         with p.open(newline="", encoding="utf-8") as fh:
+            for _ in range(skip):
+                fh.readline()
             header = next(csv.reader(fh), [])
         names = [h.strip() for h in header]
         dup = sorted({h for h in names if names.count(h) > 1})
         if dup:
             raise DataError(f"{p}: column '{dup[0]}' appears twice")
-        df = pd.read_csv(p, comment=None, skipinitialspace=True)
+        df = pd.read_csv(p, comment=None, skipinitialspace=True, skiprows=skip)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataError(f"data file '{p}' cannot be parsed as CSV: {msg}") from None

@@ -76,7 +76,8 @@ from .config import COMPUTE, DYNAMIC, MARGINS, SweepConfig, load_config, parse_c
 from .output import dataset, sweep_summary, write_netcdf
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
-           "sweep_summary", "POINT_ERRORS"]  # fmt: skip
+           "sweep_summary", "POINT_ERRORS", "check_engine_options",
+           "connect_scheduler"]  # fmt: skip
 
 #: how long to wait for a Dask scheduler given by address
 SCHEDULER_TIMEOUT = "10s"
@@ -403,7 +404,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
         cfg = parse_config(config)
     else:
         cfg = load_config(config)
-    _check_engine_options(workers, executor, scheduler)
+    check_engine_options(workers, executor, scheduler)
     tasks, n_plane = _tasks(cfg)
     out_path = None if out is None else Path(out)
     if out_path is not None and out_path.parent and not out_path.parent.exists():
@@ -435,7 +436,8 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     return ds
 
 
-def _check_engine_options(workers, executor, scheduler):
+def check_engine_options(workers, executor, scheduler):
+    """Refuse more than one engine or a worker count below one (ParameterError)."""
     given = sum(x is not None for x in (workers, executor, scheduler))
     if given > 1:
         raise ParameterError("give at most one of workers, executor and scheduler")
@@ -495,7 +497,7 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
     own = False
     try:
         if scheduler is not None:
-            client = _connect(scheduler)
+            client = connect_scheduler(scheduler)
             ex = client.get_executor()
             engine = f"dask ({scheduler})"
         elif executor is not None:
@@ -521,7 +523,9 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
     return engine
 
 
-def _connect(scheduler):
+def connect_scheduler(scheduler):
+    """A ``distributed.Client`` of the Dask scheduler at ``scheduler`` (ParameterError, one
+    line, when it cannot be reached within :data:`SCHEDULER_TIMEOUT`)."""
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - distributed is a dependency here
