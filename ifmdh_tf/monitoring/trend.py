@@ -11,10 +11,11 @@ record at low pressure says little about a leakage coefficient), and Huber's est
 the ``1/s²`` weights exactly while a weighted Theil-Sen has no standard form; it has a
 covariance for the slope's standard error; and it still bounds the pull of one odd record
 (a bad day that the noise model did not capture).  The standard errors of the records are
-taken at their word unless the scatter says otherwise: the covariance is multiplied by the
-Birge ratio ``max(1, Σ h·r²/(n−2))``, and the slope is significant when its two-sided p
-value (Student's t with n−2 degrees of freedom when the scatter was inflated, normal
-otherwise) is below :data:`ALPHA`.
+taken at their word unless the scatter says otherwise: the whitened residuals' robust
+scale ``σ̂ = max(1, 1.4826·median|r|)`` (a median, so one odd record does not inflate it)
+scales Huber's threshold and multiplies the covariance by ``σ̂²``, and the slope is
+significant when its two-sided p value (Student's t with n−2 degrees of freedom when the
+scatter was inflated, normal otherwise) is below :data:`ALPHA`.
 
 **Changes** (:func:`shifts`, :func:`presence_changes`): a parameter *shifts* where a step
 ``y = a + b·i + d·[i ≥ k]`` explains the records better than the line by more than their
@@ -96,7 +97,7 @@ def trend(x, y, s, *, last: float, alpha: float = ALPHA) -> dict:
     dict
         ``slope_per_record`` (unit of ``y`` per record), ``stderr``, ``significant``,
         ``last`` (the line at ``last``), ``n`` (records used), ``p_value`` and ``birge``
-        (the scatter's inflation of the standard errors, ≥ 1).  With fewer than three
+        (the scatter's inflation σ̂ of the standard errors, ≥ 1).  With fewer than three
         records the numbers are None and ``significant`` is False.
     """
     from scipy import stats
@@ -110,15 +111,18 @@ def trend(x, y, s, *, last: float, alpha: float = ALPHA) -> dict:
     X = np.column_stack([np.ones(n), x])
     w0 = 1.0 / s**2
     h = np.ones(n)
+    scale = 1.0
     for _ in range(50):
         b, cov, e = _wls(X, y, w0 * h)
-        u = np.abs(e / s)
+        r = np.abs(e / s)
+        scale = max(1.0, 1.4826 * float(np.median(r)))
+        u = r / scale
         h_new = np.where(u <= HUBER_C, 1.0, HUBER_C / np.maximum(u, 1e-300))
         if np.allclose(h_new, h, rtol=0, atol=1e-10):
             break
         h = h_new
     b, cov, e = _wls(X, y, w0 * h)
-    birge = max(1.0, float(np.sum(h * (e / s) ** 2)) / (n - 2))
+    birge = scale**2
     se = math.sqrt(max(float(cov[1, 1]), 0.0) * birge)
     z = abs(float(b[1])) / se if se > 0 else math.inf
     p = float(2 * (stats.t.sf(z, n - 2) if birge > 1 else stats.norm.sf(z)))
