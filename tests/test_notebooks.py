@@ -26,7 +26,8 @@ def _generator():
 
 def test_there_are_notebooks():
     assert NAMES == ["01_block_diagram", "02_linearisation", "03_experiments", "04_stiffness",
-                     "05_identification", "06_diagnose", "07_speed_control"]  # fmt: skip
+                     "05_identification", "06_diagnose", "07_speed_control",
+                     "08_monitoring"]  # fmt: skip
 
 
 @pytest.mark.parametrize("path", PATHS, ids=NAMES)

@@ -20,12 +20,12 @@ from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split
 from ..simulation import data
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
-from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
+from .refit import chi2_of, effect_start, fitted_estimates, noise_of, pinned, refit, reweighted
 from .report import DiagnosisReport
 from .stories import SCREEN, score_stories, signatures
 from .validate import check_channels, split, validate
 
-__all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC", "fitted_estimates"]
+__all__ = ["diagnose", "Setup", "MAX_EFFECTS", "AMBIGUOUS_DBIC"]
 
 #: forward selection adds at most this many effects
 MAX_EFFECTS = 3
@@ -449,17 +449,6 @@ def _final_params(su, sel):
     return su.params
 
 
-def fitted_estimates(sel: Selection) -> dict:
-    """Every key fitted in the story the record supports, ``key -> (value, stderr)``: the
-    last effect added (its fit holds the declared parameters and every effect's fitted
-    parameters jointly), else the declared parameters refitted alone - whatever the verdict,
-    so a record consistent with the nominal model still carries its estimate of them."""
-    st = sel.added[-1] if sel.added else sel.null
-    if st is None:
-        return {}
-    return {k: (float(st.fit.values[k]), float(st.fit.stderr[k])) for k in st.keys}
-
-
 def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     """Stages 5-7: naming, validation, location; the report."""
     from ..simulation.fast_path import simulate
@@ -515,8 +504,8 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,
                     "lm_crit": sel.scores0.lm_crit, "validation_consistent": val.consistent,
                     "consistent": consistent, "parameter_scores": sel.scores0.parameters},
-        estimates=fitted_estimates(sel), channels=su.channels, params_nominal=su.params,
-        params_augmented=final, data=su.df,
+        estimates=fitted_estimates(sel.added, sel.null), channels=su.channels,
+        params_nominal=su.params, params_augmented=final, data=su.df,
         nominal=sim0, augmented=sim1, timing={"total": time.perf_counter() - t0},
     )  # fmt: skip
 

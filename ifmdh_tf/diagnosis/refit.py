@@ -31,7 +31,7 @@ from .noise import estimate_noise
 from .stories import MIMICS, fitted_parameters, shape_bounds
 
 __all__ = ["Story", "refit", "reweighted", "noise_of", "chi2_of", "effect_start", "pinned",
-           "PIN_MARGIN"]  # fmt: skip
+           "PIN_MARGIN", "fitted_estimates"]  # fmt: skip
 
 #: a shape parameter within this factor of a bound of its range is "at the bound"
 PIN_MARGIN = 1.5
@@ -164,3 +164,14 @@ def reweighted(su, m, st, opts):
     st = dataclasses.replace(st, fit=again.fit, notes=st.notes + new_notes)
     resid = m.resid(st.params)
     return st, resid, noise_of(su, resid, su.noise_given)
+
+
+def fitted_estimates(added: list, null: Story | None) -> dict:
+    """Every key fitted in the story a record supports, ``key -> (value, stderr)``: the last
+    effect ``added`` (its fit holds the declared parameters and every effect's fitted
+    parameters jointly), else the declared parameters refitted alone (``null``) - whatever
+    the verdict, so a record consistent with the nominal model still carries its estimate."""
+    st = added[-1] if added else null
+    if st is None:
+        return {}
+    return {k: (float(st.fit.values[k]), float(st.fit.stderr[k])) for k in st.keys}

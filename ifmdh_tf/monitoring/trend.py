@@ -104,7 +104,7 @@ def trend(x, y, s, *, last: float, alpha: float = ALPHA) -> dict:
 
     x, y, s = _clean(x, y, s)
     n = int(x.size)
-    out = {"slope_per_record": None, "stderr": None, "significant": False, "last": None,
+    out: dict = {"slope_per_record": None, "stderr": None, "significant": False, "last": None,
            "n": n, "p_value": None, "birge": None}  # fmt: skip
     if n < 3 or np.ptp(x) == 0:
         return out
