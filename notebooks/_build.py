@@ -1461,11 +1461,12 @@ NB08 = [
     md("""
     # 08 · Condition monitoring: a month of bench records
 
-    A bench writes a record every morning.  One diagnosis says what one record shows; the
-    engineer needs the story across the weeks.  This notebook makes a month of short
-    synthetic records of a drive whose **pump leakage grows slowly** (`pump.C_pp` up 1 % a
-    day, as a pump wears) and whose hydraulic motor **picks up Coulomb friction on day 18**
-    (say, after a change of oil), and reads both back with `ifmdh_tf.monitor`: every record
+    A bench writes a record every working morning.  One diagnosis says what one record
+    shows; the engineer needs the story across the weeks.  This notebook makes a month of
+    short synthetic records (20 working days) of a drive whose **pump leakage grows slowly**
+    (`pump.C_pp` up 1.5 % a day, as a pump wears) and whose hydraulic motor **picks up
+    Coulomb friction on day 13** (say, after a change of oil), and reads both back with
+    `ifmdh_tf.monitor`: every record
     diagnosed with the same nominal model, the leakage estimated in each, a robust weighted
     trend across them, and the record where the friction appears.
     """),
@@ -1482,16 +1483,17 @@ NB08 = [
 
     p = ifmdh_tf.presets.paper()
     C_pp = p.pump.C_pp
-    DAYS, FRICTION_DAY, T_C = 30, 18, 4.0
+    DAYS, FRICTION_DAY, T_C, DRIFT = 20, 13, 4.0, 0.015
     folder = Path(tempfile.mkdtemp())
     inputs = synthetic.protocol(3, duration=3.0, sample_rate=50.0)   # the morning test run
-    for day in range(1, DAYS + 1):
-        truth = p.replace({"pump.C_pp": C_pp * (1 + 0.01 * (day - 1))})
+    dates = [d for d in range(2, 31) if (d - 2) % 7 < 5][:DAYS]     # March 2026, Mon-Fri
+    for day, date in enumerate(dates, start=1):
+        truth = p.replace({"pump.C_pp": C_pp * (1 + DRIFT * (day - 1))})
         if day >= FRICTION_DAY:
             truth = synthetic.hidden("coulomb_friction_motor", truth, T_c=T_C)
         rec = synthetic.record(truth, inputs, channels=["p_MPa", "n_m_rpm"], seed=day)
         path = data.write_csv(rec, folder / f"shift_{day}.csv")
-        path.write_text(f"# recorded: 2026-03-{day:02d}T06:00:00\\n" + path.read_text())
+        path.write_text(f"# recorded: 2026-03-{date:02d}T06:00:00\\n" + path.read_text())
     print(sorted(q.name for q in folder.iterdir())[:4], "...")
     """),
     md("""
@@ -1499,17 +1501,18 @@ NB08 = [
 
     The records are ordered by their `# recorded:` lines (every one has one).  The pump
     leakage is the declared parameter estimated in every record; the candidate effects are
-    the few a bench engineer suspects (the default is the whole catalogue, which takes
-    longer).  Records run on two local processes; `scheduler=` would send them to a Dask
+    the two frictions a bench engineer suspects after an oil change (the default is the
+    whole catalogue, which takes longer).  Records run on two local processes; `scheduler=` would send them to a Dask
     cluster with the same result.
     """),
     code("""
     res = ifmdh_tf.monitor(folder, p, recalibrate=["pump.C_pp"],
-                           effects=("coulomb_friction_motor", "coulomb_friction_pump",
-                                    "sensor_offset"), workers=2)
+                           effects=("coulomb_friction_motor", "coulomb_friction_pump"),
+                           workers=2)
     print(res)
+    assert res.order == "recorded" and res.failed == []
     res.table[["record", "recorded", "verdict", "effects", "pump.C_pp", "pump.C_pp_stderr",
-               "effects.coulomb_friction_motor.T_c"]].iloc[14:21]
+               "effects.coulomb_friction_motor.T_c"]].iloc[9:16]
     """),
     md("""
     ## 2 · The trend and the change, read off the figure
@@ -1521,7 +1524,7 @@ NB08 = [
     code("""
     fig = res.plot()
     t = res.trends["pump.C_pp"]
-    slope_true = 0.01 * C_pp
+    slope_true = DRIFT * C_pp
     print(f"leakage trend {t['slope_per_record']:.4g} ± {t['stderr']:.2g} m³/(s·Pa) per "
           f"record (truth {slope_true:.4g}); {t['last'] / C_pp - 1:+.1%} on the last day")
     assert t["significant"] and abs(t["slope_per_record"] - slope_true) < 3 * t["stderr"]
@@ -1535,9 +1538,9 @@ NB08 = [
 
     One record at a time, the wear is invisible at first (day 1 is *consistent* with the
     nominal model) and then only "the parameters moved".  Across the month the estimates
-    line up: the leakage grows by about 1 % of its nominal value a day, with a standard
-    error small enough to call it a trend, and the motor friction starts on the 18th and
-    stays.  On a real bench, `ifmdh monitor records/ --params bench.toml --recalibrate
+    line up: the leakage grows by about 1.5 % of its nominal value a day, with a standard
+    error small enough to call it a trend, and the motor friction starts on the 13th working
+    day and stays.  On a real bench, `ifmdh monitor records/ --params bench.toml --recalibrate
     pump.C_pp --out trend.csv --html report.html` does the same from the files every
     morning, resuming from yesterday's table.
     """),

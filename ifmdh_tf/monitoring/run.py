@@ -204,7 +204,7 @@ def monitor(records, params, *, recalibrate=(), workers: int | None = None,
     >>> round(t["slope_per_record"] / 3.392e-12, 2), t["significant"]
     (0.04, True)
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     from ..parameters.files import as_params
 
