@@ -52,6 +52,8 @@ def _effects_panel(ax, res):
     for c in res.changes:
         if c["what"].endswith((" appears", " disappears")):
             ax.axvline(c["index"] - 0.5, color="k", lw=1, ls="--")
+            ax.annotate(f" {c['what'].rpartition(' ')[2]} at {c['index']}", (c["index"] - 0.5,
+                        -1.2), fontsize="x-small", ha="left", va="bottom")  # fmt: skip
     ax.set_yticks(range(len(names)), names or [], fontsize="x-small")
     ax.set_ylim(-1.4, max(len(names), 1) - 0.4)
     ax.set_ylabel("effects", fontsize="small")
@@ -74,6 +76,5 @@ def plot_monitor(res, *, ax=None):
                 a.axvline(c["index"] - 0.5, color="k", lw=0.8, ls=":")
     _effects_panel(axes[-1], res)
     axes[-1].set_xlim(-0.7, max(n - 1, 0) + 0.7)
-    ups = [c for c in res.changes]
-    fig.suptitle(f"monitoring: {n} records, {len(ups)} change(s)", fontsize="medium")
+    fig.suptitle(f"monitoring: {n} records, {len(res.changes)} change(s)", fontsize="medium")
     return fig
