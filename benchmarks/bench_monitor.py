@@ -53,6 +53,12 @@ def speed(a):
     t0 = time.perf_counter()
     local = ifmdh_tf.monitor(recs, p, recalibrate=KEYS, workers=2)
     t_loc = time.perf_counter() - t0
+    print(f"sequential diagnose x{a.records}: {t_seq:8.1f} s")
+    print(f"monitor, 2 local processes:  {t_loc:8.1f} s   ratio {t_loc / t_seq:.2f} "
+          "(target <= 0.6)")  # fmt: skip
+    print(repr(local), flush=True)
+    if not a.dask:
+        return
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cl:
@@ -60,13 +66,8 @@ def speed(a):
         dask = ifmdh_tf.monitor(recs, p, recalibrate=KEYS, scheduler=cl.scheduler_address)
         t_dask = time.perf_counter() - t0
     same = local.table.equals(dask.table) and local.to_dict() == dask.to_dict()
-    print(f"sequential diagnose x{a.records}: {t_seq:8.1f} s")
-    print(
-        f"monitor, 2 local processes:  {t_loc:8.1f} s   ratio {t_loc / t_seq:.2f} (target <= 0.6)"
-    )
     print(f"monitor, Dask (2 processes): {t_dask:8.1f} s   ratio {t_dask / t_seq:.2f}")
     print(f"Dask table identical to the local one: {same}")
-    print(repr(local))
     if not same:
         pd.set_option("display.width", 200)
         print(local.table.compare(dask.table))
@@ -90,6 +91,7 @@ def main():
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--nulls", type=int, default=0)
+    ap.add_argument("--no-dask", dest="dask", action="store_false", help="skip the Dask run")
     a = ap.parse_args()
     print(f"# bench_monitor: {a.records} records of {a.duration:g} s at {a.rate:g} Hz, "
           f"recalibrated {', '.join(KEYS)}; python {platform.python_version()}, "
