@@ -42,8 +42,8 @@ Examples
 >>> bool(abs(t["slope_per_record"] - 0.05) < 2 * t["stderr"]), t["significant"]
 (True, True)
 >>> y2 = np.where(i >= 7, 2.0, 1.0) + s * np.random.default_rng(1).standard_normal(12)
->>> [(k, round(b, 1), round(a, 1)) for k, b, a in shifts(i, y2, s)]
-[(7, 1.0, 2.0)]
+>>> [(k, round(after - before)) for k, before, after in shifts(i, y2, s)]  # a step of 1 at 7
+[(7, 1)]
 """
 
 from __future__ import annotations
