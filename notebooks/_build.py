@@ -1502,8 +1502,8 @@ NB08 = [
     The records are ordered by their `# recorded:` lines (every one has one).  The pump
     leakage is the declared parameter estimated in every record; the candidate effects are
     the two frictions a bench engineer suspects after an oil change (the default is the
-    whole catalogue, which takes longer).  Records run on two local processes; `scheduler=` would send them to a Dask
-    cluster with the same result.
+    whole catalogue, which takes longer).  Records run on two local processes;
+    `scheduler=` would send them to a Dask cluster with the same result.
     """),
     code("""
     res = ifmdh_tf.monitor(folder, p, recalibrate=["pump.C_pp"],
