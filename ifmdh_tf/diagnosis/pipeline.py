@@ -20,7 +20,7 @@ from ..simulation import data
 from . import evidence as ev
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
-from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
+from .refit import chi2_of, effect_start, fitted_estimates, noise_of, pinned, refit, reweighted
 from .report import DiagnosisReport
 from .stories import SCREEN, score_stories, signatures
 from .unexplained import locate_and_propose
@@ -587,6 +587,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,
                     "lm_crit": sel.scores0.lm_crit, "validation_consistent": val.consistent,
                     "consistent": consistent, "parameter_scores": sel.scores0.parameters},
-        channels=su.channels, params_nominal=su.params, params_augmented=final, data=su.df,
+        estimates=fitted_estimates(sel.added, sel.null), channels=su.channels,
+        params_nominal=su.params, params_augmented=final, data=su.df,
         nominal=sim0, augmented=sim1, timing={"total": time.perf_counter() - t0},
     )  # fmt: skip
