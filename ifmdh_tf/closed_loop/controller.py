@@ -18,8 +18,12 @@ the commanded f_s [Hz]); the integrator state ``x_i`` [Hz] obeys
 * ``clamp`` (integrator clamping): ``ẋ_i = K_i·e`` except while the integral part
   ``x_i + f_ff`` is at or beyond a limit and ``e`` drives it further out, where
   ``ẋ_i = 0`` (tested on the integral part rather than on ``v``, so the switch does not
-  chatter as ``K_p·e`` moves);
-* ``back_calculation``: ``ẋ_i = K_i·e + (u − v)/T_t``.
+  chatter as ``K_p·e`` moves); with a ramp limit the integrator also sees the
+  rate-limited command ``f_r`` (:mod:`.inverter`): while the integral part is ahead of
+  ``f_r`` by more than the ramp's linear band ``ramp·τ_r`` and ``e`` drives it further,
+  it moves with ``f_r`` at the ramp rate instead of integrating;
+* ``back_calculation``: ``ẋ_i = K_i·e + (f_fed − v)/T_t``, ``f_fed`` the command the
+  motor is fed (``u``, or ``f_r`` with a ramp limit).
 
 Without an ``[inverter]`` section there are no limits and the three coincide.
 
@@ -188,8 +192,12 @@ def _value(v):
     return v if isinstance(v, sp.Basic) else sp.Float(v)
 
 
-def pi_equations(ctrl, inv) -> tuple:
-    """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I.
+def pi_equations(ctrl, inv, omega=OMEGA_T) -> tuple:
+    """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I
+    (and, with a ramp limit, the ramp state ``f_r`` of :mod:`.inverter`).
+
+    ``omega`` is the speed the PI acts on [rad/s] (default the symbol OMEGA_T; the loop
+    passes the sensor's reading of the output speed).
 
     ``ctrl`` and ``inv`` may also hold sympy symbols for the gains (``K_p``, ``K_i``,
     ``T_t``) and limits, as the generated code of the loop uses to serve every
@@ -204,19 +212,29 @@ def pi_equations(ctrl, inv) -> tuple:
     ...               controller.X_I: 2}))
     3.0
     """
-    e = N_REF - sp.Float(RPM) * OMEGA_T
+    e = N_REF - sp.Float(RPM) * omega
     v = _value(ctrl.K_p) * e + X_I + (F_FF if ctrl.feedforward else 0)
     Ki = _value(ctrl.K_i)
     if inv is None:
         return Ki * e, v
     lo, hi = _value(inv.f_min), _value(inv.f_max)
     u = inverter.clamp(v, lo, hi)
+    ramp = not (isinstance(inv.ramp, (int, float)) and inv.ramp == 0)
+    fed = inverter.F_R if ramp else u  # the command the motor is fed: rate-limited
     if ctrl.anti_windup == "clamp":
         x = X_I + (F_FF if ctrl.feedforward else 0)
         stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
+        if ramp:  # the integral part ahead of the rate-limited output moves with it
+            r = _value(inv.ramp)
+            band = r * sp.Float(inverter.TAU_RAMP)
+            ahead = model.step(x - fed - band) * model.step(e) + model.step(
+                fed - band - x
+            ) * model.step(-e)
+            rate = inverter.clamp((u - fed) / sp.Float(inverter.TAU_RAMP), -r, r)
+            dx = (1 - stop) * ((1 - ahead) * Ki * e + ahead * rate)
     elif ctrl.anti_windup == "back_calculation":
-        dx = Ki * e + (u - v) / _value(ctrl.T_t)
+        dx = Ki * e + (fed - v) / _value(ctrl.T_t)
     else:
         dx = Ki * e
     return dx, u
@@ -225,7 +243,8 @@ def pi_equations(ctrl, inv) -> tuple:
 def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     """The PI (with its anti-windup at the ``[inverter]`` limits) as a python-control system.
 
-    Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward);
+    Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward,
+    ``f_s`` [Hz], the rate-limited command fed to the motor, with a ramp limit);
     state ``x_i`` [Hz]; output ``f_cmd`` [Hz].
 
     Examples
@@ -241,14 +260,17 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
 
     params = as_params(params)
     ctrl = load_controller(ctrl)
-    dx, u = pi_equations(ctrl, params.inverter)
-    args = [[X_I], [N_REF, OMEGA_T, F_FF]]
+    inv = params.inverter
+    dx, u = pi_equations(ctrl, inv)
+    ramp = inv is not None and inv.ramp > 0
+    args = [[X_I], [N_REF, OMEGA_T, F_FF, inverter.F_R]]
     f_dx = codegen.lambdify(args, [dx], vectorised=False)
     f_u = codegen.lambdify(args, [u], vectorised=False)
     ff = ctrl.feedforward
 
     def sig(x, w):
-        return [float(x[0])], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0]
+        fed = float(w[-1]) if ramp else 0.0
+        return [float(x[0])], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0, fed]
 
     def updfcn(t, x, w, _p):
         return np.array(f_dx(*sig(x, w)), dtype=float)
@@ -256,7 +278,7 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     def outfcn(t, x, w, _p):
         return np.array(f_u(*sig(x, w)), dtype=float)
 
-    inputs = ["n_T_ref", "omega_T"] + (["f_ff"] if ff else [])
+    inputs = ["n_T_ref", "omega_T"] + (["f_ff"] if ff else []) + (["f_s"] if ramp else [])
     return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=["f_cmd"], states=["x_i"], name=name)
 
 

@@ -53,6 +53,7 @@ from .sections import (
     PumpParams,
     ReducerParams,
     ReliefValveParams,
+    SensorsParams,
     section_keys,
 )
 
@@ -69,6 +70,7 @@ __all__ = [
     "InverterParams",
     "ReliefValveParams",
     "LimitsParams",
+    "SensorsParams",
     "CorrectionMap",
     "SECTIONS",
     "OPTIONAL_TABLES",
@@ -106,6 +108,7 @@ class Params:
     effects: tuple[Effect, ...] = ()
     relief_valve: ReliefValveParams | None = None
     limits: LimitsParams | None = None
+    sensors: SensorsParams | None = None
     name: str = field(default="custom", compare=False)
 
     def __post_init__(self):
@@ -221,6 +224,7 @@ class Params:
             obj = getattr(self, section)
             if obj is not None:
                 tbl = {f.name: getattr(obj, f.name) for f in fields(obj)}
+                tbl = {k: dict(v) if isinstance(v, dict) else v for k, v in tbl.items()}
                 out[section] = {k: v for k, v in tbl.items() if v is not None}
         return out
 
@@ -437,6 +441,13 @@ def _replace_optional(nested: dict, parts: list, key: str, value) -> None:
             nested[section] = dict(value)
         return
     names = [f.name for f in fields(OPTIONAL_TABLES[section])]
+    if section == "sensors" and len(parts) == 3 and parts[1] == "quantum":
+        q = nested.setdefault(section, {}).setdefault("quantum", {})
+        if value is None:
+            q.pop(parts[2], None)
+        else:
+            q[parts[2]] = value
+        return
     if len(parts) != 2 or parts[1] not in names:
         raise ParameterError(f"unknown key '{key}'; '[{section}]' takes: {', '.join(names)}")
     tbl = nested.setdefault(section, {})
@@ -464,6 +475,9 @@ def field_info(key: str) -> dict:
         except KeyError:
             raise ParameterError(f"unknown key '{key}'") from None
         return {"unit": p.unit, "doc": p.doc, "rule": p.rule}
+    if parts[:2] == ["sensors", "quantum"] and len(parts) == 3:
+        return {"unit": "channel unit", "doc": f"resolution of the {parts[2]} reading",
+                "rule": "positive"}  # fmt: skip
     if parts[0] in OPTIONAL_TABLES and len(parts) == 2:
         for f in fields(OPTIONAL_TABLES[parts[0]]):
             if f.name == parts[1]:

@@ -41,6 +41,7 @@ __all__ = [
     "InverterParams",
     "ReliefValveParams",
     "LimitsParams",
+    "SensorsParams",
     "section_keys",
 ]
 
@@ -450,6 +451,69 @@ class LimitsParams(_Section):
             object.__setattr__(self, f.name, float(value))
 
 
+@dataclass(frozen=True, kw_only=True)
+class SensorsParams(_Section):
+    """The sensors' resolution: ``quantum.CHANNEL`` in the channel's file unit.
+
+    Each channel's reading (after any ``sensor_offset``/``sensor_gain``) is rounded to
+    the nearest multiple of its quantum, in the records and in what a controller sees;
+    a channel without a quantum reads exactly.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.parameters.sections import SensorsParams
+    >>> SensorsParams(quantum={"n_T_rpm": 2.0}).quantum
+    {'n_T_rpm': 2.0}
+    >>> SensorsParams(quantum={"n_T": 2.0})
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: unknown key 'sensors.quantum.n_T'; channels: n_e_rpm, \
+n_p_rpm, n_m_rpm, n_T_rpm, p_MPa, q_p_Lmin, q_m_Lmin, T_e_Nm, T_sh_Nm
+    """
+
+    _section = "sensors"
+    quantum: dict = field(
+        default_factory=dict,
+        metadata={"unit": "channel unit", "doc": "resolution of each channel's reading"},
+    )
+
+    def _check(self):
+        from ..physics.names import CHANNELS
+
+        if not isinstance(self.quantum, dict):
+            raise ParameterError("'[sensors] quantum' must be a table of CHANNEL = resolution")
+        clean = {}
+        for ch, q in self.quantum.items():
+            if ch not in CHANNELS:
+                raise ParameterError(
+                    f"unknown key 'sensors.quantum.{ch}'; channels: {', '.join(CHANNELS)}"
+                )
+            if isinstance(q, np.generic):
+                q = q.item()
+            why = check_rule("positive", q)
+            if why:
+                raise ParameterError(
+                    f"parameter 'sensors.quantum.{ch}' = {q!r} {why} (resolution of the "
+                    "reading, in the channel's unit)"
+                )
+            clean[ch] = float(q)
+        object.__setattr__(self, "quantum", {ch: clean[ch] for ch in CHANNELS if ch in clean})
+
+    def round(self, channel: str, value):
+        """``value`` (channel unit) rounded to the channel's quantum (unchanged without one).
+
+        Examples
+        --------
+        >>> from ifmdh_tf.parameters.sections import SensorsParams
+        >>> float(SensorsParams(quantum={"p_MPa": 0.5}).round("p_MPa", 1.3))
+        1.5
+        """
+        q = self.quantum.get(channel)
+        if q is None:
+            return value
+        return q * np.floor(np.asarray(value, float) / q + 0.5)
+
+
 class _PumpCoupling(CouplingParams):
     _section = "coupling_pump"
     _keys = {"K": "K_p"}
@@ -479,6 +543,7 @@ OPTIONAL_TABLES: dict[str, type] = {
     "inverter": InverterParams,
     "relief_valve": ReliefValveParams,
     "limits": LimitsParams,
+    "sensors": SensorsParams,
 }
 
 
