@@ -222,6 +222,28 @@ def test_sensor_offsets_and_gain_are_exported(tmp_path, paper):
 
 
 @needs_cc
+def test_sensor_resolution_is_exported(tmp_path, paper):
+    """The FMU reads what simulate reads: n_T with its gain, rounded to the [sensors]
+    resolution (the same reading the closed loop's controller acts on)."""
+    q = 5.0
+    p = paper.replace({"effects.sensor_gain.n_T_rpm.gain": 0.03, "sensors.quantum.n_T_rpm": q})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "quantum.fmu")
+    assert validate_fmu(str(fmu)) == []
+    df = experiments.case_inputs(2)
+    sig, ref_df = _held(df)
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": sig["f_s"][0], "T_l": sig["T_l"][0]})
+    ref = ifmdh_tf.simulate(p, ref_df, rtol=1e-11)
+    ref = ref.iloc[np.r_[0, 2 : len(ref) : 2]]
+    si, factor = model.CHANNELS["n_T_rpm"]
+    a = res[output_variable_names()["n_T_rpm"]] * factor
+    b = ref["n_T_rpm"].to_numpy()
+    np.testing.assert_allclose(a / q, np.round(a / q), atol=1e-9)  # multiples of q
+    assert np.mean(np.isclose(a, b, atol=1e-9)) > 0.99  # the same reading, sample for sample
+    assert np.max(np.abs(a - b)) <= q + 1e-9  # a boundary at most one quantum apart
+    assert len(np.unique(b)) > 3  # the reading moves
+
+
+@needs_cc
 def test_directional_derivative_is_the_analytic_jacobian(tmp_path, paper_fmu, paper):
     start = {"f_s": 35.0, "T_l": 120.0, "reducer.ratio": 1.5}
     out = tmp_path / "jac.npz"

@@ -3,13 +3,16 @@ start from standstill, sampled control and gain scheduling — each checked agai
 python-control twin or a closed form, and in combination."""
 
 import math
+import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
 
 import ifmdh_tf
+from ifmdh_tf.closed_loop import loop
 from ifmdh_tf.closed_loop.controller import Controller
+from ifmdh_tf.errors import ParameterError
 
 RPM = 30 / math.pi
 KP, KI = 0.003, 0.08
@@ -42,3 +45,136 @@ def test_anti_windup_at_the_ramp_limit(paper, aw):
     # without anti-windup the integrator winds down while the ramp lags (95 rpm below)
     none, _ = _step_down(p, Controller(K_p=KP, K_i=KI, anti_windup="none"))
     assert 490.0 - none["n_T_rpm"][t > 1.0].min() > 4 * max(undershoot, 10.0)
+
+
+# --- one sensor model -------------------------------------------------------------------------
+def _load_step_record(t, n=700.0):
+    return pd.DataFrame({"time_s": t, "n_T_ref_rpm": n, "T_l_Nm": np.where(t < 0.1, 50.0, 100.0)})
+
+
+def test_controller_acts_on_the_reading_fast_path_and_twin(paper):
+    """A sensor gain on n_T: both realisations hold the *reading* at the set point, the true
+    speed at n_ref/(1 + gain), and agree with each other."""
+    import control as ct
+
+    p = paper.replace({"effects.sensor_gain.n_T_rpm.gain": 0.05,
+                       "effects.sensor_offset.n_T_rpm.offset": 3.0})  # fmt: skip
+    ctrl = Controller(K_p=KP, K_i=KI)
+    t = np.linspace(0.0, 0.3, 61)
+    rec = _load_step_record(t)
+    res = loop.run_loop(p, rec, controller=ctrl, rtol=1e-9)
+    out = res.to_dataframe()
+    true0 = (700.0 - 3.0) / 1.05
+    assert res.x[4, 0] * RPM == pytest.approx(true0, rel=1e-9)  # starts where it reads 700
+    assert out["n_T_rpm"].iloc[0] == pytest.approx(700.0, rel=1e-9)
+    # the PI's output is K_p·(n_ref − reading) + x_i: it saw the reading
+    np.testing.assert_allclose(out["f_s_Hz"], KP * (700.0 - out["n_T_rpm"]) + res.x_c[0],
+                               rtol=1e-12)  # fmt: skip
+    cl = loop.closed_loop_system(p, ctrl)
+    x0 = loop.start_state(p, ctrl, 700.0, 50.0)
+    np.testing.assert_allclose(x0, np.concatenate([res.x[:, 0], res.x_c[:, 0]]), rtol=1e-9)
+    r = ct.input_output_response(cl, t, np.array([np.full_like(t, 700.0), rec["T_l_Nm"]]), x0,
+                                 solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
+    i_T, i_f = cl.output_labels.index("omega_T"), cl.output_labels.index("f_s")
+    np.testing.assert_allclose(out["n_T_rpm"], r.outputs[i_T] * RPM, rtol=1e-5)
+    np.testing.assert_allclose(out["f_s_Hz"], r.outputs[i_f], rtol=1e-5)
+    assert np.ptp(out["n_T_rpm"]) > 20.0  # a real transient
+
+
+def test_quantised_reading_in_records_and_in_the_controller(paper):
+    q = 2.0
+    p = paper.replace({"sensors.quantum.n_T_rpm": q, "sensors.quantum.p_MPa": 0.05})
+    ctrl = Controller(K_p=KP, K_i=KI, anti_windup="none")
+    t = np.linspace(0.0, 0.5, 201)
+    res = loop.run_loop(p, _load_step_record(t), controller=ctrl)
+    out = res.to_dataframe()
+    for ch, step in (("n_T_rpm", q), ("p_MPa", 0.05)):
+        v = out[ch].to_numpy() / step
+        np.testing.assert_allclose(v, np.round(v), atol=1e-9)  # multiples of the quantum
+    true = res.x[4] * RPM
+    assert np.max(np.abs(out["n_T_rpm"] - true)) <= q / 2 + 1e-9
+    assert np.any(np.abs(out["n_T_rpm"] - true) > 0.2)  # and they do differ
+    # the controller saw the quantised reading, not the exact speed
+    np.testing.assert_allclose(out["f_s_Hz"], KP * (700.0 - out["n_T_rpm"]) + res.x_c[0],
+                               rtol=1e-12)  # fmt: skip
+
+
+def test_sensor_faults_do_not_fool_the_envelope(paper):
+    """The envelope checks the true states; a pressure *reading* beyond the transducer's
+    range is its own warning."""
+    from ifmdh_tf.errors import IfmdhWarning
+
+    t = np.linspace(0.0, 0.3, 31)
+    low = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 10.0})
+    true_p = ifmdh_tf.simulate(paper, low)["p_MPa"]
+    assert 0.5 < true_p.min() < 3.0
+    shifted = paper.replace({"effects.sensor_offset.p_MPa.offset": -(true_p.max() + 0.5)})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IfmdhWarning)  # no cavitation warning
+        out = ifmdh_tf.simulate(shifted, low)
+    assert out["p_MPa"].max() < 0  # though the reading is negative
+    # a reading beyond the transducer's range, the true pressure within every limit
+    high = paper.replace({"effects.sensor_offset.p_MPa.offset": 60.0})
+    with pytest.warns(IfmdhWarning) as rec:
+        out = ifmdh_tf.simulate(high, low)
+    kinds = [str(w.message) for w in rec]
+    assert len(kinds) == 1 and "limits.P_sensor_max" in kinds[0]
+    # a real excursion beyond P_max is not hidden by an offset that reads low
+    heavy = pd.DataFrame({"time_s": t, "f_s_Hz": 60.0, "T_l_Nm": 320.0})
+    masked = paper.replace({"effects.sensor_offset.p_MPa.offset": -30.0})
+    with pytest.warns(IfmdhWarning, match="limits.P_max"):
+        out = ifmdh_tf.simulate(masked, heavy)
+    assert out["p_MPa"].max() < paper.limits.P_max * 1e-6
+
+
+def test_sensor_delay_is_refused_under_a_continuous_controller(paper):
+    p = paper.with_effect("sensor_delay", delay=0.01)
+    t = np.linspace(0.0, 0.1, 11)
+    with pytest.raises(ParameterError, match="sensor_delay") as err:
+        ifmdh_tf.simulate(p, _load_step_record(t), controller=Controller(K_p=KP, K_i=KI))
+    assert "\n" not in str(err.value)
+
+
+def test_sensor_delay_with_inverter_ramp_open_loop(paper):
+    """Open loop through a ramp-limited inverter: the readings are the undelayed run's,
+    delay later; the states (and the fed f_s) are not delayed."""
+    p = _ramped(paper, ramp=20.0)
+    t = np.linspace(0.0, 1.0, 1001)
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": np.where(t < 0.2, 25.0, 32.0), "T_l_Nm": 80.0})
+    plain = ifmdh_tf.simulate(p, rec, rtol=1e-9)
+    late = ifmdh_tf.simulate(p.with_effect("sensor_delay", delay=0.02), rec, rtol=1e-9)
+    np.testing.assert_allclose(late["f_s_Hz"], plain["f_s_Hz"], atol=1e-9)
+    k = 20  # samples of 1 ms
+    np.testing.assert_allclose(late["n_T_rpm"][k:], plain["n_T_rpm"][:-k], rtol=1e-6)
+    np.testing.assert_allclose(late["n_T_rpm"][:k], plain["n_T_rpm"][0], rtol=1e-6)
+
+
+# --- standstill -------------------------------------------------------------------------------
+def test_open_loop_record_held_at_standstill(paper):
+    t = np.linspace(0.0, 1.0, 101)
+    out = ifmdh_tf.simulate(paper, pd.DataFrame({"time_s": t, "f_s_Hz": 0.0, "T_l_Nm": 0.0}))
+    assert np.all(out[["n_e_rpm", "n_T_rpm", "p_MPa", "T_e_Nm"]].to_numpy() == 0.0)
+    # held, then started: the motor turns
+    f = np.where(t < 0.5, 0.0, 40.0 * (t - 0.5))
+    out = ifmdh_tf.simulate(paper, pd.DataFrame({"time_s": t, "f_s_Hz": f, "T_l_Nm": 0.0}))
+    assert np.all(out["n_e_rpm"][t < 0.5] == 0.0) and out["n_e_rpm"].iloc[-1] > 100.0
+
+
+def _from_rest(p, ctrl, t, n_end=700.0, T_end=60.0):
+    n = np.clip(n_end * (t - 0.2) / 2.0, 0.0, n_end)  # set point ramp after 0.2 s at rest
+    T = np.clip(T_end * (t - 1.0) / 1.0, 0.0, T_end)  # load once it turns
+    return ifmdh_tf.simulate(p, pd.DataFrame({"time_s": t, "n_T_ref_rpm": n, "T_l_Nm": T}),
+                             controller=ctrl)  # fmt: skip
+
+
+@pytest.mark.parametrize("limits", [False, True])
+def test_closed_loop_starts_at_standstill(paper, limits):
+    p = _ramped(paper, ramp=20.0) if limits else paper
+    t = np.linspace(0.0, 8.0, 801)
+    out = _from_rest(p, Controller(K_p=KP, K_i=KI), t)
+    assert out["f_s_Hz"].iloc[0] == 0.0 and out["n_T_rpm"].iloc[0] == 0.0
+    assert np.all(out["n_T_rpm"][t <= 0.2] == 0.0)  # at rest until the set point moves
+    assert abs(out["n_T_rpm"].iloc[-1] - 700.0) < 1.0  # then it follows and holds it
+    if limits:
+        rates = np.diff(out["f_s_Hz"]) / np.diff(t)
+        assert rates.max() <= 20.0 * (1 + 1e-6)

@@ -4,7 +4,9 @@ Two kinds of excursion are found in the data-file channels of a result (steady
 state, simulated record or sweep):
 
 * beyond a ``[limits]`` entry of the parameter set (checked and reported, never
-  enforced): ``P_max`` and ``P_sensor_max`` against ``p_MPa``, ``n_p_max`` against
+  enforced): ``P_max`` and ``P_sensor_max`` against ``p_MPa`` (``P_sensor_max`` against
+  the transducer's *reading* where a record gives it, every other bound against the
+  true states), ``n_p_max`` against
   abs(``n_p_rpm``), ``n_m_max`` against abs(``n_m_rpm``), ``q_max`` against
   abs(``q_p_Lmin``) and abs(``q_m_Lmin``);
 * states that are no operating point of a drive, checked always: a hydraulic motor
@@ -135,7 +137,7 @@ def _first(mask: np.ndarray, time) -> float | None:
     return float(np.asarray(time, float).ravel()[np.flatnonzero(mask)[0]])
 
 
-def _limit_masks(params, ch: Mapping) -> dict:
+def _limit_masks(params, ch: Mapping, readings: Mapping | None = None) -> dict:
     """kind -> (channel, values, mask, limit in channel unit, unit, doc) for each [limits] key."""
     out: dict = {}
     lim = getattr(params, "limits", None)
@@ -148,10 +150,11 @@ def _limit_masks(params, ch: Mapping) -> dict:
         bound = getattr(lim, key)
         if bound is None:
             continue
+        src = readings if key == "P_sensor_max" and readings is not None else ch
         for c in channels:
-            if c not in ch:
+            if c not in src:
                 continue
-            vals = np.asarray(ch[c], float)
+            vals = np.asarray(src[c], float)
             seen = np.abs(vals) if use_abs else vals
             with np.errstate(invalid="ignore"):
                 mask = seen > bound * factor
@@ -177,8 +180,8 @@ def _physical_masks(ch: Mapping, T_l, steady: bool) -> dict:
     return out
 
 
-def _entries(params, channels, T_l, steady) -> list:
-    lim = [(k, v) for (k, _c), v in _limit_masks(params, channels).items()]
+def _entries(params, channels, T_l, steady, readings=None) -> list:
+    lim = [(k, v) for (k, _c), v in _limit_masks(params, channels, readings).items()]
     return lim + list(_physical_masks(channels, T_l, steady).items())
 
 
@@ -200,7 +203,8 @@ def flags(params, channels: Mapping, *, T_l=None, steady: bool = True) -> dict:
     return out
 
 
-def check(params, channels: Mapping, *, T_l=None, time=None, steady=None) -> list[Excursion]:
+def check(params, channels: Mapping, *, T_l=None, time=None, steady=None,
+          readings: Mapping | None = None) -> list[Excursion]:  # fmt: skip
     """Excursions of ``channels`` (data-file names, scalars or arrays) beyond the envelope.
 
     Parameters
@@ -216,6 +220,10 @@ def check(params, channels: Mapping, *, T_l=None, time=None, steady=None) -> lis
         stall is only reported as a reversal).
     steady : bool, optional
         Whether the values are steady states (default: ``time is None``).
+    readings : mapping, optional
+        What the sensors read of ``channels`` (a record's sensor faults): the pressure
+        reading is checked against ``P_sensor_max`` (the transducer's range), the true
+        ``channels`` against everything else.  Default: ``channels``.
 
     Returns
     -------
@@ -224,7 +232,8 @@ def check(params, channels: Mapping, *, T_l=None, time=None, steady=None) -> lis
     """
     steady = time is None if steady is None else steady
     out = []
-    for kind, (c, vals, mask, limit, unit, doc) in _entries(params, channels, T_l, steady):
+    for kind, (c, vals, mask, limit, unit, doc) in _entries(params, channels, T_l, steady,
+                                                            readings):  # fmt: skip
         mask = np.asarray(mask).ravel()
         if not mask.any():
             continue

@@ -261,7 +261,12 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     params = as_params(params)
     ctrl = load_controller(ctrl)
     inv = params.inverter
-    dx, u = pi_equations(ctrl, inv)
+    omega = OMEGA_T  # the plant's omega_T output: the sensor's reading, quantised here
+    sensors = params.sensors
+    if sensors is not None and "n_T_rpm" in sensors.quantum:
+        q = sp.Float(sensors.quantum["n_T_rpm"])
+        omega = model.quantise(OMEGA_T * sp.Float(RPM), q) / sp.Float(RPM)
+    dx, u = pi_equations(ctrl, inv, omega)
     ramp = inv is not None and inv.ramp > 0
     args = [[X_I], [N_REF, OMEGA_T, F_FF, inverter.F_R]]
     f_dx = codegen.lambdify(args, [dx], vectorised=False)

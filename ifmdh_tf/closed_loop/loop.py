@@ -44,9 +44,11 @@ from ..physics import model
 from . import inverter, loopgen
 from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
 
-__all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
+__all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state",
+           "true_speed"]  # fmt: skip
 
 _RPM = 30 / math.pi
+_OMEGA_T = model.OUTPUT_NAMES.index("omega_T")
 
 
 @lru_cache(maxsize=64)
@@ -124,7 +126,6 @@ def _feedforward(params, ctrl, t, ref, T):
     Each point starts from the previous one's steady state; the record's excursions
     beyond the envelope are reported by the simulation itself, not per point.
     """
-    from .setpoint import speed_point
 
     if ctrl is None or not ctrl.feedforward:
         return None
@@ -135,20 +136,52 @@ def _feedforward(params, ctrl, t, ref, T):
     vals, f, x = [], None, None
     for tt in grid:
         n, TT = sig(tt)
-        f, x = speed_point(params, n, TT, f0=f, x0=x, warn=False)
+        f, x = _speed_point(params, n, TT, f0=f or None, x0=x, warn=False)
         vals.append(f)
     return InputSignal(np.array(grid), np.array(vals), np.zeros(len(grid)))
 
 
-def _start(params, ctrl, ref0, T0, ff0):
-    """Initial plant and drive states: the steady state of the first sample."""
-    from ..analysis.steady import steady_state
+def true_speed(params, reading: float) -> float:
+    """The output speed [rpm] whose ``n_T_rpm`` reading (``sensor_gain``, ``sensor_offset``)
+    is ``reading`` [rpm]: where a controller holding that reading holds the drive.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import loop
+    >>> p = ifmdh_tf.presets.paper().replace({"effects.sensor_gain.n_T_rpm.gain": 0.05})
+    >>> round(loop.true_speed(p, 735.0), 9)
+    700.0
+    """
+    g, off = params.effect("sensor_gain.n_T_rpm"), params.effect("sensor_offset.n_T_rpm")
+    gain = g["gain"] if g is not None else 0.0
+    return (reading - (off["offset"] if off is not None else 0.0)) / (1.0 + gain)
+
+
+def _speed_point(params, n_T: float, T_l: float, **kw):
+    """:func:`~ifmdh_tf.closed_loop.setpoint.speed_point`, or standstill (0 Hz, every state
+    0) for a speed set to 0 rpm at no load."""
     from .setpoint import speed_point
 
+    if n_T == 0.0 and T_l == 0.0:
+        return 0.0, np.zeros(7)
+    return speed_point(params, n_T, T_l, **kw)
+
+
+def _start(params, ctrl, ref0, T0, ff0):
+    """Initial plant and drive states: the steady state of the first sample (in closed
+    loop, where the speed sensor reads the set point)."""
+    from ..analysis.steady import steady_state
+
     inv = params.inverter
-    f_cmd, x0 = speed_point(params, ref0, T0) if ctrl is not None else (ref0, None)
+    if ctrl is not None:
+        f_cmd, x0 = _speed_point(params, true_speed(params, ref0), T0)
+    else:
+        f_cmd, x0 = ref0, None
     f0 = f_cmd if inv is None else min(max(f_cmd, inv.f_min), inv.f_max)
-    if x0 is None or f0 != f_cmd:
+    if (x0 is None or f0 != f_cmd) and f0 == 0.0 and T0 == 0.0:
+        x0 = np.zeros(7)  # at rest: the drive at standstill
+    elif x0 is None or f0 != f_cmd:
         x0 = steady_state(params, f0, T0).x
     xc = [f0 - ff0] if ctrl is not None else []
     return list(np.asarray(x0, float)), xc + inverter.initial_state(inv, f0)
@@ -192,27 +225,23 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     ------
     DataError, ParameterError, OperatingPointError, SimulationError
     """
-    from scipy.integrate import odeint
-
+    from ..errors import ParameterError
     from ..numeric import jit as _jit
-    from ..numeric.results import check_odeint
 
     if jit and not _jit.available():
-        from ..errors import ParameterError
-
         raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
     ctrl = load_controller(controller) if controller is not None else None
+    delay = _delay(params, ctrl)
     t, ref, T = _inputs(inputs, ctrl is not None)
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)
     ff = _feedforward(params, ctrl, tr, ref, T)
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
-    k = len(code.states)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
     compiled = None
     if _jit.enabled(jit):
-        key = (model.signature(params), loopgen.structure(ctrl, params.inverter))
+        key = (model.signature(params), loopgen.structure(ctrl, params.inverter, params.sensors))
         compiled = _jit.loop_functions(code, key, model.signature(params)[1])
     if compiled is not None:
         rhs, jac = compiled
@@ -220,22 +249,20 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     else:
         rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
         args = ()
-    f_top = (
-        float(np.max(np.abs(ref))) if ctrl is None else x0[0] * params.motor.pole_pairs / math.pi
-    )
-    sc = np.concatenate([state_scale(params, x0, max(f_top, 1.0)), np.full(k, max(f_top, 1.0))])
+    sc = loop_scale(params, x0, len(code.states), ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
-    kw = {"tcrit": sig.kinks} if 0 < sig.kinks.size < 20000 else {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with np.errstate(all="ignore"):
-            Z, info = odeint(rhs, np.array(x0 + xc0), tr, args=args, Dfun=jac, rtol=rtol,
-                             atol=atol, full_output=True, mxstep=200000, **kw)  # fmt: skip
-    check_odeint(Z[:, :7], info, tr)
-    Z = Z.T.copy()
-    w = [sig.vector(tr)[0], Z[4], ff.vector(tr)[0] if ff is not None else np.zeros(tr.size)]
-    f_s = np.broadcast_to(np.asarray(code.f_s(list(Z[7:]), w, d), float), tr.shape).copy()
-    Y = codegen.bind(params).outputs(tr, Z[:7], np.array([f_s, T]))
+    t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
+    Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol, args)
+    bound = codegen.bind(params)
+    Tv = sig.vector(t_eval)[1]
+    w_read = bound.outputs(t_eval, Z[:7], np.array([np.zeros(t_eval.size), Tv]))[_OMEGA_T]
+    w = [sig.vector(t_eval)[0], w_read, ff.vector(t_eval)[0] if ff is not None else 0 * Tv]
+    f_s = np.broadcast_to(np.asarray(code.f_s(list(Z[7:]), w, d), float), t_eval.shape).copy()
+    Y = bound.outputs(t_eval, Z[:7], np.array([f_s, Tv]))
+    if delay > 0:  # the sensors read the outputs of delay earlier
+        now = np.searchsorted(t_eval, tr)
+        Y = Y[:, np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))]
+        Z, f_s = Z[:, now], f_s[now]
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
     how = "LSODA (odeint, numba)" if compiled is not None else "LSODA (odeint)"
     stats = {"method": f"{how}, drive in the loop", "nfev": int(info["nfe"][-1]),
@@ -243,6 +270,69 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
     return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:],
                       code.states)  # fmt: skip
+
+
+def _delay(params, ctrl) -> float:
+    """The sensors' delay [s]; refused under a continuous controller (one line)."""
+    eff = params.effect("sensor_delay")
+    if eff is None:
+        return 0.0
+    if ctrl is not None:
+        from ..errors import ParameterError
+
+        raise ParameterError(
+            "sensor_delay under a continuous controller is not simulated (the controller "
+            "would act on a delayed reading); give the controller a sample_time, or remove "
+            "effects.sensor_delay"
+        )
+    return float(eff["delay"])
+
+
+def loop_scale(params, x0, k: int, f_cmd=None) -> np.ndarray:
+    """Typical magnitudes of the loop's states ``(x, x_c)`` for absolute tolerances.
+
+    The plant's from :func:`~ifmdh_tf.numeric.results.state_scale` at the frequency of
+    the run (the largest command ``f_cmd`` in open loop, else the start state's, at least
+    the inverter's ``f_max`` or 1 Hz, so a run from standstill has a finite scale), the
+    drive's states (Hz) at the same frequency.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import loop
+    >>> bool((loop.loop_scale(ifmdh_tf.presets.paper(), [0.0] * 7, 1) > 0).all())
+    True
+    """
+    if f_cmd is not None:
+        f_top = float(np.max(np.abs(f_cmd)))
+    else:
+        f_top = abs(float(x0[0])) * params.motor.pole_pairs / math.pi
+    if params.inverter is not None:
+        f_top = max(f_top, abs(float(params.inverter.f_max)))
+    f_top = max(f_top, 1.0)
+    return np.concatenate([state_scale(params, x0, f_top), np.full(k, f_top)])
+
+
+def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=()):
+    """LSODA (odeint) of the loop from ``z0`` over ``t_eval``: ``(Z (states × times), info)``.
+
+    Raises
+    ------
+    SimulationError
+        When the solver fails (the time and the plant's state named).
+    """
+    from scipy.integrate import odeint
+
+    from ..numeric.results import check_odeint
+
+    kw = {"tcrit": kinks} if 0 < kinks.size < 20000 else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            Z, info = odeint(rhs, z0, t_eval, args=args, Dfun=jac, rtol=rtol, atol=atol,
+                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+    check_odeint(Z[:, :7], info, t_eval)
+    return Z.T.copy(), info
 
 
 def closed_loop_system(params, controller, *, name: str = "closed_loop"):

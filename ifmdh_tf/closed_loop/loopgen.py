@@ -1,6 +1,8 @@
 """Generated code of the drive in the loop: plant and drive as one function, with its Jacobian.
 
-The states are ``z = (x, x_c)`` — the plant's seven, then the drive's ``x_i`` (PI)
+The drive acts on the speed sensor's *reading* of ``n_T`` (its ``sensor_gain``,
+``sensor_offset`` and ``[sensors]`` resolution), not on the true speed.  The states are
+``z = (x, x_c)`` — the plant's seven, then the drive's ``x_i`` (PI)
 and/or ``f_r`` (ramp generator) — and the signals ``w = (a, T_l, f_ff)``, ``a`` being
 the set point ``n_T_ref`` [rpm] in closed loop or the commanded ``f_cmd`` [Hz] in open
 loop.  The supply frequency, the drive's output (:func:`.controller.pi_equations`,
@@ -43,13 +45,13 @@ from ..errors import SimulationError
 from ..numeric import codegen, runtime
 from ..physics import model
 from . import inverter
-from .controller import F_FF, N_REF, OMEGA_T, WINDUP, X_I, pi_equations
+from .controller import F_FF, N_REF, OMEGA_T, RPM, WINDUP, X_I, pi_equations
 
 __all__ = ["DRIVE_PARAMS", "STRUCTURES", "PREGENERATED", "structure", "LoopCode", "loop_code",
            "bound_loop", "generated_section", "generated_module"]  # fmt: skip
 
 #: the drive's gains and limits, parameters of the generated code
-DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp")
+DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp", "quantum")
 _SYMBOLS = {k: sp.Symbol(f"drive__{k}", real=True) for k in DRIVE_PARAMS}
 #: every drive structure ``(closed, anti_windup, feedforward, limits)``
 STRUCTURES = (
@@ -62,9 +64,11 @@ PREGENERATED = (((), (False, False)),)
 _FUNCTIONS = {"rhs": False, "jac": False, "prep_rhs": False, "prep_jac": False, "f_s": True}
 
 
-def structure(ctrl, inv) -> tuple:
+def structure(ctrl, inv, sensors=None) -> tuple:
     """``(closed, anti_windup, feedforward, limits)`` of a controller (or None: open loop)
     and an ``[inverter]`` section (or None); ``limits`` is None, ``"clamp"`` or ``"ramp"``.
+    A closed loop whose speed sensor has a resolution (``[sensors] quantum.n_T_rpm``)
+    appends ``"quantum"``.
 
     Examples
     --------
@@ -75,7 +79,10 @@ def structure(ctrl, inv) -> tuple:
     limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
     if ctrl is None:
         return (False, "none", False, limits)
-    return (True, ctrl.anti_windup if inv is not None else "none", ctrl.feedforward, limits)
+    struct = (True, ctrl.anti_windup if inv is not None else "none", ctrl.feedforward, limits)
+    if sensors is not None and "n_T_rpm" in sensors.quantum:
+        struct += ("quantum",)
+    return struct
 
 
 @dataclass(frozen=True)
@@ -100,7 +107,7 @@ class LoopCode:
 
 def _drive(struct: tuple):
     """``(a, states, rhs, f_s, drive_params)`` of the drive with symbolic gains and limits."""
-    closed, anti_windup, feedforward, limits = struct
+    closed, anti_windup, feedforward, limits = struct[:4]
     S = _SYMBOLS
     inv = None
     if limits is not None:
@@ -109,7 +116,10 @@ def _drive(struct: tuple):
     if closed:
         ctrl = SimpleNamespace(K_p=S["K_p"], K_i=S["K_i"], T_t=S["T_t"],
                                anti_windup=anti_windup, feedforward=feedforward)  # fmt: skip
-        dx, u = pi_equations(ctrl, inv)
+        omega = OMEGA_T  # the speed sensor's reading [rad/s], quantised in rpm
+        if "quantum" in struct[4:]:
+            omega = model.quantise(OMEGA_T * sp.Float(RPM), S["quantum"]) / sp.Float(RPM)
+        dx, u = pi_equations(ctrl, inv, omega)
         eq = inverter.equations(inv, u)
         a, states, rhs = N_REF, [X_I, *eq.states], [dx, *eq.rhs]
     else:
@@ -124,8 +134,8 @@ def _generate(signature: tuple, struct: tuple) -> tuple:
     """``(functions, states, drive_params)``: the loop's code generated from the model."""
     m = model.specialise(*signature)
     a, xc, drive_rhs, out, names = _drive(struct)
-    w_T, (f_s, T_l) = m.states[4], m.inputs
-    on_plant = {OMEGA_T: w_T}
+    f_s, T_l = m.inputs
+    on_plant = {OMEGA_T: m.outputs["omega_T"]}  # the reading (sensor gain and offset)
     f_of_z = out.subs(on_plant)
     F = sp.Matrix([*m.rhs, *(e.subs(on_plant) for e in drive_rhs)])
     Z = [*m.states, *xc]
@@ -141,9 +151,9 @@ def _generate(signature: tuple, struct: tuple) -> tuple:
 
 
 def _key(struct: tuple) -> str:
-    closed, anti_windup, feedforward, limits = struct
-    return "/".join(("pi" if closed else "open", anti_windup,
-                     "feedforward" if feedforward else "-", limits or "-"))  # fmt: skip
+    closed, anti_windup, feedforward, limits = struct[:4]
+    ff = "feedforward" if feedforward else "-"
+    return "/".join(("pi" if closed else "open", anti_windup, ff, limits or "-", *struct[4:]))
 
 
 def _pregenerated(signature: tuple, struct: tuple):
@@ -185,9 +195,10 @@ def bound_loop(params, ctrl):
     """
     inv = params.inverter
     bound = codegen.bind(params)
-    code = loop_code(model.signature(params), structure(ctrl, inv))
+    code = loop_code(model.signature(params), structure(ctrl, inv, params.sensors))
     src = {"K_p": ctrl, "K_i": ctrl, "T_t": ctrl, "f_min": inv, "f_max": inv, "ramp": inv}
-    d = [float(getattr(src[k], k)) for k in code.drive_params]
+    d = [float(params.sensors.quantum["n_T_rpm"]) if k == "quantum" else
+         float(getattr(src[k], k)) for k in code.drive_params]  # fmt: skip
     rhs, jac, prep_rhs, prep_jac = (bound.bind_function(fn, vectorised=False) for fn in
                                     (code.rhs, code.jac, code.prep_rhs, code.prep_jac))  # fmt: skip
     try:

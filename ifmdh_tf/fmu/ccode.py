@@ -52,6 +52,7 @@ HELPERS = {
     "ssqrt_d": "return x != 0.0 ? 0.5 / sqrt(fabs(x)) : HUGE_VAL;",
     "pospart": "return x > 0.0 ? x : 0.0;",
     "step": "return x > 0.0 ? 1.0 : 0.0;",
+    "qround": "return floor(x + 0.5);",
     "qabs": "return x * fabs(x);",
     "absd": "return 2.0 * fabs(x);",
 }
@@ -62,7 +63,7 @@ _MAP_FUNCS = {
 }  # fmt: skip
 #: parameter-set sections that do not enter the dynamics (an operating envelope, checked and
 #: reported by the toolbox, never enforced): the FMU leaves them out
-NOT_DYNAMIC = frozenset({"limits"})
+NOT_DYNAMIC = frozenset({"limits", "sensors"})  # sensors: the resolution is fixed in the outputs
 #: map prefix -> parameter-set section that holds the table
 MAP_SECTIONS = {"C_p": "pump", "C_m": "hydraulic_motor"}
 

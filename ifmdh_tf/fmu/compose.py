@@ -8,7 +8,9 @@ tunable) replaces ``f_s`` in the plant's right-hand side, outputs and steady-sta
 a ramp limit adds its state ``f_r``; the fed frequency is an extra output ``f_s_fed``.  At
 rest the inverter's output is the clamped command (the ``ramp = 0`` expression), so the
 steady-state equations in the command are the plant's with ``f_s`` replaced by it, and the
-ramp state starts there, as :func:`ifmdh_tf.simulate` starts it.
+ramp state starts there, as :func:`ifmdh_tf.simulate` starts it.  The outputs are the
+sensors' readings: their faults (model outputs), rounded to any ``[sensors]`` resolution
+(fixed in the FMU).
 
 Examples
 --------
@@ -84,6 +86,12 @@ def compose(params) -> FmuModel:
     unknowns, residual, back = model.steady_equations(*sig)
     channels = tuple(si for si, _ in model.CHANNELS.values())
     outputs = {n: sym.outputs[n] for n in channels}
+    if params.sensors is not None:  # the readings at the sensors' resolution
+        for ch, q in params.sensors.quantum.items():
+            si, factor = model.CHANNELS[ch]
+            outputs[si] = model.quantise(outputs[si] * sp.Float(factor), sp.Float(q)) / sp.Float(
+                factor
+            )
     states, rhs = tuple(sym.states), sp.Matrix(sym.rhs)
     if params.inverter is None:
         back = {s: back[s] for s in states}

@@ -80,6 +80,10 @@ def _helpers(nb):
         return 1.0 if x > 0 else 0.0
 
     @nb.njit(cache=False)
+    def qround(x):
+        return math.floor(x + 0.5)
+
+    @nb.njit(cache=False)
     def qabs(x):
         return x * abs(x)
 
@@ -88,7 +92,7 @@ def _helpers(nb):
         return 2.0 * abs(x)
 
     return {"ssqrt": ssqrt, "ssqrt_d": ssqrt_d, "pospart": pospart, "step": step,
-            "qabs": qabs, "absd": absd}  # fmt: skip
+            "qround": qround, "qabs": qabs, "absd": absd}  # fmt: skip
 
 
 def _jitted(nb, helpers, fn):

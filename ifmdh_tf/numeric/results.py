@@ -59,8 +59,27 @@ class SimulationResult:
         self.warnings: list[str] = []
 
     def channels(self) -> dict:
-        """Data-file channels (rpm, MPa, L/min, N·m)."""
-        return {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
+        """Data-file channels (rpm, MPa, L/min, N·m): the sensors' readings (their faults,
+        delay and ``[sensors]`` resolution)."""
+        out = {ch: self.y[name] * fac for ch, (name, fac) in model.CHANNELS.items()}
+        sensors = getattr(self.params, "sensors", None)
+        if sensors is not None:
+            out = {ch: sensors.round(ch, v) for ch, v in out.items()}
+        return out
+
+    def true_channels(self) -> dict:
+        """The channels as the drive's true states give them (no sensor fault, delay or
+        resolution), at the record's times; what the operating envelope checks."""
+        p = self.params
+        sensor = [e.name for e in p.effects if e.name.startswith("sensor_")]
+        if not sensor and getattr(p, "sensors", None) is None:
+            return self.channels()
+        from . import codegen
+
+        true = p.replace({f"effects.{n}": None for n in set(sensor)} | {"sensors": None})
+        Y = codegen.bind(true).outputs(self.t - self.t[0], self.x, self.u)
+        return {ch: Y[model.OUTPUT_NAMES.index(name)] * fac
+                for ch, (name, fac) in model.CHANNELS.items()}  # fmt: skip
 
     def to_dataframe(self) -> pd.DataFrame:
         """The record in the data-file format (:ref:`data-files`)."""
@@ -95,6 +114,9 @@ class SimulationResult:
 def state_scale(params, x0, f_max):
     """Typical magnitude of each state (SI) for absolute tolerances: abs(x0) or a floor.
 
+    The floor is each state's size at the frequency ``f_max`` [Hz], taken as at least
+    1 Hz so that a record held at standstill (0 Hz, every state 0) has a positive scale.
+
     ``params`` first; the old order ``(x0, f_max, params)`` still works, with a warning.
 
     Examples
@@ -115,7 +137,7 @@ def state_scale(params, x0, f_max):
                       DeprecationWarning, stacklevel=2)  # fmt: skip
         params, x0, f_max = f_max, params, x0
     params = as_params(params)
-    w = 2 * math.pi * f_max / params.motor.pole_pairs
+    w = 2 * math.pi * max(abs(float(f_max)), 1.0) / params.motor.pole_pairs
     w_out = w * params.drive.i_d * params.pump.D_p / params.hydraulic_motor.D_m
     sc = np.abs(np.asarray(x0, float))
     floor = np.array(

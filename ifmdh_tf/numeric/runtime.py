@@ -43,6 +43,7 @@ SCALAR_FUNCS = {
     "ssqrt_d": _scalar_ssqrt_d,
     "pospart": lambda x: x if x > 0 else 0.0,
     "step": lambda x: 1.0 if x > 0 else 0.0,
+    "qround": lambda x: float(math.floor(x + 0.5)),
     "qabs": lambda x: x * abs(x),
     "absd": lambda x: 2.0 * abs(x),
 }
@@ -59,6 +60,7 @@ NUMPY_FUNCS = {
     "ssqrt_d": _np_ssqrt_d,
     "pospart": lambda x: np.maximum(x, 0.0),
     "step": lambda x: np.where(np.asarray(x) > 0, 1.0, 0.0),
+    "qround": lambda x: np.floor(np.asarray(x, float) + 0.5),
     "qabs": lambda x: x * np.abs(x),
     "absd": lambda x: 2.0 * np.abs(x),
 }

@@ -499,6 +499,9 @@ n_p_rpm, n_m_rpm, n_T_rpm, p_MPa, q_p_Lmin, q_m_Lmin, T_e_Nm, T_sh_Nm
             clean[ch] = float(q)
         object.__setattr__(self, "quantum", {ch: clean[ch] for ch in CHANNELS if ch in clean})
 
+    def __hash__(self):
+        return hash(tuple(self.quantum.items()))
+
     def round(self, channel: str, value):
         """``value`` (channel unit) rounded to the channel's quantum (unchanged without one).
 

@@ -211,6 +211,30 @@ class step(sp.Function):
         return sp.Integer(0)
 
 
+class qround(sp.Function):
+    """Round to the nearest integer, ``floor(x + 1/2)``: a sensor's quantiser.
+
+    Its derivative is taken as 0 (true everywhere but at the steps).
+    """
+
+    nargs = 1
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
+
+
+def quantise(y, q):
+    """``y`` read by a sensor of resolution ``q`` (the same unit): ``q·qround(y/q)``.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.physics import model
+    >>> model.quantise(model.sp.Symbol("y"), 2)
+    2*qround(y/2)
+    """
+    return q * qround(y / q)
+
+
 class pospart(sp.Function):
     """max(x, 0)."""
 

@@ -168,11 +168,15 @@ def _start_state(params, f0: float, T0: float) -> np.ndarray:
 
 
 def check_envelope(res: SimulationResult, strict: bool) -> None:
-    """Check the record against the operating envelope; warn or (strict) raise."""
+    """Check the record against the operating envelope; warn or (strict) raise.
+
+    The true states are checked; the pressure *reading* against ``limits.P_sensor_max``.
+    """
     from ..analysis import envelope
     from ..errors import SimulationError
 
-    res.excursions = envelope.check(res.params, res.channels(), T_l=res.u[1], time=res.t)
+    res.excursions = envelope.check(res.params, res.true_channels(), T_l=res.u[1], time=res.t,
+                                    readings=res.channels())  # fmt: skip
     res.warnings = envelope.report(res.excursions, strict=strict, error=SimulationError,
                                    stacklevel=5)  # fmt: skip
 
@@ -184,8 +188,6 @@ def _with_inverter(params, inputs, *, x0, rtol, atol, method, jit):
 
     if x0 is not None or method != "LSODA":
         raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
-    if params.effect("sensor_delay") is not None:
-        raise ParameterError("sensor_delay is not supported together with [inverter] limits")
     return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol, jit=jit)
 
 
