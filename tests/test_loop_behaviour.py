@@ -178,3 +178,80 @@ def test_closed_loop_starts_at_standstill(paper, limits):
     if limits:
         rates = np.diff(out["f_s_Hz"]) / np.diff(t)
         assert rates.max() <= 20.0 * (1 + 1e-6)
+
+
+# --- sampled control --------------------------------------------------------------------------
+def test_sampled_loop_matches_a_direct_python_control_simulation(paper):
+    """Sensor gain, resolution, measurement filter, ramp limit and back-calculation under a
+    sampled PI: the fast path against python-control's discrete PI and continuous plant,
+    stepped sample by sample."""
+    from ifmdh_tf.closed_loop import sampled
+
+    p = _ramped(paper, ramp=30.0).replace({"effects.sensor_gain.n_T_rpm.gain": 0.04,
+                                           "sensors.quantum.n_T_rpm": 1.0})  # fmt: skip
+    Ts = 0.01
+    t = np.arange(0.0, 0.3 + 1e-9, Ts)
+    T = np.where(t < 0.05, 50.0, 100.0)
+    ctrl = Controller(K_p=KP, K_i=KI, sample_time=Ts, filter_tau=0.02,
+                      anti_windup="back_calculation", T_t=0.2)  # fmt: skip
+    res = loop.run_loop(p, pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0, "T_l_Nm": T}),
+                        controller=ctrl, rtol=1e-9)  # fmt: skip
+    out = res.to_dataframe()
+    r = sampled.sampled_response(p, ctrl, t, np.full_like(t, 700.0), T,
+                                 loop.start_state(p, ctrl, 700.0, 50.0))  # fmt: skip
+    assert np.max(np.abs(out["n_T_rpm"] - r["n_T_rpm"])) <= 1e-9  # the same quantised reading
+    np.testing.assert_allclose(out["f_s_Hz"], r["f_s_Hz"], rtol=1e-6)
+    np.testing.assert_allclose(res.command, r["f_cmd_Hz"], rtol=1e-6)
+    assert np.ptp(out["n_T_rpm"]) > 100.0
+    assert out["n_T_rpm"].iloc[0] == 700.0  # it reads the set point at the start
+
+
+def test_sampled_command_is_held_and_converges_to_the_continuous_loop(paper):
+    t = np.linspace(0.0, 1.0, 1001)
+    rec = _load_step_record(t)
+    cont = ifmdh_tf.simulate(paper, rec, controller=Controller(K_p=KP, K_i=KI))
+    runs = {}
+    for Ts in (0.001, 0.02):
+        ctrl = Controller(K_p=KP, K_i=KI, sample_time=Ts)
+        out = ifmdh_tf.simulate(paper, rec, controller=ctrl)
+        f = out["f_s_Hz"].to_numpy()
+        k = np.floor(t / Ts + 1e-9).astype(int)
+        for j in np.unique(k)[:20]:  # constant within each sample period
+            assert np.ptp(f[k == j]) == 0.0
+        runs[Ts] = float(np.max(np.abs(out["n_T_rpm"] - cont["n_T_rpm"])))
+    # measured: 1 ms 0.71 rpm, 20 ms 14 rpm from the continuous loop (a 170 rpm transient)
+    assert runs[0.001] < 1.5 and runs[0.02] > 5 * runs[0.001]
+
+
+@pytest.mark.parametrize("ramp", [0.0, 20.0])
+def test_sampled_controller_reads_the_delayed_sensor(paper, ramp):
+    """Under a sampled PI the delay is simulated: at each sample the command is the PI of
+    the reading of delay earlier (the record's delayed reading at that instant)."""
+    p = _ramped(paper, ramp) if ramp else paper
+    p = p.with_effect("sensor_delay", delay=0.015)
+    Ts = 0.01
+    t = np.linspace(0.0, 0.6, 601)
+    ctrl = Controller(K_p=KP, K_i=KI, sample_time=Ts, anti_windup="none")
+    res = loop.run_loop(p, _load_step_record(t), controller=ctrl)
+    out = res.to_dataframe()
+    at = np.isclose(np.mod(t + 1e-9, Ts), 0.0, atol=1e-6)
+    e = 700.0 - out["n_T_rpm"].to_numpy()[at]
+    np.testing.assert_allclose(res.command[at], KP * e + res.x_c[0][at], rtol=1e-10)
+    undelayed = loop.run_loop(p.replace({"effects.sensor_delay": None}), _load_step_record(t),
+                              controller=ctrl)  # fmt: skip
+    assert np.max(np.abs(res.x[4] - undelayed.x[4])) * RPM > 1.0  # the delay acts
+    if ramp:
+        assert np.max(np.diff(out["f_s_Hz"]) / np.diff(t)) <= ramp * (1 + 1e-6)
+
+
+def test_sample_time_and_filter_validation(tmp_path):
+    from ifmdh_tf.cli import main
+
+    for bad in ({"sample_time": 0.0}, {"sample_time": -1e-3}, {"filter_tau": 0.01}):
+        with pytest.raises(ParameterError) as err:
+            Controller(K_p=KP, K_i=KI, **bad)
+        assert "\n" not in str(err.value)
+    f = tmp_path / "c.toml"
+    f.write_text("[controller]\nK_p = 0.003\nK_i = 0.08\nsample_time = 0.0\n")
+    assert main(["simulate", "--params", "paper", "--inputs", str(f), "--out",
+                 str(tmp_path / "o.csv"), "--controller", str(f)]) == 2  # fmt: skip

@@ -94,16 +94,41 @@ class Controller:
     ifmdh_tf.errors.ParameterError: controller 'K_p' = -1.0 must be >= 0 (Hz per rpm)
     """
 
-    K_p: float
-    K_i: float
+    K_p: float = None  # type: ignore[assignment]  # required unless a schedule gives it
+    K_i: float = None  # type: ignore[assignment]
     anti_windup: str = "clamp"
     T_t: float | None = None
     feedforward: bool = False
     kind: str = "pi"
+    sample_time: float | None = None
+    filter_tau: float | None = None
+    schedule: tuple | None = None
 
     def __post_init__(self):
         if self.kind != "pi":
             raise ParameterError(f"controller 'kind' = {self.kind!r} is not supported (only 'pi')")
+        if self.schedule is not None:
+            sched = check_schedule(self.schedule)
+            object.__setattr__(self, "schedule", sched)
+            for i, name in ((2, "K_p"), (3, "K_i")):
+                if getattr(self, name) is None:  # the gains of the first entry
+                    object.__setattr__(self, name, sched[1][0][i - 1])
+        for name in ("K_p", "K_i"):
+            if getattr(self, name) is None:
+                raise ParameterError(f"missing controller key '{name}'")
+        for name in ("sample_time", "filter_tau"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"controller '{name}' = {v!r} must be a finite number (s)")
+            if v <= 0:
+                raise ParameterError(f"controller '{name}' = {v!r} must be > 0 (s)")
+            object.__setattr__(self, name, float(v))
+        if self.filter_tau is not None and self.sample_time is None:
+            raise ParameterError(
+                "controller 'filter_tau' filters the sampled measurement: give a 'sample_time'"
+            )
         for name, unit in (("K_p", "Hz per rpm"), ("K_i", "Hz per (rpm·s)")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -141,14 +166,109 @@ class Controller:
         if bad:
             raise ParameterError(f"unknown controller key '{bad[0]}'; expected: {', '.join(keys)}")
         for k in ("K_p", "K_i"):
-            if k not in data:
+            if k not in data and "schedule" not in data:
                 raise ParameterError(f"missing controller key '{k}'")
         return cls(**dict(data))
 
+    def gains(self, n_T_ref, f_s=None) -> tuple:
+        """``(K_p, K_i)`` at set point ``n_T_ref`` [rpm] or supply frequency ``f_s`` [Hz]:
+        the schedule's linear interpolation (held beyond its ends), else the fixed gains.
+
+        Examples
+        --------
+        >>> from ifmdh_tf.closed_loop.controller import Controller
+        >>> c = Controller(schedule=[{"n_T_ref": 300.0, "K_p": 0.002, "K_i": 0.05},
+        ...                          {"n_T_ref": 900.0, "K_p": 0.004, "K_i": 0.11}])
+        >>> [round(float(g), 6) for g in c.gains(600.0)]
+        [0.003, 0.08]
+        """
+        if self.schedule is None:
+            return self.K_p, self.K_i
+        key, rows = self.schedule
+        s = n_T_ref if key == "n_T_ref" else f_s
+        at = np.array(rows, float)
+        return float(np.interp(s, at[:, 0], at[:, 1])), float(np.interp(s, at[:, 0], at[:, 2]))
+
     def to_dict(self) -> dict:
-        return {
+        out = {
             f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
         }
+        if self.schedule is not None:
+            key, rows = self.schedule
+            out["schedule"] = [{key: s, "K_p": kp, "K_i": ki} for s, kp, ki in rows]
+            out.pop("K_p"), out.pop("K_i")
+        return out
+
+
+SCHEDULE_KEYS = ("n_T_ref", "f_s")
+
+
+def check_schedule(schedule) -> tuple:
+    """``(key, ((s, K_p, K_i), ...))`` of ``[[controller.schedule]]`` tables (or that form).
+
+    At least two entries, one key (``n_T_ref`` [rpm] or ``f_s`` [Hz]) in every entry,
+    strictly ascending, gains finite and >= 0.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the entry and what is wrong.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop.controller import check_schedule
+    >>> check_schedule([{"f_s": 20.0, "K_p": 0.1, "K_i": 1.0}, {"f_s": 10.0, "K_p": 0.1,
+    ...                 "K_i": 1.0}])
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: controller schedule: 'f_s' must ascend (entry 2: 10.0 ...
+    """
+    if isinstance(schedule, tuple) and len(schedule) == 2 and schedule[0] in SCHEDULE_KEYS:
+        key, rows = schedule
+        schedule = [{key: s, "K_p": kp, "K_i": ki} for s, kp, ki in rows]
+    if not isinstance(schedule, (list, tuple)) or not all(isinstance(e, dict) for e in schedule):
+        raise ParameterError("controller schedule must be [[controller.schedule]] tables")
+    if len(schedule) < 2:
+        raise ParameterError(f"controller schedule has {len(schedule)} entry; at least two")
+    keys = set()
+    rows = []
+    for i, entry in enumerate(schedule, 1):
+        key = [k for k in entry if k in SCHEDULE_KEYS]
+        bad = sorted(set(entry) - {*SCHEDULE_KEYS, "K_p", "K_i"})
+        if bad:
+            raise ParameterError(f"controller schedule entry {i}: unknown key '{bad[0]}'")
+        if len(key) != 1:
+            raise ParameterError(
+                f"controller schedule entry {i}: give exactly one of 'n_T_ref' (rpm), 'f_s' (Hz)"
+            )
+        keys.add(key[0])
+        row = []
+        for k in (key[0], "K_p", "K_i"):
+            v = entry.get(k)
+            if v is None:
+                raise ParameterError(f"controller schedule entry {i}: missing '{k}'")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(
+                    f"controller schedule entry {i}: '{k}' = {v!r} must be a finite number"
+                )
+            if k != key[0] and v < 0:
+                raise ParameterError(f"controller schedule entry {i}: '{k}' = {v!r} must be >= 0")
+            row.append(float(v))
+        if row[1] == 0 and row[2] == 0:
+            raise ParameterError(f"controller schedule entry {i}: 'K_p' and 'K_i' are both zero")
+        rows.append(tuple(row))
+    if len(keys) > 1:
+        raise ParameterError(
+            "controller schedule: use the same key (n_T_ref or f_s) in every entry"
+        )
+    key = keys.pop()
+    for i in range(1, len(rows)):
+        if not rows[i][0] > rows[i - 1][0]:
+            raise ParameterError(
+                f"controller schedule: '{key}' must ascend (entry {i + 1}: {rows[i][0]!r} after "
+                f"{rows[i - 1][0]!r})"
+            )
+    return key, tuple(rows)
 
 
 def load_controller(path) -> Controller:
@@ -192,6 +312,37 @@ def _value(v):
     return v if isinstance(v, sp.Basic) else sp.Float(v)
 
 
+def _pwl(s, xs, ys):
+    """The linear interpolation of ``(xs, ys)`` at ``s``, held beyond the ends (sympy)."""
+    out = sp.Float(ys[0])
+    for j in range(len(xs) - 1):
+        m = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        if m != 0:
+            out += sp.Float(m) * (model.pospart(s - xs[j]) - model.pospart(s - xs[j + 1]))
+    return out
+
+
+def _scheduled(ctrl, ramp: bool) -> tuple:
+    """``(K_p, K_i)`` as expressions: fixed, or the schedule's interpolation in ``n_T_ref``
+    or, with a ramp limit, in the fed frequency ``f_r`` (without one the gains would set the
+    frequency they are scheduled on)."""
+    sched = getattr(ctrl, "schedule", None)
+    if sched is None:
+        return _value(ctrl.K_p), _value(ctrl.K_i)
+    key, rows = sched
+    if key == "n_T_ref":
+        s = N_REF
+    elif ramp:
+        s = inverter.F_R
+    else:
+        raise ParameterError(
+            "a controller schedule on 'f_s' needs an [inverter] ramp limit or a sample_time "
+            "(the gains would set the frequency they are scheduled on)"
+        )
+    xs = [r[0] for r in rows]
+    return _pwl(s, xs, [r[1] for r in rows]), _pwl(s, xs, [r[2] for r in rows])
+
+
 def pi_equations(ctrl, inv, omega=OMEGA_T) -> tuple:
     """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I
     (and, with a ramp limit, the ramp state ``f_r`` of :mod:`.inverter`).
@@ -213,13 +364,13 @@ def pi_equations(ctrl, inv, omega=OMEGA_T) -> tuple:
     3.0
     """
     e = N_REF - sp.Float(RPM) * omega
-    v = _value(ctrl.K_p) * e + X_I + (F_FF if ctrl.feedforward else 0)
-    Ki = _value(ctrl.K_i)
+    ramp = inv is not None and not (isinstance(inv.ramp, (int, float)) and inv.ramp == 0)
+    Kp, Ki = _scheduled(ctrl, ramp)
+    v = Kp * e + X_I + (F_FF if ctrl.feedforward else 0)
     if inv is None:
         return Ki * e, v
     lo, hi = _value(inv.f_min), _value(inv.f_max)
     u = inverter.clamp(v, lo, hi)
-    ramp = not (isinstance(inv.ramp, (int, float)) and inv.ramp == 0)
     fed = inverter.F_R if ramp else u  # the command the motor is fed: rate-limited
     if ctrl.anti_windup == "clamp":
         x = X_I + (F_FF if ctrl.feedforward else 0)

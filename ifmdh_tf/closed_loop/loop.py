@@ -249,6 +249,8 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     else:
         rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
         args = ()
+    if ctrl is not None and ctrl.sample_time is not None:
+        return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay)
     sc = loop_scale(params, x0, len(code.states), ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
     t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
@@ -272,12 +274,34 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
                       code.states)  # fmt: skip
 
 
+def _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay):
+    """:func:`run_loop` for a sampled controller (:mod:`.sampled`)."""
+    from .sampled import run_sampled, snap
+
+    ref, T = sig.vector(tr)
+    grid, Zs, f_s, U, XI, stats = run_sampled(params, ctrl, tr, ref, T, ff, x0, xc0, rtol=rtol,
+                                              atol=atol, delay=delay)  # fmt: skip
+    now = np.searchsorted(grid, snap(tr))
+    past = np.searchsorted(grid, snap(np.clip(tr - delay, 0.0, None)))
+    Tp = sig.vector(grid[past])[1]
+    Y = codegen.bind(params).outputs(grid[past], Zs[:7, past], np.array([f_s[past], Tp]))
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    stats = {"method": f"LSODA (odeint) between samples of {ctrl.sample_time:g} s, command "
+             "held", **stats}  # fmt: skip
+    xc = np.vstack([XI[now], Zs[7:, now]])
+    names = ("x_i", *(("f_r",) if Zs.shape[0] > 7 else ()))
+    res = LoopResult(params, t, Zs[:7, now], np.array([f_s[now], T]), y, stats, ref,
+                     "n_T_ref_rpm", xc, names)  # fmt: skip
+    res.command = U[now]
+    return res
+
+
 def _delay(params, ctrl) -> float:
     """The sensors' delay [s]; refused under a continuous controller (one line)."""
     eff = params.effect("sensor_delay")
     if eff is None:
         return 0.0
-    if ctrl is not None:
+    if ctrl is not None and ctrl.sample_time is None:
         from ..errors import ParameterError
 
         raise ParameterError(
@@ -313,8 +337,10 @@ def loop_scale(params, x0, k: int, f_cmd=None) -> np.ndarray:
     return np.concatenate([state_scale(params, x0, f_top), np.full(k, f_top)])
 
 
-def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=()):
+def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=(), h0=0.0):
     """LSODA (odeint) of the loop from ``z0`` over ``t_eval``: ``(Z (states × times), info)``.
+
+    ``h0``: the first step to try [s] (0: the solver's choice).
 
     Raises
     ------
@@ -330,7 +356,7 @@ def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=()):
         warnings.simplefilter("ignore")
         with np.errstate(all="ignore"):
             Z, info = odeint(rhs, z0, t_eval, args=args, Dfun=jac, rtol=rtol, atol=atol,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
+                             full_output=True, mxstep=200000, h0=h0, **kw)  # fmt: skip
     check_odeint(Z[:, :7], info, t_eval)
     return Z.T.copy(), info
 

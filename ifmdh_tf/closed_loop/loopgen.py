@@ -68,7 +68,8 @@ def structure(ctrl, inv, sensors=None) -> tuple:
     """``(closed, anti_windup, feedforward, limits)`` of a controller (or None: open loop)
     and an ``[inverter]`` section (or None); ``limits`` is None, ``"clamp"`` or ``"ramp"``.
     A closed loop whose speed sensor has a resolution (``[sensors] quantum.n_T_rpm``)
-    appends ``"quantum"``.
+    appends ``"quantum"``, one with a gain schedule ``("schedule", key, rows)`` (the
+    schedule's numbers are part of its code).
 
     Examples
     --------
@@ -82,6 +83,8 @@ def structure(ctrl, inv, sensors=None) -> tuple:
     struct = (True, ctrl.anti_windup if inv is not None else "none", ctrl.feedforward, limits)
     if sensors is not None and "n_T_rpm" in sensors.quantum:
         struct += ("quantum",)
+    if ctrl.schedule is not None:
+        struct += (("schedule", *ctrl.schedule),)
     return struct
 
 
@@ -114,8 +117,10 @@ def _drive(struct: tuple):
         inv = SimpleNamespace(f_min=S["f_min"], f_max=S["f_max"],
                               ramp=S["ramp"] if limits == "ramp" else 0)  # fmt: skip
     if closed:
+        sched = [x[1:] for x in struct[4:] if isinstance(x, tuple) and x[0] == "schedule"]
         ctrl = SimpleNamespace(K_p=S["K_p"], K_i=S["K_i"], T_t=S["T_t"],
-                               anti_windup=anti_windup, feedforward=feedforward)  # fmt: skip
+                               anti_windup=anti_windup, feedforward=feedforward,
+                               schedule=sched[0] if sched else None)  # fmt: skip
         omega = OMEGA_T  # the speed sensor's reading [rad/s], quantised in rpm
         if "quantum" in struct[4:]:
             omega = model.quantise(OMEGA_T * sp.Float(RPM), S["quantum"]) / sp.Float(RPM)
@@ -153,7 +158,8 @@ def _generate(signature: tuple, struct: tuple) -> tuple:
 def _key(struct: tuple) -> str:
     closed, anti_windup, feedforward, limits = struct[:4]
     ff = "feedforward" if feedforward else "-"
-    return "/".join(("pi" if closed else "open", anti_windup, ff, limits or "-", *struct[4:]))
+    extra = [str(x) for x in struct[4:]]
+    return "/".join(("pi" if closed else "open", anti_windup, ff, limits or "-", *extra))
 
 
 def _pregenerated(signature: tuple, struct: tuple):

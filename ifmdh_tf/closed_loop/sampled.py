@@ -1,0 +1,295 @@
+"""The sampled PI: a controller with a ``sample_time``, simulated exactly on the fast path.
+
+At the sampling instants ``t_k = k·T_s`` (from the record's start) the controller reads
+the speed sensor (its faults, resolution and ``sensor_delay``: the reading of
+``t_k − delay``), filters the reading (``filter_tau``: the first-order filter
+``y_f,k = a·y_f,k−1 + (1 − a)·y_k``, ``a = exp(−T_s/τ)``, the exact discretisation of
+``τ·ẏ_f = y − y_f`` for a held input), and evaluates the PI of
+:func:`~ifmdh_tf.closed_loop.controller.pi_equations` on it: the command ``u_k`` and the
+integrator's update ``x_i,k+1 = x_i,k + T_s·ẋ_i`` (its anti-windup included; gains from
+the schedule at ``n_T_ref(t_k)`` or at the frequency fed at ``t_k``).  The command is held
+(zero-order hold) until the next sample; between samples the plant and the inverter are
+integrated by LSODA with the command constant (the open-loop code of :mod:`.loopgen`), so
+the run is exact to the solver's tolerance.
+
+:func:`sampled_pi_system` is the same controller as a discrete-time python-control system
+(``dt = T_s``) and :func:`sampled_response` a direct python-control simulation of the
+sampled interconnection (the plant and inverter integrated by python-control between the
+samples); python-control cannot interconnect a continuous with a discrete system, so the
+twin of the fast path is that loop.
+
+Examples
+--------
+>>> import numpy as np, pandas as pd, ifmdh_tf
+>>> from ifmdh_tf.closed_loop.controller import Controller
+>>> t = np.linspace(0.0, 1.0, 1001)
+>>> rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": 700.0,
+...                     "T_l_Nm": np.where(t < 0.3, 50.0, 100.0)})
+>>> c = Controller(K_p=0.003, K_i=0.08, sample_time=0.01)
+>>> out = ifmdh_tf.simulate(ifmdh_tf.presets.paper(), rec, controller=c)
+>>> f = out["f_s_Hz"][(t >= 0.3) & (t < 0.31)]          # one sample period
+>>> bool(np.ptp(f) == 0.0 and f.iloc[0] != out["f_s_Hz"][t >= 0.31].iloc[0])
+True
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import sympy as sp
+
+from ..numeric import codegen
+from ..numeric.results import InputSignal
+from ..physics import model
+from . import inverter, loopgen
+from .controller import F_FF, N_REF, OMEGA_T, RPM, X_I, pi_equations
+
+__all__ = ["run_sampled", "sampled_pi_system", "sampled_response", "pi_step",
+           "reading_function", "snap"]  # fmt: skip
+
+_KP, _KI = sp.Symbol("K_p_s", real=True), sp.Symbol("K_i_s", real=True)
+
+
+def pi_step(params, ctrl):
+    """``step(x_i, y_f, y, n_ref, f_ff, f_fed) -> (u, x_i_next, y_f_next)``: one sample.
+
+    ``y`` is the speed reading [rpm] (faults and resolution applied), ``y_f`` the
+    filter's state [rpm] (None: start it at ``y``), ``f_fed`` the frequency the motor is
+    fed at the sample [Hz].
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> from ifmdh_tf.closed_loop.sampled import pi_step
+    >>> step = pi_step(ifmdh_tf.presets.paper(), Controller(K_p=0.01, K_i=0.1,
+    ...                sample_time=0.01, anti_windup="none"))
+    >>> [round(v, 6) for v in step(2.0, None, 600.0, 700.0, 0.0, 3.0)]
+    [3.0, 2.1, 600.0]
+    """
+    inv = params.inverter
+    ns = SimpleNamespace(K_p=_KP, K_i=_KI, T_t=ctrl.T_t, anti_windup=ctrl.anti_windup,
+                         feedforward=ctrl.feedforward, schedule=None)  # fmt: skip
+    dx, u = pi_equations(ns, inv if inv is not None else None)
+    if inv is None:
+        ns.anti_windup = "none"
+    args = [[X_I, OMEGA_T], [N_REF, F_FF, inverter.F_R, _KP, _KI]]
+    f = codegen.lambdify(args, [u, dx], vectorised=False)
+    Ts = float(ctrl.sample_time)
+    a = math.exp(-Ts / ctrl.filter_tau) if ctrl.filter_tau else 0.0
+    sched = ctrl.schedule
+
+    def step(x_i, y_f, y, n_ref, f_ff, f_fed):
+        y_f = y if y_f is None else a * y_f + (1.0 - a) * y
+        if sched is None:
+            Kp, Ki = ctrl.K_p, ctrl.K_i
+        else:
+            Kp, Ki = ctrl.gains(n_ref, f_fed)
+        uu, d = f([x_i, y_f / RPM], [n_ref, f_ff, f_fed, Kp, Ki])
+        return float(uu), float(x_i + Ts * d), float(y_f)
+
+    return step
+
+
+def reading_function(params):
+    """``read(omega_T) -> n_T`` [rpm]: the speed sensor's reading of the true output speed
+    [rad/s] (the model's ``omega_T`` output: sensor gain and offset; then the ``[sensors]``
+    resolution), as a scalar function.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop.sampled import reading_function
+    >>> p = ifmdh_tf.presets.paper().replace({"effects.sensor_offset.n_T_rpm.offset": 4.0,
+    ...                                        "sensors.quantum.n_T_rpm": 5.0})
+    >>> read = reading_function(p)
+    >>> read(700.0 / 9.549296585513721)
+    705.0
+    """
+    sig = model.signature(params)
+    sym = model.specialise(*sig)
+    fixed = dict(zip(codegen.compiled(*sig).param_syms, codegen.bind(params).p, strict=True))
+    expr = sym.outputs["omega_T"].xreplace(fixed) * sp.Float(RPM)
+    f = codegen.lambdify([sym.states[4]], expr, vectorised=False)
+    sensors = params.sensors
+    q = sensors.quantum.get("n_T_rpm") if sensors is not None else None
+    if q is None:
+        return lambda w: float(f(w))
+    return lambda w: q * math.floor(float(f(w)) / q + 0.5)
+
+
+def _grid(tr, Ts, delay):
+    """Sample times, their reading times, and every time the run passes: the record's
+    (and their reading times), the samples, the samples' reading times."""
+    tr = snap(tr)
+    ts = snap(np.arange(0.0, tr[-1] + 0.5 * Ts, Ts))
+    ts = ts[ts <= tr[-1]]
+    reads = snap(np.clip(ts - delay, 0.0, None))
+    grid = np.union1d(np.union1d(tr, ts), reads)
+    return ts, reads, np.union1d(grid, snap(np.clip(tr - delay, 0.0, None)))
+
+
+def snap(t):
+    """Times rounded to 1e-12 s, so that a sample and a record time that differ by rounding
+    alone are one point of the grid (the solver refuses output times a few ulp apart)."""
+    return np.round(np.asarray(t, float), 12)
+
+
+def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
+    """The sampled closed loop on the fast path (see the module docstring).
+
+    ``ff`` is the feedforward signal (or None), ``x0``/``xc0`` the start (the continuous
+    loop's: plant, then ``x_i`` and ``f_r``).  Returns ``(grid, Z, f_s, u, x_i, stats)``
+    on a time grid that holds the record's times ``t`` (relative to its start), the
+    samples and the times ``delay`` before each: the plant's and inverter's states, the
+    fed frequency, the held command and the integrator state it was made with.
+    """
+    from .loop import integrate, loop_scale
+
+    sig = InputSignal(t, ref, T)
+    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, None)
+    read = reading_function(params)
+    held = [0.0]
+
+    def rhs(z, tt):
+        return rhs_fn(tt, z.tolist(), [held[0], sig(tt)[1], 0.0], c["rhs"])
+
+    def jac(z, tt):
+        return jac_fn(tt, z.tolist(), [held[0], sig(tt)[1], 0.0], c["jac"])
+
+    ts, reads, grid = _grid(t, float(ctrl.sample_time), delay)
+    ramp = len(code.states) > 0
+    z = np.array(x0 + xc0[1:], float)
+    x_i, y_f = xc0[0], None
+    sc = loop_scale(params, x0, len(code.states))
+    atol = rtol * sc if atol is None else atol
+    step = pi_step(params, ctrl)
+    Zs = np.empty((z.size, grid.size))
+    U = np.empty(grid.size)
+    XI = np.empty(grid.size)
+    Zs[:, 0] = z
+    stats = {"nfev": 0, "njev": 0, "nsteps": 0}
+    i = 0
+    for k, tk in enumerate(ts):
+        j = int(np.searchsorted(grid, reads[k]))
+        y = read(float(Zs[4, j]))
+        f_ff = ff(tk)[0] if ff is not None else 0.0
+        if ramp:
+            f_fed = float(z[7])
+        else:
+            prev = held[0] if k else float(xc0[0]) + (ff(0.0)[0] if ff is not None else 0.0)
+            lim = params.inverter
+            f_fed = prev if lim is None else float(inverter.clamp(prev, lim.f_min, lim.f_max))
+        x_used = x_i
+        held[0], x_i, y_f = step(x_i, y_f, y, sig(tk)[0], f_ff, f_fed)
+        end = ts[k + 1] if k + 1 < ts.size else grid[-1]
+        i1 = int(np.searchsorted(grid, end))
+        U[i : i1 + 1], XI[i : i1 + 1] = held[0], x_used
+        if i1 > i:
+            seg = grid[i : i1 + 1]
+            kinks = sig.kinks[(sig.kinks > seg[0]) & (sig.kinks < seg[-1])]
+            Zseg, info = integrate(rhs, jac, z, seg, kinks, rtol, atol)
+            Zs[:, i : i1 + 1] = Zseg
+            z = Zseg[:, -1]
+            for key, name in (("nfev", "nfe"), ("njev", "nje"), ("nsteps", "nst")):
+                stats[key] += int(info[name][-1])
+        i = i1
+    w = [U, np.zeros(grid.size), np.zeros(grid.size)]
+    f_s = np.broadcast_to(np.asarray(code.f_s(list(Zs[7:]), w, d), float), grid.shape).copy()
+    stats["samples"] = int(ts.size)
+    return grid, Zs, f_s, U, XI, stats
+
+
+def sampled_pi_system(params, ctrl, *, name: str = "sampled_pi"):
+    """The sampled PI as a discrete-time python-control system (``dt = sample_time``).
+
+    Inputs ``n_T_ref`` [rpm], ``n_T`` (the speed reading, rpm), ``f_ff`` [Hz] and ``f_s``
+    (the frequency fed at the sample, Hz); states ``x_i`` [Hz] and ``y_f`` [rpm] (the
+    filter); output ``f_cmd`` [Hz] (held by the caller until the next sample).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> from ifmdh_tf.closed_loop.sampled import sampled_pi_system
+    >>> s = sampled_pi_system(ifmdh_tf.presets.paper(),
+    ...                       Controller(K_p=0.003, K_i=0.08, sample_time=0.01))
+    >>> s.dt, s.state_labels
+    (0.01, ['x_i', 'y_f'])
+    """
+    import control as ct
+
+    step = pi_step(params, ctrl)
+
+    def run(x, w):
+        return step(float(x[0]), float(x[1]), float(w[1]), float(w[0]), float(w[2]),
+                    float(w[3]))  # fmt: skip
+
+    def updfcn(t, x, w, _p):
+        _u, x_i, y_f = run(x, w)
+        return np.array([x_i, y_f])
+
+    def outfcn(t, x, w, _p):
+        return np.array([run(x, w)[0]])
+
+    return ct.nlsys(updfcn, outfcn, inputs=["n_T_ref", "n_T", "f_ff", "f_s"],
+                    outputs=["f_cmd"], states=["x_i", "y_f"], dt=float(ctrl.sample_time),
+                    name=name)  # fmt: skip
+
+
+def sampled_response(params, ctrl, t, n_T_ref, T_l, x0) -> dict:
+    """A direct python-control simulation of the sampled loop (slow; for checks).
+
+    :func:`sampled_pi_system` at every sample, the plant and inverter
+    (:func:`ifmdh_tf.plant`, :func:`~ifmdh_tf.closed_loop.inverter.inverter_system`)
+    integrated by :func:`control.input_output_response` (LSODA, tight tolerances) with
+    the command held in between.  ``t`` must hold the sample times; ``x0`` is the state of
+    :func:`~ifmdh_tf.closed_loop.loop.start_state`.  No feedforward, no sensor delay.
+
+    Returns
+    -------
+    dict
+        ``"n_T_rpm"`` (the reading), ``"f_s_Hz"`` (fed) and ``"f_cmd_Hz"`` at ``t``.
+    """
+    import warnings
+
+    import control as ct
+
+    from ..blocks.plant_system import plant
+
+    pi = sampled_pi_system(params, ctrl)
+    parts = [plant(params), inverter.inverter_system(params)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        pl = ct.interconnect(parts, inputs=["f_cmd", "T_l"],
+                             outputs=[*model.OUTPUT_NAMES, "f_s"])  # fmt: skip
+    x = np.asarray(x0, float)
+    xp, x_c = np.concatenate([x[:7], x[8:]]), np.array([x[7], 0.0])
+    quant = params.sensors
+    out: dict = {"n_T_rpm": [], "f_s_Hz": [], "f_cmd_Hz": []}
+    i_T, i_f = model.OUTPUT_NAMES.index("omega_T"), len(model.OUTPUT_NAMES)
+    y0 = pl.output(0.0, xp, [x[7], float(np.interp(0.0, t, T_l))])
+    x_c[1] = y0[i_T] * RPM if quant is None else quant.round("n_T_rpm", y0[i_T] * RPM)
+    f_cmd = float(x[7])
+    for n, tk in enumerate(t):
+        Tk = float(np.interp(tk, t, T_l))
+        y = pl.output(tk, xp, [f_cmd, Tk])
+        n_T = y[i_T] * RPM
+        n_T = quant.round("n_T_rpm", n_T) if quant is not None else n_T
+        f_fed = float(y[i_f])
+        w = [float(np.interp(tk, t, n_T_ref)), float(n_T), 0.0, f_fed]
+        f_cmd = float(pi.output(tk, x_c, w)[0])
+        x_c = pi.dynamics(tk, x_c, w)
+        out["n_T_rpm"].append(float(n_T))
+        out["f_s_Hz"].append(f_fed)
+        out["f_cmd_Hz"].append(f_cmd)
+        if n + 1 < len(t):
+            seg = np.linspace(tk, t[n + 1], 3)
+            r = ct.input_output_response(pl, seg, np.array([np.full(3, f_cmd),
+                                                            np.interp(seg, t, T_l)]), xp,
+                                         solve_ivp_kwargs=dict(method="LSODA", rtol=1e-10,
+                                                               atol=1e-10))  # fmt: skip
+            xp = r.states[:, -1]
+    return {k: np.array(v) for k, v in out.items()}
