@@ -255,3 +255,106 @@ def test_sample_time_and_filter_validation(tmp_path):
     f.write_text("[controller]\nK_p = 0.003\nK_i = 0.08\nsample_time = 0.0\n")
     assert main(["simulate", "--params", "paper", "--inputs", str(f), "--out",
                  str(tmp_path / "o.csv"), "--controller", str(f)]) == 2  # fmt: skip
+
+
+# --- gain scheduling --------------------------------------------------------------------------
+_SCHED = [{"n_T_ref": 300.0, "K_p": 0.001, "K_i": 0.03},
+          {"n_T_ref": 600.0, "K_p": 0.003, "K_i": 0.08},
+          {"n_T_ref": 900.0, "K_p": 0.006, "K_i": 0.15}]  # fmt: skip
+
+
+def _sp_step(t, n1=500.0, n2=800.0):
+    n = np.where(t < 0.1, n1, n2)
+    return pd.DataFrame({"time_s": t, "n_T_ref_rpm": n, "T_l_Nm": 60.0})
+
+
+def test_scheduled_gains_fast_path_and_twin(paper):
+    import control as ct
+
+    ctrl = Controller(schedule=_SCHED, anti_windup="none")
+    assert ctrl.gains(450.0) == pytest.approx((0.002, 0.055))
+    t = np.linspace(0.0, 0.4, 81)
+    rec = _sp_step(t)
+    res = loop.run_loop(paper, rec, controller=ctrl, rtol=1e-9)
+    out = res.to_dataframe()
+    n = rec["n_T_ref_rpm"].to_numpy()
+    Kp = np.array([ctrl.gains(v)[0] for v in n])
+    # the PI's output with the gain of the set point at each instant
+    np.testing.assert_allclose(out["f_s_Hz"], Kp * (n - out["n_T_rpm"]) + res.x_c[0], rtol=1e-10)
+    cl = loop.closed_loop_system(paper, ctrl)
+    x0 = loop.start_state(paper, ctrl, 500.0, 60.0)
+    r = ct.input_output_response(cl, t, np.array([n, rec["T_l_Nm"]]), x0,
+                                 solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
+    i_T = cl.output_labels.index("omega_T")
+    np.testing.assert_allclose(out["n_T_rpm"], r.outputs[i_T] * RPM, rtol=1e-5)
+    # and the schedule matters: fixed gains of the first point respond differently
+    fixed = loop.run_loop(paper, rec, controller=Controller(K_p=0.002, K_i=0.055,
+                                                            anti_windup="none"))  # fmt: skip
+    assert np.max(np.abs(fixed.x[4] - res.x[4])) * RPM > 5.0
+
+
+def test_schedule_on_f_s(paper):
+    sched = [{"f_s": 20.0, "K_p": 0.002, "K_i": 0.05}, {"f_s": 35.0, "K_p": 0.005, "K_i": 0.12}]
+    t = np.linspace(0.0, 0.4, 401)
+    with pytest.raises(ParameterError, match="f_s") as err:  # continuous, no ramp: refused
+        ifmdh_tf.simulate(paper, _sp_step(t), controller=Controller(schedule=sched))
+    assert "\n" not in str(err.value)
+    # continuous with a ramp limit: scheduled on the fed f_r, fast path = twin
+    import control as ct
+
+    p = _ramped(paper, ramp=40.0)
+    ctrl = Controller(schedule=sched)
+    res = loop.run_loop(p, _sp_step(t[::5]), controller=ctrl, rtol=1e-9)
+    cl = loop.closed_loop_system(p, ctrl)
+    x0 = loop.start_state(p, ctrl, 500.0, 60.0)
+    r = ct.input_output_response(cl, t[::5], np.array([_sp_step(t[::5])["n_T_ref_rpm"],
+                                                       np.full(81, 60.0)]), x0,
+                                 solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
+    np.testing.assert_allclose(res.x[4], r.states[4], rtol=1e-5)
+    # sampled: the gains at the frequency fed at each sample
+    Ts = 0.01
+    ctrl = Controller(schedule=sched, sample_time=Ts, anti_windup="none")
+    res = loop.run_loop(paper, _sp_step(t), controller=ctrl)
+    out = res.to_dataframe()
+    at = np.flatnonzero(np.isclose(np.mod(t + 1e-9, Ts), 0.0, atol=1e-6))[1:]
+    fed = out["f_s_Hz"].to_numpy()[at - 1]  # fed until the sample
+    Kp = np.array([ctrl.gains(0.0, f)[0] for f in fed])
+    e = out["n_T_ref_rpm"].to_numpy()[at] - out["n_T_rpm"].to_numpy()[at]
+    np.testing.assert_allclose(res.command[at], Kp * e + res.x_c[0][at], rtol=1e-10)
+    assert np.ptp(Kp) > 1e-4
+
+
+def test_standstill_start_with_a_schedule(paper):
+    ctrl = Controller(schedule=_SCHED)
+    t = np.linspace(0.0, 8.0, 801)
+    out = _from_rest(_ramped(paper, ramp=20.0), ctrl, t)
+    assert out["n_T_rpm"].iloc[0] == 0.0 and abs(out["n_T_rpm"].iloc[-1] - 700.0) < 1.0
+    sampled = _from_rest(paper, Controller(schedule=_SCHED, sample_time=0.005), t)
+    assert abs(sampled["n_T_rpm"].iloc[-1] - 700.0) < 1.0
+
+
+@pytest.mark.parametrize(
+    "sched, what",
+    [
+        (_SCHED[:1], "at least two"),
+        ([_SCHED[1], _SCHED[0]], "ascend"),
+        ([_SCHED[0], {"f_s": 30.0, "K_p": 0.1, "K_i": 0.1}], "same key"),
+        ([_SCHED[0], {"n_T_ref": 700.0, "K_p": -0.1, "K_i": 0.1}], ">= 0"),
+        ([_SCHED[0], {"n_T_ref": 700.0, "K_p": 0.1}], "missing 'K_i'"),
+        ([_SCHED[0], {"n_T_ref": 700.0, "K_p": 0.1, "K_i": 0.1, "K_d": 1.0}], "K_d"),
+    ],
+)
+def test_bad_schedule_is_one_line(tmp_path, sched, what):
+    import tomli_w
+
+    from ifmdh_tf.cli import main
+
+    with pytest.raises(ParameterError, match=what) as err:
+        Controller(schedule=sched)
+    assert "\n" not in str(err.value)
+    f = tmp_path / "c.toml"
+    f.write_bytes(tomli_w.dumps({"controller": {"schedule": sched}}).encode())
+    t = np.linspace(0.0, 0.1, 11)
+    _sp_step(t).to_csv(tmp_path / "in.csv", index=False)
+    assert main(["simulate", "--params", "paper", "--inputs", str(tmp_path / "in.csv"),
+                 "--out", str(tmp_path / "o.csv"), "--controller", str(f)]) == 2  # fmt: skip

@@ -189,6 +189,25 @@ class Controller:
         at = np.array(rows, float)
         return float(np.interp(s, at[:, 0], at[:, 1])), float(np.interp(s, at[:, 0], at[:, 2]))
 
+    def at(self, n_T_ref, f_s=None) -> Controller:
+        """This controller with its gains fixed at their scheduled values at an operating
+        point (:meth:`gains`); itself when it has no schedule.
+
+        Examples
+        --------
+        >>> from ifmdh_tf.closed_loop.controller import Controller
+        >>> c = Controller(schedule=[{"n_T_ref": 300.0, "K_p": 0.002, "K_i": 0.05},
+        ...                          {"n_T_ref": 900.0, "K_p": 0.004, "K_i": 0.11}])
+        >>> c.at(900.0).K_p, c.at(900.0).schedule
+        (0.004, None)
+        """
+        if self.schedule is None:
+            return self
+        import dataclasses
+
+        K_p, K_i = self.gains(n_T_ref, f_s)
+        return dataclasses.replace(self, K_p=K_p, K_i=K_i, schedule=None)
+
     def to_dict(self) -> dict:
         out = {
             f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
@@ -343,7 +362,7 @@ def _scheduled(ctrl, ramp: bool) -> tuple:
     return _pwl(s, xs, [r[1] for r in rows]), _pwl(s, xs, [r[2] for r in rows])
 
 
-def pi_equations(ctrl, inv, omega=OMEGA_T) -> tuple:
+def pi_equations(ctrl, inv, *, omega=OMEGA_T) -> tuple:
     """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I
     (and, with a ramp limit, the ramp state ``f_r`` of :mod:`.inverter`).
 
@@ -417,7 +436,7 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     if sensors is not None and "n_T_rpm" in sensors.quantum:
         q = sp.Float(sensors.quantum["n_T_rpm"])
         omega = model.quantise(OMEGA_T * sp.Float(RPM), q) / sp.Float(RPM)
-    dx, u = pi_equations(ctrl, inv, omega)
+    dx, u = pi_equations(ctrl, inv, omega=omega)
     ramp = inv is not None and inv.ramp > 0
     args = [[X_I], [N_REF, OMEGA_T, F_FF, inverter.F_R]]
     f_dx = codegen.lambdify(args, [dx], vectorised=False)

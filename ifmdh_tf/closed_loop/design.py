@@ -81,6 +81,11 @@ def controller_tf(params, ctrl) -> ct.TransferFunction:
     [[array([0.003, 0.08 ])]]
     """
     ctrl = load_controller(ctrl)
+    if ctrl.schedule is not None:
+        raise ParameterError(
+            "a scheduled controller has no single transfer function: fix its gains at an "
+            "operating point first (Controller.at)"
+        )
     C = ct.tf([ctrl.K_p, ctrl.K_i], [1.0, 0.0])
     inv = params.inverter
     if inv is not None and inv.ramp > 0:
@@ -102,7 +107,30 @@ def loop_transfer(params, ctrl, f_s: float, T_l: float):
     8
     """
     G_f, _ = plant_speed(params, f_s, T_l)
-    return ct.series(ct.ss(controller_tf(params, ctrl)), G_f)
+    return ct.series(ct.ss(controller_tf(params, fixed_gains(params, ctrl, f_s, T_l))), G_f)
+
+
+def fixed_gains(params, ctrl, f_s: float, T_l: float) -> Controller:
+    """The controller with the gains its schedule gives at the steady state ``(f_s, T_l)``
+    (itself without a schedule).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import design
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> c = Controller(schedule=[{"f_s": 20.0, "K_p": 0.002, "K_i": 0.05},
+    ...                          {"f_s": 40.0, "K_p": 0.004, "K_i": 0.09}])
+    >>> design.fixed_gains(ifmdh_tf.presets.paper(), c, 30.0, 100.0).K_i
+    0.07
+    """
+    ctrl = load_controller(ctrl)
+    if ctrl.schedule is None:
+        return ctrl
+    from ..analysis.steady import steady_state
+
+    n_T = float(steady_state(params, f_s, T_l, warn=False)["n_T_rpm"])
+    return ctrl.at(n_T, f_s)
 
 
 @dataclass(frozen=True)
@@ -222,7 +250,7 @@ def closed_loop_load(params, ctrl, f_s: float, T_l: float):
     if ctrl is None:
         return P[0, 1]
     # f_s = −C·R·n_T on the two-input plant (both inputs share its states)
-    Cs = ct.ss(controller_tf(params, ctrl))
+    Cs = ct.ss(controller_tf(params, fixed_gains(params, ctrl, f_s, T_l)))
     K = ct.ss(Cs.A, Cs.B, np.vstack([Cs.C, np.zeros((1, Cs.nstates))]),
               np.vstack([Cs.D, [[0.0]]]))  # fmt: skip
     return ct.feedback(P, K, sign=-1)[0, 1]

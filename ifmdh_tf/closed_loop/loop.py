@@ -236,9 +236,11 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)
     ff = _feedforward(params, ctrl, tr, ref, T)
-    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
+    if ctrl is not None and ctrl.sample_time is not None:
+        return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay)
+    code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
     compiled = None
     if _jit.enabled(jit):
         key = (model.signature(params), loopgen.structure(ctrl, params.inverter, params.sensors))
@@ -249,12 +251,10 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     else:
         rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
         args = ()
-    if ctrl is not None and ctrl.sample_time is not None:
-        return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay)
-    sc = loop_scale(params, x0, len(code.states), ref if ctrl is None else None)
+    sc = loop_scale(params, x0, len(code.states), f_cmd=ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
     t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
-    Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol, args)
+    Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol, args=args)
     bound = codegen.bind(params)
     Tv = sig.vector(t_eval)[1]
     w_read = bound.outputs(t_eval, Z[:7], np.array([np.zeros(t_eval.size), Tv]))[_OMEGA_T]
@@ -312,7 +312,7 @@ def _delay(params, ctrl) -> float:
     return float(eff["delay"])
 
 
-def loop_scale(params, x0, k: int, f_cmd=None) -> np.ndarray:
+def loop_scale(params, x0, k: int, *, f_cmd=None) -> np.ndarray:
     """Typical magnitudes of the loop's states ``(x, x_c)`` for absolute tolerances.
 
     The plant's from :func:`~ifmdh_tf.numeric.results.state_scale` at the frequency of
@@ -337,7 +337,7 @@ def loop_scale(params, x0, k: int, f_cmd=None) -> np.ndarray:
     return np.concatenate([state_scale(params, x0, f_top), np.full(k, f_top)])
 
 
-def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=(), h0=0.0):
+def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, *, args=(), h0=0.0):
     """LSODA (odeint) of the loop from ``z0`` over ``t_eval``: ``(Z (states × times), info)``.
 
     ``h0``: the first step to try [s] (0: the solver's choice).
@@ -346,6 +346,15 @@ def integrate(rhs, jac, z0, t_eval, kinks, rtol, atol, args=(), h0=0.0):
     ------
     SimulationError
         When the solver fails (the time and the plant's state named).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf.closed_loop.loop import integrate
+    >>> Z, info = integrate(lambda z, t: -z, lambda z, t: [[-1.0]], np.array([1.0]),
+    ...                     np.array([0.0, 1.0]), np.array([]), 1e-10, 1e-12)
+    >>> round(float(Z[0, -1]), 6)
+    0.367879
     """
     from scipy.integrate import odeint
 

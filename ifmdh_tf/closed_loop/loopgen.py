@@ -124,7 +124,7 @@ def _drive(struct: tuple):
         omega = OMEGA_T  # the speed sensor's reading [rad/s], quantised in rpm
         if "quantum" in struct[4:]:
             omega = model.quantise(OMEGA_T * sp.Float(RPM), S["quantum"]) / sp.Float(RPM)
-        dx, u = pi_equations(ctrl, inv, omega)
+        dx, u = pi_equations(ctrl, inv, omega=omega)
         eq = inverter.equations(inv, u)
         a, states, rhs = N_REF, [X_I, *eq.states], [dx, *eq.rhs]
     else:

@@ -133,7 +133,14 @@ def _grid(tr, Ts, delay):
 
 def snap(t):
     """Times rounded to 1e-12 s, so that a sample and a record time that differ by rounding
-    alone are one point of the grid (the solver refuses output times a few ulp apart)."""
+    alone are one point of the grid (the solver refuses output times a few ulp apart).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop.sampled import snap
+    >>> bool(snap(0.1 + 0.2) == snap(0.3))
+    True
+    """
     return np.round(np.asarray(t, float), 12)
 
 
