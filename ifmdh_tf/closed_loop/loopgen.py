@@ -80,7 +80,8 @@ def structure(ctrl, inv, sensors=None) -> tuple:
     limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
     if ctrl is None:
         return (False, "none", False, limits)
-    struct = (True, ctrl.anti_windup if inv is not None else "none", ctrl.feedforward, limits)
+    aw = ctrl.anti_windup if inv is not None else "none"
+    struct: tuple = (True, aw, ctrl.feedforward, limits)
     if sensors is not None and "n_T_rpm" in sensors.quantum:
         struct += ("quantum",)
     if ctrl.schedule is not None:
