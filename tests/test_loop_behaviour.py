@@ -219,7 +219,7 @@ def test_sampled_command_is_held_and_converges_to_the_continuous_loop(paper):
         for j in np.unique(k)[:20]:  # constant within each sample period
             assert np.ptp(f[k == j]) == 0.0
         runs[Ts] = float(np.max(np.abs(out["n_T_rpm"] - cont["n_T_rpm"])))
-    # measured: 1 ms 0.71 rpm, 20 ms 14 rpm from the continuous loop (a 170 rpm transient)
+    # measured: 1 ms 0.72 rpm, 20 ms 12.3 rpm from the continuous loop (a 307 rpm transient)
     assert runs[0.001] < 1.5 and runs[0.02] > 5 * runs[0.001]
 
 
