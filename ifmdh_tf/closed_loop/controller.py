@@ -18,8 +18,12 @@ the commanded f_s [Hz]); the integrator state ``x_i`` [Hz] obeys
 * ``clamp`` (integrator clamping): ``ẋ_i = K_i·e`` except while the integral part
   ``x_i + f_ff`` is at or beyond a limit and ``e`` drives it further out, where
   ``ẋ_i = 0`` (tested on the integral part rather than on ``v``, so the switch does not
-  chatter as ``K_p·e`` moves);
-* ``back_calculation``: ``ẋ_i = K_i·e + (u − v)/T_t``.
+  chatter as ``K_p·e`` moves); with a ramp limit the integrator also sees the
+  rate-limited command ``f_r`` (:mod:`.inverter`): while the integral part is ahead of
+  ``f_r`` by more than the ramp's linear band ``ramp·τ_r`` and ``e`` drives it further,
+  it moves with ``f_r`` at the ramp rate instead of integrating;
+* ``back_calculation``: ``ẋ_i = K_i·e + (f_fed − v)/T_t``, ``f_fed`` the command the
+  motor is fed (``u``, or ``f_r`` with a ramp limit).
 
 Without an ``[inverter]`` section there are no limits and the three coincide.
 
@@ -90,16 +94,41 @@ class Controller:
     ifmdh_tf.errors.ParameterError: controller 'K_p' = -1.0 must be >= 0 (Hz per rpm)
     """
 
-    K_p: float
-    K_i: float
+    K_p: float = None  # type: ignore[assignment]  # required unless a schedule gives it
+    K_i: float = None  # type: ignore[assignment]
     anti_windup: str = "clamp"
     T_t: float | None = None
     feedforward: bool = False
     kind: str = "pi"
+    sample_time: float | None = None
+    filter_tau: float | None = None
+    schedule: tuple | None = None
 
     def __post_init__(self):
         if self.kind != "pi":
             raise ParameterError(f"controller 'kind' = {self.kind!r} is not supported (only 'pi')")
+        if self.schedule is not None:
+            sched = check_schedule(self.schedule)
+            object.__setattr__(self, "schedule", sched)
+            for i, name in ((2, "K_p"), (3, "K_i")):
+                if getattr(self, name) is None:  # the gains of the first entry
+                    object.__setattr__(self, name, sched[1][0][i - 1])
+        for name in ("K_p", "K_i"):
+            if getattr(self, name) is None:
+                raise ParameterError(f"missing controller key '{name}'")
+        for name in ("sample_time", "filter_tau"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"controller '{name}' = {v!r} must be a finite number (s)")
+            if v <= 0:
+                raise ParameterError(f"controller '{name}' = {v!r} must be > 0 (s)")
+            object.__setattr__(self, name, float(v))
+        if self.filter_tau is not None and self.sample_time is None:
+            raise ParameterError(
+                "controller 'filter_tau' filters the sampled measurement: give a 'sample_time'"
+            )
         for name, unit in (("K_p", "Hz per rpm"), ("K_i", "Hz per (rpm·s)")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -137,14 +166,128 @@ class Controller:
         if bad:
             raise ParameterError(f"unknown controller key '{bad[0]}'; expected: {', '.join(keys)}")
         for k in ("K_p", "K_i"):
-            if k not in data:
+            if k not in data and "schedule" not in data:
                 raise ParameterError(f"missing controller key '{k}'")
         return cls(**dict(data))
 
+    def gains(self, n_T_ref, f_s=None) -> tuple:
+        """``(K_p, K_i)`` at set point ``n_T_ref`` [rpm] or supply frequency ``f_s`` [Hz]:
+        the schedule's linear interpolation (held beyond its ends), else the fixed gains.
+
+        Examples
+        --------
+        >>> from ifmdh_tf.closed_loop.controller import Controller
+        >>> c = Controller(schedule=[{"n_T_ref": 300.0, "K_p": 0.002, "K_i": 0.05},
+        ...                          {"n_T_ref": 900.0, "K_p": 0.004, "K_i": 0.11}])
+        >>> [round(float(g), 6) for g in c.gains(600.0)]
+        [0.003, 0.08]
+        """
+        if self.schedule is None:
+            return self.K_p, self.K_i
+        key, rows = self.schedule
+        s = n_T_ref if key == "n_T_ref" else f_s
+        at = np.array(rows, float)
+        return float(np.interp(s, at[:, 0], at[:, 1])), float(np.interp(s, at[:, 0], at[:, 2]))
+
+    def at(self, n_T_ref, f_s=None) -> Controller:
+        """This controller with its gains fixed at their scheduled values at an operating
+        point (:meth:`gains`); itself when it has no schedule.
+
+        Examples
+        --------
+        >>> from ifmdh_tf.closed_loop.controller import Controller
+        >>> c = Controller(schedule=[{"n_T_ref": 300.0, "K_p": 0.002, "K_i": 0.05},
+        ...                          {"n_T_ref": 900.0, "K_p": 0.004, "K_i": 0.11}])
+        >>> c.at(900.0).K_p, c.at(900.0).schedule
+        (0.004, None)
+        """
+        if self.schedule is None:
+            return self
+        import dataclasses
+
+        K_p, K_i = self.gains(n_T_ref, f_s)
+        return dataclasses.replace(self, K_p=K_p, K_i=K_i, schedule=None)
+
     def to_dict(self) -> dict:
-        return {
+        out = {
             f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
         }
+        if self.schedule is not None:
+            key, rows = self.schedule
+            out["schedule"] = [{key: s, "K_p": kp, "K_i": ki} for s, kp, ki in rows]
+            out.pop("K_p"), out.pop("K_i")
+        return out
+
+
+SCHEDULE_KEYS = ("n_T_ref", "f_s")
+
+
+def check_schedule(schedule) -> tuple:
+    """``(key, ((s, K_p, K_i), ...))`` of ``[[controller.schedule]]`` tables (or that form).
+
+    At least two entries, one key (``n_T_ref`` [rpm] or ``f_s`` [Hz]) in every entry,
+    strictly ascending, gains finite and >= 0.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the entry and what is wrong.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop.controller import check_schedule
+    >>> check_schedule([{"f_s": 20.0, "K_p": 0.1, "K_i": 1.0}, {"f_s": 10.0, "K_p": 0.1,
+    ...                 "K_i": 1.0}])
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: controller schedule: 'f_s' must ascend (entry 2: 10.0 ...
+    """
+    if isinstance(schedule, tuple) and len(schedule) == 2 and schedule[0] in SCHEDULE_KEYS:
+        key, rows = schedule
+        schedule = [{key: s, "K_p": kp, "K_i": ki} for s, kp, ki in rows]
+    if not isinstance(schedule, (list, tuple)) or not all(isinstance(e, dict) for e in schedule):
+        raise ParameterError("controller schedule must be [[controller.schedule]] tables")
+    if len(schedule) < 2:
+        raise ParameterError(f"controller schedule has {len(schedule)} entry; at least two")
+    keys = set()
+    rows = []
+    for i, entry in enumerate(schedule, 1):
+        key = [k for k in entry if k in SCHEDULE_KEYS]
+        bad = sorted(set(entry) - {*SCHEDULE_KEYS, "K_p", "K_i"})
+        if bad:
+            raise ParameterError(f"controller schedule entry {i}: unknown key '{bad[0]}'")
+        if len(key) != 1:
+            raise ParameterError(
+                f"controller schedule entry {i}: give exactly one of 'n_T_ref' (rpm), 'f_s' (Hz)"
+            )
+        keys.add(key[0])
+        row = []
+        for k in (key[0], "K_p", "K_i"):
+            v = entry.get(k)
+            if v is None:
+                raise ParameterError(f"controller schedule entry {i}: missing '{k}'")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(
+                    f"controller schedule entry {i}: '{k}' = {v!r} must be a finite number"
+                )
+            if k != key[0] and v < 0:
+                raise ParameterError(f"controller schedule entry {i}: '{k}' = {v!r} must be >= 0")
+            row.append(float(v))
+        if row[1] == 0 and row[2] == 0:
+            raise ParameterError(f"controller schedule entry {i}: 'K_p' and 'K_i' are both zero")
+        rows.append(tuple(row))
+    if len(keys) > 1:
+        raise ParameterError(
+            "controller schedule: use the same key (n_T_ref or f_s) in every entry"
+        )
+    key = keys.pop()
+    for i in range(1, len(rows)):
+        if not rows[i][0] > rows[i - 1][0]:
+            raise ParameterError(
+                f"controller schedule: '{key}' must ascend (entry {i + 1}: {rows[i][0]!r} after "
+                f"{rows[i - 1][0]!r})"
+            )
+    return key, tuple(rows)
 
 
 def load_controller(path) -> Controller:
@@ -188,8 +331,43 @@ def _value(v):
     return v if isinstance(v, sp.Basic) else sp.Float(v)
 
 
-def pi_equations(ctrl, inv) -> tuple:
-    """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I.
+def _pwl(s, xs, ys):
+    """The linear interpolation of ``(xs, ys)`` at ``s``, held beyond the ends (sympy)."""
+    out = sp.Float(ys[0])
+    for j in range(len(xs) - 1):
+        m = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        if m != 0:
+            out += sp.Float(m) * (model.pospart(s - xs[j]) - model.pospart(s - xs[j + 1]))
+    return out
+
+
+def _scheduled(ctrl, ramp: bool) -> tuple:
+    """``(K_p, K_i)`` as expressions: fixed, or the schedule's interpolation in ``n_T_ref``
+    or, with a ramp limit, in the fed frequency ``f_r`` (without one the gains would set the
+    frequency they are scheduled on)."""
+    sched = getattr(ctrl, "schedule", None)
+    if sched is None:
+        return _value(ctrl.K_p), _value(ctrl.K_i)
+    key, rows = sched
+    if key == "n_T_ref":
+        s = N_REF
+    elif ramp:
+        s = inverter.F_R
+    else:
+        raise ParameterError(
+            "a controller schedule on 'f_s' needs an [inverter] ramp limit or a sample_time "
+            "(the gains would set the frequency they are scheduled on)"
+        )
+    xs = [r[0] for r in rows]
+    return _pwl(s, xs, [r[1] for r in rows]), _pwl(s, xs, [r[2] for r in rows])
+
+
+def pi_equations(ctrl, inv, *, omega=OMEGA_T) -> tuple:
+    """``(rhs of x_i, output u)``: the PI as expressions of N_REF, OMEGA_T, F_FF, X_I
+    (and, with a ramp limit, the ramp state ``f_r`` of :mod:`.inverter`).
+
+    ``omega`` is the speed the PI acts on [rad/s] (default the symbol OMEGA_T; the loop
+    passes the sensor's reading of the output speed).
 
     ``ctrl`` and ``inv`` may also hold sympy symbols for the gains (``K_p``, ``K_i``,
     ``T_t``) and limits, as the generated code of the loop uses to serve every
@@ -204,19 +382,29 @@ def pi_equations(ctrl, inv) -> tuple:
     ...               controller.X_I: 2}))
     3.0
     """
-    e = N_REF - sp.Float(RPM) * OMEGA_T
-    v = _value(ctrl.K_p) * e + X_I + (F_FF if ctrl.feedforward else 0)
-    Ki = _value(ctrl.K_i)
+    e = N_REF - sp.Float(RPM) * omega
+    ramp = inv is not None and not (isinstance(inv.ramp, (int, float)) and inv.ramp == 0)
+    Kp, Ki = _scheduled(ctrl, ramp)
+    v = Kp * e + X_I + (F_FF if ctrl.feedforward else 0)
     if inv is None:
         return Ki * e, v
     lo, hi = _value(inv.f_min), _value(inv.f_max)
     u = inverter.clamp(v, lo, hi)
+    fed = inverter.F_R if ramp else u  # the command the motor is fed: rate-limited
     if ctrl.anti_windup == "clamp":
         x = X_I + (F_FF if ctrl.feedforward else 0)
         stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
+        if ramp:  # the integral part ahead of the rate-limited output moves with it
+            r = _value(inv.ramp)
+            band = r * sp.Float(inverter.TAU_RAMP)
+            ahead = model.step(x - fed - band) * model.step(e) + model.step(
+                fed - band - x
+            ) * model.step(-e)
+            rate = inverter.clamp((u - fed) / sp.Float(inverter.TAU_RAMP), -r, r)
+            dx = (1 - stop) * ((1 - ahead) * Ki * e + ahead * rate)
     elif ctrl.anti_windup == "back_calculation":
-        dx = Ki * e + (u - v) / _value(ctrl.T_t)
+        dx = Ki * e + (fed - v) / _value(ctrl.T_t)
     else:
         dx = Ki * e
     return dx, u
@@ -225,7 +413,8 @@ def pi_equations(ctrl, inv) -> tuple:
 def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     """The PI (with its anti-windup at the ``[inverter]`` limits) as a python-control system.
 
-    Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward);
+    Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward,
+    ``f_s`` [Hz], the rate-limited command fed to the motor, with a ramp limit);
     state ``x_i`` [Hz]; output ``f_cmd`` [Hz].
 
     Examples
@@ -241,14 +430,22 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
 
     params = as_params(params)
     ctrl = load_controller(ctrl)
-    dx, u = pi_equations(ctrl, params.inverter)
-    args = [[X_I], [N_REF, OMEGA_T, F_FF]]
+    inv = params.inverter
+    omega = OMEGA_T  # the plant's omega_T output: the sensor's reading, quantised here
+    sensors = params.sensors
+    if sensors is not None and "n_T_rpm" in sensors.quantum:
+        q = sp.Float(sensors.quantum["n_T_rpm"])
+        omega = model.quantise(OMEGA_T * sp.Float(RPM), q) / sp.Float(RPM)
+    dx, u = pi_equations(ctrl, inv, omega=omega)
+    ramp = inv is not None and inv.ramp > 0
+    args = [[X_I], [N_REF, OMEGA_T, F_FF, inverter.F_R]]
     f_dx = codegen.lambdify(args, [dx], vectorised=False)
     f_u = codegen.lambdify(args, [u], vectorised=False)
     ff = ctrl.feedforward
 
     def sig(x, w):
-        return [float(x[0])], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0]
+        fed = float(w[-1]) if ramp else 0.0
+        return [float(x[0])], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0, fed]
 
     def updfcn(t, x, w, _p):
         return np.array(f_dx(*sig(x, w)), dtype=float)
@@ -256,7 +453,7 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     def outfcn(t, x, w, _p):
         return np.array(f_u(*sig(x, w)), dtype=float)
 
-    inputs = ["n_T_ref", "omega_T"] + (["f_ff"] if ff else [])
+    inputs = ["n_T_ref", "omega_T"] + (["f_ff"] if ff else []) + (["f_s"] if ramp else [])
     return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=["f_cmd"], states=["x_i"], name=name)
 
 
