@@ -33,6 +33,7 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
+from ..errors import ParameterError
 from . import inverter
 from .controller import Controller, load_controller
 from .linear_loop import LoopFigures, LoopPlant, gains_at, loop_system
