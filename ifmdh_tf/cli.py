@@ -64,7 +64,7 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
-_PARAMS = "parameter file (TOML, SI units) or preset name: paper, e_motor1, e_motor2"
+_PARAMS = "parameter file (TOML, SI units) or preset name: paper, bench, e_motor1, e_motor2"
 _STRICT = ("turn every excursion beyond [limits], a stalled or reversed hydraulic motor "
            "and negative gauge pressure into an error (exit 2)")  # fmt: skip
 

@@ -17,8 +17,10 @@ def _eff(params, name, key, default=0.0):
 
 def motor_torque(params, f_s, w_e, t=0.0):
     m = params.motor
-    # V/f law, field weakening above f_rated; the phase sequence reverses for f_s < 0
-    U = min(m.U_boost + (m.U_rated - m.U_boost) * abs(f_s) / m.f_rated, m.U_rated)
+    # V/f law, field weakening above f_rated (when on); the phase sequence reverses for f_s < 0
+    U = m.U_boost + (m.U_rated - m.U_boost) * abs(f_s) / m.f_rated
+    if m.field_weakening:
+        U = min(U, m.U_rated)
     X = (m.X_ls + m.X_lr) * f_s / m.f_rated
     w_sync = 2 * math.pi * f_s / m.pole_pairs
     gain = _eff(params, "rotor_heating", "gain")
@@ -135,12 +137,26 @@ def extra_term(params, equation, t, x):
             + e["c_sin"] * math.sin(arg) + e["c_cos"] * math.cos(arg))  # fmt: skip
 
 
+def load_torque(params, T_l, w_T):
+    """The load law: signed T_l, or the passive brake T_l·tanh(ω_T/ω_s)."""
+    ld = params.load
+    return T_l * math.tanh(w_T / ld.omega_s) if ld.law == "passive" else T_l
+
+
+def coupling_torques(params, x):
+    """(K_p·θ_1 + C_p·θ̇_1, K_m·θ_2 + C_m·θ̇_2)."""
+    w_e, w_p, th1, w_m, w_T, th2, P = x
+    cp, cl = params.coupling_pump, params.coupling_load
+    i_d, r = params.drive.i_d, params.reducer.ratio
+    return cp.K * th1 + cp.C * (i_d * w_e - w_p), cl.K * th2 + cl.C * (w_m / r - w_T)
+
+
 def rhs(params, t, x, u):
     w_e, w_p, th1, w_m, w_T, th2, P = x
     f_s, T_l = u
     mp, pp, hp, ld = params.motor, params.pump, params.hydraulic_motor, params.load
-    K_p, K_m = params.coupling_pump.K, params.coupling_load.K
     i_d, r, eta = params.drive.i_d, params.reducer.ratio, params.reducer.efficiency
+    T_c1, T_c2 = coupling_torques(params, x)
     Q_p, Q_m = flows(params, x, t)
     k_line = _eff(params, "line_pressure_drop", "k")
     P_pump = P + k_line * Q_p * abs(Q_p)
@@ -157,13 +173,13 @@ def rhs(params, t, x, u):
          for eq in ("e_motor", "pump", "line", "hydraulic_motor", "load")}  # fmt: skip
     return np.array(
         [
-            (T_e - mp.B_e * w_e - i_d * K_p * th1 + X["e_motor"]) / mp.J_e,
-            (K_p * th1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)
+            (T_e - mp.B_e * w_e - i_d * T_c1 + X["e_motor"]) / mp.J_e,
+            (T_c1 - pp.B_p * w_p - pp.D_p * P_pump - Tcp * math.tanh(w_p / wsp)
              + X["pump"]) / pp.J_p,
             i_d * w_e - w_p,
-            (hp.D_m * P - hp.B_m * w_m - K_m * th2 / (r * eta) - Tcm * math.tanh(w_m / wsm)
+            (hp.D_m * P - hp.B_m * w_m - T_c2 / (r * eta) - Tcm * math.tanh(w_m / wsm)
              + X["hydraulic_motor"]) / hp.J_m,
-            (K_m * th2 - ld.B_T * w_T - T_l + X["load"]) / ld.J_T,
+            (T_c2 - ld.B_T * w_T - load_torque(params, T_l, w_T) + X["load"]) / ld.J_T,
             w_m / r - w_T,
             (Q_p - Q_m - relief_flow(params, P) - k_turb * math.copysign(math.sqrt(abs(P)), P)
              + X["line"]) / G2,
@@ -178,7 +194,7 @@ def outputs(params, t, x, u):
     P_read = P + _eff(params, "line_pressure_drop", "k") * Q_p * abs(Q_p)
     y = np.array(
         [w_e, w_p, w_m, w_T, P_read, motor_torque(params, u[0], w_e, t), Q_p, Q_m,
-         params.coupling_pump.K * th1]
+         coupling_torques(params, x)[0]]
     )  # fmt: skip
     # sensor faults, per channel: reads (1 + gain)·y + offset, the offset in the file unit
     to_file = [30 / math.pi] * 4 + [1e-6, 6e4, 6e4, 1.0, 1.0]

@@ -38,13 +38,19 @@ def test_claims_physics(claims):
     # the calibrated presets meet the Section 6.3.2 numbers
     for cid in ("drop0_E1", "drop0_E2", "drop200_E1", "drop200_E2"):
         assert c.loc[cid, "holds"]
-    # the printed definition does not give the paper's x4 / x16; the secant gives x4 at
-    # ratio 2 (below f_rated), but at ratio 4 the 400 rpm output needs ~63 Hz, where field
-    # weakening (U_s held at U_rated) softens the motor: about x12 instead of r²·η = 15.4
+    # the printed definition does not give the paper's x4 / x16; on the paper's model (no
+    # voltage ceiling) the secant and local definitions give x4 at ratio 2 and nearly
+    # r²·η = 15.4 at ratio 4, where the 400 rpm output needs ~63 Hz
     assert not c.loc["ratio2_paper", "holds"] and not c.loc["ratio4_paper", "holds"]
-    assert c.loc["ratio2_secant", "holds"] and not c.loc["ratio4_secant", "holds"]
-    assert 11.0 < c.loc["ratio4_secant", "computed"] < 13.5
-    assert 11.0 < c.loc["ratio4_local", "computed"] < 13.5
+    assert c.loc["ratio2_secant", "holds"] and c.loc["ratio4_secant", "holds"]
+    for d in ("secant", "local"):
+        assert 14.5 < c.loc[f"ratio4_{d}", "computed"] < 16 * 0.96 + 0.1
+        assert c.loc[f"ratio4_{d}", "preset"] == "paper"
+        # on the bench, field weakening (U_s held at U_rated) softens the motor at 63 Hz:
+        # about x12
+        assert 11.0 < c.loc[f"ratio4_{d}_bench", "computed"] < 13.5
+        assert not c.loc[f"ratio4_{d}_bench", "holds"]
+        assert c.loc[f"ratio4_{d}_bench", "preset"] == "bench"
     # output/motor gain is r² η exactly (kinematics)
     assert c.loc["output_beats_motor_secant", "computed"] == pytest.approx(16 * 0.96)
 

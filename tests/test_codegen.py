@@ -6,7 +6,7 @@ import sympy
 
 from ifmdh_tf.closed_loop import _generated_loop, loopgen
 from ifmdh_tf.numeric import _generated, codegen, motor_curves
-from ifmdh_tf.physics import model, motor
+from ifmdh_tf.physics import model
 
 
 @pytest.mark.parametrize("effects,maps", codegen.PREGENERATED)
@@ -39,13 +39,14 @@ def test_pregenerated_motor_functions_are_current():
     if sympy.__version__ == _generated.SYMPY_VERSION:
         assert _generated.MOTOR == motor_curves.numeric_sources()
     n = motor_curves._numeric()
-    exprs = motor._numeric_exprs()
-    vals = [3, 2, 0.1, 0.3, 0.35, 0.35, 230.0, 50.0, 5.0]
-    f = np.array([12.0, 27.74, 50.0])
-    for name, (args, expr) in exprs.items():
-        ref = sympy.lambdify(args, expr, "numpy")
-        extra = [np.array([70.0, 80.0, 150.0])] if name == "torque" else []
-        np.testing.assert_allclose(n[name](f, *extra, *vals), ref(f, *extra, *vals), rtol=1e-13)
+    exprs = motor_curves._numeric_exprs()
+    f = np.array([12.0, 27.74, 50.0, 63.0])
+    for fw in (1.0, 0.0):  # field weakening on, off
+        vals = [3, 2, 0.1, 0.3, 0.35, 0.35, 230.0, 50.0, 5.0, fw]
+        for name, (args, expr) in exprs.items():
+            ref = sympy.lambdify(args, expr, "numpy")
+            extra = [np.array([70.0, 80.0, 150.0, 190.0])] if name == "torque" else []
+            np.testing.assert_allclose(n[name](f, *extra, *vals), ref(f, *extra, *vals), rtol=1e-13)
 
 
 @pytest.mark.parametrize(

@@ -75,18 +75,20 @@ def test_no_boost_torque_vanishes_at_zero_frequency(paper):
     assert np.max(np.abs(motor_curves.torque_curve(paper, 1e-4, w))) < 1e-3
 
 
-def test_field_weakening_breakdown_closed_form(paper):
-    m = paper.motor
+@pytest.mark.parametrize("field_weakening", [True, False])
+def test_field_weakening_breakdown_closed_form(paper, field_weakening):
+    # with field weakening U_s is held at U_rated above f_rated; without it (the paper's
+    # model, the paper preset) it keeps rising as U_rated·f_s/f_rated
+    p = paper.replace({"motor.field_weakening": field_weakening})
+    m = p.motor
     for f in (55.0, 63.0, 80.0):
         X = (m.X_ls + m.X_lr) * f / m.f_rated
-        closed = (
-            m.phases
-            * m.pole_pairs
-            * m.U_rated**2
-            / (4 * math.pi * f * (m.R_s + math.hypot(m.R_s, X)))
+        U = m.U_rated if field_weakening else m.U_rated * f / m.f_rated
+        closed = m.phases * m.pole_pairs * U**2 / (4 * math.pi * f * (m.R_s + math.hypot(m.R_s, X)))
+        assert float(motor_curves.breakdown(p, f)[1]) == pytest.approx(closed, rel=1e-12)
+        assert motor.vf_voltage(f, m.U_rated, m.f_rated, field_weakening=field_weakening) == (
+            pytest.approx(U, rel=1e-15)
         )
-        assert float(motor_curves.breakdown(paper, f)[1]) == pytest.approx(closed, rel=1e-12)
-    assert motor.vf_voltage(63.0, m.U_rated, m.f_rated) == m.U_rated
 
 
 # --- the fast path against python-control -----------------------------------------------------

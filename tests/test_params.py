@@ -37,7 +37,14 @@ def test_every_preset_value_has_provenance():
         flat = presets.get(name).to_dict()
         assert set(prov) == set(flat)
         for key, info in prov.items():
-            assert info["source"] in {"table1", "table2", "table3", "assumed", "calibrated"}, key
+            assert info["source"] in {
+                "table1",
+                "table2",
+                "table3",
+                "paper",
+                "assumed",
+                "calibrated",
+            }, key
             assert info["value"] == pytest.approx(flat[key])
             if info["source"] in {"assumed", "calibrated"}:
                 assert info["note"], f"{key} needs a reason"

@@ -14,6 +14,14 @@ from ifmdh_tf.physics import model
 
 
 @pytest.fixture(scope="module")
+def paper():
+    """The paper's model (signed load) with the bench's relief valve."""
+    bench = ifmdh_tf.presets.bench()
+    rv = {"P_crack": bench.relief_valve.P_crack, "K": bench.relief_valve.K}
+    return ifmdh_tf.presets.paper().replace({"relief_valve": rv})
+
+
+@pytest.fixture(scope="module")
 def no_valve(paper):
     return paper.replace({"relief_valve": None})
 
@@ -24,12 +32,13 @@ def _state(paper, P):
 
 
 def test_preset_setting_and_provenance(paper):
-    rv = paper.relief_valve
+    assert ifmdh_tf.presets.paper().relief_valve is None  # the paper's model has no valve
+    rv = ifmdh_tf.presets.bench().relief_valve
     assert rv.P_crack == 42e6  # the 42 MPa rating of pump and motor (Table 3)
     # the pump's full flow (55 mL x 3300 rpm) passes at 10 % override
     q_full = 55e-6 * 3300 / 60
     assert q_full / rv.K == pytest.approx(0.1 * rv.P_crack, rel=1e-12)
-    prov = ifmdh_tf.presets.provenance("paper")
+    prov = ifmdh_tf.presets.provenance("bench")
     assert prov["relief_valve.K"]["source"] == "assumed"
     assert prov["relief_valve.K"]["unit"] == "m³/(s·Pa)"
     assert prov["limits.P_sensor_max"]["source"] == "table3"

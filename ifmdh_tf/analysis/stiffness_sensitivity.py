@@ -24,6 +24,7 @@ import sympy as sp
 from ..errors import ParameterError
 from ..numeric import codegen
 from ..physics import model
+from ..physics.names import SWITCHES
 from .steady import steady_state
 from .stiffness import RPM, SECANT_ZERO_LOAD, STATIC_DEFINITIONS, check_choice
 from .stiffness_symbolic import SIDES, Symbolic, symbolic, symbolic_for
@@ -281,12 +282,12 @@ def design_sensitivities(params, f_s: float, T_l: float, *, definition: str = "s
         dN = s_th * T_l + dTe0 * fac + Te0 * fac_th
         dlnK = dN / N - (wid_th - dw1) / D
     keys = list(sym.param_keys) + ["f_s"]
-    flat = params.to_dict()
-    values = np.array([float(flat[k]) if k in flat else float(bound.p[i])
-                       for i, k in enumerate(sym.param_keys)] + [f_s])  # fmt: skip
+    values = np.array([float(bound.p[i]) for i in range(len(sym.param_keys))] + [f_s])
     K_rpm = K / RPM
     rows = []
     for key, v, dl in zip(keys, values, dlnK, strict=True):
+        if key in SWITCHES:  # a setting (0 or 1), not a design quantity with a sensitivity
+            continue
         if key == "f_s":
             unit, kind = "Hz", "input"
         else:

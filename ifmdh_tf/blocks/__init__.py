@@ -18,6 +18,7 @@ __getattr__, __dir__ = attach(
         "transfer_functions": "hblocks",
         "transfer_function": "hblocks",
         "numeric": "hblocks",
+        "check_paper_form": "hblocks",
         "PUBLIC_SYMBOLS": "hblocks",
     },
 )

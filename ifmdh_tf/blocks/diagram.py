@@ -35,6 +35,10 @@ diagram follows the 7-state plant (the tests check 10 s within 0.01 rpm).
 gives the fast path (linear blocks collapsed into one state space, only the
 nonlinear blocks evaluated).
 
+The diagram is the paper's: a parameter set with the passive load law or coupling damping
+is refused (:func:`ifmdh_tf.blocks.check_paper_form`, a ParameterError naming the key);
+field weakening on or off is followed (it changes only the motor block's T_e).
+
 The blocks are built from the parameter set, so python-control's ``params=`` with a
 dotted key of the parameter set's sections (``{"reducer.ratio": 2.0}``) is refused
 with a :class:`~ifmdh_tf.errors.ParameterError` (the nonlinear blocks check the

@@ -15,6 +15,12 @@ parameters G_1, C_p, C_m frozen into symbols), this module
        ω_m = H31·ω_T + H32·P            ω_T = H41·ω_m − H42·T_l
        P   = H51·ω_p − H52·ω_m − H53·(C_m + C_p)
 
+The blocks are the paper's: a signed load torque (``load.law = "signed"``) and undamped
+couplings (``coupling_pump.C_p = coupling_load.C_m = 0``); a parameter set with the passive
+load law or coupling damping is refused (:func:`check_paper_form`) - the 7-state plant
+(:func:`ifmdh_tf.plant`) has both.  Field weakening changes only T_e, which the diagram's
+motor block computes from the model, so the diagram follows either setting.
+
 The general blocks keep the combiner-box ratio i_d, the reducer ratio r and its
 efficiency η; :func:`transfer_functions` returns them with i_d = r = η = 1, which
 is the form the paper prints (a test checks all eleven against the print).
@@ -38,6 +44,7 @@ from functools import lru_cache
 import sympy as sp
 
 from ..physics import model
+from ..physics.names import model_value
 
 __all__ = [
     "BLOCK_NAMES",
@@ -45,6 +52,7 @@ __all__ = [
     "transfer_functions",
     "transfer_function",
     "numeric",
+    "check_paper_form",
     "PUBLIC_SYMBOLS",
 ]
 
@@ -180,6 +188,46 @@ def _params_first(params, name, fn: str):
     return as_params(params), name
 
 
+def check_paper_form(params) -> None:
+    """Refuse a parameter set the paper's H-blocks cannot represent.
+
+    The blocks are derived with the signed load law and undamped couplings (the paper's
+    equations): the passive law makes the load block nonlinear and coupling damping
+    changes every shaft block, so either is refused rather than silently dropped.
+
+    Raises
+    ------
+    ParameterError
+        Naming the key, for ``load.law = "passive"`` or a nonzero ``coupling_pump.C_p``
+        or ``coupling_load.C_m``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf import blocks
+    >>> blocks.check_paper_form(ifmdh_tf.presets.paper())            # the paper's form
+    >>> blocks.check_paper_form(ifmdh_tf.presets.get("bench"))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: the paper's H-blocks (Figure 2) have a signed load ...
+    """
+    from ..errors import ParameterError
+
+    if params.load.law != "signed":
+        raise ParameterError(
+            f"the paper's H-blocks (Figure 2) have a signed load torque; 'load.law' = "
+            f'"{params.load.law}" is not representable there (use the 7-state plant, '
+            'ifmdh_tf.plant, or load.law = "signed")'
+        )
+    for key, value in (("coupling_pump.C_p", params.coupling_pump.C),
+                       ("coupling_load.C_m", params.coupling_load.C)):  # fmt: skip
+        if value != 0:
+            raise ParameterError(
+                f"the paper's H-blocks (Figure 2) have undamped couplings; '{key}' = {value!r} "
+                "is not representable there (use the 7-state plant, ifmdh_tf.plant, or 0)"
+            )
+
+
 def numeric(params, name: str, *, P: float | None = None):
     """Numerator and denominator coefficients (descending powers of s) of one block.
 
@@ -203,6 +251,7 @@ def numeric(params, name: str, *, P: float | None = None):
     (2, 3)
     """
     params, name = _params_first(params, name, "numeric")
+    check_paper_form(params)
     if name not in BLOCK_NAMES:
         from ..errors import ParameterError
 
@@ -225,7 +274,7 @@ def numeric(params, name: str, *, P: float | None = None):
                 ).subs(model.symbol("P"), p_op)
             )  # fmt: skip
         else:
-            values[sym] = float(flat[model.key_of(sym)])
+            values[sym] = model_value(model.key_of(sym), flat[model.key_of(sym)])
     num, den = sp.fraction(sp.cancel(sp.together(expr.subs(values))))
     num_c = [float(c) for c in sp.Poly(num, s).all_coeffs()]
     den_c = [float(c) for c in sp.Poly(den, s).all_coeffs()]

@@ -50,6 +50,7 @@ from . import inverter
 __all__ = [
     "Controller",
     "load_controller",
+    "check_limits",
     "pi_equations",
     "pi_system",
     "feedforward_system",
@@ -222,6 +223,46 @@ def pi_equations(ctrl, inv) -> tuple:
     return dx, u
 
 
+def check_limits(params, ctrl) -> None:
+    """Refuse a controller whose anti-windup has no limit to act at.
+
+    Anti-windup (``"clamp"``, ``"back_calculation"``) stops or bleeds the integrator at the
+    ``[inverter]`` limits; a parameter set without an ``[inverter]`` has no finite limit,
+    so the setting would silently do nothing.
+
+    Parameters
+    ----------
+    params : Params
+    ctrl : Controller or None
+        None (open loop) passes.
+
+    Raises
+    ------
+    ParameterError
+        Naming the setting, when ``ctrl.anti_windup`` is not ``"none"`` and ``params`` has
+        no ``[inverter]``.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import controller
+    >>> c = controller.Controller(K_p=0.003, K_i=0.08)            # anti_windup = "clamp"
+    >>> controller.check_limits(ifmdh_tf.presets.paper(), c)      # 0-70 Hz: limits to act at
+    >>> free = ifmdh_tf.presets.paper().replace({"inverter": None})
+    >>> controller.check_limits(free, c)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: controller 'anti_windup' = 'clamp' needs a finite limit ...
+    """
+    if ctrl is None or ctrl.anti_windup == "none" or params.inverter is not None:
+        return
+    raise ParameterError(
+        f"controller 'anti_windup' = {ctrl.anti_windup!r} needs a finite limit to act at, and "
+        "the parameter set has no [inverter] (f_min, f_max); add one, or set "
+        'anti_windup = "none"'
+    )
+
+
 def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     """The PI (with its anti-windup at the ``[inverter]`` limits) as a python-control system.
 
@@ -241,6 +282,7 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
 
     params = as_params(params)
     ctrl = load_controller(ctrl)
+    check_limits(params, ctrl)
     dx, u = pi_equations(ctrl, params.inverter)
     args = [[X_I], [N_REF, OMEGA_T, F_FF]]
     f_dx = codegen.lambdify(args, [dx], vectorised=False)

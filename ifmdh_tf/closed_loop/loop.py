@@ -42,7 +42,16 @@ from ..numeric import codegen
 from ..numeric.results import InputSignal, SimulationResult, state_scale
 from ..physics import model
 from . import inverter, loopgen
-from .controller import F_FF, N_REF, OMEGA_T, X_I, Controller, load_controller, pi_equations
+from .controller import (
+    F_FF,
+    N_REF,
+    OMEGA_T,
+    X_I,
+    Controller,
+    check_limits,
+    load_controller,
+    pi_equations,
+)
 
 __all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state"]
 
@@ -202,6 +211,7 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
 
         raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
     ctrl = load_controller(controller) if controller is not None else None
+    check_limits(params, ctrl)
     t, ref, T = _inputs(inputs, ctrl is not None)
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)

@@ -27,7 +27,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from ..physics import correction
-from ..physics.names import signature
+from ..physics.names import model_value, signature
 from . import runtime
 
 __all__ = ["compiled", "bind", "Compiled", "Bound", "lambdify", "hoisted", "source_of",
@@ -382,7 +382,7 @@ class Bound:
         self.params = params
         self.code = code
         flat = params.to_dict()
-        self.p = [float(flat[k]) if k in flat else _neutral(k) for k in code.param_keys]
+        self.p = [model_value(k, flat[k]) if k in flat else _neutral(k) for k in code.param_keys]
         pm, mm = params.pump.correction, params.hydraulic_motor.correction
         sc = {}
         vc = {}

@@ -15,11 +15,13 @@ __all__ = ["torque_curve", "breakdown", "numeric_sources"]
 def _motor_kwargs(params):
     m = params.motor
     return dict(m=m.phases, n_p=m.pole_pairs, R_s=m.R_s, R_r=m.R_r, X_ls=m.X_ls, X_lr=m.X_lr,
-                U_rated=m.U_rated, f_rated=m.f_rated, U_boost=m.U_boost)  # fmt: skip
+                U_rated=m.U_rated, f_rated=m.f_rated, U_boost=m.U_boost,
+                field_weakening=1.0 if m.field_weakening else 0.0)  # fmt: skip
 
 
 _NUMERIC: dict = {}
-_MOTOR_ARGS = ("m", "n_p", "R_s", "R_r", "X_ls", "X_lr", "U_rated", "f_rated", "U_boost")
+_MOTOR_ARGS = ("m", "n_p", "R_s", "R_r", "X_ls", "X_lr", "U_rated", "f_rated", "U_boost",
+               "field_weakening")  # fmt: skip
 
 
 def _numeric_exprs():
@@ -29,6 +31,7 @@ def _numeric_exprs():
     from ..physics import motor
 
     syms = {n: sp.Symbol(n, positive=True) for n in _MOTOR_ARGS}
+    syms["field_weakening"] = sp.Symbol("field_weakening", real=True)  # 1 (true) or 0 (false)
     f, w = sp.symbols("f_s omega_e", positive=True)
     fr, wr = sp.symbols("f_s omega_e", real=True)
     ps = [syms[n] for n in _MOTOR_ARGS]

@@ -1,11 +1,20 @@
 """Parameter presets with the provenance of every value.
 
 ``paper``
-    The bench of the paper (Tables 1-3): Siemens 1LG0206-4AA70 (30 kW, 4 poles,
-    1470 rpm at 50 Hz), HPV55 pump (55 mL), HMV105 motor set to 49 mL.
+    The paper's model as published, of the bench of the paper (Tables 1-3): Siemens
+    1LG0206-4AA70 (30 kW, 4 poles, 1470 rpm at 50 Hz), HPV55 pump (55 mL), HMV105 motor
+    set to 49 mL.  Eq. (1) without a voltage ceiling (``motor.field_weakening = false``),
+    the signed load torque of Eq. (5) (``load.law = "signed"``), no relief valve; an
+    ``[inverter]`` of 0-70 Hz (assumed, unlimited ramp) so that a controller always has
+    limits; the ``[limits]`` envelope of Table 3 (checked, never enforced).
+``bench``
+    The same bench with what its hardware adds to the paper's model: field weakening above
+    f_rated, a passive load (the gear pump behind a relief valve brakes, it cannot drive the
+    motor backwards), a line relief valve and an inverter with a 50 Hz/s ramp.
 ``e_motor1``, ``e_motor2``
-    The two e-motors of Section 6.3.2: the same breakdown torque, different slip.
-    ``e_motor1`` is the bench motor; ``e_motor2`` is stiffer (lower rotor resistance).
+    The two e-motors of Section 6.3.2, on the paper's model: the same breakdown torque,
+    different slip.  ``e_motor1`` is the bench motor (equal to ``paper``); ``e_motor2`` is
+    stiffer (lower rotor resistance).
 
 Every value is tagged with where it comes from (:func:`provenance`):
 
@@ -13,6 +22,7 @@ Every value is tagged with where it comes from (:func:`provenance`):
   the ``[limits]`` envelope keeps the file units rpm and L/min);
 * ``table1`` - the paper's Table 1 identification, re-signed into this toolbox's
   loss form (:ref:`model-table1`);
+* ``paper`` - what the paper's equations and text state (the section is in the note);
 * ``assumed`` - left open by the paper; a plausible value for this size of machine,
   with the reason;
 * ``calibrated`` - left open by the paper and fitted, with :mod:`ifmdh_tf.paper.calibrate`,
@@ -44,11 +54,12 @@ import math
 from .params import Params
 
 __all__ = [
-    "NAMES", "get", "base", "base_source", "paper", "e_motor1", "e_motor2", "provenance", "table",
+    "NAMES", "get", "base", "base_source", "paper", "bench", "e_motor1", "e_motor2", "provenance",
+    "table",
 ]  # fmt: skip
 
 #: the names of the presets
-NAMES = ("paper", "e_motor1", "e_motor2")
+NAMES = ("paper", "bench", "e_motor1", "e_motor2")
 _TWO_PI = 2 * math.pi
 
 # key -> (value, source, note)
@@ -96,6 +107,52 @@ _BASE: dict[str, tuple[float, str, str]] = {
     "coupling_load.K_m": (1400.0, "table2", ""),
     "load.J_T": (0.05, "assumed", "gear pump CBY4150 used as load plus torque sensor"),
     "load.B_T": (0.04, "assumed", "same order as the other shafts of Table 2"),
+    "limits.P_max": (42e6, "table3", "rated pressure of the HPV55 pump and HMV105 motor"),
+    "limits.n_p_max": (3300.0, "table3", "maximum speed of the HPV55 pump [rpm]"),
+    "limits.n_m_max": (3500.0, "table3", "maximum speed of the HMV105 motor [rpm]"),
+    "limits.q_max": (150.0, "table3", "range of the Karl BEM300 flow sensor [L/min]"),
+    "limits.P_sensor_max": (60e6, "table3", "range of the HYDAC HDA4844 transducer"),
+    "coupling_pump.C_p": (0.0, "assumed",
+                          "the paper's couplings are pure springs (Table 2 gives K_p only)"),
+    "coupling_load.C_m": (0.0, "assumed",
+                          "the paper's couplings are pure springs (Table 2 gives K_m only)"),
+    "load.omega_s": (0.5, "assumed",
+                     "speed scale of the passive load law (inactive with the signed law): the "
+                     "brake reaches 96 % of T_l at 1 rad/s (10 rpm)"),
+}  # fmt: skip
+
+# the paper's model as published: Eq. (1) without a voltage ceiling, the signed load of Eq. (5),
+# no relief valve; an inverter only so that a controller always has limits
+_PAPER: dict[str, tuple[float, str, str]] = {
+    "motor.field_weakening": (False, "paper",
+                              "Eq. (1) with the constant-V/f law of Section 5 and no voltage "
+                              "ceiling: U_s keeps rising above f_rated (the 'nearly 16 times' "
+                              "of Section 6.3.3, reducer ratio 4 at about 63 Hz, needs it)"),
+    "load.law": ("signed", "paper", "Eq. (5): T_l enters the load balance as a signed torque"),
+    "inverter.f_min": (0.0, "assumed",
+                       "the paper gives no inverter limits; 0 Hz: no reversing of the supply"),
+    "inverter.f_max": (70.0, "assumed",
+                       "the paper gives no inverter limits; 70 Hz covers every operating point "
+                       "of its studies (the ratio-4 study of Section 6.3.3 runs the motor near "
+                       "63 Hz) with a margin, so a speed controller always has a limit"),
+    "inverter.ramp": (0.0, "assumed",
+                      "unlimited (0): the paper's inputs change f_s in steps, which a ramp "
+                      "would alter"),
+}  # fmt: skip
+# the same bench with what its hardware adds to the paper's model
+_BENCH: dict[str, tuple[float, str, str]] = {
+    "motor.field_weakening": (True, "assumed",
+                              "a V/f inverter cannot output more than its supply's 400 V: above "
+                              "f_rated it holds U_rated (field weakening)"),
+    "load.law": ("passive", "assumed",
+                 "the load is a gear pump (CBY4150) behind a relief valve, a brake: it stalls "
+                 "under an overload instead of driving the hydraulic motor backwards"),
+    "inverter.f_min": (0.0, "assumed", "no reversing of the supply"),
+    "inverter.f_max": (70.0, "assumed",
+                       "as the paper preset: above the 63 Hz of the ratio-4 study"),
+    "inverter.ramp": (50.0, "assumed",
+                      "50 Hz/s: 0 to 50 Hz in 1 s, a short acceleration ramp of a 30 kW "
+                      "inverter"),
     "relief_valve.P_crack": (42e6, "assumed",
                              "the paper names no line relief valve; cracking at the 42 MPa "
                              "rated pressure of pump and motor (Table 3), so the rating is "
@@ -104,11 +161,11 @@ _BASE: dict[str, tuple[float, str, str]] = {
                        "the pump's full flow (55 mL x 3300 rpm = 181.5 L/min, Table 3) passes "
                        "at 10 % override (4.2 MPa above P_crack, 46.2 MPa), below the 60 MPa "
                        "transducer range"),
-    "limits.P_max": (42e6, "table3", "rated pressure of the HPV55 pump and HMV105 motor"),
-    "limits.n_p_max": (3300.0, "table3", "maximum speed of the HPV55 pump [rpm]"),
-    "limits.n_m_max": (3500.0, "table3", "maximum speed of the HMV105 motor [rpm]"),
-    "limits.q_max": (150.0, "table3", "range of the Karl BEM300 flow sensor [L/min]"),
-    "limits.P_sensor_max": (60e6, "table3", "range of the HYDAC HDA4844 transducer"),
+}  # fmt: skip
+# preset -> its own entries on top of _BASE (e_motor1, e_motor2: the paper's Section 6.3.2
+# motors, on the paper's model)
+_PRESET: dict[str, dict[str, tuple[float, str, str]]] = {
+    "paper": _PAPER, "bench": _BENCH, "e_motor1": _PAPER, "e_motor2": _PAPER,
 }  # fmt: skip
 
 # per-preset overrides: the calibrated values, generated by `python -m ifmdh_tf.paper.calibrate`
@@ -116,6 +173,20 @@ _BASE: dict[str, tuple[float, str, str]] = {
 # re-runs the fit and checks these numbers and the Section 6.3.2 targets.
 _OVERRIDES: dict[str, dict[str, tuple[float, str, str]]] = {
     'paper': {
+        'drive.i_d': (0.8054564862178708, 'calibrated', (
+            'shared by both motors; fitted by ifmdh_tf.paper.calibrate to the Section 6.3.2 '
+            'output drop against ideal at 27.74 Hz - e_motor1 0 N·m: 48 rpm target, 48.52 '
+            'computed (+0.52); e_motor1 200 N·m: 262 rpm target, 261.97 computed (-0.03); '
+            'e_motor2 0 N·m: 48 rpm target, 47.48 computed (-0.52); e_motor2 200 N·m: 243 '
+            'rpm target, 243.03 computed (+0.03)'
+        )),
+        'motor.R_r': (0.3481009954229422, 'calibrated', (
+            'fitted by ifmdh_tf.paper.calibrate to the Section 6.3.2 output drop against ideal '
+            'at 27.74 Hz - e_motor1 0 N·m: 48 rpm target, 48.52 computed (+0.52); '
+            'e_motor1 200 N·m: 262 rpm target, 261.97 computed (-0.03)'
+        )),
+    },
+    'bench': {
         'drive.i_d': (0.8054564862178708, 'calibrated', (
             'shared by both motors; fitted by ifmdh_tf.paper.calibrate to the Section 6.3.2 '
             'output drop against ideal at 27.74 Hz - e_motor1 0 N·m: 48 rpm target, 48.52 '
@@ -166,6 +237,7 @@ def _entries(name: str) -> dict[str, tuple[float, str, str]]:
 
         raise ParameterError(f"unknown preset '{name}'; presets: {', '.join(NAMES)}")
     out = dict(_BASE)
+    out.update(_PRESET[name])
     out.update(_OVERRIDES[name])
     return out
 
@@ -188,7 +260,7 @@ def base(name: str = "paper") -> Params:
     True
     """
     _entries(name)  # validates the name
-    return Params.from_dict(_nested(_BASE), name=name)
+    return Params.from_dict(_nested({**_BASE, **_PRESET[name]}), name=name)
 
 
 def base_source(key: str) -> str:
@@ -230,7 +302,7 @@ def get(name: str) -> Params:
 
     Parameters
     ----------
-    name : {"paper", "e_motor1", "e_motor2"}
+    name : {"paper", "bench", "e_motor1", "e_motor2"}
         Preset name (:data:`NAMES`).
 
     Returns
@@ -249,21 +321,22 @@ def get(name: str) -> Params:
     >>> p = presets.get("e_motor2")
     >>> p.name, round(p.motor.R_r, 4)                    # calibrated rotor resistance [ohm]
     ('e_motor2', 0.2744)
-    >>> presets.get("e_motor3")
+    >>> presets.get("e_motor3")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ifmdh_tf.errors.ParameterError: unknown preset 'e_motor3'; presets: paper, e_motor1, e_motor2
+    ifmdh_tf.errors.ParameterError: unknown preset 'e_motor3'; presets: paper, bench, e_motor1, ...
     """
     return Params.from_dict(_nested(_entries(name)), name=name)
 
 
 def paper() -> Params:
-    """The paper's bench (E-motor1).
+    """The paper's model of its bench (E-motor1), as published.
 
     Returns
     -------
     Params
-        The ``paper`` preset: Tables 1-3 plus the calibrated ``drive.i_d`` and ``motor.R_r``.
+        The ``paper`` preset: Tables 1-3 plus the calibrated ``drive.i_d`` and ``motor.R_r``;
+        no field weakening, the signed load law, no relief valve, a 0-70 Hz inverter.
 
     Examples
     --------
@@ -273,8 +346,34 @@ def paper() -> Params:
     (2, 230.9, 0.8055)
     >>> round(p.hydraulic_motor.D_m * 2 * 3.141592653589793 * 1e6, 6)         # mL/rev
     49.0
+    >>> p.motor.field_weakening, p.load.law, p.inverter.f_max, p.relief_valve  # -, -, Hz, -
+    (False, 'signed', 70.0, None)
     """
     return get("paper")
+
+
+def bench() -> Params:
+    """The paper's bench with what its hardware adds to the paper's model.
+
+    Returns
+    -------
+    Params
+        :func:`paper` with field weakening above f_rated, the passive load law (a brake), a
+        line relief valve and an inverter with a 50 Hz/s ramp.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> b = presets.bench()
+    >>> b.motor.field_weakening, b.load.law, b.inverter.ramp           # -, -, Hz/s
+    (True, 'passive', 50.0)
+    >>> round(b.relief_valve.P_crack / 1e6, 1)                         # MPa
+    42.0
+    >>> b.replace({"motor.field_weakening": False, "load.law": "signed", "relief_valve": None,
+    ...            "inverter.ramp": 0.0}) == presets.paper()
+    True
+    """
+    return get("bench")
 
 
 def e_motor1() -> Params:
@@ -326,14 +425,14 @@ def provenance(name: str = "paper") -> dict[str, dict]:
 
     Parameters
     ----------
-    name : {"paper", "e_motor1", "e_motor2"}
+    name : {"paper", "bench", "e_motor1", "e_motor2"}
         Preset name.
 
     Returns
     -------
     dict
         Dotted key -> ``{"value": SI value, "unit": str, "source": "table1" | "table2" |
-        "table3" | "assumed" | "calibrated", "note": str}``.
+        "table3" | "paper" | "assumed" | "calibrated", "note": str}``.
 
     Examples
     --------
@@ -355,7 +454,7 @@ def table(name: str = "paper"):
 
     Parameters
     ----------
-    name : {"paper", "e_motor1", "e_motor2"}
+    name : {"paper", "bench", "e_motor1", "e_motor2"}
         Preset name.
 
     Returns

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..physics.effects import check_rule
+from ..physics.names import SWITCHES
 
 __all__ = [
     "MotorParams",
@@ -61,6 +62,15 @@ def _validate_fields(obj, section: str) -> None:
         if isinstance(value, np.generic):  # plain numbers in messages, not np.float64(...)
             value = value.item()
         key = f"{section}.{getattr(obj, '_keys', {}).get(f.name, f.name)}"
+        if rule == "switch":  # a model switch: one of its settings, kept as given
+            allowed = tuple(SWITCHES[key])
+            if not any(type(value) is type(a) and value == a for a in allowed):
+                shown = ", ".join(_toml(a) for a in allowed)
+                raise ParameterError(
+                    f"parameter '{key}' = {_toml(value)} must be one of {shown} "
+                    f"({f.metadata['doc']})"
+                )
+            continue
         if rule == "positive_int":
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f"parameter '{key}' = {value!r} must be a positive integer")
@@ -74,6 +84,15 @@ def _validate_fields(obj, section: str) -> None:
                 f"parameter '{key}' = {value!r} {why} ({f.metadata['doc']}, {f.metadata['unit']})"
             )
         object.__setattr__(obj, f.name, float(value))
+
+
+def _toml(value) -> str:
+    """``value`` as a TOML file spells it (true/false, "text", numbers)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)
 
 
 class _Section:
@@ -113,6 +132,10 @@ class MotorParams(_Section):
     U_boost: float = _p("V", "low-frequency voltage boost of the V/f law", "nonnegative", 0.0)
     J_e: float = _p("kg·m²", "rotor inertia of the e-motor", "positive")
     B_e: float = _p("N·m·s/rad", "viscous damping of the e-motor", "nonnegative")
+    field_weakening: bool = _p(
+        "-", "V/f voltage held at U_rated above f_rated (true or false; false: the paper's "
+        "model, U_s keeps rising with f_s)", "switch", True,
+    )  # fmt: skip
 
     def _check(self):
         if not self.U_boost < self.U_rated:
@@ -146,12 +169,14 @@ class CouplingParams(_Section):
     --------
     >>> import ifmdh_tf
     >>> p = ifmdh_tf.presets.paper()
-    >>> p.coupling_pump.K
-    1400.0
+    >>> p.coupling_pump.K, p.coupling_pump.C        # stiffness, damping (0: a pure spring)
+    (1400.0, 0.0)
     """
 
     _section = "coupling"
     K: float = _p("N·m/rad", "torsional stiffness", "positive")
+    C: float = _p("N·m·s/rad", "viscous damping of the coupling (it transmits K·θ + C·θ̇)",
+                  "nonnegative", 0.0)  # fmt: skip
 
 
 class CorrectionMap:
@@ -339,19 +364,29 @@ class ReducerParams(_Section):
 
 @dataclass(frozen=True, kw_only=True)
 class LoadParams(_Section):
-    """Load, Eq. (5).
+    """Load, Eq. (5), and its law: what the input T_l does to the load shaft.
+
+    ``law = "signed"`` (the paper): the load torque is T_l, which drives the shaft
+    backwards when it exceeds what the hydraulic motor delivers.  ``law = "passive"``: a
+    brake, T_l·tanh(ω_T/ω_s), which stalls the shaft instead of reversing it (the bench's
+    gear pump behind a relief valve); ``omega_s`` sets how sharply it engages around
+    standstill.  See :func:`ifmdh_tf.physics.load.load_torque`.
 
     Examples
     --------
     >>> import ifmdh_tf
     >>> p = ifmdh_tf.presets.paper()
-    >>> p.load.J_T > 0
-    True
+    >>> p.load.J_T > 0, p.load.law, ifmdh_tf.presets.get("bench").load.law
+    (True, 'signed', 'passive')
     """
 
     _section = "load"
     J_T: float = _p("kg·m²", "load moment of inertia", "positive")
     B_T: float = _p("N·m·s/rad", "load viscous damping", "nonnegative")
+    law: str = _p("-", 'load law: "signed" (T_l, the paper) or "passive" (a brake, '
+                  "T_l·tanh(ω_T/ω_s))", "switch", "signed")  # fmt: skip
+    omega_s: float = _p("rad/s", "speed scale of the passive load law around standstill",
+                        "positive", 0.5)  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -394,7 +429,7 @@ class ReliefValveParams(_Section):
     Examples
     --------
     >>> import ifmdh_tf
-    >>> rv = ifmdh_tf.presets.paper().relief_valve
+    >>> rv = ifmdh_tf.presets.bench().relief_valve      # the paper's model has none
     >>> round(rv.P_crack / 1e6, 1)          # cracking pressure [MPa]
     42.0
     """
@@ -452,24 +487,24 @@ class LimitsParams(_Section):
 
 class _PumpCoupling(CouplingParams):
     _section = "coupling_pump"
-    _keys = {"K": "K_p"}
+    _keys = {"K": "K_p", "C": "C_p"}
 
 
 class _LoadCoupling(CouplingParams):
     _section = "coupling_load"
-    _keys = {"K": "K_m"}
+    _keys = {"K": "K_m", "C": "C_m"}
 
 
 # TOML section -> (dataclass, {toml key: field name})
 SECTIONS: dict[str, tuple[type, dict[str, str]]] = {
     "motor": (MotorParams, {}),
     "drive": (DriveParams, {}),
-    "coupling_pump": (_PumpCoupling, {"K_p": "K"}),
+    "coupling_pump": (_PumpCoupling, {"K_p": "K", "C_p": "C"}),
     "pump": (PumpParams, {}),
     "line": (LineParams, {}),
     "hydraulic_motor": (HydraulicMotorParams, {}),
     "reducer": (ReducerParams, {}),
-    "coupling_load": (_LoadCoupling, {"K_m": "K"}),
+    "coupling_load": (_LoadCoupling, {"K_m": "K", "C_m": "C"}),
     "load": (LoadParams, {}),
 }
 #: sections a parameter file may leave out (their defaults apply)

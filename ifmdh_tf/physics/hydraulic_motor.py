@@ -1,10 +1,11 @@
 """Hydraulic motor: shaft balance Eq. (4) and inlet flow Eq. (7) (:ref:`model-equations`).
 
-    J_m·ω̇_m = D_m·P − B_m·ω_m − K_m·θ_2/(r·η) [− T_c·tanh(ω_m/ω_s)]        (4)
+    J_m·ω̇_m = D_m·P − B_m·ω_m − T_c2/(r·η) [− T_c·tanh(ω_m/ω_s)]          (4)
+    T_c2    = K_m·θ_2 + C_m·θ̇_2 (coupling torque; C_m = 0 in the paper)
     Q_m     = (D_m + C_wm)·ω_m + C_pm·P + C_m(ω_m, P)                       (7)
 
 The reducer (ratio r, efficiency η) sits between motor and load coupling, so
-the coupling torque K_m·θ_2 reaches the motor shaft as K_m·θ_2/(r·η).
+the coupling torque T_c2 reaches the motor shaft as T_c2/(r·η).
 """
 
 from __future__ import annotations
@@ -24,8 +25,13 @@ def inlet_flow(omega_m, P, *, D_m, C_wm, C_pm, C_m):
     return (D_m + C_wm) * omega_m + C_pm * P + C_m
 
 
-def acceleration(P, omega_m, theta_2, *, D_m, J_m, B_m, K_m, r, eta, T_friction=0):
+def acceleration(
+    P, omega_m, theta_2, *, D_m, J_m, B_m, K_m, r, eta, T_friction=0, C_m=0, twist_rate=0
+):
     """ω̇_m of Eq. (4) with the output reducer [rad/s²].
+
+    The load coupling transmits K_m·θ_2 + C_m·θ̇_2 (``twist_rate`` = θ̇_2; C_m = 0 in the
+    paper).
 
     Examples
     --------
@@ -34,4 +40,5 @@ def acceleration(P, omega_m, theta_2, *, D_m, J_m, B_m, K_m, r, eta, T_friction=
     ...     K_m=1400.0, r=1.0, eta=1.0)
     1000.0
     """
-    return (D_m * P - B_m * omega_m - K_m * theta_2 / (r * eta) - T_friction) / J_m
+    T_c = K_m * theta_2 + C_m * twist_rate
+    return (D_m * P - B_m * omega_m - T_c / (r * eta) - T_friction) / J_m

@@ -33,7 +33,7 @@ from . import hydraulic_motor, line, load, mechanics, motor, pump
 from .effects import CHANNEL_NAMES, EQUATION_NAMES, EXTRA_TERM_FUNCTIONS, effect_keys, spec_of
 
 # the names and units live in .names (no sympy), for the numeric code; re-exported here
-from .names import CHANNELS, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES
+from .names import CHANNELS, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, SWITCHES
 from .names import signature as signature
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
     "OUTPUT_NAMES",
     "CHANNELS",
     "PARAM_KEYS",
+    "SWITCHES",
     "SymbolicModel",
     "full_model",
     "specialise",
@@ -64,10 +65,12 @@ _PHYSICAL = {
     "motor.U_rated": "U_rated",
     "motor.f_rated": "f_rated",
     "motor.U_boost": "U_boost",
+    "motor.field_weakening": "fw",
     "motor.J_e": "J_e",
     "motor.B_e": "B_e",
     "drive.i_d": "i_d",
     "coupling_pump.K_p": "K_p",
+    "coupling_pump.C_p": "C_cp",
     "pump.D_p": "D_p",
     "pump.J_p": "J_p",
     "pump.B_p": "B_p",
@@ -89,13 +92,17 @@ _PHYSICAL = {
     "reducer.ratio": "r",
     "reducer.efficiency": "eta",
     "coupling_load.K_m": "K_m",
+    "coupling_load.C_m": "C_cm",
     "load.J_T": "J_T",
     "load.B_T": "B_T",
+    "load.law": "passive",
+    "load.omega_s": "omega_sT",
 }
 _POSITIVE = {
     "m", "n_p", "R_r", "U_rated", "f_rated", "J_e", "i_d", "K_p", "D_p", "J_p", "z_p", "E_oil",
-    "V", "E_eff", "D_m", "J_m", "r", "eta", "K_m", "J_T",
+    "V", "E_eff", "D_m", "J_m", "r", "eta", "K_m", "J_T", "omega_sT",
 }  # fmt: skip
+
 
 assert tuple(CHANNELS) == CHANNEL_NAMES  # the per-channel effects name these channels
 _EFFECT_KEYS = {
@@ -356,7 +363,10 @@ def frozen_model() -> SymbolicModel:
         }
     )
     subs = _neutral_subs(())
-    subs[symbol("relief_valve.K")] = 0  # the paper's H-blocks have no relief valve
+    subs[symbol("relief_valve.K")] = 0  # the paper's H-blocks have no relief valve,
+    subs[symbol("load.law")] = 0  # a signed load torque
+    subs[symbol("coupling_pump.C_p")] = 0  # and undamped couplings
+    subs[symbol("coupling_load.C_m")] = 0
     return SymbolicModel(
         states=m.states, inputs=m.inputs, t=m.t, rhs=m.rhs.subs(subs),
         outputs={k: v.subs(subs) for k, v in m.outputs.items()},
@@ -381,6 +391,7 @@ def _build(frozen: dict) -> SymbolicModel:
     T_e = frozen.get("T_e") or motor.torque(
         w_e, f_s, m=_p("m"), n_p=_p("n_p"), R_s=_p("R_s"), R_r=R_r, X_ls=_p("X_ls"),
         X_lr=_p("X_lr"), U_rated=_p("U_rated"), f_rated=_p("f_rated"), U_boost=_p("U_boost"),
+        field_weakening=_p("fw"),
     )  # fmt: skip
 
     # --- flows, Eqs. (6)-(8) -----------------------------------------------------------------
@@ -418,21 +429,29 @@ def _build(frozen: dict) -> SymbolicModel:
         k = f"extra_term.{eq}"
         basis = extra_term_basis(speeds[EQUATION_SPEED[eq]], P, t, eff(k, "frequency"))
         X[eq] = sp.Add(*(eff(k, c) * phi for c, phi in basis.items()))
+    # --- couplings (K·θ + C·θ̇) and the load law (signed T_l, or a brake) ---------------------
+    dth1 = mechanics.pump_coupling_twist_rate(w_e, w_p, i_d=_p("i_d"))
+    dth2 = mechanics.load_coupling_twist_rate(w_m, w_T, r=_p("r"))
+    c1 = dict(C_p=_p("C_cp"), twist_rate=dth1)
+    c2 = dict(C_m=_p("C_cm"), twist_rate=dth2)
+    T_load = load.load_torque(T_l, w_T, passive=_p("passive"), omega_s=_p("omega_sT"),
+                              tanh=sp.tanh)  # fmt: skip
     rhs = sp.Matrix(
         [
             # the user terms enter as an added drive torque, a negative friction or load
             # torque, a negative flow loss
             mechanics.emotor_acceleration(T_e + X["e_motor"], w_e, th1, J_e=_p("J_e"),
-                                          B_e=_p("B_e"), K_p=_p("K_p"), i_d=_p("i_d")),
+                                          B_e=_p("B_e"), K_p=_p("K_p"), i_d=_p("i_d"), **c1),
             pump.acceleration(th1, w_p, P_pump, K_p=_p("K_p"), J_p=_p("J_p"), B_p=_p("B_p"),
-                              D_p=_p("D_p"), T_friction=T_fp - X["pump"]),
-            mechanics.pump_coupling_twist_rate(w_e, w_p, i_d=_p("i_d")),
+                              D_p=_p("D_p"), T_friction=T_fp - X["pump"], **c1),
+            dth1,
             hydraulic_motor.acceleration(P, w_m, th2, D_m=_p("D_m"), J_m=_p("J_m"),
                                          B_m=_p("B_m"), K_m=_p("K_m"), r=_p("r"),
-                                         eta=_p("eta"), T_friction=T_fm - X["hydraulic_motor"]),
-            load.acceleration(th2, w_T, T_l - X["load"], K_m=_p("K_m"), J_T=_p("J_T"),
-                              B_T=_p("B_T")),
-            mechanics.load_coupling_twist_rate(w_m, w_T, r=_p("r")),
+                                         eta=_p("eta"), T_friction=T_fm - X["hydraulic_motor"],
+                                         **c2),
+            load.acceleration(th2, w_T, T_load - X["load"], K_m=_p("K_m"), J_T=_p("J_T"),
+                              B_T=_p("B_T"), **c2),
+            dth2,
             line.pressure_rate(Q_p, Q_m, G2=G2, Q_extra=Q_turb + Q_r - X["line"]),
         ]
     )  # fmt: skip
@@ -445,7 +464,7 @@ def _build(frozen: dict) -> SymbolicModel:
         "T_e": T_e,
         "Q_p": Q_p,
         "Q_m": Q_m,
-        "T_sh": mechanics.shaft_torque(th1, K_p=_p("K_p")),
+        "T_sh": mechanics.shaft_torque(th1, K_p=_p("K_p"), **c1),
     }
     # --- sensor faults: the channel reads (1 + gain)·y + offset (offset in the file unit) --------
     for ch, (si, factor) in CHANNELS.items():
@@ -453,7 +472,7 @@ def _build(frozen: dict) -> SymbolicModel:
         outputs[si] = (1 + g) * outputs[si] + off / sp.Float(factor)
     parts = {
         "T_e": T_e, "Q_p": Q_p, "Q_m": Q_m, "G1": G1, "G2": G2, "P_pump": P_pump,
-        "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm, "Q_r": Q_r,
+        "Q_turb": Q_turb, "T_fp": T_fp, "T_fm": T_fm, "Q_r": Q_r, "T_load": T_load,
         **{f"extra_term.{eq}": X[eq] for eq in EQUATION_NAMES},
     }  # fmt: skip
     return SymbolicModel(

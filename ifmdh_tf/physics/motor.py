@@ -1,12 +1,16 @@
 """Induction motor under constant-V/f control, paper Eq. (1) (:ref:`model-equations`).
 
     U_s = min(U_boost + (U_rated − U_boost)·abs(f_s)/f_rated, U_rated)   (field weakening)
+    U_s = U_boost + (U_rated − U_boost)·abs(f_s)/f_rated                 (without it)
     X = (X_ls + X_lr)·f_s/f_rated
     ω_sync = 2π·f_s/n_p        S = (ω_sync − ω_e)/ω_sync
     T_e = m·n_p·U_s²·(R_r/S) / (2π·f_s·[(R_s + R_r/S)² + X²])
 
 Above ``f_rated`` the inverter holds the voltage at ``U_rated`` (field weakening:
-the flux, and with it the breakdown torque, falls as 1/f_s²).  A negative ``f_s``
+the flux, and with it the breakdown torque, falls as 1/f_s²).  ``[motor] field_weakening =
+false`` is the paper's model, which has no voltage ceiling: U_s keeps rising with f_s and
+the flux stays constant (the paper's "nearly 16 times" for a reducer of ratio 4 at about
+63 Hz needs it).  A negative ``f_s``
 reverses the phase sequence: the voltage follows abs(f_s) and the torque is odd in
 (f_s, ω_e).
 
@@ -54,11 +58,13 @@ def _is_number(*vals) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
 
 
-def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
-    """Stator phase voltage of the V/f law with field weakening above f_rated [V].
+def vf_voltage(f_s, U_rated, f_rated, U_boost=0, field_weakening=True):
+    """Stator phase voltage of the V/f law [V].
 
-    ``U_boost + (U_rated − U_boost)·abs(f_s)/f_rated``, held at ``U_rated`` above
-    ``f_rated``.  Plain numbers give a float, sympy expressions a ``Piecewise``.
+    ``U_boost + (U_rated − U_boost)·abs(f_s)/f_rated``; with ``field_weakening`` held at
+    ``U_rated`` above ``f_rated``.  Plain numbers give a float; sympy expressions give a
+    ``Piecewise`` (``field_weakening`` may then be a symbol taking 1 for true and 0 for
+    false: ``fw·min(lin, U_rated) + (1 − fw)·lin``, exact for both values).
 
     Examples
     --------
@@ -67,13 +73,21 @@ def vf_voltage(f_s, U_rated, f_rated, U_boost=0):
     115.0
     >>> motor.vf_voltage(63.0, 230.0, 50.0)      # field weakening
     230.0
+    >>> motor.vf_voltage(63.0, 230.0, 50.0, field_weakening=False)   # the paper's model
+    289.8
     """
-    if _is_number(f_s, U_rated, f_rated, U_boost):
-        return min(U_boost + (U_rated - U_boost) * abs(f_s) / f_rated, float(U_rated))
+    if _is_number(f_s, U_rated, f_rated, U_boost) and isinstance(field_weakening, bool):
+        lin = U_boost + (U_rated - U_boost) * abs(f_s) / f_rated
+        return min(lin, float(U_rated)) if field_weakening else lin
     import sympy as sp
 
     lin = U_boost + (U_rated - U_boost) * sp.Abs(f_s) / f_rated
-    return sp.Piecewise((U_rated, lin > U_rated), (lin, True))
+    held = sp.Piecewise((U_rated, lin > U_rated), (lin, True))
+    if field_weakening is True:
+        return held
+    if field_weakening is False:
+        return lin
+    return field_weakening * held + (1 - field_weakening) * lin
 
 
 def reactance(f_s, X_ls, X_lr, f_rated):
@@ -141,8 +155,10 @@ def torque_of_slip_speed(s_w, w_sync, m, R_s, R_r, U_s, X, omega_0=OMEGA_0):
     return m * U_s**2 * R_r * s_w / ((R_s * s_w + R_r * w_sync) ** 2 + X**2 * s_w**2 + floor)
 
 
-def torque(omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0):
-    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1) with field weakening [N·m].
+def torque(
+    omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0, field_weakening=True
+):
+    """Electromagnetic torque T_e(ω_e, f_s), Eq. (1), field weakening optional [N·m].
 
     Finite and smooth for every (ω_e, f_s), f_s = 0 and negative included (see the
     module notes for the standstill regularisation).
@@ -155,7 +171,7 @@ def torque(omega_e, f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_bo
     >>> abs(float(motor.torque(math.pi * 50, 50.0, **kw))) < 1e-9   # synchronous: no torque
     True
     """
-    U_s = vf_voltage(f_s, U_rated, f_rated, U_boost)
+    U_s = vf_voltage(f_s, U_rated, f_rated, U_boost, field_weakening)
     X = reactance(f_s, X_ls, X_lr, f_rated)
     w_sync = sync_speed(f_s, n_p)
     return torque_of_slip_speed(w_sync - omega_e, w_sync, m, R_s, R_r, U_s, X)
@@ -209,7 +225,9 @@ def breakdown_slip(f_s, *, R_s, R_r, X_ls, X_lr, f_rated, **_):
     return s_max.subs({Rs: R_s, Rr: R_r, X: reactance(f_s, X_ls, X_lr, f_rated)})
 
 
-def breakdown_torque(f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0):
+def breakdown_torque(
+    f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_boost=0, field_weakening=True
+):
     """Maximum motoring torque of Eq. (1) at ``f_s`` [N·m] (independent of R_r).
 
     Examples
@@ -230,7 +248,7 @@ def breakdown_torque(f_s, *, m, n_p, R_s, R_r, X_ls, X_lr, U_rated, f_rated, U_b
             n: n_p,
             Rs: R_s,
             Rr: R_r,
-            U: vf_voltage(f_s, U_rated, f_rated, U_boost),
+            U: vf_voltage(f_s, U_rated, f_rated, U_boost, field_weakening),
             X: reactance(f_s, X_ls, X_lr, f_rated),
         }
     )

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "CHANNELS", "signature"]
+__all__ = ["STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "CHANNELS", "SWITCHES", "signature",
+           "model_value"]  # fmt: skip
 
 #: the 7 states of the plant, in this order (SI: rad/s, rad, Pa)
 STATE_NAMES = ("omega_e", "omega_p", "theta_1", "omega_m", "omega_T", "theta_2", "P")
@@ -36,6 +37,31 @@ CHANNELS = {
     "T_e_Nm": ("T_e", 1.0),
     "T_sh_Nm": ("T_sh", 1.0),
 }
+
+#: the model switches: dotted key -> the value its symbol takes for each setting.  A switch is
+#: a parameter of the model's expressions taking 0 or 1, so one expression (and one generated
+#: function) serves both settings, exactly: ``fw·held + (1 − fw)·lin`` is ``held`` or ``lin``.
+SWITCHES = {
+    "motor.field_weakening": {False: 0.0, True: 1.0},
+    "load.law": {"signed": 0.0, "passive": 1.0},
+}
+
+
+def model_value(key: str, value) -> float:
+    """The number the model's parameter ``key`` takes for the parameter-set value ``value``.
+
+    A switch (:data:`SWITCHES`) maps its setting to 0 or 1; every other value is a float.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.physics import names
+    >>> names.model_value("load.law", "passive"), names.model_value("pump.D_p", 8e-6)
+    (1.0, 8e-06)
+    """
+    table = SWITCHES.get(key)
+    if table is not None:
+        return table[value]
+    return float(value)
 
 
 def signature(params) -> tuple:

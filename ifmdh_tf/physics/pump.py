@@ -1,6 +1,7 @@
 """Axial piston pump: shaft balance Eq. (3) and outlet flow Eq. (6) (:ref:`model-equations`).
 
-    J_p·ω̇_p = K_p·θ_1 − B_p·ω_p − D_p·P_pump [− T_c·tanh(ω_p/ω_s)]        (3)
+    J_p·ω̇_p = T_c1 − B_p·ω_p − D_p·P_pump [− T_c·tanh(ω_p/ω_s)]          (3)
+    T_c1    = K_p·θ_1 + C_p·θ̇_1 (coupling torque; C_p = 0 in the paper)
     G1(P)   = z_p·V_dead·(1 − exp((P_0 − P)/E_oil))/(2π)                   compression loss
     Q_p     = (D_p − G1(P) − C_wp)·ω_p − C_pp·P − C_p(ω_p, P)              (6)
 
@@ -41,8 +42,12 @@ def outlet_flow(omega_p, P, *, D_p_flow, G1, C_wp, C_pp, C_p):
     return (D_p_flow - G1 - C_wp) * omega_p - C_pp * P - C_p
 
 
-def acceleration(theta_1, omega_p, P_pump, *, K_p, J_p, B_p, D_p, T_friction=0):
+def acceleration(
+    theta_1, omega_p, P_pump, *, K_p, J_p, B_p, D_p, T_friction=0, C_p=0, twist_rate=0
+):
     """ω̇_p of Eq. (3) [rad/s²]; ``P_pump`` is the pressure the pump works against.
+
+    The coupling transmits K_p·θ_1 + C_p·θ̇_1 (``twist_rate`` = θ̇_1; C_p = 0 in the paper).
 
     Examples
     --------
@@ -50,4 +55,5 @@ def acceleration(theta_1, omega_p, P_pump, *, K_p, J_p, B_p, D_p, T_friction=0):
     >>> pump.acceleration(0.1, 0.0, 0.0, K_p=1400.0, J_p=0.05, B_p=0.0, D_p=8e-6)
     2800.0
     """
-    return (K_p * theta_1 - B_p * omega_p - D_p * P_pump - T_friction) / J_p
+    T_c = K_p * theta_1 + C_p * twist_rate
+    return (T_c - B_p * omega_p - D_p * P_pump - T_friction) / J_p

@@ -39,7 +39,8 @@ from ..numeric.results import (
 from ..physics import model
 from . import data
 
-__all__ = ["simulate", "run", "SimulationResult", "InputSignal", "state_scale", "solver_failure"]
+__all__ = ["simulate", "run", "SimulationResult", "InputSignal", "state_scale", "solver_failure",
+           "inverter_passes"]  # fmt: skip
 
 
 def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
@@ -94,7 +95,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
 
     params = as_params(params)
     _check_method(method)
-    if params.inverter is not None:
+    if params.inverter is not None and not inverter_passes(params.inverter, inputs):
         res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
         check_envelope(res, strict)
         return res
@@ -177,15 +178,54 @@ def check_envelope(res: SimulationResult, strict: bool) -> None:
                                    stacklevel=5)  # fmt: skip
 
 
+def inverter_passes(inverter, inputs) -> bool:
+    """Whether the ``[inverter]`` passes the record's commanded f_s unchanged.
+
+    True when every sample of ``f_s_Hz`` lies in ``[f_min, f_max]`` and no segment is
+    steeper than ``ramp`` (0: unlimited).  The input is linear between samples, so the
+    samples decide: the clamp and the rate limiter then never act, and the plain open-loop
+    path computes exactly what the inverter path would (with ``x0``, ``method`` and
+    ``sensor_delay`` available).
+
+    Parameters
+    ----------
+    inverter : InverterParams
+        The ``[inverter]`` limits (f_min, f_max in Hz, ramp in Hz/s).
+    inputs : pandas.DataFrame
+        A record with ``time_s``, ``f_s_Hz`` and ``T_l_Nm``.
+
+    Examples
+    --------
+    >>> import pandas as pd, ifmdh_tf
+    >>> inv = ifmdh_tf.presets.paper().inverter                  # 0-70 Hz, unlimited ramp
+    >>> rec = pd.DataFrame({"time_s": [0.0, 1.0], "f_s_Hz": [30.0, 63.0], "T_l_Nm": 0.0})
+    >>> inverter_passes(inv, rec), inverter_passes(inv, rec.assign(f_s_Hz=[30.0, 80.0]))
+    (True, False)
+    """
+    t, f, _T = data.input_arrays(inputs)
+    if not bool(np.all((f >= inverter.f_min) & (f <= inverter.f_max))):
+        return False
+    if inverter.ramp == 0 or f.size < 2:
+        return True
+    rate = np.abs(np.diff(f)) / np.diff(t)
+    return bool(np.all(rate <= inverter.ramp * (1 + 1e-9)))
+
+
 def _with_inverter(params, inputs, *, x0, rtol, atol, method, jit):
     """Open loop through the ``[inverter]`` limits (the input's f_s_Hz is the command)."""
     from ..closed_loop.loop import run_loop
     from ..errors import ParameterError
 
     if x0 is not None or method != "LSODA":
-        raise ParameterError("with an [inverter] section, simulate takes neither x0 nor method")
+        raise ParameterError(
+            "the record's f_s_Hz leaves the [inverter] limits (range or ramp), and the "
+            "limited open loop takes neither x0 nor method"
+        )
     if params.effect("sensor_delay") is not None:
-        raise ParameterError("sensor_delay is not supported together with [inverter] limits")
+        raise ParameterError(
+            "the record's f_s_Hz leaves the [inverter] limits (range or ramp); sensor_delay is "
+            "not supported together with limits that act"
+        )
     return run_loop(params, inputs, controller=None, rtol=rtol, atol=atol, jit=jit)
 
 
@@ -212,7 +252,8 @@ def simulate(
     the supply frequency the controller commands (after the ``[inverter]`` limits).
     With an ``[inverter]`` section the commanded ``f_s_Hz`` of an open-loop record is
     clamped and rate-limited before it reaches the motor, and the result's ``f_s_Hz``
-    is what the motor is fed.
+    is what the motor is fed; a record the limits never touch (:func:`inverter_passes`)
+    runs on the plain open-loop path, with every option of :func:`run`.
 
     Examples
     --------
