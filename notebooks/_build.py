@@ -417,7 +417,7 @@ NB02 = [
     """),
     code("""
     f_grid = np.arange(6.0, 51.0, 4.0)
-    T_grid = np.arange(0.0, 301.0, 25.0)  # the relief valve opens at 42 MPa, near 325 N·m
+    T_grid = np.arange(0.0, 301.0, 25.0)  # below the 42 MPa rating (near 325 N·m)
     by_f = pd.concat({f: named_modes(p, f, T0) for f in f_grid}, names=["f_s_Hz"]).reset_index()
     by_T = pd.concat({T: named_modes(p, f0, T) for T in T_grid}, names=["T_l_Nm"]).reset_index()
 
@@ -827,16 +827,21 @@ NB04 = [
     and 16 times" — the square of the ratio.  The reducer scales the speed
     drop seen at the output by 1/r and the torque at the motor by 1/(r·η).
     Ratio 2 runs at ≈ 32 Hz and gives ×3.8; ratio 4 needs ≈ 63 Hz for 400 rpm,
-    above the motor's rated 50 Hz, where the V/f law holds the voltage at its
-    rating (field weakening): the motor is softer there and the gain is ≈ ×12:
+    above the motor's rated 50 Hz.  The paper's model (the `paper` preset) keeps
+    raising the voltage there and gives ≈ ×15; the `bench` preset's inverter holds
+    it at its rating (field weakening), the motor is softer and the gain is ≈ ×12:
     """),
     code("""
     gains = ds11[[f"gain_{d}" for d in ("paper", "secant", "local")]].sel(side="output")
     gains = gains.mean("T_l").to_dataframe().drop(columns=["side", "efficiency"], errors="ignore")
     print(gains.round(2))
     assert abs(float(gains.loc[2.0, "gain_secant"]) / 2.0**2 - 1) < 0.1
-    assert 11.0 < float(gains.loc[4.0, "gain_secant"]) < 13.5      # field weakening at ~63 Hz
+    assert abs(float(gains.loc[4.0, "gain_secant"]) / 16.0 - 1) < 0.1  # the paper's model
     print("supply frequency at ratio 4:", float(ds11["f_s_Hz"].sel(ratio=4.0).mean()), "Hz")
+    bench = studies.ratio_study(ifmdh_tf.presets.bench(), ratios=(1.0, 4.0))
+    g4 = float(bench["gain_secant"].sel(side="output", ratio=4.0).mean())
+    print("bench (field weakening), ratio 4:", round(g4, 2))
+    assert 11.0 < g4 < 13.5
     """),
     md("""
     ## The claims table

@@ -91,7 +91,7 @@ def test_provenance_names_target_and_residual(result):
 
 
 def test_generated_overrides_match_the_presets(result):
-    src = result.overrides_source({"paper": "e_motor1"})
+    src = result.overrides_source({"paper": "e_motor1", "bench": "e_motor1"})
     body = src.split("=", 1)[1].replace("# fmt: skip", "")
     generated = ast.literal_eval(body.strip())
     stored = presets._OVERRIDES

@@ -385,10 +385,13 @@ def test_inverter_limits_are_tunable(tmp_path, paper):
 
 
 @needs_cc
-def test_relief_valve_opens(tmp_path, paper):
+def test_relief_valve_opens(tmp_path):
     """A load step to 326 N·m at 30 Hz lifts the line pressure past the relief valve's
-    cracking pressure; the FMU follows simulate through the opening."""
-    assert paper.relief_valve is not None
+    cracking pressure; the FMU follows simulate through the opening (the paper's model with
+    the bench's valve)."""
+    rv = ifmdh_tf.presets.bench().relief_valve
+    paper = ifmdh_tf.presets.paper().replace({"relief_valve": {"P_crack": rv.P_crack,
+                                                                "K": rv.K}})  # fmt: skip
     fmu = ifmdh_tf.export_fmu(paper, tmp_path / "relief.fmu", start=(30.0, 300.0))
     sig, ref_df = _held(_step_inputs([(0.0, 30.0)], 300.0, t_end=2.0).assign(
         T_l_Nm=lambda d: np.where(d.time_s >= 0.5, 326.0, 300.0)))  # fmt: skip
@@ -404,6 +407,23 @@ def test_relief_valve_opens(tmp_path, paper):
 
 
 @needs_cc
+@needs_cc
+def test_bench_switches_and_coupling_damping_follow_simulate(tmp_path):
+    """The bench (field weakening, passive load, relief valve) with damped couplings, at
+    60 Hz (above f_rated, where field weakening acts): the FMU's C code follows simulate
+    through a load step."""
+    p = ifmdh_tf.presets.bench().replace({"coupling_pump.C_p": 2.0, "coupling_load.C_m": 1.0})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "bench.fmu", start=(60.0, 100.0))
+    sig, ref_df = _held(_step_inputs([(0.0, 60.0)], 100.0, t_end=1.0).assign(
+        T_l_Nm=lambda d: np.where(d.time_s >= 0.3, 150.0, 100.0)))  # fmt: skip
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 60.0, "T_l": 100.0})
+    worst = _compare(res, ref_df, p)
+    assert max(worst.values()) < 1e-5
+    gen = ccode.generate(p)
+    for key in ("load.law", "motor.field_weakening", "coupling_load.C_m", "load.omega_s"):
+        assert key in gen.param_keys
+
+
 @pytest.mark.parametrize("command, inside", [(30.0, True), (35.0, False)])
 def test_inverter_directional_derivatives(tmp_path, paper, command, inside):
     """The composed Jacobian: the plant's linearisation at the fed frequency, chained with

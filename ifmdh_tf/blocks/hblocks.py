@@ -274,7 +274,8 @@ def numeric(params, name: str, *, P: float | None = None):
                 ).subs(model.symbol("P"), p_op)
             )  # fmt: skip
         else:
-            values[sym] = model_value(model.key_of(sym), flat[model.key_of(sym)])
+            key = str(model.key_of(sym))
+            values[sym] = model_value(key, flat[key])
     num, den = sp.fraction(sp.cancel(sp.together(expr.subs(values))))
     num_c = [float(c) for c in sp.Poly(num, s).all_coeffs()]
     den_c = [float(c) for c in sp.Poly(den, s).all_coeffs()]

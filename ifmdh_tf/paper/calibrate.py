@@ -456,4 +456,4 @@ if __name__ == "__main__":  # pragma: no cover - regenerate the presets' overrid
     res = calibrate()
     print(res)
     print(res.targets.to_string())
-    print(res.overrides_source({"paper": "e_motor1"}))
+    print(res.overrides_source({"paper": "e_motor1", "bench": "e_motor1"}))

@@ -63,7 +63,7 @@ NAMES = ("paper", "bench", "e_motor1", "e_motor2")
 _TWO_PI = 2 * math.pi
 
 # key -> (value, source, note)
-_BASE: dict[str, tuple[float, str, str]] = {
+_BASE: dict[str, tuple[float | bool | str, str, str]] = {
     "motor.phases": (3, "table3", "three-phase induction motor"),
     "motor.pole_pairs": (2, "table3", "4 poles: 1470 rpm rated at 50 Hz"),
     "motor.R_s": (0.10, "assumed", "typical stator resistance of a 30 kW, 400 V machine"),
@@ -123,7 +123,7 @@ _BASE: dict[str, tuple[float, str, str]] = {
 
 # the paper's model as published: Eq. (1) without a voltage ceiling, the signed load of Eq. (5),
 # no relief valve; an inverter only so that a controller always has limits
-_PAPER: dict[str, tuple[float, str, str]] = {
+_PAPER: dict[str, tuple[float | bool | str, str, str]] = {
     "motor.field_weakening": (False, "paper",
                               "Eq. (1) with the constant-V/f law of Section 5 and no voltage "
                               "ceiling: U_s keeps rising above f_rated (the 'nearly 16 times' "
@@ -140,7 +140,7 @@ _PAPER: dict[str, tuple[float, str, str]] = {
                       "would alter"),
 }  # fmt: skip
 # the same bench with what its hardware adds to the paper's model
-_BENCH: dict[str, tuple[float, str, str]] = {
+_BENCH: dict[str, tuple[float | bool | str, str, str]] = {
     "motor.field_weakening": (True, "assumed",
                               "a V/f inverter cannot output more than its supply's 400 V: above "
                               "f_rated it holds U_rated (field weakening)"),
@@ -164,7 +164,7 @@ _BENCH: dict[str, tuple[float, str, str]] = {
 }  # fmt: skip
 # preset -> its own entries on top of _BASE (e_motor1, e_motor2: the paper's Section 6.3.2
 # motors, on the paper's model)
-_PRESET: dict[str, dict[str, tuple[float, str, str]]] = {
+_PRESET: dict[str, dict[str, tuple[float | bool | str, str, str]]] = {
     "paper": _PAPER, "bench": _BENCH, "e_motor1": _PAPER, "e_motor2": _PAPER,
 }  # fmt: skip
 
@@ -231,7 +231,7 @@ _OVERRIDES: dict[str, dict[str, tuple[float, str, str]]] = {
 }  # fmt: skip
 
 
-def _entries(name: str) -> dict[str, tuple[float, str, str]]:
+def _entries(name: str) -> dict[str, tuple[float | bool | str, str, str]]:
     if name not in NAMES:
         from ..errors import ParameterError
 

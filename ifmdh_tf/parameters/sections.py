@@ -63,7 +63,7 @@ def _validate_fields(obj, section: str) -> None:
             value = value.item()
         key = f"{section}.{getattr(obj, '_keys', {}).get(f.name, f.name)}"
         if rule == "switch":  # a model switch: one of its settings, kept as given
-            allowed = tuple(SWITCHES[key])
+            allowed: tuple = tuple(SWITCHES[key])
             if not any(type(value) is type(a) and value == a for a in allowed):
                 shown = ", ".join(_toml(a) for a in allowed)
                 raise ParameterError(
