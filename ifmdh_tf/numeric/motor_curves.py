@@ -31,14 +31,21 @@ def _numeric_exprs():
     from ..physics import motor
 
     syms = {n: sp.Symbol(n, positive=True) for n in _MOTOR_ARGS}
-    syms["field_weakening"] = sp.Symbol("field_weakening", real=True)  # 1 (true) or 0 (false)
+    fw = syms["field_weakening"] = sp.Symbol("field_weakening", real=True)  # 1 (true), 0 (false)
     f, w = sp.symbols("f_s omega_e", positive=True)
     fr, wr = sp.symbols("f_s omega_e", real=True)
     ps = [syms[n] for n in _MOTOR_ARGS]
+
+    def both(fn, *a):  # fw·(with field weakening) + (1 − fw)·(without): exact for fw = 1, 0
+        kw = {k: v for k, v in syms.items() if k != "field_weakening"}
+        return fw * fn(*a, **kw, field_weakening=True) + (1 - fw) * fn(
+            *a, **kw, field_weakening=False
+        )
+
     return {
-        "torque": ([fr, wr, *ps], motor.torque(wr, fr, **syms)),
+        "torque": ([fr, wr, *ps], both(motor.torque, wr, fr)),
         "slip": ([f, *ps], motor.breakdown_slip(f, **syms)),
-        "tmax": ([f, *ps], motor.breakdown_torque(f, **syms)),
+        "tmax": ([f, *ps], both(motor.breakdown_torque, f)),
     }
 
 

@@ -23,8 +23,10 @@ def load_torque(T_l, omega_T, *, passive=0, omega_s=0.5, tanh=None):
     """The torque the load takes from its shaft [N·m].
 
     ``passive`` is 0 for the signed law (T_l) and 1 for the passive one
-    (T_l·tanh(ω_T/ω_s)); the symbolic model passes a symbol, so one expression serves both.
-    ``tanh`` is the tanh to use (sympy's for expressions; :mod:`math`'s by default).
+    (T_l·tanh(ω_T/ω_s)).  With ``tanh`` = sympy's tanh (the symbolic model, ``passive`` a
+    symbol) the result is a ``Piecewise`` on ``passive > 0``, so one expression serves both
+    laws and the generated code evaluates the tanh only for the passive one; by default
+    numbers with :mod:`math`'s tanh.
 
     Examples
     --------
@@ -36,7 +38,11 @@ def load_torque(T_l, omega_T, *, passive=0, omega_s=0.5, tanh=None):
     """
     if tanh is None:
         from math import tanh
-    return T_l * (1 + passive * (tanh(omega_T / omega_s) - 1))
+
+        return T_l * tanh(omega_T / omega_s) if passive else T_l
+    import sympy as sp
+
+    return sp.Piecewise((T_l * tanh(omega_T / omega_s), sp.Gt(passive, 0)), (T_l, True))
 
 
 def acceleration(theta_2, omega_T, T_load, *, K_m, J_T, B_T, C_m=0, twist_rate=0):

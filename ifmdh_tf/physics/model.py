@@ -214,14 +214,20 @@ class step(sp.Function):
 
     nargs = 1
 
+    def _eval_is_real(self):
+        return self.args[0].is_real
+
     def fdiff(self, argindex=1):
         return sp.Integer(0)
 
 
 class pospart(sp.Function):
-    """max(x, 0)."""
+    """max(x, 0) (real for a real argument, so sympy differentiates abs(pospart(·)) as real)."""
 
     nargs = 1
+
+    def _eval_is_real(self):
+        return self.args[0].is_real
 
     def fdiff(self, argindex=1):
         return step(self.args[0])

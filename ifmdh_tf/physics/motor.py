@@ -64,7 +64,7 @@ def vf_voltage(f_s, U_rated, f_rated, U_boost=0, field_weakening=True):
     ``U_boost + (U_rated − U_boost)·abs(f_s)/f_rated``; with ``field_weakening`` held at
     ``U_rated`` above ``f_rated``.  Plain numbers give a float; sympy expressions give a
     ``Piecewise`` (``field_weakening`` may then be a symbol taking 1 for true and 0 for
-    false: ``fw·min(lin, U_rated) + (1 − fw)·lin``, exact for both values).
+    false: the voltage is held where ``fw > 0`` and ``lin > U_rated``).
 
     Examples
     --------
@@ -87,7 +87,7 @@ def vf_voltage(f_s, U_rated, f_rated, U_boost=0, field_weakening=True):
         return held
     if field_weakening is False:
         return lin
-    return field_weakening * held + (1 - field_weakening) * lin
+    return sp.Piecewise((held, sp.Gt(field_weakening, 0)), (lin, True))
 
 
 def reactance(f_s, X_ls, X_lr, f_rated):

@@ -39,8 +39,8 @@ CHANNELS = {
 }
 
 #: the model switches: dotted key -> the value its symbol takes for each setting.  A switch is
-#: a parameter of the model's expressions taking 0 or 1, so one expression (and one generated
-#: function) serves both settings, exactly: ``fw·held + (1 − fw)·lin`` is ``held`` or ``lin``.
+#: a parameter of the model's expressions taking 0 or 1 (a ``Piecewise`` on ``switch > 0``), so
+#: one expression (and one generated function) serves both settings, exactly.
 SWITCHES: dict[str, dict] = {
     "motor.field_weakening": {False: 0.0, True: 1.0},
     "load.law": {"signed": 0.0, "passive": 1.0},
