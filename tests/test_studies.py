@@ -60,17 +60,22 @@ def test_ratio_study(paper):
 
 def test_ratio_study_secant_gains_are_near_4_and_16(paper):
     # the target; r² η = 3.84 and 15.36 is what the kinematics alone give
-    # at ratio 4 the 400 rpm output needs ~63 Hz, above f_rated = 50 Hz: field weakening
-    # softens the motor there and the gain is ~12; the same motor rated for 70 Hz (same V/Hz,
-    # same inductances) runs that point below its rating and gives the kinematic ~16 again
+    # at ratio 4 the 400 rpm output needs ~63 Hz, above f_rated = 50 Hz.  The paper's model
+    # (the paper preset) keeps raising U_s there and gives the kinematic ~16; with field
+    # weakening (the bench) the motor softens and the gain is ~12; the same motor rated for
+    # 70 Hz (same V/Hz, same inductances) runs that point below its rating and gives ~16 again
     ds = studies.ratio_study(paper)
     g = ds["gain_secant"].sel(side="output").mean("T_l")
     assert float(g.sel(ratio=2.0)) == pytest.approx(4.0, rel=0.10)
-    assert 11.0 < float(g.sel(ratio=4.0)) < 13.5
-    m = paper.motor
+    assert float(g.sel(ratio=4.0)) == pytest.approx(16.0, rel=0.10)
+    fw = paper.replace({"motor.field_weakening": True})
+    gfw = studies.ratio_study(fw)["gain_secant"].sel(side="output").mean("T_l")
+    assert float(gfw.sel(ratio=2.0)) == pytest.approx(float(g.sel(ratio=2.0)), rel=1e-9)
+    assert 11.0 < float(gfw.sel(ratio=4.0)) < 13.5
+    m = fw.motor
     k = 70.0 / m.f_rated
-    wide = paper.replace({"motor.f_rated": 70.0, "motor.U_rated": m.U_rated * k,
-                          "motor.X_ls": m.X_ls * k, "motor.X_lr": m.X_lr * k})  # fmt: skip
+    wide = fw.replace({"motor.f_rated": 70.0, "motor.U_rated": m.U_rated * k,
+                       "motor.X_ls": m.X_ls * k, "motor.X_lr": m.X_lr * k})  # fmt: skip
     g70 = studies.ratio_study(wide)["gain_secant"].sel(side="output").mean("T_l")
     assert float(g70.sel(ratio=4.0)) == pytest.approx(16.0, rel=0.10)
 
