@@ -30,6 +30,7 @@ from ifmdh_tf.fmu.xml import output_variable_names
 from ifmdh_tf.numeric import codegen
 from ifmdh_tf.paper import experiments
 from ifmdh_tf.physics import model
+from ifmdh_tf.physics.names import SWITCHES, model_value
 
 from conftest import EFFECT_EXAMPLES
 
@@ -37,6 +38,17 @@ HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
 needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler on this machine")
 WORKER = Path(__file__).with_name("fmu_worker.py")
 EPS = 1e-9
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The paper's model without its [inverter] and with the bench's relief valve: the FMU of
+    the plain plant (inputs f_s and T_l straight to the motor and the load) with every
+    parameter set; the inverter's FMU has its own tests below."""
+    rv = ifmdh_tf.presets.bench().relief_valve
+    return ifmdh_tf.presets.paper().replace(
+        {"inverter": None, "relief_valve": {"P_crack": rv.P_crack, "K": rv.K}}
+    )
 
 
 @pytest.fixture(scope="module")
@@ -103,14 +115,15 @@ def test_model_description(paper_fmu, paper):
     assert units["m3/s"]["L/min"] == pytest.approx(6e4, rel=1e-15)
     flat = paper.to_dict()
     params = [v for v in md.modelVariables if v.causality == "parameter"]
-    dynamic = {k for k, v in flat.items() if isinstance(v, float | int)} - {
+    dynamic = {k for k, v in flat.items() if isinstance(v, float | int) or k in SWITCHES} - {
         k for k in flat if k.split(".")[0] in ccode.NOT_DYNAMIC
     }
     assert {v.name for v in params} == dynamic
     assert len(dynamic) >= 34  # every physical parameter of the model
     for v in params:
         assert v.variability == "tunable" and v.description and v.unit
-        assert float(v.start) == pytest.approx(float(flat[v.name]), rel=1e-15)
+        # a switch is carried as its model value (field_weakening 1/0, law 0 signed/1 passive)
+        assert float(v.start) == pytest.approx(model_value(v.name, flat[v.name]), rel=1e-15)
     assert by["reducer.ratio"].unit == "1" and by["pump.C_pp"].unit == "m3/(s.Pa)"
     states = [d.variable.derivative.name for d in md.derivatives]
     assert states == list(model.STATE_NAMES)
@@ -126,7 +139,8 @@ def test_model_structure_dependencies(paper_fmu):
 
     assert deps(md.derivatives, "der(theta_1)") == ["omega_e", "omega_p"]
     assert deps(md.derivatives, "der(theta_2)") == ["omega_T", "omega_m"]
-    assert deps(md.derivatives, "der(omega_T)") == ["T_l", "omega_T", "theta_2"]
+    # ω_m through the load coupling's damping C_m (a tunable parameter, 0 in the paper)
+    assert deps(md.derivatives, "der(omega_T)") == ["T_l", "omega_T", "omega_m", "theta_2"]
     assert deps(md.outputs, "n_T") == ["omega_T"]
     assert deps(md.outputs, "T_e") == ["f_s", "omega_e"]
     # the start state depends on both inputs and on parameters of every part of the drive
