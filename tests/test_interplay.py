@@ -5,6 +5,7 @@ Each test runs the exact call of a reported case and checks what it must do now.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import warnings
@@ -280,12 +281,17 @@ def test_unknown_solver_method_lists_the_valid_ones():
 # -- plausibility -------------------------------------------------------------------------------
 def test_frequency_given_in_rad_per_s_warns():
     # the issue: steady_state(p, 174.3, 100) with rad/s given as Hz passed silently
+    # (the paper's model has no voltage ceiling, so 174 Hz has a steady state, far beyond the
+    # pump's speed limit: that warning comes too)
     p = ifmdh_tf.presets.paper()
-    with pytest.warns(IfmdhWarning, match=r"was rad/s given \(that would be 27\.74 Hz\)"):
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
         try:
             ifmdh_tf.steady_state(p, 174.3, 100)
         except ifmdh_tf.OperatingPointError:
             pass  # whether a steady state exists at 174 Hz is not the point here
+    msgs = [str(w.message) for w in rec if issubclass(w.category, IfmdhWarning)]
+    assert any(re.search(r"was rad/s given \(that would be 27\.74 Hz\)", m) for m in msgs)
 
 
 def test_displacement_in_ml_per_rev_warns():
