@@ -63,9 +63,13 @@ def test_first_guess_beyond_breakdown_does_not_stop_newton():
 
 @pytest.mark.parametrize("n,T", [(700.0, 400.0), (1000.0, 600.0), (1800.0, 250.0)])
 def test_beyond_breakdown_raises(n, T):
+    # on the bench's drive (field weakening: the breakdown torque falls above f_rated; the
+    # relief valve caps the pressure) with the signed load these set points are out of reach;
+    # the paper's model (no voltage ceiling, no valve) reaches them
+    fw = ifmdh_tf.presets.bench().replace({"load.law": "signed"})
     with pytest.raises(OperatingPointError, match=f"no supply frequency gives n_T = {n:g} rpm "
                        f"at T_l = {T:g} N·m: .*more than its breakdown torque"):  # fmt: skip
-        steady_frequency(PAPER, n, T)
+        steady_frequency(fw, n, T)
 
 
 def test_negative_speed_raises():
