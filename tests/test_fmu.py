@@ -30,6 +30,7 @@ from ifmdh_tf.fmu.xml import output_variable_names
 from ifmdh_tf.numeric import codegen
 from ifmdh_tf.paper import experiments
 from ifmdh_tf.physics import model
+from ifmdh_tf.physics.names import SWITCHES, model_value
 
 from conftest import EFFECT_EXAMPLES
 
@@ -37,6 +38,17 @@ HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None
 needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler on this machine")
 WORKER = Path(__file__).with_name("fmu_worker.py")
 EPS = 1e-9
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The paper's model without its [inverter] and with the bench's relief valve: the FMU of
+    the plain plant (inputs f_s and T_l straight to the motor and the load) with every
+    parameter set; the inverter's FMU has its own tests below."""
+    rv = ifmdh_tf.presets.bench().relief_valve
+    return ifmdh_tf.presets.paper().replace(
+        {"inverter": None, "relief_valve": {"P_crack": rv.P_crack, "K": rv.K}}
+    )
 
 
 @pytest.fixture(scope="module")
@@ -103,14 +115,15 @@ def test_model_description(paper_fmu, paper):
     assert units["m3/s"]["L/min"] == pytest.approx(6e4, rel=1e-15)
     flat = paper.to_dict()
     params = [v for v in md.modelVariables if v.causality == "parameter"]
-    dynamic = {k for k, v in flat.items() if isinstance(v, float | int)} - {
+    dynamic = {k for k, v in flat.items() if isinstance(v, float | int) or k in SWITCHES} - {
         k for k in flat if k.split(".")[0] in ccode.NOT_DYNAMIC
     }
     assert {v.name for v in params} == dynamic
     assert len(dynamic) >= 34  # every physical parameter of the model
     for v in params:
         assert v.variability == "tunable" and v.description and v.unit
-        assert float(v.start) == pytest.approx(float(flat[v.name]), rel=1e-15)
+        # a switch is carried as its model value (field_weakening 1/0, law 0 signed/1 passive)
+        assert float(v.start) == pytest.approx(model_value(v.name, flat[v.name]), rel=1e-15)
     assert by["reducer.ratio"].unit == "1" and by["pump.C_pp"].unit == "m3/(s.Pa)"
     states = [d.variable.derivative.name for d in md.derivatives]
     assert states == list(model.STATE_NAMES)
@@ -126,7 +139,8 @@ def test_model_structure_dependencies(paper_fmu):
 
     assert deps(md.derivatives, "der(theta_1)") == ["omega_e", "omega_p"]
     assert deps(md.derivatives, "der(theta_2)") == ["omega_T", "omega_m"]
-    assert deps(md.derivatives, "der(omega_T)") == ["T_l", "omega_T", "theta_2"]
+    # ω_m through the load coupling's damping C_m (a tunable parameter, 0 in the paper)
+    assert deps(md.derivatives, "der(omega_T)") == ["T_l", "omega_T", "omega_m", "theta_2"]
     assert deps(md.outputs, "n_T") == ["omega_T"]
     assert deps(md.outputs, "T_e") == ["f_s", "omega_e"]
     # the start state depends on both inputs and on parameters of every part of the drive
@@ -407,10 +421,13 @@ def test_inverter_limits_are_tunable(tmp_path, paper):
 
 
 @needs_cc
-def test_relief_valve_opens(tmp_path, paper):
+def test_relief_valve_opens(tmp_path):
     """A load step to 326 N·m at 30 Hz lifts the line pressure past the relief valve's
-    cracking pressure; the FMU follows simulate through the opening."""
-    assert paper.relief_valve is not None
+    cracking pressure; the FMU follows simulate through the opening (the paper's model with
+    the bench's valve)."""
+    rv = ifmdh_tf.presets.bench().relief_valve
+    paper = ifmdh_tf.presets.paper().replace({"relief_valve": {"P_crack": rv.P_crack,
+                                                                "K": rv.K}})  # fmt: skip
     fmu = ifmdh_tf.export_fmu(paper, tmp_path / "relief.fmu", start=(30.0, 300.0))
     sig, ref_df = _held(_step_inputs([(0.0, 30.0)], 300.0, t_end=2.0).assign(
         T_l_Nm=lambda d: np.where(d.time_s >= 0.5, 326.0, 300.0)))  # fmt: skip
@@ -426,6 +443,23 @@ def test_relief_valve_opens(tmp_path, paper):
 
 
 @needs_cc
+@needs_cc
+def test_bench_switches_and_coupling_damping_follow_simulate(tmp_path):
+    """The bench (field weakening, passive load, relief valve) with damped couplings, at
+    60 Hz (above f_rated, where field weakening acts): the FMU's C code follows simulate
+    through a load step."""
+    p = ifmdh_tf.presets.bench().replace({"coupling_pump.C_p": 2.0, "coupling_load.C_m": 1.0})
+    fmu = ifmdh_tf.export_fmu(p, tmp_path / "bench.fmu", start=(60.0, 100.0))
+    sig, ref_df = _held(_step_inputs([(0.0, 60.0)], 100.0, t_end=1.0).assign(
+        T_l_Nm=lambda d: np.where(d.time_s >= 0.3, 150.0, 100.0)))  # fmt: skip
+    res = _run_fmu(tmp_path, fmu, sig, {"f_s": 60.0, "T_l": 100.0})
+    worst = _compare(res, ref_df, p)
+    assert max(worst.values()) < 1e-5
+    gen = ccode.generate(p)
+    for key in ("load.law", "motor.field_weakening", "coupling_load.C_m", "load.omega_s"):
+        assert key in gen.param_keys
+
+
 @pytest.mark.parametrize("command, inside", [(30.0, True), (35.0, False)])
 def test_inverter_directional_derivatives(tmp_path, paper, command, inside):
     """The composed Jacobian: the plant's linearisation at the fed frequency, chained with
