@@ -8,10 +8,10 @@ and ``ifmdh_tf.simulation`` are packages now and offer the names their modules h
 
 Examples
 --------
->>> import warnings, importlib
+>>> import warnings, ifmdh_tf
 >>> with warnings.catch_warnings(record=True) as w:
 ...     warnings.simplefilter("always")
-...     old = importlib.import_module("ifmdh_tf.steady")
+...     old = ifmdh_tf.steady  # the attribute warns at every use; an import once per process
 >>> from ifmdh_tf.analysis import steady
 >>> old is steady, str(w[0].message)
 (True, 'ifmdh_tf.steady is now ifmdh_tf.analysis.steady (the old path goes in the next release)')
@@ -94,10 +94,14 @@ class _Loader(importlib.abc.Loader):
         self.old = old
 
     def create_module(self, spec):
-        return resolve(self.old, stacklevel=6)
+        module = resolve(self.old, stacklevel=6)
+        self.spec = module.__spec__  # the import machinery sets the alias's spec on it next
+        return module
 
     def exec_module(self, module):
-        """The module is already executed under its new name."""
+        """The module is already executed under its new name: give it back its own spec (its
+        relative imports resolve against it)."""
+        module.__spec__ = self.spec
 
 
 class _Finder(importlib.abc.MetaPathFinder):

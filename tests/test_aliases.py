@@ -18,10 +18,17 @@ from ifmdh_tf import _aliases
 @pytest.mark.parametrize("old", sorted(_aliases.OLD_PATHS))
 def test_every_old_module_path_is_the_new_module(old):
     new = importlib.import_module(f"ifmdh_tf.{_aliases.OLD_PATHS[old]}")
+    # an earlier import of the old path (in this process) left it in sys.modules and as an
+    # attribute of the package, where no warning is given again: start afresh
+    sys.modules.pop(f"ifmdh_tf.{old}", None)
+    vars(ifmdh_tf).pop(old, None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         via_import = importlib.import_module(f"ifmdh_tf.{old}")
         via_attribute = getattr(ifmdh_tf, old)
+    # leave no trace: the next user of the old path is warned again
+    sys.modules.pop(f"ifmdh_tf.{old}", None)
+    vars(ifmdh_tf).pop(old, None)
     assert via_import is new and via_attribute is new
     messages = [str(w.message) for w in caught if w.category is DeprecationWarning]
     if old in _aliases.STABLE:
