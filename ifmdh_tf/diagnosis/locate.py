@@ -47,8 +47,18 @@ def _basis(n: int, B: int) -> np.ndarray:
     return phi
 
 
-def responses(params, df, B: int) -> tuple[dict, np.ndarray]:
-    """Output responses (9 SI outputs × n × B) to a unit smooth input in each equation."""
+def periodic_basis(n: int, dt: float, frequencies) -> np.ndarray:
+    """Unit-norm sine and cosine columns at each of ``frequencies`` [Hz], shape (n, 2·F)."""
+    t = np.arange(n) * float(dt)
+    cols = [g(2 * math.pi * float(f) * t) for f in frequencies for g in (np.sin, np.cos)]
+    X = np.column_stack(cols) if cols else np.zeros((n, 0))
+    return X / np.maximum(np.linalg.norm(X, axis=0), 1e-300)
+
+
+def responses(params, df, B: int, frequencies=(), smooth: bool = True):
+    """Output responses (9 SI outputs × n × columns) to a unit input in each equation: the
+    first ``B`` smooth DCT cosines (if ``smooth``) and a sine and cosine at each of
+    ``frequencies`` [Hz] (a spectral line of the residual).  Returns ``(responses, basis)``."""
     from scipy.linalg import expm
 
     from ..numeric import codegen
@@ -59,7 +69,9 @@ def responses(params, df, B: int) -> tuple[dict, np.ndarray]:
     t, X, U = run.t, np.asarray(run.x), np.asarray(run.u)
     n = t.size
     dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
-    phi = _basis(n, B)
+    phi = np.hstack([_basis(n, B) if smooth else np.zeros((n, 0)),
+                     periodic_basis(n, float(np.mean(dt[:-1])), frequencies)])  # fmt: skip
+    B = phi.shape[1]
     rows = list(EQUATIONS.values())
     E = np.zeros((7, len(rows)))
     E[rows, range(len(rows))] = 1.0
@@ -80,16 +92,20 @@ def responses(params, df, B: int) -> tuple[dict, np.ndarray]:
     return {name: out[j] for j, name in enumerate(EQUATIONS)}, phi
 
 
-def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None) -> list:
+def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
+           frequencies=(), smooth: bool = True) -> list:  # fmt: skip
     """``[{"equation", "share"}, ...]`` for the residual of model ``final``, largest first.
 
     ``inputs``, when given, receives the estimated unknown input ``d(t)`` of every listed
-    balance equation (SI units of that state derivative).
+    balance equation (SI units of that state derivative).  ``frequencies`` [Hz] add a sine
+    and cosine at each spectral line of the residual to the unknown input; ``smooth=False``
+    leaves the smooth cosines out (a residual with lines but no smooth gap).
     """
     channels = list(resid)
     n = len(su.fit_df)
     B = int(min(MAX_BASIS, max(noise.smooth_order, 4), n // 4))
-    resp, phi = responses(final, su.fit_df, B)
+    resp, phi = responses(final, su.fit_df, B, frequencies, smooth)
+    B = phi.shape[1]
     rw = noise.weighted(resid)
     N = rw.size
     excess = max(float(rw @ rw) - N, 1e-300)
@@ -112,8 +128,9 @@ def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None) -> l
         coef, *_ = np.linalg.lstsq(X, rw, rcond=None)
         gain = float(rw @ rw - np.sum((rw - X @ coef) ** 2))
         if gain - B * math.log(N) > 0:
-            out.append({"equation": name, "share": min(gain / excess, 1.0)})
+            out.append({"equation": name, "share": min(gain / excess, 1.0), "_gain": gain})
             if inputs is not None and name in EQUATIONS:
                 inputs[name] = phi @ coef
-    out.sort(key=lambda d: -d["share"])
+    # ties of share 1 (a line that the noise model partly took for noise): the larger gain
+    out.sort(key=lambda d: (-d["share"], -d.pop("_gain")))
     return out

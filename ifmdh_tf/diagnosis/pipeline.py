@@ -18,6 +18,7 @@ from ..fit import nrmse
 from ..physics import model
 from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..simulation import data
+from .band import band_test, name_lines
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
 from .refit import chi2_of, effect_start, noise_of, pinned, refit, reweighted
@@ -453,15 +454,19 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     """Stages 5-7: naming, validation, location; the report."""
     from ..simulation.fast_path import simulate
 
-    significant = bool(sel.significant or sel.added)
+    # the whole band: a line or broadband excess of the nominal residual is a gap too
+    band = band_test(m.resid(su.params), sel.noise0, alpha)
+    significant = bool(sel.significant or sel.added or band.flag)
     final = _final_params(su, sel) if significant else su.params
     resid = m.resid(final) if final is not su.params else m.resid(su.params)
     noise = noise_of(su, resid, su.noise_given)
     consistent = not detect(resid, noise, alpha).flag
+    band = band_test(resid, noise, alpha) if final is not su.params else band
     doubts = _doubts(su, sel, opts) if significant else []
     val = validate(su.val_df, su.val_start, su.params, final, noise, alpha=alpha,
                    rtol=opts["rtol"], source=su.val_source)  # fmt: skip
-    explained = (not significant) or bool(consistent and val.agrees and not doubts)
+    explained = (not significant) or bool(consistent and val.agrees and not doubts
+                                          and not band.flag)  # fmt: skip
     verdict = _verdict(significant, sel, explained)
     notes = su.notes + doubts + _ambiguity(sel)
     if significant and not consistent:
@@ -472,10 +477,12 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     location, proposal = [], None
     if verdict == "unexplained" and locate_gap:
         with _stage("location and proposal", su.df, su.channels):
-            location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts)
+            location, proposal, more = _locate_and_propose(su, m, sel, alpha, opts, band)
         notes += more
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
+    lines, more = name_lines(band, final, su.df, sim1)
+    notes += more
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
     r_full = {c: y[c] - sim0[c].to_numpy(float) for c in su.channels}
     n = len(su.df)
@@ -498,7 +505,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         ranking=[public_entry(r) for r in sel.scores0.ranking],
         regions=regions(t_full, r_full, noise_full) if significant else [],
         recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
-        location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,
+        location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor, lines=lines,
         proposal=proposal.to_dict() if proposal is not None else None,
         params_proposed=proposal.params if proposal is not None else None,
         statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,
@@ -509,7 +516,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     )  # fmt: skip
 
 
-def _locate_and_propose(su, m, sel, alpha, opts):
+def _locate_and_propose(su, m, sel, alpha, opts, band):
     """Stages 8-9 (location, proposal): where the gap sits and, for a balance equation,
     a term for it added to the model, refitted and validated.  Returns
     ``(location, Proposal or None, notes)``."""
@@ -520,15 +527,18 @@ def _locate_and_propose(su, m, sel, alpha, opts):
     # motor friction on the pressure channel alone)
     base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
     found: dict = {}
-    location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
+    r_base = m.resid(base)
+    freqs = sorted({round(d["f_Hz"], 6) for d in band.lines[:2]})  # the strongest lines
+    location = locate(su, base, r_base, sel.noise0, opts, inputs=found, frequencies=freqs,
+                      smooth=not freqs or detect(r_base, sel.noise0, alpha).flag)  # fmt: skip
     if not location or location[0]["equation"] not in found:
         return location, None, []
     eq = location[0]["equation"]
-    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts)
+    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts, freqs[:1] or [None])
     return location, prop, notes
 
 
-def _proposal(su, m, sel, base, eq, d, alpha, opts):
+def _proposal(su, m, sel, base, eq, d, alpha, opts, freq):
     """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the best two 1-,
     2-, ... term regressions refitted by output error on the fit part (coefficients, and the
     frequency of a sine), the better kept, until one more term does not pay its BIC
@@ -538,7 +548,8 @@ def _proposal(su, m, sel, base, eq, d, alpha, opts):
     chi2_base = chi2_of(sel.noise0, m.resid(base))
     best = None
     for k in range(1, MAX_TERMS + 1):
-        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r) for r in range(ALTERNATIVES)]
+        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r, frequency=freq[0])
+                 for r in range(ALTERNATIVES)]  # fmt: skip
         props = [p for p in props if p is not None and len(p.coefficients) == k]
         cands = [_refit_term(su, base, p, sel.noise0, chi2_base, opts) for p in props]
         fitted = [c for c in cands if c.dbic is not None]

@@ -233,8 +233,8 @@ class Proposal:
         return out
 
 
-def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1,
-            rank: int = 0) -> Proposal | None:  # fmt: skip
+def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1, rank: int = 0,
+            frequency: float | None = None) -> Proposal | None:  # fmt: skip
     """The best ``extra_term`` of ``terms`` library functions for the unknown input ``d`` of
     ``equation`` (None when there is none).
 
@@ -253,6 +253,9 @@ def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1,
         output-error refit decide how many pay for themselves).
     rank : int
         0 for the best subset of that size, 1 for the second best, ...
+    frequency : float, optional
+        Frequency [Hz] of the sine and cosine of the library (a spectral line that the
+        whole-band stage found); default the dominant frequency of ``d``.
     """
     from ..physics import model
     from ..simulation.fast_path import run
@@ -264,7 +267,8 @@ def propose(params, df, equation: str, d: np.ndarray, *, terms: int = 1,
              "hydraulic_motor": params.hydraulic_motor.J_m, "load": params.load.J_T,
              "line": params.line.V / params.line.E_eff}[equation]  # fmt: skip
     y = np.asarray(d, float) * scale
-    f_dom = _dominant_frequency(y, float(np.mean(np.diff(t))))
+    f_dom = (_dominant_frequency(y, float(np.mean(np.diff(t)))) if frequency is None
+             else float(frequency))  # fmt: skip
     speed = X[model.STATE_NAMES.index(model.EQUATION_SPEED[equation])]
     lib = library(speed, X[6], t, f_dom)
     names = list(lib)

@@ -13,7 +13,7 @@ __all__ = ["DiagnosisReport", "FIELDS"]
 #: the keys of :meth:`DiagnosisReport.to_dict`, in order
 FIELDS = ("significant", "effect", "explained", "parameters", "nrmse_before", "nrmse_after",
           "ranking", "regions", "recalibrated", "verdict", "effects", "validation",
-          "location", "notes", "proposal")  # fmt: skip
+          "location", "notes", "proposal", "lines")  # fmt: skip
 
 
 def _clean(v):
@@ -68,6 +68,11 @@ class DiagnosisReport:
         ``equation`` (a balance equation or ``sensor:CHANNEL``) and ``share`` of what is
         left unexplained, largest first (empty unless the verdict is ``unexplained``).
     notes : list of str
+    lines : list of dict
+        Spectral lines left in the diagnosed model's residual above the smooth band (the
+        whole-band stage, :mod:`ifmdh_tf.diagnosis.band`): ``channel``, ``f_Hz``,
+        ``amplitude`` (the channel's file unit), ``near`` (the nearest physical frequency
+        within max(2 bins, 2 %), e.g. ``"pump shaft 1×"``, or None).  Empty when none.
     proposal : dict or None
         For an ``unexplained`` record located at a balance equation: the term proposed for
         it, added to the model as ``[effects.extra_term]`` and refitted on the fit part -
@@ -101,6 +106,7 @@ class DiagnosisReport:
     location: Any
     notes: Any
     proposal: Any
+    lines: Any
     params_proposed: Any
     noise: Any
     noise_floor: Any
