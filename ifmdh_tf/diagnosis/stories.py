@@ -177,6 +177,46 @@ def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
     return sens, variants
 
 
+#: delays [s] at which the sensor delay is also scored by its secant signature
+DELAY_GRID = (0.003, 0.006, 0.012, 0.025, 0.05)
+
+
+def _delay_secants(params, df, noise, S, variants, duration):
+    """Secant signatures ``(y(t − d) − y(t))/d`` of the sensor delay on :data:`DELAY_GRID`.
+
+    The delay's sensitivity at zero, ``−ẏ(t)``, is its signature only for delays short
+    against the record's fastest transients: a protocol's load and speed steps take about a
+    sample, and a delay of one or two samples turns each step into a pulse of that width,
+    which ``−ẏ·d`` at a sample rate of 100 Hz describes poorly (the score test then ranks the
+    delay below stories that only partly mimic it, and it is never refitted).  The secant of
+    the simulated output over a grid of delays is the exact signature of each of them; the
+    score takes the best (a sup-score over the grid, counted in the Bonferroni bound).
+    """
+    from ..simulation.fast_path import simulate
+
+    grid = [d for d in DELAY_GRID if d <= duration / 4]
+    if not grid:
+        return S, variants
+    from ..errors import IfmdhError
+
+    y0 = simulate(params, df)
+    cols = []
+    for d in grid:
+        try:
+            yd = simulate(params.with_effect("sensor_delay", delay=d), df)
+        except IfmdhError:  # a model the delay cannot be simulated with (inverter limits)
+            return S, variants
+        parts = []
+        for c in noise.channels:
+            m = noise.channels[c]
+            diff = (yd[c].to_numpy(float) - y0[c].to_numpy(float)) / d
+            parts.append(m.whiten(diff / m.sigma))
+        cols.append(np.concatenate(parts))
+    j0 = S.shape[1]
+    S = np.hstack([S, np.column_stack(cols)])
+    return S, list(variants) + [("sensor_delay", {}, j0 + i) for i in range(len(grid))]
+
+
 @dataclass
 class Signatures:
     """Whitened output sensitivities of the fixed keys, screened parameters and candidates."""
@@ -201,6 +241,8 @@ def signatures(null_params, df, noise, *, candidates, fixed=(), screen=(), durat
     channels = list(noise.channels)
     sens, variants = _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol)
     S = _weighted(sens, channels, noise)
+    if "sensor_delay" in candidates:
+        S, variants = _delay_secants(null_params, df, noise, S, variants, duration)
     size = {k: float(np.linalg.norm(S[:, i])) * parameter_scale(null_params, k)
             for i, k in enumerate(fixed)}  # fmt: skip
     return Signatures(S=S, variants=variants, fixed=tuple(fixed), screen=tuple(screen),
