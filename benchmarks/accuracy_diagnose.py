@@ -32,6 +32,21 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 ``misset+coloured`` mis-set and declared as in ``misset``, coloured noise -> ``parameters``
 ``misset+sensor``   mis-set and declared, plus a sensor fault as in ``sensor`` -> ``effects``
 ``misset+load``     mis-set and declared, plus the unmeasured load -> ``unexplained``, located
+``ripple_load``     a load-torque ripple 3-8 N·m at 5-9 Hz (a truth-only ``extra_term`` sine on
+                    the load equation), 500 Hz-2 kHz -> ``unexplained`` with a line at it
+``ripple_pump``     a pump-flow ripple 1-3e-5 m³/s at the pump shaft frequency 1× or 2× (constant
+                    speed, a truth-only ``extra_term`` on the line), 500 Hz-2 kHz -> ``unexplained``
+                    with a line named after that shaft harmonic
+``coloured+eff``    one hidden catalogue effect, white + AR(1) noise -> ``effects``
+``two_pole``        nothing hidden, noise with two correlation times (3-10 ms and 20-60 ms, 70 %
+                    of the variance), 500 Hz-2 kHz -> ``consistent``
+``quantised``       nothing hidden, every reading quantised to 2σ of its noise -> ``consistent``
+``three_channel``   one hidden catalogue effect, only n_m_rpm, p_MPa, T_sh_Nm measured -> ``effects``
+``misset+delay``    a sensor delay of 10-20 ms on the mis-set, declared parameters -> ``effects``
+                    with ``sensor_delay`` alone
+
+Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3 (the truth's and the
+diagnosed model's outputs differ by at least 3 noise σ summed in quadrature over the record).
 
 Printed per condition: right (verdict, effect set, main parameters within 30 %; out of the
 catalogue: verdict and first ``location``), confidently wrong (``explained: true`` with a
@@ -72,7 +87,11 @@ SINGLE = [
 RECAL = ["motor.R_r", "hydraulic_motor.C_pm", "load.B_T"]
 RATES = [100.0, 400.0, 1000.0, 2000.0]
 CONDITIONS = ["misset", "misset+eff", "pair", "coloured", "null", "sensor", "sensor_drift",
-              "load", "misset+coloured", "misset+sensor", "misset+load", "drag"]  # fmt: skip
+              "load", "misset+coloured", "misset+sensor", "misset+load", "drag", "ripple_load",
+              "ripple_pump", "coloured+eff", "two_pole", "quantised", "three_channel",
+              "misset+delay"]  # fmt: skip
+FAST = [500.0, 1000.0, 2000.0]
+THREE = ["n_m_rpm", "p_MPa", "T_sh_Nm"]
 
 
 def _misset(rng):
@@ -97,9 +116,14 @@ def case(kind, i, seed, duration, rate):
 
     rng = np.random.default_rng(seed)
     p = presets.paper()
-    coloured = kind in ("coloured", "misset+coloured")
+    coloured = kind in ("coloured", "misset+coloured", "coloured+eff")
     r = float(rng.choice(RATES)) if coloured else rate
+    if kind.startswith("ripple") or kind == "two_pole":
+        r = float(rng.choice(FAST))
     inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, sample_rate=r)
+    if kind == "ripple_pump":  # constant speed: the shaft frequency is one line
+        inp = synthetic.step_inputs(duration, sample_rate=r, f_s=float(rng.uniform(20, 30)),
+                                    T_l=80.0, steps=[(duration / 2, None, 130.0)])  # fmt: skip
     kw = {}
     exp = {"verdict": "consistent", "effects": {}, "location": None, "recal": {}, "rate": r}
     truth, true_inp = p, None
@@ -110,11 +134,13 @@ def case(kind, i, seed, duration, rate):
         exp["verdict"] = "parameters"
         flat = truth.to_dict()
         exp["recal"] = {k: (float(flat[k]), abs(v)) for k, v in changes.items()}
-    if kind == "misset+eff":
+    if kind in ("misset+eff", "coloured+eff", "three_channel"):
         e = SINGLE[i % len(SINGLE)]
         exp["effects"] = {e: synthetic.draw_effect(e, rng, duration)}
     if kind == "pair":
         exp["effects"] = {e: synthetic.draw_effect(e, rng, duration) for e in PAIRS[i % 4]}
+    if kind == "misset+delay":
+        exp["effects"] = {"sensor_delay": {"delay": float(rng.uniform(0.010, 0.020))}}
     if kind in ("sensor", "misset+sensor"):
         e, v = _sensor_fault(i, rng)
         exp["effects"] = {f"{e}.{v['channel']}": v}
@@ -133,14 +159,71 @@ def case(kind, i, seed, duration, rate):
         truth = truth.with_effect("extra_term", equation="load", c_omega_abs=c)
         exp.update(verdict="unexplained", location={"load", "hydraulic_motor"},
                    term={"c_omega_abs": c})  # fmt: skip
+    truth = _ripple(kind, truth, p, inp, rng, exp)
+    chans = THREE if kind == "three_channel" else synthetic.DEFAULT_CHANNELS
     rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)), true_inputs=true_inp,
                            noise_tau=float(rng.uniform(0.005, 0.03)) if coloured else None,
-                           noise_share=0.7)  # fmt: skip
+                           noise_share=0.7, channels=chans,
+                           noise=None if kind in ("two_pole", "quantised") else 1.0)  # fmt: skip
+    _bench_noise(kind, rec, chans, rng)
+    exp["truth"], exp["true_inputs"] = truth, true_inp if true_inp is not None else inp
     if kind == "sensor_drift":
         t = rec["time_s"].to_numpy()
         rec["q_p_Lmin"] += rng.uniform(1.0, 2.0) * np.sin(2 * np.pi * (t - t[0]) / duration)
         exp.update(verdict="unexplained", location={"sensor:q_p_Lmin"})
     return rec, kw, exp
+
+
+def _ripple(kind, truth, p, inp, rng, exp):
+    """The periodic disturbances: truth-only ``extra_term`` sines."""
+    if kind == "ripple_load":
+        f, a = float(rng.uniform(5, 9)), float(rng.uniform(3, 8))
+        exp.update(verdict="unexplained", line=(f, None))
+        return truth.with_effect("extra_term", equation="load", c_sin=a, frequency=f)
+    if kind == "ripple_pump":
+        import ifmdh_tf
+
+        h = int(rng.choice([1, 2]))
+        f = h * float(np.mean(ifmdh_tf.simulate(p, inp)["n_p_rpm"])) / 60.0
+        exp.update(verdict="unexplained", line=(f, f"pump shaft {h}×"))
+        return truth.with_effect("extra_term", equation="line",
+                                 c_sin=float(rng.uniform(1e-5, 3e-5)), frequency=f)  # fmt: skip
+    return truth
+
+
+def _bench_noise(kind, rec, chans, rng):
+    """Two-pole noise or quantised readings, added to a noise-free record in place."""
+    from scipy.signal import lfilter
+
+    from ifmdh_tf.diagnosis import synthetic
+
+    dt = float(np.mean(np.diff(rec["time_s"])))
+    n = len(rec)
+    for c in chans:
+        s = synthetic.NOISE[c]
+        if kind == "two_pole":
+            x = rng.normal(0, 1, n + 20000)
+            for tau in (rng.uniform(0.003, 0.01), rng.uniform(0.02, 0.06)):
+                x = lfilter([1.0], [1.0, -np.exp(-dt / tau)], x)
+            x = x[20000:] / np.std(x[20000:])
+            rec[c] += s * (np.sqrt(0.7) * x + np.sqrt(0.3) * rng.normal(0, 1, n))
+        elif kind == "quantised":
+            q = 2.0 * s
+            rec[c] = np.round((rec[c] + rng.normal(0, s, n)) / q) * q
+
+
+def gap_snr(rep, exp) -> float:
+    """The unmodelled gap in noise units: truth minus diagnosed model, σ-weighted, summed in
+    quadrature over the record and the channels."""
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import synthetic
+
+    y = ifmdh_tf.simulate(exp["truth"], exp["true_inputs"])
+    tot = 0.0
+    for c in rep.channels:
+        d = y[c].to_numpy() - rep.augmented[c].to_numpy()
+        tot += float(np.sum((d / synthetic.NOISE[c]) ** 2))
+    return float(np.sqrt(tot))
 
 
 def _key(e: dict) -> str:
@@ -174,11 +257,24 @@ def judge(rep, exp) -> dict:
     if exp["location"] is not None:  # out of the catalogue: the verdict and the location count
         right = (rep.verdict == exp["verdict"] and bool(rep.location)
                  and rep.location[0]["equation"] in exp["location"])  # fmt: skip
+    line_ok = None
+    if "line" in exp:  # a ripple: the verdict, and a line at it (named, for the pump's)
+        f, name = exp["line"]
+        line_ok = any(
+            abs(d["f_Hz"] - f) <= max(0.02 * f, 2.0 / rep.data["time_s"].iloc[-1])
+            and (name is None or name in (d["near"] or ""))
+            for d in rep.lines
+        )
+        right = rep.verdict == exp["verdict"] and line_ok
+    snr = gap_snr(rep, exp)
     # the recalibrated values, judged separately (not claimed for an unexplained record)
     recal = None if not exp["recal"] or exp["verdict"] == "unexplained" else recal_ok
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
             **_judge_proposal(rep, exp),
-            "confidently_wrong": bool(rep.explained and (not same or rep.verdict != exp["verdict"])),
+            "confidently_wrong": bool(rep.explained and snr >= 3.0), "gap_snr": snr,
+            "explained_wrong_set": bool(rep.explained and (not same
+                                                           or rep.verdict != exp["verdict"])),
+            "line_ok": line_ok,
             "false_alarm": exp["verdict"] == "consistent" and rep.verdict != "consistent",
             "located": None if exp["location"] is None else
             bool(rep.location and rep.location[0]["equation"] in exp["location"]),

@@ -29,8 +29,9 @@ DURATION, RATE = 8.0, 200.0
 MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_before",
                 "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
                 "validation", "location", "notes"]  # fmt: skip
-#: the report's fields: those of the contract, then the proposed term (docs/diagnose.md)
-REPORT_FIELDS = [*MODEL_FIELDS, "proposal"]
+#: the report's fields: those of the contract, the proposed term, the spectral lines
+#: (docs/diagnose.md)
+REPORT_FIELDS = [*MODEL_FIELDS, "proposal", "lines"]
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},

@@ -147,7 +147,8 @@ def line_test(r, noise, alpha: float, tests: int = 1) -> list:
     p_each = alpha / ((j1 - j0) * max(int(tests), 1))
     crit = M * (p_each ** (-1.0 / np.maximum(M, 1)) - 1.0)  # P(F(2, 2M) > x) = (1 + x/M)^-M
     hit = np.flatnonzero(ratio > crit)
-    out, taken = [], []
+    out: list = []
+    taken: list = []
     for i in hit[np.argsort(-ratio[hit])]:
         j = j0 + int(i)
         if any(abs(j - k) <= GUARD for k in taken):  # the same line's leakage
