@@ -45,8 +45,11 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 ``misset+delay``    a sensor delay of 10-20 ms on the mis-set, declared parameters -> ``effects``
                     with ``sensor_delay`` alone
 
-Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3 (the truth's and the
-diagnosed model's outputs differ by at least 3 noise σ summed in quadrature over the record).
+Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3: the truth's and the
+diagnosed model's outputs differ by at least 3 noise σ (summed in quadrature over the record and
+the channels), and the truth's structure is not in the diagnosed model (a hidden effect missing,
+or a disturbance out of the catalogue); a gap between a right structure and the truth is the
+estimation error of its fitted parameters, of SNR about the square root of their number.
 
 Printed per condition: right (verdict, effect set, main parameters within 30 %; out of the
 catalogue: verdict and first ``location``), confidently wrong (``explained: true`` with a
@@ -226,6 +229,14 @@ def gap_snr(rep, exp) -> float:
     return float(np.sqrt(tot))
 
 
+def _modelled(rep, exp) -> bool:
+    """Is the truth's structure in the diagnosed model (every hidden effect found, nothing out
+    of the catalogue)?  Then its gap is the fitted parameters' estimation error (of SNR about
+    the square root of their number), not an unmodelled one."""
+    found = {_key(e) for e in rep.effects}
+    return exp["location"] is None and "line" not in exp and set(exp["effects"]) <= found
+
+
 def _key(e: dict) -> str:
     ch = e["parameters"].get("channel")
     return e["effect"] if ch is None else f"{e['effect']}.{ch}"
@@ -271,7 +282,8 @@ def judge(rep, exp) -> dict:
     recal = None if not exp["recal"] or exp["verdict"] == "unexplained" else recal_ok
     return {"verdict": rep.verdict, "found": ",".join(found), "right": right,
             **_judge_proposal(rep, exp),
-            "confidently_wrong": bool(rep.explained and snr >= 3.0), "gap_snr": snr,
+            "confidently_wrong": bool(rep.explained and snr >= 3.0 and not _modelled(rep, exp)),
+            "gap_snr": snr,
             "explained_wrong_set": bool(rep.explained and (not same
                                                            or rep.verdict != exp["verdict"])),
             "line_ok": line_ok,

@@ -153,3 +153,25 @@ def test_near_names_shaft_piston_supply_and_modes():
     assert modes and all("ζ=" in k for k in modes)
     assert nearest(1.01 * f_p, freqs, 0.25).startswith("pump shaft 1×")
     assert nearest(2.0 * 50.0 + 7.0, freqs, 0.25) is None
+
+
+@pytest.mark.slow
+def test_sensor_delay_on_misset_parameters_is_found_without_companions():
+    """A 15 ms delay (1.5 samples at 100 Hz) on top of three mis-set, declared parameters:
+    its zero-delay sensitivity −ẏ describes it poorly at the protocol's steps, so it used to
+    rank below air compliance and the sensor faults and was never refitted (the record came
+    out unexplained with spurious effects).  Scored by its secant signature, it is named
+    alone, and the declared parameters come back."""
+    p = ifmdh_tf.presets.paper()
+    recal = ["motor.R_r", "hydraulic_motor.C_pm", "load.B_T"]
+    changes = {"motor.R_r": 0.06, "hydraulic_motor.C_pm": -0.12, "load.B_T": 0.15}
+    truth = synthetic.misset(p, changes).with_effect("sensor_delay", delay=0.015)
+    inp = synthetic.protocol(4, duration=4.0, sample_rate=100.0)
+    rep = ifmdh_tf.diagnose(synthetic.record(truth, inp, seed=21), p, recalibrate=recal)
+    assert rep.verdict == "effects" and rep.explained
+    assert [e["effect"] for e in rep.effects] == ["sensor_delay"]
+    assert rep.parameters["delay"] == pytest.approx(0.015, rel=0.1)
+    flat = truth.to_dict()
+    for k in recal:
+        assert rep.recalibrated[k] == pytest.approx(flat[k], rel=0.3 * abs(changes[k]))
+    assert rep.lines == []
