@@ -175,3 +175,30 @@ def test_sensor_delay_on_misset_parameters_is_found_without_companions():
     for k in recal:
         assert rep.recalibrated[k] == pytest.approx(flat[k], rel=0.3 * abs(changes[k]))
     assert rep.lines == []
+
+
+def test_sensor_delay_score_matches_its_refit():
+    """The score statistic of a 20 ms delay (two samples at 100 Hz) approximates the χ² its
+    refit removes, and its estimate the delay.  The zero-delay sensitivity −ẏ, sampled at a
+    protocol's one-sample steps, scored it 0 with a negative estimate (one-sided test), so
+    the delay was never refitted; its secant signature is the delay's own."""
+    from ifmdh_tf.diagnosis.refit import chi2_of, refit
+    from ifmdh_tf.diagnosis.stories import score_stories, signatures
+
+    p = ifmdh_tf.presets.paper()
+    T = 4.0
+    inp = synthetic.protocol(4, duration=T, sample_rate=100.0)
+    rec = synthetic.record(p.with_effect("sensor_delay", delay=0.02), inp, seed=21)
+    sim = ifmdh_tf.simulate(p, inp)
+    resid = {c: rec[c].to_numpy() - sim[c].to_numpy() for c in synthetic.DEFAULT_CHANNELS}
+    noise = estimate_noise(resid, smooth_order(len(rec), T), 0.01)
+    sig = signatures(p, rec, noise, candidates=("sensor_delay",), duration=T, sens_rtol=1e-5)
+    entry = score_stories(sig, resid, noise, alpha=ALPHA).ranking[0]
+    key = "effects.sensor_delay.delay"
+    st = refit("sensor_delay", rec, p, (key,), noise, chi2_before=chi2_of(noise, resid),
+               init={key: 0.01}, bounds={key: (0.0, 1.0)}, rtol=1e-6, sens_rtol=1e-5,
+               max_nfev=15)  # fmt: skip
+    removed = chi2_of(noise, resid) - st.chi2
+    assert st.fit.values[key] == pytest.approx(0.02, rel=0.05)
+    assert entry["statistic"] == pytest.approx(removed, rel=0.3)
+    assert entry["parameters"]["delay"] == pytest.approx(0.02, rel=0.3)
