@@ -46,8 +46,9 @@ class DiagnosisReport:
     effects : list of dict
         Every effect added, in order: ``effect``, ``parameters``.
     explained : bool
-        What is left is consistent with noise, on the fit part and on the held-out data,
-        and no simpler story (a nominal parameter) or pinned parameter casts doubt on it.
+        What is left is consistent with noise, on the fit part (over the whole band: the
+        smooth test, no spectral line, no broadband excess) and on the held-out data, and no
+        simpler story (a nominal parameter) or pinned parameter casts doubt on it.
     parameters : dict
         Fitted values of the parameters of ``effect``, ``name -> value``.  Named as its
         field of the ``diagnose --json`` object (each attribute is one), where other results
