@@ -30,9 +30,9 @@ MODEL_FIELDS = ["significant", "effect", "explained", "parameters", "nrmse_befor
                 "nrmse_after", "ranking", "regions", "recalibrated", "verdict", "effects",
                 "validation", "location", "notes"]  # fmt: skip
 #: the report's fields: those of the contract, then the proposed term (docs/diagnose.md),
-#: then the uncertainty, evidence, columns and provenance
+#: then the uncertainty, evidence, columns, provenance and the spectral lines
 REPORT_FIELDS = [*MODEL_FIELDS, "proposal", "stderr", "interval", "recalibrated_stderr",
-                 "recalibrated_interval", "evidence", "columns", "provenance"]  # fmt: skip
+                 "recalibrated_interval", "evidence", "columns", "provenance", "lines"]  # fmt: skip
 
 HIDDEN = {
     "coulomb_friction_pump": {"T_c": 2.2},

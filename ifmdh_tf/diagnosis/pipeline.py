@@ -18,6 +18,7 @@ from ..physics import model
 from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..simulation import data
 from . import evidence as ev
+from .band import band_test, name_lines
 from .detect import detect, regions, smooth_order
 from .noise import NoiseModel
 from .refit import chi2_of, effect_start, fitted_estimates, noise_of, pinned, refit, reweighted
@@ -526,11 +527,14 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     """Stages 5-7: naming, validation, location; the report."""
     from ..simulation.fast_path import simulate
 
-    significant = bool(sel.significant or sel.added)
+    # the whole band: a line or broadband excess of the nominal residual is a gap too
+    band = band_test(m.resid(su.params), sel.noise0, alpha)
+    significant = bool(sel.significant or sel.added or band.flag)
     final = _final_params(su, sel) if significant else su.params
     resid = m.resid(final) if final is not su.params else m.resid(su.params)
     noise = noise_of(su, resid, su.noise_given)
     consistent = not detect(resid, noise, alpha).flag
+    band = band_test(resid, noise, alpha) if final is not su.params else band
     doubts = _doubts(su, sel, opts) if significant else []
     vkeep = {c: k[su.val_start :] for c, k in (su.val_keep or {}).items()}
     val = validate(su.val_df, su.val_start, su.params, final, noise.with_keep(vkeep),
@@ -542,7 +546,8 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         recal = {k: float(final.to_dict()[k]) for k in su.recalibrate}
         recal_se = ev.fit_uncertainty(_story_of(sel).fit, None, keys=su.recalibrate)
     doubts += ev.unit_notes(added, recal, su.params.to_dict()) if significant else []
-    explained = (not significant) or bool(consistent and val.agrees and not doubts)
+    explained = (not significant) or bool(consistent and val.agrees and not doubts
+                                          and not band.flag)  # fmt: skip
     verdict = _verdict(significant, sel, explained)
     weights = ev.story_weights(ev.story_dbic(sel)) if significant else {"nominal": 1.0}
     notes = su.notes + doubts + _ambiguity(sel)
@@ -555,12 +560,14 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     location, proposal = [], None
     if verdict == "unexplained" and locate_gap:
         with _stage("location and proposal", su.df, su.channels):
-            location, proposal, more = locate_and_propose(su, m, sel, alpha, opts)
+            location, proposal, more = locate_and_propose(su, m, sel, alpha, opts, band)
         notes += more
     sim0 = simulate(su.params, su.df, rtol=opts["rtol"])
     sim1 = sim0 if final is su.params else simulate(final, su.df, rtol=opts["rtol"])
     keep = su.keep or {}
     ok = {c: keep.get(c, np.ones(len(su.df), bool)) for c in su.channels}
+    lines, more = name_lines(band, final, su.df, sim1)
+    notes += more
     y = {c: su.df[c].to_numpy(float) for c in su.channels}
     r_full = {c: (y[c] - sim0[c].to_numpy(float)) * ok[c] for c in su.channels}
     n = len(su.df)
@@ -581,7 +588,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
         evidence=weights, columns=su.columns, provenance=ev.provenance(su.df, su.params),
         regions=regions(t_full, r_full, noise_full) if significant else [],
         recalibrated=recal, verdict=verdict, effects=added, validation=val.to_dict(),
-        location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor,
+        location=location, notes=notes, noise=noise.to_dict(), noise_floor=floor, lines=lines,
         proposal=proposal.to_dict() if proposal is not None else None,
         params_proposed=proposal.params if proposal is not None else None,
         statistics={"noise_nominal": sel.noise0.to_dict(), "chi2_nominal": sel.chi2_nominal,

@@ -14,7 +14,7 @@ __all__ = ["DiagnosisReport", "FIELDS"]
 FIELDS = ("significant", "effect", "explained", "parameters", "nrmse_before", "nrmse_after",
           "ranking", "regions", "recalibrated", "verdict", "effects", "validation",
           "location", "notes", "proposal", "stderr", "interval", "recalibrated_stderr",
-          "recalibrated_interval", "evidence", "columns", "provenance")  # fmt: skip
+          "recalibrated_interval", "evidence", "columns", "provenance", "lines")  # fmt: skip
 
 
 def _clean(v):
@@ -47,8 +47,9 @@ class DiagnosisReport:
     effects : list of dict
         Every effect added, in order: ``effect``, ``parameters``.
     explained : bool
-        What is left is consistent with noise, on the fit part and on the held-out data,
-        and no simpler story (a nominal parameter) or pinned parameter casts doubt on it.
+        What is left is consistent with noise, on the fit part (over the whole band: the
+        smooth test, no spectral line, no broadband excess) and on the held-out data, and no
+        simpler story (a nominal parameter) or pinned parameter casts doubt on it.
     parameters : dict
         Fitted values of the parameters of ``effect``, ``name -> value``.  Named as its
         field of the ``diagnose --json`` object (each attribute is one), where other results
@@ -84,6 +85,11 @@ class DiagnosisReport:
         ``equation`` (a balance equation or ``sensor:CHANNEL``) and ``share`` of what is
         left unexplained, largest first (empty unless the verdict is ``unexplained``).
     notes : list of str
+    lines : list of dict
+        Spectral lines left in the diagnosed model's residual above the smooth band (the
+        whole-band stage, :mod:`ifmdh_tf.diagnosis.band`): ``channel``, ``f_Hz``,
+        ``amplitude`` (the channel's file unit), ``near`` (the nearest physical frequency
+        within max(2 bins, 2 %), e.g. ``"pump shaft 1×"``, or None).  Empty when none.
     proposal : dict or None
         For an ``unexplained`` record located at a balance equation: the term proposed for
         it, added to the model as ``[effects.extra_term]`` and refitted on the fit part -
@@ -131,6 +137,7 @@ class DiagnosisReport:
     location: Any
     notes: Any
     proposal: Any
+    lines: Any
     params_proposed: Any
     noise: Any
     noise_floor: Any

@@ -12,10 +12,12 @@ from .validate import validate
 __all__ = ["locate_and_propose"]
 
 
-def locate_and_propose(su, m, sel, alpha, opts):
+def locate_and_propose(su, m, sel, alpha, opts, band):
     """Stages 8-9 (location, proposal): where the gap sits and, for a balance equation,
-    a term for it added to the model, refitted and validated.  Returns
+    a term for it added to the model, refitted and validated; the strongest spectral lines of
+    the whole-band stage (``band``) are tried as periodic inputs.  Returns
     ``(location, Proposal or None, notes)``."""
+    from .detect import detect
     from .locate import locate
 
     # on the null model's residual: effects added on the way did not explain the record,
@@ -23,15 +25,18 @@ def locate_and_propose(su, m, sel, alpha, opts):
     # motor friction on the pressure channel alone)
     base = sel.null.params if sel.null is not None and sel.null.dbic > 0 else su.params
     found: dict = {}
-    location = locate(su, base, m.resid(base), sel.noise0, opts, inputs=found)
+    r_base = m.resid(base)
+    freqs = sorted({round(d["f_Hz"], 6) for d in band.lines[:2]})  # the strongest lines
+    location = locate(su, base, r_base, sel.noise0, opts, inputs=found, frequencies=freqs,
+                      smooth=not freqs or detect(r_base, sel.noise0, alpha).flag)  # fmt: skip
     if not location or location[0]["equation"] not in found:
         return location, None, []
     eq = location[0]["equation"]
-    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts)
+    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts, freqs[:1] or [None])
     return location, prop, notes
 
 
-def _proposal(su, m, sel, base, eq, d, alpha, opts):
+def _proposal(su, m, sel, base, eq, d, alpha, opts, freq):
     """The located input ``d`` of ``eq`` as an ``extra_term`` of ``base``: the best two 1-,
     2-, ... term regressions refitted by output error on the fit part (coefficients, and the
     frequency of a sine), the better kept, until one more term does not pay its BIC
@@ -41,7 +46,8 @@ def _proposal(su, m, sel, base, eq, d, alpha, opts):
     chi2_base = chi2_of(sel.noise0, m.resid(base))
     best = None
     for k in range(1, MAX_TERMS + 1):
-        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r) for r in range(ALTERNATIVES)]
+        props = [propose(base, su.fit_df, eq, d, terms=k, rank=r, frequency=freq[0])
+                 for r in range(ALTERNATIVES)]  # fmt: skip
         props = [p for p in props if p is not None and len(p.coefficients) == k]
         cands = [_refit_term(su, base, p, sel.noise0, chi2_base, opts) for p in props]
         fitted = [c for c in cands if c.dbic is not None]
