@@ -8,10 +8,11 @@ and ``ifmdh_tf.simulation`` are packages now and offer the names their modules h
 
 Examples
 --------
->>> import warnings, ifmdh_tf
+>>> import warnings
+>>> from ifmdh_tf import _aliases
 >>> with warnings.catch_warnings(record=True) as w:
 ...     warnings.simplefilter("always")
-...     old = ifmdh_tf.steady  # the attribute warns at every use; an import once per process
+...     old = _aliases.resolve("steady")  # what `import ifmdh_tf.steady` gives
 >>> from ifmdh_tf.analysis import steady
 >>> old is steady, str(w[0].message)
 (True, 'ifmdh_tf.steady is now ifmdh_tf.analysis.steady (the old path goes in the next release)')

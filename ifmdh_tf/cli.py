@@ -170,7 +170,7 @@ def _add_tune(sub) -> None:
     how.add_argument("--crossover", type=_float, default=None, metavar="RAD_S",
                      help="gain-crossover frequency [rad/s] (with --phase-margin)")  # fmt: skip
     how.add_argument("--max-sensitivity", dest="max_sensitivity", type=_float, default=None,
-                     metavar="MS", help="largest allowed peak sensitivity Ms (> 1): the "
+                     metavar="MS", help="largest allowed peak sensitivity Ms [-] (> 1): the "
                      "largest integral gain that keeps it")  # fmt: skip
     p.add_argument("--phase-margin", dest="phase_margin", type=_float, default=None,
                    metavar="DEG", help="least phase margin [deg] (with --crossover)")  # fmt: skip
@@ -260,7 +260,7 @@ def _add_monitor(sub) -> None:
     p.add_argument("--html", default=None, metavar="REPORT.html",
                    help="report linking each record's diagnosis figure")  # fmt: skip
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (count; default: the cores)")  # fmt: skip
+                   help="local worker processes (count), default: the cores")  # fmt: skip
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address (host:port)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no progress bar")

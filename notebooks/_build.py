@@ -1462,10 +1462,20 @@ NB07 = [
     again near the phase crossover: the **gain margin is only about 4 dB** (a factor of
     1.6).  That is not comfortable — a design for a real drive should ask for 6 dB or
     more (a lower crossover, or a filter at the mode); this notebook keeps it to show how
-    the margins move over the operating range.
+    the margins move over the operating range.  `tune_pi` says so itself: it checks the loop it
+    returns and warns when the peak sensitivity Ms exceeds 2 (the warning is caught and printed
+    here; `tune_pi(..., max_sensitivity=1.6)` would design for a bound instead).
     """),
     code("""
-    pi = design.tune_pi(p, f0, T0, crossover=5.0, phase_margin=80.0)
+    import warnings
+
+    from ifmdh_tf.errors import IfmdhWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", IfmdhWarning)
+        pi = design.tune_pi(p, f0, T0, crossover=5.0, phase_margin=80.0)
+    assert caught and "Ms" in str(caught[0].message)
+    print("tune_pi warns:", caught[0].message)
     m = design.margins(p, pi, f0, T0)
     assert abs(m.phase_margin_deg - 80.0) < 1e-6 and abs(m.crossover_rad_s - 5.0) < 1e-6
     assert m.stable and m.gain_margin > 1.5

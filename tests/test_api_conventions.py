@@ -262,6 +262,10 @@ def _all_public_callables():
 
 
 ALL_CALLABLES = dict(_all_public_callables())
+#: reports that carry the file format's 95 % intervals beside each fitted value (the
+#: diagnosis JSON); another level comes from refitting with ifmdh_tf.fit
+REPORTS_WITH_95_INTERVALS = ("ifmdh_tf.diagnosis.report.DiagnosisReport",
+                             "ifmdh_tf.diagnosis.propose.Proposal")  # fmt: skip
 #: where each is defined (the first is also offered as ifmdh_tf.fit.FitResult)
 RESULT_CLASSES_WITH_INTERVALS = ("ifmdh_tf.fit.result.FitResult",
                                  "ifmdh_tf.fit.identify.IdentificationResult")  # fmt: skip
@@ -313,7 +317,9 @@ def test_every_public_result_with_intervals_has_conf_interval_with_a_level():
             obj = getattr(mod, name, None)
             if inspect.isclass(obj) and "stderr" in getattr(obj, "__annotations__", {}):
                 with_stderr.add(f"{obj.__module__}.{obj.__name__}")
-    assert with_stderr == set(RESULT_CLASSES_WITH_INTERVALS), with_stderr
+    assert with_stderr - set(REPORTS_WITH_95_INTERVALS) == set(RESULT_CLASSES_WITH_INTERVALS), (
+        with_stderr
+    )
     for q in RESULT_CLASSES_WITH_INTERVALS:
         cls = _class(q)
         sig = inspect.signature(cls.conf_interval)

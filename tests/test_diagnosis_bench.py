@@ -87,7 +87,10 @@ def test_validate_record_is_used(paper, tmp_path):
     d = json.loads(out.read_text())
     assert d["verdict"] == "effects" and d["effect"] == "coulomb_friction_pump"
     assert d["validation"]["t_start"] == 0.0
-    assert d["effects"] == [{"effect": "coulomb_friction_pump", "parameters": d["parameters"]}]
+    [entry] = d["effects"]
+    assert entry["effect"] == "coulomb_friction_pump" and entry["parameters"] == d["parameters"]
+    lo, hi = entry["interval"]["T_c"]
+    assert lo < 4.0 < hi and entry["stderr"]["T_c"] > 0  # the truth within the 95 % interval
 
 
 @pytest.mark.slow

@@ -151,11 +151,19 @@ def test_sweep_values_match_direct_calls(embedded, paper):
 
 
 def test_failed_points_are_nan_with_reason(embedded):
-    # 700 N·m at r = 1 needs 90 MPa: the relief valve opens and the load drives the motor
-    # backwards - a steady state, but none of the bench: the limits variable says so
-    rev = embedded.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 1.0})
+    # 700 N·m at r = 1 needs 90 MPa: with the bench's relief valve (the paper's model has
+    # none) the valve opens and the signed load drives the motor backwards - a steady state,
+    # but none of the bench: the limits variable says so
+    valve = {"relief_valve.P_crack": 42e6, "relief_valve.K": 55e-6 * 3300 / 60 / 4.2e6}
+    with_valve = run_sweep(parse_config(_cfg(
+        grid={"T_l": [700.0], "f_s": [22.0], "reducer.ratio": [1.0]},
+        fixed={"reducer.efficiency": 0.95, **valve})), progress=False)  # fmt: skip
+    rev = with_valve.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 1.0})
     assert str(rev["reason"].values) == "" and float(rev["n_m_rpm"]) < 0
     assert "reversed" in str(rev["limits"].values).split(",")
+    # without the valve the e-motor would have to carry it: beyond its breakdown torque
+    none = embedded.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 1.0})
+    assert "breakdown torque" in str(none["reason"].values)
     # with r = 3 the same load is carried, inside the envelope
     ok = embedded.sel(T_l=700.0, f_s=22.0, **{"reducer.ratio": 3.0})
     assert str(ok["reason"].values) == "" and str(ok["limits"].values) == ""

@@ -50,6 +50,7 @@ from ..errors import ParameterError
 from ..numeric import codegen
 from ..physics import model
 from . import inverter
+from .inverter import sym_value
 
 __all__ = [
     "Controller",
@@ -327,11 +328,6 @@ def load_controller(path) -> Controller:
         raise ParameterError(f"{p}: {exc}") from None
 
 
-def _value(v):
-    """A gain or limit as a sympy number, or unchanged when it is already symbolic."""
-    return v if isinstance(v, sp.Basic) else sp.Float(v)
-
-
 def _pwl(s, xs, ys):
     """The linear interpolation of ``(xs, ys)`` at ``s``, held beyond the ends (sympy)."""
     out = sp.Float(ys[0])
@@ -348,7 +344,7 @@ def _scheduled(ctrl, ramp: bool) -> tuple:
     frequency they are scheduled on)."""
     sched = getattr(ctrl, "schedule", None)
     if sched is None:
-        return _value(ctrl.K_p), _value(ctrl.K_i)
+        return sym_value(ctrl.K_p), sym_value(ctrl.K_i)
     key, rows = sched
     if key == "n_T_ref":
         s = N_REF
@@ -389,7 +385,7 @@ def pi_equations(ctrl, inv, *, omega=OMEGA_T) -> tuple:
     v = Kp * e + X_I + (F_FF if ctrl.feedforward else 0)
     if inv is None:
         return Ki * e, v
-    lo, hi = _value(inv.f_min), _value(inv.f_max)
+    lo, hi = sym_value(inv.f_min), sym_value(inv.f_max)
     u = inverter.clamp(v, lo, hi)
     fed = inverter.F_R if ramp else u  # the command the motor is fed: rate-limited
     if ctrl.anti_windup == "clamp":
@@ -397,7 +393,7 @@ def pi_equations(ctrl, inv, *, omega=OMEGA_T) -> tuple:
         stop = model.step(x - hi) * model.step(e) + model.step(lo - x) * model.step(-e)
         dx = Ki * e * (1 - stop)
         if ramp:  # the integral part ahead of the rate-limited output moves with it
-            r = _value(inv.ramp)
+            r = sym_value(inv.ramp)
             band = r * sp.Float(inverter.TAU_RAMP)
             ahead = model.step(x - fed - band) * model.step(e) + model.step(
                 fed - band - x
@@ -405,7 +401,7 @@ def pi_equations(ctrl, inv, *, omega=OMEGA_T) -> tuple:
             rate = inverter.clamp((u - fed) / sp.Float(inverter.TAU_RAMP), -r, r)
             dx = (1 - stop) * ((1 - ahead) * Ki * e + ahead * rate)
     elif ctrl.anti_windup == "back_calculation":
-        dx = Ki * e + (fed - v) / _value(ctrl.T_t)
+        dx = Ki * e + (fed - v) / sym_value(ctrl.T_t)
     else:
         dx = Ki * e
     return dx, u

@@ -40,7 +40,7 @@ import sympy as sp
 from ..numeric import codegen
 from ..physics import model
 
-__all__ = ["TAU_RAMP", "clamp", "equations", "InverterEquations", "inverter_system"]
+__all__ = ["TAU_RAMP", "clamp", "equations", "InverterEquations", "inverter_system", "sym_value"]
 
 #: tracking time constant of the ramp generator [s]
 TAU_RAMP = 1e-3
@@ -81,8 +81,16 @@ class InverterEquations:
     output: sp.Expr
 
 
-def _value(v):
-    """A limit as a sympy number, or unchanged when it is already symbolic."""
+def sym_value(v):
+    """A gain or limit as a sympy number, or unchanged when it is already symbolic.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop.inverter import sym_value
+    >>> x = sym_value(70)
+    >>> x, sym_value(x) is x
+    (70.0000000000000, True)
+    """
     return v if isinstance(v, sp.Basic) else sp.Float(v)
 
 
@@ -101,10 +109,10 @@ def equations(inv, f_cmd=F_CMD) -> InverterEquations:
     """
     if inv is None:
         return InverterEquations((), (), f_cmd)
-    f_c = clamp(f_cmd, _value(inv.f_min), _value(inv.f_max))
+    f_c = clamp(f_cmd, sym_value(inv.f_min), sym_value(inv.f_max))
     if inv.ramp == 0:
         return InverterEquations((), (), f_c)
-    r = _value(inv.ramp)
+    r = sym_value(inv.ramp)
     rate = clamp((f_c - F_R) / sp.Float(TAU_RAMP), -r, r)
     return InverterEquations((F_R,), (rate,), F_R)
 

@@ -153,7 +153,7 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
     samples and the times ``delay`` before each: the plant's and inverter's states, the
     fed frequency, the held command and the integrator state it was made with.
     """
-    from .loop import integrate, loop_scale
+    from .integration import integrate, loop_scale
 
     sig = InputSignal(t, ref, T)
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, None)

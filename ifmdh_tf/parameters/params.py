@@ -457,15 +457,6 @@ def _replace_optional(nested: dict, parts: list, key: str, value) -> None:
         tbl[parts[1]] = value
 
 
-def scalar_keys() -> tuple[str, ...]:
-    """Dotted keys of every scalar model parameter (effects excluded)."""
-    out = []
-    for section in SECTIONS:
-        for key in section_keys(section):
-            out.append(f"{section}.{key}")
-    return tuple(out)
-
-
 def field_info(key: str) -> dict:
     """Unit, description and rule of a dotted scalar key (effects included)."""
     parts = key.split(".")

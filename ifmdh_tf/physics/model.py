@@ -272,9 +272,6 @@ class qabs(sp.Function):
         return absd(self.args[0])
 
 
-CUSTOM_FUNCTIONS = (C_p, C_m, C_p_dw, C_p_dP, C_m_dw, C_m_dP, ssqrt, ssqrt_d, pospart, step,
-                    qabs, absd)  # fmt: skip
-
 #: balance equation -> its speed state, the ω of its ``extra_term`` (the line: the pump's)
 EQUATION_SPEED = {"e_motor": "omega_e", "pump": "omega_p", "line": "omega_p",
                   "hydraulic_motor": "omega_m", "load": "omega_T"}  # fmt: skip
