@@ -197,7 +197,7 @@ def bound_loop(params, ctrl):
     >>> from ifmdh_tf.closed_loop.controller import Controller
     >>> code, rhs, jac, c, d = loopgen.bound_loop(ifmdh_tf.presets.paper(),
     ...                                           Controller(K_p=0.003, K_i=0.08))
-    >>> code.drive_params, d  # the paper preset's inverter limits f_min, f_max [Hz] are drive values
+    >>> code.drive_params, d  # with the paper preset's inverter limits f_min, f_max [Hz]
     (('K_p', 'K_i', 'f_min', 'f_max'), [0.003, 0.08, 0.0, 70.0])
     """
     inv = params.inverter
