@@ -31,13 +31,18 @@ def _cell(v) -> str:
     return str(v).replace("|", "\\|").replace("\n", " ")
 
 
+def _value_cell(v) -> str:
+    """A preset value: a number as a float, a switch's word ("signed") or flag as it is."""
+    return _cell(float(v) if isinstance(v, int | float) and not isinstance(v, bool) else v)
+
+
 def provenance_markdown(name: str = "paper") -> str:
     from ifmdh_tf.parameters import presets
 
     prov = presets.provenance(name)
     lines = ["| key | value | unit | source | note |", "|---|---|---|---|---|"]
     for key, row in prov.items():
-        lines.append(f"| `{key}` | {_cell(float(row['value']))} | {_cell(row['unit'])} | "
+        lines.append(f"| `{key}` | {_value_cell(row['value'])} | {_cell(row['unit'])} | "
                      f"{row['source']} | {_cell(row['note'])} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
@@ -66,8 +71,9 @@ def preset_differences_markdown() -> str:
         if name == "paper":
             continue
         for key, row in presets.provenance(name).items():
-            if row["value"] != base[key]["value"] or row["note"] != base[key]["note"]:
-                lines.append(f"| {name} | `{key}` | {_cell(float(row['value']))} | "
+            ref = base.get(key, {})  # a table the paper's model has not (the relief valve)
+            if row["value"] != ref.get("value") or row["note"] != ref.get("note"):
+                lines.append(f"| {name} | `{key}` | {_value_cell(row['value'])} | "
                              f"{row['source']} | {_cell(row['note'])} |")  # fmt: skip
     if len(lines) == 2:
         lines.append("| – | – | – | – | the presets equal `paper` |")
@@ -214,8 +220,7 @@ def toplevel_markdown() -> str:
 
 
 #: the layer folders of the package, bottom up (the API reference has one section each)
-LAYERS = ("support", "physics", "parameters", "numeric", "analysis", "blocks", "closed_loop",
-          "simulation", "sweeps", "fit", "diagnosis", "fmu", "paper")  # fmt: skip
+LAYERS = tuple(__import__("ifmdh_tf")._SUBPACKAGES)
 
 
 def api_groups() -> tuple:

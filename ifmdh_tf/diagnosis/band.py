@@ -192,7 +192,7 @@ def broadband_test(r, noise, smooth_order: int, alpha: float, tests: int = 1) ->
 
     The whitened residual is split into octave bands of DCT coefficients above the smooth
     band; in each, the band's power over each of ``W`` windows (its expected share of the
-    band's variance ``d_w``, :func:`_band_variance`) is compared with its power over the other
+    band's variance ``d_w``, ``_band_variance``) is compared with its power over the other
     windows: for stationary noise the ratio is ``F(d_w, d_rest)`` whatever the noise spectrum's
     level in that band, so a noise model slightly off in shape (a second correlation time)
     does not fire it, while a model error that sits at the transients of the record does.
@@ -286,7 +286,7 @@ _SHAFTS = (("pump shaft", "n_p_rpm"), ("e-motor shaft", "n_e_rpm"),
 def physical_frequencies(params, df, sim=None) -> tuple[list, str]:
     """Physical frequencies of a record: ``([(name, f_Hz), ...], where the speeds came from)``.
 
-    Shaft frequencies (pump, e-motor, hydraulic motor; 1× to :data:`HARMONICS`×) from the
+    Shaft frequencies (pump, e-motor, hydraulic motor; 1× to ``HARMONICS``×) from the
     mean measured speed where the record has the channel, else the mean simulated one
     (``sim``, the model's outputs on the record); the piston frequency ``z_p × pump shaft``
     (1×, 2×); the supply frequency and its harmonics; the modes of the linearisation at the

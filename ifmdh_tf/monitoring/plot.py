@@ -61,7 +61,7 @@ def _effects_panel(ax, res):
 
 
 def plot_monitor(res, *, ax=None):
-    """The figure of :meth:`MonitorResult.plot`; returns the Figure."""
+    """The figure of :meth:`ifmdh_tf.monitoring.result.MonitorResult.plot`; returns the Figure."""
     from ..support.plotting import new_figure
 
     keys = res.keys

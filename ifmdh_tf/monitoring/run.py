@@ -168,7 +168,7 @@ def monitor(records, params, *, recalibrate=(), workers: int | None = None,
         Candidate effects of each diagnosis (default the whole catalogue).
     figures : path, optional
         A folder where each diagnosed record's figure is written
-        (:func:`figure_name`).
+        (``figure_name``).
     progress : bool, optional
         A progress bar over the records on stderr (None: when stderr is a terminal).
     exclude : sequence of path

@@ -56,7 +56,7 @@ def _mean(d: dict) -> float:
 def row_of(report, name: str) -> dict:
     """The trend-table row of a diagnosis report (without ``index`` and ``recorded``).
 
-    The values and standard errors are the report's :attr:`estimates` (the joint fit of the
+    The values and standard errors are the report's ``estimates`` (the joint fit of the
     story the record supports).  They are the same fits' numbers as the ``stderr`` beside the
     ``parameters`` of the report's ``effects`` and ``recalibrated`` objects, and cover the
     records whose verdict is ``consistent`` too (their ``recalibrated`` is empty); reading the

@@ -1,7 +1,7 @@
 """Trends and changes across records: what the story of a sequence of diagnoses is.
 
 Each record gives an estimate ``y_i`` of a parameter with its standard error ``s_i``
-(:attr:`~ifmdh_tf.diagnosis.DiagnosisReport.estimates`).
+(``DiagnosisReport.estimates``, :class:`ifmdh_tf.diagnosis.report.DiagnosisReport`).
 
 **Trend** (:func:`trend`): a straight line ``y = a + b·i`` over the record index ``i``,
 fitted by Huber's M-estimator on the residuals whitened by ``s_i`` (iteratively

@@ -145,8 +145,8 @@ def _compile(code):
 def functions(bound):
     """Compiled ``(rhs, jac)`` with odeint's signature ``f(y, t, *args)``, or None.
 
-    ``args`` are ``(tab, p)``: the input table (:func:`input_table`) and the parameter
-    vector (see :func:`odeint_args`).  None when numba is missing or
+    ``args`` are ``(tab, p)``: the input table (``input_table``) and the parameter
+    vector (see ``odeint_args``).  None when numba is missing or
     the specialisation has correction maps.
 
     Examples
@@ -181,7 +181,7 @@ def input_table(sig) -> np.ndarray:
 
 def odeint_args(sig, p) -> tuple:
     """The extra odeint arguments of :func:`functions` for an
-    :class:`~ifmdh_tf.simulation.fast_path.InputSignal`: its :func:`input_table` and the
+    :class:`~ifmdh_tf.simulation.fast_path.InputSignal`: its ``input_table`` and the
     parameter vector ``p``."""
     return input_table(sig), np.asarray(p, float)
 

@@ -33,7 +33,7 @@ def _scalar_ssqrt(x):
     return math.copysign(math.sqrt(abs(x)), x)
 
 
-#: below this |P| [Pa] the slope of sign(P)·sqrt(abs(P)) is held at its value there: the true
+#: below this abs(P) [Pa] the slope of sign(P)·sqrt(abs(P)) is held at its value there: the true
 #: slope is infinite at P = 0, where a record at standstill sits, and 0·inf (a neutral
 #: turbulent leakage) would make the Jacobian and the sensitivities NaN
 SSQRT_FLOOR = 1.0

@@ -525,7 +525,7 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
 
 def connect_scheduler(scheduler):
     """A ``distributed.Client`` of the Dask scheduler at ``scheduler`` (ParameterError, one
-    line, when it cannot be reached within :data:`SCHEDULER_TIMEOUT`)."""
+    line, when it cannot be reached within ``SCHEDULER_TIMEOUT``)."""
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - distributed is a dependency here
