@@ -189,8 +189,9 @@ def motor_equations() -> list[tuple[str, str, str]]:
     R_rt, w_0 = _sym("R_r_t", r"\tilde R_r"), _sym("omega_0", r"\omega_0")
     gain, tau = p("effects.rotor_heating.gain"), p("effects.rotor_heating.tau")
     defs = {
-        U_s: motor.vf_voltage(f_s, p("U_rated"), p("f_rated"), p("U_boost"),
-                              field_weakening=p("fw")),
+        U_s: motor.vf_voltage(
+            f_s, p("U_rated"), p("f_rated"), p("U_boost"), field_weakening=p("fw")
+        ),
         X: motor.reactance(f_s, p("X_ls"), p("X_lr"), p("f_rated")),
         w_sync: motor.sync_speed(f_s, p("n_p")),
         R_rt: p("R_r") * (1 + gain * (1 - sp.exp(-t / tau))),
