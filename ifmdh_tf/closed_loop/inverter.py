@@ -40,7 +40,15 @@ import sympy as sp
 from ..numeric import codegen
 from ..physics import model
 
-__all__ = ["TAU_RAMP", "clamp", "equations", "InverterEquations", "inverter_system", "sym_value"]
+__all__ = [
+    "TAU_RAMP",
+    "clamp",
+    "clamped",
+    "equations",
+    "InverterEquations",
+    "inverter_system",
+    "sym_value",
+]
 
 #: tracking time constant of the ramp generator [s]
 TAU_RAMP = 1e-3
@@ -117,6 +125,20 @@ def equations(inv, f_cmd=F_CMD) -> InverterEquations:
     return InverterEquations((F_R,), (rate,), F_R)
 
 
+def clamped(inv, f_cmd: float) -> float:
+    """A constant command as the inverter feeds it [Hz]: clamped to [f_min, f_max] (unchanged
+    without an ``[inverter]``), the steady value of :func:`equations`' clamp.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import inverter
+    >>> inverter.clamped(ifmdh_tf.presets.paper().inverter, 80.0), inverter.clamped(None, 80.0)
+    (70.0, 80.0)
+    """
+    return float(f_cmd) if inv is None else min(max(float(f_cmd), inv.f_min), inv.f_max)
+
+
 def initial_state(inv, f_cmd0: float) -> list:
     """Ramp-generator state at rest on the first command (empty without a ramp limit).
 
@@ -130,7 +152,7 @@ def initial_state(inv, f_cmd0: float) -> list:
     """
     if inv is None or inv.ramp == 0:
         return []
-    return [min(max(float(f_cmd0), inv.f_min), inv.f_max)]
+    return [clamped(inv, f_cmd0)]
 
 
 def inverter_system(params, *, name: str = "inverter") -> ct.NonlinearIOSystem:

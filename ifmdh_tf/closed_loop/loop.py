@@ -186,7 +186,7 @@ def _start(params, ctrl, ref0, T0, ff0):
         f_cmd, x0 = _speed_point(params, true_speed(params, ref0), T0)
     else:
         f_cmd, x0 = ref0, None
-    f0 = f_cmd if inv is None else min(max(f_cmd, inv.f_min), inv.f_max)
+    f0 = inverter.clamped(inv, f_cmd)
     if (x0 is None or f0 != f_cmd) and f0 == 0.0 and T0 == 0.0:
         x0 = np.zeros(7)  # at rest: the drive at standstill
     elif x0 is None or f0 != f_cmd:

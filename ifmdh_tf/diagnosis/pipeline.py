@@ -278,7 +278,7 @@ def _stage(name: str, df, channels):
 
 def _select(su, m, noise0, r0, alpha, opts, top, sens_rtol) -> Selection:
     """Stages 2-4: rank the stories, refit the best, add it, look again (forward selection)."""
-    screen = () if su.recalibrate else tuple(k for k in SCREEN if k not in su.recalibrate)
+    screen = () if su.recalibrate else tuple(SCREEN)  # declared keys replace the screen
     sig = signatures(su.params, su.fit_df, noise0, candidates=su.candidates,
                      fixed=su.recalibrate, screen=screen, duration=su.duration,
                      sens_rtol=sens_rtol)  # fmt: skip
@@ -531,7 +531,7 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     band = band_test(m.resid(su.params), sel.noise0, alpha)
     significant = bool(sel.significant or sel.added or band.flag)
     final = _final_params(su, sel) if significant else su.params
-    resid = m.resid(final) if final is not su.params else m.resid(su.params)
+    resid = m.resid(final)
     noise = noise_of(su, resid, su.noise_given)
     consistent = not detect(resid, noise, alpha).flag
     band = band_test(resid, noise, alpha) if final is not su.params else band
