@@ -1629,6 +1629,7 @@ NB08 = [
     trend across them, and the record where the friction appears.
     """),
     code("""
+    %matplotlib inline
     import tempfile
     from pathlib import Path
 

@@ -114,12 +114,6 @@ def test_generated_rhs_is_nominal_plus_the_closed_form(equation, values, x, t):
         pytest.param(
             "line",
             {"c_const": 2e-6, "c_sqrtP": -3e-10, "c_cos": 1e-6, "frequency": 0.9},
-            marks=pytest.mark.xfail(
-                reason="q_p_Lmin against effects.extra_term.line.c_const: 6.8e-4 of the largest "
-                "value since the model switches entered the equations (2.0e-4 before; the "
-                "same with the old preset's values, so not the preset); cause not found yet",
-                strict=False,
-            ),
         ),
         ("pump", {"c_tanh": 2.0, "c_omega_P": 1e-9}),
     ],
