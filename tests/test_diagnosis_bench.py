@@ -279,7 +279,7 @@ def test_issue_speed_case_four_declared_parameters_and_turbulent_leakage(paper):
 
 @pytest.fixture(scope="module")
 def noise_floor_case(paper):
-    """The accuracy benchmark's one confidently wrong record (seed 51005): a line pressure
+    """Seed 51005 of the accuracy benchmark, the record it got wrong: a line pressure
     drop at the noise floor on top of mis-set declared parameters."""
     truth = synthetic.misset(paper, {"motor.R_r": -0.0574, "hydraulic_motor.C_pm": 0.1285,
                                      "load.B_T": -0.0648})  # fmt: skip
