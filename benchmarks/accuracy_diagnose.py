@@ -45,6 +45,18 @@ Conditions, ``--n`` fresh records each (seeds from ``--seed``, never used in dev
 ``misset+delay``    a sensor delay of 10-20 ms on the mis-set, declared parameters -> ``effects``
                     with ``sensor_delay`` alone
 
+Combined conditions (what the bench's records mix and the ones above keep apart; each token
+means what it does above, ``eff`` one hidden catalogue effect, ``delay`` a 10-20 ms sensor
+delay, ``misset`` the mis-set declared parameters, ``three`` only n_m_rpm, p_MPa and T_sh_Nm
+measured; every record at ``--rate``): ``two_pole+eff``, ``coloured+delay``,
+``two_pole+delay``, ``misset+coloured+eff``, ``misset+two_pole+delay``, ``three+coloured+eff``,
+``three+delay``, ``three+misset``, ``three+two_pole``, ``delay+eff``, ``quantised+eff``,
+``two_pole+sensor``, ``three+coloured+misset+eff``; ``two_time`` is noise with two
+correlation times as the *sum* of two AR(1) processes (3-10 ms and 20-60 ms, equal variance;
+70 % of the variance, the rest white), where ``two_pole`` cascades two first-order filters:
+``two_time``, ``two_time+eff``, ``two_time+delay``, ``misset+two_time``,
+``three+two_time+eff``, ``three+two_time+delay``.
+
 Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3: the truth's and the
 diagnosed model's outputs differ by at least 3 noise σ (summed in quadrature over the record and
 the channels), and the truth's structure is not in the diagnosed model (a hidden effect missing,
@@ -93,6 +105,14 @@ CONDITIONS = ["misset", "misset+eff", "pair", "coloured", "null", "sensor", "sen
               "load", "misset+coloured", "misset+sensor", "misset+load", "drag", "ripple_load",
               "ripple_pump", "coloured+eff", "two_pole", "quantised", "three_channel",
               "misset+delay"]  # fmt: skip
+COMBINED = ["two_pole+eff", "coloured+delay", "two_pole+delay", "misset+coloured+eff",
+            "misset+two_pole+delay", "three+coloured+eff", "three+delay", "three+misset",
+            "three+two_pole", "delay+eff", "quantised+eff", "two_pole+sensor",
+            "three+coloured+misset+eff", "two_time", "two_time+eff", "two_time+delay",
+            "misset+two_time", "three+two_time+eff", "three+two_time+delay"]  # fmt: skip
+CONDITIONS += COMBINED
+# the effects drawn beside a delay (a delay is its own effect; two delays cannot be told apart)
+WITH_DELAY = [e for e in SINGLE if e != "sensor_delay"]
 FAST = [500.0, 1000.0, 2000.0]
 THREE = ["n_m_rpm", "p_MPa", "T_sh_Nm"]
 
@@ -114,6 +134,8 @@ def _sensor_fault(i, rng):
 
 def case(kind, i, seed, duration, rate):
     """One record: (record, diagnose kwargs, expectation)."""
+    if kind in COMBINED:
+        return combined_case(kind, i, seed, duration, rate)
     from ifmdh_tf.diagnosis import synthetic
     from ifmdh_tf.parameters import presets
 
@@ -177,6 +199,50 @@ def case(kind, i, seed, duration, rate):
     return rec, kw, exp
 
 
+def combined_case(kind, i, seed, duration, rate):
+    """A record mixing the tokens of ``kind`` (see the module docstring)."""
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.parameters import presets
+
+    tokens = set(kind.split("+"))
+    rng = np.random.default_rng(seed)
+    p = presets.paper()
+    inp = synthetic.protocol(int(rng.integers(1 << 30)), duration=duration, sample_rate=rate)
+    kw: dict = {}
+    exp = {"verdict": "consistent", "effects": {}, "location": None, "recal": {}, "rate": rate}
+    truth = p
+    if "misset" in tokens:
+        changes = _misset(rng)
+        truth = synthetic.misset(p, changes)
+        kw["recalibrate"] = RECAL
+        exp["verdict"] = "parameters"
+        flat = truth.to_dict()
+        exp["recal"] = {k: (float(flat[k]), abs(v)) for k, v in changes.items()}
+    if "eff" in tokens:
+        pool = WITH_DELAY if "delay" in tokens else SINGLE
+        e = pool[(i + COMBINED.index(kind)) % len(pool)]
+        exp["effects"][e] = synthetic.draw_effect(e, rng, duration)
+    if "delay" in tokens:
+        exp["effects"]["sensor_delay"] = {"delay": float(rng.uniform(0.010, 0.020))}
+    if "sensor" in tokens:
+        e, v = _sensor_fault(i, rng)
+        exp["effects"][f"{e}.{v['channel']}"] = v
+    for key, v in exp["effects"].items():
+        truth = truth.with_effect(key.split(".")[0], **v)
+        exp["verdict"] = "effects"
+    chans = THREE if "three" in tokens else synthetic.DEFAULT_CHANNELS
+    coloured = "coloured" in tokens
+    shaped = tokens & {"two_pole", "two_time", "quantised"}
+    rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)),
+                           noise_tau=float(rng.uniform(0.005, 0.03)) if coloured else None,
+                           noise_share=0.7, channels=chans,
+                           noise=None if shaped else 1.0)  # fmt: skip
+    for token in shaped:
+        _bench_noise(token, rec, chans, rng)
+    exp["truth"], exp["true_inputs"] = truth, inp
+    return rec, kw, exp
+
+
 def _ripple(kind, truth, p, inp, rng, exp):
     """The periodic disturbances: truth-only ``extra_term`` sines."""
     if kind == "ripple_load":
@@ -209,6 +275,13 @@ def _bench_noise(kind, rec, chans, rng):
             for tau in (rng.uniform(0.003, 0.01), rng.uniform(0.02, 0.06)):
                 x = lfilter([1.0], [1.0, -np.exp(-dt / tau)], x)
             x = x[20000:] / np.std(x[20000:])
+            rec[c] += s * (np.sqrt(0.7) * x + np.sqrt(0.3) * rng.normal(0, 1, n))
+        elif kind == "two_time":  # the sum of two AR(1) processes of equal variance
+            x = np.zeros(n)
+            for tau in (rng.uniform(0.003, 0.01), rng.uniform(0.02, 0.06)):
+                y = lfilter([1.0], [1.0, -np.exp(-dt / tau)], rng.normal(0, 1, n + 20000))
+                x += y[20000:] / np.std(y[20000:]) / np.sqrt(2.0)
+            x /= np.std(x)
             rec[c] += s * (np.sqrt(0.7) * x + np.sqrt(0.3) * rng.normal(0, 1, n))
         elif kind == "quantised":
             q = 2.0 * s

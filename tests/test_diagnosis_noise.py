@@ -88,3 +88,46 @@ def test_psd_matches_the_ar1_closed_form():
     assert s[0] == pytest.approx(0.04 + 0.01 / 0.01)
     assert nm.sigma == pytest.approx(math.sqrt(0.04 + 0.01 / (1 - 0.81)))
     assert nm.tau == pytest.approx(-1e-3 / math.log(0.9))
+
+
+def _two_times(rng, n, dt, tau1, tau2, share=0.7):
+    """White noise plus the *sum* of two AR(1) processes of equal variance (noise with two
+    correlation times, e.g. a sensor filter beside a slower vibration)."""
+    from scipy.signal import lfilter
+
+    x = 0.0
+    for tau in (tau1, tau2):
+        y = lfilter([1.0], [1.0, -math.exp(-dt / tau)], rng.normal(0.0, 1.0, n + 20000))[20000:]
+        x = x + y / np.std(y) / math.sqrt(2.0)
+    return math.sqrt(share) * x / np.std(x) + math.sqrt(1.0 - share) * rng.normal(0.0, 1.0, n)
+
+
+def test_two_correlation_times_are_recovered():
+    """On a long record the second AR part is kept and both correlation times come out."""
+    rng = np.random.default_rng(11)
+    dt = 1e-3
+    x = _two_times(rng, 60000, dt, 0.004, 0.04)
+    nm = estimate_channel(x, smooth_order(60000, 60.0), dt)
+    assert nm.ar2 > 0
+    assert sorted([nm.tau, nm.tau2]) == pytest.approx([0.004, 0.04], rel=0.25)
+    assert nm.sigma == pytest.approx(float(np.std(x)), rel=0.05)
+    # the model's spectrum is the sum of its parts: its variance is the integral of psd
+    assert float(np.mean(nm.psd(60000))) == pytest.approx(nm.sigma**2, rel=1e-3)
+
+
+def test_smooth_test_keeps_its_level_on_noise_with_two_correlation_times():
+    """200 null draws (6 s at 1 kHz, τ 3-10 ms and 20-60 ms summed) at alpha = 1 %: at most
+    7 alarms (P < 0.5 % at the 1.3 % measured on 600 other draws; a second correlation time
+    near the smooth band's edge, 1/(2π·2 Hz) = 80 ms, is not always told apart).
+
+    With one AR part the model extrapolated the wrong level into the smooth band and fired
+    on 9.5 % of such draws (4.3 % with a second part kept only under BIC)."""
+    rng = np.random.default_rng(2024)
+    dt, n = 1e-3, 6000
+    K = smooth_order(n, n * dt)
+    alarms = 0
+    for _ in range(200):
+        x = _two_times(rng, n, dt, rng.uniform(0.003, 0.01), rng.uniform(0.02, 0.06))
+        nm = estimate_channel(x, K, dt)
+        alarms += smooth_test(x, nm, K, 0.01).flag
+    assert alarms <= 7

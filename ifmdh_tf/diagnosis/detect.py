@@ -35,8 +35,8 @@ import numpy as np
 
 from .noise import ChannelNoise, NoiseModel, idct
 
-__all__ = ["F_SMOOTH", "smooth_order", "SmoothTest", "smooth_test", "Detection", "detect",
-           "regions"]  # fmt: skip
+__all__ = ["F_SMOOTH", "smooth_order", "SmoothTest", "smooth_test", "smooth_test_whitened",
+           "Detection", "detect", "regions"]  # fmt: skip
 
 #: cut-off frequency of the smooth residual model [Hz] (lower on long records: :func:`smooth_order`)
 F_SMOOTH = 2.0
@@ -71,11 +71,17 @@ class SmoothTest:
 
 def smooth_test(r, noise: ChannelNoise, K: int, alpha: float) -> SmoothTest:
     """The penalised smooth correction of residual ``r`` under ``noise`` at level ``alpha``."""
+    r = np.asarray(r, float)
+    return smooth_test_whitened(noise.whiten(r / noise.sigma), K, alpha)
+
+
+def smooth_test_whitened(u, K: int, alpha: float) -> SmoothTest:
+    """:func:`smooth_test` on whitened DCT coefficients ``u`` (independent N(0, 1) under the
+    noise model)."""
     from scipy import stats
 
-    r = np.asarray(r, float)
-    n = r.size
-    u = noise.whiten(r / noise.sigma)
+    u = np.asarray(u, float)
+    n = u.size
     K = int(min(max(K, 1), n))
     cum = np.cumsum(u[:K] ** 2)
     ks = sorted({min(2**j, K) for j in range(0, int(math.log2(K)) + 2)})

@@ -85,6 +85,9 @@ class ChannelNoise:
     keep : ndarray of bool, optional
         Samples that count (False: clipped, see :mod:`~ifmdh_tf.diagnosis.clipping`);
         :meth:`whiten` zeroes the others in a signal of that length first.
+    ar2, phi2 : float
+        A second AR(1) component (innovation standard deviation and coefficient; 0: none),
+        for noise with two correlation times.
     """
 
     white: float
@@ -92,11 +95,14 @@ class ChannelNoise:
     phi: float
     dt: float
     keep: np.ndarray | None = field(default=None, compare=False, repr=False)
+    ar2: float = 0.0
+    phi2: float = 0.0
 
     @property
     def sigma(self) -> float:
         """Total standard deviation of the noise."""
-        return math.sqrt(self.white**2 + self.ar**2 / (1.0 - self.phi**2))
+        return math.sqrt(self.white**2 + self.ar**2 / (1.0 - self.phi**2)
+                         + self.ar2**2 / (1.0 - self.phi2**2))  # fmt: skip
 
     @property
     def tau(self) -> float:
@@ -105,10 +111,20 @@ class ChannelNoise:
             return 0.0
         return -self.dt / math.log(self.phi)
 
+    @property
+    def tau2(self) -> float:
+        """Correlation time of the second AR part [s] (0: none)."""
+        if self.ar2 == 0 or self.phi2 <= 0:
+            return 0.0
+        return -self.dt / math.log(self.phi2)
+
     def psd(self, n: int) -> np.ndarray:
         """Variance of each of the ``n`` DCT-II coefficients of a noise record."""
-        w = math.pi * np.arange(n) / n
-        return self.white**2 + self.ar**2 / (1.0 - 2.0 * self.phi * np.cos(w) + self.phi**2)
+        cw = np.cos(math.pi * np.arange(n) / n)
+        out = self.white**2 + self.ar**2 / (1.0 - 2.0 * self.phi * cw + self.phi**2)
+        if self.ar2:
+            out = out + self.ar2**2 / (1.0 - 2.0 * self.phi2 * cw + self.phi2**2)
+        return out
 
     def whiten(self, x: np.ndarray) -> np.ndarray:
         """Whitened DCT coefficients of a σ-weighted signal ``x`` (along axis 0).
@@ -125,7 +141,8 @@ class ChannelNoise:
 
     def to_dict(self) -> dict:
         return {"sigma": self.sigma, "white": self.white, "ar": self.ar, "phi": self.phi,
-                "tau_s": self.tau}  # fmt: skip
+                "tau_s": self.tau, "ar2": self.ar2, "phi2": self.phi2,
+                "tau2_s": self.tau2}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -167,20 +184,38 @@ class NoiseModel:
                                        for c, m in self.channels.items()})  # fmt: skip
 
 
-def _cost(d2: np.ndarray, cosw: np.ndarray, phi: float, rho: float):
+def _cost(d2: np.ndarray, cosw: np.ndarray, phi: float, rho: float, w=None):
     """Whittle cost of one (φ, ρ) with the scale profiled out: ``(cost, c)``.
 
     The spectrum is ``c·(ρ + g(ω))``, ``g = (1 − φ)²/(1 − 2φ·cos ω + φ²)`` (1 at ω = 0):
-    ``ρ`` is the white level relative to the AR part's level at zero frequency.
+    ``ρ`` is the white level relative to the AR part's level at zero frequency.  With ``w``,
+    ``d2`` are means of bins of ``w`` ordinates (:func:`_binned`).
     """
     h = rho + (1.0 - phi) ** 2 / (1.0 - 2.0 * phi * cosw + phi**2)
+    if w is None:
+        m = d2.size
+        c = float(np.mean(d2 / h))
+        return m * math.log(max(c, 1e-300)) + float(np.sum(np.log(h))) + m, c
+    M = float(np.sum(w))
+    c = float(np.sum(w * d2 / h)) / M
+    return M * math.log(max(c, 1e-300)) + float(np.sum(w * np.log(h))) + M, c
+
+
+def _binned(d2: np.ndarray, cosw: np.ndarray):
+    """Means of :data:`_BIN` neighbouring ordinates and their cos ω, with the bin sizes
+    (a sufficient summary where the spectrum is smooth, for the searches), or None when too
+    few ordinates."""
     m = d2.size
-    c = float(np.mean(d2 / h))
-    return m * math.log(max(c, 1e-300)) + float(np.sum(np.log(h))) + m, c
+    nb = m // _BIN
+    if nb < 16:
+        return None
+    return (d2[: nb * _BIN].reshape(nb, _BIN).mean(axis=1),
+            cosw[: nb * _BIN].reshape(nb, _BIN).mean(axis=1), np.full(nb, float(_BIN)))  # fmt: skip
 
 
 def _fit_ar(d2: np.ndarray, cosw: np.ndarray, tau_max: float):
-    """Minimise the Whittle cost over log τ (samples) and log ρ: ``(cost, φ, ρ, c)``.
+    """Minimise the Whittle cost over log τ (samples) and log ρ: ``(cost, φ, ρ, c)`` (the
+    search on bins of :data:`_BIN` ordinates, the cost returned on all of them).
 
     A coarse grid (correlation times from a third of a sample to ``tau_max``; white-to-AR
     ratios over ten decades, since a strongly coloured channel has a white floor many
@@ -191,11 +226,13 @@ def _fit_ar(d2: np.ndarray, cosw: np.ndarray, tau_max: float):
 
     lt_lo, lt_hi = math.log(1.0 / 3.0), math.log(tau_max)
     lr_lo, lr_hi = math.log(1e-7), math.log(1e3)
+    b = _binned(d2, cosw)
+    db, cb, wb = b if b is not None else (d2, cosw, None)
 
     def cost(z):
         lt = min(max(z[0], lt_lo), lt_hi)
         lr = min(max(z[1], lr_lo), lr_hi)
-        return _cost(d2, cosw, math.exp(-1.0 / math.exp(lt)), math.exp(lr))[0]
+        return _cost(db, cb, math.exp(-1.0 / math.exp(lt)), math.exp(lr), wb)[0]
 
     grid = [(cost((lt, lr)), lt, lr) for lt in np.linspace(lt_lo, lt_hi, 16)
             for lr in np.linspace(lr_lo, lr_hi, 21)]  # fmt: skip
@@ -246,12 +283,84 @@ def estimate_channel(r, smooth_order: int, dt: float, phi_max: float | None = No
     phi_max = min(phi_max, _PHI_MAX)
     if phi_max <= 0.05:
         return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
-    cost, phi, rho, c = _fit_ar(d2, cosw, -1.0 / math.log(phi_max))
+    tau_max = -1.0 / math.log(phi_max)
+    cost, phi, rho, c = _fit_ar(d2, cosw, tau_max)
     if white_cost - cost < 2 * math.log(m):
         return ChannelNoise(white=math.sqrt(s0), ar=0.0, phi=0.0, dt=float(dt))
     # S = c·(ρ + (1 − φ)²/(1 − 2φ cos ω + φ²)): white² = c·ρ, ar² = c·(1 − φ)²
-    return ChannelNoise(white=math.sqrt(c * rho), ar=math.sqrt(c) * (1.0 - phi), phi=phi,
-                        dt=float(dt))  # fmt: skip
+    one = ChannelNoise(white=math.sqrt(c * rho), ar=math.sqrt(c) * (1.0 - phi), phi=phi,
+                       dt=float(dt))  # fmt: skip
+    two = _fit_two(d2, cosw, tau_max, phi, rho)
+    if two is None or cost - two[0] < TWO_GATE:  # two more numbers must pay for AIC
+        return one
+    _, p1, p2, rw, r2, c2 = two
+    return ChannelNoise(white=math.sqrt(c2 * rw), ar=math.sqrt(c2) * (1.0 - p1), phi=p1,
+                        ar2=math.sqrt(c2 * r2) * (1.0 - p2), phi2=p2, dt=float(dt))  # fmt: skip
+
+
+#: the second AR part is kept when it lowers the Whittle cost (−2 log-likelihood) by more
+#: than this: Akaike's 2 per number, not BIC's ln(m) - a second correlation time missed
+#: makes the model extrapolate the wrong level into the smooth band (false alarms there on
+#: 4 % of noise records with two correlation times under BIC, 1.3 % under AIC, at 1 %)
+TWO_GATE = 4.0
+#: periodogram ordinates averaged per bin in the search of the two-component model
+_BIN = 8
+
+
+def _g(cosw, phi):
+    return (1.0 - phi) ** 2 / (1.0 - 2.0 * phi * cosw + phi**2)
+
+
+def _cost_two(d2, cosw, w, phi1, phi2, rho_w, rho2):
+    """Whittle cost of white + two AR(1) parts, ``c·(ρ_w + g(φ1) + ρ2·g(φ2))``, on bins of
+    mean ordinates ``d2`` with ``w`` ordinates each (scale profiled out): ``(cost, c)``."""
+    h = rho_w + _g(cosw, phi1) + rho2 * _g(cosw, phi2)
+    M = float(np.sum(w))
+    c = float(np.sum(w * d2 / h)) / M
+    return M * math.log(max(c, 1e-300)) + float(np.sum(w * np.log(h))) + M, c
+
+
+def _fit_two(d2, cosw, tau_max: float, phi: float, rho: float):
+    """White noise plus two AR(1) parts (two correlation times), started from the one-part
+    fit ``(φ, ρ)`` with a second part on a grid: ``(cost, φ1, φ2, ρ_w, ρ2, c)`` on all
+    ordinates, or None.  The search runs on bins of :data:`_BIN` ordinates (their mean is a
+    sufficient summary where the spectrum is smooth), the final cost on every ordinate."""
+    from scipy.optimize import minimize
+
+    m = d2.size
+    b = _binned(d2, cosw)
+    if b is None:
+        return None
+    db, cb, wb = b
+    lt_lo, lt_hi = math.log(1.0 / 3.0), math.log(tau_max)
+    lr_lo, lr_hi = math.log(1e-7), math.log(1e3)
+
+    def unpack(z):
+        lt1, lt2 = (min(max(v, lt_lo), lt_hi) for v in z[:2])
+        lw, l2 = (min(max(v, lr_lo), lr_hi) for v in z[2:])
+        return (math.exp(-1.0 / math.exp(lt1)), math.exp(-1.0 / math.exp(lt2)),
+                math.exp(lw), math.exp(l2))  # fmt: skip
+
+    def cost(z):
+        return _cost_two(db, cb, wb, *unpack(z))[0]
+
+    lt1 = math.log(max(-1.0 / math.log(max(phi, 1e-300)), 1.0 / 3.0)) if phi > 0 else lt_lo
+    lw = math.log(max(rho, 1e-7))
+    grid = np.linspace(lt_lo, lt_hi, 10)
+    # the one-part fit beside a second part, and every pair of correlation times (the
+    # one-part fit often sits between the two, a basin the pairs avoid)
+    starts = [(lt1, b, lw, lr2) for b in grid for lr2 in np.log([1e-3, 1e-2, 0.1, 1.0, 10.0])]
+    starts += [(a, b, lw, lr2) for i, a in enumerate(grid) for b in grid[i + 1 :]
+               for lr2 in np.log([0.1, 1.0, 10.0])]  # fmt: skip
+    best = None
+    for z0 in sorted(starts, key=cost)[:3]:
+        res = minimize(cost, z0, method="Nelder-Mead",
+                       options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 800})  # fmt: skip
+        if best is None or res.fun < best.fun:
+            best = res
+    p1, p2, rw, r2 = unpack(best.x)
+    val, c = _cost_two(d2, cosw, np.ones(m), p1, p2, rw, r2)
+    return val, p1, p2, rw, r2, c
 
 
 def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None = None,
@@ -273,5 +382,5 @@ def estimate_noise(resid: dict, smooth_order: int, dt: float, given: dict | None
         else:
             m = estimate_channel(np.asarray(r, float) * k, smooth_order, dt)
             g = math.sqrt(k.size / max(int(k.sum()), 1))
-            out[c] = replace(m, white=m.white * g, ar=m.ar * g, keep=k)
+            out[c] = replace(m, white=m.white * g, ar=m.ar * g, ar2=m.ar2 * g, keep=k)
     return NoiseModel(channels=out, smooth_order=int(smooth_order))

@@ -537,8 +537,10 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     band = band_test(resid, noise, alpha) if final is not su.params else band
     doubts = _doubts(su, sel, opts) if significant else []
     vkeep = {c: k[su.val_start :] for c, k in (su.val_keep or {}).items()}
+    story = _story_of(sel) if final is not su.params else None
     val = validate(su.val_df, su.val_start, su.params, final, noise.with_keep(vkeep),
-                   alpha=alpha, rtol=opts["rtol"], source=su.val_source)  # fmt: skip
+                   alpha=alpha, rtol=opts["rtol"], source=su.val_source,
+                   fit=story.fit if story is not None else None)  # fmt: skip
     added = [ev.effect_entry(s) for s in sel.added] if significant else []
     recal: dict = {}
     recal_se: tuple[dict, dict] = ({}, {})

@@ -7,15 +7,27 @@ split, the whole record, so the held-out part starts from the right state) and c
 there: nrmse before and after, and the smooth test of the detection stage on the
 diagnosed model's held-out residual with the fit part's noise model.  The check *agrees*
 when that residual is consistent with noise and no channel got worse.
+
+The fitted values carry an estimation error, which the held-out residual shows as well: with
+the right model its whitened coefficients are ``u = e + G·δ``, ``e`` the noise, ``G`` the
+whitened held-out sensitivities to the fitted keys and ``δ ~ N(0, C)`` the error of the fit
+(``C`` its covariance).  So ``u ~ N(0, I + G·C·Gᵀ)``, and the smooth test runs on
+``(I + G·C·Gᵀ)^(-1/2)·u``, which is N(0, I) again: without it, a record whose fitted
+parameters are nearly collinear (a displacement loss beside a mis-set leakage) failed its own
+held-out check at far more than ``alpha``.  Only the uncertainty the fit reports is taken
+out, so an effect missing from the model still shows.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import DataError
+import numpy as np
+
+from ..errors import DataError, IfmdhError
 from ..fit import nrmse
-from .detect import detect
+from ..fit.problem import current_value, with_values
+from .detect import Detection, smooth_test_whitened
 
 __all__ = ["HOLDOUT", "Validation", "split", "validate"]
 
@@ -63,8 +75,9 @@ def check_channels(val_df, channels) -> None:
 
 
 def validate(val_df, start: int, nominal, final, noise, *, alpha: float, rtol: float,
-             source: str) -> Validation:  # fmt: skip
-    """Compare ``nominal`` and ``final`` on ``val_df.iloc[start:]``."""
+             source: str, fit=None) -> Validation:  # fmt: skip
+    """Compare ``nominal`` and ``final`` on ``val_df.iloc[start:]``; ``fit`` (the FitResult
+    that gave ``final``) lets the test allow for its estimation error."""
     from ..simulation.fast_path import simulate
 
     channels = list(noise.channels)
@@ -74,9 +87,72 @@ def validate(val_df, start: int, nominal, final, noise, *, alpha: float, rtol: f
     before = {c: nrmse(y[c], sim0[c].to_numpy(float)[start:]) for c in channels}
     after = {c: nrmse(y[c], sim1[c].to_numpy(float)[start:]) for c in channels}
     resid = {c: y[c] - sim1[c].to_numpy(float)[start:] for c in channels}
-    consistent = not detect(resid, noise, alpha).flag
+    u = {c: noise.channels[c].whiten(resid[c] / noise.channels[c].sigma) for c in channels}
+    if fit is not None and final is not nominal:
+        sens = held_out_sensitivities(final, fit, val_df, start, sim1, channels, rtol)
+        u = predictive_whitened(u, sens, noise)
+    consistent = not detect_whitened(u, noise, alpha).flag
     worse = any(after[c] > before[c] * 1.02 + 1e-12 for c in channels)
     t = val_df["time_s"].to_numpy(float)
     return Validation(t_start=float(t[start]), t_end=float(t[-1]), nrmse_before=before,
                       nrmse_after=after, consistent=consistent,
                       agrees=bool(consistent and not worse), source=source)  # fmt: skip
+
+
+def detect_whitened(u: dict, noise, alpha: float) -> Detection:
+    """:func:`~ifmdh_tf.diagnosis.detect.detect` on whitened coefficients."""
+    a_c = alpha / max(len(u), 1)
+    tests = {c: smooth_test_whitened(v, noise.smooth_order, a_c) for c, v in u.items()}
+    return Detection(tests=tests, flag=any(t.flag for t in tests.values()))
+
+
+def held_out_sensitivities(final, fit, val_df, start, sim1, channels, rtol):
+    """``(C, {channel: (n, k) array})``: the fit's covariance of its keys with a finite
+    standard error, and the held-out outputs' secant sensitivities to them (a step of one
+    standard error, at most 10 % of the value; the other way if that step fails)."""
+    from ..simulation.fast_path import simulate
+
+    keys = [k for k in fit.keys if np.isfinite(fit.stderr.get(k, np.inf)) and fit.stderr[k] > 0]
+    cols: dict = {c: [] for c in channels}
+    used = []
+    for k in keys:
+        v = current_value(final, k)
+        v = float(fit.values[k]) if v is None else v
+        h = float(fit.stderr[k])
+        if v != 0.0:
+            h = min(h, 0.1 * abs(v))
+        for step in (h, -h):
+            try:
+                sim = simulate(with_values(final, {k: v + step}), val_df, rtol=rtol)
+            except IfmdhError:
+                continue
+            for c in channels:
+                d = sim[c].to_numpy(float)[start:] - sim1[c].to_numpy(float)[start:]
+                cols[c].append(d / step)
+            used.append(k)
+            break
+    idx = [list(fit.keys).index(k) for k in used]
+    cov = np.asarray(fit.covariance, float)[np.ix_(idx, idx)]
+    return cov, {c: np.column_stack(v) if v else None for c, v in cols.items()}
+
+
+def predictive_whitened(u: dict, sens, noise) -> dict:
+    """``(I + G·C·Gᵀ)^(-1/2)·u`` per channel (see the module docstring)."""
+    cov, cols = sens
+    if cov.size == 0 or not np.all(np.isfinite(cov)):
+        return u
+    channels = list(u)
+    G = np.vstack([noise.channels[c].whiten(cols[c] / noise.channels[c].sigma)
+                   for c in channels])  # fmt: skip
+    w, V = np.linalg.eigh(0.5 * (cov + cov.T))
+    root = V * np.sqrt(np.clip(w, 0.0, None))  # C = root·rootᵀ
+    U, S, _ = np.linalg.svd(G @ root, full_matrices=False)
+    flat = np.concatenate([u[c] for c in channels])
+    shrink = 1.0 - 1.0 / np.sqrt(1.0 + S**2)
+    flat = flat - U @ (shrink * (U.T @ flat))
+    out, i = {}, 0
+    for c in channels:
+        n = u[c].size
+        out[c] = flat[i : i + n]
+        i += n
+    return out
