@@ -55,7 +55,8 @@ measured; every record at ``--rate``): ``two_pole+eff``, ``coloured+delay``,
 correlation times as the *sum* of two AR(1) processes (3-10 ms and 20-60 ms, equal variance;
 70 % of the variance, the rest white), where ``two_pole`` cascades two first-order filters:
 ``two_time``, ``two_time+eff``, ``two_time+delay``, ``misset+two_time``,
-``three+two_time+eff``, ``three+two_time+delay``.
+``three+two_time+eff``, ``three+two_time+delay``; ``two`` measures only n_m_rpm and p_MPa:
+``two+eff``, ``two+delay``, ``two+coloured+eff``, ``two+misset``, ``two+two_time``.
 
 Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3: the truth's and the
 diagnosed model's outputs differ by at least 3 noise σ (summed in quadrature over the record and
@@ -109,12 +110,14 @@ COMBINED = ["two_pole+eff", "coloured+delay", "two_pole+delay", "misset+coloured
             "misset+two_pole+delay", "three+coloured+eff", "three+delay", "three+misset",
             "three+two_pole", "delay+eff", "quantised+eff", "two_pole+sensor",
             "three+coloured+misset+eff", "two_time", "two_time+eff", "two_time+delay",
-            "misset+two_time", "three+two_time+eff", "three+two_time+delay"]  # fmt: skip
+            "misset+two_time", "three+two_time+eff", "three+two_time+delay", "two+eff",
+            "two+delay", "two+coloured+eff", "two+misset", "two+two_time"]  # fmt: skip
 CONDITIONS += COMBINED
 # the effects drawn beside a delay (a delay is its own effect; two delays cannot be told apart)
 WITH_DELAY = [e for e in SINGLE if e != "sensor_delay"]
 FAST = [500.0, 1000.0, 2000.0]
 THREE = ["n_m_rpm", "p_MPa", "T_sh_Nm"]
+TWO = ["n_m_rpm", "p_MPa"]
 
 
 def _misset(rng):
@@ -230,7 +233,7 @@ def combined_case(kind, i, seed, duration, rate):
     for key, v in exp["effects"].items():
         truth = truth.with_effect(key.split(".")[0], **v)
         exp["verdict"] = "effects"
-    chans = THREE if "three" in tokens else synthetic.DEFAULT_CHANNELS
+    chans = THREE if "three" in tokens else TWO if "two" in tokens else synthetic.DEFAULT_CHANNELS
     coloured = "coloured" in tokens
     shaped = tokens & {"two_pole", "two_time", "quantised"}
     rec = synthetic.record(truth, inp, seed=int(rng.integers(1 << 30)),
