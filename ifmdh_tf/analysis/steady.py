@@ -263,11 +263,12 @@ def steady_state(
     [True, True, False]
     """
     from ..parameters.files import as_params
-    from ..parameters.plausibility import check_frequency
+    from ..parameters.plausibility import check_frequency, check_load_torque
 
     params = as_params(params)
     f_arr, T_arr = np.broadcast_arrays(np.asarray(f_s, float), np.asarray(T_l, float))
     check_frequency(params, f_arr)
+    check_load_torque(params, T_arr)
     shape = f_arr.shape
     f = f_arr.ravel().copy()
     T = T_arr.ravel().copy()

@@ -495,14 +495,22 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=["f_cmd"], states=["x_i"], name=name)
 
 
-def steady_frequency(params, n_T_rpm: float, T_l: float, *, f0: float | None = None) -> float:
+def steady_frequency(
+    params, n_T_rpm: float, T_l: float, *, f0: float | None = None, limits: bool = True
+) -> float:
     """The supply frequency [Hz] whose steady output speed is ``n_T_rpm`` at load ``T_l``.
 
     Newton on the steady equations of the 7 plant states and f_s together, the output
     speed being the eighth equation, from a first guess at f_s = ``f0`` (else the
     synchronous estimate); a secant iteration on :func:`~ifmdh_tf.steady_state` takes
     over should Newton fail or leave the stable branch of the e-motor
-    (:func:`ifmdh_tf.closed_loop.setpoint.speed_point`; no inverter limits applied).
+    (:func:`ifmdh_tf.closed_loop.setpoint.speed_point`).
+
+    A frequency beyond the ``[inverter]`` limits is what the inverter cannot feed: as the
+    closed loop does (its command is clamped to [f_min, f_max]), the answer is then the
+    limit, with an :class:`~ifmdh_tf.errors.IfmdhWarning` naming the frequency the speed
+    needs and the speed the drive reaches at the limit.  ``limits=False`` returns the
+    unclamped frequency (no inverter assumed).
 
     Raises
     ------
@@ -511,16 +519,55 @@ def steady_frequency(params, n_T_rpm: float, T_l: float, *, f0: float | None = N
 
     Examples
     --------
-    >>> import ifmdh_tf
+    >>> import warnings, ifmdh_tf
     >>> from ifmdh_tf.closed_loop.controller import steady_frequency
     >>> p = ifmdh_tf.presets.paper()
     >>> f = steady_frequency(p, 700.0, 100.0)
     >>> round(ifmdh_tf.steady_state(p, f, 100.0)["n_T_rpm"], 6)
     700.0
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     f = steady_frequency(p, 3000.0, 100.0)                  # beyond the 70 Hz limit
+    >>> f, any("beyond inverter.f_max = 70 Hz" in str(x.message) for x in w)
+    (70.0, True)
     """
+    import warnings
+
+    from ..parameters.files import as_params
     from .setpoint import speed_point
 
-    return speed_point(params, n_T_rpm, T_l, f0=f0)[0]
+    params = as_params(params)
+    with warnings.catch_warnings(record=True) as seen:  # the envelope's, at the point found
+        warnings.simplefilter("always")
+        f = speed_point(params, n_T_rpm, T_l, f0=f0)[0]
+    fc = inverter.clamped(params.inverter if limits else None, f)
+    if fc == f:
+        for w in seen:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return f
+    _warn_beyond_limit(params, n_T_rpm, T_l, f, fc)
+    return fc
+
+
+def _warn_beyond_limit(params, n_T_rpm: float, T_l: float, f: float, fc: float) -> None:
+    """An IfmdhWarning: the speed needs ``f`` [Hz], the inverter feeds ``fc`` (its limit)."""
+    import warnings
+
+    from ..analysis.steady import steady_state
+    from ..errors import IfmdhError, IfmdhWarning
+
+    which = "f_max" if fc < f else "f_min"
+    try:
+        n_at = float(steady_state(params, fc, T_l, warn=False)["n_T_rpm"]) if fc > 0 else 0.0
+        reached = f"reaches n_T = {n_at:.5g} rpm there" if fc > 0 else "stands still there"
+    except IfmdhError:
+        reached = "has no steady state there"
+    warnings.warn(
+        f"n_T = {n_T_rpm:g} rpm at T_l = {T_l:g} N·m needs f_s = {f:.5g} Hz, beyond "
+        f"inverter.{which} = {fc:g} Hz: the inverter feeds {fc:g} Hz and the drive {reached}",
+        IfmdhWarning,
+        stacklevel=3,
+    )
 
 
 def feedforward_system(params, *, name: str = "feedforward") -> ct.NonlinearIOSystem:

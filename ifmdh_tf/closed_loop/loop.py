@@ -39,6 +39,7 @@ import sympy as sp
 from ..errors import DataError
 from ..numeric import codegen
 from ..numeric.results import InputSignal, SimulationResult
+from ..parameters.plausibility import check_load_torque
 from ..physics import model
 from . import inverter, loopgen
 from .controller import (
@@ -242,6 +243,7 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     check_limits(params, ctrl)
     delay = _delay(params, ctrl)
     t, ref, T = _inputs(inputs, ctrl is not None)
+    check_load_torque(params, T, what="T_l_Nm")
     tr = t - t[0]
     sig = InputSignal(tr, ref, T)
     ff = _feedforward(params, ctrl, tr, ref, T)
@@ -371,6 +373,6 @@ def start_state(params, controller, n_T_ref: float, T_l: float) -> np.ndarray:
     from .controller import steady_frequency
 
     ctrl = load_controller(controller)
-    ff0 = steady_frequency(params, n_T_ref, T_l) if ctrl.feedforward else 0.0
+    ff0 = steady_frequency(params, n_T_ref, T_l, limits=False) if ctrl.feedforward else 0.0
     x0, xc = _start(params, ctrl, n_T_ref, T_l, ff0)
     return np.array(x0 + xc)

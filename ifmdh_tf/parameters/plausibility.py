@@ -23,9 +23,9 @@ import warnings
 
 import numpy as np
 
-from ..errors import IfmdhWarning
+from ..errors import IfmdhWarning, ParameterError
 
-__all__ = ["check_params", "check_frequency", "RANGES"]
+__all__ = ["check_params", "check_frequency", "check_load_torque", "RANGES"]
 
 #: key -> (low, high, hint): outside [low, high] warns with the hint (SI values).
 RANGES: dict[str, tuple[float, float, str]] = {
@@ -94,3 +94,36 @@ def check_frequency(params, f_s, *, factor: float = 3.0) -> str | None:
     )
     _warn(msg)
     return msg
+
+
+def check_load_torque(params, T_l, *, what: str = "T_l") -> None:
+    """Refuse a negative load torque under the passive load law (``load.law = "passive"``).
+
+    The passive law is a brake, T_load = T_l·tanh(ω_T/ω_s): T_l [N·m] is the most it takes
+    from the shaft, opposing the rotation either way; a negative T_l would make it drive
+    the shaft, which no brake does.  The signed law (the paper's) takes any sign.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the value and the law.
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> check_load_torque(ifmdh_tf.presets.get("bench"), [100.0, 0.0])
+    >>> check_load_torque(ifmdh_tf.presets.get("bench"), -50.0)
+    Traceback (most recent call last):
+    ...
+    ifmdh_tf.errors.ParameterError: T_l = -50 N·m is negative, but load.law = "passive" is a ...
+    """
+    if params.load.law != "passive":
+        return
+    T = np.asarray(T_l, float)
+    neg = T[np.isfinite(T) & (T < 0)]
+    if neg.size:
+        raise ParameterError(
+            f'{what} = {float(neg.min()):g} N·m is negative, but load.law = "passive" is a '
+            "brake (T_l·tanh(ω_T/ω_s) opposes the rotation with up to T_l ≥ 0): give T_l ≥ 0, "
+            'or load.law = "signed" for a load that drives the shaft'
+        )

@@ -36,6 +36,7 @@ from ..numeric.results import (
     solver_failure,
     state_scale,
 )
+from ..parameters.plausibility import check_load_torque
 from ..physics import model
 from . import data
 
@@ -100,6 +101,7 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         check_envelope(res, strict)
         return res
     t, f, T = data.input_arrays(inputs)
+    check_load_torque(params, T, what="T_l_Nm")
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
     if x0 is None:

@@ -1,0 +1,81 @@
+"""What the loop's limits and the load law refuse or clamp: a brake's negative torque, a set
+speed beyond the inverter's f_max, the bench's coupling damping after an overload."""
+
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import ifmdh_tf
+from ifmdh_tf.cli import main
+from ifmdh_tf.closed_loop.controller import Controller, steady_frequency
+from ifmdh_tf.errors import IfmdhWarning, ParameterError
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return ifmdh_tf.presets.get("bench")
+
+
+# --- the passive load law: a brake takes T_l >= 0 ---------------------------------------------
+def test_passive_law_refuses_a_negative_torque(bench):
+    with pytest.raises(ParameterError, match=r'T_l = -5 N·m is negative, but load.law = "passive"'):
+        ifmdh_tf.steady_state(bench, 30.0, -5.0)
+    with pytest.raises(ParameterError, match="T_l = -20 N·m is negative"):
+        ifmdh_tf.steady_state(bench, 30.0, np.array([10.0, -20.0, -5.0]))
+    t = np.linspace(0.0, 0.2, 21)
+    open_rec = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": np.where(t < 0.1, 50.0, -1.0)})
+    with pytest.raises(ParameterError, match="T_l_Nm = -1 N·m is negative"):
+        ifmdh_tf.simulate(bench, open_rec)
+    closed = pd.DataFrame(
+        {"time_s": t, "n_T_ref_rpm": 600.0, "T_l_Nm": np.where(t < 0.1, 50.0, -1.0)}
+    )
+    with pytest.raises(ParameterError, match="T_l_Nm = -1 N·m is negative"):
+        ifmdh_tf.simulate(bench, closed, controller=Controller(K_p=0.003, K_i=0.08))
+    # the signed law (the paper's) takes either sign; the passive law takes zero
+    signed = bench.replace({"load.law": "signed"})
+    assert ifmdh_tf.steady_state(signed, 30.0, -5.0)["n_T_rpm"] > 0
+    assert ifmdh_tf.steady_state(bench, 30.0, 0.0)["n_T_rpm"] > 0
+
+
+def test_cli_refuses_a_negative_brake_torque(capsys):
+    rc = main(["steady", "--params", "bench", "--f-s", "30", "--T-l", "-5"])
+    err = capsys.readouterr().err
+    assert rc == 2 and 'load.law = "passive"' in err and len(err.strip().splitlines()) == 1, err
+
+
+# --- a set speed beyond the inverter's limit --------------------------------------------------
+def test_steady_frequency_beyond_f_max_is_the_clamped_answer_with_a_note(paper):
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        f = steady_frequency(paper, 3000.0, 100.0)
+    notes = [str(x.message) for x in w if issubclass(x.category, IfmdhWarning)
+             and "beyond inverter.f_max" in str(x.message)]  # fmt: skip
+    assert f == paper.inverter.f_max and len(notes) == 1, [str(x.message) for x in w]
+    with warnings.catch_warnings():  # the envelope's excursions at that frequency
+        warnings.simplefilter("ignore", IfmdhWarning)
+        need = steady_frequency(paper, 3000.0, 100.0, limits=False)
+    assert need > 100.0  # what it would take without the limit
+    reached = float(ifmdh_tf.steady_state(paper, f, 100.0)["n_T_rpm"])
+    assert f"needs f_s = {need:.5g} Hz" in notes[0] and f"n_T = {reached:.5g} rpm" in notes[0]
+    # no other warning: the envelope's excursions at the unreachable 123 Hz are not the answer
+    assert all("beyond inverter" in str(x.message) for x in w)
+    # within the limits: the unclamped answer, silently
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IfmdhWarning)
+        assert steady_frequency(paper, 700.0, 100.0) < paper.inverter.f_max
+
+
+def test_closed_loop_settles_where_steady_frequency_says(paper):
+    """The same answer as the loop: a PI asked for 3000 rpm holds f_max and the speed there."""
+    t = np.linspace(0.0, 6.0, 601)
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": np.where(t < 0.5, 1200.0, 3000.0),
+                        "T_l_Nm": 100.0})  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IfmdhWarning)
+        out = ifmdh_tf.simulate(paper, rec, controller=Controller(K_p=0.003, K_i=0.08))
+        f = steady_frequency(paper, 3000.0, 100.0)
+    n_max = float(ifmdh_tf.steady_state(paper, f, 100.0)["n_T_rpm"])
+    assert out["f_s_Hz"].iloc[-1] == pytest.approx(f, abs=1e-9) and f == paper.inverter.f_max
+    assert out["n_T_rpm"].iloc[-1] == pytest.approx(n_max, rel=1e-4)
