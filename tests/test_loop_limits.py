@@ -79,3 +79,42 @@ def test_closed_loop_settles_where_steady_frequency_says(paper):
     n_max = float(ifmdh_tf.steady_state(paper, f, 100.0)["n_T_rpm"])
     assert out["f_s_Hz"].iloc[-1] == pytest.approx(f, abs=1e-9) and f == paper.inverter.f_max
     assert out["n_T_rpm"].iloc[-1] == pytest.approx(n_max, rel=1e-4)
+
+
+# --- linearize --controller: the margins of the exact sampled loop ------------------------------
+@pytest.mark.parametrize("T", [0.001, 0.02])
+def test_linearize_margins_of_a_sampled_controller_are_the_sampled_loops(
+    paper, tmp_path, capsys, T
+):
+    """The margins ``linearize --controller`` prints for a sampled PI are those of the loop
+    python-control builds from ``c2d`` (zero-order hold) and the discrete PI: abs(L) = 1 at
+    the crossover, L real and negative at the phase crossover, to rtol 1e-6."""
+    import json
+
+    import control as ct
+
+    c = tmp_path / "pi.toml"
+    c.write_text(f"[controller]\nK_p = 0.003\nK_i = 0.08\nsample_time = {T}\n")
+    assert main(["linearize", "--params", "paper", "--f-s", "30", "--T-l", "100", "--json",
+                 "--controller", str(c)]) == 0  # fmt: skip
+    m = json.loads(capsys.readouterr().out)["margins"]
+    G = ct.ss(ifmdh_tf.linearize(paper, 30.0, 100.0, units="engineering")["n_T_rpm", "f_s"])
+    # x_i[k+1] = x_i[k] + K_i·T·e[k]: C(z) = K_p + K_i·T/(z − 1); state space throughout (the
+    # transfer-function form loses six digits at 1 ms, its poles crowding z = 1)
+    C = ct.ss(ct.tf([0.003, 0.08 * T - 0.003], [1.0, -1.0], T))
+    L = ct.series(C, ct.c2d(G, T, "zoh"))
+
+    def at(w):
+        return complex(L(np.exp(1j * w * T)))
+
+    Lc = at(m["crossover_rad_s"])
+    assert abs(Lc) == pytest.approx(1.0, rel=1e-6)
+    pm = np.remainder(np.degrees(np.angle(Lc)), 360.0) - 180.0
+    assert m["phase_margin_deg"] == pytest.approx(pm, rel=1e-6)
+    L180 = at(m["phase_crossover_rad_s"])
+    assert abs(L180.imag) < 1e-6 * abs(L180) and L180.real < 0
+    assert m["gain_margin"] == pytest.approx(1.0 / abs(L180), rel=1e-6)
+    assert m["stable"] == bool(np.all(np.abs(ct.feedback(L, 1).poles()) < 1))
+    # the hold's delay is in: the continuous PI's margins differ
+    cont = ifmdh_tf.closed_loop.design.margins(paper, Controller(K_p=0.003, K_i=0.08), 30.0, 100.0)
+    assert abs(cont.gain_margin / m["gain_margin"] - 1) > 1e-4

@@ -44,6 +44,7 @@ __all__ = [
     "loop_transfer",
     "LoopMargins",
     "margins",
+    "margins_of",
     "tune_pi",
     "Sensitivity",
     "sensitivity",
@@ -179,6 +180,13 @@ class LoopMargins:
 def margins(params, ctrl, f_s: float, T_l: float) -> LoopMargins:
     """Gain and phase margins of the speed loop at the steady state of (f_s, T_l).
 
+    The loop of :func:`loop_transfer`: for a sampled controller the exact sampled loop
+    (the zero-order hold's delay and the discrete PI included).  The crossings are found on
+    the loop's own frequency grid and refined by root finding
+    (:func:`ifmdh_tf.closed_loop.linear_loop.loop_figures`); the margins reported are those
+    python-control's ``stability_margins`` chooses (the phase margin of the smallest
+    magnitude, the gain margin closest to 0 dB).
+
     Examples
     --------
     >>> import ifmdh_tf
@@ -188,21 +196,29 @@ def margins(params, ctrl, f_s: float, T_l: float) -> LoopMargins:
     >>> m.stable, bool(m.phase_margin_deg > 30)
     (True, True)
     """
-    L = loop_transfer(params, ctrl, f_s, T_l)
-    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(L, returnall=False)
-    cl = ct.feedback(L, 1)
-    if L.isdtime(strict=True):
-        stable = bool(np.all(np.abs(cl.poles()) < 1))
-    else:
-        stable = bool(np.all(np.real(cl.poles()) < 0))
+    ctrl = load_controller(ctrl)
+    f = LoopPlant(params, f_s, T_l, ctrl).figures(*gains_at(params, ctrl, f_s, T_l))
+    return margins_of(f, f_s, T_l)
 
-    def nan(v):
-        v = float(v)
-        return v if math.isfinite(v) else math.nan
 
-    gm = float(gm) if gm is not None else math.inf
-    return LoopMargins(float(f_s), float(T_l), gm, 20 * math.log10(gm) if gm > 0 else -math.inf,
-                       float(pm), nan(wgc), nan(wpc), stable)  # fmt: skip
+def margins_of(f: LoopFigures, f_s: float, T_l: float) -> LoopMargins:
+    """The :class:`LoopMargins` of a loop's figures (at the operating point ``f_s``, ``T_l``).
+
+    Examples
+    --------
+    >>> import ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import design
+    >>> from ifmdh_tf.closed_loop.linear_loop import LoopPlant
+    >>> f = LoopPlant(ifmdh_tf.presets.paper(), 30.0, 100.0).figures(0.003, 0.08)
+    >>> round(design.margins_of(f, 30.0, 100.0).crossover_rad_s, 3)
+    2.042
+    """
+    pms, gms = np.asarray(f.phase_margins_deg), np.asarray(f.gain_margins)
+    wgc = float(f.crossovers_rad_s[int(np.argmin(np.abs(pms)))]) if pms.size else math.nan
+    wpc = (float(f.phase_crossovers_rad_s[int(np.argmin(np.abs(np.log(gms))))])
+           if gms.size else math.nan)  # fmt: skip
+    return LoopMargins(float(f_s), float(T_l), float(f.gm), float(f.gm_dB), float(f.pm_deg),
+                       wgc, wpc, bool(f.stable))  # fmt: skip
 
 
 def tune_pi(params, f_s: float, T_l: float, *, crossover: float | None = None,
