@@ -247,7 +247,8 @@ def test_sampled_controller_reads_the_delayed_sensor(paper, ramp):
 def test_sample_time_and_filter_validation(tmp_path):
     from ifmdh_tf.cli import main
 
-    for bad in ({"sample_time": 0.0}, {"sample_time": -1e-3}, {"filter_tau": 0.01}):
+    for bad in ({"sample_time": 0.0}, {"sample_time": -1e-3}, {"filter_tau": 0.0},
+                {"filter_tau": -0.01}, {"filter_tau": float("nan")}):  # fmt: skip
         with pytest.raises(ParameterError) as err:
             Controller(K_p=KP, K_i=KI, **bad)
         assert "\n" not in str(err.value)

@@ -67,6 +67,7 @@ N_REF = sp.Symbol("n_T_ref", real=True)
 OMEGA_T = sp.Symbol("omega_T", real=True)
 F_FF = sp.Symbol("f_ff", real=True)
 X_I = sp.Symbol("x_i", real=True)
+Y_F = sp.Symbol("y_f", real=True)  # the measurement filter's state [rpm]
 WINDUP = ("clamp", "back_calculation", "none")
 
 
@@ -86,6 +87,14 @@ class Controller:
     feedforward : bool
         Add the steady-state feedforward f_s(n_T_ref, T_l).
     kind : {"pi"}
+    sample_time : float, optional
+        Sample time [s] of a sampled PI (sampled reading, zero-order-hold command).
+    filter_tau : float, optional
+        Time constant [s] of the first-order filter of the speed reading the PI acts on:
+        ``τ·ẏ_f = y − y_f`` for a continuous PI, its exact discretisation
+        ``y_f,k = a·y_f,k−1 + (1 − a)·y_k`` (``a = exp(−T/τ)``) on the samples of a sampled one.
+    schedule : sequence of dict, optional
+        ``[[controller.schedule]]`` entries (:func:`check_schedule`).
 
     Examples
     --------
@@ -127,10 +136,6 @@ class Controller:
             if v <= 0:
                 raise ParameterError(f"controller '{name}' = {v!r} must be > 0 (s)")
             object.__setattr__(self, name, float(v))
-        if self.filter_tau is not None and self.sample_time is None:
-            raise ParameterError(
-                "controller 'filter_tau' filters the sampled measurement: give a 'sample_time'"
-            )
         for name, unit in (("K_p", "Hz per rpm"), ("K_i", "Hz per (rpm·s)")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -452,7 +457,9 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
 
     Inputs ``n_T_ref`` [rpm], ``omega_T`` [rad/s] (and ``f_ff`` [Hz] with feedforward,
     ``f_s`` [Hz], the rate-limited command fed to the motor, with a ramp limit);
-    state ``x_i`` [Hz]; output ``f_cmd`` [Hz].
+    state ``x_i`` [Hz] (and ``y_f`` [rpm], the measurement filter's, with a ``filter_tau``);
+    output ``f_cmd`` [Hz].  A sampled controller's twin is
+    :func:`ifmdh_tf.closed_loop.sampled.sampled_pi_system`.
 
     Examples
     --------
@@ -474,16 +481,20 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
     if sensors is not None and "n_T_rpm" in sensors.quantum:
         q = sp.Float(sensors.quantum["n_T_rpm"])
         omega = model.quantise(OMEGA_T * sp.Float(RPM), q) / sp.Float(RPM)
+    states, rhs = [X_I], []
+    if ctrl.filter_tau is not None:  # τ·ẏ_f = y − y_f on the reading [rpm]; the PI reads y_f
+        states, rhs = [X_I, Y_F], [(omega * sp.Float(RPM) - Y_F) / sp.Float(ctrl.filter_tau)]
+        omega = Y_F / sp.Float(RPM)
     dx, u = pi_equations(ctrl, inv, omega=omega)
     ramp = inv is not None and inv.ramp > 0
-    args = [[X_I], [N_REF, OMEGA_T, F_FF, inverter.F_R]]
-    f_dx = codegen.lambdify(args, [dx], vectorised=False)
+    args = [states, [N_REF, OMEGA_T, F_FF, inverter.F_R]]
+    f_dx = codegen.lambdify(args, [dx, *rhs], vectorised=False)
     f_u = codegen.lambdify(args, [u], vectorised=False)
     ff = ctrl.feedforward
 
     def sig(x, w):
         fed = float(w[-1]) if ramp else 0.0
-        return [float(x[0])], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0, fed]
+        return [float(v) for v in x], [float(w[0]), float(w[1]), float(w[2]) if ff else 0.0, fed]
 
     def updfcn(t, x, w, _p):
         return np.array(f_dx(*sig(x, w)), dtype=float)
@@ -492,7 +503,8 @@ def pi_system(params, ctrl, *, name: str = "pi") -> ct.NonlinearIOSystem:
         return np.array(f_u(*sig(x, w)), dtype=float)
 
     inputs = ["n_T_ref", "omega_T"] + (["f_ff"] if ff else []) + (["f_s"] if ramp else [])
-    return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=["f_cmd"], states=["x_i"], name=name)
+    return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=["f_cmd"],
+                    states=[str(x) for x in states], name=name)  # fmt: skip
 
 
 def steady_frequency(

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 from ..errors import ParameterError
 from . import inverter
 from .controller import Controller, load_controller
-from .linear_loop import LoopFigures, LoopPlant, gains_at, loop_system
+from .linear_loop import LoopFigures, LoopPlant, gains_at, loop_system, measurement_path
 
 __all__ = [
     "plant_speed",
@@ -370,8 +370,10 @@ def closed_loop_load(params, ctrl, f_s: float, T_l: float):
     P = lin[["n_T_rpm"], ["f_s", "T_l"]]
     if ctrl is None:
         return P[0, 1]
-    # f_s = −C·R·n_T on the two-input plant (both inputs share its states)
-    Cs = ct.ss(controller_tf(params, fixed_gains(params, ctrl, f_s, T_l)))
+    # f_s = −C·R·H·F·n_T on the two-input plant (both inputs share its states): the PI acts
+    # on the reading (sensor chain) through its measurement filter
+    ctrl = fixed_gains(params, ctrl, f_s, T_l)
+    Cs = ct.series(measurement_path(params, ctrl), ct.ss(controller_tf(params, ctrl)))
     K = ct.ss(Cs.A, Cs.B, np.vstack([Cs.C, np.zeros((1, Cs.nstates))]),
               np.vstack([Cs.D, [[0.0]]]))  # fmt: skip
     return ct.feedback(P, K, sign=-1)[0, 1]

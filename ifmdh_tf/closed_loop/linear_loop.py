@@ -5,9 +5,12 @@ The loop is broken at the PI's output (the commanded f_s).  Around it, at the st
 
 * the **plant path** ``P(s) = H(s)·G_f(s)·R(s)`` [rpm/Hz]: the inverter's ramp generator
   ``R = 1/(τ_r·s + 1)`` (only with a ramp limit; ``ifmdh_tf.closed_loop.inverter``), the
-  linearised plant ``G_f = n_T/f_s`` (``ifmdh_tf.linearize``, engineering units) and the
-  measured-speed **sensor chain** ``H``: the gain ``1 + gain`` of a ``sensor_gain`` on
-  ``n_T_rpm`` and a ``sensor_delay`` (Padé approximant of order :data:`PADE_ORDER`);
+  linearised plant ``G_f = n_T/f_s`` (``ifmdh_tf.linearize``, engineering units; its
+  ``n_T_rpm`` is the reading, a ``sensor_gain`` on it included) and the rest of the
+  measured-speed **sensor chain** ``H``: a ``sensor_delay`` (Padé approximant of order
+  :data:`PADE_ORDER`);
+* a continuous PI's measurement filter ``F(s) = 1/(τ·s + 1)`` (``filter_tau``), as the
+  fast path and the python-control twin run it (the filter's state ``y_f`` beside ``x_i``);
 * the **PI** ``C(s) = K_p + K_i/s`` [Hz/rpm].  A controller with a ``sample_time`` ``T``
   samples the reading and holds its command (zero-order hold): the plant path is then
   discretised exactly (``control.c2d``, ``"zoh"``), the controller's ``filter_tau`` filters
@@ -51,6 +54,7 @@ __all__ = [
     "PADE_ORDER",
     "DB_DROP",
     "sample_time_of",
+    "measurement_path",
     "plant_path",
     "pi_tf",
     "gains_at",
@@ -85,11 +89,9 @@ def sample_time_of(ctrl) -> float | None:
 
 
 def _sensor_chain(params, ctrl) -> ct.StateSpace:
-    """``H(s)``: the n_T reading's gain, delay (Padé) and the controller's filter."""
+    """``H(s)``: the n_T reading's delay (Padé).  Its gain and offset are in the linearised
+    output already (``n_T_rpm`` of :func:`ifmdh_tf.linearize` is the reading)."""
     H = ct.ss([], [], [], [[1.0]])
-    gain = params.effect("sensor_gain.n_T_rpm")
-    if gain is not None:
-        H = H * (1.0 + float(gain.values["gain"]))
     delay = params.effect("sensor_delay")
     if delay is not None and float(delay.values["delay"]) > 0:
         num, den = ct.pade(float(delay.values["delay"]), PADE_ORDER)
@@ -107,6 +109,28 @@ def _filter(ctrl, T: float | None):
         return ct.ss(ct.tf([1.0], [float(tau), 1.0]))
     a = math.exp(-T / float(tau))
     return ct.ss(ct.tf([1.0 - a, 0.0], [1.0, -a], T))
+
+
+def measurement_path(params, ctrl) -> ct.StateSpace:
+    """``H·F``: the n_T reading's delay (Padé) and a continuous controller's filter
+    ``1/(τ·s + 1)``, from the linearised reading ``n_T_rpm`` to what the PI acts on [rpm/rpm].
+
+    Examples
+    --------
+    >>> import control as ct, ifmdh_tf
+    >>> from ifmdh_tf.closed_loop import linear_loop
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> M = linear_loop.measurement_path(ifmdh_tf.presets.paper(),
+    ...                                  Controller(K_p=0.003, K_i=0.08, filter_tau=0.05))
+    >>> M.nstates, float(ct.dcgain(M))
+    (1, 1.0)
+    """
+    if sample_time_of(ctrl) is not None:
+        raise ParameterError("measurement_path is the continuous one; a sampled controller's "
+                             "loop is plant_path's discretisation")  # fmt: skip
+    M = _sensor_chain(params, ctrl)
+    F = _filter(ctrl, None)
+    return ct.series(M, F) if F is not None else M
 
 
 def plant_path(params, f_s: float, T_l: float, ctrl=None) -> ct.StateSpace:

@@ -193,6 +193,10 @@ def _start(params, ctrl, ref0, T0, ff0):
     elif x0 is None or f0 != f_cmd:
         x0 = steady_state(params, f0, T0).x
     xc = [f0 - ff0] if ctrl is not None else []
+    if ctrl is not None and ctrl.filter_tau is not None and ctrl.sample_time is None:
+        from .sampled import reading_function  # the filter starts at rest on the reading
+
+        xc.append(reading_function(params)(float(x0[4])))
     return list(np.asarray(x0, float)), xc + inverter.initial_state(inv, f0)
 
 

@@ -10,7 +10,8 @@ loop.  The supply frequency, the drive's output (:func:`.controller.pi_equations
 (:func:`ifmdh_tf.physics.model.specialise`); the Jacobian is the chain rule
 ``∂ż/∂z + ∂ż/∂f_s · ∂f_s/∂z``, taken by sympy.  The code depends on the model's
 specialisation and on the drive's *structure* — closed or open loop, anti-windup,
-feedforward, limits with or without ramp (:func:`structure`) — while the gains and
+feedforward, limits with or without ramp, the measurement filter (:func:`structure`; its
+state ``y_f`` [rpm] follows ``x_i``) — while the gains and
 limits are parameters beside the plant's, so one function serves every controller of
 a structure; what depends on the parameters alone is computed once per run
 (:func:`ifmdh_tf.numeric.codegen.hoisted`).
@@ -45,13 +46,13 @@ from ..errors import SimulationError
 from ..numeric import codegen, runtime
 from ..physics import model
 from . import inverter
-from .controller import F_FF, N_REF, OMEGA_T, RPM, WINDUP, X_I, pi_equations
+from .controller import F_FF, N_REF, OMEGA_T, RPM, WINDUP, X_I, Y_F, pi_equations
 
 __all__ = ["DRIVE_PARAMS", "STRUCTURES", "PREGENERATED", "structure", "LoopCode", "loop_code",
            "bound_loop", "generated_section", "generated_module"]  # fmt: skip
 
 #: the drive's gains and limits, parameters of the generated code
-DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp", "quantum")
+DRIVE_PARAMS = ("K_p", "K_i", "T_t", "f_min", "f_max", "ramp", "quantum", "filter_tau")
 _SYMBOLS = {k: sp.Symbol(f"drive__{k}", real=True) for k in DRIVE_PARAMS}
 #: every drive structure ``(closed, anti_windup, feedforward, limits)``
 STRUCTURES = (
@@ -68,8 +69,8 @@ def structure(ctrl, inv, sensors=None) -> tuple:
     """``(closed, anti_windup, feedforward, limits)`` of a controller (or None: open loop)
     and an ``[inverter]`` section (or None); ``limits`` is None, ``"clamp"`` or ``"ramp"``.
     A closed loop whose speed sensor has a resolution (``[sensors] quantum.n_T_rpm``)
-    appends ``"quantum"``, one with a gain schedule ``("schedule", key, rows)`` (the
-    schedule's numbers are part of its code).
+    appends ``"quantum"``, a continuous PI with a ``filter_tau`` ``"filter"``, one with a gain
+    schedule ``("schedule", key, rows)`` (the schedule's numbers are part of its code).
 
     Examples
     --------
@@ -84,6 +85,8 @@ def structure(ctrl, inv, sensors=None) -> tuple:
     struct: tuple = (True, aw, ctrl.feedforward, limits)
     if sensors is not None and "n_T_rpm" in sensors.quantum:
         struct += ("quantum",)
+    if getattr(ctrl, "filter_tau", None) is not None and ctrl.sample_time is None:
+        struct += ("filter",)
     if ctrl.schedule is not None:
         struct += (("schedule", *ctrl.schedule),)
     return struct
@@ -125,9 +128,15 @@ def _drive(struct: tuple):
         omega = OMEGA_T  # the speed sensor's reading [rad/s], quantised in rpm
         if "quantum" in struct[4:]:
             omega = model.quantise(OMEGA_T * sp.Float(RPM), S["quantum"]) / sp.Float(RPM)
+        filt = []
+        if "filter" in struct[4:]:  # τ·ẏ_f = y − y_f on the reading [rpm]; the PI reads y_f
+            filt = [(Y_F, (omega * sp.Float(RPM) - Y_F) / S["filter_tau"])]
+            omega = Y_F / sp.Float(RPM)
         dx, u = pi_equations(ctrl, inv, omega=omega)
         eq = inverter.equations(inv, u)
-        a, states, rhs = N_REF, [X_I, *eq.states], [dx, *eq.rhs]
+        a = N_REF
+        states = [X_I, *(y for y, _ in filt), *eq.states]
+        rhs = [dx, *(r for _, r in filt), *eq.rhs]
     else:
         eq = inverter.equations(inv, inverter.F_CMD)
         a, states, rhs = inverter.F_CMD, list(eq.states), list(eq.rhs)
@@ -203,7 +212,8 @@ def bound_loop(params, ctrl):
     inv = params.inverter
     bound = codegen.bind(params)
     code = loop_code(model.signature(params), structure(ctrl, inv, params.sensors))
-    src = {"K_p": ctrl, "K_i": ctrl, "T_t": ctrl, "f_min": inv, "f_max": inv, "ramp": inv}
+    src = {"K_p": ctrl, "K_i": ctrl, "T_t": ctrl, "f_min": inv, "f_max": inv, "ramp": inv,
+           "filter_tau": ctrl}  # fmt: skip
     d = [float(params.sensors.quantum["n_T_rpm"]) if k == "quantum" else
          float(getattr(src[k], k)) for k in code.drive_params]  # fmt: skip
     rhs, jac, prep_rhs, prep_jac = (bound.bind_function(fn, vectorised=False) for fn in

@@ -312,18 +312,38 @@ def _migo(plants, ms: float) -> tuple[float, float]:
 
 
 def _migo_refined(plants, ms: float) -> tuple[float, float]:
-    """MIGO, then each peak of abs(S) found between grid points added to the grid."""
-    for _ in range(6):
+    """MIGO, then each peak of abs(S) found between grid points added to the grid, with a
+    fan of neighbours (a broad peak moves as the gains change)."""
+    for _ in range(8):
         K_p, K_i = _migo(plants, ms)
         worse = False
         for lp in plants:
             peak, w = lp.ms(K_p, K_i)
             if peak > ms * (1 + 1e-9):
-                lp.add_frequency(w)
+                for x in w * (1.0 + np.array([0.0, -1, 1, -3, 3, -10, 10]) * 1e-3):
+                    lp.add_frequency(float(x))
                 worse = True
         if not worse:
-            break
-    return K_p, K_i
+            return K_p, K_i
+    return K_p, _ki_within(plants, K_p, K_i, ms)
+
+
+def _ki_within(plants, K_p: float, K_i: float, ms: float) -> float:
+    """``K_i`` lowered (bisection, K_p fixed) until no plant's refined Ms exceeds ``ms``:
+    the last sliver a slowly moving peak leaves after the grid's refinement."""
+
+    def over(k):
+        return max(lp.ms(K_p, k)[0] for lp in plants) > ms * (1 + 1e-9)
+
+    if not over(K_i):
+        return K_i
+    lo, hi = K_i * (1 - 1e-3), K_i
+    while over(lo) and lo > 1e-6 * K_i:
+        lo, hi = lo * (1 - 1e-2), lo
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if over(mid) else (mid, hi)
+    return lo
 
 
 # -- the public entry -------------------------------------------------------------------------
