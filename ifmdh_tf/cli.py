@@ -20,9 +20,9 @@
                     [--workers N] [--scheduler ADDRESS] [--quiet]
     ifmdh linearize --params P.toml --f-s HZ --T-l NM [--controller CTRL.toml] [--json]
                     [--plot BODE.png] [--mat OUT.mat]
-    ifmdh tune      --params P.toml --f-s HZ --T-l NM [--over GRID.toml]
+    ifmdh tune      --params P.toml --f-s HZ --T-l NM [--over GRID.toml [--schedule KEY]]
                     (--crossover RAD_S --phase-margin DEG | --max-sensitivity MS)
-                    --out CTRL.toml [--json]
+                    [--sample-time S] [--filter-tau S] --out CTRL.toml [--json]
     ifmdh export-fmu --params P.toml --out MODEL.fmu
     ifmdh reproduce [--out DIR]
 
@@ -174,11 +174,21 @@ def _add_tune(sub) -> None:
                      "largest integral gain that keeps it")  # fmt: skip
     p.add_argument("--phase-margin", dest="phase_margin", type=_float, default=None,
                    metavar="DEG", help="least phase margin [deg] (with --crossover)")  # fmt: skip
+    p.add_argument("--schedule", default=None, choices=["n_T_ref", "f_s"],
+                   help="with --over: a design per f_s of the grid, written as a gain schedule "
+                        "keyed by the set speed n_T_ref [rpm] there or by f_s [Hz]")  # fmt: skip
+    p.add_argument("--sample-time", dest="sample_time", type=_float, default=None, metavar="S",
+                   help="tune a sampled PI (sample time [s], zero-order hold): margins, Ms and "
+                        "poles of the sampled loop; written to the controller file")  # fmt: skip
+    p.add_argument("--filter-tau", dest="filter_tau", type=_float, default=None, metavar="S",
+                   help="first-order filter of the measured speed [s], in the tuned loop and "
+                        "the controller file")  # fmt: skip
     p.add_argument("--out", required=True, metavar="CTRL.toml",
                    help="the controller file to write (TOML)")  # fmt: skip
     p.add_argument("--json", action="store_true",
                    help="print JSON: gains, margins [dB, deg], Ms, crossovers [rad/s], "
-                        "closed-loop poles [rad/s], the worst point")  # fmt: skip
+                        "closed-loop poles [rad/s], the worst point (and the schedule's "
+                        "entries)")  # fmt: skip
 
 
 def _add_batch_commands(sub) -> None:

@@ -18,7 +18,7 @@ from ..errors import ParameterError
 from . import design
 from .controller import load_controller
 
-__all__ = ["LINEARIZE_INPUTS", "linearize_report", "cli_linearize", "cli_tune",
+__all__ = ["LINEARIZE_INPUTS", "linearize_report", "cli_linearize", "cli_tune", "controller_toml",
            "cli_dynamic_stiffness", "participating"]  # fmt: skip
 
 #: the inputs of the linearisation, named with their units (Hz, N·m)
@@ -140,9 +140,7 @@ def _print_linearize(params, a, out) -> None:
 
 
 def cli_tune(a) -> int:
-    """``ifmdh tune``: tune the PI, check its loop, write the controller file."""
-    import tomli_w
-
+    """``ifmdh tune``: tune the PI (or a gain schedule), check its loop, write the file."""
     from ..parameters.files import load_params
     from ..support.fileio import write_text
     from .tuning import tune
@@ -151,22 +149,84 @@ def cli_tune(a) -> int:
         raise ParameterError("--crossover needs --phase-margin DEG")
     if a.max_sensitivity is not None and a.phase_margin is not None:
         raise ParameterError("--phase-margin goes with --crossover, not with --max-sensitivity")
+    schedule = getattr(a, "schedule", None)
+    if schedule is not None and a.over is None:
+        raise ParameterError("--schedule needs --over GRID.toml (a design per f_s of the grid)")
     params = load_params(a.params)
-    res = tune(params, a.f_s, a.T_l, crossover=a.crossover, phase_margin=a.phase_margin,
-               max_sensitivity=a.max_sensitivity, over=a.over)  # fmt: skip
-    write_text(a.out, tomli_w.dumps({"controller": res.controller.to_dict()}))
+    kw = dict(crossover=a.crossover, phase_margin=a.phase_margin,
+              max_sensitivity=a.max_sensitivity, over=a.over, template=_template(a))  # fmt: skip
+    if schedule is not None:
+        from .scheduling import tune_schedule
+
+        res = tune_schedule(params, a.f_s, a.T_l, key=schedule, **kw)
+    else:
+        res = tune(params, a.f_s, a.T_l, **kw)
+    write_text(a.out, controller_toml(res.controller))
     d = res.to_dict()
     if a.json:
         print(json.dumps(d, allow_nan=True))
     else:
-        w = ", ".join(f"{k} = {v:g}" for k, v in d["worst"].items())
-        print(f"# PI for '{params.name}' checked at {res.points} point(s); worst at {w}")
-        for k in ("K_p", "K_i", "gm_dB", "pm_deg", "Ms"):
-            print(f"{k:8s} {d[k]:14.6g}")
-        print("crossovers_rad_s " + " ".join(f"{x:.5g}" for x in d["crossovers_rad_s"]))
-        print(f"stable   {d['stable']}")
+        _print_tune(params, res, d)
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
+
+
+def controller_toml(ctrl) -> str:
+    """A controller file's text: the ``[controller]`` table, a schedule as
+    ``[[controller.schedule]]`` tables.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.closed_loop.commands import controller_toml
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> print(controller_toml(Controller(schedule=[{"f_s": 20.0, "K_p": 0.0, "K_i": 0.1},
+    ...                                            {"f_s": 40.0, "K_p": 0.0, "K_i": 0.2}])))
+    ... # doctest: +ELLIPSIS
+    [controller]
+    anti_windup = "clamp"
+    ...
+    [[controller.schedule]]
+    f_s = 20.0
+    K_p = 0.0
+    K_i = 0.1
+    <BLANKLINE>
+    [[controller.schedule]]
+    ...
+    """
+    import tomli_w
+
+    d = ctrl.to_dict()
+    rows = d.pop("schedule", [])
+    text = tomli_w.dumps({"controller": d})
+    for row in rows:
+        text += "\n[[controller.schedule]]\n" + tomli_w.dumps(row)
+    return text
+
+
+def _template(a):
+    """The sampling and filter the tuned loop includes (None: a continuous PI)."""
+    T, tau = getattr(a, "sample_time", None), getattr(a, "filter_tau", None)
+    if T is None and tau is None:
+        return None
+    from .controller import Controller
+
+    try:  # the gains are placeholders: tune replaces them
+        return Controller(K_p=0.0, K_i=1.0, sample_time=T, filter_tau=tau)
+    except ParameterError as exc:
+        raise ParameterError(f"--sample-time/--filter-tau: {exc}") from None
+
+
+def _print_tune(params, res, d) -> None:
+    w = ", ".join(f"{k} = {v:g}" for k, v in d["worst"].items())
+    print(f"# PI for '{params.name}' checked at {res.points} point(s); worst at {w}")
+    for k in ("K_p", "K_i", "gm_dB", "pm_deg", "Ms"):
+        print(f"{k:8s} {d[k]:14.6g}")
+    print("crossovers_rad_s " + " ".join(f"{x:.5g}" for x in d["crossovers_rad_s"]))
+    print(f"stable   {d['stable']}")
+    for e in d.get("schedule", []):
+        key = "f_s" if "f_s" in e and "n_T_ref" not in e else "n_T_ref"
+        print(f"schedule {key} = {e[key]:<10.6g} K_p {e['K_p']:<12.6g} K_i {e['K_i']:<12.6g} "
+              f"PM {e['pm_deg']:.4g} deg, Ms {e['Ms']:.4g}")  # fmt: skip
 
 
 def cli_dynamic_stiffness(a) -> int:
