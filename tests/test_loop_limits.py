@@ -118,3 +118,32 @@ def test_linearize_margins_of_a_sampled_controller_are_the_sampled_loops(
     # the hold's delay is in: the continuous PI's margins differ
     cont = ifmdh_tf.closed_loop.design.margins(paper, Controller(K_p=0.003, K_i=0.08), 30.0, 100.0)
     assert abs(cont.gain_margin / m["gain_margin"] - 1) > 1e-4
+
+
+# --- the bench's couplings after an overload: physical ringing, damped ------------------------
+def test_bench_overload_ring_is_physical_and_damped(bench):
+    """A 50 → 5000 N·m step on the bench's brake stalls the load in a millisecond; the
+    hydraulic motor, wound up against the coupling, swings back through zero speed (the
+    envelope's 'reversed' is that swing).  With the paper's undamped springs the swing rang
+    for seconds (a damping ratio of 0.002: physical, the same at two tolerances); the bench's
+    couplings damp it (ζ ≈ 0.065 running, 0.04 against the held load) within a second."""
+    from ifmdh_tf.closed_loop.commands import linearize_report
+
+    t = np.linspace(0.0, 2.0, 2001)
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": np.where(t < 0.5, 50.0, 5000.0)})
+
+    def n_m(p, rtol):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IfmdhWarning)
+            return ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rtol).channels()["n_m_rpm"]
+
+    undamped = bench.replace({"coupling_pump.C_p": 0.0, "coupling_load.C_m": 0.0})
+    a, b = n_m(undamped, 1e-6), n_m(undamped, 1e-9)
+    late = t >= 1.5
+    assert np.abs(a[late]).max() > 100.0  # still ringing a second after the step
+    assert np.max(np.abs(a - b)) < 1e-3 * np.abs(a).max()  # not the solver's
+    d = n_m(bench, 1e-6)
+    assert d[(t > 0.5) & (t < 0.52)].min() < -100.0  # the first swing still passes zero
+    assert np.abs(d[late] - d[-1]).max() < 2.0 and abs(d[-1]) < 1.0  # then it stalls
+    zeta = {tuple(p["states"]): p["zeta"] for p in linearize_report(bench, 30.0, 100.0)["poles"]}
+    assert zeta[("theta_1_rad",)] > 0.06 and zeta[("theta_2_rad",)] > 0.06

@@ -32,13 +32,15 @@ def test_passive_load_5000Nm_step_stalls_at_the_relief_pressure(bench):
 
     The pressure ends within 5 % of what the valve sets (P_crack + Q_r/K, the pressure at which
     it passes the flow the stalled motor no longer takes) and of P_crack.  The load shaft
-    stops (never backwards by more than the brake's speed scale ω_s); the hydraulic motor's
-    shaft rings on the undamped load coupling against the held load (K_m on J_m, ~23 Hz),
-    around zero speed and dying out, instead of being driven backwards as with the signed law.
+    stops (never backwards by more than the brake's speed scale ω_s); with the paper's
+    undamped couplings the hydraulic motor's shaft rings on the load coupling against the held
+    load (K_m on J_m, ~23 Hz), around zero speed and dying out slowly, instead of being driven
+    backwards as with the signed law; with the bench's coupling damping it stalls at once.
     """
     t_end = 3.0
+    undamped = bench.replace({"coupling_pump.C_p": 0.0, "coupling_load.C_m": 0.0})
     with pytest.warns(IfmdhWarning):
-        res = ifmdh_tf.simulation.fast_path.run(bench, _step(5000.0, t_end, n=3001))
+        res = ifmdh_tf.simulation.fast_path.run(undamped, _step(5000.0, t_end, n=3001))
     ch = res.channels()
     rv = bench.relief_valve
     q_r = (ch["q_p_Lmin"][-1] - ch["q_m_Lmin"][-1]) / 6e4
@@ -56,7 +58,7 @@ def test_passive_load_5000Nm_step_stalls_at_the_relief_pressure(bench):
         amp.append(np.abs(ch["n_m_rpm"][win]).max())
     assert np.all(np.diff(amp) < 0) and amp[-1] < 0.2 * amp[0]  # the ringing dies out
     # with coupling damping the motor stalls at once
-    damped = bench.replace({"coupling_load.C_m": 1.0})
+    damped = undamped.replace({"coupling_load.C_m": 1.0})
     with pytest.warns(IfmdhWarning):
         ch = ifmdh_tf.simulation.fast_path.run(damped, _step(5000.0, 2.0, n=1001)).channels()
     assert np.abs(ch["n_m_rpm"][500:]).max() < 10.0
@@ -81,7 +83,9 @@ def test_passive_law_in_the_model_matches_the_oracle(bench):
         u = [30.0, rng.uniform(0.0, 500.0)]
         np.testing.assert_allclose(b.rhs(0.0, x, u, b.p), oracle.rhs(bench, 0.0, x, u),
                                    rtol=1e-12, atol=1e-9)  # fmt: skip
-    # passive: the load torque is odd in ω_T and never larger than T_l
+    # passive: the load torque is odd in ω_T and never larger than T_l (the load coupling's
+    # damping, which the bench has, left out of this closed form)
+    b = codegen.bind(bench.replace({"coupling_load.C_m": 0.0}))
     x = [90.0, 73.0, 0.0, 74.0, -1.0, 0.0, 20e6]
     dw = b.rhs(0.0, x, [30.0, 400.0], b.p)[4]
     assert dw == pytest.approx(400.0 * math.tanh(2.0) / bench.load.J_T - bench.load.B_T * -1.0

@@ -10,7 +10,8 @@
 ``bench``
     The same bench with what its hardware adds to the paper's model: field weakening above
     f_rated, a passive load (the gear pump behind a relief valve brakes, it cannot drive the
-    motor backwards), a line relief valve and an inverter with a 50 Hz/s ramp.
+    motor backwards), a line relief valve, an inverter with a 50 Hz/s ramp and couplings
+    with an elastomer coupling's damping.
 ``e_motor1``, ``e_motor2``
     The two e-motors of Section 6.3.2, on the paper's model: the same breakdown torque,
     different slip.  ``e_motor1`` is the bench motor (equal to ``paper``); ``e_motor2`` is
@@ -153,6 +154,16 @@ _BENCH: dict[str, tuple[float | bool | str, str, str]] = {
     "inverter.ramp": (50.0, "assumed",
                       "50 Hz/s: 0 to 50 Hz in 1 s, a short acceleration ramp of a 30 kW "
                       "inverter"),
+    "coupling_pump.C_p": (1.06, "assumed",
+                          "an elastomer jaw coupling damps: relative damping psi = 0.8 (coupling "
+                          "makers' figure for a 92 Shore A spider), C = psi·K/(2π·ω) at the "
+                          "pump coupling's mode (ω = 168 rad/s at 30 Hz, 100 N·m), a damping "
+                          "ratio of 0.07; the paper's spring alone rang for seconds"),
+    "coupling_load.C_m": (0.795, "assumed",
+                          "as coupling_pump.C_p, at the load coupling's mode (ω = 224 rad/s): "
+                          "psi = 0.8, a damping ratio of 0.065; undamped (the paper's spring "
+                          "alone), an overload step left the hydraulic motor ringing through "
+                          "zero speed for seconds"),
     "relief_valve.P_crack": (42e6, "assumed",
                              "the paper names no line relief valve; cracking at the 42 MPa "
                              "rated pressure of pump and motor (Table 3), so the rating is "
@@ -359,7 +370,7 @@ def bench() -> Params:
     -------
     Params
         :func:`paper` with field weakening above f_rated, the passive load law (a brake), a
-        line relief valve and an inverter with a 50 Hz/s ramp.
+        line relief valve, an inverter with a 50 Hz/s ramp and damped couplings.
 
     Examples
     --------
@@ -370,7 +381,8 @@ def bench() -> Params:
     >>> round(b.relief_valve.P_crack / 1e6, 1)                         # MPa
     42.0
     >>> b.replace({"motor.field_weakening": False, "load.law": "signed", "relief_valve": None,
-    ...            "inverter.ramp": 0.0}) == presets.paper()
+    ...            "inverter.ramp": 0.0, "coupling_pump.C_p": 0.0,
+    ...            "coupling_load.C_m": 0.0}) == presets.paper()
     True
     """
     return get("bench")
