@@ -143,7 +143,8 @@ def cli_tune(a) -> int:
     """``ifmdh tune``: tune the PI (or a gain schedule), check its loop, write the file."""
     from ..parameters.files import load_params
     from ..support.fileio import write_text
-    from .tuning import tune
+    from .scheduling import ScheduledTuning, tune_schedule
+    from .tuning import Tuning, tune
 
     if a.crossover is not None and a.phase_margin is None:
         raise ParameterError("--crossover needs --phase-margin DEG")
@@ -155,9 +156,8 @@ def cli_tune(a) -> int:
     params = load_params(a.params)
     kw = dict(crossover=a.crossover, phase_margin=a.phase_margin,
               max_sensitivity=a.max_sensitivity, over=a.over, template=_template(a))  # fmt: skip
+    res: Tuning | ScheduledTuning
     if schedule is not None:
-        from .scheduling import tune_schedule
-
         res = tune_schedule(params, a.f_s, a.T_l, key=schedule, **kw)
     else:
         res = tune(params, a.f_s, a.T_l, **kw)

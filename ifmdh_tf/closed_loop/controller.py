@@ -546,7 +546,7 @@ def steady_frequency(
     import warnings
 
     from ..parameters.files import as_params
-    from .setpoint import speed_point
+    from .setpoint import speed_point, warn_beyond_limit
 
     params = as_params(params)
     with warnings.catch_warnings(record=True) as seen:  # the envelope's, at the point found
@@ -557,29 +557,8 @@ def steady_frequency(
         for w in seen:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         return f
-    _warn_beyond_limit(params, n_T_rpm, T_l, f, fc)
+    warn_beyond_limit(params, n_T_rpm, T_l, f, fc)
     return fc
-
-
-def _warn_beyond_limit(params, n_T_rpm: float, T_l: float, f: float, fc: float) -> None:
-    """An IfmdhWarning: the speed needs ``f`` [Hz], the inverter feeds ``fc`` (its limit)."""
-    import warnings
-
-    from ..analysis.steady import steady_state
-    from ..errors import IfmdhError, IfmdhWarning
-
-    which = "f_max" if fc < f else "f_min"
-    try:
-        n_at = float(steady_state(params, fc, T_l, warn=False)["n_T_rpm"]) if fc > 0 else 0.0
-        reached = f"reaches n_T = {n_at:.5g} rpm there" if fc > 0 else "stands still there"
-    except IfmdhError:
-        reached = "has no steady state there"
-    warnings.warn(
-        f"n_T = {n_T_rpm:g} rpm at T_l = {T_l:g} N·m needs f_s = {f:.5g} Hz, beyond "
-        f"inverter.{which} = {fc:g} Hz: the inverter feeds {fc:g} Hz and the drive {reached}",
-        IfmdhWarning,
-        stacklevel=3,
-    )
 
 
 def feedforward_system(params, *, name: str = "feedforward") -> ct.NonlinearIOSystem:

@@ -153,7 +153,7 @@ def tune_schedule(params, f_s: float, T_l: float, *, key: str = "n_T_ref", over,
             raise ParameterError(f"schedule entry at f_s = {f_k:g} Hz: {exc}") from None
         s = float(f_k) if key == "f_s" else float(steady_state(params, f_k, T_l)["n_T_rpm"])
         entries.append((s, t))
-    rows = [{key: s, "K_p": t.controller.K_p, "K_i": t.controller.K_i} for s, t in entries]
+    rows = tuple({key: s, "K_p": t.controller.K_p, "K_i": t.controller.K_i} for s, t in entries)
     base = entries[0][1].controller
     ctrl = dataclasses.replace(base, schedule=rows)
     (fig, worst), n = _check_scheduled(params, ctrl, f_s, T_l, table, phase_margin,

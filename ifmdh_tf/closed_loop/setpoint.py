@@ -38,7 +38,7 @@ from ..errors import IfmdhWarning, OperatingPointError
 from ..numeric import codegen, motor_curves
 from ..physics import model
 
-__all__ = ["speed_point", "at_state"]
+__all__ = ["speed_point", "at_state", "warn_beyond_limit"]
 
 _RPM = 30 / math.pi
 
@@ -206,3 +206,34 @@ def at_state(params, f_s: float, T_l: float, x, *, warn: bool = True):
     op = SteadyState(bound.params, f_s, T_l, x, si, np.array(""), t_max, ())
     check_envelope(op, strict=False, warn=warn)
     return op
+
+
+def warn_beyond_limit(params, n_T_rpm: float, T_l: float, f: float, fc: float) -> None:
+    """An IfmdhWarning: the speed ``n_T_rpm`` [rpm] at ``T_l`` [N·m] needs ``f`` [Hz], the
+    inverter feeds ``fc`` (its limit), and the speed the drive reaches there.
+
+    Examples
+    --------
+    >>> import warnings, ifmdh_tf
+    >>> from ifmdh_tf.closed_loop.setpoint import warn_beyond_limit
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     warn_beyond_limit(ifmdh_tf.presets.paper(), 3000.0, 100.0, 122.7, 70.0)
+    >>> str(w[0].message)[:60]
+    'n_T = 3000 rpm at T_l = 100 N·m needs f_s = 122.7 Hz, beyond'
+    """
+    from ..analysis.steady import steady_state
+    from ..errors import IfmdhError
+
+    which = "f_max" if fc < f else "f_min"
+    try:
+        n_at = float(steady_state(params, fc, T_l, warn=False)["n_T_rpm"]) if fc > 0 else 0.0
+        reached = f"reaches n_T = {n_at:.5g} rpm there" if fc > 0 else "stands still there"
+    except IfmdhError:
+        reached = "has no steady state there"
+    warnings.warn(
+        f"n_T = {n_T_rpm:g} rpm at T_l = {T_l:g} N·m needs f_s = {f:.5g} Hz, beyond "
+        f"inverter.{which} = {fc:g} Hz: the inverter feeds {fc:g} Hz and the drive {reached}",
+        IfmdhWarning,
+        stacklevel=3,
+    )
