@@ -89,3 +89,22 @@ def test_a_sensor_gain_scales_the_loop_once(paper):
     w = np.geomspace(0.1, 100.0, 7)
     ratio = LoopPlant(p, 30.0, 100.0).response(w) / LoopPlant(paper, 30.0, 100.0).response(w)
     np.testing.assert_allclose(ratio, 1.02, rtol=1e-6)
+
+
+def test_filter_with_ramp_limit_and_back_calculation(paper):
+    """The filter's state sits between x_i and the ramp generator's f_r; a set-point step
+    through the ramp limit with back-calculation: fast path and twin agree."""
+    p = paper.replace({"inverter.ramp": 50.0})
+    c = Controller(K_p=0.003, K_i=0.08, filter_tau=0.02, anti_windup="back_calculation", T_t=0.2)
+    t = np.linspace(0.0, 0.6, 121)
+    ref = np.where(t < 0.2, 700.0, 720.0)
+    rec = pd.DataFrame({"time_s": t, "n_T_ref_rpm": ref, "T_l_Nm": 50.0})
+    res = loop.run_loop(p, rec, controller=c, rtol=1e-9)
+    assert res.drive_states == ("x_i", "y_f", "f_r")
+    cl = loop.closed_loop_system(p, c)
+    x0 = loop.start_state(p, c, 700.0, 50.0)
+    r = ct.input_output_response(cl, t, np.array([ref, rec["T_l_Nm"]]), x0,
+                                 solve_ivp_kwargs=dict(method="LSODA", rtol=1e-9, atol=1e-9))  # fmt: skip
+    n_T = res.to_dataframe()["n_T_rpm"].to_numpy()
+    np.testing.assert_allclose(n_T, r.outputs[cl.output_labels.index("omega_T")] * RPM, rtol=1e-7)
+    assert n_T[-1] > 710.0  # it follows the step (K_i·e integrates it out over seconds)
