@@ -94,7 +94,7 @@ class Controller:
         ``τ·ẏ_f = y − y_f`` for a continuous PI, its exact discretisation
         ``y_f,k = a·y_f,k−1 + (1 − a)·y_k`` (``a = exp(−T/τ)``) on the samples of a sampled one.
     schedule : sequence of dict, optional
-        ``[[controller.schedule]]`` entries (:func:`check_schedule`).
+        ``[[controller.schedule]]`` entries (checked by ``check_schedule``).
 
     Examples
     --------
