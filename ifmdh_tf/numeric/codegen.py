@@ -295,6 +295,13 @@ class Compiled:
             self._fns[name] = fn
         return fn
 
+    def generated_source(self, name: str) -> str:
+        """The Python source of the function ``name`` as it runs: the pre-generated text when
+        the specialisation ships pre-generated, else that of the function generated now."""
+        if self._pre is not None and name in self._pre["sources"]:
+            return self._pre["sources"][name]
+        return source_of(self.function(name), name)
+
     def source(self, name: str) -> str:
         """Normalised Python source of the generated function ``name`` (for the cache module)."""
         vec, build = _SPECS[name]

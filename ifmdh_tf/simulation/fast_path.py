@@ -66,8 +66,11 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
         ``"LSODA"`` (odeint, default) or a :func:`scipy.integrate.solve_ivp` method
         (``"BDF"``, ``"Radau"``, ``"LSODA-ivp"`` for solve_ivp's LSODA, ``"RK45"``, …).
     jit : bool, optional
-        Use the numba-compiled path (:mod:`ifmdh_tf.numeric.jit`; LSODA only).  Default: the
-        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
+        Run the whole integration in compiled code (:mod:`ifmdh_tf.numeric.solver`: the
+        Rodas4 method with the generated right-hand side and Jacobian, compiled by numba;
+        with ``method="LSODA"``, the default).  A model with correction maps, or another
+        ``method``, runs on the plain path, with the reason in ``stats["note"]``.  Default:
+        the ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
     strict : bool
         Raise :class:`~ifmdh_tf.errors.SimulationError` when the record leaves the
         operating envelope (:mod:`ifmdh_tf.analysis.envelope`) instead of warning
@@ -120,25 +123,18 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     if atol is None:
         atol = rtol * scale
     rhs, jac = _functions(bound, jit)
-    compiled = None
-    if method == "LSODA":
-        from ..numeric import jit as _jit
-
-        if _jit.enabled(jit):
-            compiled = _jit.functions(bound)
-        elif jit:
-            from ..errors import ParameterError
-
-            raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
+    compiled, note = _compiled(bound, method, jit)
     try:
         if compiled is not None:
-            X, stats = _odeint_jit(compiled, sig, bound.p, x0, t_eval, rtol, atol)
+            X, stats = _solve_compiled(compiled, sig, bound.p, x0, t_eval, rtol, atol)
         elif method == "LSODA":
             X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
         else:
             X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
     except _NotFinite as exc:
         solver_failure(exc.why, exc.t, exc.x)
+    if note:
+        stats["note"] = note
     U_eval = sig.vector(t_eval)
     Y = bound.outputs(t_eval, X, U_eval)
     if delay > 0:
@@ -373,24 +369,29 @@ def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
     return X.T.copy(), stats
 
 
-def _odeint_jit(fns, sig, p, x0, t_eval, rtol, atol):
-    from scipy.integrate import odeint
+def _compiled(bound, method, jit):
+    """The compiled solver's module for ``run`` (or None) and a note when it falls back."""
+    from ..numeric import jit as _jit
+    from ..numeric import solver
 
-    from ..numeric.jit import odeint_args
+    if not _jit.enabled(jit):
+        if jit:
+            from ..errors import ParameterError
 
-    rhs, jac = fns
-    args = odeint_args(sig, p)
-    kinks = sig.kinks
-    kw = {"tcrit": kinks} if kinks.size and kinks.size < 20000 else {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with np.errstate(all="ignore"):
-            X, info = odeint(rhs, x0, t_eval, args=args, Dfun=jac, rtol=rtol, atol=atol,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
-    check_odeint(X, info, t_eval)
-    stats = {"method": "LSODA (odeint, numba)", "nfev": int(info["nfe"][-1]),
-             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
-    return X.T.copy(), stats
+            raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
+        return None, None
+    if method != "LSODA":
+        return None, f"method {method!r} asked for: solve_ivp with the plain right-hand side"
+    mod = solver.plant_module(bound)
+    return mod, (solver.MAPS_NOTE if mod is None else None)
+
+
+def _solve_compiled(mod, sig, p, x0, t_eval, rtol, atol):
+    """The whole run in compiled code (:mod:`ifmdh_tf.numeric.solver`, Rodas4)."""
+    from ..numeric import solver
+
+    data = (solver.input_table(sig), np.asarray(p, float))
+    return solver.run(mod, x0, t_eval, sig.kinks, rtol, atol, data)
 
 
 def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
