@@ -248,7 +248,8 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     x0, xc0 = _start(params, ctrl, float(ref[0]), float(T[0]), ff0)
     if ctrl is not None and ctrl.sample_time is not None:
-        return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay)
+        return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay,
+                        _jit.enabled(jit))  # fmt: skip
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
     compiled = None
     if _jit.enabled(jit):
@@ -283,20 +284,18 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
                       code.states)  # fmt: skip
 
 
-def _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay):
+def _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay, jit):
     """:func:`run_loop` for a sampled controller (:mod:`.sampled`)."""
     from .sampled import run_sampled, snap
 
     ref, T = sig.vector(tr)
     grid, Zs, f_s, U, XI, stats = run_sampled(params, ctrl, tr, ref, T, ff, x0, xc0, rtol=rtol,
-                                              atol=atol, delay=delay)  # fmt: skip
+                                              atol=atol, delay=delay, jit=jit)  # fmt: skip
     now = np.searchsorted(grid, snap(tr))
     past = np.searchsorted(grid, snap(np.clip(tr - delay, 0.0, None)))
     Tp = sig.vector(grid[past])[1]
     Y = codegen.bind(params).outputs(grid[past], Zs[:7, past], np.array([f_s[past], Tp]))
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    stats = {"method": f"LSODA (odeint) between samples of {ctrl.sample_time:g} s, command "
-             "held", **stats}  # fmt: skip
     xc = np.vstack([XI[now], Zs[7:, now]])
     names = ("x_i", *(("f_r",) if Zs.shape[0] > 7 else ()))
     res = LoopResult(params, t, Zs[:7, now], np.array([f_s[now], T]), y, stats, ref,

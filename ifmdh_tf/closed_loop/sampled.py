@@ -35,6 +35,7 @@ True
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
@@ -144,7 +145,7 @@ def snap(t):
     return np.round(np.asarray(t, float), 12)
 
 
-def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
+def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=False):
     """The sampled closed loop on the fast path (see the module docstring).
 
     ``ff`` is the feedforward signal (or None), ``x0``/``xc0`` the start (the continuous
@@ -152,11 +153,27 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
     on a time grid that holds the record's times ``t`` (relative to its start), the
     samples and the times ``delay`` before each: the plant's and inverter's states, the
     fed frequency, the held command and the integrator state it was made with.
+
+    ``jit``: the whole run — every sample's reading, filter and PI, and the integration
+    between the samples (Rodas4) — in compiled code (:mod:`ifmdh_tf.numeric.solver`);
+    a model with correction maps runs here, with a note in the statistics.
     """
     from .integration import integrate, loop_scale
 
     sig = InputSignal(t, ref, T)
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, None)
+    ts, reads, grid = _grid(t, float(ctrl.sample_time), delay)
+    z = np.array(x0 + xc0[1:], float)
+    sc = loop_scale(params, x0, len(code.states))
+    atol = rtol * sc if atol is None else atol
+    note = None
+    if jit:
+        from ..numeric import solver
+
+        if not any(model.signature(params)[1]):
+            args = (params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rtol, atol)
+            return (grid, *_run_compiled(*args))
+        note = solver.MAPS_NOTE
     read = reading_function(params)
     held = [0.0]
 
@@ -166,18 +183,15 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
     def jac(z, tt):
         return jac_fn(tt, z.tolist(), [held[0], sig(tt)[1], 0.0], c["jac"])
 
-    ts, reads, grid = _grid(t, float(ctrl.sample_time), delay)
     ramp = len(code.states) > 0
-    z = np.array(x0 + xc0[1:], float)
     x_i, y_f = xc0[0], None
-    sc = loop_scale(params, x0, len(code.states))
-    atol = rtol * sc if atol is None else atol
     step = pi_step(params, ctrl)
     Zs = np.empty((z.size, grid.size))
     U = np.empty(grid.size)
     XI = np.empty(grid.size)
     Zs[:, 0] = z
-    stats = {"nfev": 0, "njev": 0, "nsteps": 0}
+    how = f"LSODA (odeint) between samples of {ctrl.sample_time:g} s, command held"
+    stats = {"method": how, "nfev": 0, "njev": 0, "nsteps": 0}
     i = 0
     for k, tk in enumerate(ts):
         j = int(np.searchsorted(grid, reads[k]))
@@ -206,7 +220,169 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay):
     w = [U, np.zeros(grid.size), np.zeros(grid.size)]
     f_s = np.broadcast_to(np.asarray(code.f_s(list(Zs[7:]), w, d), float), grid.shape).copy()
     stats["samples"] = int(ts.size)
+    if note:
+        stats["note"] = note
     return grid, Zs, f_s, U, XI, stats
+
+
+#: the sampled loop's glue in the compiled module (:func:`ifmdh_tf.numeric.solver.build`): the
+#: plant and inverter under the held command ``data[0][0]``, and the run over the samples
+_SAMPLED = f"""
+RPM = {RPM!r}
+
+
+def sys_rhs(t, y, data):
+    tab = data[1]
+    w = (data[0][0], channel(t, tab[0], tab[3], tab[4]), 0.0)
+    return as_vector(model_rhs(t, y, w, data[2]), np.empty(N))
+
+
+def sys_jac(t, y, data):
+    tab = data[1]
+    w = (data[0][0], channel(t, tab[0], tab[3], tab[4]), 0.0)
+    return as_matrix(model_jac(t, y, w, data[3]), np.empty((N, N)))
+
+
+def fed_frequency(k, z, cmd, cfg):
+    if cfg[4] > 0:  # the ramp generator's state
+        return z[7]
+    prev = cmd if k > 0 else cfg[1]
+    if cfg[5] == 0:
+        return prev
+    return cfg[6] + max(prev - cfg[6], 0.0) - max(prev - cfg[7], 0.0)
+
+
+def controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched):
+    y_f = y if k == 0 else cfg[3] * y_f + (1.0 - cfg[3]) * y
+    kp, ki = cfg[9], cfg[10]
+    if sched.shape[0] > 0:
+        s = nref[k] if cfg[12] == 0 else f_fed
+        kp = np.interp(s, sched[:, 0], sched[:, 1])
+        ki = np.interp(s, sched[:, 0], sched[:, 2])
+    r = pi_law((x_i, y_f / RPM), (nref[k], fff[k], f_fed, kp, ki, cfg[11], cfg[6], cfg[7], cfg[13]))
+    return r[0], x_i + cfg[2] * r[1], y_f
+
+
+def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, sched, p):
+    ng, ns = grid.size, sidx.size
+    Z = np.zeros((z0.size, ng))
+    U = np.zeros(ng)
+    XI = np.zeros(ng)
+    cmd = data[0]
+    z = z0.copy()
+    for i in range(z.size):
+        Z[i, 0] = z[i]
+    x_i, y_f, h = cfg[0], 0.0, 0.0
+    nfev, njev, nst = 0, 0, 0
+    for k in range(ns):
+        y = read_model((Z[4, ridx[k]],), p)
+        if cfg[8] > 0:
+            y = cfg[8] * math.floor(y / cfg[8] + 0.5)
+        f_fed = fed_frequency(k, z, cmd[0], cfg)
+        x_used = x_i
+        u, x_i, y_f = controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched)
+        cmd[0] = u
+        i0 = sidx[k]
+        i1 = sidx[k + 1] if k + 1 < ns else ng - 1
+        for i in range(i0, i1 + 1):
+            U[i] = u
+            XI[i] = x_used
+        if i1 > i0:
+            st = solve(z, grid, i0, i1, stops, h, rtol, atol, data, Z)
+            nfev += st[2]
+            njev += st[3]
+            nst += st[4]
+            h = st[5]
+            if st[0] != 0:
+                return Z, U, XI, (st[0], st[1], nfev, njev, nst)
+            for i in range(z.size):
+                z[i] = Z[i, i1]
+    return Z, U, XI, (0, grid[ng - 1], nfev, njev, nst)
+"""
+
+_TT, _FMIN, _FMAX, _RAMP = sp.symbols("T_t_s f_min_s f_max_s ramp_s", real=True)
+
+
+@lru_cache(maxsize=32)
+def pi_law_source(anti_windup: str, feedforward: bool, limits) -> str:
+    """Source of ``pi_law((x_i, ω), (n_ref, f_ff, f_fed, K_p, K_i, T_t, f_min, f_max, ramp))
+    -> [u, ẋ_i]``: the PI of :func:`~ifmdh_tf.closed_loop.controller.pi_equations` with its
+    gains and limits as arguments (``limits``: None, ``"clamp"`` or ``"ramp"``), for the
+    compiled loop."""
+    ns = SimpleNamespace(K_p=_KP, K_i=_KI, T_t=_TT, anti_windup=anti_windup,
+                         feedforward=feedforward, schedule=None)  # fmt: skip
+    inv = None
+    if limits is not None:
+        inv = SimpleNamespace(f_min=_FMIN, f_max=_FMAX, ramp=_RAMP if limits == "ramp" else 0)
+    dx, u = pi_equations(ns, inv)
+    args = [[X_I, OMEGA_T], [N_REF, F_FF, inverter.F_R, _KP, _KI, _TT, _FMIN, _FMAX, _RAMP]]
+    return codegen.source_of(codegen.lambdify(args, [u, dx], vectorised=False), "pi_law")
+
+
+@lru_cache(maxsize=32)
+def reading_source(signature: tuple) -> str:
+    """Source of ``read_model((ω_T,), p)``: the speed sensor's reading [rpm] of the true
+    output speed (gain and offset; the resolution is applied by the caller), with the
+    parameter vector ``p`` as an argument, for the compiled loop."""
+    sym = model.specialise(*signature)
+    expr = sym.outputs["omega_T"] * sp.Float(RPM)
+    args = [[sym.states[4]], list(codegen.compiled(*signature).param_syms)]
+    return codegen.source_of(codegen.lambdify(args, expr, vectorised=False), "read_model")
+
+
+def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rtol, atol):
+    """:func:`run_sampled` in compiled code: ``(Z, f_s, u, x_i, stats)``."""
+    from ..numeric import solver
+
+    inv, sensors = params.inverter, params.sensors
+    limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
+    fns = {"model_rhs": codegen.source_of(code.rhs, "rhs"),
+           "model_jac": codegen.source_of(code.jac, "jac"),
+           "pi_law": pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), limits),
+           "read_model": reading_source(model.signature(params))}  # fmt: skip
+    mod = solver.build(fns, _SAMPLED, z.size)
+    ff0 = ff(0.0)[0] if ff is not None else 0.0
+    q = sensors.quantum.get("n_T_rpm") if sensors is not None else None
+    a = math.exp(-float(ctrl.sample_time) / ctrl.filter_tau) if ctrl.filter_tau else 0.0
+    sched = np.zeros((0, 3))
+    skey = 0.0
+    if ctrl.schedule is not None:
+        sched = np.array(ctrl.schedule[1], float)
+        skey = 0.0 if ctrl.schedule[0] == "n_T_ref" else 1.0
+    lim = [0.0, 0.0, 0.0] if inv is None else [float(inv.f_min), float(inv.f_max), float(inv.ramp)]
+    cfg = np.array([xc0[0], float(xc0[0]) + ff0, float(ctrl.sample_time), a,
+                    1.0 if limits == "ramp" else 0.0, 0.0 if inv is None else 1.0, lim[0], lim[1],
+                    float(q or 0.0), float(ctrl.K_p), float(ctrl.K_i), float(ctrl.T_t or 1.0), skey,
+                    lim[2]])  # fmt: skip
+    data = (np.zeros(1), solver.input_table(sig), np.asarray(c["rhs"], float),
+            np.asarray(c["jac"], float))  # fmt: skip
+    sidx = np.searchsorted(grid, ts)
+    ridx = np.searchsorted(grid, reads)
+    fff = ff.vector(ts)[0] if ff is not None else np.zeros(ts.size)
+    atol = np.ascontiguousarray(np.broadcast_to(atol, (z.size,)), float)
+    Zs, U, XI, (status, t_end, nfev, njev, nst) = mod.run_sampled(
+        z,
+        grid,
+        sidx,
+        ridx,
+        np.ascontiguousarray(sig.kinks, float),
+        float(rtol),
+        atol,
+        data,
+        sig.vector(ts)[0],
+        fff,
+        cfg,
+        sched,
+        np.asarray(codegen.bind(params).p, float),
+    )
+    if status != 0:
+        solver.failed(status, t_end, grid, Zs)
+    w = [U, np.zeros(grid.size), np.zeros(grid.size)]
+    f_s = np.broadcast_to(np.asarray(code.f_s(list(Zs[7:]), w, d), float), grid.shape).copy()
+    stats = {"method": f"Rodas4 (compiled, numba) between samples of {ctrl.sample_time:g} s, "
+             "command held", "nfev": int(nfev), "njev": int(njev), "nsteps": int(nst),
+             "samples": int(ts.size)}  # fmt: skip
+    return Zs, f_s, U, XI, stats
 
 
 def sampled_pi_system(params, ctrl, *, name: str = "sampled_pi"):

@@ -287,8 +287,10 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
     J = np.empty((n, n))
     have_jac, rejected = False, False
     while t < t_end:
+        while istop < stops.size and stops[istop] <= t + 1e-12 * max(1.0, abs(t)):
+            istop += 1  # a breakpoint at the step's start, to rounding: passed
         nxt = t_end
-        if istop < stops.size and stops[istop] < t_end:
+        if istop < stops.size and stops[istop] < t_end - 1e-12 * max(1.0, abs(t_end)):
             nxt = stops[istop]
         hh = h
         clipped = t + hh >= nxt - 1e-12 * max(1.0, abs(nxt))
@@ -323,8 +325,6 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
             f0 = f1
             have_jac = False
             nsteps += 1
-            if clipped and nxt < t_end:
-                istop += 1
             hnew = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9))
             if rejected:  # no growth right after a rejection
                 hnew = min(hnew, hh)

@@ -105,8 +105,15 @@ def namespace(vectorised: bool) -> dict:
 
 def from_source(src: str, name: str, vectorised: bool):
     """The function ``name`` defined by the generated source ``src``."""
+    import hashlib
+    import linecache
+
     ns = namespace(vectorised)
-    exec(compile(src, f"<ifmdh_tf generated {name}>", "exec"), ns)  # trusted package text
+    filename = f"<ifmdh_tf generated {name} {hashlib.sha1(src.encode()).hexdigest()[:12]}>"
+    # kept by linecache (no mtime: never checked), so inspect.getsource finds the text, as it
+    # does for lambdify's functions (the compiled solver reads it)
+    linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
+    exec(compile(src, filename, "exec"), ns)  # trusted package text
     return ns[name]
 
 
