@@ -111,3 +111,36 @@ def test_sampled_loop_with_correction_maps_falls_back_with_a_note(paper):
     b = loop.run_loop(p, rec, controller=ctrl, jit=True)
     assert b.stats["note"] == solver.MAPS_NOTE and "LSODA" in b.stats["method"]
     np.testing.assert_array_equal(a.x, b.x)
+
+
+# -- the continuous loop and the limited open loop ----------------------------------------
+def _compare_continuous(p, rec, ctrl):
+    a = loop.run_loop(p, rec, controller=ctrl, rtol=1e-9, jit=False)
+    b = loop.run_loop(p, rec, controller=ctrl, rtol=1e-9, jit=True)
+    assert b.stats["method"] == "Rodas4 (compiled, numba), drive in the loop"
+    scale = np.abs(a.x).max(axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(a.x - b.x) / scale) < 5e-6
+    np.testing.assert_allclose(b.u[0], a.u[0], rtol=1e-5, atol=1e-5)
+    return a, b
+
+
+def test_compiled_continuous_loop_reads_its_sensor_under_limits(paper):
+    p = _limits(paper, 40.0).with_effect("sensor_gain", channel="n_T_rpm", gain=0.03)
+    ctrl = Controller(K_p=KP, K_i=KI, anti_windup="back_calculation", T_t=0.5, feedforward=True)
+    a, b = _compare_continuous(p, _record(1.5, n=301), ctrl)
+    c = loop.run_loop(p.replace({"effects.sensor_gain": None}), _record(1.5, n=301),
+                      controller=ctrl, rtol=1e-9, jit=True)  # fmt: skip
+    assert np.max(np.abs(c.x[4] - b.x[4])) * RPM > 5.0  # the loop acts on the reading
+
+
+def test_compiled_limited_open_loop_and_standstill(paper):
+    t = np.linspace(0.0, 2.0, 401)
+    rec = pd.DataFrame({"time_s": t, "f_s_Hz": np.interp(t, [0, 0.3, 1.0, 2.0], [0, 0, 60, 60]),
+                        "T_l_Nm": 0.0})  # fmt: skip
+    p = _limits(paper, 30.0).replace({"inverter.f_min": 0.0})
+    a = ifmdh_tf.simulation.fast_path.run(p, rec, rtol=1e-9, jit=False)
+    b = ifmdh_tf.simulation.fast_path.run(p, rec, rtol=1e-9, jit=True)
+    assert "Rodas4" in b.stats["method"] and np.all(b.x[:, t < 0.3] == 0.0)
+    assert b.u[0].max() == pytest.approx(45.0, abs=1e-6)  # f_max, reached at the ramp limit
+    scale = np.abs(a.x).max(axis=1, keepdims=True)
+    assert np.max(np.abs(a.x - b.x) / scale) < 5e-6

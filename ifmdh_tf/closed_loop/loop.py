@@ -226,7 +226,9 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     rtol, atol : float
         Solver tolerances (atol default: ``rtol`` times each state's scale).
     jit : bool, optional
-        Run the generated code compiled by numba (:mod:`ifmdh_tf.numeric.jit`); default: the
+        Run the whole integration in compiled code (:mod:`ifmdh_tf.numeric.solver`: Rodas4
+        with the loop's generated code, compiled by numba); a model with correction maps runs
+        on the plain path, with the reason in ``stats["note"]``.  Default: the
         ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
 
     Raises
@@ -251,20 +253,25 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
         return _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay,
                         _jit.enabled(jit))  # fmt: skip
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, ctrl)
-    compiled = None
-    if _jit.enabled(jit):
-        key = (model.signature(params), loopgen.structure(ctrl, params.inverter, params.sensors))
-        compiled = _jit.loop_functions(code, key, model.signature(params)[1])
-    if compiled is not None:
-        rhs, jac = compiled
-        args = _jit.loop_args(sig, ff, c)
-    else:
-        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
-        args = ()
     sc = loop_scale(params, x0, len(code.states), f_cmd=ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
     t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
-    Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol, args=args)
+    note = None
+    if _jit.enabled(jit) and not any(model.signature(params)[1]):
+        from ..numeric import solver
+
+        Z, stats = solver.run(solver.loop_module(code), np.array(x0 + xc0), t_eval, sig.kinks,
+                              rtol, atol, _jit.loop_args(sig, ff, c))  # fmt: skip
+    else:
+        if _jit.enabled(jit):
+            from ..numeric.solver import MAPS_NOTE as note
+        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
+        Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol)
+        stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]),
+                 "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    stats["method"] += ", drive in the loop"
+    if note:
+        stats["note"] = note
     bound = codegen.bind(params)
     Tv = sig.vector(t_eval)[1]
     w_read = bound.outputs(t_eval, Z[:7], np.array([np.zeros(t_eval.size), Tv]))[_OMEGA_T]
@@ -276,9 +283,6 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
         Y = Y[:, np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))]
         Z, f_s = Z[:, now], f_s[now]
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    how = "LSODA (odeint, numba)" if compiled is not None else "LSODA (odeint)"
-    stats = {"method": f"{how}, drive in the loop", "nfev": int(info["nfe"][-1]),
-             "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
     ref_name = "n_T_ref_rpm" if ctrl is not None else "f_s_cmd_Hz"
     return LoopResult(params, t, Z[:7], np.array([f_s, T]), y, stats, ref, ref_name, Z[7:],
                       code.states)  # fmt: skip
