@@ -108,7 +108,7 @@ def case1(rate=2560.0, T_end=10.0):
     return pd.DataFrame({"time_s": t, "f_s_Hz": f_s, "T_l_Nm": 100.0})
 
 
-def bench_simulation(p, quick):
+def bench_simulation(p, quick, no_pc=False):
     import control as ct
     from scipy.integrate import solve_ivp
 
@@ -154,8 +154,14 @@ def bench_simulation(p, quick):
         ifmdh_tf.simulation.fast_path.run(p, rec.iloc[:50], rtol=rtol, jit=True)
         compile_s = time.perf_counter() - t0
         tj, resj = best(lambda: ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rtol, jit=True), 5)
-        rows.append((f"ifmdh_tf.simulate jit=True (numba; compile {compile_s:.1f} s once)", tj,
-                     err(resj.channels()), resj.stats["nfev"]))  # fmt: skip
+        rows.append((f"ifmdh_tf.simulate jit=True (compiled Rodas4; 1st call {compile_s:.1f} s)",
+                     tj, err(resj.channels()), resj.stats["nfev"]))  # fmt: skip
+        for rt in (3e-6, 1e-5, 1e-4):  # the compiled path at looser tolerances
+            tl, resl = best(lambda rt=rt: ifmdh_tf.simulation.fast_path.run(p, rec, rtol=rt,
+                                                                            jit=True), 5)  # fmt: skip
+            rows.append((f"ifmdh_tf.simulate jit=True at rtol {rt:g}", tl, err(resl.channels()),
+                         resl.stats["nfev"]))  # fmt: skip
+        rows += alternatives(p, rec, sig, x0, atol, rtol, err)
     diag = ifmdh_tf.block_diagram(p)
     xd, _ = ifmdh_tf.diagram_state(p, f[0], T[0], diagram=diag)
     comp = diag.compiled()
@@ -163,7 +169,7 @@ def bench_simulation(p, quick):
     td, (Xd, Yd) = best(lambda: comp.simulate(t, np.array([f, T]), xd, rtol=rtol), 3)
     rows.append(("Figure-2 diagram, compiled path", td,
                  err({"n_T_rpm": Yd[3] * 30 / math.pi, "p_MPa": Yd[4] * 1e-6}), None))  # fmt: skip
-    if not quick:
+    if not quick and not no_pc:
         atol_d = rtol * np.maximum(np.abs(xd), 1e-3 * (np.max(np.abs(xd)) + 1.0))
         t0 = time.perf_counter()
         pc = ct.input_output_response(diag, t, [f, T], xd, solve_ivp_method="LSODA",
@@ -185,9 +191,71 @@ def bench_simulation(p, quick):
     if ifmdh_tf.numeric.jit.available():
         figs["simulate jit=True / hand-written RHS"] = (tj / tb, "x")
     figs["Figure-2 diagram, compiled path / hand-written RHS"] = (td / tb, "x")
-    if not quick:
+    if not quick and not no_pc:
         figs["Figure-2 diagram, python-control / hand-written RHS"] = (tpc / tb, "x")
+    if ifmdh_tf.numeric.jit.available():
+        first, cached = first_calls()
+        print(f"   simulate jit=True, first call in a fresh process (after import): compiling "
+              f"{first:.1f} s, then in another process with the code cached {cached:.2f} s "
+              "(target <= 3 s)")  # fmt: skip
     return figs
+
+
+_FIRST_CALL = (
+    "import time, numpy as np, pandas as pd, ifmdh_tf\n"
+    "rec = pd.DataFrame({'time_s': np.arange(0.0, 10.0, 1 / 2560), 'f_s_Hz': 20.0,"
+    " 'T_l_Nm': 100.0})\n"
+    "t0 = time.perf_counter()\n"
+    "ifmdh_tf.simulation.fast_path.run(ifmdh_tf.presets.paper(), rec, jit=True)\n"
+    "print(time.perf_counter() - t0)\n"
+)
+
+
+def first_calls() -> tuple:
+    """The first ``simulate(jit=True)`` after import in a fresh process with an empty cache
+    folder (compilation), then in a second fresh process (the compiled code from the cache)."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        env = {**os.environ, "IFMDH_TF_CACHE": d}
+        out = []
+        for _ in range(2):
+            r = subprocess.run([sys.executable, "-c", _FIRST_CALL], capture_output=True,
+                               text=True, check=True, env=env)  # fmt: skip
+            out.append(float(r.stdout.split()[-1]))
+    return out[0], out[1]
+
+
+def alternatives(p, rec, sig, x0, atol, rtol, err) -> list:
+    """Rows for the other compiled-solver candidate installable here: scikit-sundae (SUNDIALS
+    CVODE, BDF, dense) calling the numba-compiled generated right-hand side and Jacobian
+    (``ifmdh_tf.numeric.jit.functions``) from Python; skipped when it is not importable."""
+    try:
+        from sksundae.cvode import CVODE
+    except ImportError:
+        print("   (scikit-sundae not importable: its row is skipped)")
+        return []
+    from ifmdh_tf.numeric import codegen, jit
+
+    rhs, jac = jit.functions(codegen.bind(p))
+    tab, pv = jit.odeint_args(sig, codegen.bind(p).p)
+    t = rec["time_s"].to_numpy()
+
+    def f(tt, y, yp):
+        yp[:] = rhs(y, tt, tab, pv)
+
+    def J(tt, y, yp, JJ):
+        JJ[:, :] = jac(y, tt, tab, pv)
+
+    def run():
+        return CVODE(f, jacfn=J, rtol=rtol, atol=atol, max_num_steps=100000).solve(t, x0)
+
+    run()
+    ts, sol = best(run, 3)
+    ch = {"n_T_rpm": sol.y[:, 4] * 30 / math.pi, "p_MPa": sol.y[:, 6] * 1e-6}
+    return [("scikit-sundae CVODE (BDF), numba RHS/Jacobian called from Python", ts, err(ch),
+             int(sol.nfev) if hasattr(sol, "nfev") else None)]  # fmt: skip
 
 
 def bench_steady(p, quick):
@@ -328,10 +396,15 @@ def main(argv=None):
     )
     ap.add_argument("--accept", action="store_true",
                     help="record these figures as accepted (benchmarks/accepted.json)")  # fmt: skip
+    ap.add_argument("--only-simulation", action="store_true",
+                    help="case 1 only, without the plain python-control run; no figures kept")  # fmt: skip
     a = ap.parse_args(argv)
     print(f"ifmdh_tf {ifmdh_tf.__version__} on {platform.processor() or platform.machine()}, "
           f"{platform.python_implementation()} {platform.python_version()}, numba: {ifmdh_tf.numeric.jit.available()}")  # fmt: skip
     p = ifmdh_tf.presets.paper()
+    if a.only_simulation:
+        bench_simulation(p, a.quick, no_pc=True)
+        return
     figures = {**bench_simulation(p, a.quick), **bench_steady(p, a.quick), **bench_linearize(),
                **bench_closed_loop(p, a.quick)}  # fmt: skip
     accepted.report("bench_core.py" + (" --quick" if a.quick else ""), figures, a.accept)

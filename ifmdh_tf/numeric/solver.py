@@ -145,6 +145,7 @@ def run(y0, tout, stops, h0, rtol, atol, data):
 
 _LOCK = threading.Lock()
 _MODULES: dict = {}
+_BUILT: dict = {}  # (sources, glue, n) -> module: the text is assembled once per process
 
 
 def available() -> bool:
@@ -214,6 +215,14 @@ def build(functions: dict, glue: str, n: int):
     source, renamed to name), the ``glue`` (``sys_rhs``, ``sys_jac`` and entry points) for
     ``n`` states and the solver.  Written once per text to the cache folder and imported;
     numba compiles each function on its first call (or loads it from its cache)."""
+    key = (tuple(functions.items()), glue, int(n))
+    mod = _BUILT.get(key)
+    if mod is None:
+        mod = _BUILT[key] = _build(functions, glue, n)
+    return mod
+
+
+def _build(functions: dict, glue: str, n: int):
     parts = [_HEADER, f"N = {int(n)}\n"]
     parts += [renamed(src, name) for name, src in functions.items()]
     parts += [_kernel_source(), glue, _RUN]

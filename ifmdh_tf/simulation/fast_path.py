@@ -98,11 +98,11 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
 
     params = as_params(params)
     _check_method(method)
-    if params.inverter is not None and not inverter_passes(params.inverter, inputs):
+    t, f, T = data.input_arrays(inputs)
+    if params.inverter is not None and not _passes(params.inverter, t, f):
         res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
         check_envelope(res, strict)
         return res
-    t, f, T = data.input_arrays(inputs)
     sig = InputSignal(t - t[0], f, T)
     tr = t - t[0]
     if x0 is None:
@@ -198,8 +198,13 @@ def check_envelope(res: SimulationResult, strict: bool) -> None:
     from ..analysis import envelope
     from ..errors import SimulationError
 
-    res.excursions = envelope.check(res.params, res.true_channels(), T_l=res.u[1], time=res.t,
-                                    readings=res.channels())  # fmt: skip
+    p = res.params
+    readings = res.channels()
+    faults = getattr(p, "sensors", None) is not None or any(
+        e.name.startswith("sensor_") for e in p.effects
+    )
+    true = res.true_channels() if faults else readings  # without sensor faults: the same
+    res.excursions = envelope.check(p, true, T_l=res.u[1], time=res.t, readings=readings)
     res.warnings = envelope.report(res.excursions, strict=strict, error=SimulationError,
                                    stacklevel=5)  # fmt: skip
 
@@ -229,6 +234,10 @@ def inverter_passes(inverter, inputs) -> bool:
     (True, False)
     """
     t, f, _T = data.input_arrays(inputs)
+    return _passes(inverter, t, f)
+
+
+def _passes(inverter, t, f) -> bool:
     if not bool(np.all((f >= inverter.f_min) & (f <= inverter.f_max))):
         return False
     if inverter.ramp == 0 or f.size < 2:
