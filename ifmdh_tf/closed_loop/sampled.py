@@ -336,8 +336,8 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
 
     inv, sensors = params.inverter, params.sensors
     limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
-    fns = {"model_rhs": codegen.source_of(code.rhs, "rhs"),
-           "model_jac": codegen.source_of(code.jac, "jac"),
+    fns = {"model_rhs": solver.function_source(code.rhs, "rhs"),
+           "model_jac": solver.function_source(code.jac, "jac"),
            "pi_law": pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), limits),
            "read_model": reading_source(model.signature(params))}  # fmt: skip
     mod = solver.build(fns, _SAMPLED, z.size)

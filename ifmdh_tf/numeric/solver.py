@@ -32,6 +32,7 @@ import re
 import sys
 import tempfile
 import threading
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +40,7 @@ import numpy as np
 from . import rosenbrock, runtime
 
 __all__ = ["available", "cache_dir", "build", "plant_module", "loop_module", "run",
+           "function_source", "failed", "renamed",
            "MAPS_NOTE", "input_table"]  # fmt: skip
 
 #: why a model with correction maps runs on the plain path
@@ -261,12 +263,19 @@ def plant_module(bound):
     return build(fns, _PLANT, 7)
 
 
+@lru_cache(maxsize=256)
+def function_source(fn, name: str) -> str:
+    """:func:`~ifmdh_tf.numeric.codegen.source_of` of a generated function, read once."""
+    from .codegen import source_of
+
+    return source_of(fn, name)
+
+
 def loop_module(code):
     """The compiled module of the loop's generated code ``code``
     (:class:`~ifmdh_tf.closed_loop.loopgen.LoopCode`) for the continuous loop."""
-    from .codegen import source_of
-
-    fns = {"model_rhs": source_of(code.rhs, "rhs"), "model_jac": source_of(code.jac, "jac")}
+    fns = {"model_rhs": function_source(code.rhs, "rhs"),
+           "model_jac": function_source(code.jac, "jac")}  # fmt: skip
     return build(fns, _LOOP, 7 + len(code.states))
 
 
