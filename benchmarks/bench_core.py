@@ -6,7 +6,9 @@ Every figure is printed as a ratio against a baseline measured in the same proce
 the same case, at the same tolerances, so the machine's load cancels out as far as it can:
 
 1. Case-1-like record (10 s, speed ramp 280 -> 1000 rpm under 100 N·m, 2560 Hz output):
-   ``ifmdh_tf.simulate`` (plain and numba), the Figure-2 diagram through the compiled path
+   ``ifmdh_tf.simulate`` (plain, and ``jit=True``: the compiled Rodas4 path at three
+   tolerances, its first call in fresh processes, compiling and then cached; scikit-sundae's
+   CVODE beside it when importable), the Figure-2 diagram through the compiled path
    and through plain python-control, against a hand-written scipy ``solve_ivp`` RHS of the
    same equations (LSODA, same rtol/atol).  Accuracy of each against a tight reference.
 2. 100 000 operating points: vectorised ``steady_state`` against a loop of

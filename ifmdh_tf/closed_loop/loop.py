@@ -256,15 +256,15 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     sc = loop_scale(params, x0, len(code.states), f_cmd=ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
     t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
-    note = None
-    if _jit.enabled(jit) and not any(model.signature(params)[1]):
-        from ..numeric import solver
+    from ..numeric import solver
 
+    note: str | None = None
+    if _jit.enabled(jit) and not any(model.signature(params)[1]):
         Z, stats = solver.run(solver.loop_module(code), np.array(x0 + xc0), t_eval, sig.kinks,
                               rtol, atol, _jit.loop_args(sig, ff, c))  # fmt: skip
     else:
         if _jit.enabled(jit):
-            from ..numeric.solver import MAPS_NOTE as note
+            note = solver.MAPS_NOTE
         rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
         Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol)
         stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]),

@@ -246,6 +246,8 @@ def _build(functions: dict, glue: str, n: int):
             os.replace(tmp, path)
         name = f"ifmdh_tf_solver_{digest}"
         spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has one
+            raise ImportError(f"cannot load the generated module {path}")
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod
         spec.loader.exec_module(mod)  # our own generated text (hash-named), never user input
