@@ -144,3 +144,13 @@ def test_compiled_limited_open_loop_and_standstill(paper):
     assert b.u[0].max() == pytest.approx(45.0, abs=1e-6)  # f_max, reached at the ramp limit
     scale = np.abs(a.x).max(axis=1, keepdims=True)
     assert np.max(np.abs(a.x - b.x) / scale) < 5e-6
+
+
+def test_continuous_loop_with_correction_maps_falls_back_with_a_note(paper):
+    flat = CorrectionMap([0.0, 200.0], [0.0, 2e7], [[0.0, 1e-6], [2e-6, 3e-6]])
+    p = _limits(paper, 30.0).replace({"hydraulic_motor.correction": flat})
+    ctrl = Controller(K_p=KP, K_i=KI, anti_windup="back_calculation", T_t=0.2)
+    a = loop.run_loop(p, _record(0.2, n=41), controller=ctrl, jit=False)
+    b = loop.run_loop(p, _record(0.2, n=41), controller=ctrl, jit=True)
+    assert b.stats["note"] == solver.MAPS_NOTE and "LSODA" in b.stats["method"]
+    np.testing.assert_array_equal(a.x, b.x)

@@ -1,10 +1,14 @@
-"""Optional numba-compiled simulation path (``pip install "ifmdh_tf[jit]"``).
+"""Optional numba-compiled functions (``pip install "ifmdh_tf[jit]"``): the switch, and the
+generated right-hand side and Jacobian with odeint's signature.
 
-The generated right-hand side and Jacobian of :mod:`.codegen` are compiled with
-numba together with the piecewise-linear input interpolation, so LSODA
-(:func:`scipy.integrate.odeint`) calls machine code directly, with no Python
-frame per step.  Compilation costs a second or two per model specialisation
-and process; results are identical to the plain path to rounding.
+``jit=True`` (or ``IFMDH_TF_JIT=1``) of ``simulate`` and the loops runs the whole integration
+in compiled code (:mod:`.solver`: Rodas4 with the generated functions, cached on disk);
+:func:`enabled` is that switch.  :func:`functions` and :func:`loop_functions` are the
+generated right-hand side and Jacobian of :mod:`.codegen` compiled with numba together with
+the piecewise-linear input interpolation, with the signature of
+:func:`scipy.integrate.odeint` (LSODA then calls machine code, one call per evaluation), for
+other solvers (the benchmarks pass them to SUNDIALS' CVODE).  Their compilation costs a
+second or two per model specialisation and process.
 
 The drive in the loop (:mod:`.loop`: inverter and controller around the plant) is
 compiled the same way from its generated code (:func:`loop_functions`).
