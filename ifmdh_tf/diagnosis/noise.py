@@ -352,13 +352,9 @@ def _fit_two(d2, cosw, tau_max: float, phi: float, rho: float):
     starts = [(lt1, b, lw, lr2) for b in grid for lr2 in np.log([1e-3, 1e-2, 0.1, 1.0, 10.0])]
     starts += [(a, b, lw, lr2) for i, a in enumerate(grid) for b in grid[i + 1 :]
                for lr2 in np.log([0.1, 1.0, 10.0])]  # fmt: skip
-    best = None
-    for z0 in sorted(starts, key=cost)[:3]:
-        res = minimize(cost, z0, method="Nelder-Mead",
-                       options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 800})  # fmt: skip
-        if best is None or res.fun < best.fun:
-            best = res
-    p1, p2, rw, r2 = unpack(best.x)
+    res = minimize(cost, min(starts, key=cost), method="Nelder-Mead",
+                   options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 800})  # fmt: skip
+    p1, p2, rw, r2 = unpack(res.x)
     val, c = _cost_two(d2, cosw, np.ones(m), p1, p2, rw, r2)
     return val, p1, p2, rw, r2, c
 
