@@ -537,10 +537,9 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     band = band_test(resid, noise, alpha) if final is not su.params else band
     doubts = _doubts(su, sel, opts) if significant else []
     vkeep = {c: k[su.val_start :] for c, k in (su.val_keep or {}).items()}
-    story = _story_of(sel) if final is not su.params else None
     val = validate(su.val_df, su.val_start, su.params, final, noise.with_keep(vkeep),
                    alpha=alpha, rtol=opts["rtol"], source=su.val_source,
-                   fit=story.fit if story is not None else None)  # fmt: skip
+                   fit=_story_of(sel).fit if final is not su.params else None)  # fmt: skip
     added = [ev.effect_entry(s) for s in sel.added] if significant else []
     recal: dict = {}
     recal_se: tuple[dict, dict] = ({}, {})
@@ -576,9 +575,8 @@ def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     spread = {c: max(float(np.linalg.norm(y[c] - y[c].mean())), 1e-300) for c in su.channels}
     floor = {c: noise.channels[c].sigma * math.sqrt(n) / spread[c] for c in su.channels}
     t_full = su.df["time_s"].to_numpy(float)
-    noise_full = NoiseModel(
-        channels=sel.noise0.channels, smooth_order=smooth_order(n, float(t_full[-1] - t_full[0]))
-    ).with_keep(su.keep)
+    K_full = smooth_order(n, float(t_full[-1] - t_full[0]))
+    noise_full = NoiseModel(channels=sel.noise0.channels, smooth_order=K_full).with_keep(su.keep)
     return DiagnosisReport(
         significant=significant, effect=added[0]["effect"] if added else None,
         explained=bool(explained), parameters=added[0]["parameters"] if added else {},
