@@ -71,23 +71,10 @@ def as_params(obj) -> Params:
     """
     if isinstance(obj, Params):
         return obj
-    if isinstance(obj, str | Path):
-        return load_params(obj)
-    if isinstance(obj, Mapping):
-        if (
-            obj
-            and not any("." in str(k) for k in obj)
-            and all(isinstance(v, Mapping) for v in obj.values())
-        ):  # the nested sections of a parameter file
-            return Params.from_dict(obj)
+    if isinstance(obj, Mapping) and not _is_tables(obj):  # dotted overrides of a base set
         changes = dict(obj)
-        base = changes.pop("base", "paper")
-        return as_params(base).replace(changes)
-    raise ParameterError(
-        f"cannot make a parameter set from {obj!r:.60} (got {type(obj).__name__}); give a "
-        f"Params, a preset name ({', '.join(presets.NAMES)}), a .toml file or a mapping of "
-        "dotted keys"
-    )
+        return as_params(changes.pop("base", "paper")).replace(changes)
+    return load_params(obj)  # a preset name, a file or the nested tables of one
 
 
 def load_params(path: str | Path) -> Params:
@@ -96,7 +83,9 @@ def load_params(path: str | Path) -> Params:
     Parameters
     ----------
     path : str or Path
-        A ``.toml`` file, or one of the preset names ``paper``, ``e_motor1``, ``e_motor2``.
+        A ``.toml`` file, or a preset name (:data:`~ifmdh_tf.parameters.presets.NAMES`); a
+        :class:`~ifmdh_tf.parameters.params.Params` or a mapping is resolved as
+        :func:`as_params` does.
 
     Raises
     ------
@@ -109,10 +98,40 @@ def load_params(path: str | Path) -> Params:
     >>> ifmdh_tf.load_params("paper").name
     'paper'
     """
-    if isinstance(path, str) and path in presets.NAMES:
-        return presets.get(path)
-    if not isinstance(path, str | Path):
+    if isinstance(path, Params) or (isinstance(path, Mapping) and not _is_tables(path)):
         return as_params(path)  # a Params or a mapping of overrides: the one resolver
+    tables, name, where = _tables(path)
+    try:
+        return Params.from_dict(tables, name=name)
+    except ParameterError as exc:
+        if where is None:
+            raise
+        raise ParameterError(f"{where}: {exc}") from None
+
+
+def _is_tables(obj: Mapping) -> bool:
+    """Whether the mapping ``obj`` holds the nested sections of a parameter file (rather
+    than dotted overrides)."""
+    return (
+        bool(obj)
+        and not any("." in str(k) for k in obj)
+        and all(isinstance(v, Mapping) for v in obj.values())
+    )
+
+
+def _tables(path) -> tuple[Mapping, str, str | None]:
+    """The nested tables that ``path`` names, the set's name and the file (None for a
+    preset or a mapping): a preset name, a ``.toml`` file, or the tables themselves."""
+    if isinstance(path, str) and path in presets.NAMES:
+        return presets.nested(path), path, None
+    if isinstance(path, Mapping):
+        return path, "custom", None
+    if not isinstance(path, str | Path):
+        raise ParameterError(
+            f"cannot make a parameter set from {path!r:.60} (got {type(path).__name__}); give "
+            f"a Params, a preset name ({', '.join(presets.NAMES)}), a .toml file or a mapping "
+            "of dotted keys"
+        )
     p = Path(path)
     if p.is_dir():
         raise ParameterError(f"parameter file '{p}' is a directory, not a file")
@@ -121,15 +140,11 @@ def load_params(path: str | Path) -> Params:
         raise ParameterError(f"parameter file '{p}' not found{hint}")
     try:
         with p.open("rb") as fh:
-            data = tomllib.load(fh)
+            return tomllib.load(fh), p.stem, str(p)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"parameter file '{p}' is not valid TOML: {exc}") from None
     except OSError as exc:
         raise ParameterError(f"cannot read parameter file '{p}': {exc}") from None
-    try:
-        return Params.from_dict(data, name=p.stem)
-    except ParameterError as exc:
-        raise ParameterError(f"{p}: {exc}") from None
 
 
 def save_params(params: Params, path: str | Path, *, comment: str | None = None) -> Path:

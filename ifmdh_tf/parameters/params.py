@@ -35,10 +35,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..physics.effects import CATALOGUE, Effect, effect_keys, spec_of
+from ..physics.effects import CATALOGUE, Effect, effect_keys, effects_from_table, spec_of
 from . import plausibility
 from .sections import (
-    OPTIONAL_SECTIONS,
     OPTIONAL_TABLES,
     SECTIONS,
     CorrectionMap,
@@ -56,6 +55,7 @@ from .sections import (
     SensorsParams,
     section_keys,
 )
+from .tables import sections_from
 
 __all__ = [
     "Params",
@@ -133,68 +133,20 @@ class Params:
     def from_dict(cls, data: Mapping, *, name: str = "custom") -> Params:
         """Build from the nested TOML structure of a parameter file (strict keys).
 
-        See :ref:`params-file`.
+        One pass down: the sections and optional tables
+        (:func:`~ifmdh_tf.parameters.tables.sections_from`), the ``[effects]`` table
+        (:func:`~ifmdh_tf.physics.effects.effects_from_table`), then the rules that span
+        sections and the plausibility checks of the whole set.  See :ref:`params-file`.
+
+        Examples
+        --------
+        >>> import ifmdh_tf
+        >>> from ifmdh_tf.parameters.params import Params
+        >>> p = ifmdh_tf.presets.paper()
+        >>> Params.from_dict(p.to_nested(), name="copy") == p
+        True
         """
-        if not isinstance(data, Mapping):
-            raise ParameterError("parameter data must be a table")
-        unknown = sorted(set(data) - set(SECTIONS) - set(OPTIONAL_TABLES) - {"effects"})
-        if unknown:
-            raise ParameterError(
-                f"unknown section '[{unknown[0]}]'; expected: {', '.join(SECTIONS)}, "
-                f"{', '.join(OPTIONAL_TABLES)}, effects (docs/files.md, 'Parameter files')"
-            )
-        kwargs: dict[str, Any] = {}
-        for section, (klass, _rename) in SECTIONS.items():
-            raw = data.get(section)
-            if raw is None:
-                if section in OPTIONAL_SECTIONS:
-                    raw = {}
-                else:
-                    raise ParameterError(f"missing section '[{section}]'")
-            if not isinstance(raw, Mapping):
-                raise ParameterError(f"'[{section}]' must be a table")
-            keys = section_keys(section)
-            has_corr = section in ("pump", "hydraulic_motor")
-            bad = sorted(set(raw) - set(keys) - ({"correction"} if has_corr else set()))
-            if bad:
-                raise ParameterError(
-                    f"unknown key '{section}.{bad[0]}'; '[{section}]' takes: {', '.join(keys)}"
-                )
-            args = {}
-            for key, f in keys.items():
-                if key in raw:
-                    args[f.name] = raw[key]
-                elif f.default is dataclasses.MISSING:
-                    raise ParameterError(
-                        f"missing key '{section}.{key}' ({f.metadata['doc']}, {f.metadata['unit']})"
-                    )
-            if has_corr and raw.get("correction") is not None:
-                c = raw["correction"]
-                if isinstance(c, CorrectionMap):
-                    args["correction"] = c
-                else:
-                    if not isinstance(c, Mapping):
-                        raise ParameterError(f"'[{section}.correction]' must be a table")
-                    extra = sorted(set(c) - {"speeds", "pressures", "values"})
-                    if extra:
-                        raise ParameterError(
-                            f"unknown key '{section}.correction.{extra[0]}'; "
-                            "expected speeds, pressures, values"
-                        )
-                    for k in ("speeds", "pressures", "values"):
-                        if k not in c:
-                            raise ParameterError(f"missing key '{section}.correction.{k}'")
-                    args["correction"] = CorrectionMap(
-                        c["speeds"], c["pressures"], c["values"], where=f"{section}.correction"
-                    )
-            kwargs[section] = klass(**args)
-        eff = data.get("effects", {}) or {}
-        if not isinstance(eff, Mapping):
-            raise ParameterError("'[effects]' must be a table of effect tables")
-        kwargs["effects"] = _effects_from(eff)
-        for section, klass in OPTIONAL_TABLES.items():
-            kwargs[section] = _optional_table(section, klass, data.get(section))
-        out = cls(**kwargs, name=name)
+        out = cls(**sections_from(data), effects=effects_from_table(data.get("effects")), name=name)
         plausibility.check_params(out)  # IfmdhWarning naming a likely unit mistake
         return out
 
@@ -348,19 +300,6 @@ def _as_list(v) -> list:
     return list(v) if isinstance(v, list | tuple) else [v]
 
 
-def _effects_from(eff: Mapping) -> tuple:
-    """The effects of an ``[effects]`` table (a per-instance one: a table or an array of them)."""
-    out = []
-    for name, v in eff.items():
-        spec = CATALOGUE.get(name)
-        tables = _as_list(v) if spec is not None and spec.per else [v]
-        for tbl in tables:
-            if not isinstance(tbl, Mapping):
-                raise ParameterError(f"'effects.{name}' must be a table of parameters")
-            out.append(Effect.create(name, dict(tbl)))
-    return tuple(out)
-
-
 def _replace_effect(eff: dict, parts: list, key: str, value) -> None:
     """Apply one ``effects.*`` change of :meth:`Params.replace` to the nested tables."""
     name = parts[1] if len(parts) > 1 else ""
@@ -407,28 +346,6 @@ def _replace_effect(eff: dict, parts: list, key: str, value) -> None:
     eff[name] = list(tables.values())
     if not tables:
         eff.pop(name)
-
-
-def _optional_table(section: str, klass: type, raw):
-    """The optional table ``section`` from the file data (None when absent)."""
-    if raw is None:
-        return None
-    if isinstance(raw, klass):
-        return raw
-    if not isinstance(raw, Mapping):
-        raise ParameterError(f"'[{section}]' must be a table")
-    names = [f.name for f in fields(klass)]
-    bad = sorted(set(raw) - set(names))
-    if bad:
-        raise ParameterError(
-            f"unknown key '{section}.{bad[0]}'; '[{section}]' takes: {', '.join(names)}"
-        )
-    for f in fields(klass):
-        if f.default is dataclasses.MISSING and f.name not in raw:
-            raise ParameterError(
-                f"missing key '{section}.{f.name}' ({f.metadata['doc']}, {f.metadata['unit']})"
-            )
-    return klass(**{k: (v.item() if isinstance(v, np.generic) else v) for k, v in raw.items()})
 
 
 def _replace_optional(nested: dict, parts: list, key: str, value) -> None:

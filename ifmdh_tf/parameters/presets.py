@@ -54,8 +54,8 @@ import math
 from .params import Params
 
 __all__ = [
-    "NAMES", "get", "base", "base_source", "paper", "bench", "e_motor1", "e_motor2", "provenance",
-    "table",
+    "NAMES", "get", "nested", "base", "base_source", "paper", "bench", "e_motor1", "e_motor2",
+    "provenance", "table",
 ]  # fmt: skip
 
 #: the names of the presets
@@ -326,7 +326,37 @@ def get(name: str) -> Params:
     ...
     ifmdh_tf.errors.ParameterError: unknown preset 'e_motor3'; presets: paper, bench, e_motor1, ...
     """
-    return Params.from_dict(_nested(_entries(name)), name=name)
+    return Params.from_dict(nested(name), name=name)
+
+
+def nested(name: str) -> dict:
+    """The preset ``name`` as the nested tables of a parameter file (before validation).
+
+    Parameters
+    ----------
+    name : {"paper", "bench", "e_motor1", "e_motor2"}
+        Preset name (:data:`NAMES`).
+
+    Returns
+    -------
+    dict
+        Section -> key -> value (SI units), calibrated overrides applied: what
+        :meth:`~ifmdh_tf.parameters.params.Params.from_dict` builds :func:`get` from.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> from ifmdh_tf import presets
+    >>> presets.nested("bench")["inverter"]["ramp"]                     # Hz/s
+    50.0
+    >>> presets.nested("e_motor2")["motor"]["R_r"] == presets.e_motor2().motor.R_r
+    True
+    """
+    return _nested(_entries(name))
 
 
 def paper() -> Params:

@@ -63,6 +63,7 @@ __all__ = [
     "Effect",
     "effect_names",
     "effect_keys",
+    "effects_from_table",
     "spec_of",
     "split_key",
 ]
@@ -463,6 +464,54 @@ class Effect:
                 raise ParameterError(f"parameter '{where}.{p.name}' = {v!r} {why}")
             out.append((p.name, float(v)))
         return cls(name, tuple(out), instance)
+
+
+def effects_from_table(table) -> tuple[Effect, ...]:
+    """The effects of a parameter file's ``[effects]`` table, validated.
+
+    Parameters
+    ----------
+    table : Mapping or None
+        Effect name -> its table of parameters; a per-instance effect (``sensor_offset``,
+        ``extra_term``, ...) takes one table or an array of them, one per channel
+        (equation).  None (no ``[effects]`` table) is no effect.
+
+    Returns
+    -------
+    tuple of Effect
+        In the order of the table.
+
+    Raises
+    ------
+    ParameterError
+        For a table that is not one, an unknown effect or key, or a value that breaks its
+        rule.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.physics.effects import effects_from_table
+    >>> [e.key for e in effects_from_table({"sensor_offset": [
+    ...     {"channel": "p_MPa", "offset": 0.1}, {"channel": "n_T_rpm", "offset": 2.0}]})]
+    ['sensor_offset.p_MPa', 'sensor_offset.n_T_rpm']
+    >>> effects_from_table(None)
+    ()
+    """
+    from collections.abc import Mapping
+
+    from ..errors import ParameterError
+
+    table = table or {}
+    if not isinstance(table, Mapping):
+        raise ParameterError("'[effects]' must be a table of effect tables")
+    out = []
+    for name, v in table.items():
+        spec = CATALOGUE.get(name)
+        tables = list(v) if spec is not None and spec.per and isinstance(v, list | tuple) else [v]
+        for tbl in tables:
+            if not isinstance(tbl, Mapping):
+                raise ParameterError(f"'effects.{name}' must be a table of parameters")
+            out.append(Effect.create(name, dict(tbl)))
+    return tuple(out)
 
 
 _WHAT = {"channel": ("data-file output channel", "an output channel", "channels"),
