@@ -10,9 +10,9 @@ command line records the new figures as accepted:
     python benchmarks/bench_core.py --accept   # ... and accept these figures
 
 Every figure is "lower is better": a time or a time ratio (a benchmark that reports a
-speed-up records its inverse).  ``python benchmarks/accepted.py --docs`` rewrites the
-generated history section of ``docs/benchmarks.md`` from the file
-(``tests/test_benchmarks_accepted.py`` checks that it is current).
+speed-up records its inverse).  ``python benchmarks/accepted.py --docs`` rewrites, from the
+file, the generated history section of ``docs/benchmarks.md`` and the performance table of
+``README.md`` (``tests/test_benchmarks_accepted.py`` checks that both are current).
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ DOCS = HERE.parent / "docs" / "benchmarks.md"
 WORSE = 1.3  # a figure this many times its accepted value (or more) is flagged
 BEGIN = "<!-- ACCEPTED FIGURES: generated from benchmarks/accepted.json by python benchmarks/accepted.py --docs; do not edit -->"
 END = "<!-- END OF ACCEPTED FIGURES -->"
+README = HERE.parent / "README.md"
+README_BEGIN = "<!-- PERFORMANCE TABLE: generated from benchmarks/accepted.json by python benchmarks/accepted.py --docs; do not edit -->"
+README_END = "<!-- END OF PERFORMANCE TABLE -->"
 
 
 def load(path: Path = FILE) -> dict:
@@ -119,7 +122,7 @@ def report(script: str, figures: dict, accept_new: bool) -> int:
     if accept_new:
         accept(script, figures)
         print(f"   accepted: written to {FILE.relative_to(HERE.parent)} (run python "
-              "benchmarks/accepted.py --docs to update docs/benchmarks.md)")  # fmt: skip
+              "benchmarks/accepted.py --docs to update docs/benchmarks.md and README.md)")  # fmt: skip
     return bad
 
 
@@ -156,14 +159,42 @@ def with_docs_section(text: str, data: dict) -> str:
     return text.rstrip("\n") + "\n\n" + section
 
 
+def readme_table(data: dict) -> str:
+    """The generated performance table of README.md: every accepted figure (no history),
+    with where and when it was measured."""
+    lines = [README_BEGIN, "",
+             "| benchmark | figure | accepted | unit | measured (date, commit, machine) |",
+             "| --- | --- | ---: | --- | --- |"]  # fmt: skip
+    for script in sorted(data):
+        for name, e in data[script].items():
+            lines.append(f"| `{script}` | {name} | {e['value']:.4g} | {e['unit']} | "
+                         f"{e['date'][:10]}, {e['commit']}, {e['machine']} |")  # fmt: skip
+    lines += ["", README_END]
+    return "\n".join(lines) + "\n"
+
+
+def with_readme_table(text: str, data: dict) -> str:
+    """``text`` (README.md) with its generated performance table replaced; the markers must
+    be there (the table has its place in the README's prose)."""
+    if README_BEGIN not in text or README_END not in text:
+        raise ValueError(f"README.md has no generated performance table (markers {README_BEGIN!r}"
+                         f" ... {README_END!r})")  # fmt: skip
+    head, rest = text.split(README_BEGIN, 1)
+    tail = rest.split(README_END, 1)[1].lstrip("\n")
+    return head + readme_table(data) + (("\n" + tail) if tail else "")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--docs", action="store_true", help="rewrite the section of docs/benchmarks.md")
+    ap.add_argument("--docs", action="store_true",
+                    help="rewrite the section of docs/benchmarks.md and the table of README.md")  # fmt: skip
     a = ap.parse_args(argv)
     data = load()
     if a.docs:
         DOCS.write_text(with_docs_section(DOCS.read_text(encoding="utf-8"), data), encoding="utf-8")
-        print(f"wrote {DOCS}")
+        README.write_text(with_readme_table(README.read_text(encoding="utf-8"), data),
+                          encoding="utf-8")  # fmt: skip
+        print(f"wrote {DOCS} and {README}")
     else:
         print(docs_section(data))
     return 0

@@ -57,3 +57,24 @@ def test_docs_show_the_accepted_figures(accepted):
     data = accepted.load()
     assert data, "benchmarks/accepted.json holds no accepted figures"
     assert accepted.with_docs_section(text, data) == text
+
+
+def test_readme_table_is_replaced_between_its_markers(accepted):
+    data = {"b.py": {"t": {"value": 1.0, "unit": "s", "date": "2026-01-02 03:04 UTC",
+                           "commit": "c", "machine": "m", "history": []}}}  # fmt: skip
+    text = f"# P\n\nprose\n\n{accepted.README_BEGIN}\nold\n{accepted.README_END}\n\n## Next\n"
+    once = accepted.with_readme_table(text, data)
+    assert "| `b.py` | t | 1 | s | 2026-01-02, c, m |" in once and "old" not in once
+    data["b.py"]["t"]["value"] = 3.0
+    twice = accepted.with_readme_table(once, data)
+    assert twice.count(accepted.README_BEGIN) == 1 and "| `b.py` | t | 3 | s |" in twice
+    assert twice.startswith("# P\n\nprose\n\n") and twice.endswith("\n\n## Next\n")
+    with pytest.raises(ValueError, match="no generated performance table"):
+        accepted.with_readme_table("# P\n", data)
+
+
+def test_readme_shows_the_accepted_figures(accepted):
+    # the README's performance table and docs/benchmarks.md come from the same file;
+    # regenerate both with: python benchmarks/accepted.py --docs
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert accepted.with_readme_table(text, accepted.load()) == text
