@@ -13,7 +13,7 @@ import ifmdh_tf
 from ifmdh_tf.analysis.stiffness import speed_stiffness
 from ifmdh_tf.cli import main
 from ifmdh_tf.errors import ParameterError, SimulationError
-from ifmdh_tf.sweeps import sweep
+from ifmdh_tf.sweeps import sweep, tasks
 from ifmdh_tf.sweeps.sweep import load_config, parse_config, run_sweep
 
 ALL = ["steady", "stiffness.paper", "stiffness.secant", "stiffness.local", "poles"]
@@ -177,7 +177,7 @@ def test_failed_points_are_nan_with_reason(embedded):
 
 
 def test_a_solver_failure_fails_only_its_point(monkeypatch):
-    real = sweep._evaluate
+    real = tasks.evaluate
 
     def flaky(params, f, T, compute, controller=None, omega=None):
         if np.any(f == 35.0) and np.any(T == 120.0) and params.reducer.ratio == 3.0:
@@ -187,7 +187,7 @@ def test_a_solver_failure_fails_only_its_point(monkeypatch):
                 raise SimulationError("solver exploded")
         return real(params, f, T, compute, controller, omega)
 
-    monkeypatch.setattr(sweep, "_evaluate", flaky)
+    monkeypatch.setattr(tasks, "evaluate", flaky)
     ds = run_sweep(parse_config(_cfg()), progress=False)
     sel = ds.sel(T_l=120.0, f_s=35.0, **{"reducer.ratio": 3.0})
     assert str(sel["reason"].values) == "failed: SimulationError: solver exploded"
@@ -203,7 +203,7 @@ def test_any_other_exception_stops_the_sweep(monkeypatch, exc):
     def buggy(params, f, T, compute, controller=None, omega=None):
         raise exc
 
-    monkeypatch.setattr(sweep, "_evaluate", buggy)
+    monkeypatch.setattr(tasks, "evaluate", buggy)
     with pytest.raises(type(exc)):
         run_sweep(parse_config(_cfg()), progress=False)
 
@@ -254,7 +254,7 @@ def test_netcdf_round_trip(tmp_path, embedded):
 def test_interrupted_sweep_resumes(tmp_path, monkeypatch, embedded):
     out = tmp_path / "r.nc"
     cfg = parse_config(_cfg())
-    real = sweep._run_task
+    real = sweep.run_task
     calls = []
 
     def interrupted(*a):
@@ -263,7 +263,7 @@ def test_interrupted_sweep_resumes(tmp_path, monkeypatch, embedded):
         calls.append(a[1].index)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    monkeypatch.setattr(sweep, "run_task", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(cfg, out, progress=False)
     part = tmp_path / "r.nc.partial"
@@ -277,8 +277,8 @@ def test_interrupted_sweep_resumes(tmp_path, monkeypatch, embedded):
         again.append(a[1].index)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", counting)
-    n_tasks = len(sweep._tasks(cfg)[0])
+    monkeypatch.setattr(sweep, "run_task", counting)
+    n_tasks = len(tasks.split_tasks(cfg)[0])
     ds = run_sweep(cfg, out, progress=False)
     assert sorted(again + calls) == list(range(n_tasks))  # nothing computed twice
     assert out.is_file() and not part.exists()
@@ -287,7 +287,7 @@ def test_interrupted_sweep_resumes(tmp_path, monkeypatch, embedded):
 
 def test_stale_partial_results_are_discarded(tmp_path, monkeypatch, capsys):
     out = tmp_path / "r.nc"
-    real = sweep._run_task
+    real = sweep.run_task
     calls = []
 
     def interrupted(*a):
@@ -296,10 +296,10 @@ def test_stale_partial_results_are_discarded(tmp_path, monkeypatch, capsys):
         calls.append(1)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    monkeypatch.setattr(sweep, "run_task", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(parse_config(_cfg()), out, progress=False)
-    monkeypatch.setattr(sweep, "_run_task", real)
+    monkeypatch.setattr(sweep, "run_task", real)
     changed = _cfg(fixed={"reducer.efficiency": 0.9})
     ds = run_sweep(parse_config(changed), out, progress=False)
     assert "discarded 2 partial task files" in capsys.readouterr().err
@@ -312,7 +312,7 @@ def test_stale_partial_results_are_discarded(tmp_path, monkeypatch, capsys):
 
 def test_corrupt_partial_file_is_recomputed(tmp_path, monkeypatch, embedded):
     out = tmp_path / "r.nc"
-    real = sweep._run_task
+    real = sweep.run_task
     calls = []
 
     def interrupted(*a):
@@ -321,12 +321,12 @@ def test_corrupt_partial_file_is_recomputed(tmp_path, monkeypatch, embedded):
         calls.append(1)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    monkeypatch.setattr(sweep, "run_task", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(parse_config(_cfg()), out, progress=False)
     first = sorted((tmp_path / "r.nc.partial").glob("task_*.npz"))[0]
     first.write_bytes(b"not a zip file")
-    monkeypatch.setattr(sweep, "_run_task", real)
+    monkeypatch.setattr(sweep, "run_task", real)
     _same(run_sweep(parse_config(_cfg()), out, progress=False), embedded)
 
 
@@ -402,7 +402,7 @@ def test_cli_sweep_bad_config_fails_before_work(tmp_path, capsys, monkeypatch):
     def no_work(*a):  # pragma: no cover - must not be reached
         raise AssertionError("work started")
 
-    monkeypatch.setattr(sweep, "_run_task", no_work)
+    monkeypatch.setattr(sweep, "run_task", no_work)
     assert main(["sweep", str(cfg), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'motor.R_q' is not f_s, T_l or a parameter key" in err[0]
@@ -515,7 +515,7 @@ def test_bad_omega_is_one_line_error(monkeypatch, change, match):
     def no_work(*a):
         raise AssertionError("work started")
 
-    monkeypatch.setattr(sweep, "_run_task", no_work)
+    monkeypatch.setattr(sweep, "run_task", no_work)
     cfg = _dyn_cfg(**change)
     if cfg["omega"] is None:
         del cfg["omega"]
@@ -528,7 +528,7 @@ def test_dynamic_sweep_resumes_and_fingerprints_omega(tmp_path, monkeypatch, cap
     out = tmp_path / "r.nc"
     cfg = parse_config(_dyn_cfg())
     assert cfg.fingerprint() != parse_config(_dyn_cfg(omega=W[:3])).fingerprint()
-    real = sweep._run_task
+    real = sweep.run_task
     calls = []
 
     def interrupted(*a):
@@ -537,7 +537,7 @@ def test_dynamic_sweep_resumes_and_fingerprints_omega(tmp_path, monkeypatch, cap
         calls.append(a[1].index)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    monkeypatch.setattr(sweep, "run_task", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(cfg, out, progress=False)
     part = sorted((tmp_path / "r.nc.partial").glob("task_*.npz"))
@@ -550,19 +550,19 @@ def test_dynamic_sweep_resumes_and_fingerprints_omega(tmp_path, monkeypatch, cap
         again.append(a[1].index)
         return real(*a)
 
-    monkeypatch.setattr(sweep, "_run_task", counting)
+    monkeypatch.setattr(sweep, "run_task", counting)
     ds = run_sweep(cfg, out, progress=False)
-    assert sorted(again + calls) == list(range(len(sweep._tasks(cfg)[0])))
+    assert sorted(again + calls) == list(range(len(tasks.split_tasks(cfg)[0])))
     _same(ds, dynamic)
     with xr.open_dataset(out) as back:
         _same(back, dynamic)
         assert back["omega"].attrs["units"] == "rad/s"
     # a different omega does not reuse the partial files of this one
     calls.clear()
-    monkeypatch.setattr(sweep, "_run_task", interrupted)
+    monkeypatch.setattr(sweep, "run_task", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(cfg, out, progress=False)
-    monkeypatch.setattr(sweep, "_run_task", real)
+    monkeypatch.setattr(sweep, "run_task", real)
     capsys.readouterr()
     other = run_sweep(parse_config(_dyn_cfg(omega=W[:3])), out, progress=False)
     assert "discarded 3 partial task files" in capsys.readouterr().err

@@ -59,21 +59,18 @@ True
 from __future__ import annotations
 
 import concurrent.futures as cf
-import itertools
 import json
 import os
 import shutil
 import sys
-from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import IfmdhError, ParameterError
-from ..physics import model
-from .config import COMPUTE, DYNAMIC, MARGINS, SweepConfig, load_config, parse_config
+from ..errors import ParameterError
+from .config import COMPUTE, SweepConfig, load_config, parse_config
 from .output import dataset, sweep_summary, write_netcdf
+from .tasks import POINT_ERRORS, run_task, split_tasks, variable_shapes
 
 __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep", "cli_sweep",
            "sweep_summary", "POINT_ERRORS", "check_engine_options",
@@ -81,206 +78,6 @@ __all__ = ["COMPUTE", "SweepConfig", "load_config", "parse_config", "run_sweep",
 
 #: how long to wait for a Dask scheduler given by address
 SCHEDULER_TIMEOUT = "10s"
-_N_POLES = len(model.STATE_NAMES)
-
-
-# ---------------------------------------------------------------------------------------------
-# tasks
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Task:
-    index: int
-    combo: tuple  # indices into the parameter axes
-    start: int  # first flat index in the (f_s, T_l) plane
-    stop: int
-    changes: dict  # parameter key -> value for this combination
-    f: np.ndarray
-    T: np.ndarray
-
-
-def _tasks(cfg: SweepConfig):
-    f_vals, T_vals = cfg.input_values("f_s"), cfg.input_values("T_l")
-    F, TT = np.meshgrid(f_vals, T_vals, indexing="ij")
-    F, TT = F.ravel(), TT.ravel()
-    n_plane = F.size
-    axes = cfg.param_axes
-    tasks = []
-    k = 0
-    for combo in itertools.product(*(range(len(cfg.grid[a])) for a in axes)):
-        changes = {a: float(cfg.grid[a][i]) for a, i in zip(axes, combo, strict=True)}
-        for start in range(0, n_plane, cfg.chunk_size):
-            stop = min(start + cfg.chunk_size, n_plane)
-            tasks.append(_Task(k, combo, start, stop, changes, F[start:stop], TT[start:stop]))
-            k += 1
-    return tasks, n_plane
-
-
-def _variables(compute):
-    names = []
-    if "steady" in compute:
-        names += list(model.CHANNELS)
-    for c in compute:
-        if c.startswith("stiffness.") and c != "stiffness.dynamic":
-            names.append("K_s_" + c.split(".", 1)[1])
-    if "margins" in compute:
-        names += list(MARGINS)
-    return names
-
-
-@lru_cache(maxsize=16)
-def _jac_vec(signature):
-    """Vectorised ∂f/∂x of the symbolic model (for the poles)."""
-    from ..numeric import codegen
-
-    m = model.specialise(*signature)
-    code = codegen.compiled(*signature)
-    args = [m.t, list(m.states), list(m.inputs), list(code.param_syms)]
-    J = m.rhs.jacobian(list(m.states))
-    return codegen.lambdify(args, [e + 0 * m.inputs[0] for e in J], vectorised=True)
-
-
-def _poles(params, op, f, T):
-    from ..numeric import codegen
-
-    bound = codegen.bind(params)
-    fn = bound.bind_function(_jac_vec(model.signature(params)), vectorised=True)
-    n = f.size
-    x = np.asarray(op.x, float).reshape(7, n)
-    out = np.full((n, _N_POLES), np.nan + 0j)
-    ok = np.all(np.isfinite(x), axis=0)
-    if not np.any(ok):
-        return out
-    xs = [v[ok] for v in x]
-    with np.errstate(all="ignore"):
-        vals = fn(0.0, xs, [f[ok], T[ok]], bound.p)
-    m = int(ok.sum())
-    A = np.array([np.broadcast_to(np.asarray(v, float), (m,)) for v in vals]).reshape(7, 7, m)
-    eig = np.linalg.eigvals(np.moveaxis(A, -1, 0))
-    order = np.lexsort((eig.imag, np.abs(eig)), axis=-1)
-    out[ok] = np.take_along_axis(eig, order, axis=-1)
-    return out
-
-
-def _margins(params, controller, f, T, reason):
-    from ..closed_loop.design import margins
-
-    out = {k: np.full(f.size, np.nan) for k in MARGINS}
-    for k in np.flatnonzero(reason == ""):
-        m = margins(params, controller, float(f[k]), float(T[k]))
-        out["gain_margin_dB"][k] = m.gain_margin_dB
-        out["phase_margin_deg"][k] = m.phase_margin_deg
-        out["crossover_rad_s"][k] = m.crossover_rad_s
-        out["loop_stable"][k] = float(m.stable)
-    return out
-
-
-def dynamic_arrays(params, f, T, op, reason, omega, controller):
-    """Dynamic stiffness [N·m/rpm] and its phase [degree] at the points, shape (n, len(omega)):
-    open loop (:func:`ifmdh_tf.speed_stiffness`, ``definition="dynamic"``) and, with a
-    controller, closed loop (:func:`ifmdh_tf.closed_loop.design.dynamic_stiffness`)."""
-    from ..analysis.stiffness import dynamic_arrays as open_loop
-
-    K = open_loop(params, f, T, op, "output", omega)
-    K[reason != ""] = np.nan
-    out = {"K_s_dynamic_abs": np.abs(K), "K_s_dynamic_phase_deg": np.angle(K, deg=True)}
-    if controller is not None:
-        from ..closed_loop.design import dynamic_stiffness
-
-        Kc = np.full_like(K, np.nan)
-        for k in np.flatnonzero(reason == ""):
-            Kc[k] = dynamic_stiffness(params, float(f[k]), float(T[k]), omega,
-                                      controller=controller)  # fmt: skip
-        out["K_s_dynamic_cl_abs"] = np.abs(Kc)
-        out["K_s_dynamic_cl_phase_deg"] = np.angle(Kc, deg=True)
-    return out
-
-
-def _evaluate(params, f, T, compute, controller=None, omega=None):
-    """All requested quantities at flat points (one parameter set); dict of arrays."""
-    from ..analysis.steady import steady_state
-    from ..analysis.stiffness import RPM, stiffness_arrays
-
-    out = {}
-    stiff = [c.split(".", 1)[1] for c in compute
-             if c.startswith("stiffness.") and c != "stiffness.dynamic"]  # fmt: skip
-    if stiff or "stiffness.dynamic" in compute:
-        res = stiffness_arrays(params, f, T, sides=("output",))
-        op = res["op"]
-        reason = res["reason"].astype(str)
-        for d in stiff:
-            out[f"K_s_{d}"] = res["output"][f"K_{d}"] / RPM
-    else:
-        op = steady_state(params, f, T, check_stability=False)
-        reason = np.asarray(op.reason, dtype=str).ravel()
-    if "steady" in compute:
-        for ch in model.CHANNELS:
-            v = np.array(np.asarray(op[ch], float).ravel())
-            v[reason != ""] = np.nan
-            out[ch] = v
-    if "poles" in compute:
-        P = _poles(params, op, f, T)
-        P[reason != ""] = np.nan
-        out["pole_re"] = P.real.copy()
-        out["pole_im"] = P.imag.copy()
-    if "stiffness.dynamic" in compute:
-        out.update(dynamic_arrays(params, f, T, op, reason, omega, controller))
-    if "margins" in compute:
-        out.update(_margins(params, controller, f, T, reason))
-    out["reason"] = reason
-    lim = np.asarray(op.limits, dtype=object).ravel().copy()
-    lim[reason != ""] = ""
-    out["limits"] = lim
-    return out
-
-
-def _empty(names: dict, n, reason):
-    out = {k: np.full((n, *extra), np.nan) for k, extra in names.items()}
-    out["reason"] = np.full(n, reason, dtype=object)
-    out["limits"] = np.full(n, "", dtype=object)
-    return out
-
-
-#: what makes a point NaN with a reason; anything else is a bug and stops the sweep
-POINT_ERRORS = (IfmdhError, np.linalg.LinAlgError, ArithmeticError)
-
-
-def _run_task(base, task: _Task, compute, controller=None, omega=None):
-    """Evaluate one task; a point that fails with one of :data:`POINT_ERRORS` (the toolbox's
-    errors, a singular matrix, a floating-point failure) is NaN with a reason; any other
-    exception is a bug and propagates with its traceback."""
-    names = _names(compute, omega, controller is not None)
-    n = task.stop - task.start
-    try:
-        params = base.replace(task.changes) if task.changes else base
-    except IfmdhError as exc:
-        return task.index, _empty(names, n, f"parameters refused: {' '.join(str(exc).split())}")
-    try:
-        return task.index, _evaluate(params, task.f, task.T, compute, controller, omega)
-    except POINT_ERRORS:  # isolate the failing point(s), keep the sweep going
-        out = _empty(names, n, "")
-        for k in range(n):
-            try:
-                one = _evaluate(params, task.f[k : k + 1], task.T[k : k + 1], compute, controller,
-                                omega)  # fmt: skip
-            except POINT_ERRORS as exc:
-                msg = " ".join(str(exc).split()) or type(exc).__name__
-                out["reason"][k] = f"failed: {type(exc).__name__}: {msg}"[:500]
-                continue
-            for name, v in one.items():
-                out[name][k] = v[0]
-        return task.index, out
-
-
-def _names(compute, omega=None, closed: bool = False) -> dict:
-    """Variable name -> its trailing shape: () for one value per point, (pole,) for the
-    poles, (omega,) for the dynamic stiffness (closed loop too when ``closed``)."""
-    names: dict = {k: () for k in _variables(compute)}
-    if "poles" in compute:
-        names |= {"pole_re": (_N_POLES,), "pole_im": (_N_POLES,)}
-    if "stiffness.dynamic" in compute:
-        n_w = 0 if omega is None else len(omega)
-        names |= {k: (n_w,) for k in DYNAMIC if closed or "_cl_" not in k}
-    return names
 
 
 # ---------------------------------------------------------------------------------------------
@@ -405,7 +202,7 @@ def run_sweep(config, out=None, *, workers: int | None = None, executor=None,
     else:
         cfg = load_config(config)
     check_engine_options(workers, executor, scheduler)
-    tasks, n_plane = _tasks(cfg)
+    tasks, n_plane = split_tasks(cfg)
     out_path = None if out is None else Path(out)
     if out_path is not None and out_path.parent and not out_path.parent.exists():
         raise ParameterError(f"output directory '{out_path.parent}' does not exist")
@@ -466,7 +263,7 @@ class _Results:
     omega])."""
 
     def __init__(self, cfg, tasks, n_plane):
-        names = _names(cfg.compute, cfg.omega, cfg.controller is not None)
+        names = variable_shapes(cfg.compute, cfg.omega, cfg.controller is not None)
         n_combo = max(1, int(np.prod([len(cfg.grid[a]) for a in cfg.param_axes],
                                      dtype=np.int64)))  # fmt: skip
         self.arrays = {k: np.full((n_combo, n_plane, *extra), np.nan)
@@ -509,9 +306,9 @@ def _run_tasks(cfg, todo, finished, workers, executor, scheduler) -> str:
             engine = f"processes ({workers})"
         if ex is None:
             for t in todo:
-                finished(*_run_task(cfg.params, t, cfg.compute, cfg.controller, cfg.omega))
+                finished(*run_task(cfg.params, t, cfg.compute, cfg.controller, cfg.omega))
         else:
-            futures = [ex.submit(_run_task, cfg.params, t, cfg.compute, cfg.controller, cfg.omega)
+            futures = [ex.submit(run_task, cfg.params, t, cfg.compute, cfg.controller, cfg.omega)
                        for t in todo]  # fmt: skip
             for fut in cf.as_completed(futures):
                 finished(*fut.result())
