@@ -5,6 +5,7 @@ functions, ``ifmdh_tf.blocks.transfer_functions``, ``ifmdh_tf.simulation.run``) 
 from __future__ import annotations
 
 import importlib
+import re
 import subprocess
 import sys
 import warnings
@@ -22,19 +23,21 @@ def test_every_old_module_path_is_the_new_module(old):
     # attribute of the package, where no warning is given again: start afresh
     sys.modules.pop(f"ifmdh_tf.{old}", None)
     vars(ifmdh_tf).pop(old, None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        via_import = importlib.import_module(f"ifmdh_tf.{old}")
-        via_attribute = getattr(ifmdh_tf, old)
+    if old in _aliases.STABLE:  # a stable name: no warning at all
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", DeprecationWarning)
+            via_import = importlib.import_module(f"ifmdh_tf.{old}")
+            via_attribute = getattr(ifmdh_tf, old)
+    else:  # every warning names the new path
+        where = f"ifmdh_tf.{_aliases.OLD_PATHS[old]} "
+        with pytest.deprecated_call(match=re.escape(where)) as caught:
+            via_import = importlib.import_module(f"ifmdh_tf.{old}")
+            via_attribute = getattr(ifmdh_tf, old)
+        assert all(where in str(w.message) for w in caught if w.category is DeprecationWarning)
     # leave no trace: the next user of the old path is warned again
     sys.modules.pop(f"ifmdh_tf.{old}", None)
     vars(ifmdh_tf).pop(old, None)
     assert via_import is new and via_attribute is new
-    messages = [str(w.message) for w in caught if w.category is DeprecationWarning]
-    if old in _aliases.STABLE:
-        assert messages == []
-    else:
-        assert messages and all(f"ifmdh_tf.{_aliases.OLD_PATHS[old]}" in m for m in messages)
 
 
 def test_from_import_of_an_old_path_in_a_fresh_process_warns_and_works():

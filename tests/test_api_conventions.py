@@ -19,11 +19,15 @@ import pytest
 import ifmdh_tf
 from ifmdh_tf.errors import ParameterError
 
-#: modules whose public functions follow the convention in full
-CONVENTION_MODULES = ("params", "params_io", "steady", "simulation", "linearization",
-                      "plant_system", "diagram", "blocks", "stiffness", "stiffness_sensitivity",
-                      "plotting", "plausibility", "codegen", "data", "controller", "design",
-                      "loop")  # fmt: skip
+#: modules whose public functions follow the convention in full (the fast path and the
+#: H-blocks by their modules: a package's own __all__ holds only what it re-exports)
+CONVENTION_MODULES = ("parameters.params", "parameters.files", "analysis.steady",
+                      "simulation.fast_path", "analysis.linearization", "blocks.plant_system",
+                      "blocks.diagram", "blocks.hblocks", "analysis.stiffness",
+                      "analysis.stiffness_sensitivity", "support.plotting",
+                      "parameters.plausibility", "numeric.codegen", "simulation.data",
+                      "closed_loop.controller", "closed_loop.design",
+                      "closed_loop.loop")  # fmt: skip
 
 #: functions that take measured data first and ``params`` second (the stable form
 #: ``diagnose(data_df, params)``); any other position of ``params`` is an error
