@@ -207,10 +207,10 @@ def test_every_plot_method_takes_ax():
             "diagnosis.report",
             "paper.experiments",
             "fit",
-            "identify",
+            "fit.identify",
             "paper.reproduce",
             "simulation",
-            "stiffness",
+            "analysis.stiffness",
         )
     )  # fmt: skip
 
