@@ -50,7 +50,8 @@ def sections_from(data: Mapping) -> dict[str, Any]:
     data : Mapping
         The nested tables of a parameter file (section -> key -> value; an ``effects``
         table is allowed and left to the effect catalogue).  A value that already is the
-        section's dataclass (an optional table, a :class:`CorrectionMap`) is taken as it is.
+        section's dataclass (an optional table, a
+        :class:`~ifmdh_tf.parameters.sections.CorrectionMap`) is taken as it is.
 
     Returns
     -------
@@ -132,7 +133,7 @@ def _plain(value):
 
 
 def _correction_map(section: str, table) -> CorrectionMap:
-    """The ``[SECTION.correction]`` table as a :class:`CorrectionMap` (strict keys)."""
+    """The ``[SECTION.correction]`` table as a CorrectionMap (strict keys)."""
     if isinstance(table, CorrectionMap):
         return table
     if not isinstance(table, Mapping):

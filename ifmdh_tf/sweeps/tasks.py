@@ -1,6 +1,6 @@
 """The tasks of a sweep: what one task is and what it computes.
 
-A sweep's grid is cut into :class:`Task` s (one parameter combination, up to
+A sweep's grid is cut into tasks (:class:`Task`: one parameter combination, up to
 ``chunk_size`` points of the (f_s, T_l) plane, :func:`split_tasks`); :func:`run_task`
 evaluates one, vectorised over its points (:func:`evaluate`), and turns a point that
 fails with one of :data:`POINT_ERRORS` into NaN with a reason.  Running the tasks,
