@@ -340,3 +340,28 @@ def test_proposal_refits_the_declared_parameters_with_the_term(paper):
     # the model with the term carries the jointly refitted damping, near the truth
     B_T = rep.params_proposed.load.B_T
     assert B_T == pytest.approx(truth.load.B_T, rel=0.1)
+
+
+@pytest.mark.slow
+def test_slow_load_is_proposed_at_its_own_frequency_beside_a_rung_mode(paper):
+    """An unmeasured 0.36 Hz load torque at 1 kHz rings the load coupling's lightly damped
+    mode (26.8 Hz, ζ 0.013): the whole-band stage finds a line there.  The proposal tries
+    the line and the located input's own dominant frequency and keeps the better; built on
+    the line alone it was -11.8 - 1.4e-6·P + 0.0084·sign(P)·sqrt(abs(P)) (accuracy
+    benchmark, 3 of 3 such records at 1 kHz)."""
+    import numpy as np
+
+    inp = synthetic.protocol(806663796, duration=DURATION, sample_rate=1000.0)
+    true = inp.copy()
+    true["T_l_Nm"] = true["T_l_Nm"] + 5.7543 * np.sin(2 * np.pi * 0.36223 * true["time_s"])
+    rec = synthetic.record(paper, inp, seed=548229556, true_inputs=true)
+    rep = ifmdh_tf.diagnose(rec, paper)
+    assert rep.verdict == "unexplained"
+    assert any(abs(d["f_Hz"] - 26.8) < 0.5 for d in rep.lines), rep.lines
+    par = rep.proposal["parameters"]
+    assert set(par) <= {"equation", "c_sin", "c_cos", "frequency"}, par
+    factor = 1.0 if par["equation"] == "load" else 1.0 / (paper.reducer.ratio
+                                                          * paper.reducer.efficiency)  # fmt: skip
+    amp = float(np.hypot(par.get("c_sin", 0.0), par.get("c_cos", 0.0)))
+    assert amp == pytest.approx(5.7543 * factor, rel=0.05)
+    assert par["frequency"] == pytest.approx(0.36223, abs=0.005)

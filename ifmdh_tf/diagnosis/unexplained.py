@@ -32,8 +32,18 @@ def locate_and_propose(su, m, sel, alpha, opts, band):
     if not location or location[0]["equation"] not in found:
         return location, None, []
     eq = location[0]["equation"]
-    prop, notes = _proposal(su, m, sel, base, eq, found[eq], alpha, opts, freqs[:1] or [None])
-    return location, prop, notes
+    # the strongest line, and the located input's own dominant frequency: a lightly damped
+    # mode rung by a slow unmeasured load shows as a line, while the gap is the slow input
+    best, notes = None, []
+    for f in (freqs[:1] + [None]) if freqs else [None]:
+        prop, more = _proposal(su, m, sel, base, eq, found[eq], alpha, opts, [f])
+        if prop is not None and (best is None or _dbic(prop) > _dbic(best)):
+            best, notes = prop, more
+    return location, best, notes
+
+
+def _dbic(prop) -> float:
+    return float("-inf") if prop.dbic is None else float(prop.dbic)
 
 
 def _proposal(su, m, sel, base, eq, d, alpha, opts, freq):
