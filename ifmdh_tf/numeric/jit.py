@@ -2,7 +2,8 @@
 generated right-hand side and Jacobian with odeint's signature.
 
 ``jit=True`` (or ``IFMDH_TF_JIT=1``) of ``simulate`` and the loops runs the whole integration
-in compiled code (:mod:`ifmdh_tf.numeric.solver`: Rodas4 with the generated functions, cached on disk);
+in compiled code (:mod:`ifmdh_tf.numeric.solver`: Rodas4 with the generated functions,
+cached on disk);
 :func:`enabled` is that switch.  :func:`functions` and :func:`loop_functions` are the
 generated right-hand side and Jacobian of :mod:`.codegen` compiled with numba together with
 the piecewise-linear input interpolation, with the signature of
