@@ -36,8 +36,6 @@ ALLOW_LONG_MODULES = {
 ALLOW_LONG_FUNCTIONS = {
     "ifmdh_tf.physics.model._build": "assembles the physics modules' equations in one place (the "
     "single symbolic source): splitting it would scatter the model over functions",
-    "ifmdh_tf.fit.jacobian.sensitivities": "forward-sensitivity set-up and integration as one "
-    "documented sequence (87 lines); its parts are already helpers",
     "ifmdh_tf.fit.solver.fit": "the least-squares driver with its bounded-step guards (86 lines)",
     "ifmdh_tf.sweeps.output.dataset": "one netCDF variable block per result kind (84 lines)",
 }

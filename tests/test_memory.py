@@ -4,6 +4,7 @@ directions named (a 10 s record at 1 kHz with seven channels has ~70 000 residua
 import tracemalloc
 
 import numpy as np
+import pytest
 
 from ifmdh_tf.fit.result import parameter_covariance
 
@@ -78,3 +79,195 @@ def test_cli_turns_running_out_of_memory_into_one_line_and_writes_nothing(
     assert "out of memory in the selection stage" in err[0]
     assert f"{len(rec)} samples x 2 channels" in err[0]
     assert not out.exists()
+
+
+# -- the diagnosis in chunks (issue 20: a 120 s record at 1 kHz within 500 MB) ----------------
+
+
+def test_chunked_least_squares_equals_lstsq_of_the_stacked_design(monkeypatch):
+    """The location stage's least squares folds the whitened design in row blocks into a
+    triangular factor: coefficients and χ² gain are numpy's lstsq of the whole design, also
+    for a rank-deficient one (the minimum-norm solution, same cut-off) and any chunk size."""
+    from ifmdh_tf.diagnosis import locate
+
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((500, 6)) * np.array([1e-3, 1.0, 1e4, 1.0, 1.0, 1.0])
+    X[:200, 4] = 0.0  # a column seen by the second block only
+    y = X @ np.array([1.0, 2.0, -1e-4, 0.5, 0.0, 0.0]) + rng.standard_normal(500)
+    deficient = X.copy()
+    deficient[:, 5] = X[:, 1] - 2.0 * X[:, 3]  # rank 5: the minimum-norm solution
+    for A, rtol in ((X, 1e-10), (deficient, 1e-7)):
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        gain = float(y @ y - np.sum((y - A @ coef) ** 2))
+        for chunk in (7, 64, 1 << 15):
+            monkeypatch.setattr(locate, "CHUNK_ROWS", chunk)
+            blocks = [(A[:200], y[:200]), (A[200:], y[200:])]
+            got, g = locate._lstsq_gain(iter(blocks), 6, 500)
+            np.testing.assert_allclose(got, coef, rtol=rtol, atol=1e-12 * np.abs(coef).max())
+            assert g == pytest.approx(gain, rel=1e-10)
+    assert locate._lstsq_gain(iter([(np.zeros((9, 3)), y[:9])]), 3, 9) is None
+
+
+def _score_case():
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.diagnosis.detect import smooth_order
+    from ifmdh_tf.diagnosis.noise import estimate_noise
+
+    p = ifmdh_tf.presets.paper()
+    T = 2.0
+    inp = synthetic.protocol(4, duration=T, sample_rate=100.0)
+    truth = p.replace({"motor.R_r": 1.05 * p.motor.R_r}).with_effect("coulomb_friction_pump",
+                                                                       T_c=3.0)  # fmt: skip
+    channels = ["p_MPa", "T_sh_Nm", "n_T_rpm"]
+    rec = synthetic.record(truth, inp, seed=8, channels=channels)
+    sim = ifmdh_tf.simulate(p, inp)
+    resid = {c: rec[c].to_numpy() - sim[c].to_numpy() for c in channels}
+    noise = estimate_noise(resid, smooth_order(len(rec), T), 0.01)
+    return p, rec, resid, noise, T
+
+
+def test_score_statistics_equal_the_explicit_projection_of_the_whole_array(monkeypatch):
+    """Every score statistic (fixed keys projected out, shape grids, the delay's secants) is
+    the explicit formula LM = (sᵀr)²/(sᵀs) on the stacked whitened (samples × channels) × k
+    signatures - built here column by column as the stage once held them - whatever the
+    chunk size the stage folds them in."""
+    from ifmdh_tf.diagnosis import stories
+    from ifmdh_tf.fit import sensitivities
+
+    p, rec, resid, noise, T = _score_case()
+    cands = ("coulomb_friction_pump", "rotor_heating", "sensor_offset.p_MPa", "sensor_delay")
+    fixed = ("motor.R_r",)
+    screen = ("pump.C_pp", "load.B_T")
+    scores = {}
+    for chunk in (1 << 15, 11):
+        monkeypatch.setattr(stories, "CHUNK_ROWS", chunk)
+        sig = stories.signatures(p, rec, noise, candidates=cands, fixed=fixed, screen=screen,
+                                 duration=T, sens_rtol=1e-5)  # fmt: skip
+        scores[chunk] = stories.score_stories(sig, resid, noise, alpha=0.01)
+    # the explicit array
+    probe, mains, sens_variants, variants = stories._plan(p, cands, fixed, screen, T)
+    s1 = sensitivities(probe, rec, fixed + screen, rtol=1e-5)
+    s2 = sensitivities(probe, rec, tuple(mains), rtol=1e-5, variants=sens_variants)
+    chans = list(noise.channels)
+    cols = []
+    for c in chans:
+        m = noise.channels[c]
+        dy = np.hstack([s1.channel(c)[1], s2.channel(c)[1]])
+        cols.append(m.whiten(dy / m.sigma))
+    S = np.concatenate(cols, axis=0)
+    dl = stories._delay_secants(p, rec, noise, T)
+    S = np.hstack([S, np.concatenate([dl[c] for c in chans], axis=0)])
+    rw = noise.weighted(resid)
+    Q, _ = np.linalg.qr(S[:, :1])
+    P = S - Q @ (Q.T @ S)
+    want: dict = {}
+    for e, _shape, j in variants + [("sensor_delay", {}, S.shape[1] - dl[chans[0]].shape[1] + i)
+                                    for i in range(dl[chans[0]].shape[1])]:  # fmt: skip
+        g, ss = float(P[:, j] @ rw), float(P[:, j] @ P[:, j])
+        one_sided = stories.spec_of(e).param(stories.spec_of(e).main).rule == "nonnegative"
+        lm = 0.0 if one_sided and g < 0 else g * g / ss
+        want[e] = max(want.get(e, 0.0), lm)
+    for sc in scores.values():
+        got = {r["effect"]: r["statistic"] for r in sc.ranking}
+        assert set(got) == set(cands)
+        for e in cands:
+            assert got[e] == pytest.approx(want[e], rel=1e-8, abs=1e-9), e
+        assert sc.lm_fixed == pytest.approx(float(np.sum((Q.T @ rw) ** 2)), rel=1e-8)
+        for d in sc.parameters:
+            j = 1 + screen.index(d["key"])
+            lm = float(P[:, j] @ rw) ** 2 / float(P[:, j] @ P[:, j])
+            assert d["statistic"] == pytest.approx(lm, rel=1e-8)
+    assert want["coulomb_friction_pump"] > 100  # the hidden friction is what the test sees
+
+
+def test_sensitivities_form_one_output_at_a_time_as_the_whole_array():
+    """``channel`` forms one output's columns without the (9, n, k) array; ``dy`` and
+    ``dx`` (formed on first use) hold the same numbers."""
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf.fit import sensitivities
+
+    p = ifmdh_tf.presets.paper().with_effect("sensor_delay", delay=0.03)
+    p = p.with_effect("coulomb_friction_pump", T_c=0.0).with_effect("sensor_gain.p_MPa",
+                                                                    gain=0.0)  # fmt: skip
+    t = np.linspace(0, 1, 101)
+    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 10.0 * t, "T_l_Nm": 100.0})
+    keys = ["hydraulic_motor.C_pm", "effects.sensor_delay.delay",
+            "effects.sensor_gain.p_MPa.gain", "effects.coulomb_friction_pump.T_c"]  # fmt: skip
+    lazy = sensitivities(p, inp, keys).channel("p_MPa")[1]
+    s = sensitivities(p, inp, keys)
+    assert s.dy.shape == (9, 101, 4) and s.dx.shape[:2] == (7, 101)
+    np.testing.assert_array_equal(s.channel("p_MPa")[1], lazy)
+    # the sensor gain on the pressure: ∂p_MPa/∂gain = p_MPa without it, nothing elsewhere
+    y, dy = s.channel("p_MPa")
+    np.testing.assert_allclose(dy[:, 2], y, rtol=1e-9)
+    assert not np.any(s.channel("n_T_rpm")[1][:, 2])
+
+
+def test_one_output_of_many_sensitivities_costs_no_nine_output_array():
+    """Ten columns along a 4001-sample record: integrating them and forming one channel
+    holds the integration's result and that channel, about 14 (n·k) doubles; forming all
+    nine outputs twice over (and a copy of the state sensitivities) took 53."""
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis.stories import with_neutral
+    from ifmdh_tf.fit import sensitivities
+    from ifmdh_tf.physics.effects import spec_of
+
+    names = ["coulomb_friction_pump", "coulomb_friction_motor", "turbulent_leakage",
+             "line_pressure_drop", "leakage_drift", "displacement_loss"]  # fmt: skip
+    p = with_neutral(ifmdh_tf.presets.paper(), names)
+    keys = [f"effects.{e}.{spec_of(e).main}" for e in names] + [
+        "motor.R_r", "pump.C_pp", "load.B_T", "hydraulic_motor.C_pm"]  # fmt: skip
+    t = np.linspace(0, 20, 4001)
+    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 0.5 * t, "T_l_Nm": 100.0})
+    sensitivities(p, inp, keys)  # generated code compiled outside the measurement
+    tracemalloc.start()
+    try:
+        sensitivities(p, inp, keys).channel("p_MPa")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 25 * t.size * len(keys) * 8, f"{peak / (t.size * len(keys) * 8):.1f} (n·k)"
+
+
+def _flat(x, path=""):
+    """A report's JSON as ``{path: leaf}``."""
+    if isinstance(x, dict):
+        return {k: v for key, val in x.items() for k, v in _flat(val, f"{path}.{key}").items()}
+    if isinstance(x, list | tuple):
+        return {k: v for i, val in enumerate(x) for k, v in _flat(val, f"{path}[{i}]").items()}
+    return {path: x}
+
+
+@pytest.mark.slow
+def test_report_is_the_same_with_the_arrays_folded_in_small_chunks(monkeypatch):
+    """The diagnosis of a fixed record (the pump's Coulomb friction of the ``diagnose``
+    example, all candidates) with the score tests' and the location stage's arrays folded in
+    7-row chunks: the same verdict, effects, ranking, p-values and fitted values (to 1e-8)."""
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import locate, stories, synthetic
+    from ifmdh_tf.paper import cases
+
+    p = ifmdh_tf.presets.paper()
+    truth = synthetic.hidden("coulomb_friction_pump", T_c=5.0)
+    rec = synthetic.record(truth, cases.case2_inputs(duration=2.0, sample_rate=100.0),
+                           channels=["p_MPa", "T_sh_Nm"], seed=5)  # fmt: skip
+    reports = []
+    for chunk in (1 << 15, 7):
+        monkeypatch.setattr(stories, "CHUNK_ROWS", chunk)
+        monkeypatch.setattr(locate, "CHUNK_ROWS", chunk)
+        d = ifmdh_tf.diagnose(rec, p).to_dict()
+        d.pop("timing", None)
+        reports.append(_flat(d))
+    big, small = reports
+    assert big[".verdict"] == small[".verdict"] == "effects"
+    assert set(big) == set(small)
+    for k, v in big.items():
+        if isinstance(v, float) and not isinstance(v, bool):
+            assert small[k] == pytest.approx(v, rel=1e-8, abs=1e-12, nan_ok=True), k
+        elif not k.startswith(".provenance"):
+            assert small[k] == v, k

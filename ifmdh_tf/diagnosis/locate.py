@@ -55,10 +55,12 @@ def periodic_basis(n: int, dt: float, frequencies) -> np.ndarray:
     return X / np.maximum(np.linalg.norm(X, axis=0), 1e-300)
 
 
-def responses(params, df, B: int, frequencies=(), smooth: bool = True):
-    """Output responses (9 SI outputs × n × columns) to a unit input in each equation: the
-    first ``B`` smooth DCT cosines (if ``smooth``) and a sine and cosine at each of
-    ``frequencies`` [Hz] (a spectral line of the residual).  Returns ``(responses, basis)``."""
+def _steps(params, df, B: int, frequencies, smooth: bool, outputs=range(9)):
+    """One pass along the diagnosed trajectory: per sample the exact zero-order-hold step
+    ``(Φ_k, Γ_k)`` of the linearisation, the rows ``outputs`` (SI output indices) of its
+    output matrix ``C_k``, the basis and the starting state responses.  Kept per sample
+    (7×7 + 7×5 + 7 per output numbers) so the responses can then be formed one equation at
+    a time."""
     from scipy.linalg import expm
 
     from ..numeric import codegen
@@ -71,25 +73,80 @@ def responses(params, df, B: int, frequencies=(), smooth: bool = True):
     dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
     phi = np.hstack([_basis(n, B) if smooth else np.zeros((n, 0)),
                      periodic_basis(n, float(np.mean(dt[:-1])), frequencies)])  # fmt: skip
-    B = phi.shape[1]
     rows = list(EQUATIONS.values())
-    E = np.zeros((7, len(rows)))
-    E[rows, range(len(rows))] = 1.0
-    S = np.zeros((len(rows), 7, B))  # state response per equation
-    out = np.zeros((len(rows), 9, n, B))
+    ne = len(rows)
+    E = np.zeros((7, ne))
+    E[rows, range(ne)] = 1.0
+    rows_out = list(outputs)
+    Phi, Gam, C = np.empty((n, 7, 7)), np.empty((n, 7, ne)), np.empty((n, len(rows_out), 7))
+    S0 = np.empty((ne, 7, phi.shape[1]))
+    M = np.zeros((7 + ne, 7 + ne))
     for k in range(n):
-        A, _B, C, _D = bound.linear_matrices(float(t[k]) - float(t[0]), X[:, k], U[:, k])
+        A, _B, Ck, _D = bound.linear_matrices(float(t[k]) - float(t[0]), X[:, k], U[:, k])
+        C[k] = Ck[rows_out]
         if k == 0:
-            for j in range(len(rows)):
-                S[j] = -np.linalg.solve(A, np.outer(E[:, j], phi[0]))
-        out[:, :, k, :] = np.einsum("oi,jib->job", C, S)
-        M = np.zeros((7 + len(rows), 7 + len(rows)))
+            for j in range(ne):
+                S0[j] = -np.linalg.solve(A, np.outer(E[:, j], phi[0]))
         M[:7, :7], M[:7, 7:] = A, E
         F = expm(M * dt[k])
-        Phi, Gam = F[:7, :7], F[:7, 7:]
-        for j in range(len(rows)):
-            S[j] = Phi @ S[j] + np.outer(Gam[:, j], phi[k])
-    return {name: out[j] for j, name in enumerate(EQUATIONS)}, phi
+        Phi[k], Gam[k] = F[:7, :7], F[:7, 7:]
+    return Phi, Gam, C, S0, phi
+
+
+def _response(steps, j: int) -> np.ndarray:
+    """Responses of the outputs of ``steps`` to the basis as an input of equation ``j`` (an
+    index into :data:`EQUATIONS`), shape (outputs, n, B)."""
+    Phi, Gam, Cs, S0, phi = steps
+    n, B = phi.shape
+    out = np.empty((Cs.shape[1], n, B))
+    S = S0[j].copy()
+    for k in range(n):
+        out[:, k, :] = Cs[k] @ S
+        S = Phi[k] @ S + np.outer(Gam[k][:, j], phi[k])
+    return out
+
+
+def responses(params, df, B: int, frequencies=(), smooth: bool = True):
+    """Output responses (9 SI outputs × n × columns) to a unit input in each equation: the
+    first ``B`` smooth DCT cosines (if ``smooth``) and a sine and cosine at each of
+    ``frequencies`` [Hz] (a spectral line of the residual).  Returns ``(responses, basis)``.
+
+    All equations at once (5·9·n·B numbers); :func:`locate` forms them one equation and
+    only the measured outputs at a time.
+    """
+    steps = _steps(params, df, B, frequencies, smooth)
+    return {name: _response(steps, j) for j, name in enumerate(EQUATIONS)}, steps[4]
+
+
+#: rows of a whitened design reduced at a time by the location stage's least squares
+#: (memory only: the result is the same, to round-off, for any size)
+CHUNK_ROWS = 1 << 15
+
+
+def _lstsq_gain(blocks, n_cols: int, n_rows: int):
+    """Least squares of the stacked row ``blocks`` ``(X_i, y_i)`` without stacking them:
+    ``(coef, gain)``, ``gain = ‖y‖² − ‖y − X·coef‖²``, or None when X is all zero.
+
+    The triangular factor of ``[X | y]`` is updated block by block (of at most
+    :data:`CHUNK_ROWS` rows), so only it and one block are held; the minimum-norm solution
+    is then that of ``numpy.linalg.lstsq`` on the whole of X (same singular values, same
+    cut-off ``eps·max(rows, columns)``).
+    """
+    R = np.zeros((0, n_cols + 1))
+    nonzero = False
+    for X, y in blocks:
+        nonzero = nonzero or bool(np.any(X))
+        for i in range(0, X.shape[0], CHUNK_ROWS):
+            A = np.hstack([X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS, None]])
+            R = np.linalg.qr(np.vstack([R, A]), mode="r")
+    if not nonzero:
+        return None
+    if R.shape[0] < n_cols + 1:
+        R = np.vstack([R, np.zeros((n_cols + 1 - R.shape[0], n_cols + 1))])
+    Rx, z = R[:n_cols, :n_cols], R[:n_cols, n_cols]
+    rcond = np.finfo(float).eps * max(n_rows, n_cols)
+    coef, *_ = np.linalg.lstsq(Rx, z, rcond=rcond)
+    return coef, float(z @ z - np.sum((z - Rx @ coef) ** 2))
 
 
 def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
@@ -104,29 +161,33 @@ def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
     channels = list(resid)
     n = len(su.fit_df)
     B = int(min(MAX_BASIS, max(noise.smooth_order, 4), n // 4))
-    resp, phi = responses(final, su.fit_df, B, frequencies, smooth)
+    outputs = [model.OUTPUT_NAMES.index(model.CHANNELS[c][0]) for c in channels]
+    steps = _steps(final, su.fit_df, B, frequencies, smooth, outputs)
+    phi = steps[4]
     B = phi.shape[1]
-    rw = noise.weighted(resid)
-    N = rw.size
-    excess = max(float(rw @ rw) - N, 1e-300)
-    design = {}
-    for name, dy in resp.items():
-        cols = []
-        for c in channels:
+    rws = {c: m.whiten(np.asarray(resid[c], float) / m.sigma) for c, m in noise.channels.items()}
+    rw_sq = sum(float(v @ v) for v in rws.values())
+    N = sum(v.size for v in rws.values())
+    excess = max(rw_sq - N, 1e-300)
+
+    def equation_blocks(j):
+        dy = _response(steps, j)
+        for i, c in enumerate(channels):
             m = noise.channels[c]
-            so, fac = model.CHANNELS[c]
-            cols.append(m.whiten(dy[model.OUTPUT_NAMES.index(so)] * fac / m.sigma))
-        design[name] = np.concatenate(cols, axis=0)
-    for c in channels:
+            yield m.whiten(dy[i] * model.CHANNELS[c][1] / m.sigma), rws[c]
+
+    def sensor_blocks(c):
         m = noise.channels[c]
-        blocks = [np.zeros((n, B)) if c2 != c else m.whiten(phi / m.sigma) for c2 in channels]
-        design[f"sensor:{c}"] = np.concatenate(blocks, axis=0)
+        yield m.whiten(phi / m.sigma), rws[c]
+
+    designs = [(name, equation_blocks(j)) for j, name in enumerate(EQUATIONS)]
+    designs += [(f"sensor:{c}", sensor_blocks(c)) for c in channels]
     out = []
-    for name, X in design.items():
-        if not np.any(X):
+    for name, blocks in designs:
+        fitted = _lstsq_gain(blocks, B, N)
+        if fitted is None:
             continue
-        coef, *_ = np.linalg.lstsq(X, rw, rcond=None)
-        gain = float(rw @ rw - np.sum((rw - X @ coef) ** 2))
+        coef, gain = fitted
         if gain - B * math.log(N) > 0:
             out.append({"equation": name, "share": min(gain / excess, 1.0), "_gain": gain})
             if inputs is not None and name in EQUATIONS:

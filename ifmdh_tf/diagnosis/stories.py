@@ -26,14 +26,15 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..physics.effects import spec_of, split_key
 
 __all__ = ["COLLINEAR", "SCREEN", "MIMICS", "fitted_parameters", "shape_grids", "shape_bounds",
-           "with_neutral", "Scores", "Signatures", "signatures", "score_stories"]  # fmt: skip
+           "with_neutral", "Scores", "Signatures", "signatures", "score_stories", "reduced",
+           "CHUNK_ROWS", "DELAY_GRID"]  # fmt: skip
 
 #: abs(corr) above which two candidates are reported as collinear
 COLLINEAR = 0.95
@@ -103,7 +104,10 @@ class Scores:
     ``ranking``: one entry per effect (``effect``, ``score``, ``parameters``, ``statistic``,
     ``refitted``, ``collinear_with``), best first; ``parameters``: single nominal
     parameter stories ``{key, statistic, estimate}``, best first; ``lm_crit`` the
-    Bonferroni bound; ``lm_fixed`` the score statistic of the fixed (projected) keys.
+    Bonferroni bound; ``lm_fixed`` the score statistic of the fixed (projected) keys;
+    ``columns`` each candidate's best signature projected off the fixed keys, in the
+    coordinates of an orthonormal basis of the signatures (:func:`reduced`), so inner
+    products are those of the whitened columns.
     """
 
     ranking: list
@@ -117,20 +121,13 @@ class Scores:
         return any(r["statistic"] > self.lm_crit for r in self.ranking)
 
 
-def _weighted(sens, channels, noise) -> np.ndarray:
-    """Whitened sensitivity columns of ``channels`` stacked -> (N, k)."""
-    cols = []
+def _whitened(sens, channels, noise) -> dict:
+    """Whitened sensitivity columns per channel: ``channel -> (n, k)`` (one output at a time)."""
+    out = {}
     for c in channels:
         m = noise.channels[c]
-        cols.append(m.whiten(sens.channel(c)[1] / m.sigma))
-    return np.concatenate(cols, axis=0)
-
-
-def _projector(S):
-    if S is None or S.shape[1] == 0:
-        return lambda v: v
-    Q, _ = np.linalg.qr(S)
-    return lambda v: v - Q @ (Q.T @ v)
+        out[c] = m.whiten(sens.channel(c)[1] / m.sigma)
+    return out
 
 
 def _lm(col, rw, one_sided: bool):
@@ -142,15 +139,9 @@ def _lm(col, rw, one_sided: bool):
     return (0.0 if one_sided and est < 0 else lm), est
 
 
-def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
-    """Sensitivity columns ``fixed + screen + candidate mains + shape variants``.
-
-    Two integrations (declared and screened parameters; candidates with their shape grid):
-    the augmented system's cost grows with the cube of its size, so two of half the size are
-    cheaper than one.
-    """
-    from ..fit import sensitivities
-
+def _plan(null_params, candidates, fixed, screen, duration):
+    """The neutral probe, the candidates' main keys and shape variants, and the column of
+    every scored variant in the order ``fixed + screen + mains + shape variants``."""
     grids = shape_grids(duration)
     first = {k: v[0] for k, v in grids.items()}
     probe = with_neutral(null_params, candidates, first)
@@ -158,31 +149,23 @@ def _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol):
     var_specs = [(e, f"effects.{e}.{spec_of(e).main}", sk, v)
                  for sk, vals in grids.items() if (e := sk.split(".")[1]) in candidates
                  for v in vals[1:]]  # fmt: skip
-    parts = []
-    if fixed or screen:
-        parts.append(sensitivities(probe, df, tuple(fixed) + tuple(screen), rtol=sens_rtol))
-    if mains:
-        variants = [(mk, {sk: v}) for _e, mk, sk, v in var_specs]
-        parts.append(sensitivities(probe, df, tuple(mains), rtol=sens_rtol, variants=variants))
-    sens = parts[0]
-    if len(parts) == 2:
-        sens = replace(parts[0], keys=parts[0].keys + parts[1].keys,
-                       dy=np.concatenate([parts[0].dy, parts[1].dy], axis=2))  # fmt: skip
     variants = []
     for j, e in enumerate(candidates):
         sk = next((k for k in grids if k.startswith(f"effects.{e}.")), None)
         variants.append((e, {sk: first[sk]} if sk else {}, len(fixed) + len(screen) + j))
     base = len(fixed) + len(screen) + len(mains)
     variants += [(e, {sk: v}, base + j) for j, (e, _mk, sk, v) in enumerate(var_specs)]
-    return sens, variants
+    sens_variants = [(mk, {sk: v}) for _e, mk, sk, v in var_specs]
+    return probe, mains, sens_variants, variants
 
 
 #: delays [s] at which the sensor delay is also scored by its secant signature
 DELAY_GRID = (0.003, 0.006, 0.012, 0.025, 0.05)
 
 
-def _delay_secants(params, df, noise, S, variants, duration):
-    """Secant signatures ``(y(t − d) − y(t))/d`` of the sensor delay on :data:`DELAY_GRID`.
+def _delay_secants(params, df, noise, duration):
+    """Secant signatures ``(y(t − d) − y(t))/d`` of the sensor delay on :data:`DELAY_GRID`,
+    whitened, per channel ``(n, len(grid))`` (None when none can be simulated).
 
     The delay's sensitivity at zero, ``−ẏ(t)``, is its signature only for delays short
     against the record's fastest transients: a protocol's load and speed steps take about a
@@ -196,57 +179,114 @@ def _delay_secants(params, df, noise, S, variants, duration):
 
     grid = [d for d in DELAY_GRID if d <= duration / 4]
     if not grid:
-        return S, variants
+        return None
     from ..errors import IfmdhError
 
     y0 = simulate(params, df)
-    cols = []
+    cols: dict = {c: [] for c in noise.channels}
     for d in grid:
         try:
             yd = simulate(params.with_effect("sensor_delay", delay=d), df)
         except IfmdhError:  # a model the delay cannot be simulated with (inverter limits)
-            return S, variants
-        parts = []
+            return None
         for c in noise.channels:
             m = noise.channels[c]
             diff = (yd[c].to_numpy(float) - y0[c].to_numpy(float)) / d
-            parts.append(m.whiten(diff / m.sigma))
-        cols.append(np.concatenate(parts))
-    j0 = S.shape[1]
-    S = np.hstack([S, np.column_stack(cols)])
-    return S, list(variants) + [("sensor_delay", {}, j0 + i) for i in range(len(grid))]
+            cols[c].append(m.whiten(diff / m.sigma))
+    return {c: np.column_stack(v) for c, v in cols.items()}
 
 
 @dataclass
 class Signatures:
-    """Whitened output sensitivities of the fixed keys, screened parameters and candidates."""
+    """Whitened output sensitivities of the fixed keys, screened parameters and candidates.
 
-    S: np.ndarray
+    ``blocks``: per channel the whitened columns of the fixed and screened keys and the
+    sensor delay's secants; the candidates' columns come from a sensitivity integration
+    that :func:`score_stories` runs (``pending``), reduced channel by channel, so the
+    whole (samples × channels) × columns array is never held.
+    """
+
     variants: list
     fixed: tuple
     screen: tuple
     candidates: tuple
     fixed_size: dict
+    blocks: dict = field(default_factory=dict, repr=False)
+    delay: dict | None = field(default=None, repr=False)
+    pending: tuple | None = field(default=None, repr=False)
 
 
 def signatures(null_params, df, noise, *, candidates, fixed=(), screen=(), duration,
                sens_rtol) -> Signatures:  # fmt: skip
-    """One sensitivity integration for every story, whitened with ``noise``.
+    """The signatures of every story, whitened with ``noise``: one sensitivity integration
+    of the fixed and screened keys here, one of the candidates (with their shape grids)
+    when they are scored - the augmented system's cost grows with the cube of its size, so
+    two of half the size are cheaper than one.
 
     ``fixed_size`` is, per fixed key, the whitened output change (in noise units) that a
     100 % change of it would give to first order: 0 means the record cannot inform it.
     """
-    from ..fit import parameter_scale
+    from ..fit import parameter_scale, sensitivities
 
     channels = list(noise.channels)
-    sens, variants = _columns(null_params, df, candidates, fixed, screen, duration, sens_rtol)
-    S = _weighted(sens, channels, noise)
+    probe, mains, sens_variants, variants = _plan(null_params, candidates, fixed, screen,
+                                                  duration)  # fmt: skip
+    blocks: dict = {c: np.zeros((len(df), 0)) for c in channels}
+    if fixed or screen:
+        sens = sensitivities(probe, df, tuple(fixed) + tuple(screen), rtol=sens_rtol)
+        blocks = _whitened(sens, channels, noise)
+        del sens
+    delay = None
     if "sensor_delay" in candidates:
-        S, variants = _delay_secants(null_params, df, noise, S, variants, duration)
-    size = {k: float(np.linalg.norm(S[:, i])) * parameter_scale(null_params, k)
-            for i, k in enumerate(fixed)}  # fmt: skip
-    return Signatures(S=S, variants=variants, fixed=tuple(fixed), screen=tuple(screen),
-                      candidates=tuple(candidates), fixed_size=size)  # fmt: skip
+        delay = _delay_secants(null_params, df, noise, duration)
+    if delay is not None:
+        j0 = len(fixed) + len(screen) + len(mains) + len(sens_variants)
+        n_d = next(iter(delay.values())).shape[1]
+        variants = list(variants) + [("sensor_delay", {}, j0 + i) for i in range(n_d)]
+    size = {k: math.sqrt(sum(float(blocks[c][:, i] @ blocks[c][:, i]) for c in channels))
+            * parameter_scale(null_params, k) for i, k in enumerate(fixed)}  # fmt: skip
+    pending = (probe, df, tuple(mains), sens_variants, sens_rtol) if mains else None
+    return Signatures(variants=variants, fixed=tuple(fixed), screen=tuple(screen),
+                      candidates=tuple(candidates), fixed_size=size, blocks=blocks,
+                      delay=delay, pending=pending)  # fmt: skip
+
+
+#: rows of the whitened signatures reduced at a time by the score tests (memory only: the
+#: statistics are the same, to round-off, for any size)
+CHUNK_ROWS = 1 << 15
+
+
+def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
+    """Triangular factor ``R`` of the whitened ``[signatures | residual]``, shape
+    (k + 1, k + 1): ``[S | r] = Q·R`` with orthonormal ``Q``, so every inner product of
+    columns, and of their projections off the first columns, is one of ``R``'s columns.
+
+    The candidates' sensitivities are integrated here and formed, whitened and folded in
+    one channel and at most :data:`CHUNK_ROWS` rows at a time.
+    """
+    from ..fit import sensitivities
+
+    cand = None
+    if sig.pending is not None:
+        probe, df, mains, sens_variants, sens_rtol = sig.pending
+        cand = sensitivities(probe, df, mains, rtol=sens_rtol, variants=sens_variants)
+    R: np.ndarray | None = None
+    for c, m in noise.channels.items():
+        parts = [sig.blocks[c]]
+        if cand is not None:
+            parts.append(m.whiten(cand.channel(c)[1] / m.sigma))
+        if sig.delay is not None:
+            parts.append(sig.delay[c])
+        A = np.hstack(parts + [np.asarray(rw[c], float)[:, None]])
+        del parts
+        for i in range(0, A.shape[0], CHUNK_ROWS):
+            chunk = A[i : i + CHUNK_ROWS]
+            R = np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r")
+    assert R is not None
+    k1 = R.shape[1]
+    if R.shape[0] < k1:
+        R = np.vstack([R, np.zeros((k1 - R.shape[0], k1))])
+    return R
 
 
 def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
@@ -265,25 +305,23 @@ def score_stories(sig: Signatures, resid, noise, *, alpha) -> Scores:
     """
     from scipy import stats
 
-    S = sig.S
-    rw = noise.weighted(resid)
+    rw = {c: m.whiten(np.asarray(resid[c], float) / m.sigma) for c, m in noise.channels.items()}
+    R = reduced(sig, noise, rw)
     k_f = len(sig.fixed)
-    proj = _projector(S[:, :k_f] if k_f else None)
-    lm_fixed = 0.0
-    if k_f:
-        Q, _ = np.linalg.qr(S[:, :k_f])
-        lm_fixed = float(np.sum((Q.T @ rw) ** 2))
-    logN = math.log(rw.size)
+    # coordinates of the signatures projected off the fixed keys, and of the residual
+    P, z = R[k_f:, :-1], R[k_f:, -1]
+    lm_fixed = float(np.sum(R[:k_f, -1] ** 2)) if k_f else 0.0
+    logN = math.log(sum(v.size for v in rw.values()))
     pars = []
     for i, key in enumerate(sig.screen):
-        lm, est = _lm(proj(S[:, k_f + i]), rw, False)
+        lm, est = _lm(P[:, k_f + i], z, False)
         pars.append({"key": key, "statistic": lm, "estimate": est})
     pars.sort(key=lambda d: -d["statistic"])
     best: dict = {}
     for e, shape, j in sig.variants:
-        col = proj(S[:, j])
+        col = P[:, j]
         one_sided = spec_of(e).param(spec_of(e).main).rule == "nonnegative"
-        lm, est = _lm(col, rw, one_sided)
+        lm, est = _lm(col, z, one_sided)
         if e not in best or lm > best[e]["lm"]:
             best[e] = {"lm": lm, "est": est, "shape": shape, "col": col}
     ranking = [_entry(e, best[e], logN) for e in sig.candidates]

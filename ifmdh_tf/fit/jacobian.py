@@ -9,8 +9,9 @@ with the output sensitivities ``∂y/∂θ = ∂h/∂x · S + ∂h/∂θ``; a se
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -122,7 +123,8 @@ class Sensitivities:
     y : ndarray, shape (9, n)
         SI outputs (:data:`~ifmdh_tf.physics.names.OUTPUT_NAMES`) as the sensors read them.
     dy : ndarray, shape (9, n, k)
-        ``∂y/∂θ`` per SI unit of each parameter.
+        ``∂y/∂θ`` per SI unit of each parameter (formed on first use; :meth:`channel` forms
+        one output alone, so a long record with many columns never holds all nine).
     x : ndarray, shape (7, n)
         States.
     dx : ndarray, shape (7, n, k)
@@ -156,10 +158,22 @@ class Sensitivities:
     t: np.ndarray
     keys: tuple
     y: np.ndarray
-    dy: np.ndarray
     x: np.ndarray
-    dx: np.ndarray
     stats: dict
+    parts: _Parts = field(repr=False)
+
+    @property
+    def dy(self) -> np.ndarray:
+        """``∂y/∂θ``, shape (9, n, k), formed (once) on first use; :meth:`channel` forms
+        one output's columns alone."""
+        if self.parts.dy is None:
+            self.parts.dy = np.stack([self.parts.output(i) for i in range(9)])
+        return self.parts.dy
+
+    @property
+    def dx(self) -> np.ndarray:
+        """State sensitivities (not delayed), shape (7, n, k_ode)."""
+        return self.parts.S[:, self.parts.idx_now, :]
 
     def channel(self, ch: str):
         """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k)."""
@@ -167,7 +181,8 @@ class Sensitivities:
             raise DataError(f"unknown channel '{ch}'; channels: {', '.join(model.CHANNELS)}")
         name, fac = model.CHANNELS[ch]
         i = model.OUTPUT_NAMES.index(name)
-        return self.y[i] * fac, self.dy[i] * fac
+        dy = self.parts.dy[i] if self.parts.dy is not None else self.parts.output(i)
+        return self.y[i] * fac, dy * fac
 
 
 def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
@@ -270,42 +285,77 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     U = sig.vector(t_eval)
     tl, xl, ul = t_eval, list(X), list(U)
     Y = bound.outputs(tl, X, U)
-    Hx = stack_lambdified(hx(tl, xl, ul, pe), (9, 7, m))
-    dY = np.einsum("oim,imk->omk", Hx, S)
-    if k:
-        dY[:, :, :k] += stack_lambdified(hth(tl, xl, ul, pe), (9, k, m)).transpose(0, 2, 1)
-    for j, (vh, pv) in enumerate(var_cols):
-        dY[:, :, k + j] += stack_lambdified(vh(tl, xl, ul, pv), (9, 1, m))[:, 0, :]
-    dYs = _static_columns(bound, flat, static_keys, tl, xl, ul, p)
     stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
              "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
-
     idx_now = np.searchsorted(t_eval, tr)
     idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
-    cols = []
-    for key in keys:
-        if key == DELAY_KEY:
-            cols.append(
-                _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay)
-            )
-        elif key in static_keys:
-            cols.append(dYs[:, idx_del, static_keys.index(key)])
-        else:
-            cols.append(dY[:, idx_del, ode_keys.index(key)])
-    for j in range(kv):
-        cols.append(dY[:, idx_del, k + j])
-    dy = np.stack(cols, axis=2) if cols else np.zeros((9, t.size, 0))
+    static = _static_terms(bound, flat, static_keys, tl, xl, ul, p) if static_keys else None
+    parts = _Parts(
+        S=S, m=m, idx_now=idx_now, idx_del=idx_del,
+        hx=hx(tl, xl, ul, pe), hth=hth(tl, xl, ul, pe) if k else None,
+        var=[vh(tl, xl, ul, pv) for vh, pv in var_cols],
+        static=static,
+        order=[("delay", 0) if key == DELAY_KEY else ("static", static_keys.index(key))
+               if key in static_keys else ("ode", ode_keys.index(key)) for key in keys]
+        + [("ode", k + j) for j in range(kv)],
+        delay=(lambda Hx: _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr,
+                                        delay)) if DELAY_KEY in keys else None,
+    )  # fmt: skip
     labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
                                               dict(ov).items()) for vk, ov in variants)  # fmt: skip
-    return Sensitivities(
-        t=t,
-        keys=labels,
-        y=Y[:, idx_del],
-        dy=dy,
-        x=X[:, idx_now],
-        dx=S[:, idx_now, :],
-        stats=stats,
-    )
+    return Sensitivities(t=t, keys=labels, y=Y[:, idx_del], x=X[:, idx_now], stats=stats,
+                         parts=parts)  # fmt: skip
+
+
+def _rows(nested, i: int, m: int) -> np.ndarray:
+    """Row ``i`` of the nested lists of a vectorised lambdify -> float array (entries, m)."""
+    return np.array([np.broadcast_to(np.asarray(v, float), (m,)) for v in nested[i]], float)
+
+
+@dataclass
+class _Parts:
+    """What the output sensitivities are formed from, one output at a time: the state
+    sensitivities ``S`` (7, m, k_ode, a view of the integration's result), the lambdified
+    ∂h/∂x, ∂h/∂θ, variant and output-only terms (nested lists), and the column order."""
+
+    S: np.ndarray
+    m: int
+    idx_now: np.ndarray
+    idx_del: np.ndarray
+    hx: Any
+    hth: Any
+    var: list
+    static: Any
+    order: list
+    delay: Any
+    dy: np.ndarray | None = None
+    _delay_cols: np.ndarray | None = None
+
+    def output(self, i: int) -> np.ndarray:
+        """``∂y_i/∂θ`` of SI output ``i``, shape (n, k): columns in key order, then variants."""
+        m, idx = self.m, self.idx_del
+        kt = self.S.shape[2]
+        dY = np.einsum("im,imk->mk", _rows(self.hx, i, m), self.S) if kt else np.zeros((m, 0))
+        if self.hth is not None:
+            k = len(self.hth[i])
+            dY[:, :k] += _rows(self.hth, i, m).T
+            k0 = k
+        else:
+            k0 = 0
+        for j, vals in enumerate(self.var):
+            dY[:, k0 + j] += _rows(vals, i, m)[0]
+        out = np.empty((idx.size, len(self.order)))
+        for c, (kind, j) in enumerate(self.order):
+            if kind == "ode":
+                out[:, c] = dY[idx, j]
+            elif kind == "static":
+                out[:, c] = np.broadcast_to(np.asarray(self.static[i][j], float), (m,))[idx]
+            else:
+                if self._delay_cols is None:
+                    Hx = np.array([_rows(self.hx, o, m) for o in range(9)])
+                    self._delay_cols = self.delay(Hx)
+                out[:, c] = self._delay_cols[i]
+        return out
 
 
 def _output_only(bound, keys) -> tuple[tuple, tuple]:
@@ -316,15 +366,12 @@ def _output_only(bound, keys) -> tuple[tuple, tuple]:
     return static, tuple(k for k in keys if k not in static)
 
 
-def _static_columns(bound, flat, keys, tl, xl, ul, p) -> np.ndarray:
-    """∂h/∂θ of output-only parameters ``keys`` along the trajectory, shape (9, m, k)."""
-    m = len(tl)
-    if not keys:
-        return np.zeros((9, m, 0))
+def _static_terms(bound, flat, keys, tl, xl, ul, p):
+    """∂h/∂θ of output-only parameters ``keys`` along the trajectory (nested: 9 rows of
+    len(keys) scalars or arrays)."""
     _c, extra, _f, hth, *_ = sensitivity_code(bound.code.effects, bound.code.maps, tuple(keys))
     pe = list(p) + [float(flat[k]) if k in flat else 0.0 for k in extra]
-    hth = bound.bind_function(hth, vectorised=True)
-    return stack_lambdified(hth(tl, xl, ul, pe), (9, len(keys), m)).transpose(0, 2, 1)
+    return bound.bind_function(hth, vectorised=True)(tl, xl, ul, pe)
 
 
 def _check_active(params, keys) -> None:
