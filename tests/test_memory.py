@@ -271,3 +271,64 @@ def test_report_is_the_same_with_the_arrays_folded_in_small_chunks(monkeypatch):
             assert small[k] == pytest.approx(v, rel=1e-8, abs=1e-12, nan_ok=True), k
         elif not k.startswith(".provenance"):
             assert small[k] == v, k
+
+
+def test_location_equals_the_explicit_least_squares_of_the_stacked_designs(monkeypatch):
+    """The location stage (one equation, a few channels and rows at a time) gives the shares
+    and unknown inputs of numpy's lstsq on each whole stacked whitened design, as the stage
+    once built them, with a spectral line's sine and cosine among the columns."""
+    import math
+    from types import SimpleNamespace
+
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import locate, synthetic
+    from ifmdh_tf.diagnosis.detect import smooth_order
+    from ifmdh_tf.diagnosis.noise import estimate_noise
+    from ifmdh_tf.physics import model
+
+    p = ifmdh_tf.presets.paper()
+    T = 3.0
+    inp = synthetic.protocol(7, duration=T, sample_rate=100.0)
+    truth = p.with_effect("extra_term", equation="load", c_omega_abs=-0.002)
+    channels = ["n_T_rpm", "p_MPa", "T_sh_Nm"]
+    rec = synthetic.record(truth, inp, seed=3, channels=channels)
+    sim = ifmdh_tf.simulate(p, inp)
+    resid = {c: rec[c].to_numpy() - sim[c].to_numpy() for c in channels}
+    noise = estimate_noise(resid, smooth_order(len(rec), T), 0.01)
+    su = SimpleNamespace(fit_df=rec)
+    runs = []
+    for chunk, values in ((1 << 15, 1 << 23), (7, 1)):
+        monkeypatch.setattr(locate, "CHUNK_ROWS", chunk)
+        monkeypatch.setattr(locate, "RESPONSE_VALUES", values)
+        inputs: dict = {}
+        out = locate.locate(su, p, resid, noise, {}, inputs, frequencies=[1.3])
+        runs.append((out, inputs))
+    # the explicit designs
+    n = len(rec)
+    B = int(min(locate.MAX_BASIS, max(noise.smooth_order, 4), n // 4))
+    resp, phi = locate.responses(p, rec, B, [1.3])
+    rw = noise.weighted(resid)
+    want = {}
+    designs = {}
+    for name, dy in resp.items():
+        designs[name] = np.concatenate([noise.channels[c].whiten(
+            dy[model.OUTPUT_NAMES.index(model.CHANNELS[c][0])] * model.CHANNELS[c][1]
+            / noise.channels[c].sigma) for c in channels])  # fmt: skip
+    for c in channels:
+        designs[f"sensor:{c}"] = np.concatenate([np.zeros((n, phi.shape[1])) if c2 != c else
+                                                 noise.channels[c].whiten(phi / noise.channels[c].sigma)
+                                                 for c2 in channels])  # fmt: skip
+    excess = float(rw @ rw) - rw.size
+    for name, X in designs.items():
+        coef, *_ = np.linalg.lstsq(X, rw, rcond=None)
+        gain = float(rw @ rw - np.sum((rw - X @ coef) ** 2))
+        if gain - phi.shape[1] * math.log(rw.size) > 0:
+            want[name] = (min(gain / excess, 1.0), phi @ coef)
+    assert len(want) >= 2 and "load" in want
+    for out, inputs in runs:
+        assert {d["equation"] for d in out} == set(want)
+        for d in out:
+            assert d["share"] == pytest.approx(want[d["equation"]][0], rel=1e-8)
+            if d["equation"] in locate.EQUATIONS:
+                np.testing.assert_allclose(inputs[d["equation"]], want[d["equation"]][1],
+                                           rtol=1e-7, atol=1e-9 * np.abs(want[d["equation"]][1]).max())  # fmt: skip

@@ -93,11 +93,14 @@ def _steps(params, df, B: int, frequencies, smooth: bool, outputs=range(9)):
     return Phi, Gam, C, S0, phi
 
 
-def _response(steps, j: int) -> np.ndarray:
-    """Responses of the outputs of ``steps`` to the basis as an input of equation ``j`` (an
-    index into :data:`EQUATIONS`), shape (outputs, n, B)."""
+def _response(steps, j: int, rows=None) -> np.ndarray:
+    """Responses of the outputs of ``steps`` (or of its output rows ``rows``) to the basis
+    as an input of equation ``j`` (an index into :data:`EQUATIONS`), shape
+    (outputs, n, B)."""
     Phi, Gam, Cs, S0, phi = steps
     n, B = phi.shape
+    if rows is not None:
+        Cs = Cs[:, list(rows), :]
     out = np.empty((Cs.shape[1], n, B))
     S = S0[j].copy()
     for k in range(n):
@@ -121,6 +124,10 @@ def responses(params, df, B: int, frequencies=(), smooth: bool = True):
 #: rows of a whitened design reduced at a time by the location stage's least squares
 #: (memory only: the result is the same, to round-off, for any size)
 CHUNK_ROWS = 1 << 15
+#: most response values (samples × basis columns × channels) the location stage holds at
+#: once; beyond it an equation's responses are formed a few channels at a time (the
+#: propagation then runs once per group: memory against time, the same numbers)
+RESPONSE_VALUES = 1 << 23
 
 
 def _lstsq_gain(blocks, n_cols: int, n_rows: int):
@@ -170,11 +177,15 @@ def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
     N = sum(v.size for v in rws.values())
     excess = max(rw_sq - N, 1e-300)
 
+    group = max(1, RESPONSE_VALUES // phi.size)  # channels whose responses are held at once
+
     def equation_blocks(j):
-        dy = _response(steps, j)
-        for i, c in enumerate(channels):
-            m = noise.channels[c]
-            yield m.whiten(dy[i] * model.CHANNELS[c][1] / m.sigma), rws[c]
+        for g in range(0, len(channels), group):
+            dy = _response(steps, j, range(g, min(g + group, len(channels))))
+            for i, c in enumerate(channels[g : g + group]):
+                m = noise.channels[c]
+                yield m.whiten(dy[i] * model.CHANNELS[c][1] / m.sigma), rws[c]
+            del dy
 
     def sensor_blocks(c):
         m = noise.channels[c]
