@@ -145,7 +145,7 @@ def _lstsq_gain(blocks, n_cols: int, n_rows: int):
         nonzero = nonzero or bool(np.any(X))
         for i in range(0, X.shape[0], CHUNK_ROWS):
             A = np.hstack([X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS, None]])
-            R = np.linalg.qr(np.vstack([R, A]), mode="r")
+            R = np.asarray(np.linalg.qr(np.vstack([R, A]), mode="r"))
     if not nonzero:
         return None
     if R.shape[0] < n_cols + 1:

@@ -281,7 +281,7 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
         del parts
         for i in range(0, A.shape[0], CHUNK_ROWS):
             chunk = A[i : i + CHUNK_ROWS]
-            R = np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r")
+            R = np.asarray(np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r"))
     assert R is not None
     k1 = R.shape[1]
     if R.shape[0] < k1:
