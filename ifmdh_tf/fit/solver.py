@@ -139,9 +139,14 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     theta = z * scales
     fitted = prob.params_at(theta)
     r = prob.residual(z)
-    Jz = prob.jacobian(z) if jac == "sensitivity" else np.asarray(sol.jac)
+    if jac == "sensitivity":
+        sol.jac = None  # the solver's last one is not at the solution: not held beside it
+        Jz = prob.jacobian(z)
+    else:
+        Jz = np.asarray(sol.jac)
     N, k = r.size, len(keys)
     chi2, redchi, cov, se, corr, notes = _uncertainty(Jz, keys, r, scales)
+    del Jz  # (samples × channels) × k: not kept in the result
     if warn:
         for msg in notes:
             warnings.warn(msg, IfmdhWarning, stacklevel=2)
@@ -181,7 +186,6 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         at_bound=at_bound,
         warnings=notes,
         failed_trials=prob.failed,
-        jacobian=Jz,
     )
 
 
@@ -317,11 +321,15 @@ class _Objective:
     def jacobian(self, z):
         s = sensitivities(self.params_at(z * self.scales), self.df, self.keys, x0=self.x0,
                           rtol=self.jac_rtol)  # fmt: skip
-        cols = [s.channel(c)[1] * self.w[i, 0] for i, c in enumerate(self.channels)]
-        if self.whiten:
-            cols = [self.whiten[c](col) if c in self.whiten else col
-                    for c, col in zip(self.channels, cols, strict=True)]  # fmt: skip
-        return -np.concatenate(cols, axis=0) * self.scales[None, :]
+        # filled one channel at a time: one (samples × channels) × k array, not three
+        n, k = self.y_meas.shape[1], len(self.keys)
+        J = np.empty((n * len(self.channels), k))
+        for i, c in enumerate(self.channels):
+            col = s.channel(c)[1] * self.w[i, 0]
+            if self.whiten and c in self.whiten:
+                col = self.whiten[c](col)
+            J[i * n : (i + 1) * n] = -col * self.scales[None, :]
+        return J
 
 
 def _uncertainty(Jz, keys, r, scales):
