@@ -142,6 +142,7 @@ def test_score_statistics_equal_the_explicit_projection_of_the_whole_array(monke
     scores = {}
     for chunk in (1 << 15, 11):
         monkeypatch.setattr(stories, "CHUNK_ROWS", chunk)
+        monkeypatch.setattr(stories, "WHITEN_COLUMNS", 8 if chunk > 100 else 3)
         sig = stories.signatures(p, rec, noise, candidates=cands, fixed=fixed, screen=screen,
                                  duration=T, sens_rtol=1e-5)  # fmt: skip
         scores[chunk] = stories.score_stories(sig, resid, noise, alpha=0.01)
@@ -259,6 +260,7 @@ def test_report_is_the_same_with_the_arrays_folded_in_small_chunks(monkeypatch):
     reports = []
     for chunk in (1 << 15, 7):
         monkeypatch.setattr(stories, "CHUNK_ROWS", chunk)
+        monkeypatch.setattr(stories, "WHITEN_COLUMNS", 8 if chunk > 100 else 3)
         monkeypatch.setattr(locate, "CHUNK_ROWS", chunk)
         d = ifmdh_tf.diagnose(rec, p).to_dict()
         d.pop("timing", None)

@@ -254,6 +254,8 @@ def signatures(null_params, df, noise, *, candidates, fixed=(), screen=(), durat
 #: rows of the whitened signatures reduced at a time by the score tests (memory only: the
 #: statistics are the same, to round-off, for any size)
 CHUNK_ROWS = 1 << 15
+#: candidate columns whitened at a time (memory only)
+WHITEN_COLUMNS = 8
 
 
 def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
@@ -272,13 +274,22 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
         cand = sensitivities(probe, df, mains, rtol=sens_rtol, variants=sens_variants)
     R: np.ndarray | None = None
     for c, m in noise.channels.items():
-        parts = [sig.blocks[c]]
+        fixed = sig.blocks[c]
+        n, k1 = fixed.shape
+        kc = len(cand.keys) if cand is not None else 0
+        kd = sig.delay[c].shape[1] if sig.delay is not None else 0
+        A = np.empty((n, k1 + kc + kd + 1))
+        A[:, :k1] = fixed
         if cand is not None:
-            parts.append(m.whiten(cand.channel(c)[1] / m.sigma))
+            dy = cand.channel(c)[1]
+            for j in range(0, kc, WHITEN_COLUMNS):  # the whitening's copies a few columns wide
+                A[:, k1 + j : k1 + min(j + WHITEN_COLUMNS, kc)] = m.whiten(
+                    dy[:, j : j + WHITEN_COLUMNS] / m.sigma
+                )
+            del dy
         if sig.delay is not None:
-            parts.append(sig.delay[c])
-        A = np.hstack(parts + [np.asarray(rw[c], float)[:, None]])
-        del parts
+            A[:, k1 + kc : k1 + kc + kd] = sig.delay[c]
+        A[:, -1] = np.asarray(rw[c], float)
         for i in range(0, A.shape[0], CHUNK_ROWS):
             chunk = A[i : i + CHUNK_ROWS]
             R = np.asarray(np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r"))
