@@ -298,8 +298,8 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         order=[("delay", 0) if key == DELAY_KEY else ("static", static_keys.index(key))
                if key in static_keys else ("ode", ode_keys.index(key)) for key in keys]
         + [("ode", k + j) for j in range(kv)],
-        delay=(lambda Hx: _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr,
-                                        delay)) if DELAY_KEY in keys else None,
+        delay=(lambda hx_row: _delay_column(bound, hx_row, hu, ht, sig, tl, xl, ul, p, pe,
+                                            idx_del, tr, delay)) if DELAY_KEY in keys else None,
     )  # fmt: skip
     labels = keys + tuple(f"{vk}@" + ",".join(f"{ok.split('.')[-1]}={v:g}" for ok, v in
                                               dict(ov).items()) for vk, ov in variants)  # fmt: skip
@@ -352,8 +352,7 @@ class _Parts:
                 out[:, c] = np.broadcast_to(np.asarray(self.static[i][j], float), (m,))[idx]
             else:
                 if self._delay_cols is None:
-                    Hx = np.array([_rows(self.hx, o, m) for o in range(9)])
-                    self._delay_cols = self.delay(Hx)
+                    self._delay_cols = self.delay(lambda o: _rows(self.hx, o, m))
                 out[:, c] = self._delay_cols[i]
         return out
 
@@ -492,16 +491,16 @@ def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     return Z, info, n_aug
 
 
-def _delay_column(bound, Hx, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay):
+def _delay_column(bound, hx_row, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay):
     """Sensitivity to the sensor delay."""
     m = len(tl)
     # y_meas(t) = y(t - d): ∂/∂d = -ẏ(t - d) (0 while the sensor holds the first sample)
     Fv = np.array(np.broadcast_arrays(*bound.rhs_vec(tl, xl, ul, p)), float)
     Hu = stack_lambdified(hu(tl, xl, ul, pe), (9, 2, m))
     Ht = np.array(np.broadcast_arrays(*ht(tl, xl, ul, pe), np.empty(m))[:-1], float)
-    ydot = (
-        np.einsum("oim,im->om", Hx, Fv) + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl)) + Ht
-    )
+    # ∂h/∂x one output at a time: the (9, 7, m) array is not formed
+    fx_term = np.array([np.einsum("im,im->m", hx_row(o), Fv) for o in range(9)])
+    ydot = fx_term + np.einsum("oim,im->om", Hu, _input_slopes(sig, tl)) + Ht
     col = -ydot[:, idx_del]
     col[:, tr - delay <= 0] = 0.0
     return col
