@@ -14,6 +14,7 @@ wall time and maximum resident set size against the 500 MB target.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import subprocess
 import sys
@@ -49,7 +50,9 @@ def main(argv=None):
         cmd = ["/usr/bin/time", "-v", sys.executable, "-m", "ifmdh_tf.cli", "diagnose",
                str(path), "--params", "paper", "--recalibrate", ",".join(RECAL),
                "--json", str(Path(d) / "report.json")]  # fmt: skip
+        load0 = os.getloadavg()[0]
         run = subprocess.run(cmd, capture_output=True, text=True)
+        load1 = os.getloadavg()[0]
     rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", run.stderr)
     wall = re.search(r"Elapsed \(wall clock\) time.*: (\S+)", run.stderr)
     peak = int(rss.group(1)) / 1024 if rss else float("nan")
@@ -57,6 +60,7 @@ def main(argv=None):
           f"({a.duration:g} s at {a.rate:g} Hz), {len(RECAL)} recalibrated")  # fmt: skip
     print(f"exit {run.returncode}; wall {wall.group(1) if wall else '?'}; peak RSS {peak:.0f} MB "
           f"= {peak / TARGET_MB:.2f} x target {TARGET_MB:.0f} MB")  # fmt: skip
+    print(f"load average (1 min) {load0:.1f} at the start, {load1:.1f} at the end (2 cores)")
     print(run.stdout.strip().splitlines()[0] if run.stdout.strip() else run.stderr[-2000:])
     return run.returncode
 
