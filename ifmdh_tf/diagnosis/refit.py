@@ -86,6 +86,9 @@ def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, 
                      warn=False)  # fmt: skip
     except IfmdhError:
         return None
+    # the fit keeps its validated copy of the record; the set-up's record, already validated,
+    # holds the same numbers, so a dozen stories do not keep a dozen copies of a long record
+    fr.data = df
     k = len(keys) if k_new is None else k_new
     dbic = chi2_before - float(fr.chi2) - k * math.log(fr.n)
     return Story(name=name, keys=tuple(keys), fit=fr, dbic=dbic, notes=list(fr.warnings),
