@@ -85,6 +85,7 @@ class FitResult:
     success: Any
     message: Any
     warnings: Any
+    data: Any
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
