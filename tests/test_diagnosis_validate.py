@@ -70,3 +70,24 @@ def test_no_usable_covariance_leaves_the_residual_alone():
     assert all(np.array_equal(same[c], u[c]) for c in u)
     same = predictive_whitened(u, (np.zeros((0, 0)), {c: None for c in u}), noise)
     assert all(np.array_equal(same[c], u[c]) for c in u)
+
+
+def test_got_worse_keeps_its_level_and_catches_a_worse_model():
+    """A right diagnosed model beside a nominal one that differs by ``w`` (‖w‖ = 3 noise σ,
+    whitened): "worse" at most at the level; a diagnosed model off by the same ``w`` from a
+    right nominal one is worse whenever ``‖w‖`` clears the quantile by a margin.  The former
+    nrmse rule (2 % worse) called a right model worse on a channel at its noise floor."""
+    from ifmdh_tf.diagnosis.validate import got_worse
+
+    rng = np.random.default_rng(5)
+    nm = ChannelNoise(white=1.0, ar=0.0, phi=0.0, dt=1e-3)
+    n = 2000
+    t = np.linspace(0.0, 1.0, n)
+    shape = np.sin(2 * np.pi * t) / np.sqrt(np.mean(np.sin(2 * np.pi * t) ** 2) * n)
+    false, caught = 0, 0
+    for _ in range(400):
+        e = rng.normal(0.0, 1.0, n)
+        false += got_worse(e + 3.0 * shape, e, nm, 0.01)  # the diagnosed model is right
+        caught += got_worse(e, e + 6.0 * shape, nm, 0.01)  # the nominal one is
+    assert false <= 10  # 1 % of 400 is 4; P(> 10) < 0.3 %
+    assert caught >= 390

@@ -6,7 +6,10 @@ nominal one and the diagnosed one - are simulated on the held-out record (for th
 split, the whole record, so the held-out part starts from the right state) and compared
 there: nrmse before and after, and the smooth test of the detection stage on the
 diagnosed model's held-out residual with the fit part's noise model.  The check *agrees*
-when that residual is consistent with noise and no channel got worse.
+when that residual is consistent with noise and no channel got worse: its held-out nrmse
+grew by more than 2 % *and* by more than noise explains (:func:`got_worse`; on a channel
+at its noise floor a right recalibration moves the nrmse by a few per cent either way with
+the noise's own low-frequency content).
 
 The fitted values carry an estimation error, which the held-out residual shows as well: with
 the right model its whitened coefficients are ``u = e + G·δ``, ``e`` the noise, ``G`` the
@@ -29,7 +32,7 @@ from ..fit import nrmse
 from ..fit.problem import current_value, with_values
 from .detect import Detection, smooth_test_whitened
 
-__all__ = ["HOLDOUT", "Validation", "split", "validate"]
+__all__ = ["HOLDOUT", "Validation", "split", "validate", "got_worse"]
 
 #: fraction of the record held out when no validation record is given
 HOLDOUT = 0.3
@@ -92,7 +95,11 @@ def validate(val_df, start: int, nominal, final, noise, *, alpha: float, rtol: f
         sens = held_out_sensitivities(final, fit, val_df, start, sim1, channels, rtol)
         u = predictive_whitened(u, sens, noise)
     consistent = not detect_whitened(u, noise, alpha).flag
-    worse = any(after[c] > before[c] * 1.02 + 1e-12 for c in channels)
+    r0 = {c: y[c] - sim0[c].to_numpy(float)[start:] for c in channels}
+    a_c = alpha / max(len(channels), 1)
+    worse = any(after[c] > before[c] * 1.02 + 1e-12
+                and got_worse(r0[c], resid[c], noise.channels[c], a_c)
+                for c in channels)  # fmt: skip
     t = val_df["time_s"].to_numpy(float)
     return Validation(t_start=float(t[start]), t_end=float(t[-1]), nrmse_before=before,
                       nrmse_after=after, consistent=consistent,
@@ -156,3 +163,36 @@ def predictive_whitened(u: dict, sens, noise) -> dict:
         out[c] = flat[i : i + n]
         i += n
     return out
+
+
+def got_worse(r0, r1, noise, alpha: float) -> bool:
+    """Is the diagnosed model's held-out residual ``r1`` worse than the nominal one's ``r0``
+    by more than noise explains?
+
+    Whitened, ``u0 = u1 + w`` with ``w`` the (whitened) difference of the two models.  Were
+    the diagnosed model right (``u1`` noise), ``‖u1‖² − ‖u0‖² = −‖w‖² − 2·w·u1`` would be
+    normal with mean ``−‖w‖²`` and standard deviation ``2‖w‖``; it is worse when the
+    statistic exceeds that at the one-sided level ``alpha`` - which needs ``‖w‖`` beyond the
+    quantile, i.e. a change of the model larger than the noise can hide.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf.diagnosis.noise import ChannelNoise
+    >>> from ifmdh_tf.diagnosis.validate import got_worse
+    >>> rng = np.random.default_rng(0)
+    >>> nm = ChannelNoise(white=1.0, ar=0.0, phi=0.0, dt=1e-3)
+    >>> e = rng.normal(0.0, 1.0, 2000)
+    >>> got_worse(e, e + 0.02, nm, 0.01), got_worse(e, e + 0.5, nm, 0.01)
+    (False, True)
+    """
+    from scipy import stats
+
+    u0 = noise.whiten(np.asarray(r0, float) / noise.sigma)
+    u1 = noise.whiten(np.asarray(r1, float) / noise.sigma)
+    w = u0 - u1
+    nw = float(np.linalg.norm(w))
+    if nw == 0.0:
+        return False
+    stat = float(u1 @ u1 - u0 @ u0)
+    return bool(stat > -(nw**2) + 2.0 * float(stats.norm.isf(alpha)) * nw)
