@@ -30,7 +30,8 @@ def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
         warnings.simplefilter("ignore", ifmdh_tf.errors.IfmdhWarning)
         res = ifmdh_tf.simulation.fast_path.run(PAPER, rec, rtol=1e-9)
     assert {e.kind for e in res.excursions} <= {"negative_pressure"}
-    op = ifmdh_tf.steady_state(PAPER, f2, T2)
+    # the preset's inverter delivers at most f_max (f2 reaches 71.5 Hz against 70 Hz)
+    op = ifmdh_tf.steady_state(PAPER, min(f2, PAPER.inverter.f_max), T2)
     np.testing.assert_allclose(res.x[:, -1], op.x, rtol=1e-5, atol=1e-7)
 
 
