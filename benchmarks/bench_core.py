@@ -196,37 +196,45 @@ def bench_simulation(p, quick, no_pc=False):
     if not quick and not no_pc:
         figs["Figure-2 diagram, python-control / hand-written RHS"] = (tpc / tb, "x")
     if ifmdh_tf.numeric.jit.available():
-        first, cached = first_calls()
+        first, cached, other = first_calls()
         print(f"   simulate jit=True, first call in a fresh process (after import): compiling "
-              f"{first:.1f} s, then in another process with the code cached {cached:.2f} s "
+              f"the solver kernel and the model {first:.1f} s (once per machine), then in "
+              f"another process with the code cached {cached:.2f} s; a new model "
+              f"specialisation (two effects) with the kernel cached {other:.2f} s "
               "(target <= 3 s)")  # fmt: skip
     return figs
 
 
 _FIRST_CALL = (
-    "import time, numpy as np, pandas as pd, ifmdh_tf\n"
+    "import sys, time, numpy as np, pandas as pd, ifmdh_tf\n"
     "rec = pd.DataFrame({'time_s': np.arange(0.0, 10.0, 1 / 2560), 'f_s_Hz': 20.0,"
     " 'T_l_Nm': 100.0})\n"
+    "p = ifmdh_tf.presets.paper()\n"
+    "if sys.argv[1] == 'effects':\n"
+    "    p = p.with_effect('rotor_heating', gain=0.3, tau=5.0)"
+    ".with_effect('turbulent_leakage', k=5e-9)\n"
     "t0 = time.perf_counter()\n"
-    "ifmdh_tf.simulation.fast_path.run(ifmdh_tf.presets.paper(), rec, jit=True)\n"
+    "ifmdh_tf.simulation.fast_path.run(p, rec, jit=True)\n"
     "print(time.perf_counter() - t0)\n"
 )
 
 
 def first_calls() -> tuple:
     """The first ``simulate(jit=True)`` after import in a fresh process with an empty cache
-    folder (compilation), then in a second fresh process (the compiled code from the cache)."""
+    folder (the kernel and the model compiled), then in a second fresh process (the compiled
+    code from the cache), then a third with another model specialisation (its functions
+    compiled, the kernel from the cache)."""
     import os
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
         env = {**os.environ, "IFMDH_TF_CACHE": d}
         out = []
-        for _ in range(2):
-            r = subprocess.run([sys.executable, "-c", _FIRST_CALL], capture_output=True,
+        for case in ("nominal", "nominal", "effects"):
+            r = subprocess.run([sys.executable, "-c", _FIRST_CALL, case], capture_output=True,
                                text=True, check=True, env=env)  # fmt: skip
             out.append(float(r.stdout.split()[-1]))
-    return out[0], out[1]
+    return out[0], out[1], out[2]
 
 
 def alternatives(p, rec, sig, x0, atol, rtol, err) -> list:

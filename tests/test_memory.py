@@ -223,8 +223,10 @@ def test_one_output_of_many_sensitivities_costs_no_nine_output_array():
     p = with_neutral(ifmdh_tf.presets.paper(), names)
     keys = [f"effects.{e}.{spec_of(e).main}" for e in names] + [
         "motor.R_r", "pump.C_pp", "load.B_T", "hydraulic_motor.C_pm"]  # fmt: skip
-    t = np.linspace(0, 20, 4001)
-    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 0.5 * t, "T_l_Nm": 100.0})
+    # 4001 samples over 2 s: the arrays of a long record, few solver steps (tracemalloc makes
+    # every Python-level right-hand side slow, and the steps are not what is measured)
+    t = np.linspace(0, 2, 4001)
+    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 5.0 * t, "T_l_Nm": 100.0})
     sensitivities(p, inp, keys)  # generated code compiled outside the measurement
     tracemalloc.start()
     try:

@@ -31,24 +31,26 @@ def _stiff():
     def g(t):
         return np.array([np.sin(t), 2.0 - 0.7 * t]), np.array([np.cos(t), -0.7])
 
-    def rhs(t, y, d):
+    def rhs(t, y, d, out):
         v, dv = g(t)
-        return A @ (y - v) + dv
+        out[:] = A @ (y - v) + dv
 
-    return rhs, (lambda t, y, d: A.copy()), g, A
+    def jac(t, y, d, out):
+        out[:] = A
+
+    return rhs, jac, g, A
 
 
 def test_rodas4_stiff_linear_system_to_its_tolerance():
     from scipy.linalg import expm
 
     rhs, jac, g, A = _stiff()
-    rosenbrock.bind(rhs, jac)
     t = np.linspace(0.0, 2.0, 41)
     y0 = np.array([1.0, 3.0])
     for rtol in (1e-5, 1e-8):
         Y = np.zeros((2, t.size))
         st = rosenbrock.solve(y0, t, 0, t.size - 1, np.zeros(0), 0.0, rtol,
-                              np.full(2, rtol), None, Y)  # fmt: skip
+                              np.full(2, rtol), rhs, jac, None, Y)  # fmt: skip
         exact = np.array([g(tt)[0] + expm(A * tt) @ (y0 - g(0.0)[0]) for tt in t]).T
         assert st[0] == 0
         err = np.max(np.abs(Y - exact))
@@ -61,21 +63,32 @@ def test_rodas4_steps_end_on_the_breakpoints():
     def u(t):
         return np.interp(t, [0.0, 0.3, 1.0], [0.0, 3.0, -4.0])
 
-    rosenbrock.bind(lambda t, y, d: np.array([u(t)]), lambda t, y, d: np.zeros((1, 1)))
+    def rhs(t, y, d, out):
+        out[0] = u(t)
+
+    def jac(t, y, d, out):
+        out[:] = 0.0
+
     t = np.linspace(0.0, 1.0, 11)
     Y = np.zeros((1, t.size))
     rosenbrock.solve(np.zeros(1), t, 0, 10, np.array([0.3]), 0.0, 1e-10, np.array([1e-12]),
-                     None, Y)  # fmt: skip
+                     rhs, jac, None, Y)  # fmt: skip
     exact = [np.trapezoid(u(np.linspace(0, tt, 20001)), np.linspace(0, tt, 20001)) for tt in t]
     np.testing.assert_allclose(Y[0], exact, atol=1e-9)
 
 
 def test_rodas4_reports_a_blow_up():
     # y' = y², y(0) = 1: y = 1/(1 - t), infinite at t = 1
-    rosenbrock.bind(lambda t, y, d: y * y, lambda t, y, d: np.array([[2.0 * y[0]]]))
+    def rhs(t, y, d, out):
+        out[0] = y[0] * y[0]
+
+    def jac(t, y, d, out):
+        out[0, 0] = 2.0 * y[0]
+
     t = np.array([0.0, 0.5, 2.0])
     Y = np.zeros((1, 3))
-    st = rosenbrock.solve(np.ones(1), t, 0, 2, np.zeros(0), 0.0, 1e-6, np.array([1e-9]), None, Y)
+    st = rosenbrock.solve(np.ones(1), t, 0, 2, np.zeros(0), 0.0, 1e-6, np.array([1e-9]), rhs, jac,
+                          None, Y)  # fmt: skip
     assert st[0] != 0 and 0.99 < st[1] < 1.01  # stops at the blow-up, reports where
     assert Y[0, 1] == pytest.approx(2.0, rel=1e-5)
     with pytest.raises(SimulationError, match=r"t = (0\.99|1(\.0)?)"):
@@ -170,21 +183,26 @@ def test_other_methods_fall_back_with_a_note(paper):
 
 
 @needs_numba
-def test_compiled_code_is_cached_on_disk(paper, tmp_path, monkeypatch):
+def test_compiled_code_is_cached_on_disk(paper):
+    """A second process compiles nothing: the kernel and the system load from numba's cache
+    beside the generated modules (in the cache folder this session uses)."""
     import subprocess
     import sys
 
-    monkeypatch.setenv("IFMDH_TF_CACHE", str(tmp_path))
     code = ("import numpy as np, pandas as pd, ifmdh_tf\n"
+            "from ifmdh_tf.numeric import solver\n"
             "rec = pd.DataFrame({'time_s': [0.0, 0.1], 'f_s_Hz': 30.0, 'T_l_Nm': 50.0})\n"
             "r = ifmdh_tf.simulation.fast_path.run('paper', rec, jit=True)\n"
-            "print(r.stats['method'])\n")  # fmt: skip
+            "hits, misses = solver.cache_counts()\n"
+            "print(r.stats['method'], hits, misses, *solver.loaded_files())\n")  # fmt: skip
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
-                         check=True)  # fmt: skip
-    assert "Rodas4" in out.stdout
-    (mod,) = glob.glob(str(tmp_path / "ifmdh_solver_*.py"))
-    # numba's index and compiled objects beside the generated module: a second process loads them
-    assert glob.glob(str(tmp_path / "__pycache__" / "*.nbi"))
-    assert glob.glob(str(tmp_path / "__pycache__" / "*.nbc"))
-    assert "model_rhs" in open(mod).read()
+    outs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=env, check=True).stdout.split() for _ in range(2)]  # fmt: skip
+    hits, misses, *files = outs[1][3:]
+    assert " ".join(outs[1][:3]) == "Rodas4 (compiled, numba)"
+    assert int(misses) == 0 and int(hits) >= 4  # solve, run, sys_rhs, sys_jac from the cache
+    kernel, system = sorted(files)
+    assert "def solve(" in open(kernel).read() and "model_rhs" in open(system).read()
+    folder = os.path.dirname(kernel)
+    assert glob.glob(os.path.join(folder, "__pycache__", "*.nbi"))
+    assert glob.glob(os.path.join(folder, "__pycache__", "*.nbc"))

@@ -226,21 +226,21 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=
 
 
 #: the sampled loop's glue in the compiled module (:func:`ifmdh_tf.numeric.solver.build`): the
-#: plant and inverter under the held command ``data[0][0]``, and the run over the samples
+#: plant and inverter under the held command ``data[1][0, 0]``, and the run over the samples
 _SAMPLED = f"""
 RPM = {RPM!r}
 
 
-def sys_rhs(t, y, data):
-    tab = data[1]
-    w = (data[0][0], channel(t, tab[0], tab[3], tab[4]), 0.0)
-    return as_vector(model_rhs(t, y, w, data[2]), np.empty(N))
+def sys_rhs(t, y, data, out):
+    tab = data[0]
+    w = (data[1][0, 0], channel(t, tab[0], tab[3], tab[4]), 0.0)
+    as_vector(model_rhs(t, y, w, data[2]), out)
 
 
-def sys_jac(t, y, data):
-    tab = data[1]
-    w = (data[0][0], channel(t, tab[0], tab[3], tab[4]), 0.0)
-    return as_matrix(model_jac(t, y, w, data[3]), np.empty((N, N)))
+def sys_jac(t, y, data, out):
+    tab = data[0]
+    w = (data[1][0, 0], channel(t, tab[0], tab[3], tab[4]), 0.0)
+    as_matrix(model_jac(t, y, w, data[3]), out)
 
 
 def fed_frequency(k, z, cmd, cfg):
@@ -263,12 +263,13 @@ def controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched):
     return r[0], x_i + cfg[2] * r[1], y_f
 
 
-def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, sched, p):
+def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, sched, p, fun,
+                jac):
     ng, ns = grid.size, sidx.size
     Z = np.zeros((z0.size, ng))
     U = np.zeros(ng)
     XI = np.zeros(ng)
-    cmd = data[0]
+    cmd = data[1]
     z = z0.copy()
     for i in range(z.size):
         Z[i, 0] = z[i]
@@ -278,17 +279,17 @@ def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, s
         y = read_model((Z[4, ridx[k]],), p)
         if cfg[8] > 0:
             y = cfg[8] * math.floor(y / cfg[8] + 0.5)
-        f_fed = fed_frequency(k, z, cmd[0], cfg)
+        f_fed = fed_frequency(k, z, cmd[0, 0], cfg)
         x_used = x_i
         u, x_i, y_f = controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched)
-        cmd[0] = u
+        cmd[0, 0] = u
         i0 = sidx[k]
         i1 = sidx[k + 1] if k + 1 < ns else ng - 1
         for i in range(i0, i1 + 1):
             U[i] = u
             XI[i] = x_used
         if i1 > i0:
-            st = solve(z, grid, i0, i1, stops, h, rtol, atol, data, Z)
+            st = solve(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
             nfev += st[2]
             njev += st[3]
             nst += st[4]
@@ -299,6 +300,10 @@ def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, s
                 z[i] = Z[i, i1]
     return Z, U, XI, (0, grid[ng - 1], nfev, njev, nst)
 """
+
+#: run_sampled's numba signature (the types of :mod:`ifmdh_tf.numeric.solver`'s modules)
+_RUN_SAMPLED_SIGNATURE = ("(_A1, _A1, _I1, _I1, _A1, _t.float64, _A1, DATA, _A1, _A1, _A1, "
+                          "_A2, _A1, RHS, JAC)")  # fmt: skip
 
 _TT, _FMIN, _FMAX, _RAMP = sp.symbols("T_t_s f_min_s f_max_s ramp_s", real=True)
 
@@ -340,7 +345,7 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
            "model_jac": solver.function_source(code.jac, "jac"),
            "pi_law": pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), limits),
            "read_model": reading_source(model.signature(params))}  # fmt: skip
-    mod = solver.build(fns, _SAMPLED, z.size)
+    mod = solver.build(fns, _SAMPLED, z.size, {"run_sampled": _RUN_SAMPLED_SIGNATURE})
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     q = sensors.quantum.get("n_T_rpm") if sensors is not None else None
     a = math.exp(-float(ctrl.sample_time) / ctrl.filter_tau) if ctrl.filter_tau else 0.0
@@ -354,26 +359,27 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
                     1.0 if limits == "ramp" else 0.0, 0.0 if inv is None else 1.0, lim[0], lim[1],
                     float(q or 0.0), float(ctrl.K_p), float(ctrl.K_i), float(ctrl.T_t or 1.0), skey,
                     lim[2]])  # fmt: skip
-    data = (np.zeros(1), solver.input_table(sig), np.asarray(c["rhs"], float),
-            np.asarray(c["jac"], float))  # fmt: skip
+    data = solver.pack(solver.input_table(sig), np.zeros((1, 1)), c["rhs"], c["jac"])
     sidx = np.searchsorted(grid, ts)
     ridx = np.searchsorted(grid, reads)
     fff = ff.vector(ts)[0] if ff is not None else np.zeros(ts.size)
-    atol = np.ascontiguousarray(np.broadcast_to(atol, (z.size,)), float)
+    atol = np.array(np.broadcast_to(atol, (z.size,)), float)  # writable: numba types it so
     Zs, U, XI, (status, t_end, nfev, njev, nst) = mod.run_sampled(
-        z,
-        grid,
-        sidx,
-        ridx,
+        np.ascontiguousarray(z, float),
+        np.ascontiguousarray(grid, float),
+        np.ascontiguousarray(sidx, np.int64),
+        np.ascontiguousarray(ridx, np.int64),
         np.ascontiguousarray(sig.kinks, float),
         float(rtol),
         atol,
         data,
-        sig.vector(ts)[0],
-        fff,
+        np.ascontiguousarray(sig.vector(ts)[0], float),
+        np.ascontiguousarray(fff, float),
         cfg,
-        sched,
-        np.asarray(codegen.bind(params).p, float),
+        np.ascontiguousarray(sched, float),
+        np.ascontiguousarray(codegen.bind(params).p, float),
+        mod.sys_rhs,
+        mod.sys_jac,
     )
     if status != 0:
         solver.failed(status, t_end, grid, Zs)

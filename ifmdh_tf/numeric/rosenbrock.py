@@ -1,12 +1,15 @@
 """Rodas4: the L-stable, stiffly accurate Rosenbrock method of order 4(3) of Hairer and Wanner
 (Solving ODEs II, section IV.7; the coefficients of their code ``rodas.f``), written so that
-numba compiles it together with a system's generated right-hand side and Jacobian.
+numba compiles it once for every system.
 
-:mod:`ifmdh_tf.numeric.solver` writes this module's source into a generated module after the
-system's functions ``sys_rhs(t, y, data)`` (ż as an array) and ``sys_jac(t, y, data)`` (its
-Jacobian ∂ż/∂z, an n × n array), and compiles the whole with numba: a run then never leaves
-machine code.  Run as plain Python (the names bound by :func:`bind`), it gives the same
-numbers, slowly; the tests use that to check the method on closed forms.
+The system comes as two functions passed to :func:`solve`: ``fun(t, y, data, out)`` writes
+ż into ``out`` and ``jac(t, y, data, out)`` its Jacobian ∂ż/∂z (n × n); ``data`` is passed
+through to both.  :mod:`ifmdh_tf.numeric.solver` compiles this module's source once per
+machine, with the functions typed as first-class function pointers, and each system's
+generated right-hand side and Jacobian on their own: a run then never leaves machine code,
+and a new model costs only its own functions' compilation.  Run as plain Python (with
+Python functions), it gives the same numbers, slowly; the tests use that to check the
+method on closed forms.
 
 The method: per step one Jacobian, one LU decomposition of ``I/(γh) − J`` (with partial
 pivoting), six stages (six right-hand sides) and the time derivative ``∂f/∂t`` by a forward
@@ -22,10 +25,13 @@ Examples
 --------
 >>> import numpy as np
 >>> from ifmdh_tf.numeric import rosenbrock
->>> rosenbrock.bind(lambda t, y, d: -d * y, lambda t, y, d: -d * np.eye(1))
+>>> def fun(t, y, d, out):
+...     out[:] = -d * y
+>>> def jac(t, y, d, out):
+...     out[:] = -d * np.eye(1)
 >>> Y = np.zeros((1, 3))
 >>> st = rosenbrock.solve(np.array([1.0]), np.array([0.0, 0.5, 1.0]), 0, 2, np.zeros(0),
-...                       0.0, 1e-8, np.array([1e-12]), 2.0, Y)
+...                       0.0, 1e-8, np.array([1e-12]), fun, jac, 2.0, Y)
 >>> st[0], round(float(Y[0, 2]), 7), round(float(np.exp(-2.0)), 7)
 (0, 0.1353353, 0.1353353)
 """
@@ -34,7 +40,7 @@ import math
 
 import numpy as np
 
-__all__ = ["solve", "bind", "STATUS"]
+__all__ = ["solve", "STATUS"]
 
 #: status codes of :func:`solve`
 STATUS = {0: "success", 1: "step size underflow", 2: "too many steps",
@@ -99,20 +105,6 @@ TAB_DENSE = np.array([
     [-0.6762803392801253, 0.6087714651680015e01, 0.1643084320892478e02,
      0.2476722511418386e02, -0.6594389125716872e01],
 ])  # fmt: skip
-
-
-def sys_rhs(t, y, data):  # replaced by the system's function (bind, or the generated module)
-    raise RuntimeError("no system bound")
-
-
-def sys_jac(t, y, data):  # replaced likewise
-    raise RuntimeError("no system bound")
-
-
-def bind(rhs, jac) -> None:
-    """Bind the system (plain Python: the method's own tests)."""
-    global sys_rhs, sys_jac
-    sys_rhs, sys_jac = rhs, jac
 
 
 def lu_factor(E, piv):
@@ -186,7 +178,7 @@ def _first_step(t, y, f0, rtol, atol, span):
     return min(h, span)
 
 
-def _stages(t, y, h, f0, fx, J, data, E, piv, K, ytmp):
+def _stages(t, y, h, f0, fx, J, fun, data, E, piv, K, ytmp, fs):
     """One Rodas4 step of size ``h`` from ``(t, y)``: stages in ``K`` (6 × n); the new
     solution in ``ytmp``.  Returns the number of right-hand sides, or -1 (singular or not
     finite)."""
@@ -200,14 +192,15 @@ def _stages(t, y, h, f0, fx, J, data, E, piv, K, ytmp):
         return -1
     for s in range(6):
         if s == 0:
-            fs = f0
+            for i in range(n):
+                fs[i] = f0[i]
         else:
             for i in range(n):
                 v = y[i]
                 for j in range(s):
                     v += TAB_A[s, j] * K[j, i]
                 ytmp[i] = v
-            fs = sys_rhs(t + TAB_ALPHA[s] * h, ytmp, data)
+            fun(t + TAB_ALPHA[s] * h, ytmp, data, fs)
         for i in range(n):
             v = fs[i] + h * TAB_D[s] * fx[i]
             for j in range(s):
@@ -244,22 +237,24 @@ def _emit(tout, iout, i1, t, h, y, yn, K, Y):
     return iout
 
 
-def _time_derivative(t, y, f0, data, fx, J):
-    """∂f/∂t into ``fx`` by a forward difference (Hairer's step); False when it or the
-    Jacobian ``J`` is not finite."""
+def _time_derivative(t, y, f0, fun, data, fx, J, fd):
+    """∂f/∂t into ``fx`` by a forward difference (Hairer's step; ``fd`` a work array);
+    False when it or the Jacobian ``J`` is not finite."""
     delt = math.sqrt(2.220446049250313e-16 * max(1e-5, abs(t)))
-    fd = sys_rhs(t + delt, y, data)
+    fun(t + delt, y, data, fd)
     for i in range(y.size):
         fx[i] = (fd[i] - f0[i]) / delt
     return _finite(fx) and _finite(J.ravel())
 
 
-def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
+def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
     """Integrate from ``tout[i0]`` to ``tout[i1]``, writing the solution at ``tout[i0..i1]``
     into the columns ``i0..i1`` of ``Y``.
 
     ``stops``: sorted breakpoints of the inputs (every step ends on those inside the span);
-    ``h0``: the first step to try (0: estimated); ``atol`` an array (per state).
+    ``h0``: the first step to try (0: estimated); ``atol`` an array (per state).  The system:
+    ``fun(t, y, data, out)`` writes ż into ``out``, ``jac(t, y, data, out)`` its Jacobian
+    ∂ż/∂z (n × n) into ``out``; ``data`` is passed through to both.
 
     Returns ``(status, t, nfev, njev, nsteps, h)``: :data:`STATUS` code, the time reached,
     the counts, and the step size to continue with.
@@ -277,7 +272,10 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
     K = np.empty((6, n))
     yn = np.empty(n)
     fx = np.empty(n)
-    f0 = sys_rhs(t, y, data)
+    fs = np.empty(n)
+    f0 = np.empty(n)
+    f1 = np.empty(n)
+    fun(t, y, data, f0)
     nfev, njev, nsteps = 1, 0, 0
     if not _finite(f0):
         return 3, t, nfev, njev, nsteps, h0
@@ -299,22 +297,21 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
         if hh <= 1e-14 * max(1.0, abs(t)):
             return 1, t, nfev, njev, nsteps, h
         if not have_jac:
-            J = sys_jac(t, y, data)
+            jac(t, y, data, J)
             njev += 1
             nfev += 1
             have_jac = True
-            if not _time_derivative(t, y, f0, data, fx, J):
+            if not _time_derivative(t, y, f0, fun, data, fx, J, fs):
                 return 3, t, nfev, njev, nsteps, h
-        m = _stages(t, y, hh, f0, fx, J, data, E, piv, K, yn)
+        m = _stages(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs)
         err = math.inf
-        f1 = f0
         tn = t
         if m > 0:
             nfev += m
             err = _norm(K[5], y, yn, rtol, atol)
             if err <= 1.0:
                 tn = nxt if clipped else t + hh
-                f1 = sys_rhs(tn, yn, data)
+                fun(tn, yn, data, f1)
                 nfev += 1
                 if not _finite(f1):
                     err = math.inf
@@ -322,7 +319,7 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, data, Y):
             iout = _emit(tout, iout, i1, t, tn - t, y, yn, K, Y)
             t = tn
             y[:] = yn
-            f0 = f1
+            f0, f1 = f1, f0
             have_jac = False
             nsteps += 1
             hnew = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9))

@@ -401,7 +401,7 @@ def _solve_compiled(mod, sig, p, x0, t_eval, rtol, atol):
     """The whole run in compiled code (:mod:`ifmdh_tf.numeric.solver`, Rodas4)."""
     from ..numeric import solver
 
-    data = (solver.input_table(sig), np.asarray(p, float))
+    data = (solver.input_table(sig), None, np.asarray(p, float))
     return solver.run(mod, x0, t_eval, sig.kinks, rtol, atol, data)
 
 
