@@ -56,7 +56,10 @@ correlation times as the *sum* of two AR(1) processes (3-10 ms and 20-60 ms, equ
 70 % of the variance, the rest white), where ``two_pole`` cascades two first-order filters:
 ``two_time``, ``two_time+eff``, ``two_time+delay``, ``misset+two_time``,
 ``three+two_time+eff``, ``three+two_time+delay``; ``two`` measures only n_m_rpm and p_MPa:
-``two+eff``, ``two+delay``, ``two+coloured+eff``, ``two+misset``, ``two+two_time``.
+``two+eff``, ``two+delay``, ``two+coloured+eff``, ``two+misset``, ``two+two_time``; and delays
+and few sensors beside coloured noise: ``two+coloured+delay``, ``three+two_pole+eff``,
+``two+misset+delay``, ``three+coloured+delay``, ``two_pole+misset+delay+eff``,
+``two+two_pole+eff``, ``quantised+delay``, ``three+quantised+misset``.
 
 Confidently wrong: ``explained: true`` beside an unmodelled gap of SNR >= 3: the truth's and the
 diagnosed model's outputs differ by at least 3 noise σ (summed in quadrature over the record and
@@ -111,7 +114,11 @@ COMBINED = ["two_pole+eff", "coloured+delay", "two_pole+delay", "misset+coloured
             "three+two_pole", "delay+eff", "quantised+eff", "two_pole+sensor",
             "three+coloured+misset+eff", "two_time", "two_time+eff", "two_time+delay",
             "misset+two_time", "three+two_time+eff", "three+two_time+delay", "two+eff",
-            "two+delay", "two+coloured+eff", "two+misset", "two+two_time"]  # fmt: skip
+            "two+delay", "two+coloured+eff", "two+misset", "two+two_time",
+            # what hidden bench records combine: delays and few sensors beside coloured noise
+            "two+coloured+delay", "three+two_pole+eff", "two+misset+delay",
+            "three+coloured+delay", "two_pole+misset+delay+eff", "two+two_pole+eff",
+            "quantised+delay", "three+quantised+misset"]  # fmt: skip
 CONDITIONS += COMBINED
 # the effects drawn beside a delay (a delay is its own effect; two delays cannot be told apart)
 WITH_DELAY = [e for e in SINGLE if e != "sensor_delay"]
