@@ -202,3 +202,46 @@ def test_sensor_delay_score_matches_its_refit():
     assert st.fit.values[key] == pytest.approx(0.02, rel=0.05)
     assert entry["statistic"] == pytest.approx(removed, rel=0.3)
     assert entry["parameters"]["delay"] == pytest.approx(0.02, rel=0.3)
+
+
+def _rung_delay_record():
+    """A 19.5 ms sensor delay, three channels at 1 kHz, coloured noise (the accuracy
+    benchmark's record three+coloured+delay, seed 150000): T_sh_Nm rings the load coupling's
+    lightly damped 26.8 Hz mode at the protocol's steps."""
+    truth = ifmdh_tf.presets.paper().with_effect("sensor_delay", delay=0.01948486571767273)
+    inp = synthetic.protocol(340564445, duration=6.0, sample_rate=1000.0)
+    rec = synthetic.record(truth, inp, seed=965121702, noise_tau=0.00751779412539879,
+                           noise_share=0.7, channels=["n_m_rpm", "p_MPa", "T_sh_Nm"])  # fmt: skip
+    return rec, 0.01948486571767273
+
+
+def test_delay_start_is_the_profile_minimum_beside_a_lightly_damped_mode():
+    """The χ² in the delay has minima about a period of the 26.8 Hz mode apart (T_sh_Nm:
+    19.5 ms and 55.5 ms); started from the score test's estimate the refit came back at
+    47.4 ms, unexplained.  The profile's best delay is the true one, on white and on the
+    fitted coloured noise model alike."""
+    from ifmdh_tf.diagnosis.refit import DELAY_PROFILE, delay_profile
+
+    rec, true_delay = _rung_delay_record()
+    p = ifmdh_tf.presets.paper()
+    sim = ifmdh_tf.simulate(p, rec)
+    resid = {c: rec[c].to_numpy() - sim[c].to_numpy() for c in ("n_m_rpm", "p_MPa", "T_sh_Nm")}
+    T = float(rec["time_s"].iloc[-1])
+    coloured = estimate_noise(resid, smooth_order(len(rec), T), 1e-3)
+    white = type(coloured)(channels={c: ChannelNoise(white=m.sigma, ar=0.0, phi=0.0, dt=1e-3)
+                                     for c, m in coloured.channels.items()},
+                           smooth_order=coloured.smooth_order)  # fmt: skip
+    for noise in (white, coloured):
+        d = delay_profile(rec, p, noise, 1e-6, bounds=(0.0, T / 4))
+        assert d == pytest.approx(true_delay, abs=DELAY_PROFILE[0])
+    # the grid stays inside the bounds it is given
+    assert delay_profile(rec, p, white, 1e-6, bounds=(0.03, 0.06)) >= 0.03
+
+
+@pytest.mark.slow
+def test_sensor_delay_beside_a_rung_mode_is_found_with_few_channels():
+    rec, true_delay = _rung_delay_record()
+    rep = ifmdh_tf.diagnose(rec, ifmdh_tf.presets.paper())
+    assert rep.verdict == "effects" and rep.explained, rep.notes
+    assert [e["effect"] for e in rep.effects] == ["sensor_delay"]
+    assert rep.parameters["delay"] == pytest.approx(true_delay, rel=0.05)

@@ -233,7 +233,8 @@ def _try_effects(su, current, scores, noise, chi2_now, opts, top):
     base_init = dict(current.fit.values) if current is not None else {}
     for e in chosen[: top + 2]:
         entry = next(r for r in scores.ranking if r["effect"] == e)
-        init, bnds = effect_start(e, entry, su.params, su.duration)
+        init, bnds = effect_start(e, entry, su.params, su.duration,
+                                  profile=(su.fit_df, start, noise, opts["rtol"]))
         keys = tuple(base_keys) + tuple(init)
         st = refit(e, su.fit_df, start, keys, noise, chi2_before=chi2_now,
                    init={**base_init, **init}, bounds=bnds, k_new=len(init), **opts)  # fmt: skip
@@ -392,9 +393,7 @@ def _below_level(sel) -> list:
 def _verdict(significant, sel, explained) -> str:
     if not significant:
         return "consistent"
-    if explained:
-        return "effects" if sel.added else "parameters"
-    return "unexplained"
+    return ("effects" if sel.added else "parameters") if explained else "unexplained"
 
 
 def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), channels=None,

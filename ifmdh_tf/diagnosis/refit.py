@@ -23,6 +23,8 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ..errors import IfmdhError, IfmdhWarning
 from ..fit import parameter_bounds, parameter_scale
 from ..physics.effects import spec_of
@@ -31,10 +33,12 @@ from .noise import estimate_noise
 from .stories import MIMICS, fitted_parameters, shape_bounds
 
 __all__ = ["Story", "refit", "reweighted", "noise_of", "chi2_of", "effect_start", "pinned",
-           "PIN_MARGIN", "fitted_estimates"]  # fmt: skip
+           "PIN_MARGIN", "fitted_estimates", "delay_profile", "DELAY_PROFILE"]  # fmt: skip
 
 #: a shape parameter within this factor of a bound of its range is "at the bound"
 PIN_MARGIN = 1.5
+#: the sensor delay's start is the best of a profile over delays [s]: (step, largest)
+DELAY_PROFILE = (5e-4, 0.15)
 
 
 @dataclass
@@ -95,8 +99,52 @@ def refit(name, df, start, keys, noise, *, chi2_before, init=None, bounds=None, 
                  bounds=dict(bounds or {}))  # fmt: skip
 
 
-def effect_start(effect, entry, params, duration) -> tuple[dict, dict]:
-    """Starting values and bounds of an effect's fitted keys from its ranking entry."""
+def effect_start(effect, entry, params, duration, profile=None) -> tuple[dict, dict]:
+    """Starting values and bounds of an effect's fitted keys from its ranking entry; for the
+    sensor delay, with ``profile = (df, start, noise, rtol)``, the best delay of
+    :func:`delay_profile` instead."""
+    init, bnds = _entry_start(effect, entry, params, duration)
+    key = "effects.sensor_delay.delay"
+    if effect == "sensor_delay" and profile is not None:
+        d = delay_profile(*profile, bounds=bnds[key])
+        init[key] = init[key] if d is None else d
+    return init, bnds
+
+
+def delay_profile(df, start, noise, rtol, *, bounds) -> float | None:
+    """The sensor delay [s] that minimises the whitened χ² of ``df`` with everything else at
+    ``start``, over a grid within ``bounds`` (:data:`DELAY_PROFILE`); None when the model
+    cannot be simulated.
+
+    A delay only shifts the outputs, so one simulation gives every grid point (linear
+    interpolation between the samples).  The refit starts there: beside a lightly damped mode
+    the χ² has minima about a period of the mode apart, and the score test's one-step
+    estimate of the delay (from secants on a coarse grid) can start the fit in the wrong one
+    (a true 19.5 ms fitted as 47.4 ms beside the 26.8 Hz load-coupling mode).
+    """
+    from ..simulation.fast_path import simulate
+
+    step, largest = DELAY_PROFILE
+    grid = np.arange(max(bounds[0], 0.0), min(bounds[1], largest) + 0.5 * step, step)
+    try:
+        sim = simulate(start, df, rtol=rtol)
+    except IfmdhError:
+        return None
+    if grid.size < 2:
+        return None
+    t = df["time_s"].to_numpy(float)
+    cost = np.zeros(grid.size)
+    for c, m in noise.channels.items():
+        wy = m.whiten(df[c].to_numpy(float) / m.sigma)  # whitening is linear: w(y - s) = ...
+        s = sim[c].to_numpy(float) / m.sigma
+        for j in range(0, grid.size, 64):  # 64 delays at a time: bounded memory
+            shifted = np.column_stack([np.interp(t - d, t, s) for d in grid[j : j + 64]])
+            r = wy[:, None] - m.whiten(shifted)
+            cost[j : j + 64] += np.einsum("ij,ij->j", r, r)
+    return float(grid[int(np.argmin(cost))])
+
+
+def _entry_start(effect, entry, params, duration) -> tuple[dict, dict]:
     spec = spec_of(effect)
     sb = shape_bounds(duration)
     init, bnds = {}, {}
