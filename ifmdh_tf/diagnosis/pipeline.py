@@ -234,7 +234,7 @@ def _try_effects(su, current, scores, noise, chi2_now, opts, top):
     for e in chosen[: top + 2]:
         entry = next(r for r in scores.ranking if r["effect"] == e)
         init, bnds = effect_start(e, entry, su.params, su.duration,
-                                  profile=(su.fit_df, start, noise, opts["rtol"]))
+                                  profile=(su.fit_df, start, noise, opts["rtol"]))  # fmt: skip
         keys = tuple(base_keys) + tuple(init)
         st = refit(e, su.fit_df, start, keys, noise, chi2_before=chi2_now,
                    init={**base_init, **init}, bounds=bnds, k_new=len(init), **opts)  # fmt: skip

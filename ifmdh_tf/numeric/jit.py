@@ -4,15 +4,12 @@ generated right-hand side and Jacobian with odeint's signature.
 ``jit=True`` (or ``IFMDH_TF_JIT=1``) of ``simulate`` and the loops runs the whole integration
 in compiled code (:mod:`ifmdh_tf.numeric.solver`: Rodas4 with the generated functions,
 cached on disk);
-:func:`enabled` is that switch.  :func:`functions` and :func:`loop_functions` are the
+:func:`enabled` is that switch.  :func:`functions` are the plant's
 generated right-hand side and Jacobian of :mod:`.codegen` compiled with numba together with
 the piecewise-linear input interpolation, with the signature of
 :func:`scipy.integrate.odeint` (LSODA then calls machine code, one call per evaluation), for
 other solvers (the benchmarks pass them to SUNDIALS' CVODE).  Their compilation costs a
 second or two per model specialisation and process.
-
-The drive in the loop (:mod:`.loop`: inverter and controller around the plant) is
-compiled the same way from its generated code (:func:`loop_functions`).
 
 Specialisations with correction maps are not compiled (their table lookup is a
 Python closure); they run on the plain path.  Everything works without numba.
@@ -32,7 +29,7 @@ import types
 
 import numpy as np
 
-__all__ = ["available", "enabled", "functions", "loop_functions", "loop_args"]
+__all__ = ["available", "enabled", "functions", "loop_args"]
 
 _CACHE: dict = {}
 
@@ -191,70 +188,8 @@ def odeint_args(sig, p) -> tuple:
     return input_table(sig), np.asarray(p, float)
 
 
-def _compile_loop(code, n: int):
-    import numba as nb
-
-    helpers = _helpers(nb)
-    f_loop = _jitted(nb, helpers, code.rhs)
-    j_loop = _jitted(nb, helpers, code.jac)
-
-    @nb.njit
-    def channel(t, tb, vb, sb):
-        k = np.searchsorted(tb, t, side="right") - 1
-        if k < 0:
-            return vb[0]
-        if k >= tb.size - 1:
-            return vb[tb.size - 1]
-        return vb[k] + sb[k] * (t - tb[k])
-
-    @nb.njit
-    def signals(t, tab, fftab):
-        return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]),
-                channel(t, fftab[0], fftab[1], fftab[2]))  # fmt: skip
-
-    @nb.njit
-    def rhs(y, t, tab, fftab, c_rhs, c_jac):
-        r = f_loop(t, y, signals(t, tab, fftab), c_rhs)
-        out = np.empty(n)
-        for i in range(n):
-            out[i] = r[i]
-        return out
-
-    @nb.njit
-    def jac(y, t, tab, fftab, c_rhs, c_jac):
-        r = j_loop(t, y, signals(t, tab, fftab), c_jac)
-        out = np.empty((n, n))
-        for i in range(n):
-            for j in range(n):
-                out[i, j] = r[i][j]
-        return out
-
-    return rhs, jac
-
-
-def loop_functions(code, key: tuple, maps: tuple):
-    """Compiled ``(rhs, jac)`` of the loop's generated code
-    (:class:`~ifmdh_tf.closed_loop.loopgen.LoopCode`),
-    with odeint's signature ``f(y, t, *args)`` (``args`` from :func:`loop_args`), or None
-    when numba is missing or the model has correction maps (``maps``).
-
-    Examples
-    --------
-    >>> from ifmdh_tf.numeric import jit
-    >>> jit.loop_functions(None, ("any",), (True, False)) is None   # maps run on the plain path
-    True
-    """
-    if not available() or any(maps):
-        return None
-    fns = _CACHE.get(("loop", key))
-    if fns is None:
-        fns = _compile_loop(code, 7 + len(code.states))
-        _CACHE[("loop", key)] = fns
-    return fns
-
-
 def loop_args(sig, ff, c) -> tuple:
-    """The extra odeint arguments of :func:`loop_functions`: the inputs (an
+    """The compiled loop's ``data`` (:func:`ifmdh_tf.numeric.solver.pack`): the inputs (an
     :class:`~ifmdh_tf.numeric.signals.InputSignal` of the reference and T_l) and the feedforward
     signal (or None) as tables of breakpoints, values and slopes, and the constants ``c``
     of the loop's code."""
