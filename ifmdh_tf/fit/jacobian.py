@@ -20,6 +20,7 @@ from ..errors import DataError, ParameterError
 from ..numeric import codegen
 from ..physics import model
 from ..simulation import data
+from . import augmented
 from .problem import DELAY_KEY, check_key, effect_of
 
 
@@ -53,42 +54,6 @@ def _rhs_symbols(effects: tuple, maps: tuple) -> frozenset:
     """Symbols the right-hand side of a specialisation uses."""
     m = codegen.compiled(effects, maps).model
     return frozenset().union(*(e.free_symbols for e in m.rhs))
-
-
-@lru_cache(maxsize=64)
-def _fused(effects: tuple, maps: tuple, keys: tuple, vspecs: tuple):
-    """One generated scalar function for the augmented right-hand side.
-
-    ``g(t, x, u, q, S) -> [f (7), f_x·S + f_θ (7·k, row-major)]`` where ``q`` is the
-    parameter vector followed by the values of ``extra`` keys and of the variant overrides
-    (``vspecs``: ``(main_key, override_keys)`` per variant column).  Sharing the common
-    subexpressions of f, f_x and f_θ in one function is several times faster than calling
-    them separately.
-    """
-    import sympy as sp
-
-    code = codegen.compiled(effects, maps)
-    m = code.model
-    states = list(m.states)
-    syms = [model.symbol(k) for k in keys]
-    extra = tuple(k for k, s in zip(keys, syms, strict=True) if s not in code.param_syms)
-    cols = [m.rhs.diff(s) for s in syms]
-    vsyms = []
-    for j, (vkey, okeys) in enumerate(vspecs):
-        subs = {}
-        for ok in okeys:
-            v = sp.Symbol(f"_variant_{j}_{ok.split('.')[-1]}", real=True)
-            subs[model.symbol(ok)] = v
-            vsyms.append(v)
-        cols.append(m.rhs.diff(model.symbol(vkey)).subs(subs))
-    k = len(cols)
-    S = sp.Matrix(7, k, lambda i, j: sp.Symbol(f"_S_{i}_{j}", real=True))
-    rhs = list(m.rhs)
-    if k:
-        rhs += list(m.rhs.jacobian(states) * S + sp.Matrix.hstack(*cols))
-    args = [m.t, states, list(m.inputs),
-            list(code.param_syms) + [model.symbol(e) for e in extra] + vsyms, list(S)]  # fmt: skip
-    return codegen.lambdify(args, rhs, vectorised=False), extra
 
 
 def stack_lambdified(nested, shape) -> np.ndarray:
@@ -186,7 +151,8 @@ class Sensitivities:
 
 
 def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
-                  rtol: float = 1e-6, atol=None) -> Sensitivities:  # fmt: skip
+                  rtol: float = 1e-6, atol=None,
+                  jit: bool | None = None) -> Sensitivities:  # fmt: skip
     """Outputs of a simulated record and their forward sensitivities to ``keys``.
 
     Parameters
@@ -214,6 +180,12 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         error control; 1e-6 gives them to about 1e-4 relative).
     atol : array_like, optional
         Absolute tolerance per state (also used for the sensitivity of that state).
+    jit : bool, optional
+        Integrate on the compiled solve path (:mod:`ifmdh_tf.numeric.solver`): Rodas4 on
+        the augmented system with its exact Jacobian, generated like the right-hand side
+        (:mod:`ifmdh_tf.fit.augmented`), instead of LSODA.  A model with correction maps
+        integrates on the plain path, with the reason in ``stats["note"]``.  Default: the
+        ``IFMDH_TF_JIT`` environment variable (off unless set to 1).
 
     Returns
     -------
@@ -256,8 +228,10 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     k = len(ode_keys)
     kv = len(var_cols)
     kt = k + kv
-    fused, _extra = _fused(bound.code.effects, bound.code.maps, ode_keys, tuple(vspecs))
+    fused, _extra = augmented.fused_rhs(bound.code.effects, bound.code.maps, ode_keys,
+                                        tuple(vspecs))  # fmt: skip
     fused = bound.bind_function(fused, vectorised=False)
+    mod, note = augmented.compiled_module(bound, jit, ode_keys, tuple(vspecs))
     q = pe + q_over
 
     x0, steady_start = _start_state(params, x0, f, T)
@@ -278,15 +252,13 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     if atol is None:
         atol = rtol * scale
     atol = np.broadcast_to(np.asarray(atol, float), (7,))
-    Z, info, n_aug = _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt)
+    Z, stats = _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt)
     m = t_eval.size
     X = Z[:, :7].T.copy()
     S = Z[:, 7:].reshape(m, 7, kt).transpose(1, 0, 2)  # (7, m, kt)
     U = sig.vector(t_eval)
     tl, xl, ul = t_eval, list(X), list(U)
     Y = bound.outputs(tl, X, U)
-    stats = {"nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
-             "nsteps": int(info["nst"][-1]), "n_aug": n_aug}  # fmt: skip
     idx_now = np.searchsorted(t_eval, tr)
     idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None)) if delay > 0 else idx_now
     static = _static_terms(bound, flat, static_keys, tl, xl, ul, p) if static_keys else None
@@ -445,6 +417,23 @@ def _start_state(params, x0, f, T):
     return x0, steady_start
 
 
+def _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
+    """``(Z, stats)`` of the augmented system: compiled (``mod``, Rodas4 with the exact
+    Jacobian) or LSODA (``mod`` None; ``note``, when given, says why)."""
+    if mod is not None:
+        at = np.concatenate([atol, np.repeat(atol, kt)])
+        z0 = np.concatenate([x0, S0.ravel()])
+        Z, stats = augmented.integrate(mod, p, q, sig, z0, t_eval, rtol, at, kt)
+    else:
+        Z, info = _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt)
+        stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]),
+                 "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    stats["n_aug"] = 7 * (kt + 1)
+    if note:
+        stats["note"] = note
+    return Z, stats
+
+
 def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     """Integrate state and sensitivities together (LSODA, block-diagonal iteration matrix)."""
     from scipy.integrate import odeint
@@ -488,7 +477,7 @@ def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
         last = max(int(np.searchsorted(t_eval, t_last, side="right")) - 1, 0)
         simulation.solver_failure("sensitivity integration: " + info["message"].strip(), t_last,
                          Z[last, :7])  # fmt: skip
-    return Z, info, n_aug
+    return Z, info
 
 
 def _delay_column(bound, hx_row, hu, ht, sig, tl, xl, ul, p, pe, idx_del, tr, delay):

@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-__all__ = ["solve", "STATUS"]
+__all__ = ["solve", "solve_sens", "STATUS"]
 
 #: status codes of :func:`solve`
 STATUS = {0: "success", 1: "step size underflow", 2: "too many steps",
@@ -337,4 +337,141 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
                 h = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9))
             else:
                 h = 0.25 * hh
+    return 0, t, nfev, njev, nsteps, h
+
+
+def _stages_sens(t, y, h, f0, fx, J, L, k, fun, data, E, piv, K, ytmp, fs, r):
+    """One Rodas4 step of the augmented system ``z = [x; S]`` (S: nx × k, row-major) whose
+    Jacobian is ``[[J, 0], [L, kron(J, I_k)]]``: the block-lower-triangular iteration matrix
+    is solved with the LU factors of ``I/(γh) − J`` alone (nx × nx), the state part first,
+    then each column of S with ``L·K_x`` added.  As :func:`_stages` otherwise."""
+    n = y.size
+    nx = J.shape[0]
+    fac = 1.0 / (h * GAMMA)
+    for i in range(nx):
+        for j in range(nx):
+            E[i, j] = -J[i, j]
+        E[i, i] += fac
+    if not lu_factor(E, piv):
+        return -1
+    for s in range(6):
+        if s == 0:
+            for i in range(n):
+                fs[i] = f0[i]
+        else:
+            for i in range(n):
+                v = y[i]
+                for j in range(s):
+                    v += TAB_A[s, j] * K[j, i]
+                ytmp[i] = v
+            fun(t + TAB_ALPHA[s] * h, ytmp, data, fs)
+        for i in range(n):
+            v = fs[i] + h * TAB_D[s] * fx[i]
+            for j in range(s):
+                v += TAB_C[s, j] / h * K[j, i]
+            K[s, i] = v
+        kx = K[s, :nx]
+        lu_solve(E, piv, kx)
+        for c in range(k):
+            for i in range(nx):
+                v = K[s, nx + i * k + c]
+                row = i * k + c
+                for m in range(nx):
+                    v += L[row, m] * kx[m]
+                r[i] = v
+            lu_solve(E, piv, r)
+            for i in range(nx):
+                K[s, nx + i * k + c] = r[i]
+        if not _finite(K[s]):
+            return -1
+    for i in range(n):
+        ytmp[i] = (
+            y[i] + A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i] + K[4, i] + K[5, i]
+        )  # noqa: E501
+    return 5
+
+
+def solve_sens(y0, tout, stops, h0, rtol, atol, fun, jac, low, k, data, Y):
+    """:func:`solve` over all of ``tout`` for an augmented system ``z = [x; S]`` (``nx``
+    states, ``S`` their sensitivities to ``k`` parameters, row-major, ``y0.size = nx·(k+1)``)
+    with the exact Jacobian of the augmented system, given in blocks: ``jac(t, z, data,
+    out)`` writes ∂ẋ/∂x (nx × nx), which is also each column's block, and ``low(t, z, data,
+    out)`` the lower-left block ∂Ṡ/∂x (nx·k × nx).  Per step one LU of nx × nx whatever
+    ``k``; the error is controlled on x and S together.  Returns as :func:`solve`."""
+    n = y0.size
+    nx = n // (k + 1)
+    i1 = tout.size - 1
+    t = tout[0]
+    t_end = tout[i1]
+    y = y0.copy()
+    for i in range(n):
+        Y[i, 0] = y[i]
+    if i1 <= 0:
+        return 0, t, 0, 0, 0, h0
+    E = np.empty((nx, nx))
+    piv = np.zeros(nx, np.int64)
+    K = np.empty((6, n))
+    yn, fx, fs, f0, f1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    r = np.empty(nx)
+    J = np.empty((nx, nx))
+    L = np.empty((nx * k, nx))
+    fun(t, y, data, f0)
+    nfev, njev, nsteps = 1, 0, 0
+    if not _finite(f0):
+        return 3, t, nfev, njev, nsteps, h0
+    h = h0 if h0 > 0.0 else _first_step(t, y, f0, rtol, atol, t_end - t)
+    istop = np.searchsorted(stops, t, side="right")
+    iout = 1
+    have_jac, rejected = False, False
+    while t < t_end:
+        while istop < stops.size and stops[istop] <= t + 1e-12 * max(1.0, abs(t)):
+            istop += 1
+        nxt = t_end
+        if istop < stops.size and stops[istop] < t_end - 1e-12 * max(1.0, abs(t_end)):
+            nxt = stops[istop]
+        hh = h
+        clipped = t + hh >= nxt - 1e-12 * max(1.0, abs(nxt))
+        if clipped:
+            hh = nxt - t
+        if hh <= 1e-14 * max(1.0, abs(t)):
+            return 1, t, nfev, njev, nsteps, h
+        if not have_jac:
+            jac(t, y, data, J)
+            low(t, y, data, L)
+            njev += 1
+            nfev += 1
+            have_jac = True
+            if not (_time_derivative(t, y, f0, fun, data, fx, J, fs) and _finite(L.ravel())):
+                return 3, t, nfev, njev, nsteps, h
+        m = _stages_sens(t, y, hh, f0, fx, J, L, k, fun, data, E, piv, K, yn, fs, r)
+        err = math.inf
+        tn = t
+        if m > 0:
+            nfev += m
+            err = _norm(K[5], y, yn, rtol, atol)
+            if err <= 1.0:
+                tn = nxt if clipped else t + hh
+                fun(tn, yn, data, f1)
+                nfev += 1
+                if not _finite(f1):
+                    err = math.inf
+        if err <= 1.0:
+            iout = _emit(tout, iout, i1, t, tn - t, y, yn, K, Y)
+            t = tn
+            y[:] = yn
+            f0, f1 = f1, f0
+            have_jac = False
+            nsteps += 1
+            hnew = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9))
+            if rejected:
+                hnew = min(hnew, hh)
+            elif clipped:
+                hnew = max(hnew, h)
+            rejected = False
+            h = hnew
+            if nsteps > MAX_STEPS:
+                return 2, t, nfev, njev, nsteps, h
+        else:
+            rejected = True
+            h = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9)) if math.isfinite(err) else 0.25 * hh
     return 0, t, nfev, njev, nsteps, h

@@ -51,7 +51,7 @@ from . import rosenbrock, runtime
 
 __all__ = ["available", "cache_dir", "build", "kernel", "plant_module", "loop_module", "run",
            "function_source", "failed", "renamed", "pack", "loaded_files", "cache_counts",
-           "MAPS_NOTE", "input_table"]  # fmt: skip
+           "MAPS_NOTE", "input_table", "sens_module", "run_sens"]  # fmt: skip
 
 #: why a model with correction maps runs on the plain path
 MAPS_NOTE = ("correction maps are Python table look-ups, not compiled: plain path "
@@ -76,6 +76,7 @@ _KERNEL_SIGNATURES = {
         "(_A1, _A1, _t.int64, _t.int64, _A1, _t.float64, _t.float64, _A1, RHS, JAC, DATA, _A2)"
     ),
     "run": "(_A1, _A1, _A1, _t.float64, _t.float64, _A1, RHS, JAC, DATA)",
+    "run_sens": "(_A1, _A1, _A1, _t.float64, _t.float64, _A1, RHS, JAC, JAC, _t.int64, DATA)",
 }
 
 #: every system's right-hand side and Jacobian
@@ -180,6 +181,61 @@ def run(y0, tout, stops, h0, rtol, atol, fun, jac, data):
     Y = np.zeros((y0.size, tout.size))
     st = solve(y0, tout, 0, tout.size - 1, stops, h0, rtol, atol, fun, jac, data, Y)
     return Y, st
+
+
+def run_sens(y0, tout, stops, h0, rtol, atol, fun, jac, low, k, data):
+    Y = np.zeros((y0.size, tout.size))
+    st = solve_sens(y0, tout, stops, h0, rtol, atol, fun, jac, low, k, data, Y)
+    return Y, st
+"""
+
+#: the plant with its forward sensitivities to k parameters, z = [x; S] (S row-major, 7 × k):
+#: data = (input table, unused, parameter vector with the keys' and variants' values,
+#: parameter vector); ``sys_jac`` is the state block ∂ẋ/∂x, ``sys_low`` the lower-left
+#: block ∂Ṡ/∂x of the augmented Jacobian (:func:`~ifmdh_tf.numeric.rosenbrock.solve_sens`)
+_SENS = """
+def plant_inputs(t, tab):
+    return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]))
+
+
+def sys_rhs(t, y, data, out):
+    as_vector(model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+
+
+def sys_jac(t, y, data, out):
+    as_matrix(model_jac(t, y[:7], plant_inputs(t, data[0]), data[3]), out)
+
+
+def sys_low(t, y, data, out):
+    as_matrix(model_low(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+"""
+
+#: the same augmented system with its whole Jacobian as one dense matrix, for the generic
+#: kernel (:func:`~ifmdh_tf.numeric.rosenbrock.solve`): the reference the block solve is
+#: measured against (benchmarks/bench_sens.py)
+_SENS_DENSE = """
+def plant_inputs(t, tab):
+    return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]))
+
+
+def sys_rhs(t, y, data, out):
+    as_vector(model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+
+
+def sys_jac(t, y, data, out):
+    u = plant_inputs(t, data[0])
+    J = model_jac(t, y[:7], u, data[3])
+    L = model_low(t, y[:7], u, data[2], y[7:])
+    k = N // 7 - 1
+    out[:, :] = 0.0
+    for i in range(7):
+        for j in range(7):
+            out[i, j] = J[i][j]
+            for c in range(k):
+                out[7 + i * k + c, 7 + j * k + c] = J[i][j]
+    for r in range(7 * k):
+        for j in range(7):
+            out[7 + r, j] = L[r][j]
 """
 
 _LOCK = threading.Lock()
@@ -343,6 +399,52 @@ def plant_module(bound):
 
 
 @lru_cache(maxsize=256)
+def sens_module(fused, jac, low, k: int, *, dense: bool = False):
+    """The compiled module of the plant with its sensitivities to ``k`` parameters: the
+    generated sources of the augmented right-hand side ``fused(t, x, u, q, S)``, of the
+    plant's Jacobian ``jac(t, x, u, p)`` and of the lower-left block ``low(t, x, u, q, S)``
+    (∂Ṡ/∂x, 7·k × 7) of the augmented Jacobian.  ``dense``: the whole Jacobian as one
+    matrix for the generic kernel instead (a reference for the benchmark)."""
+    fns = {"model_fused": fused, "model_jac": jac, "model_low": low}
+    if dense:
+        return build(fns, _SENS_DENSE, 7 * (k + 1))
+    return build(fns, _SENS, 7 * (k + 1), {"sys_low": _SYSTEM_SIGNATURES["sys_jac"]})
+
+
+def run_sens(mod, z0, t_eval, stops, rtol, atol, data, k: int, *, dense: bool = False):
+    """One compiled run of a :func:`sens_module` from ``z0 = [x0; S0]`` over ``t_eval``:
+    ``(Z, stats)`` with ``Z`` of shape (7·(k+1), len(t_eval)); ``atol`` per entry of z.
+
+    Raises
+    ------
+    SimulationError
+        When the solver fails (the time and the plant's state named).
+    """
+    if dense:
+        return run(mod, z0, t_eval, stops, rtol, atol, data)
+    t_eval = np.ascontiguousarray(t_eval, float)
+    atol = np.array(np.broadcast_to(atol, (len(z0),)), float)
+    z0 = np.ascontiguousarray(z0, float)
+    Z, (status, t, nfev, njev, nsteps, _h) = mod.KERNEL.run_sens(
+        z0,
+        t_eval,
+        np.ascontiguousarray(stops, float),
+        0.0,
+        float(rtol),
+        atol,
+        mod.sys_rhs,
+        mod.sys_jac,
+        mod.sys_low,
+        int(k),
+        pack(*data),
+    )
+    if status != 0:
+        failed(status, t, t_eval, Z)
+    stats = {"method": "Rodas4 (compiled, numba; sensitivities with the block Jacobian)",
+             "nfev": int(nfev), "njev": int(njev), "nsteps": int(nsteps)}  # fmt: skip
+    return Z, stats
+
+
 def function_source(fn, name: str) -> str:
     """:func:`~ifmdh_tf.numeric.codegen.source_of` of a generated function, read once."""
     from .codegen import source_of

@@ -32,6 +32,24 @@ import sympy as sp
 from . import hydraulic_motor, line, load, mechanics, motor, pump
 from .effects import CHANNEL_NAMES, EQUATION_NAMES, EXTRA_TERM_FUNCTIONS, effect_keys, spec_of
 
+# the functions with hand-given derivatives, re-exported (model.ssqrt, model.step, ...)
+from .functions import (  # noqa: F401
+    C_m,
+    C_m_dP,
+    C_m_dw,
+    C_p,
+    C_p_dP,
+    C_p_dw,
+    absd,
+    pospart,
+    qabs,
+    qround,
+    quantise,
+    ssqrt,
+    ssqrt_d,
+    step,
+)
+
 # the names and units live in .names (no sympy), for the numeric code; re-exported here
 from .names import CHANNELS, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, SWITCHES
 from .names import signature as signature
@@ -135,141 +153,6 @@ def key_of(sym: sp.Symbol) -> str | None:
     'pump.C_pp'
     """
     return _NAME_TO_KEY.get(sym.name)
-
-
-# ---------------------------------------------------------------------------------------------
-# Functions with hand-given derivatives: sympy differentiates them exactly, lambdify maps them
-# to the numeric implementations in codegen.  (sign·sqrt, max(·,0) and Q·abs(Q) written this way
-# avoid DiracDelta/re/im terms in the Jacobians.)
-# ---------------------------------------------------------------------------------------------
-class _NoSecond(sp.Function):
-    def fdiff(self, argindex=1):  # pragma: no cover - second derivatives are never needed
-        raise NotImplementedError(f"second derivatives of {self.func.__name__} are not provided")
-
-
-class C_p_dw(_NoSecond):
-    """∂C_p/∂ω_p of the pump correction map."""
-
-    nargs = 2
-
-
-class C_p_dP(_NoSecond):
-    """∂C_p/∂P of the pump correction map."""
-
-    nargs = 2
-
-
-class C_m_dw(_NoSecond):
-    """∂C_m/∂ω_m of the motor correction map."""
-
-    nargs = 2
-
-
-class C_m_dP(_NoSecond):
-    """∂C_m/∂P of the motor correction map."""
-
-    nargs = 2
-
-
-class C_p(sp.Function):
-    """Pump flow-correction map C_p(ω_p, P) [m³/s]."""
-
-    nargs = 2
-
-    def fdiff(self, argindex=1):
-        return (C_p_dw if argindex == 1 else C_p_dP)(*self.args)
-
-
-class C_m(sp.Function):
-    """Motor flow-correction map C_m(ω_m, P) [m³/s]."""
-
-    nargs = 2
-
-    def fdiff(self, argindex=1):
-        return (C_m_dw if argindex == 1 else C_m_dP)(*self.args)
-
-
-class ssqrt_d(_NoSecond):
-    """d/dP of sign(P)·sqrt(abs(P)) = 1/(2·sqrt(abs(P)))."""
-
-    nargs = 1
-
-
-class ssqrt(sp.Function):
-    """sign(P)·sqrt(abs(P))."""
-
-    nargs = 1
-
-    def fdiff(self, argindex=1):
-        return ssqrt_d(self.args[0])
-
-
-class step(sp.Function):
-    """Heaviside step (1 for x > 0, else 0): derivative of max(x, 0).
-
-    Its own derivative is taken as 0 (true everywhere but at x = 0), so second derivatives
-    of max(·, 0) terms (the relief valve's) exist and expressions that switch on a
-    condition (the inverter clamp, anti-windup) have exact Jacobians.
-    """
-
-    nargs = 1
-
-    def _eval_is_real(self):
-        return self.args[0].is_real
-
-    def fdiff(self, argindex=1):
-        return sp.Integer(0)
-
-
-class qround(sp.Function):
-    """Round to the nearest integer, ``floor(x + 1/2)``: a sensor's quantiser.
-
-    Its derivative is taken as 0 (true everywhere but at the steps).
-    """
-
-    nargs = 1
-
-    def fdiff(self, argindex=1):
-        return sp.Integer(0)
-
-
-def quantise(y, q):
-    """``y`` read by a sensor of resolution ``q`` (the same unit): ``q·qround(y/q)``.
-
-    Examples
-    --------
-    >>> from ifmdh_tf.physics import model
-    >>> model.quantise(model.sp.Symbol("y"), 2)
-    2*qround(y/2)
-    """
-    return q * qround(y / q)
-
-
-class pospart(sp.Function):
-    """max(x, 0) (real for a real argument, so sympy differentiates abs(pospart(·)) as real)."""
-
-    nargs = 1
-
-    def _eval_is_real(self):
-        return self.args[0].is_real
-
-    def fdiff(self, argindex=1):
-        return step(self.args[0])
-
-
-class absd(_NoSecond):
-    """d/dQ (Q·abs(Q)) = 2·abs(Q)."""
-
-    nargs = 1
-
-
-class qabs(sp.Function):
-    """Q·abs(Q) (signed square)."""
-
-    nargs = 1
-
-    def fdiff(self, argindex=1):
-        return absd(self.args[0])
 
 
 #: balance equation -> its speed state, the ω of its ``extra_term`` (the line: the pump's)
