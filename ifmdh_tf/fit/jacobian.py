@@ -21,7 +21,7 @@ from ..numeric import codegen
 from ..physics import model
 from ..simulation import data
 from . import augmented
-from .problem import DELAY_KEY, check_key, effect_of
+from .problem import DELAY_KEY, check_key, effect_of, parameter_scale
 
 
 @lru_cache(maxsize=64)
@@ -252,6 +252,9 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
     if atol is None:
         atol = rtol * scale
     atol = np.broadcast_to(np.asarray(atol, float), (7,))
+    if mod is not None:  # S_ij to atol_i per typical size of parameter j (see _solve)
+        cols = list(ode_keys) + [vk for vk, _ov in variants]
+        atol = (atol, np.array([parameter_scale(params, c) for c in cols], float))
     Z, stats = _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt)
     m = t_eval.size
     X = Z[:, :7].T.copy()
@@ -419,9 +422,19 @@ def _start_state(params, x0, f, T):
 
 def _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     """``(Z, stats)`` of the augmented system: compiled (``mod``, Rodas4 with the exact
-    Jacobian) or LSODA (``mod`` None; ``note``, when given, says why)."""
+    Jacobian) or LSODA (``mod`` None; ``note``, when given, says why).
+
+    On the compiled path ``atol`` is ``(atol of the states, typical parameter sizes)``: the
+    absolute tolerance of ``S_ij`` is ``atol_i / scale_j`` (the state change of a typical
+    parameter change to the state's tolerance).  The state's own ``atol_i`` per unit of the
+    parameter (as LSODA has it) asks a sensitivity that starts at zero (a record from
+    standstill) and grows by many orders (a leakage coefficient's, in Pa per m³/(s·√Pa))
+    for an absolute accuracy it never needs: a one-step method then crawls through the
+    non-smooth start (28 795 steps instead of 2 720 on a 2 s standstill start at rtol 1e-8).
+    """
     if mod is not None:
-        at = np.concatenate([atol, np.repeat(atol, kt)])
+        atol, scale = atol
+        at = np.concatenate([atol, (atol[:, None] / scale[None, :]).ravel()])
         z0 = np.concatenate([x0, S0.ravel()])
         Z, stats = augmented.integrate(mod, p, q, sig, z0, t_eval, rtol, at, kt)
     else:
