@@ -193,3 +193,34 @@ def test_correction_maps_integrate_on_the_plain_path_with_a_note(paper):
         assert b.stats["note"] == solver.MAPS_NOTE
     np.testing.assert_array_equal(a.dy, b.dy)
     assert b.stats["method"] == "LSODA (odeint)"
+
+
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("flag", [True, False])
+def test_fit_and_diagnose_pass_jit_to_their_simulations_and_sensitivities(paper, monkeypatch,
+                                                                          flag):  # fmt: skip
+    """``jit`` of fit and diagnose is the default of every run inside (None: the variable)."""
+    import ifmdh_tf.diagnosis.pipeline as pipeline
+    import ifmdh_tf.fit.solver as fit_solver
+
+    seen = []
+
+    def spy(*args, **kwargs):
+        seen.append((kwargs.get("jit"), jit.enabled(kwargs.get("jit"))))
+        raise _Stop
+
+    monkeypatch.setenv("IFMDH_TF_JIT", "0" if flag else "1")
+    t = np.linspace(0.0, 1.0, 101)
+    rec = ifmdh_tf.simulate(paper, pd.DataFrame({"time_s": t, "f_s_Hz": 30.0, "T_l_Nm": 80.0}))
+    noise = {c: 1.0 for c in rec.columns if c not in ("time_s", "f_s_Hz", "T_l_Nm")}
+    monkeypatch.setattr(fit_solver, "sensitivities", spy)
+    with pytest.raises(_Stop):
+        fit.fit(rec, paper, ["hydraulic_motor.C_pm"], noise=noise, jit=flag)
+    monkeypatch.setattr(pipeline, "simulate", spy)
+    with pytest.raises(_Stop):
+        ifmdh_tf.diagnose(rec, paper, jit=flag)
+    assert seen == [(None, flag and jit.available())] * 2
+    assert jit.enabled(None) == (not flag and jit.available())  # the variable again outside

@@ -14,9 +14,11 @@ import pandas as pd
 
 from ..errors import DataError, ParameterError, ResourceError
 from ..fit import nrmse
+from ..numeric import jit as _jit
 from ..physics import model
 from ..physics.effects import CANDIDATES, CATALOGUE, effect_keys, spec_of, split_key
 from ..simulation import data
+from ..simulation.fast_path import simulate
 from . import evidence as ev
 from .band import band_test, name_lines
 from .detect import detect, regions, smooth_order
@@ -127,9 +129,8 @@ def _check_keys(recalibrate, effects, params, channels):
     for k in recalibrate:
         check_key(k)
         if k.startswith("effects."):
-            raise ParameterError(
-                f"recalibrate takes nominal parameters; '{k}' is an effect parameter"
-            )
+            raise ParameterError(f"recalibrate takes nominal parameters; '{k}' is an effect "
+                                 "parameter")  # fmt: skip
     if len(set(recalibrate)) != len(recalibrate):
         raise ParameterError(f"recalibration key listed twice in {list(recalibrate)}")
     effects = _candidate_keys(effects, channels)
@@ -195,8 +196,6 @@ class _Model:
         self.y = {c: su.fit_df[c].to_numpy(float) for c in su.channels}
 
     def resid(self, p) -> dict:
-        from ..simulation.fast_path import simulate
-
         sim = simulate(p, self.su.fit_df, rtol=self.rtol)
         keep = self.su.keep_fit or {}
         return {c: (self.y[c] - sim[c].to_numpy(float)) * keep.get(c, 1.0)
@@ -397,11 +396,12 @@ def _verdict(significant, sel, explained) -> str:
     return "unexplained"
 
 
+@_jit.scoped
 def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), channels=None,
              validate=None, noise: dict | None = None, top: int = 3, alpha: float = 0.01,
              rtol: float = 1e-6, sens_rtol: float = 1e-5, max_nfev: int = 15,
              locate_gap: bool = True, resample: float | None = None,
-             progress: bool | None = None) -> DiagnosisReport:  # fmt: skip
+             progress: bool | None = None, jit: bool | None = None) -> DiagnosisReport:  # fmt: skip
     """Find where the nominal model and a record disagree, and which story explains it.
 
     Parameters
@@ -442,6 +442,8 @@ def diagnose(data_df: pd.DataFrame, params, *, effects=None, recalibrate=(), cha
     progress : bool, optional
         A progress bar of the stages on stderr, shown once a run has taken a few seconds
         (default: when stderr is a terminal).
+    jit : bool, optional
+        Every simulation and sensitivity on the compiled path (default ``IFMDH_TF_JIT``).
 
     Returns
     -------
@@ -525,8 +527,6 @@ def _final_params(su, sel):
 
 def _assemble(su, m, sel, alpha, opts, locate_gap, t0) -> DiagnosisReport:
     """Stages 5-7: naming, validation, location; the report."""
-    from ..simulation.fast_path import simulate
-
     # the whole band: a line or broadband excess of the nominal residual is a gap too
     band = band_test(m.resid(su.params), sel.noise0, alpha)
     significant = bool(sel.significant or sel.added or band.flag)

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError, IfmdhWarning, OperatingPointError, ParameterError, SimulationError
+from ..numeric import jit as _jit
 from ..simulation import data
 from .jacobian import sensitivities
 from .problem import (
@@ -27,12 +28,13 @@ from .problem import (
 from .result import FitResult, parameter_covariance
 
 
+@_jit.scoped
 def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         bounds: dict | None = None, channels=None, noise: dict | None = None,
         jac: str = "sensitivity", rtol: float | None = None, jac_rtol: float | None = None,
         diff_step: float | None = None, max_nfev: int = 40, x0=None, xtol: float = 1e-6,
         ftol: float = 1e-8, warn: bool = True, whiten: dict | None = None,
-        ) -> FitResult:  # fmt: skip
+        jit: bool | None = None) -> FitResult:  # fmt: skip
     """Fit model parameters to a time-series record by simulation (output error).
 
     Parameters
@@ -79,6 +81,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
         σ-weighted residual and Jacobian of that channel (along axis 0), e.g. the
         :meth:`~ifmdh_tf.diagnosis.noise.ChannelNoise.whiten` of a fitted noise model; the
         chi-square is then that of the whitened residual.
+    jit : bool, optional
+        Run every simulation and sensitivity integration of the fit on the compiled solve
+        path (:mod:`ifmdh_tf.numeric.solver`); default the ``IFMDH_TF_JIT`` variable.
 
     Returns
     -------

@@ -26,15 +26,21 @@ True
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import functools
 import math
 import os
 import types
 
 import numpy as np
 
-__all__ = ["available", "enabled", "functions", "loop_functions", "loop_args"]
+__all__ = ["available", "enabled", "functions", "loop_functions", "loop_args", "default",
+           "scoped"]  # fmt: skip
 
 _CACHE: dict = {}
+#: the default of ``jit=None`` inside :func:`default` (None: the environment variable)
+_DEFAULT: contextvars.ContextVar = contextvars.ContextVar("ifmdh_tf_jit", default=None)
 
 
 def available() -> bool:
@@ -54,7 +60,8 @@ def available() -> bool:
 
 
 def enabled(requested: bool | None) -> bool:
-    """Whether to use the compiled path: ``requested``, else the ``IFMDH_TF_JIT`` variable.
+    """Whether to use the compiled path: ``requested``, else the default of the enclosing
+    :func:`default` block, else the ``IFMDH_TF_JIT`` variable.
 
     Examples
     --------
@@ -63,8 +70,61 @@ def enabled(requested: bool | None) -> bool:
     False
     """
     if requested is None:
+        requested = _DEFAULT.get()
+    if requested is None:
         requested = os.environ.get("IFMDH_TF_JIT", "0").lower() in ("1", "true", "yes")
     return bool(requested) and available()
+
+
+@contextlib.contextmanager
+def default(requested: bool | None):
+    """Within the block, ``jit=None`` means ``requested`` (None: unchanged): how a workflow
+    (a fit, a diagnosis) passes its ``jit`` to every simulation and sensitivity it runs.
+
+    Raises
+    ------
+    ParameterError
+        For ``requested=True`` without numba.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric import jit
+    >>> with jit.default(False):
+    ...     jit.enabled(None)
+    False
+    """
+    if requested and not available():
+        from ..errors import ParameterError
+
+        raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
+    token = _DEFAULT.set(_DEFAULT.get() if requested is None else bool(requested))
+    try:
+        yield
+    finally:
+        _DEFAULT.reset(token)
+
+
+def scoped(fn):
+    """Decorate a workflow whose keyword ``jit`` is the default of every simulation and
+    sensitivity inside it (:func:`default`).
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric import jit
+    >>> @jit.scoped
+    ... def work(*, jit=None):
+    ...     from ifmdh_tf.numeric.jit import enabled
+    ...     return enabled(None)
+    >>> work(jit=False)
+    False
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with default(kwargs.get("jit")):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def _helpers(nb):

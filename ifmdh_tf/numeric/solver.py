@@ -398,7 +398,6 @@ def plant_module(bound):
     return build(fns, _PLANT, 7)
 
 
-@lru_cache(maxsize=256)
 def sens_module(fused, jac, low, k: int, *, dense: bool = False):
     """The compiled module of the plant with its sensitivities to ``k`` parameters: the
     generated sources of the augmented right-hand side ``fused(t, x, u, q, S)``, of the
@@ -445,6 +444,7 @@ def run_sens(mod, z0, t_eval, stops, rtol, atol, data, k: int, *, dense: bool = 
     return Z, stats
 
 
+@lru_cache(maxsize=256)
 def function_source(fn, name: str) -> str:
     """:func:`~ifmdh_tf.numeric.codegen.source_of` of a generated function, read once."""
     from .codegen import source_of
