@@ -51,7 +51,7 @@ from . import rosenbrock, runtime
 
 __all__ = ["available", "cache_dir", "build", "kernel", "plant_module", "loop_module", "run",
            "function_source", "failed", "renamed", "pack", "loaded_files", "cache_counts",
-           "MAPS_NOTE", "input_table", "sens_module", "run_sens"]  # fmt: skip
+           "MAPS_NOTE", "input_table", "sens_module", "run_sens", "writing"]  # fmt: skip
 
 #: why a model with correction maps runs on the plain path
 MAPS_NOTE = ("correction maps are Python table look-ups, not compiled: plain path "
@@ -192,22 +192,23 @@ def run_sens(y0, tout, stops, h0, rtol, atol, fun, jac, low, k, data):
 #: the plant with its forward sensitivities to k parameters, z = [x; S] (S row-major, 7 × k):
 #: data = (input table, unused, parameter vector with the keys' and variants' values,
 #: parameter vector); ``sys_jac`` is the state block ∂ẋ/∂x, ``sys_low`` the lower-left
-#: block ∂Ṡ/∂x of the augmented Jacobian (:func:`~ifmdh_tf.numeric.rosenbrock.solve_sens`)
+#: block ∂Ṡ/∂x of the augmented Jacobian (:func:`~ifmdh_tf.numeric.rosenbrock.solve_sens`).
+#: The generated functions write into ``out`` (:func:`writing`): no list per call.
 _SENS = """
 def plant_inputs(t, tab):
     return (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]))
 
 
 def sys_rhs(t, y, data, out):
-    as_vector(model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+    model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:], out)
 
 
 def sys_jac(t, y, data, out):
-    as_matrix(model_jac(t, y[:7], plant_inputs(t, data[0]), data[3]), out)
+    model_jac(t, y[:7], plant_inputs(t, data[0]), data[3], out)
 
 
 def sys_low(t, y, data, out):
-    as_matrix(model_low(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+    model_low(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:], out)
 """
 
 #: the same augmented system with its whole Jacobian as one dense matrix, for the generic
@@ -219,23 +220,25 @@ def plant_inputs(t, tab):
 
 
 def sys_rhs(t, y, data, out):
-    as_vector(model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:]), out)
+    model_fused(t, y[:7], plant_inputs(t, data[0]), data[2], y[7:], out)
 
 
 def sys_jac(t, y, data, out):
     u = plant_inputs(t, data[0])
-    J = model_jac(t, y[:7], u, data[3])
-    L = model_low(t, y[:7], u, data[2], y[7:])
     k = N // 7 - 1
+    J = np.empty((7, 7))
+    L = np.empty((7 * k, 7))
+    model_jac(t, y[:7], u, data[3], J)
+    model_low(t, y[:7], u, data[2], y[7:], L)
     out[:, :] = 0.0
     for i in range(7):
         for j in range(7):
-            out[i, j] = J[i][j]
+            out[i, j] = J[i, j]
             for c in range(k):
-                out[7 + i * k + c, 7 + j * k + c] = J[i][j]
+                out[7 + i * k + c, 7 + j * k + c] = J[i, j]
     for r in range(7 * k):
         for j in range(7):
-            out[7 + r, j] = L[r][j]
+            out[7 + r, j] = L[r, j]
 """
 
 _LOCK = threading.Lock()
@@ -398,13 +401,49 @@ def plant_module(bound):
     return build(fns, _PLANT, 7)
 
 
+@lru_cache(maxsize=256)
+def writing(src: str, name: str) -> str:
+    """Generated source ``def f(...): ...; return [...]`` (a list or a nested list) as
+    ``def name(..., out)`` that writes the entries into the array ``out`` instead.
+
+    Examples
+    --------
+    >>> from ifmdh_tf.numeric.solver import writing
+    >>> print(writing("def f(x):\\n    y = x + 1\\n    return [[y, 0], [x, y*y]]\\n", "g"), end="")
+    def g(x, out):
+        y = x + 1
+        out[0, 0] = y
+        out[0, 1] = 0
+        out[1, 0] = x
+        out[1, 1] = y * y
+    """
+    tree = ast.parse(src)
+    fn = tree.body[0]
+    ret = fn.body[-1] if isinstance(fn, ast.FunctionDef) else None
+    if not isinstance(ret, ast.Return) or not isinstance(ret.value, ast.List):
+        raise ValueError("not the source of a generated function returning a list")
+    fn.name = name
+    fn.args.args.append(ast.arg("out"))
+    stores = []
+    for i, e in enumerate(ret.value.elts):
+        items = e.elts if isinstance(e, ast.List) else [e]
+        for j, v in enumerate(items):
+            idx = ast.Tuple([ast.Constant(i), ast.Constant(j)]) if isinstance(e, ast.List) else (
+                ast.Constant(i))  # fmt: skip
+            target = ast.Subscript(ast.Name("out", ast.Load()), idx, ast.Store())
+            stores.append(ast.Assign([target], v))
+    fn.body[-1:] = stores
+    return ast.unparse(ast.fix_missing_locations(tree)) + "\n"
+
+
 def sens_module(fused, jac, low, k: int, *, dense: bool = False):
     """The compiled module of the plant with its sensitivities to ``k`` parameters: the
     generated sources of the augmented right-hand side ``fused(t, x, u, q, S)``, of the
     plant's Jacobian ``jac(t, x, u, p)`` and of the lower-left block ``low(t, x, u, q, S)``
     (∂Ṡ/∂x, 7·k × 7) of the augmented Jacobian.  ``dense``: the whole Jacobian as one
     matrix for the generic kernel instead (a reference for the benchmark)."""
-    fns = {"model_fused": fused, "model_jac": jac, "model_low": low}
+    fns = {name: writing(src, name) for name, src in
+           (("model_fused", fused), ("model_jac", jac), ("model_low", low))}  # fmt: skip
     if dense:
         return build(fns, _SENS_DENSE, 7 * (k + 1))
     return build(fns, _SENS, 7 * (k + 1), {"sys_low": _SYSTEM_SIGNATURES["sys_jac"]})
