@@ -419,17 +419,20 @@ def writing(src: str, name: str) -> str:
     """
     tree = ast.parse(src)
     fn = tree.body[0]
-    ret = fn.body[-1] if isinstance(fn, ast.FunctionDef) else None
+    if not isinstance(fn, ast.FunctionDef):
+        raise ValueError("not the source of a generated function")
+    ret = fn.body[-1]
     if not isinstance(ret, ast.Return) or not isinstance(ret.value, ast.List):
         raise ValueError("not the source of a generated function returning a list")
     fn.name = name
     fn.args.args.append(ast.arg("out"))
-    stores = []
+    stores: list[ast.stmt] = []
     for i, e in enumerate(ret.value.elts):
         items = e.elts if isinstance(e, ast.List) else [e]
         for j, v in enumerate(items):
-            idx = ast.Tuple([ast.Constant(i), ast.Constant(j)]) if isinstance(e, ast.List) else (
-                ast.Constant(i))  # fmt: skip
+            idx: ast.expr = ast.Constant(i)
+            if isinstance(e, ast.List):
+                idx = ast.Tuple([ast.Constant(i), ast.Constant(j)], ast.Load())
             target = ast.Subscript(ast.Name("out", ast.Load()), idx, ast.Store())
             stores.append(ast.Assign([target], v))
     fn.body[-1:] = stores
