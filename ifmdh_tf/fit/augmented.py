@@ -115,11 +115,25 @@ def compiled_module(bound, jit, keys: tuple, vspecs: tuple):
     if not keys and not vspecs:
         return solver.plant_module(bound), None
     spec = (bound.code.effects, bound.code.maps, tuple(keys), tuple(vspecs))
-    fused, _extra = fused_rhs(*spec)
-    fns = (solver.function_source(fused, "fused"),
-           bound.code.generated_source("jac_x"),
-           solver.function_source(lower_block(*spec), "low"))  # fmt: skip
+    fused = solver.function_source(fused_rhs(*spec)[0], "fused")
+    fns = (fused, bound.code.generated_source("jac_x"), _lower_source(spec, fused))
     return solver.sens_module(*fns, len(keys) + len(vspecs)), None
+
+
+@lru_cache(maxsize=64)
+def _lower_source(spec: tuple, fused: str) -> str:
+    """The source of :func:`lower_block` of ``spec``, kept in the cache folder under the
+    augmented right-hand side's source (which determines it, with this generator and sympy's
+    version): its symbolic generation, seconds for a probe with every candidate effect, is
+    paid once per machine, not once per process."""
+    import inspect
+
+    import sympy
+
+    from ..numeric import solver
+
+    key = "\n".join([fused, inspect.getsource(lower_block), sympy.__version__])
+    return solver.cached_text("low", key, lambda: solver.function_source(lower_block(*spec), "low"))
 
 
 def integrate(mod, p, q, sig, z0, t_eval, rtol, atol, kt: int):

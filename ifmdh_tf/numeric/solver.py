@@ -51,7 +51,8 @@ from . import rosenbrock, runtime
 
 __all__ = ["available", "cache_dir", "build", "kernel", "plant_module", "loop_module", "run",
            "function_source", "failed", "renamed", "pack", "loaded_files", "cache_counts",
-           "MAPS_NOTE", "input_table", "sens_module", "run_sens", "writing"]  # fmt: skip
+           "MAPS_NOTE", "input_table", "sens_module", "run_sens", "writing",
+           "cached_text"]  # fmt: skip
 
 #: why a model with correction maps runs on the plain path
 MAPS_NOTE = ("correction maps are Python table look-ups, not compiled: plain path "
@@ -341,6 +342,26 @@ def _load(stem: str, text: str):
             raise
         _MODULES[name] = mod
     return mod
+
+
+def cached_text(stem: str, key: str, make) -> str:
+    """Generated source text kept in the cache folder under the hash of ``key`` (which must
+    determine it): read when there, else ``make()`` and written (for text whose symbolic
+    generation costs more than reading it back, e.g. the second derivatives of a model)."""
+    digest = hashlib.sha256(key.encode()).hexdigest()[:24]
+    path = cache_dir() / f"ifmdh_{stem}_{digest}.txt"
+    try:
+        return path.read_text()
+    except OSError:
+        pass
+    text = make()
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except OSError:  # a read-only cache: generated again next time
+        pass
+    return text
 
 
 def kernel():
