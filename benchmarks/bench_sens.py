@@ -17,8 +17,9 @@ each the best of ``--repeat`` runs in this process after a first (compiling) cal
 * with ``--variants N``: the same with N variant columns more (the score test's shape grid).
 
 ``--diagnose`` adds the diagnosis of the hidden-turbulent-leakage record of
-bench_diagnose.py with ``IFMDH_TF_JIT`` on / off (target <= 0.3 x), the compiled one twice
-(first: this process compiles or loads every specialisation; then warm).
+bench_diagnose.py with ``IFMDH_TF_JIT`` off and on (target <= 0.3 x), each twice: first
+(this process generates the code; the compiled path compiles every specialisation, or
+loads it from the cache), then warm.
 """
 
 from __future__ import annotations
@@ -110,22 +111,24 @@ def bench_sensitivities(p, rec, keys, variants, repeat) -> dict:
 
 
 def bench_diagnose(p, rec) -> dict:
-    """The diagnosis with IFMDH_TF_JIT off, then on (twice)."""
+    """The diagnosis with IFMDH_TF_JIT off and on, each first (code generation; compilation
+    or the cache's loading) and then again in this process (warm)."""
     old = os.environ.get("IFMDH_TF_JIT")
     out = {}
     try:
         times = {}
-        for label, flag in (("plain", "0"), ("jit, first", "1"), ("jit, warm", "1")):
+        for label, flag in (("plain, first", "0"), ("jit, first", "1"), ("plain, warm", "0"),
+                            ("jit, warm", "1")):  # fmt: skip
             os.environ["IFMDH_TF_JIT"] = flag
             t0 = time.perf_counter()
             rep = ifmdh_tf.diagnose(rec, p, recalibrate=RECAL)
             times[label] = time.perf_counter() - t0
             print(f"diagnose [{label}]: {times[label]:.1f} s; verdict={rep.verdict}, "
-                  f"effects={[e['effect'] for e in rep.effects]}")  # fmt: skip
-        for label in ("jit, first", "jit, warm"):
-            r = times[label] / times["plain"]
-            print(f"  {label} / plain = {r:.2f} (target <= 0.3)")
-            out[f"diagnose {label} / plain"] = (r, "x")
+                  f"effects={[e['effect'] for e in rep.effects]}, {rep.parameters}")  # fmt: skip
+        for when in ("first", "warm"):
+            r = times[f"jit, {when}"] / times[f"plain, {when}"]
+            print(f"  jit / plain, {when} = {r:.2f} (target <= 0.3)")
+            out[f"diagnose jit / plain, {when}"] = (r, "x")
     finally:
         if old is None:
             os.environ.pop("IFMDH_TF_JIT", None)

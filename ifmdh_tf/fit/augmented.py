@@ -123,16 +123,18 @@ def compiled_module(bound, jit, keys: tuple, vspecs: tuple):
 @lru_cache(maxsize=64)
 def _lower_source(spec: tuple, fused: str) -> str:
     """The source of :func:`lower_block` of ``spec``, kept in the cache folder under the
-    augmented right-hand side's source (which determines it, with this generator and sympy's
-    version): its symbolic generation, seconds for a probe with every candidate effect, is
-    paid once per machine, not once per process."""
+    augmented right-hand side's source (which determines it, with this generator, the
+    helper functions' derivatives and sympy's version): its symbolic generation, seconds for
+    a probe with every candidate effect, is paid once per machine, not once per process."""
     import inspect
 
     import sympy
 
     from ..numeric import solver
+    from ..physics import functions
 
-    key = "\n".join([fused, inspect.getsource(lower_block), sympy.__version__])
+    key = "\n".join([fused, inspect.getsource(lower_block), inspect.getsource(functions),
+                     sympy.__version__])  # fmt: skip
     return solver.cached_text("low", key, lambda: solver.function_source(lower_block(*spec), "low"))
 
 
