@@ -300,7 +300,10 @@ class Compiled:
         the specialisation ships pre-generated, else that of the function generated now."""
         if self._pre is not None and name in self._pre["sources"]:
             return self._pre["sources"][name]
-        return source_of(self.function(name), name)
+        src = self._fns.get(("source", name))
+        if src is None:  # read once: the compiled path asks for it on every run
+            src = self._fns[("source", name)] = source_of(self.function(name), name)
+        return src
 
     def source(self, name: str) -> str:
         """Normalised Python source of the generated function ``name`` (for the cache module)."""
