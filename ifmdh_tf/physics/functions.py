@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-__all__ = ["C_p", "C_m", "C_p_dw", "C_p_dP", "C_m_dw", "C_m_dP", "ssqrt", "ssqrt_d", "step",
-           "qround", "quantise", "pospart", "qabs", "absd"]  # fmt: skip
+# the sympy function classes (C_p, C_m and their derivatives, ssqrt, ssqrt_d, step, qround,
+# pospart, qabs, absd) are used by name in the model and the generated code, not documented API
+__all__ = ["quantise"]
 
 
 class _NoSecond(sp.Function):
