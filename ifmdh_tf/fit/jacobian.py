@@ -179,7 +179,9 @@ def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
         Relative tolerance of the augmented integration (the sensitivities are part of the
         error control; 1e-6 gives them to about 1e-4 relative).
     atol : array_like, optional
-        Absolute tolerance per state (also used for the sensitivity of that state).
+        Absolute tolerance per state (also used for the sensitivity of that state; on the
+        compiled path divided by the parameter's typical size,
+        :func:`~ifmdh_tf.fit.parameter_scale`).
     jit : bool, optional
         Integrate on the compiled solve path (:mod:`ifmdh_tf.numeric.solver`): Rodas4 on
         the augmented system with its exact Jacobian, generated like the right-hand side
