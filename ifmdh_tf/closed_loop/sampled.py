@@ -234,13 +234,13 @@ RPM = {RPM!r}
 def sys_rhs(t, y, data, out):
     tab = data[0]
     w = (data[1][0, 0], channel(t, tab[0], tab[3], tab[4]), 0.0)
-    as_vector(model_rhs(t, y, w, data[2]), out)
+    model_rhs(t, y, w, data[2], out)
 
 
 def sys_jac(t, y, data, out):
     tab = data[0]
     w = (data[1][0, 0], channel(t, tab[0], tab[3], tab[4]), 0.0)
-    as_matrix(model_jac(t, y, w, data[3]), out)
+    model_jac(t, y, w, data[3], out)
 
 
 def fed_frequency(k, z, cmd, cfg):
@@ -341,8 +341,8 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
 
     inv, sensors = params.inverter, params.sensors
     limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
-    fns = {"model_rhs": solver.function_source(code.rhs, "rhs"),
-           "model_jac": solver.function_source(code.jac, "jac"),
+    fns = {"model_rhs": solver.writing(solver.function_source(code.rhs, "rhs"), "model_rhs"),
+           "model_jac": solver.writing(solver.function_source(code.jac, "jac"), "model_jac"),
            "pi_law": pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), limits),
            "read_model": reading_source(model.signature(params))}  # fmt: skip
     mod = solver.build(fns, _SAMPLED, z.size, {"run_sampled": _RUN_SAMPLED_SIGNATURE})

@@ -130,20 +130,6 @@ def channel(t, tb, vb, sb):
     if k >= tb.size - 1:
         return vb[tb.size - 1]
     return vb[k] + sb[k] * (t - tb[k])
-
-
-def as_vector(r, out):
-    for i in range(out.size):
-        out[i] = r[i]
-    return out
-
-
-def as_matrix(r, out):
-    for i in range(out.shape[0]):
-        row = r[i]
-        for j in range(out.shape[1]):
-            out[i, j] = row[j]
-    return out
 '''
 
 #: the plant: data = (input table, unused, parameter vector, parameter vector)
@@ -151,13 +137,13 @@ _PLANT = """
 def sys_rhs(t, y, data, out):
     tab = data[0]
     u = (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]))
-    as_vector(model_rhs(t, y, u, data[2]), out)
+    model_rhs(t, y, u, data[2], out)
 
 
 def sys_jac(t, y, data, out):
     tab = data[0]
     u = (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]))
-    as_matrix(model_jac(t, y, u, data[3]), out)
+    model_jac(t, y, u, data[3], out)
 """
 
 #: the drive in the loop: data = (inputs, feedforward table, constants of rhs, of jac)
@@ -166,14 +152,14 @@ def sys_rhs(t, y, data, out):
     tab, ff = data[0], data[1]
     w = (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]),
          channel(t, ff[0], ff[1], ff[2]))
-    as_vector(model_rhs(t, y, w, data[2]), out)
+    model_rhs(t, y, w, data[2], out)
 
 
 def sys_jac(t, y, data, out):
     tab, ff = data[0], data[1]
     w = (channel(t, tab[0], tab[1], tab[2]), channel(t, tab[0], tab[3], tab[4]),
          channel(t, ff[0], ff[1], ff[2]))
-    as_matrix(model_jac(t, y, w, data[3]), out)
+    model_jac(t, y, w, data[3], out)
 """
 
 #: the kernel's run over the output times
@@ -418,7 +404,8 @@ def plant_module(bound):
     if not available() or any(bound.code.maps):
         return None
     code = bound.code
-    fns = {"model_rhs": code.generated_source("rhs"), "model_jac": code.generated_source("jac_x")}
+    fns = {"model_rhs": writing(code.generated_source("rhs"), "model_rhs"),
+           "model_jac": writing(code.generated_source("jac_x"), "model_jac")}  # fmt: skip
     return build(fns, _PLANT, 7)
 
 
@@ -518,8 +505,8 @@ def function_source(fn, name: str) -> str:
 def loop_module(code):
     """The compiled module of the loop's generated code ``code``
     (:class:`~ifmdh_tf.closed_loop.loopgen.LoopCode`) for the continuous loop."""
-    fns = {"model_rhs": function_source(code.rhs, "rhs"),
-           "model_jac": function_source(code.jac, "jac")}  # fmt: skip
+    fns = {"model_rhs": writing(function_source(code.rhs, "rhs"), "model_rhs"),
+           "model_jac": writing(function_source(code.jac, "jac"), "model_jac")}  # fmt: skip
     return build(fns, _LOOP, 7 + len(code.states))
 
 
