@@ -336,3 +336,140 @@ def test_location_equals_the_explicit_least_squares_of_the_stacked_designs(monke
             if d["equation"] in locate.EQUATIONS:
                 np.testing.assert_allclose(inputs[d["equation"]], want[d["equation"]][1],
                                            rtol=1e-7, atol=1e-9 * np.abs(want[d["equation"]][1]).max())  # fmt: skip
+
+
+# -- the output-error fit on the Jacobian's triangular factor ----------------------------------
+
+
+def _exp_problem(n=3000, deficient=False):
+    """A smooth three-exponential fit with scipy's and the folded solver's callables."""
+    from ifmdh_tf.fit.trf import fold_rows
+
+    t = np.linspace(0.0, 4.0, n)
+    rng = np.random.default_rng(2)
+    y = 1.5 * np.exp(-0.7 * t) + 0.4 * np.exp(-3.0 * t) + 0.01 * rng.standard_normal(n)
+
+    def fun(x):
+        return x[0] * np.exp(-x[1] * t) + x[2] * np.exp(-x[3] * t) - y
+
+    def jac(x):
+        e1, e2 = np.exp(-x[1] * t), np.exp(-x[3] * t)
+        J = np.column_stack([e1, -x[0] * t * e1, e2, -x[2] * t * e2])
+        return np.column_stack([J, J[:, 0]]) if deficient else J
+
+    def fold(x, f):
+        J, R = jac(x), None
+        for i in range(0, n, 700):
+            R = fold_rows(R, J[i : i + 700], f[i : i + 700])
+        k = J.shape[1]
+        return R[:k, :k], R[:k, k]
+
+    if deficient:  # a fifth parameter that only duplicates the first: rank 4 of 5
+        return (lambda x: fun(x[:4]) + x[4] * np.exp(-x[1] * t)), jac, fold
+    return fun, jac, fold
+
+
+@pytest.mark.parametrize(
+    "bounds, x0, deficient",
+    [
+        # the second rate's upper bound is active at the solution: reflected and bound steps
+        (
+            (np.array([0.0, 0.0, 0.0, 0.0]), np.array([5.0, 5.0, 5.0, 2.0])),
+            np.array([1.0, 1.0, 1.0, 1.9]),
+            False,
+        ),  # fmt: skip
+        ((np.full(4, -np.inf), np.full(4, np.inf)), np.array([1.0, 0.5, 0.5, 2.0]), False),
+        ((np.zeros(5), np.full(5, 10.0)), np.array([1.0, 1.0, 1.0, 1.9, 0.3]), True),
+    ],
+)
+def test_folded_trust_region_takes_scipys_steps(bounds, x0, deficient):
+    """``fit.trf`` on the triangular factor of the Jacobian evaluates the residual at the
+    points scipy's ``least_squares`` (trf, exact) evaluates on the whole Jacobian, and stops
+    at the same one for the same reason: with bounds (one active), without, rank-deficient."""
+    from scipy.optimize import least_squares
+
+    from ifmdh_tf.fit import trf
+
+    fun, jac, fold = _exp_problem(deficient=deficient)
+    seen: dict = {"scipy": [], "folded": []}
+
+    def tracing(name):
+        return lambda x: (seen[name].append(np.array(x)), fun(x))[1]
+
+    opts = dict(ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=60)
+    ref = least_squares(tracing("scipy"), x0, jac=jac, bounds=bounds, method="trf", **opts)
+    got = trf.trf(tracing("folded"), fold, x0, bounds[0], bounds[1], **opts)
+    assert len(seen["folded"]) == len(seen["scipy"]) == ref.nfev == got.nfev > 5
+    np.testing.assert_allclose(np.array(seen["folded"]), np.array(seen["scipy"]), rtol=1e-8,
+                               atol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(got.x, ref.x, rtol=1e-8)
+    assert (got.status, got.njev, got.message) == (ref.status, ref.njev, ref.message)
+    if not deficient and np.isfinite(bounds[1][3]):
+        assert got.x[3] == pytest.approx(2.0, rel=1e-6)  # on its bound
+
+
+def test_fit_holds_no_jacobian_of_all_channels_and_samples():
+    """A fit of four keys to seven channels of 4001 samples holds the sensitivity
+    integration (7 states × n × k) and the residuals, about 4.4 (n·channels·k) doubles;
+    scipy's least_squares on the whole Jacobian (the array, its scaled augmented copy, the
+    SVD's working copy and left factor) held 10.2 (issue 20: 120 s records at 1 kHz)."""
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.fit import solver
+
+    p = ifmdh_tf.presets.paper()
+    channels = ("n_e_rpm", "n_p_rpm", "n_m_rpm", "n_T_rpm", "p_MPa", "q_p_Lmin", "T_sh_Nm")
+    # many samples over a short time: the arrays of a long record, few solver steps
+    t = np.linspace(0, 0.25, 4001)
+    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 5.0 * t, "T_l_Nm": 100.0})
+    truth = p.replace({"hydraulic_motor.C_pm": 1.2 * p.hydraulic_motor.C_pm})
+    rec = synthetic.record(truth, inp, seed=4, channels=channels)
+    keys = ["hydraulic_motor.C_pm", "load.B_T", "pump.C_pp", "motor.R_r"]
+    noise = {c: 0.01 for c in channels}
+    solver.fit(rec, p, keys, noise=noise, max_nfev=2, warn=False)  # code generated outside
+    tracemalloc.start()
+    try:
+        res = solver.fit(rec, p, keys, noise=noise, max_nfev=2, warn=False)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert res.nfev == 2 and res.njev == 2  # one step taken: the solver's arrays were built
+    nk = t.size * len(channels) * len(keys) * 8
+    assert peak < 6 * nk, f"{peak / nk:.1f} (n·channels·k)"
+
+
+def test_folded_fit_agrees_with_scipys_on_the_whole_jacobian(monkeypatch):
+    """The fit on the triangular factor against scipy's least_squares on the whole Jacobian:
+    the same values (to 1e-2 standard errors: the simulations' adaptive steps make the cost
+    noisy at 1e-6 relative, so round-off can move the last trial points), standard errors,
+    χ² and identifiability notes, also for a key the record does not see."""
+    import warnings
+
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.fit import solver
+    from ifmdh_tf.paper import cases
+
+    p = ifmdh_tf.presets.paper()
+    truth = p.replace({"hydraulic_motor.C_pm": 1.2 * p.hydraulic_motor.C_pm})
+    rec = synthetic.record(truth, cases.case2_inputs(duration=4.0, sample_rate=100.0), seed=1,
+                           channels=["p_MPa", "n_T_rpm", "T_sh_Nm"])  # fmt: skip
+    # the pressure sensor's offset is invisible in the other channels; fitted without p_MPa
+    # the record carries nothing on it
+    keys = ["pump.C_wp", "hydraulic_motor.C_pm", "effects.sensor_offset.p_MPa.offset"]
+    fits = {}
+    for folded in (False, True):
+        monkeypatch.setattr(solver, "FOLD_JACOBIAN", folded)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fits[folded] = solver.fit(rec, p, keys, channels=["n_T_rpm", "T_sh_Nm"])
+    old, new = fits[False], fits[True]
+    assert any("zero sensitivity" in w for w in new.warnings)
+    assert new.warnings == old.warnings
+    for k in keys[:2]:
+        assert abs(new.values[k] - old.values[k]) < 1e-2 * old.stderr[k], k
+        assert new.stderr[k] == pytest.approx(old.stderr[k], rel=1e-4), k
+    assert np.isinf(new.stderr[keys[2]]) and np.isinf(old.stderr[keys[2]])
+    assert new.chi2 == pytest.approx(old.chi2, rel=1e-6)

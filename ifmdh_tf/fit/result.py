@@ -178,8 +178,12 @@ class FitResult:
                 f"nfev={self.nfev}{warn}>")  # fmt: skip
 
 
-def parameter_covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
-    """(JᵀJ)⁻¹ with a rank check; notes on rank deficiency."""
+def parameter_covariance(Jz: np.ndarray, keys, rows: int | None = None) -> tuple[np.ndarray, list]:
+    """(JᵀJ)⁻¹ with a rank check; notes on rank deficiency.
+
+    ``Jz`` may be the Jacobian or its triangular factor R (``RᵀR = JᵀJ``); ``rows``, the
+    Jacobian's number of rows (default ``Jz``'s), sets the rank cut-off as for the Jacobian.
+    """
     notes: list = []
     k = Jz.shape[1]
     norms = np.linalg.norm(Jz, axis=0)
@@ -191,7 +195,7 @@ def parameter_covariance(Jz: np.ndarray, keys) -> tuple[np.ndarray, list]:
     # an N x N left factor (tens of GiB for a 10 s record at 1 kHz with seven channels); with
     # fewer rows than parameters the full factor is small and holds the whole null space
     _, sv, vt = np.linalg.svd(Jn, full_matrices=Jn.shape[0] < k)
-    tol = max(Jn.shape) * np.finfo(float).eps * 1e3
+    tol = max(rows or Jn.shape[0], k) * np.finfo(float).eps * 1e3
     rank = int(np.sum(sv > tol * sv[0])) if sv.size and sv[0] > 0 else 0
     if rank < k and not zero.all():
         notes.append(

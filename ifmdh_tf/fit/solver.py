@@ -25,6 +25,11 @@ from .problem import (
     with_values,
 )
 from .result import FitResult, parameter_covariance
+from .trf import fold_rows, trf
+
+CHUNK_ROWS = 1 << 15  # rows of the Jacobian folded into its triangular factor at a time
+# False: scipy.optimize.least_squares on the whole Jacobian (the reference for fit.trf)
+FOLD_JACOBIAN = True
 
 
 def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
@@ -128,10 +133,13 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     # on a bound vanishingly small (least_squares then stops where it started)
     margin = np.minimum(1e-2, 0.25 * (zh - zl))
     z0 = np.clip(z0, zl + margin, zh - margin)
-    opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, max_nfev=max_nfev,
-                ftol=ftol, xtol=xtol, gtol=1e-10)  # fmt: skip
+    tols = dict(max_nfev=max_nfev, ftol=ftol, xtol=xtol, gtol=1e-10)
+    opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, **tols)
+    folded = FOLD_JACOBIAN and jac == "sensitivity" and y_meas.size > len(keys)
     with np.errstate(all="ignore"):
-        if jac == "sensitivity":
+        if folded:  # scipy's iteration on the Jacobian's triangular factor (fit.trf)
+            sol = trf(prob.residual, prob.fold, z0, zl, zh, **tols)
+        elif jac == "sensitivity":
             sol = least_squares(prob.residual, z0, jac=prob.jacobian, **opts)
         else:
             sol = least_squares(prob.residual, z0, jac="2-point", diff_step=diff_step, **opts)
@@ -139,7 +147,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     theta = z * scales
     fitted = prob.params_at(theta)
     r = prob.residual(z)
-    if jac == "sensitivity":
+    if folded:
+        Jz = prob.fold(z, r)[0]  # k × k, with the singular values of the Jacobian
+    elif jac == "sensitivity":
         sol.jac = None  # the solver's last one is not at the solution: not held beside it
         Jz = prob.jacobian(z)
     else:
@@ -331,13 +341,32 @@ class _Objective:
             J[i * n : (i + 1) * n] = -col * self.scales[None, :]
         return J
 
+    def fold(self, z, f):
+        """``(R, Qᵀf)`` of the Jacobian at ``z`` (as :meth:`jacobian`) and the residual
+        ``f``: its rows folded, one channel and :data:`CHUNK_ROWS` rows at a time, into
+        the k × k triangular factor (the (samples × channels) × k array is never formed)."""
+        s = sensitivities(self.params_at(z * self.scales), self.df, self.keys, x0=self.x0,
+                          rtol=self.jac_rtol)  # fmt: skip
+        n, k = self.y_meas.shape[1], len(self.keys)
+        R = None
+        for i, c in enumerate(self.channels):
+            col = s.channel(c)[1] * self.w[i, 0]
+            if self.whiten and c in self.whiten:
+                col = self.whiten[c](col)
+            col *= -self.scales[None, :]
+            fc = f[i * n : (i + 1) * n]
+            for j in range(0, n, CHUNK_ROWS):
+                R = fold_rows(R, col[j : j + CHUNK_ROWS], fc[j : j + CHUNK_ROWS])
+            del col
+        return R[:k, :k], R[:k, k]
+
 
 def _uncertainty(Jz, keys, r, scales):
     """χ², reduced χ², covariance, standard errors, correlation and identifiability notes."""
     N, k = r.size, len(keys)
     chi2 = float(r @ r)
     redchi = chi2 / max(N - k, 1)
-    cov_z, notes = parameter_covariance(Jz, keys)
+    cov_z, notes = parameter_covariance(Jz, keys, rows=N)
     cov = cov_z * redchi * np.outer(scales, scales)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     se = np.where(np.isfinite(np.diag(cov)), se, np.inf)
