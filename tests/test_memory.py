@@ -473,3 +473,22 @@ def test_folded_fit_agrees_with_scipys_on_the_whole_jacobian(monkeypatch):
         assert new.stderr[k] == pytest.approx(old.stderr[k], rel=1e-4), k
     assert np.isinf(new.stderr[keys[2]]) and np.isinf(old.stderr[keys[2]])
     assert new.chi2 == pytest.approx(old.chi2, rel=1e-6)
+
+
+def test_a_frames_digest_written_in_row_blocks_is_that_of_its_whole_csv(monkeypatch):
+    """The provenance digest of a record given as a frame is the SHA-256 of the frame
+    written as CSV, also when written 7 rows at a time (header once, NaN as empty)."""
+    import hashlib
+
+    import pandas as pd
+
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import evidence
+
+    t = np.linspace(0.0, 1.0, 50)
+    df = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + t / 3, "p_MPa": np.where(t > 0.5, np.nan, t)})
+    want = hashlib.sha256(df.to_csv(index=False).encode()).hexdigest()
+    for rows in (7, 50, 10_000):
+        monkeypatch.setattr(evidence, "CSV_ROWS", rows)
+        got = evidence.provenance(df, ifmdh_tf.presets.paper())["record_sha256"]
+        assert got == want, rows

@@ -186,6 +186,27 @@ def unit_notes(effects: list, recalibrated: dict, nominal: dict) -> list:
     return notes
 
 
+#: rows of a record written as CSV at a time for its digest (memory only: same digest)
+CSV_ROWS = 10_000
+
+
+def csv_sha256(df) -> str:
+    """SHA-256 of ``df`` written as CSV (no index), written :data:`CSV_ROWS` rows at a time:
+    pandas' CSV writer holds every value as a Python string, several times the frame.
+
+    Examples
+    --------
+    >>> import hashlib, pandas as pd
+    >>> df = pd.DataFrame({"time_s": [0.0, 0.1, 0.2], "p_MPa": [1.5, float("nan"), 2.0]})
+    >>> csv_sha256(df) == hashlib.sha256(df.to_csv(index=False).encode()).hexdigest()
+    True
+    """
+    h = hashlib.sha256()
+    for i in range(0, max(len(df), 1), CSV_ROWS):
+        h.update(df.iloc[i : i + CSV_ROWS].to_csv(index=False, header=i == 0).encode())
+    return h.hexdigest()
+
+
 def provenance(df, params, *, record: str | None = None, sha256: str | None = None) -> dict:
     """``version``, ``record`` (a file name, else ``<DataFrame>``), ``record_sha256`` (of the
     file's bytes, else of the frame written as CSV), ``params`` (a preset, a file, or the
@@ -193,7 +214,7 @@ def provenance(df, params, *, record: str | None = None, sha256: str | None = No
     from .._version import __version__
 
     if sha256 is None:
-        sha256 = hashlib.sha256(df.to_csv(index=False).encode()).hexdigest()
+        sha256 = csv_sha256(df)
     src = getattr(params, "source", None)
     return {"version": __version__, "record": record or "<DataFrame>", "record_sha256": sha256,
             "params": str(src) if src else str(getattr(params, "name", params)),

@@ -2,8 +2,9 @@
 
 Any set of scalar model parameters (dotted keys such as ``"hydraulic_motor.C_pm"`` or
 ``"effects.rotor_heating.gain"``) is fitted to a measured record by simulating the whole
-trajectory and minimising the noise-weighted output error with
-:func:`scipy.optimize.least_squares` (trust-region reflective, with bounds).  This is
+trajectory and minimising the noise-weighted output error by the trust-region reflective
+method of :func:`scipy.optimize.least_squares` (with bounds), run on the triangular factor
+of the Jacobian, which is folded a block of rows at a time (:mod:`ifmdh_tf.fit.trf`).  This is
 the *output-error* approach: the model is never fed measured states and no derivative of
 noisy data is ever taken.
 
