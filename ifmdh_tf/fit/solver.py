@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -133,12 +134,13 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     # on a bound vanishingly small (least_squares then stops where it started)
     margin = np.minimum(1e-2, 0.25 * (zh - zl))
     z0 = np.clip(z0, zl + margin, zh - margin)
-    tols = dict(max_nfev=max_nfev, ftol=ftol, xtol=xtol, gtol=1e-10)
-    opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, **tols)
+    tols = {"ftol": ftol, "xtol": xtol, "gtol": 1e-10}
+    opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, max_nfev=max_nfev, **tols)
     folded = FOLD_JACOBIAN and jac == "sensitivity" and y_meas.size > len(keys)
+    sol: Any
     with np.errstate(all="ignore"):
         if folded:  # scipy's iteration on the Jacobian's triangular factor (fit.trf)
-            sol = trf(prob.residual, prob.fold, z0, zl, zh, **tols)
+            sol = trf(prob.residual, prob.fold, z0, zl, zh, max_nfev=max_nfev, **tols)
         elif jac == "sensitivity":
             sol = least_squares(prob.residual, z0, jac=prob.jacobian, **opts)
         else:
