@@ -27,7 +27,7 @@ from .problem import (
     with_values,
 )
 from .result import FitResult, parameter_covariance
-from .trf import fold_rows, trf
+from .trf import AVAILABLE, fold_rows, trf
 
 CHUNK_ROWS = 1 << 15  # rows of the Jacobian folded into its triangular factor at a time
 # False: scipy.optimize.least_squares on the whole Jacobian (the reference for fit.trf)
@@ -141,7 +141,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     z0 = np.clip(z0, zl + margin, zh - margin)
     tols = {"ftol": ftol, "xtol": xtol, "gtol": 1e-10}
     opts = dict(bounds=(zl, zh), method="trf", x_scale=1.0, max_nfev=max_nfev, **tols)
-    folded = FOLD_JACOBIAN and jac == "sensitivity" and y_meas.size > len(keys)
+    folded = FOLD_JACOBIAN and AVAILABLE and jac == "sensitivity" and y_meas.size > len(keys)
     sol: Any
     with np.errstate(all="ignore"):
         if folded:  # scipy's iteration on the Jacobian's triangular factor (fit.trf)

@@ -22,20 +22,29 @@ import numpy as np
 from numpy.linalg import norm
 from scipy.linalg import svd
 
-# scipy's own step helpers (unchanged since scipy 0.17): the same arithmetic as least_squares
-from scipy.optimize._lsq.common import (
-    CL_scaling_vector,
-    build_quadratic_1d,
-    check_termination,
-    evaluate_quadratic,
-    in_bounds,
-    intersect_trust_region,
-    make_strictly_feasible,
-    minimize_quadratic_1d,
-    solve_lsq_trust_region,
-    step_size_to_bound,
-    update_tr_radius,
-)
+# scipy's own step helpers (unchanged since scipy 0.17): the same arithmetic as least_squares.
+# They live in a private module; should a scipy release move them, AVAILABLE is False and the
+# fit runs on least_squares (the iterates are the same, the memory the whole Jacobian's).
+try:
+    from scipy.optimize._lsq.common import (
+        CL_scaling_vector,
+        build_quadratic_1d,
+        check_termination,
+        evaluate_quadratic,
+        in_bounds,
+        intersect_trust_region,
+        make_strictly_feasible,
+        minimize_quadratic_1d,
+        solve_lsq_trust_region,
+        step_size_to_bound,
+        update_tr_radius,
+    )
+except ImportError:  # pragma: no cover - depends on the scipy release
+    AVAILABLE = False
+else:
+    AVAILABLE = True
+
+__all__ = ["trf", "fold_rows", "TrfResult", "AVAILABLE", "MESSAGES"]
 
 MESSAGES = {
     0: "The maximum number of function evaluations is exceeded.",
