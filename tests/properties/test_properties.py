@@ -5,7 +5,7 @@ import warnings
 import control as ct
 import numpy as np
 import pandas as pd
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 import ifmdh_tf
@@ -16,6 +16,7 @@ loads = st.floats(min_value=0.0, max_value=200.0)
 
 
 @given(freqs, loads, st.floats(-0.3, 0.3), st.floats(-40.0, 40.0))
+@example(12.0, 174.0, -0.25, 17.0)  # the hydraulic motor swings through zero (found by hypothesis)
 def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
     """Steady state of the simulation equals steady_state (after a step of both inputs)."""
     f2, T2 = f * (1 + df_rel), max(T + dT, 0.0)
@@ -25,13 +26,17 @@ def test_simulation_settles_at_steady_state(f, T, df_rel, dT):
     )
     rec.loc[1:, ["f_s_Hz", "T_l_Nm"]] = [f2, T2]
     with warnings.catch_warnings():
-        # a fast frequency drop may pull the line below 0 bar for a moment (reported as a
-        # negative-pressure excursion); nothing else may leave the envelope here
         warnings.simplefilter("ignore", ifmdh_tf.errors.IfmdhWarning)
         res = ifmdh_tf.simulation.fast_path.run(PAPER, rec, rtol=1e-9)
-    assert {e.kind for e in res.excursions} <= {"negative_pressure"}
     # the preset's inverter delivers at most f_max (f2 reaches 71.5 Hz against 70 Hz)
     op = ifmdh_tf.steady_state(PAPER, min(f2, PAPER.inverter.f_max), T2)
+    # a fast frequency drop may pull the line below 0 bar for a moment (a negative-pressure
+    # excursion); a step that leaves the hydraulic motor slower than the step's own change of
+    # its speed may swing it through zero (the couplings ring; 12 -> 9 Hz with 174 -> 191 N·m:
+    # 115.5 -> 13.8 rpm, dipping to -1.1 rpm); nothing else may leave the envelope here
+    n1, n2 = ifmdh_tf.steady_state(PAPER, f, T)["n_m_rpm"], op["n_m_rpm"]
+    allowed = {"negative_pressure"} | ({"reversed"} if n2 < abs(n1 - n2) else set())
+    assert {e.kind for e in res.excursions} <= allowed
     np.testing.assert_allclose(res.x[:, -1], op.x, rtol=1e-5, atol=1e-7)
 
 
