@@ -69,10 +69,20 @@ EFFECT_EXAMPLES = {
 }
 
 
+#: modules whose module-scoped fixtures are expensive (a diagnosis per effect, the whole
+#: ``ifmdh reproduce``, a compiled specialisation, an FMU build, ...): under pytest-xdist each
+#: worker that runs one of their tests runs the fixture again, so they stay on one worker
+SHARED_FIXTURES = ("test_diagnose.py", "test_diagnosis_bench.py", "test_reproduce.py",
+                   "test_solver_sens.py", "test_fmu.py", "test_sweep.py", "test_claims.py",
+                   "test_calibrate.py")  # fmt: skip
+
+
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (``--dist loadgroup``), run the notebook and docs tests on one worker:
     they share one execution of the notebooks per session (tests/nbrunner.py), which the docs
-    build then reads from its cache."""
+    build then reads from its cache; and each module of :data:`SHARED_FIXTURES` on one worker."""
     for item in items:
         if item.path.name in ("test_notebooks.py", "test_docs.py"):
             item.add_marker(pytest.mark.xdist_group("notebooks"))
+        elif item.path.name in SHARED_FIXTURES:
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))
