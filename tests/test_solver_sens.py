@@ -199,7 +199,7 @@ class _Stop(Exception):
     pass
 
 
-@pytest.mark.parametrize("flag", [True, False])
+@pytest.mark.parametrize("flag", [pytest.param(True, marks=needs_numba), False])
 def test_fit_and_diagnose_pass_jit_to_their_simulations_and_sensitivities(paper, monkeypatch,
                                                                           flag):  # fmt: skip
     """``jit`` of fit and diagnose is the default of every run inside (None: the variable)."""
