@@ -33,7 +33,7 @@ def _record(t_end=1.0, n=None):
 def _compare(p, ctrl, rec, *, tol_rpm=2e-3):
     a = loop.run_loop(p, rec, controller=ctrl, rtol=1e-9, jit=False)
     b = loop.run_loop(p, rec, controller=ctrl, rtol=1e-9, jit=True)
-    assert b.stats["method"].startswith("Rodas4 (compiled") and "note" not in b.stats
+    assert "(compiled, numba)" in b.stats["method"] and "note" not in b.stats
     assert "LSODA" in a.stats["method"]
     ca, cb = a.channels(), b.channels()
     assert np.max(np.abs(ca["n_T_rpm"] - cb["n_T_rpm"])) < tol_rpm

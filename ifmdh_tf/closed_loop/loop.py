@@ -301,9 +301,13 @@ def _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay, jit):
     ref, T = sig.vector(tr)
     grid, Zs, f_s, U, XI, stats = run_sampled(params, ctrl, tr, ref, T, ff, x0, xc0, rtol=rtol,
                                               atol=atol, delay=delay, jit=jit)  # fmt: skip
-    now = np.searchsorted(grid, snap(tr))
-    past = np.searchsorted(grid, snap(np.clip(tr - delay, 0.0, None)))
-    Tp = sig.vector(grid[past])[1]
+    if delay == 0.0 and grid.size == tr.size:  # the grid is the record's times
+        now = past = slice(None)
+        Tp = T
+    else:
+        now = np.searchsorted(grid, snap(tr))
+        past = np.searchsorted(grid, snap(np.clip(tr - delay, 0.0, None)))
+        Tp = sig.vector(grid[past])[1]
     Y = codegen.bind(params).outputs(grid[past], Zs[:7, past], np.array([f_s[past], Tp]))
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
     xc = np.vstack([XI[now], Zs[7:, now]])

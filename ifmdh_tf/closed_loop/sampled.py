@@ -127,9 +127,11 @@ def _grid(tr, Ts, delay):
     tr = snap(tr)
     ts = snap(np.arange(0.0, tr[-1] + 0.5 * Ts, Ts))
     ts = ts[ts <= tr[-1]]
+    grid = tr if np.array_equal(tr, ts) else np.union1d(tr, ts)  # often the same times
+    if delay == 0.0:
+        return ts, ts, grid
     reads = snap(np.clip(ts - delay, 0.0, None))
-    grid = np.union1d(np.union1d(tr, ts), reads)
-    return ts, reads, np.union1d(grid, snap(np.clip(tr - delay, 0.0, None)))
+    return ts, reads, np.union1d(np.union1d(grid, reads), snap(np.clip(tr - delay, 0.0, None)))
 
 
 def snap(t):
@@ -155,8 +157,10 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=
     fed frequency, the held command and the integrator state it was made with.
 
     ``jit``: the whole run — every sample's reading, filter and PI, and the integration
-    between the samples (Rodas4) — in compiled code (:mod:`ifmdh_tf.numeric.solver`);
-    a model with correction maps runs here, with a note in the statistics.
+    between the samples — in compiled code (:mod:`ifmdh_tf.numeric.solver`): a sample
+    period with the load constant and no output inside is one ROS4 step
+    (:func:`~ifmdh_tf.numeric.rosenbrock.solve_span`, two right-hand sides), any other
+    Rodas4; a model with correction maps runs here, with a note in the statistics.
     """
     from .integration import integrate, loop_scale
 
@@ -252,15 +256,24 @@ def fed_frequency(k, z, cmd, cfg):
     return cfg[6] + max(prev - cfg[6], 0.0) - max(prev - cfg[7], 0.0)
 
 
-def controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched):
+def controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched, r):
     y_f = y if k == 0 else cfg[3] * y_f + (1.0 - cfg[3]) * y
     kp, ki = cfg[9], cfg[10]
     if sched.shape[0] > 0:
         s = nref[k] if cfg[12] == 0 else f_fed
         kp = np.interp(s, sched[:, 0], sched[:, 1])
         ki = np.interp(s, sched[:, 0], sched[:, 2])
-    r = pi_law((x_i, y_f / RPM), (nref[k], fff[k], f_fed, kp, ki, cfg[11], cfg[6], cfg[7], cfg[13]))
+    pi_law((x_i, y_f / RPM), (nref[k], fff[k], f_fed, kp, ki, cfg[11], cfg[6], cfg[7], cfg[13]),
+           r)  # fmt: skip
     return r[0], x_i + cfg[2] * r[1], y_f
+
+
+def frozen(tab, t0, t1):
+    # the load is constant over [t0, t1] (the command is held): the system is autonomous
+    k = np.searchsorted(tab[0], t0, side="right") - 1
+    if k < 0:
+        return tab[0].size == 1 or t1 <= tab[0][0]
+    return k >= tab[0].size - 1 or (tab[4][k] == 0.0 and t1 <= tab[0][k + 1])
 
 
 def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, sched, p, fun,
@@ -275,13 +288,14 @@ def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, s
         Z[i, 0] = z[i]
     x_i, y_f, h = cfg[0], 0.0, 0.0
     nfev, njev, nst = 0, 0, 0
+    r = np.empty(2)  # the PI's command and integrator rate
     for k in range(ns):
         y = read_model((Z[4, ridx[k]],), p)
         if cfg[8] > 0:
             y = cfg[8] * math.floor(y / cfg[8] + 0.5)
         f_fed = fed_frequency(k, z, cmd[0, 0], cfg)
         x_used = x_i
-        u, x_i, y_f = controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched)
+        u, x_i, y_f = controller(k, y, y_f, x_i, f_fed, nref, fff, cfg, sched, r)
         cmd[0, 0] = u
         i0 = sidx[k]
         i1 = sidx[k + 1] if k + 1 < ns else ng - 1
@@ -289,7 +303,11 @@ def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, s
             U[i] = u
             XI[i] = x_used
         if i1 > i0:
-            st = solve(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
+            if i1 == i0 + 1 and frozen(data[0], grid[i0], grid[i1]):
+                # the load constant and no output inside the sample period: ROS4
+                st = solve_span(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
+            else:  # Rodas4, with ∂f/∂t and its continuous extension
+                st = solve(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
             nfev += st[2]
             njev += st[3]
             nst += st[4]
@@ -343,7 +361,8 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
     limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
     fns = {"model_rhs": solver.writing(solver.function_source(code.rhs, "rhs"), "model_rhs"),
            "model_jac": solver.writing(solver.function_source(code.jac, "jac"), "model_jac"),
-           "pi_law": pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), limits),
+           "pi_law": solver.writing(pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward),
+                                                   limits), "pi_law"),
            "read_model": reading_source(model.signature(params))}  # fmt: skip
     mod = solver.build(fns, _SAMPLED, z.size, {"run_sampled": _RUN_SAMPLED_SIGNATURE})
     ff0 = ff(0.0)[0] if ff is not None else 0.0
@@ -361,7 +380,7 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
                     lim[2]])  # fmt: skip
     data = solver.pack(solver.input_table(sig), np.zeros((1, 1)), c["rhs"], c["jac"])
     sidx = np.searchsorted(grid, ts)
-    ridx = np.searchsorted(grid, reads)
+    ridx = sidx if reads is ts else np.searchsorted(grid, reads)
     fff = ff.vector(ts)[0] if ff is not None else np.zeros(ts.size)
     atol = np.array(np.broadcast_to(atol, (z.size,)), float)  # writable: numba types it so
     Zs, U, XI, (status, t_end, nfev, njev, nst) = mod.run_sampled(
@@ -385,8 +404,10 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
         solver.failed(status, t_end, grid, Zs)
     w = [U, np.zeros(grid.size), np.zeros(grid.size)]
     f_s = np.broadcast_to(np.asarray(code.f_s(list(Zs[7:]), w, d), float), grid.shape).copy()
-    stats = {"method": f"Rodas4 (compiled, numba) between samples of {ctrl.sample_time:g} s, "
-             "command held", "nfev": int(nfev), "njev": int(njev), "nsteps": int(nst),
+    how = (
+        f"ROS4 and Rodas4 (compiled, numba) between samples of {ctrl.sample_time:g} s, command held"
+    )
+    stats = {"method": how, "nfev": int(nfev), "njev": int(njev), "nsteps": int(nst),
              "samples": int(ts.size)}  # fmt: skip
     return Zs, f_s, U, XI, stats
 

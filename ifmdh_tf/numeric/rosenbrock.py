@@ -40,64 +40,58 @@ import math
 
 import numpy as np
 
-__all__ = ["solve", "solve_sens", "STATUS"]
+__all__ = ["solve", "solve_span", "solve_sens", "STATUS"]
 
 #: status codes of :func:`solve`
 STATUS = {0: "success", 1: "step size underflow", 2: "too many steps",
           3: "the model is not finite here"}  # fmt: skip
 
 GAMMA = 0.25
-C2, C3, C4 = 0.386, 0.21, 0.63
-D1, D2, D3, D4 = 0.25, -0.1043, 0.1035, -0.3620000000000023e-01
-A21 = 0.1544e01
-A31, A32 = 0.9466785280815826, 0.2557011698983284
-A41, A42, A43 = 0.3314825187068521e01, 0.2896124015972201e01, 0.9986419139977817
-A51, A52, A53, A54 = (
-    0.1221224509226641e01,
-    0.6019134481288629e01,
-    0.1253708332932087e02,
-    -0.6878860361058950,
-)  # noqa: E501
-C21 = -0.56688e01
-C31, C32 = -0.2430093356833875e01, -0.2063599157091915
-C41, C42, C43 = -0.1073529058151375, -0.9594562251023355e01, -0.2047028614809616e02
-C51, C52, C53, C54 = (
-    0.7496443313967647e01,
-    -0.1024680431464352e02,
-    -0.3399990352819905e02,
-    0.1170890893206160e02,
-)  # noqa: E501
-C61, C62, C63, C64, C65 = (
-    0.8083246795921522e01,
-    -0.7981132988064893e01,
-    -0.3152159432874371e02,
-    0.1631930543123136e02,
-    -0.6058818238834054e01,
-)  # noqa: E501
 MAX_STEPS = 5_000_000
-#: the stages' coefficients as tables (row s: stage s)
-TAB_A = np.array(
-    [
-        [0.0, 0.0, 0.0, 0.0, 0.0],
-        [A21, 0.0, 0.0, 0.0, 0.0],
-        [A31, A32, 0.0, 0.0, 0.0],
-        [A41, A42, A43, 0.0, 0.0],
-        [A51, A52, A53, A54, 0.0],
-        [A51, A52, A53, A54, 1.0],
-    ]
-)
-TAB_C = np.array(
-    [
-        [0.0, 0.0, 0.0, 0.0, 0.0],
-        [C21, 0.0, 0.0, 0.0, 0.0],
-        [C31, C32, 0.0, 0.0, 0.0],
-        [C41, C42, C43, 0.0, 0.0],
-        [C51, C52, C53, C54, 0.0],
-        [C61, C62, C63, C64, C65],
-    ]
-)
-TAB_ALPHA = np.array([0.0, C2, C3, C4, 1.0, 1.0])
-TAB_D = np.array([D1, D2, D3, D4, 0.0, 0.0])
+#: :func:`solve_span` tries a span up to this factor longer than the step size proposed as
+#: one step (the step-size control aims below the tolerance, at an error of about 0.66: a
+#: span that a step of the proposed size would split into a step and a sliver is often
+#: within the tolerance in one)
+SPAN_STRETCH = 1.3
+#: ROS4 (:func:`solve_span`; KPP's ``Ros4``): the stages' a_ij and c_ij (row s: stage s),
+#: α_s, γ_s (γ_1 is the matrix's γ), the solution's and the error estimate's weights
+R4_A = np.array([[0.0, 0.0, 0.0], [0.2e01, 0.0, 0.0],
+                 [0.1867943637803922e01, 0.2344449711399156, 0.0],
+                 [0.1867943637803922e01, 0.2344449711399156, 0.0]])  # fmt: skip
+R4_C = np.array([[0.0, 0.0, 0.0], [-0.7137615036412310e01, 0.0, 0.0],
+                 [0.2580708087951457e01, 0.6515950076447975, 0.0],
+                 [-0.2137148994382534e01, -0.3214669691237626, -0.6949742501781779]])  # fmt: skip
+R4_ALPHA = np.array([0.0, 0.114564e01, 0.65521686381559, 0.65521686381559])
+R4_GAMMA = np.array([0.57282, -0.1769193891319233e01, 0.7592633437920482,
+                     -0.1049021087100450])  # fmt: skip
+R4_M = np.array([0.2255570073418735e01, 0.2870493262186792, 0.4353179431840180,
+                 0.1093502252409163e01])  # fmt: skip
+R4_E = np.array([-0.2815431932141155, -0.7276199124938920e-01, -0.1082196201495311,
+                 -0.1093502252409163e01])  # fmt: skip
+#: Rodas4's coefficients (``rodas.f``): a_sj and c_sj as tables (row s: stage s; row 5 of
+#: TAB_A is also the solution's weights, the stages being stiffly accurate), α_s, γ_s
+TAB_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.1544e01, 0.0, 0.0, 0.0, 0.0],
+    [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+    [0.3314825187068521e01, 0.2896124015972201e01, 0.9986419139977817, 0.0, 0.0],
+    [0.1221224509226641e01, 0.6019134481288629e01, 0.1253708332932087e02,
+     -0.6878860361058950, 0.0],
+    [0.1221224509226641e01, 0.6019134481288629e01, 0.1253708332932087e02,
+     -0.6878860361058950, 1.0],
+])  # fmt: skip
+TAB_C = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [-0.56688e01, 0.0, 0.0, 0.0, 0.0],
+    [-0.2430093356833875e01, -0.2063599157091915, 0.0, 0.0, 0.0],
+    [-0.1073529058151375, -0.9594562251023355e01, -0.2047028614809616e02, 0.0, 0.0],
+    [0.7496443313967647e01, -0.1024680431464352e02, -0.3399990352819905e02,
+     0.1170890893206160e02, 0.0],
+    [0.8083246795921522e01, -0.7981132988064893e01, -0.3152159432874371e02,
+     0.1631930543123136e02, -0.6058818238834054e01],
+])  # fmt: skip
+TAB_ALPHA = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
+TAB_D = np.array([0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0])
 #: the continuous extension's coefficients (``rodas.f``: D21..D25, D31..D35)
 TAB_DENSE = np.array([
     [0.1012623508344586e02, -0.7487995877610167e01, -0.3480091861555747e02,
@@ -107,9 +101,38 @@ TAB_DENSE = np.array([
 ])  # fmt: skip
 
 
+#: the functions the compiled kernel inlines into their callers (so that the size they are
+#: called with is a constant there)
+INLINE = ("_lu_factor_n", "_lu_solve_n")
+
+
 def lu_factor(E, piv):
-    """LU decomposition of ``E`` in place (partial pivoting); False when singular."""
+    """LU decomposition of ``E`` in place (partial pivoting), the diagonal of U stored as
+    its reciprocal (for :func:`lu_solve`); False when singular.  For the plant's 7 states
+    (8 with the inverter's ramp state) the size is a constant in the compiled code, whose
+    loops the compiler then unrolls: that halves the time of a factorisation and its
+    solves at these sizes."""
     n = E.shape[0]
+    if n == 7:
+        return _lu_factor_n(E, piv, 7)
+    if n == 8:
+        return _lu_factor_n(E, piv, 8)
+    return _lu_factor_n(E, piv, n)
+
+
+def lu_solve(E, piv, b):
+    """Solve ``E x = b`` in place with the factors of :func:`lu_factor`."""
+    n = E.shape[0]
+    if n == 7:
+        _lu_solve_n(E, piv, b, 7)
+    elif n == 8:
+        _lu_solve_n(E, piv, b, 8)
+    else:
+        _lu_solve_n(E, piv, b, n)
+
+
+def _lu_factor_n(E, piv, n):
+    """:func:`lu_factor` of the leading ``n`` × ``n`` of ``E``."""
     for k in range(n):
         m = k
         big = abs(E[k, k])
@@ -132,28 +155,32 @@ def lu_factor(E, piv):
             if lik != 0.0:
                 for j in range(k + 1, n):
                     E[i, j] -= lik * E[k, j]
+        E[k, k] = inv
     return True
 
 
-def lu_solve(E, piv, b):
-    """Solve ``E x = b`` in place with the factors of :func:`lu_factor`."""
-    n = E.shape[0]
+def _lu_solve_n(E, piv, b, n):
+    """:func:`lu_solve` of size ``n``.  Both substitutions run by columns: the updates of
+    one column are independent of each other, so the processor overlaps them (by rows,
+    each row's sum is one chain of dependent operations, and a small system's solve is
+    bound by its latency)."""
     for k in range(n):
         m = piv[k]
         if m != k:
             tmp = b[k]
             b[k] = b[m]
             b[m] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= E[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= E[i, j] * b[j]
-        b[i] = s / E[i, i]
+    for j in range(n):
+        bj = b[j]
+        if bj != 0.0:
+            for i in range(j + 1, n):
+                b[i] -= E[i, j] * bj
+    for j in range(n - 1, -1, -1):
+        bj = b[j] * E[j, j]
+        b[j] = bj
+        if bj != 0.0:
+            for i in range(j):
+                b[i] -= E[i, j] * bj
 
 
 def _norm(v, y, yn, rtol, atol):
@@ -184,6 +211,7 @@ def _stages(t, y, h, f0, fx, J, fun, data, E, piv, K, ytmp, fs):
     finite)."""
     n = y.size
     fac = 1.0 / (h * GAMMA)
+    ih = 1.0 / h
     for i in range(n):
         for j in range(n):
             E[i, j] = -J[i, j]
@@ -204,15 +232,16 @@ def _stages(t, y, h, f0, fx, J, fun, data, E, piv, K, ytmp, fs):
         for i in range(n):
             v = fs[i] + h * TAB_D[s] * fx[i]
             for j in range(s):
-                v += TAB_C[s, j] / h * K[j, i]
+                v += TAB_C[s, j] * ih * K[j, i]
             K[s, i] = v
         lu_solve(E, piv, K[s])
         if not _finite(K[s]):
             return -1
     for i in range(n):
-        ytmp[i] = (
-            y[i] + A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i] + K[4, i] + K[5, i]
-        )  # noqa: E501
+        v = y[i] + K[5, i]
+        for j in range(5):
+            v += TAB_A[5, j] * K[j, i]
+        ytmp[i] = v
     return 5
 
 
@@ -244,7 +273,14 @@ def _time_derivative(t, y, f0, fun, data, fx, J, fd):
     fun(t + delt, y, data, fd)
     for i in range(y.size):
         fx[i] = (fd[i] - f0[i]) / delt
-    return _finite(fx) and _finite(J.ravel())
+    return _finite(fx) and _finite_matrix(J)
+
+
+def _finite_matrix(J):
+    for i in range(J.shape[0]):
+        if not _finite(J[i]):
+            return False
+    return True
 
 
 def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
@@ -259,6 +295,101 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
     Returns ``(status, t, nfev, njev, nsteps, h)``: :data:`STATUS` code, the time reached,
     the counts, and the step size to continue with.
     """
+    return _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, False)
+
+
+def solve_span(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
+    """:func:`solve` with ROS4 instead of Rodas4, for a span over which the system does not
+    depend on time (the caller knows its inputs are constant there, as a sampled
+    controller's held command and a load between its breakpoints) and which is short
+    against the dynamics, so that it is about one step whatever the method.
+
+    ROS4 is the L-stable Rosenbrock method of order 4(3) with four stages and two new
+    right-hand sides per step (Hairer and Wanner, Solving ODEs II, section IV.7; the
+    coefficients of KPP's ``Ros4``), against Rodas4's five, and four solves against six;
+    the system being autonomous, ∂f/∂t = 0 saves the right-hand side of its difference
+    quotient, and the stage that ROS4 places after the step's end (α₂ = 1.146) is
+    evaluated at the end instead, so that it never reads the inputs beyond the span.  ROS4
+    has no continuous extension: every output time is a step's end (a span with outputs
+    inside is cheaper with :func:`solve`).  The right-hand side at the span's end, which
+    only a next step would use, is not evaluated."""
+    return _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, True)
+
+
+def _stages_ros4(t, y, h, f0, fx, J, fun, data, E, piv, K, ytmp, fs, yerr):
+    """One ROS4 step of size ``h`` from ``(t, y)``: stages in ``K[:4]``, the new solution
+    in ``ytmp``, the embedded error in ``yerr``.  Returns the number of right-hand sides,
+    or -1 (singular or not finite)."""
+    n = y.size
+    fac = 1.0 / (h * R4_GAMMA[0])
+    ih = 1.0 / h
+    for i in range(n):
+        for j in range(n):
+            E[i, j] = -J[i, j]
+        E[i, i] += fac
+    if not lu_factor(E, piv):
+        return -1
+    for s in range(4):
+        if s == 0:
+            for i in range(n):
+                fs[i] = f0[i]
+        elif s < 3:  # stage 4 reuses stage 3's right-hand side (a4j = a3j)
+            for i in range(n):
+                v = y[i]
+                for j in range(s):
+                    v += R4_A[s, j] * K[j, i]
+                ytmp[i] = v
+            fun(t + min(R4_ALPHA[s], 1.0) * h, ytmp, data, fs)  # autonomous: t matters not
+        for i in range(n):
+            v = fs[i] + h * R4_GAMMA[s] * fx[i]
+            for j in range(s):
+                v += R4_C[s, j] * ih * K[j, i]
+            K[s, i] = v
+        lu_solve(E, piv, K[s])
+        if not _finite(K[s]):
+            return -1
+    for i in range(n):
+        v = y[i]
+        e = 0.0
+        for j in range(4):
+            v += R4_M[j] * K[j, i]
+            e += R4_E[j] * K[j, i]
+        ytmp[i] = v
+        yerr[i] = e
+    return 2
+
+
+def _next_end(t, h, t_end, stops, istop, tout, iout, i1, ros4, rejected):
+    """The next step: ``(end, size, clipped, istop)``; it ends on the next breakpoint (and,
+    for ROS4, output time) when it would reach it (ROS4: within :data:`SPAN_STRETCH`)."""
+    while istop < stops.size and stops[istop] <= t + 1e-12 * max(1.0, abs(t)):
+        istop += 1  # a breakpoint at the step's start, to rounding: passed
+    nxt = t_end
+    if istop < stops.size and stops[istop] < t_end - 1e-12 * max(1.0, abs(t_end)):
+        nxt = stops[istop]
+    if ros4:  # no interpolation: every output is a step's end
+        while iout <= i1 and tout[iout] <= t:
+            iout += 1
+        if iout <= i1 and tout[iout] < nxt:
+            nxt = tout[iout]
+    reach = h * SPAN_STRETCH if ros4 and not rejected else h
+    if t + reach >= nxt - 1e-12 * max(1.0, abs(nxt)):
+        return nxt, nxt - t, True, istop
+    return nxt, h, False, istop
+
+
+def _derivatives(t, y, f0, fun, jac, data, fx, J, fs, autonomous):
+    """The Jacobian into ``J`` and ∂f/∂t into ``fx`` (zero when ``autonomous``); False when
+    either is not finite."""
+    jac(t, y, data, J)
+    if autonomous:
+        fx[:] = 0.0
+        return _finite_matrix(J)
+    return _time_derivative(t, y, f0, fun, data, fx, J, fs)
+
+
+def _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, ros4):
+    """:func:`solve` (``ros4`` False) and :func:`solve_span` (True)."""
     n = y0.size
     t = tout[i0]
     t_end = tout[i1]
@@ -267,14 +398,11 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
         Y[i, i0] = y[i]
     if i1 <= i0:
         return 0, t, 0, 0, 0, h0
-    E = np.empty((n, n))
+    E, J = np.empty((n, n)), np.empty((n, n))
     piv = np.zeros(n, np.int64)
     K = np.empty((6, n))
-    yn = np.empty(n)
-    fx = np.empty(n)
-    fs = np.empty(n)
-    f0 = np.empty(n)
-    f1 = np.empty(n)
+    W = np.empty((6, n))  # the new solution, ∂f/∂t, a work f, f at the step's ends, error
+    yn, fx, fs, f0, f1, yerr = W[0], W[1], W[2], W[3], W[4], W[5]
     fun(t, y, data, f0)
     nfev, njev, nsteps = 1, 0, 0
     if not _finite(f0):
@@ -282,39 +410,36 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
     h = h0 if h0 > 0.0 else _first_step(t, y, f0, rtol, atol, t_end - t)
     istop = np.searchsorted(stops, t, side="right")
     iout = i0 + 1
-    J = np.empty((n, n))
     have_jac, rejected = False, False
     while t < t_end:
-        while istop < stops.size and stops[istop] <= t + 1e-12 * max(1.0, abs(t)):
-            istop += 1  # a breakpoint at the step's start, to rounding: passed
-        nxt = t_end
-        if istop < stops.size and stops[istop] < t_end - 1e-12 * max(1.0, abs(t_end)):
-            nxt = stops[istop]
-        hh = h
-        clipped = t + hh >= nxt - 1e-12 * max(1.0, abs(nxt))
-        if clipped:
-            hh = nxt - t
+        nxt, hh, clipped, istop = _next_end(t, h, t_end, stops, istop, tout, iout, i1, ros4,
+                                            rejected)  # fmt: skip
         if hh <= 1e-14 * max(1.0, abs(t)):
             return 1, t, nfev, njev, nsteps, h
         if not have_jac:
-            jac(t, y, data, J)
             njev += 1
-            nfev += 1
+            nfev += 0 if ros4 else 1  # ∂f/∂t's right-hand side (ROS4: autonomous spans)
             have_jac = True
-            if not _time_derivative(t, y, f0, fun, data, fx, J, fs):
+            if not _derivatives(t, y, f0, fun, jac, data, fx, J, fs, ros4):
                 return 3, t, nfev, njev, nsteps, h
-        m = _stages(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs)
+        if ros4:
+            m = _stages_ros4(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs, yerr)
+        else:
+            m = _stages(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs)
         err = math.inf
-        tn = t
+        tn = nxt if clipped else t + hh
         if m > 0:
             nfev += m
-            err = _norm(K[5], y, yn, rtol, atol)
-            if err <= 1.0:
-                tn = nxt if clipped else t + hh
+            err = _norm(yerr if ros4 else K[5], y, yn, rtol, atol)
+            if err <= 1.0 and clipped and nxt == t_end:
+                # the span's last step: f(tn) would be the next step's, and there is none
+                # (a caller that solves span after span, as a sampled controller, changes
+                # the inputs at tn anyway)
+                err = err if _finite(yn) else math.inf
+            elif err <= 1.0:
                 fun(tn, yn, data, f1)
                 nfev += 1
-                if not _finite(f1):
-                    err = math.inf
+                err = err if _finite(f1) else math.inf
         if err <= 1.0:
             iout = _emit(tout, iout, i1, t, tn - t, y, yn, K, Y)
             t = tn
@@ -333,10 +458,7 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
                 return 2, t, nfev, njev, nsteps, h
         else:
             rejected = True
-            if math.isfinite(err):
-                h = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9))
-            else:
-                h = 0.25 * hh
+            h = hh / max(1.0 / 6.0, min(5.0, err**0.25 / 0.9)) if math.isfinite(err) else 0.25 * hh
     return 0, t, nfev, njev, nsteps, h
 
 
@@ -385,9 +507,10 @@ def _stages_sens(t, y, h, f0, fx, J, L, k, fun, data, E, piv, K, ytmp, fs, r):
         if not _finite(K[s]):
             return -1
     for i in range(n):
-        ytmp[i] = (
-            y[i] + A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i] + K[4, i] + K[5, i]
-        )  # noqa: E501
+        v = y[i] + K[5, i]
+        for j in range(5):
+            v += TAB_A[5, j] * K[j, i]
+        ytmp[i] = v
     return 5
 
 

@@ -76,6 +76,9 @@ _KERNEL_SIGNATURES = {
     "solve": (
         "(_A1, _A1, _t.int64, _t.int64, _A1, _t.float64, _t.float64, _A1, RHS, JAC, DATA, _A2)"
     ),
+    "solve_span": (
+        "(_A1, _A1, _t.int64, _t.int64, _A1, _t.float64, _t.float64, _A1, RHS, JAC, DATA, _A2)"
+    ),
     "run": "(_A1, _A1, _A1, _t.float64, _t.float64, _A1, RHS, JAC, DATA)",
     "run_sens": "(_A1, _A1, _A1, _t.float64, _t.float64, _A1, RHS, JAC, JAC, _t.int64, DATA)",
 }
@@ -291,13 +294,15 @@ def renamed(src: str, name: str) -> str:
     return out
 
 
-def _decorations(text: str, signatures: dict) -> str:
+def _decorations(text: str, signatures: dict, inline: tuple = ()) -> str:
     """The lines that compile every function of ``text`` with numba (``cache=True``): those
-    in ``signatures`` eagerly with theirs, the rest on their first call."""
-    names = sorted({node.name for node in ast.parse(text).body
-                    if isinstance(node, ast.FunctionDef)} - set(signatures))  # fmt: skip
+    in ``signatures`` eagerly with theirs, those in ``inline`` into their callers, the rest
+    on their first call."""
+    defined = {node.name for node in ast.parse(text).body if isinstance(node, ast.FunctionDef)}
+    names = sorted(defined - set(signatures) - set(inline))
     lines = [_TYPES, f"for _name in {names!r}:",
              "    globals()[_name] = _nb.njit(cache=True)(globals()[_name])"]  # fmt: skip
+    lines += [f"{name} = _nb.njit(inline='always', cache=True)({name})" for name in inline]
     lines += [f"{name} = _nb.njit({sig}, cache=True)({name})" for name, sig in signatures.items()]
     return "\n".join(lines) + "\n"
 
@@ -355,7 +360,8 @@ def kernel():
     stops, h0, rtol, atol, fun, jac, data) -> (Y, stats)`` for any system's ``fun`` and
     ``jac`` (compiled once per machine; loaded from numba's cache after)."""
     text = inspect.getsource(rosenbrock) + "\n\n" + _RUN
-    return _load("kernel", text + "\n\n" + _decorations(text, _KERNEL_SIGNATURES))
+    decorations = _decorations(text, _KERNEL_SIGNATURES, rosenbrock.INLINE)
+    return _load("kernel", text + "\n\n" + decorations)
 
 
 def loaded_files() -> list:
@@ -389,7 +395,7 @@ def build(functions: dict, glue: str, n: int, entries: dict | None = None):
         ker = kernel()
         parts = [_HEADER, f"N = {int(n)}\n",
                  f"import sys as _sys\n\nKERNEL = _sys.modules[{ker.__name__!r}]\n"
-                 "solve = KERNEL.solve\n"]  # fmt: skip
+                 "solve = KERNEL.solve\nsolve_span = KERNEL.solve_span\n"]  # fmt: skip
         parts += [renamed(src, name) for name, src in functions.items()]
         parts.append(glue)
         text = "\n\n".join(parts)
