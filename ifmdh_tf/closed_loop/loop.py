@@ -38,7 +38,8 @@ import sympy as sp
 
 from ..errors import DataError
 from ..numeric import codegen
-from ..numeric.results import InputSignal, SimulationResult
+from ..numeric.integration import loop_scale, solve_loop
+from ..numeric.results import InputSignal, LoopResult
 from ..parameters.plausibility import check_load_torque
 from ..physics import model
 from . import inverter, loopgen
@@ -52,7 +53,6 @@ from .controller import (
     load_controller,
     pi_equations,
 )
-from .integration import integrate, loop_scale
 
 __all__ = ["drive_code", "run_loop", "LoopResult", "closed_loop_system", "start_state",
            "true_speed"]  # fmt: skip
@@ -88,28 +88,6 @@ def drive_code(ctrl: Controller | None, inv):
     g = codegen.lambdify(args, list(exprs), vectorised=False)
     jac = codegen.lambdify(args, exprs.jacobian([*states, OMEGA_T]).tolist(), vectorised=False)
     return g, jac, tuple(str(s) for s in states)
-
-
-class LoopResult(SimulationResult):
-    """A simulated record of the drive with its inverter (and controller).
-
-    As :class:`~ifmdh_tf.simulation.fast_path.SimulationResult`; ``u[0]`` is the supply
-    frequency the inverter feeds the motor, ``reference`` the input column that
-    drove it (``n_T_ref_rpm`` or the commanded ``f_s_Hz``), ``x_c`` the drive states.
-    """
-
-    def __init__(self, params, t, x, u, y, stats, reference, ref_name, x_c, names):
-        super().__init__(params, t, x, u, y, stats)
-        self.reference = reference
-        self.ref_name = ref_name
-        self.x_c = x_c
-        self.drive_states = names
-
-    def to_dataframe(self) -> pd.DataFrame:
-        df = super().to_dataframe()
-        if self.ref_name == "n_T_ref_rpm":
-            df.insert(1, "n_T_ref_rpm", self.reference)
-        return df
 
 
 def _inputs(inputs: pd.DataFrame, closed: bool):
@@ -200,23 +178,6 @@ def _start(params, ctrl, ref0, T0, ff0):
     return list(np.asarray(x0, float)), xc + inverter.initial_state(inv, f0)
 
 
-def _functions(rhs_fn, jac_fn, c, sig, ff):
-    """odeint's ``(rhs(z, t), jac(z, t))`` of the generated loop code."""
-    c_rhs, c_jac = c["rhs"], c["jac"]
-
-    def rhs(z, t):
-        w = sig(t)
-        w.append(ff(t)[0] if ff is not None else 0.0)
-        return rhs_fn(t, z.tolist(), w, c_rhs)
-
-    def jac(z, t):
-        w = sig(t)
-        w.append(ff(t)[0] if ff is not None else 0.0)
-        return jac_fn(t, z.tolist(), w, c_jac)
-
-    return rhs, jac
-
-
 def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-6,
              atol=None, jit: bool | None = None) -> LoopResult:  # fmt: skip
     """Simulate the drive with its inverter limits, in open loop or under a controller.
@@ -262,22 +223,10 @@ def run_loop(params, inputs: pd.DataFrame, *, controller=None, rtol: float = 1e-
     sc = loop_scale(params, x0, len(code.states), f_cmd=ref if ctrl is None else None)
     atol = rtol * sc if atol is None else atol
     t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
-    from ..numeric import solver
-
-    note: str | None = None
-    if _jit.enabled(jit) and not any(model.signature(params)[1]):
-        Z, stats = solver.run(solver.loop_module(code), np.array(x0 + xc0), t_eval, sig.kinks,
-                              rtol, atol, _jit.loop_args(sig, ff, c))  # fmt: skip
-    else:
-        if _jit.enabled(jit):
-            note = solver.MAPS_NOTE
-        rhs, jac = _functions(rhs_fn, jac_fn, c, sig, ff)
-        Z, info = integrate(rhs, jac, np.array(x0 + xc0), t_eval, sig.kinks, rtol, atol)
-        stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]),
-                 "njev": int(info["nje"][-1]), "nsteps": int(info["nst"][-1])}  # fmt: skip
+    maps = any(model.signature(params)[1])
+    Z, stats = solve_loop(code, rhs_fn, jac_fn, c, np.array(x0 + xc0), t_eval, sig, ff, rtol,
+                          atol, jit=_jit.enabled(jit), maps=maps)  # fmt: skip
     stats["method"] += ", drive in the loop"
-    if note:
-        stats["note"] = note
     bound = codegen.bind(params)
     Tv = sig.vector(t_eval)[1]
     w_read = bound.outputs(t_eval, Z[:7], np.array([np.zeros(t_eval.size), Tv]))[_OMEGA_T]
@@ -299,14 +248,14 @@ def _sampled(params, ctrl, t, tr, sig, ff, x0, xc0, rtol, atol, delay, jit):
     from .sampled import run_sampled, snap
 
     ref, T = sig.vector(tr)
+    at_now, at_read = snap(tr), snap(np.clip(tr - delay, 0.0, None))  # as the grid holds them
     grid, Zs, f_s, U, XI, stats = run_sampled(params, ctrl, tr, ref, T, ff, x0, xc0, rtol=rtol,
                                               atol=atol, delay=delay, jit=jit)  # fmt: skip
     if delay == 0.0 and grid.size == tr.size:  # the grid is the record's times
         now = past = slice(None)
         Tp = T
     else:
-        now = np.searchsorted(grid, snap(tr))
-        past = np.searchsorted(grid, snap(np.clip(tr - delay, 0.0, None)))
+        now, past = np.searchsorted(grid, at_now), np.searchsorted(grid, at_read)
         Tp = sig.vector(grid[past])[1]
     Y = codegen.bind(params).outputs(grid[past], Zs[:7, past], np.array([f_s[past], Tp]))
     y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}

@@ -42,6 +42,7 @@ import numpy as np
 import sympy as sp
 
 from ..numeric import codegen
+from ..numeric.integration import integrate, loop_scale
 from ..numeric.results import InputSignal
 from ..physics import model
 from . import inverter, loopgen
@@ -162,8 +163,6 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=
     (:func:`~ifmdh_tf.numeric.rosenbrock.solve_span`, two right-hand sides), any other
     Rodas4; a model with correction maps runs here, with a note in the statistics.
     """
-    from .integration import integrate, loop_scale
-
     sig = InputSignal(t, ref, T)
     code, rhs_fn, jac_fn, c, d = loopgen.bound_loop(params, None)
     ts, reads, grid = _grid(t, float(ctrl.sample_time), delay)
@@ -175,8 +174,9 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=
         from ..numeric import solver
 
         if not any(model.signature(params)[1]):
-            args = (params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rtol, atol)
-            return (grid, *_run_compiled(*args))
+            mod = _sampled_module(params, ctrl, code, z.size)
+            return (grid, *_run_compiled(mod, params, ctrl, sig, ff, code, c, d, ts, reads, grid,
+                                         z, xc0, rtol, atol))  # fmt: skip
         note = solver.MAPS_NOTE
     read = reading_function(params)
     held = [0.0]
@@ -353,18 +353,30 @@ def reading_source(signature: tuple) -> str:
     return codegen.source_of(codegen.lambdify(args, expr, vectorised=False), "read_model")
 
 
-def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rtol, atol):
-    """:func:`run_sampled` in compiled code: ``(Z, f_s, u, x_i, stats)``."""
+def _limits(inv):
+    """How the compiled loop limits the command: None, ``"clamp"`` or ``"ramp"``."""
+    return None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
+
+
+def _sampled_module(params, ctrl, code, n: int):
+    """The compiled sampled loop of ``n`` states (:func:`ifmdh_tf.numeric.solver.build`): the
+    loop's code, the PI law and the speed reading, with :data:`_SAMPLED`'s glue."""
+    from ..numeric import solver
+
+    pi_law = pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward), _limits(params.inverter))
+    read_model = reading_source(model.signature(params))
+    fns = {"model_rhs": solver.writing(solver.function_source(code.rhs, "rhs"), "model_rhs"),
+           "model_jac": solver.writing(solver.function_source(code.jac, "jac"), "model_jac"),
+           "pi_law": solver.writing(pi_law, "pi_law"), "read_model": read_model}  # fmt: skip
+    return solver.build(fns, _SAMPLED, n, {"run_sampled": _RUN_SAMPLED_SIGNATURE})
+
+
+def _run_compiled(mod, params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rtol, atol):
+    """:func:`run_sampled` in compiled code (the module ``mod``): ``(Z, f_s, u, x_i, stats)``."""
     from ..numeric import solver
 
     inv, sensors = params.inverter, params.sensors
-    limits = None if inv is None else ("ramp" if inv.ramp > 0 else "clamp")
-    fns = {"model_rhs": solver.writing(solver.function_source(code.rhs, "rhs"), "model_rhs"),
-           "model_jac": solver.writing(solver.function_source(code.jac, "jac"), "model_jac"),
-           "pi_law": solver.writing(pi_law_source(ctrl.anti_windup, bool(ctrl.feedforward),
-                                                   limits), "pi_law"),
-           "read_model": reading_source(model.signature(params))}  # fmt: skip
-    mod = solver.build(fns, _SAMPLED, z.size, {"run_sampled": _RUN_SAMPLED_SIGNATURE})
+    limits = _limits(inv)
     ff0 = ff(0.0)[0] if ff is not None else 0.0
     q = sensors.quantum.get("n_T_rpm") if sensors is not None else None
     a = math.exp(-float(ctrl.sample_time) / ctrl.filter_tau) if ctrl.filter_tau else 0.0

@@ -1,7 +1,7 @@
-"""Simulation results: the result of a run, state scales and the solver-failure report,
-shared by the open-loop path (:mod:`ifmdh_tf.simulation.fast_path`) and the closed loop
-(:mod:`ifmdh_tf.closed_loop.loop`).  The inputs between samples are
-:class:`ifmdh_tf.numeric.signals.InputSignal`.
+"""Simulation results: the result of a run (:class:`SimulationResult`; :class:`LoopResult` with
+the drive in the loop), state scales and the solver-failure report, shared by the open-loop
+path (:mod:`ifmdh_tf.simulation.fast_path`) and the closed loop (:mod:`ifmdh_tf.closed_loop.loop`).
+The inputs between samples are :class:`ifmdh_tf.numeric.signals.InputSignal`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from ..errors import SimulationError
 from ..physics import model
 from .signals import InputSignal
 
-__all__ = ["InputSignal", "SimulationResult", "state_scale", "solver_failure"]
+__all__ = ["InputSignal", "SimulationResult", "LoopResult", "state_scale", "solver_failure"]
 
 
 class SimulationResult:
@@ -109,6 +109,39 @@ class SimulationResult:
             f"<SimulationResult '{self.params.name}': {self.t.size} samples, "
             f"{self.t[0]:g}..{self.t[-1]:g} s, {self.stats.get('nfev', '?')} RHS calls>"
         )
+
+
+class LoopResult(SimulationResult):
+    """A simulated record of the drive with its inverter (and controller).
+
+    As :class:`SimulationResult`; ``u[0]`` is the supply
+    frequency the inverter feeds the motor, ``reference`` the input column that
+    drove it (``n_T_ref_rpm`` or the commanded ``f_s_Hz``), ``x_c`` the drive states
+    (:func:`ifmdh_tf.closed_loop.loop.run_loop`).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd, ifmdh_tf
+    >>> from ifmdh_tf.closed_loop.controller import Controller
+    >>> rec = pd.DataFrame({"time_s": [0.0, 0.1], "n_T_ref_rpm": 700.0, "T_l_Nm": 50.0})
+    >>> res = ifmdh_tf.closed_loop.loop.run_loop(ifmdh_tf.presets.paper(), rec,
+    ...                                          controller=Controller(K_p=0.003, K_i=0.08))
+    >>> res.drive_states, list(res.to_dataframe().columns[:3])
+    (('x_i',), ['time_s', 'n_T_ref_rpm', 'f_s_Hz'])
+    """
+
+    def __init__(self, params, t, x, u, y, stats, reference, ref_name, x_c, names):
+        super().__init__(params, t, x, u, y, stats)
+        self.reference = reference
+        self.ref_name = ref_name
+        self.x_c = x_c
+        self.drive_states = names
+
+    def to_dataframe(self) -> pd.DataFrame:
+        df = super().to_dataframe()
+        if self.ref_name == "n_T_ref_rpm":
+            df.insert(1, "n_T_ref_rpm", self.reference)
+        return df
 
 
 def state_scale(params, x0, f_max):

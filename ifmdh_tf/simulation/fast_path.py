@@ -23,19 +23,11 @@ True
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pandas as pd
 
-from ..numeric import codegen
-from ..numeric.results import (
-    InputSignal,
-    SimulationResult,
-    check_odeint,
-    solver_failure,
-    state_scale,
-)
+from ..numeric import codegen, integration
+from ..numeric.results import InputSignal, SimulationResult, solver_failure, state_scale
 from ..parameters.plausibility import check_load_torque
 from ..physics import model
 from . import data
@@ -102,52 +94,43 @@ def run(params, inputs: pd.DataFrame, *, x0=None, rtol: float = 1e-6, atol=None,
     t, f, T = data.input_arrays(inputs)
     if params.inverter is not None and not _passes(params.inverter, t, f):
         res = _with_inverter(params, inputs, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
-        check_envelope(res, strict)
-        return res
-    check_load_torque(params, T, what="T_l_Nm")
-    sig = InputSignal(t - t[0], f, T)
-    tr = t - t[0]
-    if x0 is None:
-        x0 = start_state(params, float(f[0]), float(T[0]))
     else:
-        x0 = np.asarray(x0, float).ravel()
-        if x0.shape != (7,) or not np.all(np.isfinite(x0)):
-            from ..errors import ParameterError
-
-            raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
-    bound = codegen.bind(params)
-    eff = params.effect("sensor_delay")
-    delay = eff["delay"] if eff is not None else 0.0
-    t_eval = tr
-    if delay > 0:
-        t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None))
-    scale = state_scale(params, x0, float(np.max(f)))
-    if atol is None:
-        atol = rtol * scale
-    rhs, jac = _functions(bound, jit)
-    compiled, note = _compiled(bound, method, jit)
-    try:
-        if compiled is not None:
-            X, stats = _solve_compiled(compiled, sig, bound.p, x0, t_eval, rtol, atol)
-        elif method == "LSODA":
-            X, stats = _odeint(rhs, jac, sig, x0, t_eval, rtol, atol)
-        else:
-            X, stats = _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method)
-    except _NotFinite as exc:
-        solver_failure(exc.why, exc.t, exc.x)
-    if note:
-        stats["note"] = note
-    U_eval = sig.vector(t_eval)
-    Y = bound.outputs(t_eval, X, U_eval)
-    if delay > 0:
-        idx_now = np.searchsorted(t_eval, tr)
-        idx_del = np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))
-        X = X[:, idx_now]
-        Y = Y[:, idx_del]
-    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
-    res = SimulationResult(params, t, X, np.array([f, T]), y, stats)
+        res = _open_loop(params, t, f, T, x0=x0, rtol=rtol, atol=atol, method=method, jit=jit)
     check_envelope(res, strict)
     return res
+
+
+def _open_loop(params, t, f, T, *, x0, rtol, atol, method, jit) -> SimulationResult:
+    """The plain open loop: the run prepared, integrated once, its result built once."""
+    check_load_torque(params, T, what="T_l_Nm")
+    x0 = _first_state(params, f, T, x0)
+    tr = t - t[0]
+    sig = InputSignal(tr, f, T)
+    eff = params.effect("sensor_delay")
+    delay = eff["delay"] if eff is not None else 0.0
+    t_eval = np.union1d(tr, np.clip(tr - delay, 0.0, None)) if delay > 0 else tr
+    if atol is None:
+        atol = rtol * state_scale(params, x0, float(np.max(f)))
+    bound = codegen.bind(params)
+    X, stats = integration.solve_plant(bound, sig, x0, t_eval, rtol, atol, method, jit)
+    Y = bound.outputs(t_eval, X, sig.vector(t_eval))
+    if delay > 0:  # the sensors read the outputs of delay earlier
+        X = X[:, np.searchsorted(t_eval, tr)]
+        Y = Y[:, np.searchsorted(t_eval, np.clip(tr - delay, 0.0, None))]
+    y = {name: Y[i] for i, name in enumerate(model.OUTPUT_NAMES)}
+    return SimulationResult(params, t, X, np.array([f, T]), y, stats)
+
+
+def _first_state(params, f, T, x0) -> np.ndarray:
+    """The run's initial state: ``x0`` checked, or the first sample's steady state."""
+    if x0 is None:
+        return start_state(params, float(f[0]), float(T[0]))
+    x0 = np.asarray(x0, float).ravel()
+    if x0.shape != (7,) or not np.all(np.isfinite(x0)):
+        from ..errors import ParameterError
+
+        raise ParameterError(f"x0 must be 7 finite states {model.STATE_NAMES}")
+    return x0
 
 
 def start_state(params, f0: float, T0: float) -> np.ndarray:
@@ -328,107 +311,3 @@ def _check_method(method) -> None:
     raise ParameterError(
         f"unknown solver method {method!r}; valid methods: {', '.join(METHODS)}{hint}"
     )
-
-
-class _NotFinite(Exception):
-    """Raised from inside the solver callback when the model cannot be evaluated."""
-
-    def __init__(self, t, x, why):
-        super().__init__(why)
-        self.t, self.x, self.why = t, x, why
-
-
-def _guard(fn):
-    """Wrap a generated scalar function: math errors become a clean solver failure."""
-
-    def guarded(t, x, u):
-        try:
-            return fn(t, x, u)
-        except (OverflowError, ZeroDivisionError, ValueError) as exc:
-            raise _NotFinite(t, x, f"the model is not finite here: {exc}") from None
-
-    return guarded
-
-
-def _functions(bound, jit):
-    """Scalar RHS ``f(t, x_list, u_list)`` and Jacobian of the bound model."""
-    f, J, p = bound.rhs, bound.jac_x, bound.p
-    return _guard(lambda t, x, u: f(t, x, u, p)), _guard(lambda t, x, u: J(t, x, u, p))
-
-
-def _odeint(rhs, jac, sig, x0, t_eval, rtol, atol):
-    from scipy.integrate import odeint
-
-    def func(y, t):
-        return rhs(t, y.tolist(), sig(t))
-
-    def dfun(y, t):
-        return jac(t, y.tolist(), sig(t))
-
-    kinks = sig.kinks
-    kw = {}
-    if kinks.size and kinks.size < 20000:
-        kw["tcrit"] = kinks
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with np.errstate(all="ignore"):
-            X, info = odeint(func, x0, t_eval, Dfun=dfun, rtol=rtol, atol=atol,
-                             full_output=True, mxstep=200000, **kw)  # fmt: skip
-    check_odeint(X, info, t_eval)
-    stats = {"method": "LSODA (odeint)", "nfev": int(info["nfe"][-1]), "njev": int(info["nje"][-1]),
-             "nsteps": int(info["nst"][-1])}  # fmt: skip
-    return X.T.copy(), stats
-
-
-def _compiled(bound, method, jit):
-    """The compiled solver's module for ``run`` (or None) and a note when it falls back."""
-    from ..numeric import jit as _jit
-    from ..numeric import solver
-
-    if not _jit.enabled(jit):
-        if jit:
-            from ..errors import ParameterError
-
-            raise ParameterError("jit=True needs numba: pip install 'ifmdh_tf[jit]'")
-        return None, None
-    if method != "LSODA":
-        return None, f"method {method!r} asked for: solve_ivp with the plain right-hand side"
-    mod = solver.plant_module(bound)
-    return mod, (solver.MAPS_NOTE if mod is None else None)
-
-
-def _solve_compiled(mod, sig, p, x0, t_eval, rtol, atol):
-    """The whole run in compiled code (:mod:`ifmdh_tf.numeric.solver`, Rodas4)."""
-    from ..numeric import solver
-
-    data = (solver.input_table(sig), None, np.asarray(p, float))
-    return solver.run(mod, x0, t_eval, sig.kinks, rtol, atol, data)
-
-
-def _ivp(rhs, jac, sig, x0, t_eval, rtol, atol, method):
-    from scipy.integrate import solve_ivp
-
-    m = "LSODA" if method == "LSODA-ivp" else method
-
-    def fun(t, y):
-        return rhs(t, y.tolist(), sig(t))
-
-    def jfun(t, y):
-        return jac(t, y.tolist(), sig(t))
-
-    kw = {} if m in ("RK45", "RK23", "DOP853") else {"jac": jfun}
-    with np.errstate(all="ignore"):
-        try:
-            sol = solve_ivp(fun, (t_eval[0], t_eval[-1]), x0, method=m, t_eval=t_eval,
-                            rtol=rtol, atol=atol, **kw)  # fmt: skip
-        except ValueError as exc:
-            from ..errors import ParameterError
-
-            raise ParameterError(f"solver method {method!r}: {exc}") from None
-    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
-        solver_failure(
-            sol.message, sol.t[-1] if sol.t.size else t_eval[0], sol.y[:, -1] if sol.t.size else x0
-        )
-    stats = {"method": f"{m} (solve_ivp)", "nfev": int(sol.nfev), "njev": int(sol.njev),
-             "nsteps": int(sol.t.size)}  # fmt: skip
-    return sol.y, stats
