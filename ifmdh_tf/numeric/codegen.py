@@ -395,12 +395,9 @@ class Bound:
         sc = {}
         vc = {}
         for prefix, cmap in (("C_p", pm), ("C_m", mm)):
-            f, fw, fp = correction.scalar_functions(cmap)
-            sc.update({prefix: f, prefix + "_dw": fw, prefix + "_dP": fp})
-            if cmap is None:
-                vc.update({prefix: f, prefix + "_dw": fw, prefix + "_dP": fp})
-            else:
-                vc.update(_vector_map(prefix, cmap))
+            names = (prefix, prefix + "_dw", prefix + "_dP")
+            sc.update(zip(names, correction.scalar_functions(cmap), strict=True))
+            vc.update(zip(names, correction.vector_functions(cmap), strict=True))
         self._scalar_maps = sc
         self._vector_maps = vc
 
@@ -500,19 +497,6 @@ def _neutral(key: str) -> float:
     ekey, par = key.split(".", 1)[1].rsplit(".", 1)
     spec = spec_of(ekey).param(par)
     return float(spec.default if spec.default is not None else spec.typical)
-
-
-def _vector_map(prefix, cmap):
-    def f(w, p):
-        return correction.evaluate(cmap, w, p)
-
-    def fw(w, p):
-        return correction.gradient(cmap, w, p)[0]
-
-    def fp(w, p):
-        return correction.gradient(cmap, w, p)[1]
-
-    return {prefix: f, prefix + "_dw": fw, prefix + "_dP": fp}
 
 
 def bind(params) -> Bound:

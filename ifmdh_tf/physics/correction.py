@@ -14,7 +14,7 @@ from bisect import bisect_right
 
 import numpy as np
 
-__all__ = ["evaluate", "gradient", "scalar_functions", "zero_functions"]
+__all__ = ["evaluate", "gradient", "scalar_functions", "vector_functions", "zero_functions"]
 
 
 def _locate(axis: np.ndarray, x: np.ndarray):
@@ -125,6 +125,34 @@ def scalar_functions(cmap):
     def f_p(w, p):
         v00, v01, v10, v11, a, b, _, db = parts(w, p)
         return db * ((1 - a) * (v01 - v00) + a * (v11 - v10))
+
+    return f, f_w, f_p
+
+
+def vector_functions(cmap):
+    """Vectorised closures ``(f, f_speed, f_pressure)`` of :func:`evaluate` and
+    :func:`gradient`, for the generated vectorised functions (outputs, steady states).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ifmdh_tf.parameters.params import CorrectionMap
+    >>> f, f_w, f_p = vector_functions(CorrectionMap([0.0, 100.0], [0.0, 1e7], [[0.0, 1e-6],
+    ...     [2e-6, 3e-6]]))
+    >>> np.round(f(np.array([0.0, 50.0]), np.array([0.0, 5e6])), 15).tolist()
+    [0.0, 1.5e-06]
+    """
+    if cmap is None:
+        return zero_functions()
+
+    def f(w, p):
+        return evaluate(cmap, w, p)
+
+    def f_w(w, p):
+        return gradient(cmap, w, p)[0]
+
+    def f_p(w, p):
+        return gradient(cmap, w, p)[1]
 
     return f, f_w, f_p
 
