@@ -392,8 +392,8 @@ class Bound:
         flat = params.to_dict()
         self.p = [model_value(k, flat[k]) if k in flat else _neutral(k) for k in code.param_keys]
         pm, mm = params.pump.correction, params.hydraulic_motor.correction
-        sc = {}
-        vc = {}
+        sc: dict = {}
+        vc: dict = {}
         for prefix, cmap in (("C_p", pm), ("C_m", mm)):
             names = (prefix, prefix + "_dw", prefix + "_dP")
             sc.update(zip(names, correction.scalar_functions(cmap), strict=True))
