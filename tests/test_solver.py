@@ -95,10 +95,10 @@ def test_rodas4_reports_a_blow_up():
         solver.failed(st[0], st[1], t, np.vstack([Y, np.zeros((6, 3))]))
 
 
-def test_ros4_span_solver_is_fourth_order_and_meets_its_tolerance():
-    """solve_span (ROS4, for autonomous spans): on a stiff linear closed form its step count
-    grows as tol^(-1/4) (fourth order: about 3.2x per factor 100), and the solution is
-    within a few tolerances of the exact answer."""
+def test_span_solver_on_an_autonomous_stiff_closed_form():
+    """solve_span (Rodas4 with ∂f/∂t = 0, for autonomous spans): on a stiff linear closed
+    form within a few tolerances of the exact answer, with the steps and the answer of
+    solve and one right-hand side fewer per step (solve's ∂f/∂t quotient)."""
     from scipy.linalg import expm
 
     A = np.array([[-1.0, 0.3], [2.0, -1e4]])
@@ -110,26 +110,23 @@ def test_ros4_span_solver_is_fourth_order_and_meets_its_tolerance():
     def jac(t, y, d, out):
         out[:] = A
 
-    t = np.linspace(0.0, 2.0, 3)  # few outputs: they do not bound the steps
+    t = np.linspace(0.0, 2.0, 21)
     y0 = np.array([1.0, 3.0])
     exact = np.array([c + expm(A * tt) @ (y0 - c) for tt in t]).T
-    steps = []
-    for rtol in (1e-5, 1e-7, 1e-9):
-        Y = np.zeros((2, t.size))
-        st = rosenbrock.solve_span(y0, t, 0, t.size - 1, np.zeros(0), 0.0, rtol,
-                                   np.full(2, rtol), rhs, jac, None, Y)  # fmt: skip
-        assert st[0] == 0
-        assert np.max(np.abs(Y - exact)) < 5 * rtol  # every output is a step's end
-        steps.append(st[4])
-    growth = np.array(steps[1:]) / np.array(steps[:-1])
-    assert np.all((2.4 < growth) & (growth < 4.5)), steps  # 100^(1/4) = 3.16; order 3: 4.6
+    for rtol in (1e-5, 1e-8):
+        Ys, Yp = np.zeros((2, t.size)), np.zeros((2, t.size))
+        args = (np.zeros(0), 0.0, rtol, np.full(2, rtol), rhs, jac, None)
+        st = rosenbrock.solve(y0, t, 0, t.size - 1, *args, Ys)
+        sp = rosenbrock.solve_span(y0, t, 0, t.size - 1, *args, Yp)
+        assert st[0] == sp[0] == 0
+        assert np.max(np.abs(Yp - exact)) < 5 * rtol
+        np.testing.assert_allclose(Yp, Ys, rtol=1e-12, atol=1e-14)  # ∂f/∂t is 0 here
+        assert sp[4] == st[4] and sp[2] == st[2] - sp[3]  # one f fewer per Jacobian
 
 
-def test_ros4_span_solver_one_span_at_a_time_as_a_sampled_loop_calls_it():
-    """Span after span (each a sample period): the same answer as Rodas4 over all, to the
-    tolerance, with under half Rodas4's right-hand sides span by span (two stages, no
-    ∂f/∂t, no f at the span's end), and never a right-hand side beyond the span (ROS4's
-    second stage lies after the step's end)."""
+def test_span_solver_one_span_at_a_time_as_a_sampled_loop_calls_it():
+    """Span after span (each a sample period, the step carried across): the answer of one
+    run over all, to the tolerance, and never a right-hand side beyond the span."""
     seen = []
 
     def rhs(t, y, d, out):  # an autonomous nonlinear oscillator, damped
@@ -146,21 +143,15 @@ def test_ros4_span_solver_one_span_at_a_time_as_a_sampled_loop_calls_it():
     Y1 = np.zeros((2, t.size))
     rosenbrock.solve(y0, t, 0, t.size - 1, np.zeros(0), 0.0, 1e-10, np.full(2, 1e-12), rhs,
                      jac, None, Y1)  # fmt: skip
-    nfev = {}
-    for name in ("solve", "solve_span"):
-        Y = np.zeros((2, t.size))
-        z, h, nfev[name] = y0.copy(), 0.0, 0
-        for i in range(t.size - 1):
-            seen.clear()
-            st = getattr(rosenbrock, name)(z, t, i, i + 1, np.zeros(0), h, 1e-7,
-                                           np.full(2, 1e-9), rhs, jac, None, Y)  # fmt: skip
-            assert st[0] == 0
-            if name == "solve_span":
-                assert max(seen) <= t[i + 1]
-            z, h, nfev[name] = Y[:, i + 1].copy(), st[5], nfev[name] + st[2]
-        assert np.max(np.abs(Y - Y1)) < 2e-6, name
-    assert nfev["solve_span"] < 0.5 * nfev["solve"]
-    assert nfev["solve_span"] < 3 * (t.size - 1) + 40  # f(t0) and two stages a span
+    Y = np.zeros((2, t.size))
+    z, h = y0.copy(), 0.0
+    for i in range(t.size - 1):
+        seen.clear()
+        st = rosenbrock.solve_span(z, t, i, i + 1, np.zeros(0), h, 1e-7, np.full(2, 1e-9), rhs,
+                                   jac, None, Y)  # fmt: skip
+        assert st[0] == 0 and max(seen) <= t[i + 1]
+        z, h = Y[:, i + 1].copy(), st[5]
+    assert np.max(np.abs(Y - Y1)) < 2e-6
 
 
 # -- the compiled path against the plain one -------------------------------------------------

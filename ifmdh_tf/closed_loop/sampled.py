@@ -157,10 +157,10 @@ def run_sampled(params, ctrl, t, ref, T, ff, x0, xc0, *, rtol, atol, delay, jit=
     fed frequency, the held command and the integrator state it was made with.
 
     ``jit``: the whole run — every sample's reading, filter and PI, and the integration
-    between the samples — in compiled code (:mod:`ifmdh_tf.numeric.solver`): a sample
-    period with the load constant and no output inside is one ROS4 step
-    (:func:`~ifmdh_tf.numeric.rosenbrock.solve_span`, two right-hand sides), any other
-    Rodas4; a model with correction maps runs here, with a note in the statistics.
+    between the samples (Rodas4; without ∂f/∂t where the load is constant over the sample
+    period, :func:`~ifmdh_tf.numeric.rosenbrock.solve_span`) — in compiled code
+    (:mod:`ifmdh_tf.numeric.solver`); a model with correction maps runs here, with a note
+    in the statistics.
     """
     from .integration import integrate, loop_scale
 
@@ -303,10 +303,9 @@ def run_sampled(z0, grid, sidx, ridx, stops, rtol, atol, data, nref, fff, cfg, s
             U[i] = u
             XI[i] = x_used
         if i1 > i0:
-            if i1 == i0 + 1 and frozen(data[0], grid[i0], grid[i1]):
-                # the load constant and no output inside the sample period: ROS4
+            if frozen(data[0], grid[i0], grid[i1]):  # the load constant: ∂f/∂t = 0
                 st = solve_span(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
-            else:  # Rodas4, with ∂f/∂t and its continuous extension
+            else:
                 st = solve(z, grid, i0, i1, stops, h, rtol, atol, fun, jac, data, Z)
             nfev += st[2]
             njev += st[3]
@@ -404,9 +403,7 @@ def _run_compiled(params, ctrl, sig, ff, code, c, d, ts, reads, grid, z, xc0, rt
         solver.failed(status, t_end, grid, Zs)
     w = [U, np.zeros(grid.size), np.zeros(grid.size)]
     f_s = np.broadcast_to(np.asarray(code.f_s(list(Zs[7:]), w, d), float), grid.shape).copy()
-    how = (
-        f"ROS4 and Rodas4 (compiled, numba) between samples of {ctrl.sample_time:g} s, command held"
-    )
+    how = f"Rodas4 (compiled, numba) between samples of {ctrl.sample_time:g} s, command held"
     stats = {"method": how, "nfev": int(nfev), "njev": int(njev), "nsteps": int(nst),
              "samples": int(ts.size)}  # fmt: skip
     return Zs, f_s, U, XI, stats

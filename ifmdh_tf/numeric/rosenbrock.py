@@ -48,26 +48,6 @@ STATUS = {0: "success", 1: "step size underflow", 2: "too many steps",
 
 GAMMA = 0.25
 MAX_STEPS = 5_000_000
-#: :func:`solve_span` tries a span up to this factor longer than the step size proposed as
-#: one step (the step-size control aims below the tolerance, at an error of about 0.66: a
-#: span that a step of the proposed size would split into a step and a sliver is often
-#: within the tolerance in one)
-SPAN_STRETCH = 1.3
-#: ROS4 (:func:`solve_span`; KPP's ``Ros4``): the stages' a_ij and c_ij (row s: stage s),
-#: α_s, γ_s (γ_1 is the matrix's γ), the solution's and the error estimate's weights
-R4_A = np.array([[0.0, 0.0, 0.0], [0.2e01, 0.0, 0.0],
-                 [0.1867943637803922e01, 0.2344449711399156, 0.0],
-                 [0.1867943637803922e01, 0.2344449711399156, 0.0]])  # fmt: skip
-R4_C = np.array([[0.0, 0.0, 0.0], [-0.7137615036412310e01, 0.0, 0.0],
-                 [0.2580708087951457e01, 0.6515950076447975, 0.0],
-                 [-0.2137148994382534e01, -0.3214669691237626, -0.6949742501781779]])  # fmt: skip
-R4_ALPHA = np.array([0.0, 0.114564e01, 0.65521686381559, 0.65521686381559])
-R4_GAMMA = np.array([0.57282, -0.1769193891319233e01, 0.7592633437920482,
-                     -0.1049021087100450])  # fmt: skip
-R4_M = np.array([0.2255570073418735e01, 0.2870493262186792, 0.4353179431840180,
-                 0.1093502252409163e01])  # fmt: skip
-R4_E = np.array([-0.2815431932141155, -0.7276199124938920e-01, -0.1082196201495311,
-                 -0.1093502252409163e01])  # fmt: skip
 #: Rodas4's coefficients (``rodas.f``): a_sj and c_sj as tables (row s: stage s; row 5 of
 #: TAB_A is also the solution's weights, the stages being stiffly accurate), α_s, γ_s
 TAB_A = np.array([
@@ -299,81 +279,22 @@ def solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
 
 
 def solve_span(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y):
-    """:func:`solve` with ROS4 instead of Rodas4, for a span over which the system does not
-    depend on time (the caller knows its inputs are constant there, as a sampled
-    controller's held command and a load between its breakpoints) and which is short
-    against the dynamics, so that it is about one step whatever the method.
-
-    ROS4 is the L-stable Rosenbrock method of order 4(3) with four stages and two new
-    right-hand sides per step (Hairer and Wanner, Solving ODEs II, section IV.7; the
-    coefficients of KPP's ``Ros4``), against Rodas4's five, and four solves against six;
-    the system being autonomous, ∂f/∂t = 0 saves the right-hand side of its difference
-    quotient, and the stage that ROS4 places after the step's end (α₂ = 1.146) is
-    evaluated at the end instead, so that it never reads the inputs beyond the span.  ROS4
-    has no continuous extension: every output time is a step's end (a span with outputs
-    inside is cheaper with :func:`solve`).  The right-hand side at the span's end, which
-    only a next step would use, is not evaluated."""
+    """:func:`solve` for a span over which the system does not depend on time (the caller
+    knows its inputs are constant there, as a sampled controller's held command and a load
+    between its breakpoints): ∂f/∂t = 0, which saves the right-hand side of its difference
+    quotient in every step."""
     return _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, True)
 
 
-def _stages_ros4(t, y, h, f0, fx, J, fun, data, E, piv, K, ytmp, fs, yerr):
-    """One ROS4 step of size ``h`` from ``(t, y)``: stages in ``K[:4]``, the new solution
-    in ``ytmp``, the embedded error in ``yerr``.  Returns the number of right-hand sides,
-    or -1 (singular or not finite)."""
-    n = y.size
-    fac = 1.0 / (h * R4_GAMMA[0])
-    ih = 1.0 / h
-    for i in range(n):
-        for j in range(n):
-            E[i, j] = -J[i, j]
-        E[i, i] += fac
-    if not lu_factor(E, piv):
-        return -1
-    for s in range(4):
-        if s == 0:
-            for i in range(n):
-                fs[i] = f0[i]
-        elif s < 3:  # stage 4 reuses stage 3's right-hand side (a4j = a3j)
-            for i in range(n):
-                v = y[i]
-                for j in range(s):
-                    v += R4_A[s, j] * K[j, i]
-                ytmp[i] = v
-            fun(t + min(R4_ALPHA[s], 1.0) * h, ytmp, data, fs)  # autonomous: t matters not
-        for i in range(n):
-            v = fs[i] + h * R4_GAMMA[s] * fx[i]
-            for j in range(s):
-                v += R4_C[s, j] * ih * K[j, i]
-            K[s, i] = v
-        lu_solve(E, piv, K[s])
-        if not _finite(K[s]):
-            return -1
-    for i in range(n):
-        v = y[i]
-        e = 0.0
-        for j in range(4):
-            v += R4_M[j] * K[j, i]
-            e += R4_E[j] * K[j, i]
-        ytmp[i] = v
-        yerr[i] = e
-    return 2
-
-
-def _next_end(t, h, t_end, stops, istop, tout, iout, i1, ros4, rejected):
-    """The next step: ``(end, size, clipped, istop)``; it ends on the next breakpoint (and,
-    for ROS4, output time) when it would reach it (ROS4: within :data:`SPAN_STRETCH`)."""
+def _next_end(t, h, t_end, stops, istop):
+    """The next step: ``(end, size, clipped, istop)``; it ends on the next breakpoint when
+    it would reach it."""
     while istop < stops.size and stops[istop] <= t + 1e-12 * max(1.0, abs(t)):
         istop += 1  # a breakpoint at the step's start, to rounding: passed
     nxt = t_end
     if istop < stops.size and stops[istop] < t_end - 1e-12 * max(1.0, abs(t_end)):
         nxt = stops[istop]
-    if ros4:  # no interpolation: every output is a step's end
-        while iout <= i1 and tout[iout] <= t:
-            iout += 1
-        if iout <= i1 and tout[iout] < nxt:
-            nxt = tout[iout]
-    reach = h * SPAN_STRETCH if ros4 and not rejected else h
-    if t + reach >= nxt - 1e-12 * max(1.0, abs(nxt)):
+    if t + h >= nxt - 1e-12 * max(1.0, abs(nxt)):
         return nxt, nxt - t, True, istop
     return nxt, h, False, istop
 
@@ -388,8 +309,8 @@ def _derivatives(t, y, f0, fun, jac, data, fx, J, fs, autonomous):
     return _time_derivative(t, y, f0, fun, data, fx, J, fs)
 
 
-def _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, ros4):
-    """:func:`solve` (``ros4`` False) and :func:`solve_span` (True)."""
+def _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, autonomous):
+    """:func:`solve` (``autonomous`` False) and :func:`solve_span` (True)."""
     n = y0.size
     t = tout[i0]
     t_end = tout[i1]
@@ -401,8 +322,8 @@ def _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, ros4):
     E, J = np.empty((n, n)), np.empty((n, n))
     piv = np.zeros(n, np.int64)
     K = np.empty((6, n))
-    W = np.empty((6, n))  # the new solution, ∂f/∂t, a work f, f at the step's ends, error
-    yn, fx, fs, f0, f1, yerr = W[0], W[1], W[2], W[3], W[4], W[5]
+    W = np.empty((5, n))  # the new solution, ∂f/∂t, a work f, f at the step's ends
+    yn, fx, fs, f0, f1 = W[0], W[1], W[2], W[3], W[4]
     fun(t, y, data, f0)
     nfev, njev, nsteps = 1, 0, 0
     if not _finite(f0):
@@ -412,25 +333,21 @@ def _solve(y0, tout, i0, i1, stops, h0, rtol, atol, fun, jac, data, Y, ros4):
     iout = i0 + 1
     have_jac, rejected = False, False
     while t < t_end:
-        nxt, hh, clipped, istop = _next_end(t, h, t_end, stops, istop, tout, iout, i1, ros4,
-                                            rejected)  # fmt: skip
+        nxt, hh, clipped, istop = _next_end(t, h, t_end, stops, istop)
         if hh <= 1e-14 * max(1.0, abs(t)):
             return 1, t, nfev, njev, nsteps, h
         if not have_jac:
             njev += 1
-            nfev += 0 if ros4 else 1  # ∂f/∂t's right-hand side (ROS4: autonomous spans)
+            nfev += 0 if autonomous else 1  # ∂f/∂t's right-hand side
             have_jac = True
-            if not _derivatives(t, y, f0, fun, jac, data, fx, J, fs, ros4):
+            if not _derivatives(t, y, f0, fun, jac, data, fx, J, fs, autonomous):
                 return 3, t, nfev, njev, nsteps, h
-        if ros4:
-            m = _stages_ros4(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs, yerr)
-        else:
-            m = _stages(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs)
+        m = _stages(t, y, hh, f0, fx, J, fun, data, E, piv, K, yn, fs)
         err = math.inf
         tn = nxt if clipped else t + hh
         if m > 0:
             nfev += m
-            err = _norm(yerr if ros4 else K[5], y, yn, rtol, atol)
+            err = _norm(K[5], y, yn, rtol, atol)
             if err <= 1.0 and clipped and nxt == t_end:
                 # the span's last step: f(tn) would be the next step's, and there is none
                 # (a caller that solves span after span, as a sampled controller, changes
