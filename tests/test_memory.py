@@ -475,6 +475,45 @@ def test_folded_fit_agrees_with_scipys_on_the_whole_jacobian(monkeypatch):
     assert new.chi2 == pytest.approx(old.chi2, rel=1e-6)
 
 
+def test_folded_fit_integrates_no_sensitivities_again_at_its_solution(monkeypatch):
+    """The covariance of a folded fit comes from the triangular factor the trust region
+    already folded at the accepted point: one sensitivity integration per Jacobian the
+    solver counts (not one more at the solution), and the same standard errors and
+    correlations as the factor folded afresh there."""
+    import ifmdh_tf
+    from ifmdh_tf.diagnosis import synthetic
+    from ifmdh_tf.fit import solver
+    from ifmdh_tf.paper import cases
+
+    p = ifmdh_tf.presets.paper()
+    truth = p.replace({"hydraulic_motor.C_pm": 1.2 * p.hydraulic_motor.C_pm})
+    rec = synthetic.record(truth, cases.case2_inputs(duration=3.0, sample_rate=100.0), seed=3,
+                           channels=["p_MPa", "n_T_rpm"])  # fmt: skip
+    keys = ["pump.C_wp", "hydraulic_motor.C_pm"]
+    calls = []
+    real = solver.sensitivities
+
+    def counting(*a, **kw):
+        calls.append(1)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(solver, "sensitivities", counting)
+    res = solver.fit(rec, p, keys, noise={"p_MPa": 0.02, "n_T_rpm": 0.5}, warn=False)
+    assert res.success and res.njev >= 2
+    assert len(calls) == res.njev
+    # the reference: the Jacobian folded again at the solution
+    sigma = np.array([[0.02], [0.5]])
+    scales = np.array([solver.parameter_scale(p, k) for k in keys])
+    prob = solver._Objective(p, rec, tuple(keys), ["p_MPa", "n_T_rpm"], scales,
+                             np.array([rec[c].to_numpy(float) for c in ("p_MPa", "n_T_rpm")]),
+                             1.0 / sigma, None, 1e-7, 1e-6, None)  # fmt: skip
+    z = np.array([res.values[k] for k in keys]) / scales
+    r = prob.residual(z)
+    cov_z, _ = parameter_covariance(prob.fold(z, r)[0], tuple(keys), rows=r.size)
+    cov = cov_z * res.redchi * np.outer(scales, scales)
+    np.testing.assert_allclose([res.stderr[k] for k in keys], np.sqrt(np.diag(cov)), rtol=1e-6)
+
+
 def test_a_frames_digest_written_in_row_blocks_is_that_of_its_whole_csv(monkeypatch):
     """The provenance digest of a record given as a frame is the SHA-256 of the frame
     written as CSV, also when written 7 rows at a time (header once, NaN as empty)."""

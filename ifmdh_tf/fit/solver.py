@@ -155,7 +155,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     fitted = prob.params_at(theta)
     r = prob.residual(z)
     if folded:
-        Jz = prob.fold(z, r)[0]  # k × k, with the singular values of the Jacobian
+        Jz = sol.R  # k × k at the solution, with the singular values of the Jacobian
     elif jac == "sensitivity":
         sol.jac = None  # the solver's last one is not at the solution: not held beside it
         Jz = prob.jacobian(z)

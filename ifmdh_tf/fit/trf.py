@@ -57,13 +57,18 @@ MESSAGES = {
 
 @dataclass
 class TrfResult:
-    """The end of a :func:`trf` run (the fields of scipy's result that a fit uses)."""
+    """The end of a :func:`trf` run (the fields of scipy's result that a fit uses).
+
+    ``R`` is the triangular factor of the Jacobian at ``x`` (the last ``fold``'s, which is
+    always at the accepted point), so the caller need not fold the Jacobian there again.
+    """
 
     x: np.ndarray
     cost: float
     nfev: int
     njev: int
     status: int
+    R: np.ndarray | None = None
 
     @property
     def message(self) -> str:
@@ -221,7 +226,7 @@ def _bounded(fun, fold, x, f, R, qf, lb, ub, ftol, xtol, gtol, max_nfev):
             R, qf = fold(x, f)
             njev += 1
             g = R.T @ qf
-    return TrfResult(x=x, cost=cost, nfev=nfev, njev=njev, status=status or 0)
+    return TrfResult(x=x, cost=cost, nfev=nfev, njev=njev, status=status or 0, R=R)
 
 
 def _unbounded(fun, fold, x, f, R, qf, ftol, xtol, gtol, max_nfev):
@@ -270,7 +275,7 @@ def _unbounded(fun, fold, x, f, R, qf, ftol, xtol, gtol, max_nfev):
             R, qf = fold(x, f)
             njev += 1
             g = R.T @ qf
-    return TrfResult(x=x, cost=cost, nfev=nfev, njev=njev, status=status or 0)
+    return TrfResult(x=x, cost=cost, nfev=nfev, njev=njev, status=status or 0, R=R)
 
 
 def _select_step(x, J_h, diag_h, g_h, p, p_h, d, Delta, lb, ub, theta):
