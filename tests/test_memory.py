@@ -531,3 +531,19 @@ def test_a_frames_digest_written_in_row_blocks_is_that_of_its_whole_csv(monkeypa
         monkeypatch.setattr(evidence, "CSV_ROWS", rows)
         got = evidence.provenance(df, ifmdh_tf.presets.paper())["record_sha256"]
         assert got == want, rows
+
+
+@pytest.mark.parametrize("shape", [(700, 5), (40_000, 33), (3, 6), (1, 1), (6, 6)])
+def test_triangular_factor_is_numpys_qr_r_bit_for_bit(shape):
+    """The direct LAPACK factor of the folds is numpy's ``qr(mode="r")`` exactly, from a C- or
+    Fortran-ordered block, factored in place or not; a fold of two blocks has the Gram
+    matrix of the stacked rows."""
+    from ifmdh_tf.fit.trf import fold_block, triangular
+
+    A = np.random.default_rng(shape[0]).standard_normal(shape)
+    want = np.linalg.qr(A, mode="r")
+    assert np.array_equal(triangular(A), want)
+    assert np.array_equal(triangular(np.asfortranarray(A), overwrite=True), want)
+    h = shape[0] // 2
+    R = fold_block(fold_block(None, A[:h]) if h else None, A[h:])
+    np.testing.assert_allclose(R.T @ R, A.T @ A, rtol=1e-10, atol=1e-10 * np.abs(A).max() ** 2)

@@ -139,14 +139,15 @@ def _lstsq_gain(blocks, n_cols: int, n_rows: int):
     is then that of ``numpy.linalg.lstsq`` on the whole of X (same singular values, same
     cut-off ``eps·max(rows, columns)``).
     """
-    R = np.zeros((0, n_cols + 1))
+    from ..fit.trf import fold_rows
+
+    R = None
     nonzero = False
     for X, y in blocks:
         nonzero = nonzero or bool(np.any(X))
         for i in range(0, X.shape[0], CHUNK_ROWS):
-            A = np.hstack([X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS, None]])
-            R = np.asarray(np.linalg.qr(np.vstack([R, A]), mode="r"))
-    if not nonzero:
+            R = fold_rows(R, X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS])
+    if not nonzero or R is None:
         return None
     if R.shape[0] < n_cols + 1:
         R = np.vstack([R, np.zeros((n_cols + 1 - R.shape[0], n_cols + 1))])

@@ -267,6 +267,7 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
     one channel and at most :data:`CHUNK_ROWS` rows at a time.
     """
     from ..fit import sensitivities
+    from ..fit.trf import fold_block
 
     cand = None
     if sig.pending is not None:
@@ -278,7 +279,7 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
         n, k1 = fixed.shape
         kc = len(cand.keys) if cand is not None else 0
         kd = sig.delay[c].shape[1] if sig.delay is not None else 0
-        A = np.empty((n, k1 + kc + kd + 1))
+        A = np.empty((n, k1 + kc + kd + 1), order="F")  # LAPACK's column order
         A[:, :k1] = fixed
         if cand is not None:
             dy = cand.channel(c)[1]
@@ -291,8 +292,7 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
             A[:, k1 + kc : k1 + kc + kd] = sig.delay[c]
         A[:, -1] = np.asarray(rw[c], float)
         for i in range(0, A.shape[0], CHUNK_ROWS):
-            chunk = A[i : i + CHUNK_ROWS]
-            R = np.asarray(np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r"))
+            R = fold_block(R, A[i : i + CHUNK_ROWS])
     assert R is not None
     k1 = R.shape[1]
     if R.shape[0] < k1:

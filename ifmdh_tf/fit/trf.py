@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.linalg import norm
-from scipy.linalg import svd
+from scipy.linalg import lapack, svd
 
 # scipy's own step helpers (unchanged since scipy 0.17): the same arithmetic as least_squares.
 # They live in a private module; should a scipy release move them, AVAILABLE is False and the
@@ -44,7 +44,7 @@ except ImportError:  # pragma: no cover - depends on the scipy release
 else:
     AVAILABLE = True
 
-__all__ = ["trf", "fold_rows", "TrfResult", "AVAILABLE", "MESSAGES"]
+__all__ = ["trf", "fold_rows", "triangular", "fold_block", "TrfResult", "AVAILABLE", "MESSAGES"]
 
 MESSAGES = {
     0: "The maximum number of function evaluations is exceeded.",
@@ -79,6 +79,74 @@ class TrfResult:
         return self.status > 0
 
 
+def triangular(A: np.ndarray, *, overwrite: bool = False) -> np.ndarray:
+    """The triangular factor ``R`` of ``A = Q·R`` (``numpy.linalg.qr(A, mode="r")``).
+
+    LAPACK's ``dgeqrf`` called directly, with its optimal workspace as numpy queries it (so
+    the same Householder steps and the same ``R``); numpy's ``mode="r"`` takes two to six
+    times as long on the tall, narrow blocks the fits and score tests fold.  A
+    Fortran-ordered ``A`` with ``overwrite=True`` is factored in place (no copy).
+
+    Parameters
+    ----------
+    A : ndarray of shape (m, n)
+    overwrite : bool
+        Whether ``A``'s storage may be reused (only when it is Fortran-ordered float64).
+
+    Returns
+    -------
+    ndarray of shape (min(m, n), n)
+        Upper triangular.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.random.default_rng(1).standard_normal((40, 3))
+    >>> bool(np.array_equal(triangular(A), np.linalg.qr(A, mode="r")))
+    True
+    """
+    m, n = A.shape
+    if m == 0 or n == 0:
+        return np.zeros((0 if m == 0 else min(m, n), n))
+    qr, _tau, _work, info = lapack.dgeqrf(A, lwork=_lwork(m, n), overwrite_a=overwrite)
+    if info != 0:  # pragma: no cover - only for a bad argument
+        raise ValueError(f"dgeqrf failed (info = {info})")
+    return np.triu(qr[: min(m, n)])
+
+
+def _lwork(m: int, n: int) -> int:
+    """dgeqrf's optimal workspace for an m × n matrix (its own query)."""
+    key = (m, n)
+    if key not in _LWORK:
+        if len(_LWORK) > 256:
+            _LWORK.clear()
+        _LWORK[key] = max(int(lapack.dgeqrf(np.empty((m, n), order="F"), lwork=-1)[2][0]), 1)
+    return _LWORK[key]
+
+
+_LWORK: dict = {}
+
+
+def fold_block(R: np.ndarray | None, A: np.ndarray) -> np.ndarray:
+    """The triangular factor of ``[R; A]`` (``R`` None: of ``A``), formed in one
+    Fortran-ordered buffer that LAPACK factors in place.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.random.default_rng(2).standard_normal((30, 4))
+    >>> R = fold_block(fold_block(None, A[:10]), A[10:])
+    >>> bool(np.allclose(R.T @ R, A.T @ A))
+    True
+    """
+    top = 0 if R is None else R.shape[0]
+    buf = np.empty((top + A.shape[0], A.shape[1]), order="F")
+    if R is not None:
+        buf[:top] = R
+    buf[top:] = A
+    return triangular(buf, overwrite=True)
+
+
 def fold_rows(R: np.ndarray | None, J: np.ndarray, f: np.ndarray) -> np.ndarray:
     """The triangular factor of ``[R; [J | f]]``: one block of rows folded into ``R``.
 
@@ -107,10 +175,13 @@ def fold_rows(R: np.ndarray | None, J: np.ndarray, f: np.ndarray) -> np.ndarray:
     True
     """
     k = J.shape[1]
-    A = np.hstack([J, f[:, None]])
+    top = 0 if R is None else R.shape[0]
+    buf = np.empty((top + J.shape[0], k + 1), order="F")
     if R is not None:
-        A = np.vstack([R, A])
-    out = np.asarray(np.linalg.qr(A, mode="r"))
+        buf[:top] = R
+    buf[top:, :k] = J
+    buf[top:, k] = f
+    out = triangular(buf, overwrite=True)
     if out.shape[0] < k + 1:
         out = np.vstack([out, np.zeros((k + 1 - out.shape[0], k + 1))])
     return out
