@@ -127,7 +127,7 @@ CHUNK_ROWS = 1 << 15
 #: most response values (samples × basis columns × channels) the location stage holds at
 #: once; beyond it an equation's responses are formed a few channels at a time (the
 #: propagation then runs once per group: memory against time, the same numbers)
-RESPONSE_VALUES = 1 << 23
+RESPONSE_VALUES = 1 << 21
 
 
 def _lstsq_gain(blocks, n_cols: int, n_rows: int):
@@ -147,6 +147,7 @@ def _lstsq_gain(blocks, n_cols: int, n_rows: int):
         nonzero = nonzero or bool(np.any(X))
         for i in range(0, X.shape[0], CHUNK_ROWS):
             R = fold_rows(R, X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS])
+        del X, y  # before the next block is formed
     if not nonzero or R is None:
         return None
     if R.shape[0] < n_cols + 1:
@@ -185,7 +186,11 @@ def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
             dy = _response(steps, j, range(g, min(g + group, len(channels))))
             for i, c in enumerate(channels[g : g + group]):
                 m = noise.channels[c]
-                yield m.whiten(dy[i] * model.CHANNELS[c][1] / m.sigma), rws[c]
+                x = dy[i]
+                x *= model.CHANNELS[c][1]  # in place: each response is used once
+                x /= m.sigma
+                yield m.whiten(x), rws[c]
+                del x
             del dy
 
     def sensor_blocks(c):

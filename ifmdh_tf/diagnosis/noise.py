@@ -136,8 +136,9 @@ class ChannelNoise:
         if self.keep is not None and x.shape[0] == self.keep.size:
             x = x * (self.keep[:, None] if x.ndim == 2 else self.keep)
         s = np.sqrt(self.psd(x.shape[0])) / self.sigma
-        d = dct(x)
-        return d / (s[:, None] if d.ndim == 2 else s)
+        d = dct(x)  # a new array: divided in place
+        d /= s[:, None] if d.ndim == 2 else s
+        return d
 
     def to_dict(self) -> dict:
         return {"sigma": self.sigma, "white": self.white, "ar": self.ar, "phi": self.phi,
