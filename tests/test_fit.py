@@ -178,3 +178,50 @@ def test_noise_level_is_unbiased_and_robust():
     est = [fit.noise_level(smooth + rng.normal(0, 0.7, t.size)) for _ in range(50)]
     assert np.mean(est) == pytest.approx(0.7, rel=0.01)
     assert np.std(est) < 0.02
+
+
+@pytest.mark.parametrize("kt", [0, 1, 5, 16])
+def test_sensitivity_iteration_matrix_is_the_kronecker_block_diagonal(kt):
+    """LSODA's iteration matrix of the augmented system, set entry by entry, is
+    ``diag(f_x, kron(f_x, I))`` (the straightforward construction)."""
+    from scipy.linalg import block_diag
+
+    from ifmdh_tf.fit.jacobian import iteration_matrix
+
+    fx = np.random.default_rng(kt).standard_normal((7, 7))
+    want = block_diag(fx, np.kron(fx, np.eye(kt))) if kt else fx
+    assert np.array_equal(iteration_matrix(fx, kt), want)
+
+
+def test_a_whitened_fit_summarises_itself_from_its_own_simulations(monkeypatch):
+    """The fit's NRMSE before and after come from the simulations its residuals already ran
+    (at the start and at the solution): at most one simulation beyond the solver's own
+    evaluations (the solution's, when the last trial point was rejected), and the same
+    NRMSE as simulating the initial and fitted models afresh."""
+    from ifmdh_tf.diagnosis.noise import ChannelNoise
+    from ifmdh_tf.fit import problem, solver
+    from ifmdh_tf.paper import cases
+
+    p = ifmdh_tf.presets.paper()
+    truth = p.replace({"hydraulic_motor.C_pm": 1.2 * p.hydraulic_motor.C_pm})
+    chans = ["p_MPa", "n_T_rpm"]
+    rec = synthetic.record(truth, cases.case2_inputs(duration=3.0, sample_rate=100.0), seed=3,
+                           channels=chans)  # fmt: skip
+    keys = ["pump.C_wp", "hydraulic_motor.C_pm"]
+    whiten = {"p_MPa": ChannelNoise(white=0.01, ar=0.01, phi=0.8, dt=0.01).whiten}
+    calls = []
+    real = solver.simulate_channels
+
+    def counting(*a, **kw):
+        calls.append(1)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(solver, "simulate_channels", counting)
+    res = solver.fit(rec, p, keys, noise={"p_MPa": 0.02, "n_T_rpm": 0.5}, whiten=whiten,
+                     warn=False)  # fmt: skip
+    assert res.success and res.nfev >= 3
+    assert len(calls) <= res.nfev + 1
+    y = {c: rec[c].to_numpy(float) for c in chans}
+    for model, got in ((res.params_initial, res.nrmse_before), (res.params, res.nrmse_after)):
+        sim = real(model, rec, chans, 1e-7, None)
+        assert got == {c: problem.nrmse(y[c], sim[i]) for i, c in enumerate(chans)}

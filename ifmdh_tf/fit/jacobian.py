@@ -449,14 +449,41 @@ def _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     return Z, stats
 
 
+@lru_cache(maxsize=16)
+def _kron_index(kt: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``kron(f_x, I_kt)`` puts ``f_x[a, b]`` in the augmented matrix: rows
+    ``7 + a·kt + i``, columns ``7 + b·kt + i`` (flattened in ``(a, b, i)`` order)."""
+    a, b, i = np.meshgrid(np.arange(7), np.arange(7), np.arange(kt), indexing="ij")
+    return (7 + a * kt + i).ravel(), (7 + b * kt + i).ravel()
+
+
+def iteration_matrix(fx: np.ndarray, kt: int) -> np.ndarray:
+    """The block-diagonal iteration matrix ``diag(f_x, kron(f_x, I_kt))`` of the augmented
+    system (state and ``kt`` sensitivity columns), set entry by entry: numpy's ``kron``
+    took most of the time of LSODA's Jacobian calls.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fx = np.arange(49.0).reshape(7, 7)
+    >>> M = iteration_matrix(fx, 3)
+    >>> bool(np.array_equal(M[7:, 7:], np.kron(fx, np.eye(3)))), M.shape
+    (True, (28, 28))
+    """
+    n_aug = 7 * (kt + 1)
+    M = np.zeros((n_aug, n_aug))
+    M[:7, :7] = fx
+    if kt:
+        rows, cols = _kron_index(kt)
+        M[rows, cols] = np.repeat(np.asarray(fx, float).ravel(), kt)
+    return M
+
+
 def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     """Integrate state and sensitivities together (LSODA, block-diagonal iteration matrix)."""
     from scipy.integrate import odeint
 
     from ..simulation import fast_path as simulation
-
-    n_aug = 7 * (kt + 1)
-    eye_k = np.eye(kt)
 
     def func(z, tt):
         zl = z.tolist()
@@ -465,12 +492,7 @@ def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     def dfun(z, tt):
         # block-diagonal iteration matrix (the ∂(f_x S)/∂x coupling only affects how fast
         # the corrector converges, not what it converges to)
-        fx = np.array(J(tt, z[:7].tolist(), sig(tt), p))
-        M = np.zeros((n_aug, n_aug))
-        M[:7, :7] = fx
-        if kt:
-            M[7:, 7:] = np.kron(fx, eye_k)
-        return M
+        return iteration_matrix(np.array(J(tt, z[:7].tolist(), sig(tt), p), float), kt)
 
     z0 = np.concatenate([x0, S0.ravel()])
     at = np.concatenate([atol, np.repeat(atol, kt)])

@@ -133,6 +133,7 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     sigma, y_init = _weights(noise, channels, y_meas, base, df, rtol, x0)
     w = 1.0 / sigma[:, None]
     prob = _Objective(base, df, keys, channels, scales, y_meas, w, whiten, rtol, jac_rtol, x0)
+    prob.keep_first = y_init is None  # else the start's outputs are simulated already
     z0 = th0 / scales
     zl, zh = lo / scales, hi / scales
     # start strictly inside: the trust-region-reflective scaling makes steps from a point
@@ -167,13 +168,9 @@ def fit(data_df: pd.DataFrame, params, keys, *, initial: dict | None = None,
     if warn:
         for msg in notes:
             warnings.warn(msg, IfmdhWarning, stacklevel=2)
-    y_fit = (
-        simulate_channels(fitted, df, channels, rtol, x0)
-        if whiten
-        else (y_meas - r.reshape(len(channels), n_s) / w)
-    )
+    y_fit = prob.outputs_at(z, fitted) if whiten else (y_meas - r.reshape(len(channels), n_s) / w)
     if y_init is None:
-        y_init = simulate_channels(base, df, channels, rtol, x0)
+        y_init = prob.outputs_at(None, base)
     at_bound = {kk: bool(np.isclose(z[i], zl[i]) or np.isclose(z[i], zh[i]))
                 for i, kk in enumerate(keys)}  # fmt: skip
     return FitResult(
@@ -310,6 +307,11 @@ class _Objective:
         self.cache: dict = {}
         self.failed: list = []
         self.evaluated = False
+        # simulated outputs of the last residual and of the first (the start's, when the
+        # start is the base parameter set itself), so the fit's summary simulates neither again
+        self.outputs: dict = {}
+        self.first: tuple | None = None
+        self.keep_first = True
 
     def params_at(self, theta):
         return with_values(self.base, dict(zip(self.keys, (float(v) for v in theta),
@@ -330,10 +332,26 @@ class _Objective:
                 self.failed.append(f"{at}: {exc}")
                 return np.full(self.y_meas.size, 1e6)
             self.cache.clear()
+            self.outputs = {key: ys}
+            if self.first is None and self.keep_first:
+                self.first = (z * self.scales, ys)
             rw = (self.y_meas - ys) * self.w
             self.cache[key] = _whitened(rw, self.channels, self.whiten).ravel()
             self.evaluated = True
         return self.cache[key]
+
+    def outputs_at(self, z, params):
+        """Simulated outputs of ``params``: those of the residual at ``z`` (or, ``z`` None,
+        of the first residual, if its parameters are exactly those of ``params``) when
+        held, else simulated."""
+        if z is not None and z.tobytes() in self.outputs:
+            return self.outputs[z.tobytes()]
+        if z is None and self.first is not None:
+            theta, ys = self.first
+            flat = params.to_dict()
+            if all(float(theta[i]) == flat.get(k) for i, k in enumerate(self.keys)):
+                return ys
+        return simulate_channels(params, self.df, self.channels, self.rtol, self.x0)
 
     def jacobian(self, z):
         s = sensitivities(self.params_at(z * self.scales), self.df, self.keys, x0=self.x0,
