@@ -131,3 +131,26 @@ def test_smooth_test_keeps_its_level_on_noise_with_two_correlation_times():
         nm = estimate_channel(x, K, dt)
         alarms += smooth_test(x, nm, K, 0.01).flag
     assert alarms <= 7
+
+
+@pytest.mark.parametrize("binned", [False, True])
+def test_noise_search_grid_at_once_is_the_scalar_cost_point_by_point(binned):
+    """The coarse grid of the noise search, evaluated in one pass per correlation time, has
+    the Whittle cost of every point as the scalar cost gives it and the same best point,
+    on raw and on binned ordinates of a coloured residual."""
+    from ifmdh_tf.diagnosis import noise as nz
+
+    rng = np.random.default_rng(11)
+    n, K = 4000, 40
+    e = rng.standard_normal(n)
+    r = 0.3 * e + np.convolve(rng.standard_normal(n), 0.9 ** np.arange(40))[:n]
+    d2 = nz.dct(r)[K:] ** 2
+    cosw = np.cos(np.pi * np.arange(K, n) / n)
+    db, cb, wb = nz._binned(d2, cosw) if binned else (d2, cosw, None)
+    lts = np.linspace(np.log(1 / 3), np.log(200.0), 16)
+    lrs = np.linspace(np.log(1e-7), np.log(1e3), 21)
+    got = nz.grid_costs(db, cb, wb, lts, lrs)
+    ref = np.array([[nz._cost(db, cb, np.exp(-1 / np.exp(a)), np.exp(b), wb)[0] for b in lrs]
+                    for a in lts])  # fmt: skip
+    np.testing.assert_allclose(got, ref, rtol=1e-13)
+    assert np.argmin(got) == np.argmin(ref)

@@ -214,6 +214,38 @@ def _binned(d2: np.ndarray, cosw: np.ndarray):
             cosw[: nb * _BIN].reshape(nb, _BIN).mean(axis=1), np.full(nb, float(_BIN)))  # fmt: skip
 
 
+def grid_costs(d2: np.ndarray, cosw: np.ndarray, w, lts, lrs) -> np.ndarray:
+    """The Whittle costs of :func:`_cost` on the grid ``log τ × log ρ`` (``lts`` × ``lrs``,
+    τ in samples) at once: shape (len(lts), len(lrs)), one correlation time's spectra in one
+    (len(lrs), ordinates) array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cosw = np.cos(np.pi * np.arange(10, 400) / 400)
+    >>> d2 = 1.0 + 0.1 * np.sin(np.arange(390.0)) ** 2
+    >>> got = grid_costs(d2, cosw, None, [0.0, 1.0], [-1.0, 0.5])
+    >>> ref = [[_cost(d2, cosw, np.exp(-1 / np.exp(a)), np.exp(b))[0] for b in (-1.0, 0.5)]
+    ...        for a in (0.0, 1.0)]
+    >>> bool(np.allclose(got, ref, rtol=1e-12))
+    True
+    """
+    rho = np.exp(np.asarray(lrs, float))[:, None]
+    out = np.empty((len(lts), len(lrs)))
+    M = float(d2.size if w is None else np.sum(w))
+    for i, lt in enumerate(lts):
+        phi = math.exp(-1.0 / math.exp(float(lt)))
+        h = rho + ((1.0 - phi) ** 2 / (1.0 - 2.0 * phi * cosw + phi**2))[None, :]
+        if w is None:
+            c = np.sum(d2 / h, axis=1) / M
+            logs = np.sum(np.log(h), axis=1)
+        else:
+            c = np.sum(w * d2 / h, axis=1) / M
+            logs = np.sum(w * np.log(h), axis=1)
+        out[i] = M * np.log(np.maximum(c, 1e-300)) + logs + M
+    return out
+
+
 def _fit_ar(d2: np.ndarray, cosw: np.ndarray, tau_max: float):
     """Minimise the Whittle cost over log τ (samples) and log ρ: ``(cost, φ, ρ, c)`` (the
     search on bins of :data:`_BIN` ordinates, the cost returned on all of them).
@@ -235,9 +267,10 @@ def _fit_ar(d2: np.ndarray, cosw: np.ndarray, tau_max: float):
         lr = min(max(z[1], lr_lo), lr_hi)
         return _cost(db, cb, math.exp(-1.0 / math.exp(lt)), math.exp(lr), wb)[0]
 
-    grid = [(cost((lt, lr)), lt, lr) for lt in np.linspace(lt_lo, lt_hi, 16)
-            for lr in np.linspace(lr_lo, lr_hi, 21)]  # fmt: skip
-    _, lt, lr = min(grid)
+    lts, lrs = np.linspace(lt_lo, lt_hi, 16), np.linspace(lr_lo, lr_hi, 21)
+    costs = grid_costs(db, cb, wb, lts, lrs)
+    i, j = np.unravel_index(int(np.argmin(costs)), costs.shape)  # the first of a tie
+    lt, lr = float(lts[i]), float(lrs[j])
     res = minimize(cost, [lt, lr], method="Nelder-Mead",
                    options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 400})  # fmt: skip
     lt = min(max(float(res.x[0]), lt_lo), lt_hi)
