@@ -225,3 +225,24 @@ def test_a_whitened_fit_summarises_itself_from_its_own_simulations(monkeypatch):
     for model, got in ((res.params_initial, res.nrmse_before), (res.params, res.nrmse_after)):
         sim = real(model, rec, chans, 1e-7, None)
         assert got == {c: problem.nrmse(y[c], sim[i]) for i, c in enumerate(chans)}
+
+
+def test_output_sensitivities_of_ode_keys_alone_equal_the_column_by_column_assembly():
+    """An output's sensitivities to ODE keys alone (returned as formed) are those assembled
+    column by column when an output-only key is among them, and every call returns a new
+    array (scaling one in place leaves the next call unchanged)."""
+    import pandas as pd
+
+    from ifmdh_tf.fit import sensitivities
+
+    p = ifmdh_tf.presets.paper().with_effect("sensor_offset", channel="p_MPa", offset=0.0)
+    t = np.linspace(0.0, 1.0, 101)
+    inp = pd.DataFrame({"time_s": t, "f_s_Hz": 20.0 + 5.0 * t, "T_l_Nm": 100.0})
+    ode = ["hydraulic_motor.C_pm", "load.B_T"]
+    plain = sensitivities(p, inp, ode)
+    mixed = sensitivities(p, inp, ode + ["effects.sensor_offset.p_MPa.offset"])
+    for c in ("p_MPa", "n_T_rpm"):
+        a = plain.channel(c)[1]
+        np.testing.assert_array_equal(a, mixed.channel(c)[1][:, :2])
+        a *= 0.0
+        assert np.any(plain.channel(c)[1] != 0.0)

@@ -282,10 +282,11 @@ def reduced(sig: Signatures, noise, rw: dict) -> np.ndarray:
         A = np.empty((n, k1 + kc + kd + 1), order="F")  # LAPACK's column order
         A[:, :k1] = fixed
         if cand is not None:
-            dy = cand.channel(c)[1]
+            dy = cand.channel(c)[1]  # a new array: weighted in place
+            dy /= m.sigma
             for j in range(0, kc, WHITEN_COLUMNS):  # the whitening's copies a few columns wide
                 A[:, k1 + j : k1 + min(j + WHITEN_COLUMNS, kc)] = m.whiten(
-                    dy[:, j : j + WHITEN_COLUMNS] / m.sigma
+                    dy[:, j : j + WHITEN_COLUMNS]
                 )
             del dy
         if sig.delay is not None:

@@ -141,13 +141,17 @@ class Sensitivities:
         return self.parts.S[:, self.parts.idx_now, :]
 
     def channel(self, ch: str):
-        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k)."""
+        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k), new
+        arrays each call (the caller may scale them in place)."""
         if ch not in model.CHANNELS:
             raise DataError(f"unknown channel '{ch}'; channels: {', '.join(model.CHANNELS)}")
         name, fac = model.CHANNELS[ch]
         i = model.OUTPUT_NAMES.index(name)
-        dy = self.parts.dy[i] if self.parts.dy is not None else self.parts.output(i)
-        return self.y[i] * fac, dy * fac
+        if self.parts.dy is not None:
+            return self.y[i] * fac, self.parts.dy[i] * fac
+        dy = self.parts.output(i)  # a new array: scaled in place
+        dy *= fac
+        return self.y[i] * fac, dy
 
 
 def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
@@ -321,6 +325,14 @@ class _Parts:
             k0 = 0
         for j, vals in enumerate(self.var):
             dY[:, k0 + j] += _rows(vals, i, m)[0]
+        if (
+            self.delay is None
+            and self.static is None
+            and idx.size == m
+            and np.array_equal(idx, np.arange(m))
+        ):  # every column an ODE column in order, no delayed samples: dY itself
+            if [j for _kind, j in self.order] == list(range(dY.shape[1])):
+                return dY
         out = np.empty((idx.size, len(self.order)))
         for c, (kind, j) in enumerate(self.order):
             if kind == "ode":

@@ -375,7 +375,8 @@ class _Objective:
         n, k = self.y_meas.shape[1], len(self.keys)
         R = None
         for i, c in enumerate(self.channels):
-            col = s.channel(c)[1] * self.w[i, 0]
+            col = s.channel(c)[1]  # a new array: weighted in place
+            col *= self.w[i, 0]
             if self.whiten and c in self.whiten:
                 col = self.whiten[c](col)
             col *= -self.scales[None, :]
