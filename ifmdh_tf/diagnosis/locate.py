@@ -127,7 +127,7 @@ CHUNK_ROWS = 1 << 15
 #: most response values (samples × basis columns × channels) the location stage holds at
 #: once; beyond it an equation's responses are formed a few channels at a time (the
 #: propagation then runs once per group: memory against time, the same numbers)
-RESPONSE_VALUES = 1 << 23
+RESPONSE_VALUES = 1 << 21
 
 
 def _lstsq_gain(blocks, n_cols: int, n_rows: int):
@@ -139,14 +139,16 @@ def _lstsq_gain(blocks, n_cols: int, n_rows: int):
     is then that of ``numpy.linalg.lstsq`` on the whole of X (same singular values, same
     cut-off ``eps·max(rows, columns)``).
     """
-    R = np.zeros((0, n_cols + 1))
+    from ..fit.trf import fold_rows
+
+    R = None
     nonzero = False
     for X, y in blocks:
         nonzero = nonzero or bool(np.any(X))
         for i in range(0, X.shape[0], CHUNK_ROWS):
-            A = np.hstack([X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS, None]])
-            R = np.asarray(np.linalg.qr(np.vstack([R, A]), mode="r"))
-    if not nonzero:
+            R = fold_rows(R, X[i : i + CHUNK_ROWS], y[i : i + CHUNK_ROWS])
+        del X, y  # before the next block is formed
+    if not nonzero or R is None:
         return None
     if R.shape[0] < n_cols + 1:
         R = np.vstack([R, np.zeros((n_cols + 1 - R.shape[0], n_cols + 1))])
@@ -184,7 +186,11 @@ def locate(su, final, resid: dict, noise, opts, inputs: dict | None = None, *,
             dy = _response(steps, j, range(g, min(g + group, len(channels))))
             for i, c in enumerate(channels[g : g + group]):
                 m = noise.channels[c]
-                yield m.whiten(dy[i] * model.CHANNELS[c][1] / m.sigma), rws[c]
+                x = dy[i]
+                x *= model.CHANNELS[c][1]  # in place: each response is used once
+                x /= m.sigma
+                yield m.whiten(x), rws[c]
+                del x
             del dy
 
     def sensor_blocks(c):

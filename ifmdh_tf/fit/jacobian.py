@@ -141,13 +141,17 @@ class Sensitivities:
         return self.parts.S[:, self.parts.idx_now, :]
 
     def channel(self, ch: str):
-        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k)."""
+        """``(y, dy)`` of a data-file channel in its file unit: shapes (n,), (n, k), new
+        arrays each call (the caller may scale them in place)."""
         if ch not in model.CHANNELS:
             raise DataError(f"unknown channel '{ch}'; channels: {', '.join(model.CHANNELS)}")
         name, fac = model.CHANNELS[ch]
         i = model.OUTPUT_NAMES.index(name)
-        dy = self.parts.dy[i] if self.parts.dy is not None else self.parts.output(i)
-        return self.y[i] * fac, dy * fac
+        if self.parts.dy is not None:
+            return self.y[i] * fac, self.parts.dy[i] * fac
+        dy = self.parts.output(i)  # a new array: scaled in place
+        dy *= fac
+        return self.y[i] * fac, dy
 
 
 def sensitivities(params, inputs: pd.DataFrame, keys, *, variants=(), x0=None,
@@ -321,6 +325,14 @@ class _Parts:
             k0 = 0
         for j, vals in enumerate(self.var):
             dY[:, k0 + j] += _rows(vals, i, m)[0]
+        if (
+            self.delay is None
+            and self.static is None
+            and idx.size == m
+            and np.array_equal(idx, np.arange(m))
+        ):  # every column an ODE column in order, no delayed samples: dY itself
+            if [j for _kind, j in self.order] == list(range(dY.shape[1])):
+                return dY
         out = np.empty((idx.size, len(self.order)))
         for c, (kind, j) in enumerate(self.order):
             if kind == "ode":
@@ -449,14 +461,41 @@ def _solve(mod, note, fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     return Z, stats
 
 
+@lru_cache(maxsize=16)
+def _kron_index(kt: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``kron(f_x, I_kt)`` puts ``f_x[a, b]`` in the augmented matrix: rows
+    ``7 + a·kt + i``, columns ``7 + b·kt + i`` (flattened in ``(a, b, i)`` order)."""
+    a, b, i = np.meshgrid(np.arange(7), np.arange(7), np.arange(kt), indexing="ij")
+    return (7 + a * kt + i).ravel(), (7 + b * kt + i).ravel()
+
+
+def iteration_matrix(fx: np.ndarray, kt: int) -> np.ndarray:
+    """The block-diagonal iteration matrix ``diag(f_x, kron(f_x, I_kt))`` of the augmented
+    system (state and ``kt`` sensitivity columns), set entry by entry: numpy's ``kron``
+    took most of the time of LSODA's Jacobian calls.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fx = np.arange(49.0).reshape(7, 7)
+    >>> M = iteration_matrix(fx, 3)
+    >>> bool(np.array_equal(M[7:, 7:], np.kron(fx, np.eye(3)))), M.shape
+    (True, (28, 28))
+    """
+    n_aug = 7 * (kt + 1)
+    M = np.zeros((n_aug, n_aug))
+    M[:7, :7] = fx
+    if kt:
+        rows, cols = _kron_index(kt)
+        M[rows, cols] = np.repeat(np.asarray(fx, float).ravel(), kt)
+    return M
+
+
 def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     """Integrate state and sensitivities together (LSODA, block-diagonal iteration matrix)."""
     from scipy.integrate import odeint
 
     from ..simulation import fast_path as simulation
-
-    n_aug = 7 * (kt + 1)
-    eye_k = np.eye(kt)
 
     def func(z, tt):
         zl = z.tolist()
@@ -465,12 +504,7 @@ def _integrate(fused, J, p, q, sig, x0, S0, t_eval, rtol, atol, kt):
     def dfun(z, tt):
         # block-diagonal iteration matrix (the ∂(f_x S)/∂x coupling only affects how fast
         # the corrector converges, not what it converges to)
-        fx = np.array(J(tt, z[:7].tolist(), sig(tt), p))
-        M = np.zeros((n_aug, n_aug))
-        M[:7, :7] = fx
-        if kt:
-            M[7:, 7:] = np.kron(fx, eye_k)
-        return M
+        return iteration_matrix(np.array(J(tt, z[:7].tolist(), sig(tt), p), float), kt)
 
     z0 = np.concatenate([x0, S0.ravel()])
     at = np.concatenate([atol, np.repeat(atol, kt)])
