@@ -4,7 +4,7 @@ A front (:func:`ifmdh_tf.simulation.fast_path.run`, :func:`ifmdh_tf.closed_loop.
 :func:`ifmdh_tf.closed_loop.sampled.run_sampled`) prepares a run — the validated inputs as an
 :class:`~ifmdh_tf.numeric.signals.InputSignal`, the bound model code, the start state, the
 output times and tolerances — and hands it here once.  :func:`solve_plant` and
-:func:`solve_loop` take the compiled path where it serves (:mod:`.solver`: Rodas4 in
+:func:`solve_loop` take the compiled path where it serves (:mod:`ifmdh_tf.numeric.solver`: Rodas4 in
 numba), else the plain one: LSODA through :func:`scipy.integrate.odeint` (:func:`integrate`)
 or a :func:`scipy.integrate.solve_ivp` method; the answer is the states at the output
 times and the solver's statistics.  :func:`loop_scale` gives the loop's absolute-tolerance
@@ -110,8 +110,9 @@ def solve_plant(bound, sig, x0, t_eval, rtol, atol, method: str, jit) -> tuple:
 
     ``bound``: the model code (:func:`~ifmdh_tf.numeric.codegen.bind`); ``method``:
     ``"LSODA"`` (odeint) or a :func:`scipy.integrate.solve_ivp` method; ``jit``: the
-    compiled path (:mod:`.solver`), which needs numba and ``method="LSODA"`` (with another
-    method, or correction maps, the plain path runs, with the reason in ``stats["note"]``).
+    compiled path (:mod:`ifmdh_tf.numeric.solver`), which needs numba and
+    ``method="LSODA"`` (with another method, or correction maps, the plain path runs, with
+    the reason in ``stats["note"]``).
 
     Raises
     ------
@@ -229,7 +230,7 @@ def _compiled(bound, method, jit):
 
 
 def _solve_compiled(mod, sig, p, x0, t_eval, rtol, atol):
-    """The whole run in compiled code (:mod:`.solver`, Rodas4)."""
+    """The whole run in compiled code (:mod:`ifmdh_tf.numeric.solver`, Rodas4)."""
     from . import solver
 
     data = (solver.input_table(sig), None, np.asarray(p, float))

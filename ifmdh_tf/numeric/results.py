@@ -114,7 +114,7 @@ class SimulationResult:
 class LoopResult(SimulationResult):
     """A simulated record of the drive with its inverter (and controller).
 
-    As :class:`SimulationResult`; ``u[0]`` is the supply
+    As :class:`~ifmdh_tf.numeric.results.SimulationResult`; ``u[0]`` is the supply
     frequency the inverter feeds the motor, ``reference`` the input column that
     drove it (``n_T_ref_rpm`` or the commanded ``f_s_Hz``), ``x_c`` the drive states
     (:func:`ifmdh_tf.closed_loop.loop.run_loop`).
